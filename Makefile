@@ -1,0 +1,27 @@
+# Two entry points (see README): `make pipeline` and `make test`.
+# Both create the virtual environment .venv on first use, from pinned versions.
+PYTHON ?= python3.11
+VENV := .venv
+STAMP := $(VENV)/.installed
+CORES ?= 2
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet -e '.[test]'
+	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
+	touch $(STAMP)
+
+.PHONY: install pipeline test benchmark clean
+install: $(STAMP)
+
+pipeline: $(STAMP)
+	$(VENV)/bin/snakemake --cores $(CORES)
+
+test: $(STAMP)
+	$(VENV)/bin/python -m pytest -n $(CORES) tests
+
+benchmark: $(STAMP)
+	$(VENV)/bin/python benchmarks/run_all.py
+
+clean:
+	rm -rf results logs .snakemake

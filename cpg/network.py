@@ -1,0 +1,286 @@
+"""Spiking networks as data: neurons, inhibitory links, update order, integrator.
+
+A `Network` is a frozen description; it knows nothing about how it is simulated.
+`load_network` reads the YAML/JSON network file and validates every field before
+any numerical code runs, so a bad file fails with one line naming the culprit.
+
+Negative tau: the thesis' printed table13 (3.5 Hz, 45 deg) has tau = -12028.83. We
+apply the equation dg/dt = -g/tau literally: a negative tau makes the adaptation
+variable *grow* with time constant |tau| between spikes. With |tau| in the thousands of
+seconds this changes g by less than 0.01 % over a 2 s window, so the row still behaves
+as an adapting neuron. It is accepted (it is what the thesis' GA produced); the GA's
+optional bounds keep tau positive.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import yaml
+
+#: Order of the per-neuron parameter columns in every parameter array.
+PARAM_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")
+REQUIRED_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau")
+ORDERS = ("gauss-seidel", "jacobi")
+INTEGRATORS = ("split", "joint")
+DEFAULT_H = 0.002
+DEFAULT_ORDER = "gauss-seidel"
+#: "split" (v with g frozen, then g) is the thesis' flow chart (Figure 11). It is the
+#: default because it is what produced the thesis' tables; see docs/simulator.md.
+DEFAULT_INTEGRATOR = "split"
+
+
+class NetworkError(ValueError):
+    """A network description that cannot be simulated; the message names the culprit."""
+
+
+@dataclass(frozen=True)
+class Neuron:
+    """One IFA neuron; ``t_reset=None`` is plain IFA, a number makes it IFA2."""
+
+    name: str
+    vthresh: float
+    a: float
+    b: float
+    ginc: float
+    d: float
+    tau: float
+    c: float = 0.0
+    t_reset: float | None = None
+
+    def values(self) -> tuple[float, ...]:
+        """Parameters in `PARAM_FIELDS` order; plain IFA's t_reset is +inf (never resets)."""
+        t_reset = math.inf if self.t_reset is None else self.t_reset
+        return (self.vthresh, self.a, self.b, self.ginc, self.d, self.tau, self.c, t_reset)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """Inhibitory link: while `source` spikes, `target` receives `weight` for one step."""
+
+    source: str
+    target: str
+    weight: float
+
+
+@dataclass(frozen=True)
+class Network:
+    neurons: tuple[Neuron, ...]
+    connections: tuple[Connection, ...] = ()
+    h: float = DEFAULT_H
+    order: str = DEFAULT_ORDER
+    integrator: str = DEFAULT_INTEGRATOR
+    name: str = "network"
+    meta: Mapping[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "neurons", tuple(self.neurons))
+        object.__setattr__(self, "connections", tuple(self.connections))
+        validate(self)
+
+    @property
+    def n(self) -> int:
+        return len(self.neurons)
+
+    @property
+    def names(self) -> list[str]:
+        return [nrn.name for nrn in self.neurons]
+
+    def index(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise NetworkError(f"{self.name}: no neuron named {name!r}") from None
+
+    def params(self) -> np.ndarray:
+        """(n, 8) float64 array, columns `PARAM_FIELDS`."""
+        return np.array([nrn.values() for nrn in self.neurons], dtype=np.float64).reshape(self.n, 8)
+
+    def weights(self) -> np.ndarray:
+        """(n, n) float64 matrix ``W[source, target]``; repeated links add up."""
+        w = np.zeros((self.n, self.n))
+        for con in self.connections:
+            w[self.index(con.source), self.index(con.target)] += con.weight
+        return w
+
+    def with_neurons(self, **changes: Mapping[str, float]) -> "Network":
+        """Copy with some neurons' fields changed: ``net.with_neurons(CPG1={"a": 5})``."""
+        neurons = list(self.neurons)
+        for name, fields in changes.items():
+            i = self.index(name)
+            neurons[i] = replace(neurons[i], **fields)
+        return replace(self, neurons=tuple(neurons))
+
+    def to_dict(self) -> dict[str, Any]:
+        def neuron_dict(nrn: Neuron) -> dict[str, Any]:
+            d = {"name": nrn.name}
+            for f in PARAM_FIELDS:
+                value = getattr(nrn, f)
+                if value is not None:
+                    d[f] = float(value)
+            return d
+
+        return {
+            "name": self.name,
+            "h": self.h,
+            "order": self.order,
+            "integrator": self.integrator,
+            "neurons": [neuron_dict(nrn) for nrn in self.neurons],
+            "connections": [
+                {"source": c.source, "target": c.target, "weight": float(c.weight)} for c in self.connections
+            ],
+        }
+
+
+def _finite(where: str, field_name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise NetworkError(f"{where}: field {field_name!r} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise NetworkError(f"{where}: field {field_name!r} must be finite, got {value!r}")
+    return value
+
+
+def validate(net: Network) -> None:
+    """Raise `NetworkError` for anything the kernel cannot simulate faithfully."""
+    where = net.name
+    h = _finite(where, "h", net.h)
+    if h <= 0:
+        raise NetworkError(f"{where}: h must be > 0 s, got {net.h!r}")
+    if net.order not in ORDERS:
+        raise NetworkError(f"{where}: unknown order {net.order!r}; choose one of {', '.join(ORDERS)}")
+    if net.integrator not in INTEGRATORS:
+        raise NetworkError(
+            f"{where}: unknown integrator {net.integrator!r}; choose one of {', '.join(INTEGRATORS)}"
+        )
+    if not net.neurons:
+        raise NetworkError(f"{where}: the network has no neurons")
+    seen: set[str] = set()
+    for nrn in net.neurons:
+        label = f"{where}: neuron {nrn.name!r}"
+        if not isinstance(nrn.name, str) or not nrn.name:
+            raise NetworkError(f"{where}: every neuron needs a non-empty string name, got {nrn.name!r}")
+        if nrn.name in seen:
+            raise NetworkError(f"{label} is defined twice")
+        seen.add(nrn.name)
+        for f in PARAM_FIELDS:
+            value = getattr(nrn, f)
+            if f == "t_reset" and value is None:
+                continue
+            _finite(label, f, value)
+        if nrn.tau == 0:
+            raise NetworkError(f"{label}: tau must not be 0 (dg/dt = -g/tau)")
+        if nrn.t_reset is not None and nrn.t_reset < 0:
+            raise NetworkError(f"{label}: t_reset must be >= 0 s, got {nrn.t_reset!r}")
+    for k, con in enumerate(net.connections):
+        label = f"{where}: connection {k} ({con.source} -> {con.target})"
+        for end in (con.source, con.target):
+            if end not in seen:
+                raise NetworkError(f"{label}: unknown neuron {end!r}")
+        if con.source == con.target:
+            raise NetworkError(f"{label}: a neuron cannot be linked to itself")
+        _finite(label, "weight", con.weight)
+
+
+def network_from_dict(data: Any, source: str = "network") -> Network:
+    """Build and validate a `Network` from the parsed file contents."""
+    if not isinstance(data, Mapping):
+        raise NetworkError(f"{source}: expected a mapping with 'neurons' and 'connections', got {type(data).__name__}")
+    known = {"name", "h", "order", "integrator", "neurons", "connections", "meta"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise NetworkError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}")
+    if "neurons" not in data:
+        raise NetworkError(f"{source}: missing field 'neurons'")
+    raw_neurons = data["neurons"]
+    if not isinstance(raw_neurons, list):
+        raise NetworkError(f"{source}: 'neurons' must be a list")
+    neurons = []
+    for k, raw in enumerate(raw_neurons):
+        if not isinstance(raw, Mapping):
+            raise NetworkError(f"{source}: neuron {k} must be a mapping, got {raw!r}")
+        name = raw.get("name")
+        label = f"{source}: neuron {name!r}" if name is not None else f"{source}: neuron {k}"
+        if name is None:
+            raise NetworkError(f"{label}: missing field 'name'")
+        bad = sorted(set(raw) - set(PARAM_FIELDS) - {"name"})
+        if bad:
+            raise NetworkError(f"{label}: unknown field(s) {', '.join(map(repr, bad))}")
+        for f in REQUIRED_FIELDS:
+            if f not in raw:
+                raise NetworkError(f"{label}: missing field {f!r}")
+        values = {f: _finite(label, f, raw[f]) for f in PARAM_FIELDS if f in raw and raw[f] is not None}
+        neurons.append(Neuron(name=str(name), **values))
+    connections = []
+    raw_cons = data.get("connections") or []
+    if not isinstance(raw_cons, list):
+        raise NetworkError(f"{source}: 'connections' must be a list")
+    for k, raw in enumerate(raw_cons):
+        if not isinstance(raw, Mapping):
+            raise NetworkError(f"{source}: connection {k} must be a mapping, got {raw!r}")
+        for f in ("source", "target", "weight"):
+            if f not in raw:
+                raise NetworkError(f"{source}: connection {k}: missing field {f!r}")
+        connections.append(
+            Connection(str(raw["source"]), str(raw["target"]), _finite(f"{source}: connection {k}", "weight", raw["weight"]))
+        )
+    h = data.get("h", DEFAULT_H)
+    return Network(
+        neurons=tuple(neurons),
+        connections=tuple(connections),
+        h=_finite(source, "h", h),
+        order=data.get("order", DEFAULT_ORDER),
+        integrator=data.get("integrator", DEFAULT_INTEGRATOR),
+        name=str(data.get("name", source)),
+        meta=dict(data.get("meta") or {}),
+    )
+
+
+def load_network(path: str | Path) -> Network:
+    """Read a network file (YAML, or JSON, which YAML also parses)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise NetworkError(f"{path}: cannot read network file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise NetworkError(f"{path}: not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+    net = network_from_dict(data, source=str(path))
+    if "name" not in (data or {}):
+        net = replace(net, name=path.stem)
+    return net
+
+
+def save_network(net: Network, path: str | Path) -> None:
+    """Write a network file that `load_network` reads back exactly (floats as repr)."""
+    path = Path(path)
+    if path.suffix == ".json":
+        path.write_text(json.dumps(net.to_dict(), indent=2) + "\n")
+    else:
+        path.write_text(yaml.safe_dump(net.to_dict(), sort_keys=False, width=120))
+
+
+def make_network(
+    names: Sequence[str],
+    params: np.ndarray | Sequence[Sequence[float]],
+    links: Iterable[tuple[str, str, float]],
+    **kw: Any,
+) -> Network:
+    """Build a network from a (n, 8) parameter array (t_reset = inf means plain IFA)."""
+    params = np.asarray(params, dtype=np.float64)
+    neurons = []
+    for name, row in zip(names, params):
+        values = dict(zip(PARAM_FIELDS, (float(x) for x in row)))
+        if math.isinf(values["t_reset"]):
+            values["t_reset"] = None
+        neurons.append(Neuron(name=name, **values))
+    return Network(neurons=tuple(neurons), connections=tuple(Connection(*l) for l in links), **kw)
