@@ -1,0 +1,27 @@
+# Spiking CPG for the RedBot biped: the whole reproduction, stage by stage.
+#   snakemake --cores 2          everything (what `make pipeline` runs)
+#   snakemake -n                 list the jobs
+#   snakemake <rule> --cores 2   one stage and what it needs, e.g. `snakemake half_centre`
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/gait_ingest.smk"
+include: "workflow/rules/half_centre.smk"
+include: "workflow/rules/stage1_frequency.smk"
+include: "workflow/rules/stage2_phase.smk"
+include: "workflow/rules/canonical.smk"
+include: "workflow/rules/human_controller.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        STAGE_TARGETS,
+        REPORT_HTML,

@@ -1,0 +1,1 @@
+"""Sub-commands of the `cpg` CLI, one module each (see `cpg.cli`)."""

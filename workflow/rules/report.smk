@@ -1,0 +1,30 @@
+# The generated, self-contained HTML report: one section per stage, plus provenance.
+
+
+rule report_provenance:
+    output:
+        "results/report/provenance.json",
+    log:
+        "logs/report/provenance.log",
+    benchmark:
+        "results/benchmarks/report/provenance.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/report_provenance.py"
+
+
+rule report:
+    input:
+        provenance="results/report/provenance.json",
+        sections=sorted(REPORT_SECTIONS, key=section_order),
+    output:
+        report(REPORT_HTML, caption="../report/report.rst", category="Report"),
+    log:
+        "logs/report/report.log",
+    benchmark:
+        "results/benchmarks/report/report.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    shell:
+        "python reports/build_report.py {output} {input.provenance} {input.sections} > {log} 2>&1"
