@@ -205,6 +205,11 @@ def test_rrd_has_the_expected_entities_and_loads(tmp_path, pinned_time):
     assert properties, "run metadata must be a recording property"
     batch = properties[0].to_record_batch().to_pylist()[0]
     assert any(logged["meta"]["config_sha256"] in str(v) for v in batch.values())
+    origins = set()
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        for row in chunk.to_record_batch().to_pydict().get("ViewBlueprint:space_origin", []):
+            origins.update(row or [])
+    assert origins == {"/sim/spikes", "/sim/neurons/v", "/sim/neurons/g", "/sim/joints", "/sim/filter", "/sim/robot"}
     verify = subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "run.rrd")], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
 
