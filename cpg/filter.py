@@ -1,0 +1,183 @@
+"""Spike sums -> smooth joint angles: the thesis' two-stage low-pass and its scaling.
+
+Filter (thesis Figure 29; its layout was lost in extraction, SPEC section 4 restates
+the reconstruction used here). Per sample k of step h:
+
+    if signal[k] != 0:  lasttime = tspike; tspike = 0     (a spike of the input)
+    else:               tspike += h
+    RC1 = (1 + A*lasttime) / (2 pi fc1);  alpha1 = h / (RC1 + h)
+    RC2 = 1 / (2 pi fc2);                 alpha2 = h / (RC2 + h)
+    x = alpha1 * signal[k] * (1 + B*lasttime) + (1 - alpha1) * x
+    y = alpha2 * x + (1 - alpha2) * y
+
+Choices where the figure is illegible (documented in docs/networks.md, tested):
+- a "spike of the input" is any non-zero sample of the summed signal, whatever its
+  sign or size, and the interval bookkeeping happens *before* the sample is filtered,
+  so the sample that ends an interval already sees the new `lasttime`;
+- x, y, lasttime and tspike all start at 0.
+With A = B = 0 this is exactly two cascaded first-order RC low-passes.
+
+Scaling (SPEC section 4) is asymmetric: positive and negative half-waves are scaled by
+their own extreme so both ends of the joint range are reached.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from .errors import UserError
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """One joint's filter: stage cut-offs (Hz) and the interval-adaptive gains A, B (1/s)."""
+
+    fc1: float
+    fc2: float
+    A: float = 0.0
+    B: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("fc1", "fc2", "A", "B"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise UserError(f"filter: {name} must be a finite number, got {value!r}")
+        if self.fc1 <= 0 or self.fc2 <= 0:
+            raise UserError(f"filter: cut-off frequencies must be > 0 Hz, got fc1={self.fc1!r}, fc2={self.fc2!r}")
+        if self.A < 0:
+            raise UserError(f"filter: A must be >= 0 (it lengthens the first stage's RC), got {self.A!r}")
+
+
+@nb.njit(cache=True)
+def _adaptive_lpf(signal, h, fc1, fc2, A, B):  # pragma: no cover - compiled
+    out = np.empty(signal.shape[0])
+    alpha2 = h / (1.0 / (2.0 * math.pi * fc2) + h)
+    x = 0.0
+    y = 0.0
+    lasttime = 0.0
+    tspike = 0.0
+    for k in range(signal.shape[0]):
+        s = signal[k]
+        if s != 0.0:
+            lasttime = tspike
+            tspike = 0.0
+        else:
+            tspike += h
+        rc1 = (1.0 + A * lasttime) / (2.0 * math.pi * fc1)
+        alpha1 = h / (rc1 + h)
+        x = alpha1 * s * (1.0 + B * lasttime) + (1.0 - alpha1) * x
+        y = alpha2 * x + (1.0 - alpha2) * y
+        out[k] = y
+    return out
+
+
+def lowpass(signal: np.ndarray, h: float, params: FilterParams) -> np.ndarray:
+    """Filter a summed spike signal sampled every `h` s; returns y (same length)."""
+    signal = np.ascontiguousarray(signal, dtype=np.float64)
+    if signal.ndim != 1:
+        raise UserError(f"filter: the signal must be 1-D, got shape {signal.shape}")
+    if not np.all(np.isfinite(signal)):
+        raise UserError("filter: the signal contains NaN or infinite samples")
+    if not (h > 0 and math.isfinite(h)):
+        raise UserError(f"filter: h must be > 0 s, got {h!r}")
+    return _adaptive_lpf(signal, float(h), float(params.fc1), float(params.fc2), float(params.A), float(params.B))
+
+
+def scale(y: np.ndarray, min_angle: float, max_angle: float, reference: np.ndarray | None = None) -> np.ndarray:
+    """Asymmetric scaling into [min_angle, max_angle] (degrees).
+
+    Positive samples are divided by max(y), negative ones by |min(y)|, so the largest
+    sample lands on max_angle and the most negative on min_angle. `reference` (default
+    `y` itself) is the stretch whose extremes set the scale, e.g. the steady-state
+    periods after the start-up transient. A half-wave that never occurs (no positive
+    or no negative sample) leaves its end of the range unreached: the mid-range is the
+    zero of the filtered signal, as in the thesis.
+    """
+    if not max_angle > min_angle:
+        raise UserError(f"scaling: max_angle ({max_angle!r}) must be greater than min_angle ({min_angle!r})")
+    y = np.asarray(y, dtype=np.float64)
+    ref = y if reference is None else np.asarray(reference, dtype=np.float64)
+    if ref.size == 0:
+        raise UserError("scaling: empty signal")
+    half = (max_angle - min_angle) / 2.0
+    top = float(np.max(ref))
+    bottom = float(-np.min(ref))
+    top = top if top > 0 else 1.0
+    bottom = bottom if bottom > 0 else 1.0
+    return min_angle + half + half * np.where(y >= 0, y / top, y / bottom)
+
+
+def power_spectrum(signal: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided periodogram (frequencies in Hz, power per Hz) of a mean-removed signal."""
+    signal = np.asarray(signal, dtype=np.float64)
+    n = signal.size
+    if n < 4:
+        raise UserError(f"power spectrum: need at least 4 samples, got {n}")
+    centred = signal - signal.mean()
+    window = np.hanning(n)
+    spectrum = np.fft.rfft(centred * window)
+    power = (np.abs(spectrum) ** 2) / (np.sum(window**2) / h)
+    power[1:] *= 2.0
+    return np.fft.rfftfreq(n, h), power
+
+
+def suggest_fc1(signal: np.ndarray, h: float, fraction: float = 0.95, band_max_hz: float = 50.0) -> float:
+    """fc1 (Hz): the frequency below which `fraction` of the power in [0, band_max_hz] lies.
+
+    The band excludes the intra-burst spike rate (~100 Hz for the thesis' oscillators),
+    which is what the first stage must remove; what remains is the burst envelope and
+    its harmonics, the gait content fc1 must pass (the thesis read ~15 Hz off Figure 31).
+    """
+    if not 0 < fraction < 1:
+        raise UserError(f"suggest_fc1: fraction must be in (0, 1), got {fraction!r}")
+    freqs, power = power_spectrum(signal, h)
+    band = freqs <= band_max_hz
+    cumulative = np.cumsum(power[band])
+    if cumulative[-1] <= 0:
+        raise UserError("suggest_fc1: the signal has no power below band_max_hz (is it constant?)")
+    k = int(np.searchsorted(cumulative, fraction * cumulative[-1]))
+    return float(freqs[band][k])
+
+
+@dataclass(frozen=True)
+class Ripple:
+    """How far a joint trajectory is from one rise and one fall per period."""
+
+    reversals_per_period: float  # direction changes per period (2 = clean)
+    extra_reversals_per_period: float  # reversals beyond the two turning points
+    amplitude_deg: float  # largest movement between spurious reversals (0 = none)
+
+
+def ripple(angle: np.ndarray, sample_s: float, period_s: float, tol_deg: float = 1e-9) -> Ripple:
+    """Measure ripple on a trajectory sampled every `sample_s` s (e.g. the 20 ms servo tick).
+
+    The window should span whole periods: it is treated as periodic (its last run joins
+    its first when both go the same way). It is split into monotone runs (steps smaller
+    than `tol_deg` are ignored); the two largest runs of each period are its main rise
+    and fall, every other run is ripple, a servo reversing for a tick or two.
+    """
+    angle = np.asarray(angle, dtype=np.float64)
+    steps = np.diff(angle)
+    steps = steps[np.abs(steps) > tol_deg]
+    if steps.size == 0:
+        return Ripple(0.0, 0.0, 0.0)
+    signs = np.sign(steps)
+    boundaries = np.flatnonzero(signs[1:] != signs[:-1]) + 1
+    runs = [chunk.sum() for chunk in np.split(steps, boundaries)]
+    if len(runs) > 1 and np.sign(runs[0]) == np.sign(runs[-1]):
+        runs = [runs[0] + runs[-1]] + runs[1:-1]
+    runs = np.array(runs)
+    n_periods = angle.size * sample_s / period_s
+    reversals = len(runs) if len(runs) > 1 else 0
+    main = 2 * max(1, int(round(n_periods)))
+    spurious = np.sort(np.abs(runs))[:-main] if len(runs) > main else np.array([])
+    extra = max(0, len(runs) - main)
+    return Ripple(
+        reversals_per_period=reversals / n_periods,
+        extra_reversals_per_period=extra / n_periods,
+        amplitude_deg=float(spurious.max()) if spurious.size else 0.0,
+    )
