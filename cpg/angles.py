@@ -1,0 +1,261 @@
+"""Network spikes -> joint angles: signed spike sums, the low-pass filter, scaling.
+
+A `JointMapping` says, for every joint, which motor-neuron spike trains are summed
+(with what gain: +1 flexor/extensor, or an evolved controller's weight), which
+filter smooths the sum, and which angle range the result is scaled into. It lives
+with the network: in a network file's ``meta: {joints: ...}`` section or in its own
+YAML file (`load_joint_mapping`), in the layout `JointMapping.to_dict` writes:
+
+    joints:
+      - name: left_hip
+        terms: {LHF: 1, LHE: -1}          # neuron name -> gain
+        range_deg: [-10, 35]              # min, max
+        filter: {fc1: 15, fc2: 2, A: 140, B: 15}
+
+Sign convention: a positive sum drives the joint towards `max` of its range. The hip
+range is [back, forward], so its flexor counts +1; the knee range is [bent, straight]
+(180 = straight), so its *extensor* counts +1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import yaml
+
+from .errors import UserError
+from .filter import FilterParams, lowpass, scale
+from .network import Network
+from .neuron import SimResult, simulate
+
+#: The servo PWM period: a controller emits one joint-angle sample per tick.
+SERVO_TICK_S = 0.020
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    terms: tuple[tuple[str, float], ...]
+    min_angle: float
+    max_angle: float
+    filter: FilterParams
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "terms": {neuron: float(gain) for neuron, gain in self.terms},
+            "range_deg": [float(self.min_angle), float(self.max_angle)],
+            "filter": {"fc1": self.filter.fc1, "fc2": self.filter.fc2, "A": self.filter.A, "B": self.filter.B},
+        }
+
+
+@dataclass(frozen=True)
+class JointMapping:
+    joints: tuple[Joint, ...]
+
+    @property
+    def names(self) -> list[str]:
+        return [j.name for j in self.joints]
+
+    def joint(self, name: str) -> Joint:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise UserError(f"joint mapping: no joint named {name!r} (have {', '.join(self.names)})")
+
+    def check_against(self, net: Network) -> None:
+        """Every summed neuron must exist in the network."""
+        known = set(net.names)
+        for j in self.joints:
+            for neuron, _ in j.terms:
+                if neuron not in known:
+                    raise UserError(f"joint {j.name!r}: neuron {neuron!r} is not in network {net.name!r}")
+
+    def with_filter(self, name: str, params: FilterParams) -> "JointMapping":
+        return JointMapping(tuple(
+            Joint(j.name, j.terms, j.min_angle, j.max_angle, params) if j.name == name else j for j in self.joints
+        ))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"joints": [j.to_dict() for j in self.joints]}
+
+
+def _number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise UserError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMapping:
+    """Parse and validate the ``joints`` layout described in the module docstring."""
+    if not isinstance(data, Mapping) or not isinstance(data.get("joints"), list) or not data["joints"]:
+        raise UserError(f"{source}: expected a mapping with a non-empty list 'joints'")
+    joints, seen = [], set()
+    for k, raw in enumerate(data["joints"]):
+        where = f"{source}: joint {k}"
+        if not isinstance(raw, Mapping):
+            raise UserError(f"{where} must be a mapping")
+        unknown = sorted(set(raw) - {"name", "terms", "range_deg", "filter"})
+        if unknown:
+            raise UserError(f"{where}: unknown field(s) {', '.join(map(repr, unknown))}")
+        for f in ("name", "terms", "range_deg", "filter"):
+            if f not in raw:
+                raise UserError(f"{where}: missing field {f!r}")
+        name = str(raw["name"])
+        where = f"{source}: joint {name!r}"
+        if name in seen:
+            raise UserError(f"{where} is defined twice")
+        seen.add(name)
+        terms = raw["terms"]
+        if not isinstance(terms, Mapping) or not terms:
+            raise UserError(f"{where}: 'terms' must be a non-empty mapping neuron -> gain")
+        rng = raw["range_deg"]
+        if not isinstance(rng, Sequence) or isinstance(rng, str) or len(rng) != 2:
+            raise UserError(f"{where}: 'range_deg' must be [min, max]")
+        lo, hi = (_number(f"{where}: range_deg", v) for v in rng)
+        if not hi > lo:
+            raise UserError(f"{where}: range_deg max ({hi}) must exceed min ({lo})")
+        filt = raw["filter"]
+        if not isinstance(filt, Mapping) or not {"fc1", "fc2"} <= set(filt) or set(filt) - {"fc1", "fc2", "A", "B"}:
+            raise UserError(f"{where}: 'filter' needs fc1, fc2 and optionally A, B")
+        try:
+            params = FilterParams(**{key: _number(f"{where}: filter {key}", v) for key, v in filt.items()})
+        except UserError as exc:
+            raise UserError(f"{where}: {exc}") from None
+        joints.append(Joint(name, tuple((str(n), _number(f"{where}: gain of {n}", g)) for n, g in terms.items()),
+                            lo, hi, params))
+    return JointMapping(tuple(joints))
+
+
+def load_joint_mapping(path: str | Path) -> JointMapping:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read joint mapping ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise UserError(f"{path}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    return joint_mapping_from_dict(data, str(path))
+
+
+def joint_signals(raster: np.ndarray, names: Sequence[str], mapping: JointMapping) -> dict[str, np.ndarray]:
+    """Signed sums of spike trains, one per joint; raster is (steps, neurons) 0/1."""
+    index = {n: i for i, n in enumerate(names)}
+    out = {}
+    for j in mapping.joints:
+        sig = np.zeros(raster.shape[0])
+        for neuron, gain in j.terms:
+            if neuron not in index:
+                raise UserError(f"joint {j.name!r}: neuron {neuron!r} is not in the network")
+            sig += gain * raster[:, index[neuron]]
+        out[j.name] = sig
+    return out
+
+
+@dataclass
+class AngleRun:
+    """Everything a run from spikes to angles produced, at the 2 ms step."""
+
+    t: np.ndarray  # (S,) s
+    result: SimResult
+    signals: dict[str, np.ndarray]
+    filtered: dict[str, np.ndarray]
+    angles: dict[str, np.ndarray]  # degrees
+
+    def servo_samples(self, start_s: float, duration_s: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Angles at the 20 ms servo ticks in [start_s, start_s + duration_s); time from 0."""
+        h = self.t[1] - self.t[0]
+        stride = int(round(SERVO_TICK_S / h))
+        k0 = int(round(start_s / h))
+        n = int(math.floor(duration_s / SERVO_TICK_S + 1e-9))
+        idx = k0 + stride * np.arange(n)
+        if idx[-1] >= self.t.size:
+            raise UserError(f"run too short for {duration_s} s of samples from {start_s} s")
+        return idx * h - start_s, {k: v[idx] for k, v in self.angles.items()}
+
+
+def angles_from_raster(
+    raster: np.ndarray, names: Sequence[str], mapping: JointMapping, h: float, scale_from_s: float = 0.0
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(signals, filtered, angles); the scale is set by the samples at t >= scale_from_s
+    so the start-up transient does not dictate the steady-state range."""
+    signals = joint_signals(raster, names, mapping)
+    k0 = int(round(scale_from_s / h))
+    if k0 >= raster.shape[0]:
+        raise UserError(f"scale_from_s = {scale_from_s} s is beyond the end of the run")
+    filtered, angles = {}, {}
+    for j in mapping.joints:
+        y = lowpass(signals[j.name], h, j.filter)
+        filtered[j.name] = y
+        angles[j.name] = scale(y, j.min_angle, j.max_angle, reference=y[k0:])
+    return signals, filtered, angles
+
+
+def run_angles(net: Network, mapping: JointMapping, duration_s: float, scale_from_s: float = 0.0) -> AngleRun:
+    """Simulate `net` and turn its spikes into joint angles."""
+    mapping.check_against(net)
+    result = simulate(net, duration_s)
+    signals, filtered, angles = angles_from_raster(result.raster[0], net.names, mapping, net.h, scale_from_s)
+    t = np.arange(result.raster.shape[1]) * net.h
+    return AngleRun(t, result, signals, filtered, angles)
+
+
+def fundamental_phase_deg(x: np.ndarray, t: np.ndarray, frequency_hz: float) -> float:
+    """Phase (deg) of the `frequency_hz` component of x(t): x ~ cos(2 pi f t - phase)."""
+    w = 2.0 * np.pi * frequency_hz
+    c = np.sum((x - x.mean()) * np.cos(w * t))
+    s = np.sum((x - x.mean()) * np.sin(w * t))
+    return float(np.degrees(np.arctan2(s, c)))
+
+
+def count_minima(x: np.ndarray, prominence: float) -> int:
+    """Local minima at least `prominence` deep of a trace spanning whole periods.
+
+    The trace is treated as periodic (padded with copies of itself) so a minimum at the
+    window's edge is counted once.
+    """
+    from scipy.signal import find_peaks
+
+    x = np.asarray(x)
+    n = x.size
+    peaks, _ = find_peaks(-np.concatenate([x, x, x]), prominence=prominence)
+    return int(np.count_nonzero((peaks >= n) & (peaks < 2 * n)))
+
+
+@dataclass(frozen=True)
+class GaitChecks:
+    """Numbers behind the thesis' claims about a leg's hip and knee trajectories."""
+
+    hip_min_deg: float
+    hip_max_deg: float
+    knee_min_deg: float
+    knee_max_deg: float
+    knee_lag_deg: float  # knee angle's fundamental behind the hip's, 0..360
+    knee_at_midstance_deg: float  # mean knee angle where the hip passes 0 deg moving back
+    knee_at_midswing_deg: float  # ... moving forward
+    knee_flexion_peaks_per_period: float  # local knee-angle minima (prominence >= 5 % of range)
+
+
+def gait_checks(t: np.ndarray, hip: np.ndarray, knee: np.ndarray, frequency_hz: float) -> GaitChecks:
+    """Measure one leg over a window of whole periods (t from the window's start)."""
+    t = np.asarray(t)
+    hip, knee = np.asarray(hip), np.asarray(knee)
+    n_periods = (t[-1] - t[0] + (t[1] - t[0])) * frequency_hz
+    lag = (fundamental_phase_deg(knee, t, frequency_hz) - fundamental_phase_deg(hip, t, frequency_hz)) % 360.0
+    cross = np.flatnonzero(np.sign(hip[1:]) != np.sign(hip[:-1]))
+    backward = [k for k in cross if hip[k + 1] < hip[k]]
+    forward = [k for k in cross if hip[k + 1] > hip[k]]
+    nan = float("nan")
+    span = float(knee.max() - knee.min())
+    return GaitChecks(
+        hip_min_deg=float(hip.min()), hip_max_deg=float(hip.max()),
+        knee_min_deg=float(knee.min()), knee_max_deg=float(knee.max()),
+        knee_lag_deg=float(lag),
+        knee_at_midstance_deg=float(np.mean(knee[backward])) if backward else nan,
+        knee_at_midswing_deg=float(np.mean(knee[forward])) if forward else nan,
+        knee_flexion_peaks_per_period=count_minima(knee, 0.05 * span) / n_periods if span > 0 else 0.0,
+    )

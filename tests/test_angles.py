@@ -1,0 +1,80 @@
+import numpy as np
+import pytest
+
+from cpg.angles import (
+    gait_checks, joint_mapping_from_dict, joint_signals, run_angles,
+)
+from cpg.errors import UserError
+from cpg.topologies import burst_onsets, read_thesis_tables, thesis_1p5hz
+
+NETWORKS = thesis_1p5hz(*read_thesis_tables("data/thesis/table08_canonical_1p5hz.csv",
+                                            "data/thesis/table09_network2_1p5hz.csv"))
+SETTLE_S = 2.0
+
+
+def test_joint_mapping_round_trips_and_rejects_bad_fields():
+    mapping = NETWORKS["double_bump"].joints
+    assert joint_mapping_from_dict(mapping.to_dict()) == mapping
+    bad = mapping.to_dict()
+    bad["joints"][1]["range_deg"] = [180, 120]
+    with pytest.raises(UserError, match="left_knee.*range_deg"):
+        joint_mapping_from_dict(bad)
+    bad = mapping.to_dict()
+    bad["joints"][0]["filter"] = {"fc1": 15}
+    with pytest.raises(UserError, match="left_hip.*filter"):
+        joint_mapping_from_dict(bad)
+
+
+def test_joint_signal_is_the_signed_weighted_sum():
+    raster = np.array([[1, 0, 1], [0, 1, 1], [0, 0, 0]], dtype=np.uint8)
+    mapping = joint_mapping_from_dict({"joints": [
+        {"name": "knee", "terms": {"a": 1, "b": 1, "c": -2}, "range_deg": [120, 180], "filter": {"fc1": 15, "fc2": 2}}]})
+    np.testing.assert_array_equal(joint_signals(raster, ["a", "b", "c"], mapping)["knee"], [-1, -1, 0])
+    with pytest.raises(UserError, match="'c' is not in"):
+        joint_signals(raster[:, :2], ["a", "b"], mapping)
+
+
+def test_gait_checks_on_a_known_sinusoid():
+    f = 1.25
+    t = np.arange(0, 4 / f, 0.002)
+    hip = 12.5 + 22.5 * np.sin(2 * np.pi * f * t)
+    knee = 150 + 30 * np.sin(2 * np.pi * f * t - np.pi / 2)  # lags the hip by 90 deg
+    c = gait_checks(t, hip, knee, f)
+    assert c.knee_lag_deg == pytest.approx(90.0, abs=0.5)
+    assert c.hip_min_deg == pytest.approx(-10, abs=0.01) and c.knee_max_deg == pytest.approx(180, abs=0.01)
+    assert c.knee_flexion_peaks_per_period == pytest.approx(1.0)
+
+
+def steady_checks(name):
+    top = NETWORKS[name]
+    run = run_angles(top.network, top.joints, 6.0, scale_from_s=SETTLE_S)
+    steps, neurons = run.result.spikes()
+    cpg1 = burst_onsets(steps[neurons == 0] * top.network.h, 1 / 1.5)
+    period = float(np.median(np.diff(cpg1[cpg1 > SETTLE_S])))
+    k0 = int(round(cpg1[cpg1 > SETTLE_S][0] / top.network.h))
+    k1 = k0 + int(round(5 * period / top.network.h))
+    t = run.t[k0:k1] - run.t[k0]
+    a = {k: v[k0:k1] for k, v in run.angles.items()}
+    return run, {leg: gait_checks(t, a[f"{leg}_hip"], a[f"{leg}_knee"], 1 / period) for leg in ("left", "right")}
+
+
+@pytest.mark.parametrize("name", sorted(NETWORKS))
+def test_thesis_gait_claims_hold_at_1p5_hz(name):
+    _, checks = steady_checks(name)
+    for leg, c in checks.items():
+        assert c.hip_min_deg == pytest.approx(-10, abs=0.5) and c.hip_max_deg == pytest.approx(35, abs=0.5)
+        assert c.knee_min_deg == pytest.approx(120, abs=0.5) and c.knee_max_deg == pytest.approx(180, abs=0.5)
+        assert c.knee_lag_deg == pytest.approx(90, abs=20), (leg, c)  # "knee lags hip by about 90 deg"
+        assert c.knee_at_midstance_deg > 165, (leg, c)  # stance knee nearly straight
+        assert c.knee_at_midswing_deg < 140, (leg, c)  # swing knee bent
+        expected_peaks = 2 if "double_bump" in name else 1
+        assert c.knee_flexion_peaks_per_period == pytest.approx(expected_peaks, abs=0.01), (leg, c)
+
+
+def test_double_bump_2_gives_the_same_angles_as_double_bump():
+    run1, _ = steady_checks("double_bump")
+    run2, _ = steady_checks("double_bump2")
+    window = run1.t >= SETTLE_S
+    for joint in ("left_hip", "left_knee"):
+        rms = np.sqrt(np.mean((run1.angles[joint][window] - run2.angles[joint][window]) ** 2))
+        assert rms < 5.0, (joint, rms)
