@@ -259,3 +259,22 @@ def gait_checks(t: np.ndarray, hip: np.ndarray, knee: np.ndarray, frequency_hz: 
         knee_at_midswing_deg=float(np.mean(knee[forward])) if forward else nan,
         knee_flexion_peaks_per_period=count_minima(knee, 0.05 * span) / n_periods if span > 0 else 0.0,
     )
+
+
+def record_angle_run(run: AngleRun, net: Network, mcap_path, rrd_path, metadata: Mapping[str, str],
+                     geometry=None) -> None:
+    """Spikes, joint angles, feet and the stick figure of a run on one timeline (MCAP + .rrd)."""
+    from .record import Recorder
+    from .robot import Geometry, pose
+
+    legs = pose(run.angles["left_hip"], run.angles["left_knee"], run.angles["right_hip"], run.angles["right_knee"],
+                geometry or Geometry())
+    steps, neurons = run.result.spikes()
+    with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source="sim", metadata=dict(metadata)) as rec:
+        rec.log_spikes(steps * net.h, neurons, net.names)
+        rec.log_joint_angles(run.t, run.angles)
+        rec.log_scalars(run.t, "/sim/feet", {
+            "left_foot_x_m": legs.left.foot[:, 0], "left_foot_y_m": legs.left.foot[:, 1],
+            "right_foot_x_m": legs.right.foot[:, 0], "right_foot_y_m": legs.right.foot[:, 1],
+            "hip_height_m": legs.hip_height}, units="m")
+        rec.log_stick_figure(run.t, {"left": legs.left.stick(), "right": legs.right.stick()})

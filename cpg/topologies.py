@@ -279,3 +279,22 @@ def onset_lag_deg(follower_s, leader_s, period_s: float, after_s: float = 0.0) -
     if not lags:
         raise UserError("onset_lag_deg: no follower burst after a leader burst")
     return float(np.median(lags))
+
+
+def canonical_application(stage1_row: Mapping[str, float], stage2_row: Mapping[str, float], frequency_hz: float,
+                          hip: FilterParams, knee: FilterParams) -> Topology:
+    """The thesis' 16.3: stage-1 oscillator and stage-2 p = 90 deg neuron in the Canonical network.
+
+    Oscillators and hip motor neurons are the stage-1 neuron (hip neurons inhibited with
+    I12, like the oscillators' partner); the knee neurons are the stage-2 neuron, inhibited
+    by the antiphase oscillator with its effective I23 (I23 * I23_scale when the row has a
+    scale), which is exactly how PHASES placed it 90 deg after CPG1.
+    """
+    osc = stage_oscillator(stage1_row, frequency_hz)
+    knee_neuron = stage_oscillator(stage2_row, frequency_hz)
+    if "I12" not in stage1_row or "I23" not in stage2_row:
+        raise UserError(f"{frequency_hz} Hz: stage-1 row needs I12 and stage-2 row needs I23")
+    i12 = float(stage1_row["I12"])
+    i23 = float(stage2_row["I23"]) * float(stage2_row.get("I23_scale", 1.0) or 1.0)
+    top = canonical(osc, osc, i12, i12, {"I270": i23}, hip, name=f"canonical_{frequency_hz:g}hz", knee_motor=knee_neuron)
+    return top.with_filters(hip, knee)

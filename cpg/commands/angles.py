@@ -1,0 +1,57 @@
+"""`cpg angles NETWORK_FILE --duration S --out DIR`: spikes -> filter -> scaled joint angles.
+
+The joint mapping comes from the network file's ``meta: {joints: [...]}`` section or,
+if given, from ``--joints FILE`` (same layout; see cpg/angles.py). Writes
+``angles.csv`` (one row per 20 ms servo tick: time_s and one column per joint, deg),
+and, unless --no-record, ``angles.mcap`` and ``angles.rrd`` (spikes, angles, feet, and
+the stick figure when the mapping has left/right hip and knee).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from ..angles import joint_mapping_from_dict, load_joint_mapping, record_angle_run, run_angles
+from ..errors import UserError
+from ..network import load_network
+
+NAME = "angles"
+HELP = "run a network file through summing, the low-pass filter and scaling into joint angles"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("network", help="network file (YAML/JSON) with a meta.joints section, or use --joints")
+    parser.add_argument("--duration", type=float, required=True, help="simulated time in s")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument("--joints", help="joint mapping YAML (overrides the network file's meta.joints)")
+    parser.add_argument("--scale-from", type=float, default=0.0,
+                        help="s; extremes for the scaling are taken from t >= this (skip the start-up)")
+    parser.add_argument("--no-record", action="store_true", help="skip the MCAP and .rrd recordings")
+
+
+def run(args) -> int:
+    net = load_network(args.network)
+    if args.joints:
+        mapping = load_joint_mapping(args.joints)
+    elif "joints" in net.meta:
+        mapping = joint_mapping_from_dict({"joints": net.meta["joints"]}, f"{args.network}: meta")
+    else:
+        raise UserError(f"{args.network}: no meta.joints section; give a joint mapping with --joints FILE")
+    if not args.duration > 0:
+        raise UserError(f"--duration must be > 0 s, got {args.duration}")
+    result = run_angles(net, mapping, args.duration, scale_from_s=args.scale_from)
+    t, angles = result.servo_samples(0.0, args.duration)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame({"time_s": t, **{f"{k}_deg": v for k, v in angles.items()}}).to_csv(
+        out / "angles.csv", index=False, float_format="%.6g")
+    legs = {"left_hip", "left_knee", "right_hip", "right_knee"}
+    if not args.no_record and legs <= set(mapping.names):
+        from ..record import run_metadata
+
+        record_angle_run(result, net, out / "angles.mcap", out / "angles.rrd",
+                         run_metadata(stage="angles", extra={"network": str(args.network)}))
+    print(f"wrote {out / 'angles.csv'} ({len(t)} samples, joints: {', '.join(mapping.names)})")
+    return 0
