@@ -1,0 +1,104 @@
+# Human-like controller (SPEC 7; docs/human_controller.md): evolve and prune the Figure 54
+# network per joint, merge hip and knee into one two-leg controller, statistics over seeds.
+
+HUMAN = config["human"]
+HUMAN_JOINTS = ["hip", "knee"]
+HUMAN_SEEDS = HUMAN["statistics_seeds"]
+
+
+def human_inputs(wildcards=None):
+    """The gait cycle, plus the stage-1 oscillator table when the half-centre comes from it."""
+    inputs = {"cycle": HUMAN["cycle"]}
+    if HUMAN["hco"] == "stage1":
+        inputs["stage1"] = HUMAN["stage1_table"]
+    return inputs
+
+
+rule human_controller_evolve:
+    input:
+        unpack(human_inputs),
+    output:
+        network="results/human/{joint}.yaml",
+        thesis_network="results/human/{joint}_thesis_protocol.yaml",
+        run="results/human/{joint}_run.json",
+        history="results/human/{joint}_history.csv",
+    params:
+        seed=HUMAN["seed"],
+    wildcard_constraints:
+        joint="hip|knee",
+    log:
+        "logs/human_controller_evolve/{joint}.log",
+    benchmark:
+        "results/benchmarks/human_controller_evolve/{joint}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/human_controller_evolve.py"
+
+
+rule human_controller_seed:
+    input:
+        unpack(human_inputs),
+    output:
+        run="results/human/statistics/{joint}_seed{seed}.json",
+    params:
+        seed=lambda wc: int(wc.seed),
+    wildcard_constraints:
+        joint="hip|knee",
+        seed=r"\d+",
+    log:
+        "logs/human_controller_seed/{joint}_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/human_controller_seed/{joint}_seed{seed}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/human_controller_evolve.py"
+
+
+rule human_controller_statistics:
+    input:
+        runs=expand("results/human/statistics/{joint}_seed{seed}.json", joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
+    output:
+        table="results/human/statistics.csv",
+        figure="results/human/fig_statistics.png",
+    log:
+        "logs/human_controller_statistics/statistics.log",
+    benchmark:
+        "results/benchmarks/human_controller_statistics/statistics.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/human_controller_statistics.py"
+
+
+rule human_controller:
+    input:
+        unpack(human_inputs),
+        runs=expand("results/human/{joint}_run.json", joint=HUMAN_JOINTS),
+        histories=expand("results/human/{joint}_history.csv", joint=HUMAN_JOINTS),
+        statistics=["results/human/statistics.csv"] if HUMAN_SEEDS else [],
+    output:
+        network="results/human/combined.yaml",
+        combined="results/human/combined.csv",
+        playback="results/human/playback_table.csv",
+        mcap="results/human/recordings/combined.mcap",
+        rrd="results/human/recordings/combined.rrd",
+        summary="results/human/summary.json",
+        section="results/human/section.html",
+        figures=multiext("results/human/fig_", "survivors.png", "spikes.png", "trajectories.png",
+                         "convergence.png", "combined.png"),
+    params:
+        recording_periods=config["recording"]["periods"],
+    log:
+        "logs/human_controller/human_controller.log",
+    benchmark:
+        "results/benchmarks/human_controller/human_controller.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/human_controller.py"
+
+
+STAGE_TARGETS.extend(["results/human/combined.csv", "results/human/playback_table.csv"])
+REPORT_SECTIONS.append("results/human/section.html")

@@ -1,0 +1,209 @@
+"""Combined two-leg controller, its tables and recording, figures and the report section (rule human_controller)."""
+
+import csv
+import json
+
+import numpy as np
+import pandas as pd
+
+from cpg.angles import SERVO_TICK_S, angles_from_raster, joint_mapping_from_dict
+from cpg.gait import read_cycle
+from cpg.human import (
+    GENE_NAMES, ControllerFitness, combined_network, controller_from_record, hco_from_config,
+    load_initial_genes, make_target, save_network_with_meta, summer_shares,
+)
+from cpg.neuron import simulate
+from cpg.pipeline import setup
+from cpg.plots import human as plots
+from cpg.record import Recorder, run_metadata
+from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
+from cpg.robot import pose
+
+smk = snakemake  # noqa: F821 (injected by Snakemake)
+log = setup(smk)
+cfg = smk.config["human"]
+out = smk.output
+JOINTS = ("hip", "knee")
+THESIS = pd.read_csv("data/thesis/human_controller_results.csv").set_index("controller")
+
+hco = hco_from_config(cfg)
+T = 1.0 / hco.frequency_hz
+cycle = read_cycle(smk.input.cycle)
+records = {}
+for path in smk.input.runs:
+    with open(path) as fh:
+        rec = json.load(fh)
+    records[rec["joint"]] = rec
+histories = {j: pd.read_csv(p).to_dict("records") for j, p in zip(JOINTS, smk.input.histories)}
+targets = {j: make_target(cycle, cfg["leg"], j, float(cfg["frequency_hz"]), float(cfg["sample_spacing_s"])) for j in JOINTS}
+initial = load_initial_genes(cfg["initial_genes"], cfg["initial_column"])
+
+# --- per joint: final network's spikes, shares, trajectories -------------------------------
+shares, signs, spike_runs, curves, mses = {}, {}, {}, {}, {}
+for j in JOINTS:
+    rec, tgt = records[j], targets[j]
+    final = controller_from_record(rec)
+    fit = ControllerFitness(hco, tgt, final.survivors)
+    ev = fit.evaluate(final.genes)
+    shares[j] = summer_shares(final.genes, final.survivors, ev.result.raster[0])
+    signs[j] = final.summer()
+    spike_runs[j] = (ev, final, ["CPG1", "CPG2", *final.survivors])
+    start = float(ControllerFitness(hco, tgt)(initial)[0])
+    thesis_ctl = controller_from_record(rec, "pruned")
+    curves[j] = {
+        "start (table16)": ControllerFitness(hco, tgt).evaluate(initial).sampled[0],
+        "thesis protocol": ControllerFitness(hco, tgt, thesis_ctl.survivors).evaluate(thesis_ctl.genes).sampled[0],
+        "final": ev.sampled[0],
+    }
+    mses[j] = {"start (table16)": start, "thesis protocol": rec["pruned"]["mse_deg2"], "final": rec[rec["final"]]["mse_deg2"]}
+    log(f"{j}: start MSE {start:.2f}, thesis protocol {mses[j]['thesis protocol']:.3f}, final {mses[j]['final']:.3f} deg^2")
+
+thesis_shares = {}
+for j in JOINTS:
+    row = THESIS.loc[j]
+    thesis_shares[j] = {n: (float(s), sg) for n, s, sg in zip(row["surviving_neurons"].split(";"),
+                                                            row["summer_share_pct"].split(";"), row["signs"].split(";"))}
+plots.plot_survivors(shares, signs, thesis_shares, out.figures[0])
+plots.plot_spikes(spike_runs, hco_h := 0.002, out.figures[1])
+plots.plot_trajectories(targets, curves, mses, out.figures[2])
+plots.plot_convergence(histories, [float(cfg["threshold_deg2"]), float(cfg["refine"]["threshold_deg2"])], out.figures[3])
+
+# --- combined controller -------------------------------------------------------------------
+controllers = [controller_from_record(records[j]) for j in JOINTS]
+net = combined_network(hco, controllers)
+save_network_with_meta(net, out.network)
+periods = int(cfg["combined"]["periods"])
+tick = float(cfg["combined"]["servo_tick_s"])
+result = simulate(net, periods * T, traces=True)
+mapping = joint_mapping_from_dict(net.meta, "combined network")
+_, _, angles = angles_from_raster(result.raster[0], net.names, mapping, net.h, scale_from_s=T)
+steps_per_tick = int(round(tick / net.h))
+idx = np.arange(0, result.raster.shape[1], steps_per_tick)
+t_all = np.arange(result.raster.shape[1]) * net.h
+columns = ["left_hip_deg", "left_knee_deg", "right_hip_deg", "right_knee_deg"]
+series = {c: angles[c[:-4]] for c in columns}
+pd.DataFrame({"time_s": t_all[idx], **{c: series[c][idx] for c in columns}}).to_csv(out.combined, index=False, float_format="%.6f")
+play_idx = np.arange(int(round(T / net.h)), int(round(2 * T / net.h)), steps_per_tick)
+pd.DataFrame({"tick": np.arange(len(play_idx)), "time_s": (play_idx - play_idx[0]) * net.h,
+              **{c: series[c][play_idx] for c in columns}}).to_csv(out.playback, index=False, float_format="%.3f")
+plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.figures[4])
+
+# the right leg should be the left leg half a period later
+half = int(round(T / 2 / net.h))
+window = slice(int(round(T / net.h)), len(t_all) - half)
+shift_dev = {j: float(np.max(np.abs(series[f"right_{j}_deg"][window.start + half:window.stop + half]
+                                     - series[f"left_{j}_deg"][window]))) for j in JOINTS}
+combined_mse = {j: float(np.mean((targets[j].angle_deg - series[f"left_{j}_deg"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
+                for j in JOINTS}
+log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev}; left-leg MSE {combined_mse}")
+
+meta = run_metadata(stage="human_controller", config=smk.config, seed=int(cfg["seed"]))
+with Recorder(mcap_path=out.mcap, rrd_path=out.rrd, source="sim", metadata=meta) as rec:
+    steps, neurons = np.nonzero(result.raster[0])
+    rec.log_spikes(t_all[steps], neurons, net.names)
+    rec.log_traces(t_all, result.v[0], result.g[0], net.names)
+    rec.log_joint_angles(t_all, {c[:-4]: series[c] for c in columns})
+    p = pose(*(series[c][idx] for c in columns))
+    rec.log_stick_figure(t_all[idx], {"left": p.left.stick(), "right": p.right.stick()})
+log("recording written")
+
+# --- statistics ------------------------------------------------------------------------------
+stats_rows = pd.read_csv(smk.input.statistics[0]).to_dict("records") if smk.input.statistics else []
+
+# --- summary and section -----------------------------------------------------------------------
+summary = {
+    "frequency_hz": hco.frequency_hz, "leg": cfg["leg"], "seed": int(cfg["seed"]),
+    "joints": {j: {"thesis_protocol_mse_deg2": records[j]["pruned"]["mse_deg2"],
+                   "thesis_protocol_survivors": records[j]["pruned"]["survivors"],
+                   "final_mse_deg2": records[j][records[j]["final"]]["mse_deg2"],
+                   "final_survivors": records[j][records[j]["final"]]["survivors"],
+                   "summer_shares": shares[j], "start_mse_deg2": mses[j]["start (table16)"],
+                   "generations": {s: records[j][s]["generations"] for s in ("evolved", "pruned", "refined") if records[j][s]},
+                   "wall_time_s": records[j]["wall_time_s"], "combined_left_mse_deg2": combined_mse[j],
+                   "right_vs_left_half_period_max_dev_deg": shift_dev[j]} for j in JOINTS},
+    "combined_neurons": net.n, "playback_samples": int(len(play_idx)),
+}
+with open(out.summary, "w") as fh:
+    json.dump(summary, fh, indent=1)
+
+def yes(ok):
+    return "yes" if ok else "no"
+
+rows = []
+for j in JOINTS:
+    th, rec = THESIS.loc[j], records[j]
+    pr, fin = rec["pruned"], rec[rec["final"]]
+    n_thesis = len(th["surviving_neurons"].split(";"))
+    rows += [
+        {"quantity": f"{j} MSE, thesis protocol", "thesis": th["final_mse_deg2"], "ours": pr["mse_deg2"], "unit": "deg²",
+         "match": yes(pr["mse_deg2"] <= th["final_mse_deg2"]), "note": "at or below the thesis = match"},
+        {"quantity": f"{j} MSE, refined (beyond)", "thesis": th["final_mse_deg2"], "ours": fin["mse_deg2"], "unit": "deg²",
+         "match": yes(fin["mse_deg2"] < float(cfg["refine"]["threshold_deg2"])), "note": f"goal < {cfg['refine']['threshold_deg2']} deg²"},
+        {"quantity": f"{j} neurons kept, thesis protocol", "thesis": n_thesis, "ours": len(pr["survivors"]), "unit": "",
+         "match": yes(len(pr["survivors"]) <= n_thesis), "note": ", ".join(pr["survivors"]) + f" (thesis {th['surviving_neurons'].replace(';', ', ')})"},
+        {"quantity": f"{j} neurons kept, refined", "thesis": n_thesis, "ours": len(fin["survivors"]), "unit": "",
+         "match": yes(len(fin["survivors"]) <= n_thesis), "note": ", ".join(fin["survivors"])},
+        {"quantity": f"{j} generations of the first GA run", "thesis": "≤ 20", "ours": rec["evolved"]["generations"], "unit": "",
+         "match": yes(rec["evolved"]["generations"] <= int(th["max_generations"])), "note": f"stop below {th['stop_below_deg2']} deg²"},
+        {"quantity": f"{j} samples compared per period", "thesis": int(th["samples_per_period"]), "ours": targets[j].n, "unit": "",
+         "match": yes(targets[j].n == int(th["samples_per_period"]))},
+    ]
+prune_rows = [{"joint": j, "round": r["round"], "removed": ", ".join(r["removed"]),
+               "MSE before": r["mse_before_deg2"], "MSE removed, not re-optimised": r["mse_removed_deg2"],
+               "MSE re-optimised": r["mse_after_deg2"], "generations": r["generations"],
+               "kept": yes(r["accepted"])} for j in JOINTS for r in records[j]["prune_rounds"]]
+share_rows = [{"joint": j, "neuron": n, "A": signs[j][n], "share %": 100 * shares[j][n],
+               "thesis share %": thesis_shares[j].get(n, ("–", ""))[0], "thesis sign": thesis_shares[j].get(n, ("", "–"))[1]}
+              for j in JOINTS for n in shares[j]]
+gene_rows = [{"gene": g, **{f"{j} final": records[j][records[j]["final"]]["genes"][g] for j in JOINTS}} for g in GENE_NAMES]
+parts = [
+    paragraph(
+        f"Targets: the {cfg['leg']} leg of OpenSim's example subject01 (trial walk1, data/gait/README.md), averaged over "
+        f"its complete strides by gait_ingest. Hip = hip flexion relative to the pelvis (GaitLab's HIP FLEXEXT analogue, "
+        f"as the thesis used): the RedBot's pelvis cannot tilt, so this is also the robot's hip angle. Knee = 180 - knee "
+        f"flexion. One stride ({cycle.stride_s:.3f} s) is time-scaled to the controller's {hco.frequency_hz:g} Hz "
+        f"({T:.4f} s) and sampled at n = round(T / {cfg['sample_spacing_s']} s) = {targets['hip'].n} points. "
+        f"Fitness = MSE between those samples and the second simulated period of the scaled output (SPEC 7)."),
+    comparison_table(rows, caption="Thesis vs this project (thesis protocol = Figure 55 as published; refined = beyond the thesis)"),
+    paragraph(
+        f"Refinement (beyond the thesis): starting from the pruned network, the GA keeps running ({cfg['refine']['restarts']} "
+        f"restarts of at most {cfg['refine']['max_generations']} generations, stop below {cfg['refine']['threshold_deg2']} deg²) "
+        f"and, while more neurons survive than the thesis kept (hip {cfg['refine']['max_neurons']['hip']}, knee "
+        f"{cfg['refine']['max_neurons']['knee']}), the neuron with the smallest summer share is removed. Wall time of "
+        f"evolution: hip {records['hip']['wall_time_s']:.1f} s, knee {records['knee']['wall_time_s']:.1f} s (seed {cfg['seed']})."),
+    html_table(prune_rows, caption="Pruning rounds (Figure 55): |A_k| < 0.1 max|A| removed, kept only below 14 deg²")
+    if prune_rows else paragraph("No pruning round: no summer weight was below 0.1 max|A|."),
+    html_table(share_rows, caption="Surviving neurons: summer weight A, share of |A_k| x spikes (Figures 77-78)"),
+    figure(out.figures[0], "Survivors' share of the summer and sign, ours vs the thesis (Figures 77-78)"),
+    figure(out.figures[2], "Human target vs starting (table16) vs thesis-protocol vs final trajectories (Figures 79-80)"),
+    figure(out.figures[1], "Spike trains of the survivors, weighted sum and filtered output (Figures 81-84)"),
+    figure(out.figures[3], "Convergence: best MSE per GA generation over the whole protocol"),
+    paragraph(
+        f"Combined controller: hip and knee networks share one half-centre ({net.n} neurons); the right leg's copies are "
+        f"inhibited by the other half-centre neuron, so they run half a period behind. Left-leg MSE of the combined run "
+        f"(scaled over periods 2-{periods}): hip {combined_mse['hip']:.3f}, knee {combined_mse['knee']:.3f} deg². Right leg vs "
+        f"left leg shifted by T/2: largest difference hip {shift_dev['hip']:.2f}°, knee {shift_dev['knee']:.2f}° (the "
+        f"oscillator's own period, not exactly T, makes it non-zero). results/human/combined.csv has 20 ms samples over "
+        f"{periods} periods; results/human/playback_table.csv holds one period ({len(play_idx)} ticks of {tick * 1000:g} ms) "
+        f"for a microcontroller to replay; recordings/combined.mcap and .rrd have spikes, potentials, angles and the stick figure."),
+    figure(out.figures[4], "Combined controller: both legs, 20 ms samples"),
+    html_table(gene_rows, caption="Final genes (table16 layout)", digits=6),
+]
+if stats_rows:
+    df = pd.DataFrame(stats_rows)
+    agg = []
+    for j in JOINTS:
+        d = df[df.joint == j]
+        th = float(THESIS.loc[j, "final_mse_deg2"])
+        agg.append({"joint": j, "seeds": len(d),
+                    "thesis protocol MSE median": d.thesis_protocol_mse_deg2.median(),
+                    "min": d.thesis_protocol_mse_deg2.min(), "max": d.thesis_protocol_mse_deg2.max(),
+                    f"≤ thesis": f"{(d.thesis_protocol_mse_deg2 <= th).sum()}/{len(d)}",
+                    "neurons (thesis protocol)": ", ".join(map(str, sorted(d.thesis_protocol_neurons))),
+                    "refined MSE median": d.final_mse_deg2.median(), "refined max": d.final_mse_deg2.max(),
+                    "refined < goal": f"{(d.final_mse_deg2 < float(cfg['refine']['threshold_deg2'])).sum()}/{len(d)}",
+                    "neurons (refined)": ", ".join(map(str, sorted(d.final_neurons)))})
+    parts += [html_table(agg, caption=f"Statistics mode: seeds {', '.join(map(str, cfg['statistics_seeds']))}"),
+              figure("results/human/fig_statistics.png", "MSE and surviving-neuron counts over seeds")]
+write_section(out.section, "human", "Human-like controller (SPEC 7, thesis 15.2 and 16.4)", *parts)
+log("section written")

@@ -1,0 +1,43 @@
+"""Evolve, prune and refine one joint's Figure 54 network (rules human_controller_evolve / _seed)."""
+
+import csv
+import json
+import time
+
+from cpg.gait import read_cycle
+from cpg.human import (
+    evolve_joint, hco_from_config, joint_network, joint_rng, load_initial_genes, make_target,
+    protocol_from_config, run_record, controller_from_record, save_network_with_meta,
+)
+from cpg.pipeline import setup
+
+smk = snakemake  # noqa: F821 (injected by Snakemake)
+log = setup(smk)
+cfg = smk.config["human"]
+joint = smk.wildcards.joint
+seed = int(smk.params.seed)
+
+hco = hco_from_config(cfg)
+target = make_target(read_cycle(smk.input.cycle), cfg["leg"], joint, float(cfg["frequency_hz"]),
+                     float(cfg["sample_spacing_s"]))
+log(f"{joint}: {target.n} target samples over {target.period_s:.4f} s, range {target.range_deg[0]:.2f} .. "
+    f"{target.range_deg[1]:.2f} deg; seed {seed}")
+initial = load_initial_genes(cfg["initial_genes"], cfg["initial_column"])
+start = time.perf_counter()
+run = evolve_joint(hco, target, initial, protocol_from_config(cfg, joint), joint_rng(seed, joint), log)
+record = run_record(run, target, seed)
+record["wall_time_s"] = time.perf_counter() - start
+log(f"{joint}: thesis protocol MSE {run.pruned.mse:.3f} deg^2 with {len(run.pruned.survivors)} neurons; "
+    f"final MSE {run.final.mse:.3f} deg^2 with {', '.join(run.final.survivors)}; {record['wall_time_s']:.1f} s")
+
+with open(smk.output.run, "w") as fh:
+    json.dump(record, fh, indent=1)
+if "network" in smk.output.keys():
+    save_network_with_meta(joint_network(hco, controller_from_record(record), cfg["leg"]), smk.output.network)
+    save_network_with_meta(joint_network(hco, controller_from_record(record, "pruned"), cfg["leg"]),
+                           smk.output.thesis_network)
+    with open(smk.output.history, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(run.history[0]))
+        writer.writeheader()
+        writer.writerows(run.history)
+log("done")
