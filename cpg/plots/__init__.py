@@ -1,0 +1,1 @@
+"""Figures of each pipeline stage (matplotlib, Agg backend); kept apart from the model code."""

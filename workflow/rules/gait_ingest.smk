@@ -1,0 +1,24 @@
+# Human gait data -> one closed gait cycle in RedBot conventions (SPEC 1; docs/gait.md).
+
+
+rule gait_ingest:
+    input:
+        series=config["gait"]["series"],
+        events=config["gait"]["events"],
+    output:
+        cycle="results/gait/cycle.csv",
+        figure=report("results/gait/cycle.png", caption="../report/gait_cycle.rst", category="Gait"),
+        summary="results/gait/summary.json",
+        section="results/gait/section.html",
+    log:
+        "logs/gait_ingest/gait_ingest.log",
+    benchmark:
+        "results/benchmarks/gait_ingest/gait_ingest.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/gait_ingest.py"
+
+
+STAGE_TARGETS.append("results/gait/cycle.csv")
+REPORT_SECTIONS.append("results/gait/section.html")

@@ -1,0 +1,74 @@
+# Thesis chapters 8-10: RK4 check, single neurons, half-centre oscillators, NSGA-II spike counts.
+HC = "results/half_centre"
+
+
+rule half_centre_runs:
+    input:
+        config["half_centre"]["single_neuron"]["table"],
+        config["half_centre"]["table04"]["table"],
+        config["half_centre"]["table07"]["table"],
+    output:
+        summary=f"{HC}/runs.json",
+        recordings=directory(f"{HC}/recordings"),
+        fig_rk4=report(f"{HC}/fig_rk4.png", caption="../report/half_centre.rst", category="Half-centre"),
+        fig_single=report(f"{HC}/fig_single_neuron.png", caption="../report/half_centre.rst", category="Half-centre"),
+        fig_ifa=report(f"{HC}/fig_hco_ifa.png", caption="../report/half_centre.rst", category="Half-centre"),
+        fig_ifa2=report(f"{HC}/fig_hco_ifa2.png", caption="../report/half_centre.rst", category="Half-centre"),
+        fig_frequency=report(f"{HC}/fig_hco_frequency.png", caption="../report/half_centre.rst", category="Half-centre"),
+        fig_1p5hz=report(f"{HC}/fig_hco_1p5hz.png", caption="../report/half_centre.rst", category="Half-centre"),
+    log:
+        "logs/half_centre/runs.log",
+    benchmark:
+        "results/benchmarks/half_centre/runs.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/half_centre_runs.py"
+
+
+rule half_centre_nsga2:
+    input:
+        config["half_centre"]["nsga2"]["bounds"],
+        config["half_centre"]["table07"]["table"],
+    output:
+        population=f"{HC}/nsga2_population.csv",
+        generations=f"{HC}/nsga2_generations.csv",
+        summary=f"{HC}/nsga2.json",
+        fig_counts=report(f"{HC}/fig_nsga2_counts.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
+        fig_convergence=report(f"{HC}/fig_nsga2_convergence.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
+    log:
+        "logs/half_centre/nsga2.log",
+    benchmark:
+        "results/benchmarks/half_centre/nsga2.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/half_centre_nsga2.py"
+
+
+rule half_centre:
+    input:
+        runs=f"{HC}/runs.json",
+        search=f"{HC}/nsga2.json",
+        fig_rk4=f"{HC}/fig_rk4.png",
+        fig_single=f"{HC}/fig_single_neuron.png",
+        fig_ifa=f"{HC}/fig_hco_ifa.png",
+        fig_ifa2=f"{HC}/fig_hco_ifa2.png",
+        fig_frequency=f"{HC}/fig_hco_frequency.png",
+        fig_1p5hz=f"{HC}/fig_hco_1p5hz.png",
+        fig_counts=f"{HC}/fig_nsga2_counts.png",
+        fig_convergence=f"{HC}/fig_nsga2_convergence.png",
+    output:
+        section=f"{HC}/section.html",
+    log:
+        "logs/half_centre/section.log",
+    benchmark:
+        "results/benchmarks/half_centre/section.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/half_centre_section.py"
+
+
+STAGE_TARGETS.append(f"{HC}/section.html")
+REPORT_SECTIONS.append(f"{HC}/section.html")
