@@ -60,10 +60,155 @@ half_centre:
     duration_s: 4.0
     figure_s: 1.0
 
-stage1: {}
+stage1:
+  # OSCILLATIONS sweep (SPEC 6): frequencies in order, behavioural memory from table10
+  trial_solution: data/thesis/table10_stage1_trial_solution.csv
+  thesis_table: data/thesis/table12_stage1_frequency.csv
+  frequencies_hz: [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0, 3.25, 3.5]
+  # beyond the thesis: any other frequencies, each seeded by the nearest grid oscillator
+  extra_frequencies_hz: [1.1]
+  threshold_s2: 9.0e-6
+  max_generations: 10
+  h_s: 0.002
+  integrator: split
+  # statistics mode: repeat stages 1 and 2 with seeds 0 .. N-1, one Snakemake job per seed (0 = off)
+  statistics_seeds: 10
+  ga:  # breeder settings (docs/ga.md); population and init_spread are the thesis'
+    population: 200
+    init_spread: 5.0
+    truncation: 0.2
+    recombination_extension: 0.25
+    sigma_initial: 0.5
+    sigma_min: 0.001
+    sigma_max: 2.0
+    adapt_factor: 1.5
+    target_success: 0.2
+  # bounds keep results physically realisable (thesis' advice): off reproduces the thesis
+  use_bounds: false
+  bounds:  # gene: [lower, upper]; weights fit a signed 32-bit integer, h*b stays RK4-stable
+    vthresh: [1.0e-3, 1.0e+6]
+    a: [0.0, 1.0e+9]
+    b: [0.0, 1000.0]
+    ginc: [0.0, 1000.0]
+    d: [-1.0e+9, 0.0]
+    tau: [0.002, 1.0e+6]
+    I12: [-2147483648.0, 0.0]
 
-stage2: {}
+stage2:
+  # PHASES sweeps (SPEC 6); each: targets = frequencies x phases in order, first trial =
+  # the stage-1 oscillator of the first frequency, then the previous target's best.
+  # frequencies_hz "stage1" = the stage-1 grid; I23 is multiplied by i23_scale inside PHASES.
+  thesis_tables:
+    phase: data/thesis/table13_stage2_phase.csv
+    phase_i23x1000: data/thesis/table14_stage2_phase_I23x1000.csv
+  sweeps:
+    phase90_vs_frequency: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1}
+    phase45_vs_frequency: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1}
+    phases_at_1hz: {frequencies_hz: [1.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1}
+    phases_at_2hz: {frequencies_hz: [2.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1}
+    phase90_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1000}
+    phase45_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1000}
+    # beyond the thesis: any list of targets (frequencies off the grid need stage1.extra_frequencies_hz)
+    custom_targets: {frequencies_hz: [1.1], phases_deg: [37], i23_scale: 1}
+  threshold_deg2: 1.0
+  max_generations: 10
+  ga:  # breeder settings (docs/ga.md); population and init_spread are the thesis'
+    population: 200
+    init_spread: 5.0
+    truncation: 0.2
+    recombination_extension: 0.25
+    sigma_initial: 0.5
+    sigma_min: 0.001
+    sigma_max: 2.0
+    adapt_factor: 1.5
+    target_success: 0.2
+  # bounds keep results physically realisable (thesis' advice): off reproduces the thesis
+  use_bounds: false
+  bounds:  # gene: [lower, upper]; weights fit a signed 32-bit integer, h*b stays RK4-stable
+    vthresh: [1.0e-3, 1.0e+6]
+    a: [0.0, 1.0e+9]
+    b: [0.0, 1000.0]
+    ginc: [0.0, 1000.0]
+    d: [-1.0e+9, 0.0]
+    tau: [0.002, 1.0e+6]
+    I23: [-2147483648.0, 0.0]
 
-canonical: {}
+canonical:
+  # Spikes -> joint angles (SPEC 4, 5, 6 "Canonical application"); docs/networks.md.
+  # stage-1/2 parameters of the application: "pipeline" (this project's GA results) or
+  # "thesis" (printed tables 12/13; their slow rows do not reproduce their frequency)
+  source: pipeline
+  stage1_table: results/stage1/frequency_table.csv
+  stage2_table: results/stage2/phase90_vs_frequency.csv
+  thesis_stage1_table: data/thesis/table12_stage1_frequency.csv
+  thesis_stage2_table: data/thesis/table13_stage2_phase.csv
+  filters: data/thesis/table15_canonical_filters.csv
+  frequencies_hz: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+  # periods skipped before the scaling window / written to <f>hz.csv / measured by the checks
+  settle_periods: 2
+  output_periods: 2
+  check_periods: 4
+  table07: data/thesis/table07_hco_1p5hz.csv
+  table08: data/thesis/table08_canonical_1p5hz.csv
+  table09: data/thesis/table09_network2_1p5hz.csv
+  geometry: data/thesis/redbot_geometry.csv
+  # filter of the 1.5 Hz network reproductions (the thesis' Double Bump filter, chapter 13)
+  network_filter: {fc1: 15.0, fc2: 2.0, A: 140.0, B: 15.0}
+  # Figures 30-34: the table07 half-centre's difference signal, filtered with and without A, B
+  filter_demo:
+    fc1: 15.0
+    fc2: 1.0
+    adaptive: {A: 140.0, B: 15.0}
+    duration_s: 4.0
+    settle_s: 1.0
+    # suggest_fc1: fraction of the power below band_max_hz that fc1 must pass
+    psd_fraction: 0.95
+    psd_band_max_hz: 50.0
+  gif_fps: 25
 
-human: {}
+human:
+  # Human-like controller (SPEC 7): Figure 54 network evolved per joint, pruned, combined.
+  # gait source: a cycle table in RedBot conventions (gait_ingest writes this one; any file
+  # with columns phase,time_s,<leg>_<joint>_deg works), which leg, and the walking frequency
+  cycle: results/gait/cycle.csv
+  leg: left
+  frequency_hz: 1.5
+  # the fitness compares n = round(period / spacing) samples (1.5 Hz, 10 ms: the thesis' 67)
+  sample_spacing_s: 0.01
+  # half-centre: "table07" (the thesis' 1.5 Hz oscillator, only at 1.5 Hz) or "stage1"
+  # (the stage-1 GA's oscillator for frequency_hz, from results/stage1/frequency_table.csv)
+  hco: table07
+  hco_table07: data/thesis/table07_hco_1p5hz.csv
+  t_reset_s: 0.3
+  stage1_table: results/stage1/frequency_table.csv
+  initial_genes: data/thesis/table16_human_controller.csv
+  initial_column: initial_hip_and_knee
+  seed: 54
+  # the thesis' protocol: GA stop, generations, pruning rule (Figure 55)
+  threshold_deg2: 7.5
+  max_generations: 20
+  prune_fraction: 0.1
+  accept_below_deg2: 14.0
+  ga:  # breeder settings (docs/ga.md), the same as stage 1's
+    population: 200
+    init_spread: 5.0
+    truncation: 0.2
+    recombination_extension: 0.25
+    sigma_initial: 0.5
+    sigma_min: 0.001
+    sigma_max: 2.0
+    adapt_factor: 1.5
+    target_success: 0.2
+  # beyond the thesis: keep optimising the pruned network, with a neuron budget per joint
+  refine:
+    enabled: true
+    threshold_deg2: 5.0
+    max_generations: 300
+    restarts: 3
+    max_neurons: {hip: 3, knee: 4}
+  # combined two-leg controller: simulated periods and the servo tick of its tables
+  combined:
+    periods: 4
+    servo_tick_s: 0.02
+  # statistics mode: the whole protocol once per seed, one Snakemake job per joint and seed
+  statistics_seeds: [1, 2, 3, 4, 5, 6]

@@ -298,3 +298,59 @@ def canonical_application(stage1_row: Mapping[str, float], stage2_row: Mapping[s
     i23 = float(stage2_row["I23"]) * float(stage2_row.get("I23_scale", 1.0) or 1.0)
     top = canonical(osc, osc, i12, i12, {"I270": i23}, hip, name=f"canonical_{frequency_hz:g}hz", knee_motor=knee_neuron)
     return top.with_filters(hip, knee)
+
+
+def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_periods: int):
+    """Simulate a topology and measure it in steady state.
+
+    Returns (run, summary): the `AngleRun` (scaled on t >= settle) and a dict with the
+    measured frequency (CPG1 burst onsets), each motor neuron's onset lag against its
+    designed value, and `gait_checks` of both legs over `check_periods` whole measured
+    periods starting at CPG1's first burst after the settling time.
+    """
+    import numpy as np
+
+    from .angles import gait_checks, run_angles
+
+    target_period = 1.0 / frequency_hz
+    settle = settle_periods * target_period
+    run = run_angles(top.network, top.joints, settle + (check_periods + 1.5) * target_period, scale_from_s=settle)
+    h = top.network.h
+    steps, neurons = run.result.spikes()
+    times = {n: steps[neurons == i] * h for i, n in enumerate(top.network.names)}
+    onsets = {n: burst_onsets(t, target_period) for n, t in times.items()}
+    cpg1 = onsets["CPG1"][onsets["CPG1"] >= settle]
+    if cpg1.size < 2:
+        raise UserError(f"{top.network.name}: CPG1 does not oscillate after {settle:.2f} s")
+    period = float(np.median(np.diff(cpg1)))
+    phases = {}
+    for neuron, (leader, expected) in top.expected_phase.items():
+        try:
+            lag = onset_lag_deg(onsets[neuron], onsets[leader], period, settle)
+        except UserError:
+            lag = float("nan")
+        phases[neuron] = {"leader": leader, "expected_deg": expected, "measured_deg": lag}
+    k0 = int(round(cpg1[0] / h))
+    k1 = min(k0 + int(round(check_periods * period / h)), run.t.size)
+    t = run.t[k0:k1] - run.t[k0]
+    checks = {leg: gait_checks(t, run.angles[f"{leg}_hip"][k0:k1], run.angles[f"{leg}_knee"][k0:k1], 1 / period)
+              for leg in ("left", "right")}
+    return run, {"frequency_hz": 1 / period, "window_start_s": float(run.t[k0]), "phases": phases, "checks": checks}
+
+
+def coupling_ranges(net: Network) -> dict[str, float]:
+    """Largest |weight| against int32, and the precision left when scaled into int16.
+
+    Scaling every weight by 32767 / max|w| fits them into 16 bits; the smallest weight
+    then keeps round(|w_min| * scale) levels, so its relative quantisation error is
+    about 0.5 / that.
+    """
+    import numpy as np
+
+    w = np.abs([c.weight for c in net.connections if c.weight != 0])
+    largest, smallest = float(w.max()), float(w.min())
+    levels = smallest * 32767.0 / largest
+    return {"max_abs_weight": largest, "min_abs_weight": smallest,
+            "int32_headroom": (2**31 - 1) / largest,
+            "int16_levels_of_smallest": levels,
+            "int16_rel_error_of_smallest": 0.5 / levels if levels > 0 else float("inf")}

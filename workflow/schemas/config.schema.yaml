@@ -118,9 +118,184 @@ properties:
           figure_s: {type: number, exclusiveMinimum: 0}
   stage1:
     type: object
+    additionalProperties: false
+    required: [trial_solution, thesis_table, frequencies_hz, extra_frequencies_hz, threshold_s2, max_generations,
+               h_s, integrator, statistics_seeds, ga, use_bounds, bounds]
+    properties:
+      trial_solution: {type: string, description: "CSV with one row of the stage-1 genes (table10)"}
+      thesis_table: {type: string, description: "printed stage-1 results replayed in the report (table12)"}
+      frequencies_hz: {$ref: "#/$defs/frequency_list", minItems: 1}
+      extra_frequencies_hz: {$ref: "#/$defs/frequency_list"}
+      threshold_s2: {type: number, exclusiveMinimum: 0}
+      max_generations: {type: integer, minimum: 1}
+      h_s: {type: number, exclusiveMinimum: 0}
+      integrator: {enum: [split, joint]}
+      statistics_seeds: {type: integer, minimum: 0, description: "seeds 0..N-1 of statistics mode; 0 = off"}
+      ga: {$ref: "#/$defs/breeder"}
+      use_bounds: {type: boolean}
+      bounds: {$ref: "#/$defs/bounds", required: [vthresh, a, b, ginc, d, tau, I12]}
   stage2:
     type: object
+    additionalProperties: false
+    required: [thesis_tables, sweeps, threshold_deg2, max_generations, ga, use_bounds, bounds]
+    properties:
+      thesis_tables:
+        type: object
+        additionalProperties: false
+        required: [phase, phase_i23x1000]
+        properties:
+          phase: {type: string, description: "table13, replayed on the table12 oscillators"}
+          phase_i23x1000: {type: string, description: "table14, replayed with I23 x 1000"}
+      sweeps:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [frequencies_hz, phases_deg, i23_scale]
+          properties:
+            frequencies_hz:
+              oneOf:
+                - {const: stage1}
+                - {$ref: "#/$defs/frequency_list", minItems: 1}
+            phases_deg:
+              type: array
+              minItems: 1
+              items: {type: number, exclusiveMinimum: 0, maximum: 360}
+            i23_scale: {type: number, exclusiveMinimum: 0}
+      threshold_deg2: {type: number, exclusiveMinimum: 0}
+      max_generations: {type: integer, minimum: 1}
+      ga: {$ref: "#/$defs/breeder"}
+      use_bounds: {type: boolean}
+      bounds: {$ref: "#/$defs/bounds", required: [vthresh, a, b, ginc, d, tau, I23]}
   canonical:
     type: object
+    additionalProperties: false
+    required: [source, stage1_table, stage2_table, thesis_stage1_table, thesis_stage2_table, filters,
+               frequencies_hz, settle_periods, output_periods, check_periods, table07, table08, table09,
+               geometry, network_filter, filter_demo, gif_fps]
+    $defs:
+      filter:
+        type: object
+        additionalProperties: false
+        required: [fc1, fc2, A, B]
+        properties:
+          fc1: {type: number, exclusiveMinimum: 0}
+          fc2: {type: number, exclusiveMinimum: 0}
+          A: {type: number, minimum: 0}
+          B: {type: number}
+    properties:
+      source: {enum: [pipeline, thesis], description: where the stage-1/2 parameters come from}
+      stage1_table: {type: string}
+      stage2_table: {type: string}
+      thesis_stage1_table: {type: string}
+      thesis_stage2_table: {type: string}
+      filters: {type: string, description: per-frequency hip/knee filters (table15 layout)}
+      frequencies_hz:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+      settle_periods: {type: integer, minimum: 1}
+      output_periods: {type: integer, minimum: 1}
+      check_periods: {type: integer, minimum: 1}
+      table07: {type: string}
+      table08: {type: string}
+      table09: {type: string}
+      geometry: {type: string}
+      network_filter: {$ref: "#/properties/canonical/$defs/filter"}
+      filter_demo:
+        type: object
+        additionalProperties: false
+        required: [fc1, fc2, adaptive, duration_s, settle_s, psd_fraction, psd_band_max_hz]
+        properties:
+          fc1: {type: number, exclusiveMinimum: 0}
+          fc2: {type: number, exclusiveMinimum: 0}
+          adaptive:
+            type: object
+            additionalProperties: false
+            required: [A, B]
+            properties:
+              A: {type: number, minimum: 0}
+              B: {type: number}
+          duration_s: {type: number, exclusiveMinimum: 0}
+          settle_s: {type: number, minimum: 0}
+          psd_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          psd_band_max_hz: {type: number, exclusiveMinimum: 0}
+      gif_fps: {type: integer, minimum: 1}
   human:
     type: object
+    additionalProperties: false
+    required: [cycle, leg, frequency_hz, sample_spacing_s, hco, hco_table07, t_reset_s, stage1_table,
+               initial_genes, initial_column, seed, threshold_deg2, max_generations, prune_fraction,
+               accept_below_deg2, ga, refine, combined, statistics_seeds]
+    properties:
+      cycle: {type: string, description: gait cycle table (phase, time_s, <leg>_<joint>_deg columns)}
+      leg: {enum: [left, right]}
+      frequency_hz: {type: number, exclusiveMinimum: 0}
+      sample_spacing_s: {type: number, exclusiveMinimum: 0}
+      hco: {enum: [table07, stage1]}
+      hco_table07: {type: string}
+      t_reset_s: {type: number, minimum: 0}
+      stage1_table: {type: string}
+      initial_genes: {type: string}
+      initial_column: {type: string}
+      seed: {type: integer, minimum: 0}
+      threshold_deg2: {type: number, exclusiveMinimum: 0}
+      max_generations: {type: integer, minimum: 1}
+      prune_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      accept_below_deg2: {type: number, exclusiveMinimum: 0}
+      ga: {$ref: "#/$defs/breeder"}
+      refine:
+        type: object
+        additionalProperties: false
+        required: [enabled, threshold_deg2, max_generations, restarts, max_neurons]
+        properties:
+          enabled: {type: boolean}
+          threshold_deg2: {type: number, exclusiveMinimum: 0}
+          max_generations: {type: integer, minimum: 1}
+          restarts: {type: integer, minimum: 1}
+          max_neurons:
+            type: object
+            additionalProperties: false
+            required: [hip, knee]
+            properties:
+              hip: {type: integer, minimum: 1, maximum: 6}
+              knee: {type: integer, minimum: 1, maximum: 6}
+      combined:
+        type: object
+        additionalProperties: false
+        required: [periods, servo_tick_s]
+        properties:
+          periods: {type: integer, minimum: 2}
+          servo_tick_s: {type: number, exclusiveMinimum: 0}
+      statistics_seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        description: one full run per seed and joint (empty = statistics mode off)
+$defs:
+  frequency_list:
+    type: array
+    items: {type: number, exclusiveMinimum: 0}
+    uniqueItems: true
+  bounds:
+    type: object
+    additionalProperties:
+      type: array
+      items: {type: number}
+      minItems: 2
+      maxItems: 2
+  breeder:
+    type: object
+    additionalProperties: false
+    properties:
+      population: {type: integer, minimum: 3}
+      init_spread: {type: number, exclusiveMinimum: 0}
+      truncation: {type: number, exclusiveMinimum: 0, maximum: 1}
+      recombination_extension: {type: number, minimum: 0}
+      sigma_initial: {type: number, exclusiveMinimum: 0}
+      sigma_min: {type: number, exclusiveMinimum: 0}
+      sigma_max: {type: number, exclusiveMinimum: 0}
+      adapt_factor: {type: number, minimum: 1}
+      target_success: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

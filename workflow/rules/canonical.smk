@@ -1,0 +1,93 @@
+# Spikes -> joint angles (SPEC 4, 5, 6 "Canonical application"): filter design, the 1.5 Hz
+# networks of chapter 13, and the GA's oscillators in the Canonical network (16.3).
+CAN = "results/canonical"
+
+
+def canonical_stage_tables(wildcards):
+    """The application's stage-1/2 parameters: this project's GA results, or the printed tables."""
+    cfg = config["canonical"]
+    if cfg["source"] == "thesis":
+        return {"stage1": cfg["thesis_stage1_table"], "stage2": cfg["thesis_stage2_table"]}
+    return {"stage1": cfg["stage1_table"], "stage2": cfg["stage2_table"]}
+
+
+CANONICAL_CSVS = [f"{CAN}/{f:g}hz.csv" for f in config["canonical"]["frequencies_hz"]]
+
+
+rule canonical_filter_design:
+    input:
+        table07=config["canonical"]["table07"],
+    output:
+        summary=f"{CAN}/filter_design.json",
+        figure=f"{CAN}/fig_filter_design.png",
+    log:
+        "logs/canonical_filter_design/filter_design.log",
+    benchmark:
+        "results/benchmarks/canonical_filter_design/filter_design.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/filter_design.py"
+
+
+rule canonical_networks:
+    input:
+        config["canonical"]["table08"],
+        config["canonical"]["table09"],
+        config["canonical"]["geometry"],
+    output:
+        summary=f"{CAN}/networks_1p5hz.json",
+        directory=directory(f"{CAN}/networks_1p5hz"),
+    log:
+        "logs/canonical_networks/networks_1p5hz.log",
+    benchmark:
+        "results/benchmarks/canonical_networks/networks_1p5hz.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/networks_1p5hz.py"
+
+
+rule canonical_application:
+    input:
+        unpack(canonical_stage_tables),
+        filters=config["canonical"]["filters"],
+        geometry=config["canonical"]["geometry"],
+    output:
+        csv=CANONICAL_CSVS,
+        summary=f"{CAN}/application.json",
+        figure=f"{CAN}/fig_application.png",
+        directory=directory(f"{CAN}/application"),
+    log:
+        "logs/canonical_application/application.log",
+    benchmark:
+        "results/benchmarks/canonical_application/application.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/canonical.py"
+
+
+rule canonical:
+    input:
+        filter_design=f"{CAN}/filter_design.json",
+        filter_figure=f"{CAN}/fig_filter_design.png",
+        networks=f"{CAN}/networks_1p5hz.json",
+        network_dir=f"{CAN}/networks_1p5hz",
+        application=f"{CAN}/application.json",
+        application_figure=f"{CAN}/fig_application.png",
+        application_dir=f"{CAN}/application",
+    output:
+        section=f"{CAN}/section.html",
+    log:
+        "logs/canonical/section.log",
+    benchmark:
+        "results/benchmarks/canonical/section.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/canonical_section.py"
+
+
+STAGE_TARGETS.extend(CANONICAL_CSVS + [f"{CAN}/section.html"])
+REPORT_SECTIONS.append(f"{CAN}/section.html")

@@ -1,0 +1,108 @@
+"""Rule canonical: the report fragment (filter design, 1.5 Hz networks, Canonical application)."""
+
+import json
+from pathlib import Path
+
+from cpg.pipeline import setup
+from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
+
+smk = snakemake  # noqa: F821
+log = setup(smk)
+inp = smk.input
+filt = json.loads(Path(inp.filter_design).read_text())
+nets = json.loads(Path(inp.networks).read_text())
+app = json.loads(Path(inp.application).read_text())
+net_dir, app_dir = Path(inp.network_dir), Path(inp.application_dir)
+
+
+def yes(ok):
+    return "yes" if ok else "no"
+
+
+# Filter design (Figures 30-34)
+labels = list(filt["variants"])
+plain, adaptive = (filt["variants"][k]["servo_20ms"] for k in labels)
+filter_rows = [
+    {"quantity": "fc1 read off the PSD", "thesis": 15, "ours": filt["suggested_fc1_hz"], "unit": "Hz",
+     "note": "frequency below which the configured fraction of the 0-50 Hz power lies"},
+    {"quantity": f"extra reversals per period, {labels[0]}", "thesis": "ripple", "ours": plain["extra_reversals_per_period"],
+     "unit": "1/period", "match": yes(plain["extra_reversals_per_period"] > 0)},
+    {"quantity": f"ripple amplitude, {labels[0]}", "thesis": "visible", "ours": plain["amplitude_deg"], "unit": "deg"},
+    {"quantity": f"extra reversals per period, {labels[1]}", "thesis": 0, "ours": adaptive["extra_reversals_per_period"],
+     "unit": "1/period", "match": yes(adaptive["extra_reversals_per_period"] == 0),
+     "note": "20 ms servo samples; the reconstruction of Figure 29 reduces but need not remove the ripple"},
+    {"quantity": f"ripple amplitude, {labels[1]}", "thesis": "none", "ours": adaptive["amplitude_deg"], "unit": "deg",
+     "match": yes(adaptive["amplitude_deg"] < plain["amplitude_deg"])},
+]
+
+
+def check_rows(name, result, expect_peaks):
+    rows = []
+    for leg, c in result["checks"].items():
+        rows.append({
+            "network": name, "leg": leg, "f measured (Hz)": result["frequency_hz"],
+            "hip range (deg)": f"{c['hip_min_deg']:.1f} .. {c['hip_max_deg']:.1f}",
+            "knee range (deg)": f"{c['knee_min_deg']:.1f} .. {c['knee_max_deg']:.1f}",
+            "knee lag (deg)": c["knee_lag_deg"], "lag ~90": yes(abs(c["knee_lag_deg"] - 90) <= 20),
+            "knee mid-stance": c["knee_at_midstance_deg"], "straight": yes(c["knee_at_midstance_deg"] > 165),
+            "knee mid-swing": c["knee_at_midswing_deg"], "bent": yes(c["knee_at_midswing_deg"] < 140),
+            "flexion peaks/period": c["knee_flexion_peaks_per_period"],
+            "peaks as thesis": yes(abs(c["knee_flexion_peaks_per_period"] - expect_peaks) < 0.01),
+        })
+    return rows
+
+
+net_rows, phase_rows, range_rows, net_parts = [], [], [], []
+for name, result in nets.items():
+    net_rows += check_rows(name, result, 2 if "double_bump" in name else 1)
+    for neuron, p in result["phases"].items():
+        err = abs((p["measured_deg"] - p["expected_deg"] + 180) % 360 - 180)
+        phase_rows.append({"network": name, "neuron": neuron, "after": p["leader"], "designed (deg)": p["expected_deg"],
+                           "measured (deg)": p["measured_deg"], "within tolerance": yes(err <= (5 if p["expected_deg"] == 0 else 15))})
+    c = result["coupling"]
+    range_rows.append({"network": name, "max |w|": c["max_abs_weight"], "int32 headroom (x)": c["int32_headroom"],
+                       "int16 levels of smallest |w|": c["int16_levels_of_smallest"],
+                       "int16 rel. error of smallest": c["int16_rel_error_of_smallest"]})
+    net_parts.append(figure(net_dir / f"fig_{name}.png", f"{name}: spikes and joint angles at 1.5 Hz"))
+    net_parts.append(figure(net_dir / f"wiring_{name}.png", f"{name}: generated wiring diagram"))
+    net_parts.append(figure(net_dir / f"walk_{name}.gif", f"{name}: one period, treadmill view", width="320px"))
+
+app_rows = []
+for f, result in app["frequencies"].items():
+    app_rows += check_rows(f"Canonical {f} Hz", result, 1)
+    app_rows[-1]["target f (Hz)"] = app_rows[-2]["target f (Hz)"] = float(f)
+
+thesis_rows = [
+    {"quantity": "Canonical knee lags hip", "thesis": "about 90", "ours": nets["canonical"]["checks"]["left"]["knee_lag_deg"], "unit": "deg"},
+    {"quantity": "Double Bump knee flexion peaks per period", "thesis": 2,
+     "ours": nets["double_bump"]["checks"]["left"]["knee_flexion_peaks_per_period"], "unit": ""},
+    {"quantity": "Canonical largest |weight| (I270)", "thesis": 5e8, "ours": nets["canonical"]["coupling"]["max_abs_weight"], "unit": ""},
+    {"quantity": "Canonical 2 largest |weight| (I180+)", "thesis": 157181, "ours": nets["canonical2"]["coupling"]["max_abs_weight"], "unit": ""},
+]
+write_section(
+    smk.output.section, "canonical", "From spikes to joint angles: filter, walking networks, Canonical application",
+    "<h3>Filter design (Figures 30-34)</h3>",
+    paragraph("The table07 1.5 Hz half-centre's difference signal CPG1 - CPG2, its power spectrum, and the hip "
+              "angle after the two-stage low-pass (fc1 15 Hz, fc2 1 Hz) without and with the interval-adaptive "
+              "terms A and B (our reconstruction of Figure 29, docs/networks.md). Ripple is counted on the 20 ms "
+              "servo samples: direction reversals beyond the two turning points of each period."),
+    figure(Path(inp.filter_figure), "Difference signal, PSD, filtered angle without and with A, B"),
+    comparison_table(filter_rows, "Filter: thesis vs this project"),
+    "<h3>Networks at 1.5 Hz (tables 08 and 09; Figures 36, 38, 41)</h3>",
+    paragraph("Wiring derived from the stated phase relations (docs/networks.md). Checks over four steady-state "
+              "periods; filter fc1 15 Hz, fc2 2 Hz, A 140, B 15 for every network."),
+    comparison_table(thesis_rows, "1.5 Hz networks: thesis vs this project"),
+    html_table(net_rows, caption="Gait checks per network and leg"),
+    html_table(phase_rows, caption="Burst-onset phases (tolerance 5 deg for antiphase links, 15 deg for the 90 deg knee delay)"),
+    html_table(range_rows, caption="Largest coupling magnitude vs the 32-bit range and 16-bit scaling"),
+    *net_parts,
+    "<h3>Canonical application (16.3, Figures 71-76)</h3>",
+    paragraph(f"Stage-1 oscillators and stage-2 p = 90 deg neurons (source: {app['source']}) in the Canonical "
+              "network with the table15 filters; both legs, the right one 180 deg from the left. "
+              "Two periods at the 20 ms servo tick are in results/canonical/<f>hz.csv."),
+    figure(Path(inp.application_figure), "Hip and knee of both legs at each frequency"),
+    html_table(app_rows, caption="Gait checks per frequency and leg"),
+    *[figure(Path(inp.application_dir) / f"walk_{f}hz.gif", f"Canonical at {f} Hz, one period", width="320px")
+      for f in app["frequencies"]],
+)
+log(f"wrote {smk.output.section}")

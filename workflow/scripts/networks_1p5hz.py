@@ -1,0 +1,51 @@
+"""Rule canonical_networks: the thesis' 1.5 Hz networks (tables 08, 09), Figures 36, 38, 41.
+
+Per network: the numeric checks, a figure, a generated wiring diagram, a GIF of one
+period, the network file (with its joint mapping in meta) and MCAP + .rrd recordings.
+"""
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cpg.angles import record_angle_run
+from cpg.filter import FilterParams
+from cpg.pipeline import setup
+from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
+from cpg.record import run_metadata
+from cpg.robot import load_geometry, pose
+from cpg.topologies import analyse, coupling_ranges, read_thesis_tables, thesis_1p5hz
+
+smk = snakemake  # noqa: F821
+log = setup(smk)
+cfg = smk.config["canonical"]
+out = Path(smk.output.directory)
+out.mkdir(parents=True, exist_ok=True)
+geo = load_geometry(cfg["geometry"])
+t8, t9 = read_thesis_tables(cfg["table08"], cfg["table09"])
+labels = {t8["oscillators"]["I_oscillator"]: "I", t8["motor"]["I270"]: "I270",
+          t9["motor"]["I180plus"]: "I180+", t9["motor"]["I90"]: "I90"}
+summary = {}
+for name, top in thesis_1p5hz(t8, t9, FilterParams(**cfg["network_filter"])).items():
+    run, result = analyse(top, 1.5, cfg["settle_periods"], cfg["check_periods"])
+    result["checks"] = {leg: asdict(c) for leg, c in result["checks"].items()}
+    result["coupling"] = coupling_ranges(top.network)
+    summary[name] = result
+    log(f"{name}: f = {result['frequency_hz']:.3f} Hz, left {result['checks']['left']}")
+    start = result["window_start_s"]
+    plot_network_angles(run, top.network.names, (start, start + 2 / result["frequency_hz"]),
+                        f"{name} at 1.5 Hz (table0{8 if '2' not in name else 9})", out / f"fig_{name}.png")
+    plot_wiring(top, out / f"wiring_{name}.png", labels)
+    k0 = int(round(start / top.network.h))
+    idx = k0 + 10 * np.arange(int(1 / result["frequency_hz"] / 0.02))  # one period at the 20 ms tick
+    legs = pose(*(run.angles[j][idx] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
+    animate_gait(run.t[idx] - run.t[idx[0]], legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
+    network_file = top.network_with_joints().to_dict() | {"meta": top.joints.to_dict()}
+    (out / f"{name}.yaml").write_text(yaml.safe_dump(network_file, sort_keys=False, width=120))
+    record_angle_run(run, top.network, out / f"{name}.mcap", out / f"{name}.rrd",
+                     run_metadata(stage="canonical", config=smk.config, extra={"network": name}), geo)
+with open(smk.output.summary, "w") as fh:
+    json.dump(summary, fh, indent=2)
