@@ -1,6 +1,5 @@
 """Half-centre stage: RK4 check, stepped input, cycle analysis, spike-count objectives, NSGA-II."""
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
