@@ -2,8 +2,6 @@
 
 import json
 
-import numpy as np
-
 from cpg import reporting as rp
 from cpg.pipeline import setup
 
