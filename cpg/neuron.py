@@ -106,135 +106,369 @@ class SimResult:
         return steps.astype(np.int64), neurons.astype(np.int64)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _dv(v: float, g: float, a: float, b: float, d: float, inp: float) -> float:
     return a + inp - b * v - g * (v - d)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _dg(g: float, tau: float) -> float:
     return -g / tau
 
 
-#: Members simulated together by one thread: their independent update chains overlap
-#: in the CPU's pipeline (and SIMD lanes), which is where most of the speed comes from.
-BLOCK = 8
+#: Fewest lanes for which LLVM's vectorised lane loop (4 float64 x unroll) kicks in;
+#: below it the loop runs scalar (measured: 13 ns per lane-step at 20 lanes, 4.5 ns at 24).
+MIN_VECTOR_LANES = 24
+#: Lanes per worker: members run side by side as the lanes of SIMD vectors; a lane whose
+#: member has finished (early exit, divergence, end of run) takes the next member.
+MAX_LANES = 32
 
 
-@nb.njit(cache=True, parallel=True, nogil=True)
-def _kernel(
-    params, weights, n_steps, h, order, integrator, record,
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done):
+    """Raster entry and `Watch` bookkeeping for one member's spike (captures see q before it moves).
+
+    Marks the lane done once the watch has its answer; the lane still finishes this step.
+    """
+    raster[p, k, i] = 1
+    qb = q[lane]
+    n_caps = caps.shape[0]
+    for c in range(n_caps):
+        if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
+            cap_steps[p, c] = k
+            caps_left[lane] -= 1
+    m = seq.shape[0]
+    if qb < m and seq[qb] == i:
+        seq_steps[p, qb] = k
+        qb += 1
+        q[lane] = qb
+    if (m > 0 and qb >= m) or (n_caps > 0 and caps_left[lane] == 0 and qb >= stop_q):
+        done[lane] = True
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _record_spike_shared_q(lane, p, k, i, raster, caps, shared_q, caps_left, cap_steps, lane_end, end_all, k_stop_q):
+    """`_record_spike` when q is member-independent (read from ``shared_q``): the stop step follows directly."""
+    raster[p, k, i] = 1
+    n_caps = caps.shape[0]
+    qb = shared_q[k, i]
+    for c in range(n_caps):
+        if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
+            cap_steps[p, c] = k
+            caps_left[lane] -= 1
+            if caps_left[lane] == 0 and k_stop_q >= 0:
+                lane_end[lane] = min(end_all, max(k, k_stop_q) + 1)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _load_lane(lane, p, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps):
+    """Put member p into a lane: its parameters, incoming weights and a fresh state (all 0)."""
+    n = params.shape[1]
+    for i in range(n):
+        for f in range(par.shape[0]):
+            par[f, i, lane] = params[p, i, f]
+        for s_ in range(n_sources[i]):
+            w_in[i, s_, lane] = weights[p, sources[i, s_], i]
+        v[i, lane] = 0.0
+        g[i, lane] = 0.0
+        t_fire[i, lane] = 0.0
+        fired_prev[i, lane] = False
+    q[lane] = 0
+    caps_left[lane] = n_caps
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, raster, seq_steps):
+    """Write the shared neurons' spikes and sequence events into member p, up to where it stopped."""
+    last = steps_run[p] - 1
+    upto = diverged[p, 1] if diverged[p, 0] == last else raster.shape[2]  # neurons updated in the last step
+    for s_ in range(forced_spikes.shape[0]):
+        k = forced_spikes[s_, 0]
+        if k > last:
+            break
+        if k < last or forced_spikes[s_, 1] < upto:
+            raster[p, k, forced_spikes[s_, 1]] = 1
+    for j in range(seq.shape[0]):
+        k = shared_seq[j]
+        if k >= 0 and (k < last or (k == last and seq[j] < upto)):
+            seq_steps[p, j] = k
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _simulate_members(
+    width, first, last, params, weights, n_steps, h, order, integrator, record,
     seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
+    shared, shared_q, shared_seq, forced_spikes,
     raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged,
 ):  # pragma: no cover - compiled
-    n_members, n, _ = params.shape
+    """Members first .. last-1 on `width` lanes, each lane at its own step.
+
+    The integration of all lanes is one branch-free loop that LLVM vectorises (the
+    operations per lane are exactly the oracle's, so results are bit-identical);
+    spikes, divergence and the watch are handled afterwards, lane by lane. Idle lanes
+    keep computing and are never written out. `width` arrives at run time on purpose:
+    with a constant trip count LLVM unrolls the lane loops instead of vectorising them.
+
+    ``shared`` = (shared_q_mode, end_all, k_stop_q, forced_div_step, forced_div_neuron).
+    In shared-q mode every sequence neuron is a shared (forced) one, so q at each
+    (step, neuron) is the same for all members (``shared_q``) and the shared neurons'
+    spikes need no per-member work until the member is finished.
+    """
+    n = params.shape[1]
     m = seq.shape[0]
     n_caps = caps.shape[0]
+    shared_q_mode = shared[0] != 0
+    end_all = shared[1]
+    k_stop_q = shared[2]
+    forced_div_step = shared[3]
+    forced_div_neuron = shared[4]
     half = 0.5 * h
     sixth = h / 6.0
-    n_blocks = (n_members + BLOCK - 1) // BLOCK
-    for blk in nb.prange(n_blocks):
-        p0 = blk * BLOCK
-        nb_ = min(BLOCK, n_members - p0)
-        v = np.zeros((n, BLOCK))
-        g = np.zeros((n, BLOCK))
-        t_fire = np.zeros((n, BLOCK))
-        fired_prev = np.zeros((n, BLOCK), dtype=np.bool_)
-        fired_now = np.zeros((n, BLOCK), dtype=np.bool_)
-        q = np.zeros(BLOCK, dtype=np.int64)
-        caps_left = np.full(BLOCK, n_caps, dtype=np.int64)
-        active = np.zeros(BLOCK, dtype=np.bool_)
-        for b in range(nb_):
-            active[b] = True
-            steps_run[p0 + b] = n_steps
-        n_active = nb_
-        for k in range(n_steps):
-            for i in range(n):
-                n_src = n_sources[i]
-                for b in range(nb_):
-                    if not active[b]:
-                        continue
-                    p = p0 + b
-                    if forced[i]:
-                        spk = forced_raster[k, i] != 0
-                        if record:
-                            v_out[p, k, i] = forced_v[k, i]
-                            g_out[p, k, i] = forced_g[k, i]
-                    else:
-                        inp = 0.0
-                        for s_ in range(n_src):
-                            j = sources[i, s_]
-                            fj = fired_now[j, b] if (order == 0 and j < i) else fired_prev[j, b]
-                            if fj:
-                                inp += weights[p, j, i]
-                        a = params[p, i, 1]
-                        bb = params[p, i, 2]
-                        d = params[p, i, 4]
-                        tau = params[p, i, 5]
-                        v0 = v[i, b]
-                        g0 = g[i, b]
-                        if integrator == 0:
-                            k1 = _dv(v0, g0, a, bb, d, inp)
-                            k2 = _dv(v0 + half * k1, g0, a, bb, d, inp)
-                            k3 = _dv(v0 + half * k2, g0, a, bb, d, inp)
-                            k4 = _dv(v0 + h * k3, g0, a, bb, d, inp)
-                            l1 = _dg(g0, tau)
-                            l2 = _dg(g0 + half * l1, tau)
-                            l3 = _dg(g0 + half * l2, tau)
-                            l4 = _dg(g0 + h * l3, tau)
-                        else:
-                            k1 = _dv(v0, g0, a, bb, d, inp)
-                            l1 = _dg(g0, tau)
-                            k2 = _dv(v0 + half * k1, g0 + half * l1, a, bb, d, inp)
-                            l2 = _dg(g0 + half * l1, tau)
-                            k3 = _dv(v0 + half * k2, g0 + half * l2, a, bb, d, inp)
-                            l3 = _dg(g0 + half * l2, tau)
-                            k4 = _dv(v0 + h * k3, g0 + h * l3, a, bb, d, inp)
-                            l4 = _dg(g0 + h * l3, tau)
-                        v1 = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                        g1 = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
-                        if not (math.isfinite(v1) and math.isfinite(g1)):
-                            # RK4 went unstable (h*(b+g) beyond ~2.79) or overflowed
-                            diverged[p, 0] = k
+    par = np.zeros((params.shape[2], n, width))  # [field, neuron, lane]: lane loops read contiguous memory
+    w_in = np.zeros((n, sources.shape[1], width))
+    v = np.zeros((n, width))
+    g = np.zeros((n, width))
+    t_fire = np.zeros((n, width))
+    fired_now = np.zeros((n, width), dtype=np.bool_)
+    fired_prev = np.zeros((n, width), dtype=np.bool_)
+    finite = np.ones(width, dtype=np.bool_)
+    inp = np.empty(width)
+    v_new = np.empty(width)
+    g_new = np.empty(width)
+    q = np.zeros(width, dtype=np.int64)
+    caps_left = np.zeros(width, dtype=np.int64)
+    member = np.full(width, -1, dtype=np.int64)  # -1 = idle lane
+    step = np.zeros(width, dtype=np.int64)
+    lane_end = np.full(width, n_steps, dtype=np.int64)  # step count at which the lane's member stops
+    alive = np.zeros(width, dtype=np.bool_)  # occupied and not diverged
+    done = np.zeros(width, dtype=np.bool_)  # member finished in this step (watch answered, diverged)
+    next_member = first
+    for lane in range(width):
+        if next_member < last:
+            _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps)
+            member[lane] = next_member
+            alive[lane] = True
+            lane_end[lane] = end_all
+            next_member += 1
+    busy = next_member - first
+    while busy > 0:
+        for i in range(n):
+            if forced[i]:
+                for lane in range(width):
+                    fired_now[i, lane] = forced_raster[step[lane], i] != 0
+                if i == forced_div_neuron:
+                    # the shared run of this neuron diverged: so does every member reaching that step
+                    for lane in range(width):
+                        if alive[lane] and step[lane] == forced_div_step:
+                            p = member[lane]
+                            diverged[p, 0] = step[lane]
                             diverged[p, 1] = i
-                            active[b] = False
-                            steps_run[p] = k + 1
-                            n_active -= 1
-                            continue
-                        tf = t_fire[i, b] + h
-                        spk = v1 > params[p, i, 0]
-                        if spk:
-                            v1 = params[p, i, 6]
-                            g1 = g1 + params[p, i, 3]
-                            tf = 0.0
-                        elif tf > params[p, i, 7]:
-                            g1 = 0.0
-                        t_fire[i, b] = tf
-                        v[i, b] = v1
-                        g[i, b] = g1
-                        if record:
-                            v_out[p, k, i] = v1
-                            g_out[p, k, i] = g1
-                    fired_now[i, b] = spk
-                    if spk:
-                        raster[p, k, i] = 1
-                        qb = q[b]
-                        for c in range(n_caps):
-                            if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
-                                cap_steps[p, c] = k
-                                caps_left[b] -= 1
-                        if qb < m and seq[qb] == i:
-                            seq_steps[p, qb] = k
-                            q[b] = qb + 1
-            for b in range(nb_):
-                for i in range(n):
-                    fired_prev[i, b] = fired_now[i, b]
-                if active[b] and ((m > 0 and q[b] >= m) or (n_caps > 0 and caps_left[b] == 0 and q[b] >= stop_q)):
-                    active[b] = False
-                    steps_run[p0 + b] = k + 1
-                    n_active -= 1
-            if n_active == 0:
-                break
+                            steps_run[p] = step[lane] + 1
+                            alive[lane] = False
+                            done[lane] = True
+                if record or not shared_q_mode:
+                    for lane in range(width):
+                        if alive[lane]:
+                            p = member[lane]
+                            k = step[lane]
+                            if record:
+                                v_out[p, k, i] = forced_v[k, i]
+                                g_out[p, k, i] = forced_g[k, i]
+                            if fired_now[i, lane] and not shared_q_mode:
+                                _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
+                continue
+            # coupling input, summed in ascending source order from 0.0 (as the oracle does)
+            for lane in range(width):
+                inp[lane] = 0.0
+            for s_ in range(n_sources[i]):
+                j = sources[i, s_]
+                src = fired_now if (order == 0 and j < i) else fired_prev
+                for lane in range(width):
+                    if src[j, lane]:
+                        inp[lane] += w_in[i, s_, lane]
+            if integrator == 0:
+                for lane in range(width):
+                    v0 = v[i, lane]
+                    g0 = g[i, lane]
+                    a = par[1, i, lane]
+                    b = par[2, i, lane]
+                    d = par[4, i, lane]
+                    tau = par[5, i, lane]
+                    x = inp[lane]
+                    k1 = _dv(v0, g0, a, b, d, x)
+                    k2 = _dv(v0 + half * k1, g0, a, b, d, x)
+                    k3 = _dv(v0 + half * k2, g0, a, b, d, x)
+                    k4 = _dv(v0 + h * k3, g0, a, b, d, x)
+                    l1 = _dg(g0, tau)
+                    l2 = _dg(g0 + half * l1, tau)
+                    l3 = _dg(g0 + half * l2, tau)
+                    l4 = _dg(g0 + h * l3, tau)
+                    v_new[lane] = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    g_new[lane] = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            else:
+                for lane in range(width):
+                    v0 = v[i, lane]
+                    g0 = g[i, lane]
+                    a = par[1, i, lane]
+                    b = par[2, i, lane]
+                    d = par[4, i, lane]
+                    tau = par[5, i, lane]
+                    x = inp[lane]
+                    k1 = _dv(v0, g0, a, b, d, x)
+                    l1 = _dg(g0, tau)
+                    k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
+                    l2 = _dg(g0 + half * l1, tau)
+                    k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
+                    l3 = _dg(g0 + half * l2, tau)
+                    k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
+                    l4 = _dg(g0 + h * l3, tau)
+                    v_new[lane] = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    g_new[lane] = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            # threshold, reset and IFA2's t_reset rule, in the oracle's order
+            events = False
+            for lane in range(width):
+                v1 = v_new[lane]
+                g1 = g_new[lane]
+                ok = math.isfinite(v1) and math.isfinite(g1)
+                tf = t_fire[i, lane] + h
+                spk = v1 > par[0, i, lane]
+                if spk:
+                    v1 = par[6, i, lane]
+                    g1 = g1 + par[3, i, lane]
+                    tf = 0.0
+                if tf > par[7, i, lane]:
+                    g1 = 0.0
+                v[i, lane] = v1
+                g[i, lane] = g1
+                t_fire[i, lane] = tf
+                fired_now[i, lane] = spk
+                finite[lane] = ok
+                events |= spk or not ok
+            if record:
+                for lane in range(width):
+                    if alive[lane] and finite[lane]:
+                        v_out[member[lane], step[lane], i] = v[i, lane]
+                        g_out[member[lane], step[lane], i] = g[i, lane]
+            if events:
+                for lane in range(width):
+                    if not alive[lane]:
+                        continue
+                    p = member[lane]
+                    if not finite[lane]:
+                        # RK4 went unstable (h*(b+g) beyond ~2.79) or overflowed: the member stops here
+                        diverged[p, 0] = step[lane]
+                        diverged[p, 1] = i
+                        steps_run[p] = step[lane] + 1
+                        alive[lane] = False
+                        done[lane] = True
+                    elif fired_now[i, lane]:
+                        if shared_q_mode:
+                            _record_spike_shared_q(
+                                lane, p, step[lane], i, raster, caps, shared_q, caps_left, cap_steps, lane_end, end_all, k_stop_q
+                            )
+                        else:
+                            _record_spike(lane, p, step[lane], i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
+        fired_now, fired_prev = fired_prev, fired_now  # every row of fired_now is rewritten before it is read
+        finished = False
+        for lane in range(width):
+            k = step[lane] + 1
+            step[lane] = k
+            end = done[lane] or k == lane_end[lane]  # idle lanes count steps too, and so stay in range
+            done[lane] = end
+            finished |= end
+        if not finished:
+            continue
+        for lane in range(width):
+            if not done[lane]:
+                continue
+            done[lane] = False
+            p = member[lane]
+            if alive[lane]:
+                steps_run[p] = step[lane]
+            step[lane] = 0
+            lane_end[lane] = n_steps
+            if p < 0:
+                continue
+            if shared_q_mode:
+                _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, raster, seq_steps)
+            # the lane's member is done: take the next one, or go idle
+            if next_member < last:
+                _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps)
+                member[lane] = next_member
+                alive[lane] = True
+                lane_end[lane] = end_all
+                next_member += 1
+            else:
+                member[lane] = -1
+                alive[lane] = False
+                busy -= 1
+
+
+@nb.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
+def _kernel_parallel(
+    params, weights, n_steps, h, order, integrator, record,
+    seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
+    shared, shared_q, shared_seq, forced_spikes,
+    raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, n_workers,
+):  # pragma: no cover - compiled
+    n_members = params.shape[0]
+    for w in nb.prange(n_workers):
+        _simulate_members(
+            width, w * n_members // n_workers, (w + 1) * n_members // n_workers,
+            params, weights, n_steps, h, order, integrator, record,
+            seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
+            shared, shared_q, shared_seq, forced_spikes,
+            raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged,
+        )
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _kernel_serial(
+    params, weights, n_steps, h, order, integrator, record,
+    seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
+    shared, shared_q, shared_seq, forced_spikes,
+    raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, n_workers,
+):  # pragma: no cover - compiled
+    _simulate_members(
+        width, 0, params.shape[0], params, weights, n_steps, h, order, integrator, record,
+        seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
+        shared, shared_q, shared_seq, forced_spikes,
+        raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged,
+    )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _shared_q_table(forced_raster, seq, stop_q):  # pragma: no cover - compiled
+    """q before each (step, neuron) when only shared neurons drive the sequence.
+
+    Returns (q table (S, n), sequence steps (m,), step count at which q reaches m
+    (every member stops there), first step whose end has q >= stop_q or -1).
+    """
+    n_steps, n = forced_raster.shape
+    m = seq.shape[0]
+    table = np.zeros((n_steps, n), dtype=np.int64)
+    seq_at = np.full(m, -1, dtype=np.int64)
+    q = 0
+    end_all = n_steps
+    k_stop_q = -1
+    for k in range(n_steps):
+        for i in range(n):
+            table[k, i] = q
+            if forced_raster[k, i] != 0 and q < m and seq[q] == i:
+                seq_at[q] = k
+                q += 1
+        if k_stop_q < 0 and q >= stop_q:
+            k_stop_q = k
+        if m > 0 and q >= m and end_all == n_steps:
+            end_all = k + 1
+    return table, seq_at, end_all, k_stop_q
+
+
+def _schedule(members: int) -> tuple[int, int]:
+    """(lanes per worker, workers): one worker per thread, unless the population is too small to share."""
+    threads = nb.get_num_threads()
+    workers = max(1, min(threads, members // MIN_VECTOR_LANES))
+    return min(MAX_LANES, -(-members // workers)), workers
 
 
 def _invariant_neurons(params: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -323,22 +557,32 @@ def simulate_population(
     forced = _invariant_neurons(params, weights) if share_invariant else np.zeros(n, dtype=np.bool_)
     if forced.all():
         forced[:] = False  # nothing varies: simulate everyone (the shared run would be the whole job)
+    forced_raster = np.zeros((n_steps if forced.any() else 1, n), dtype=np.uint8)
+    forced_v = np.zeros((n_steps, n) if forced.any() and traces else (0, n))
+    forced_g = np.zeros_like(forced_v)
+    forced_div = (-1, -1)
     if forced.any():
         idx = np.flatnonzero(forced)
         sub = simulate_population(
             params[:1, idx], weights[:1][:, idx][:, :, idx], n_steps,
             h=h, order=order, integrator=integrator, traces=traces, share_invariant=False,
         )
-        forced_raster = np.zeros((n_steps, n), dtype=np.uint8)
         forced_raster[:, idx] = sub.raster[0]
-        forced_v = np.zeros((n_steps, n))
-        forced_g = np.zeros((n_steps, n))
         if traces:
             forced_v[:, idx] = sub.v[0]
             forced_g[:, idx] = sub.g[0]
+        if sub.diverged[0, 0] >= 0:
+            forced_div = (int(sub.diverged[0, 0]), int(idx[sub.diverged[0, 1]]))
+    # When every sequence neuron is shared (and no capture neuron is), q is member-independent.
+    shared_q_mode = bool(forced.any() and forced[seq].all() and not forced[caps[:, 0]].any())
+    if shared_q_mode:
+        shared_q, shared_seq, end_all, k_stop_q = _shared_q_table(forced_raster, seq, stop_q)
+        forced_spikes = np.argwhere(forced_raster).astype(np.int64)  # (step, neuron), time then neuron order
     else:
-        forced_raster = np.zeros((0, n), dtype=np.uint8)
-        forced_v = forced_g = np.zeros((0, n))
+        shared_q, shared_seq = np.zeros((1, n), dtype=np.int64), np.zeros(0, dtype=np.int64)
+        end_all, k_stop_q = n_steps, -1
+        forced_spikes = np.zeros((0, 2), dtype=np.int64)
+    shared = np.array([shared_q_mode, end_all, k_stop_q, *forced_div], dtype=np.int64)
     # incoming links of each neuron in ascending source order (the summation order)
     linked = (weights != 0).any(axis=0)
     n_sources = linked.sum(axis=0).astype(np.int64)
@@ -353,10 +597,14 @@ def simulate_population(
     seq_steps = np.full((P, len(seq)), -1, dtype=np.int64)
     cap_steps = np.full((P, len(caps)), -1, dtype=np.int64)
     diverged = np.full((P, 2), -1, dtype=np.int64)
-    _kernel(
+    width, workers = _schedule(P)
+    # a single worker needs no thread pool (waking it costs more than the work when cores are busy)
+    kernel = _kernel_serial if workers == 1 else _kernel_parallel
+    kernel(
         params, weights, int(n_steps), float(h), ORDER_CODES[order], INTEGRATOR_CODES[integrator], bool(traces),
         seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
-        raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged,
+        shared, shared_q, shared_seq, forced_spikes,
+        raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, workers,
     )
     return SimResult(
         raster=raster,

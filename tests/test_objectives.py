@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from cpg.network import NetworkError
-from cpg.neuron import simulate, simulate_population, steps_for
+from cpg.neuron import Watch, simulate, simulate_population, steps_for
 from cpg.objectives import (
     STAGE1_GENES,
     STAGE2_GENES,
@@ -189,3 +189,35 @@ def test_bad_objective_input_is_one_clear_error():
     genes[1, 3] = np.nan
     with pytest.raises(NetworkError, match="member 1, gene 'ginc'"):
         oscillations(genes, 1.0)
+
+
+@pytest.mark.parametrize("integrator,traces", [("split", False), ("joint", True)])
+def test_shared_oscillator_shortcut_changes_nothing(integrator, traces):
+    """Stage 2 shares CPG1/CPG2 across members and reads q from the shared run; it must equal the plain path."""
+    rng = np.random.default_rng(5)
+    t13 = pd.read_csv(DATA / "table13_stage2_phase.csv")
+    trial = t13[list(STAGE2_GENES)].to_numpy(float)[5]
+    genes = mutated(trial, 70, rng)  # more members than lanes: lanes are refilled
+    params, weights = stage2_arrays(genes, oscillator(1.25), 1.25)
+    watch = Watch((C2, C1, C2), ((C3, 1, 2),), 2)
+    runs = [
+        simulate_population(params, weights, 1601, watch=watch, integrator=integrator, traces=traces, share_invariant=s)
+        for s in (True, False)
+    ]
+    for field in ("raster", "steps_run", "sequence_steps", "capture_steps", "diverged") + (("v", "g") if traces else ()):
+        np.testing.assert_array_equal(getattr(runs[0], field), getattr(runs[1], field), err_msg=field)
+    assert len(set(runs[0].steps_run)) > 5  # members stopped at many different steps
+
+
+def test_a_diverging_shared_oscillator_makes_every_member_diverge_at_the_same_place():
+    osc = oscillator(1.0).copy()
+    osc[2] = 2000.0  # b: h * b = 4 > 2.79, the shared half-centre blows up
+    genes = mutated(np.array([15.65, 566.12, 6.86, 0.41, -974.08, 5.14, -22924]), 30, np.random.default_rng(2))
+    params, weights = stage2_arrays(genes, osc, 1.0)
+    watch = Watch((C2, C1, C2), ((C3, 1, 2),), 2)
+    shared, plain = (simulate_population(params, weights, 1001, watch=watch, share_invariant=s) for s in (True, False))
+    assert (shared.diverged[:, 0] >= 0).all()
+    np.testing.assert_array_equal(shared.diverged, plain.diverged)
+    np.testing.assert_array_equal(shared.steps_run, plain.steps_run)
+    np.testing.assert_array_equal(shared.raster, plain.raster)
+    assert np.isinf(phases(genes, osc, 1.0, 90.0).fitness).all()
