@@ -76,9 +76,9 @@ stage1:
   ga:  # breeder settings (docs/ga.md); population and init_spread are the thesis'
     population: 200
     init_spread: 5.0
-    truncation: 0.2
+    truncation: 0.1
     recombination_extension: 0.25
-    sigma_initial: 0.5
+    sigma_initial: 0.1
     sigma_min: 0.001
     sigma_max: 2.0
     adapt_factor: 1.5
@@ -97,27 +97,28 @@ stage1:
 stage2:
   # PHASES sweeps (SPEC 6); each: targets = frequencies x phases in order, first trial =
   # the stage-1 oscillator of the first frequency, then the previous target's best.
-  # frequencies_hz "stage1" = the stage-1 grid; I23 is multiplied by i23_scale inside PHASES.
+  # frequencies_hz "stage1" = the stage-1 grid; I23 is multiplied by i23_scale inside PHASES;
+  # thesis_grid: counted in the thesis-vs-ours comparison.
   thesis_tables:
     phase: data/thesis/table13_stage2_phase.csv
     phase_i23x1000: data/thesis/table14_stage2_phase_I23x1000.csv
   sweeps:
-    phase90_vs_frequency: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1}
-    phase45_vs_frequency: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1}
-    phases_at_1hz: {frequencies_hz: [1.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1}
-    phases_at_2hz: {frequencies_hz: [2.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1}
-    phase90_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1000}
-    phase45_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1000}
+    phase90_vs_frequency: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1, thesis_grid: true}
+    phase45_vs_frequency: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1, thesis_grid: true}
+    phases_at_1hz: {frequencies_hz: [1.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1, thesis_grid: true}
+    phases_at_2hz: {frequencies_hz: [2.0], phases_deg: [15, 30, 45, 60, 75, 90], i23_scale: 1, thesis_grid: true}
+    phase90_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [90], i23_scale: 1000, thesis_grid: true}
+    phase45_vs_frequency_i23x1000: {frequencies_hz: stage1, phases_deg: [45], i23_scale: 1000, thesis_grid: true}
     # beyond the thesis: any list of targets (frequencies off the grid need stage1.extra_frequencies_hz)
-    custom_targets: {frequencies_hz: [1.1], phases_deg: [37], i23_scale: 1}
+    custom_targets: {frequencies_hz: [1.1], phases_deg: [37], i23_scale: 1, thesis_grid: false}
   threshold_deg2: 1.0
   max_generations: 10
   ga:  # breeder settings (docs/ga.md); population and init_spread are the thesis'
     population: 200
     init_spread: 5.0
-    truncation: 0.2
+    truncation: 0.1
     recombination_extension: 0.25
-    sigma_initial: 0.5
+    sigma_initial: 0.1
     sigma_min: 0.001
     sigma_max: 2.0
     adapt_factor: 1.5

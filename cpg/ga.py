@@ -95,9 +95,9 @@ class BreederGA:
     max_generations: int
     population: int = 200
     init_spread: float = 5.0
-    truncation: float = 0.2
+    truncation: float = 0.1
     recombination_extension: float = 0.25
-    sigma_initial: float = 0.5
+    sigma_initial: float = 0.1
     sigma_min: float = 1e-3
     sigma_max: float = 2.0
     adapt_factor: float = 1.5

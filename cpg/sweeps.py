@@ -252,14 +252,14 @@ def write_table(df: pd.DataFrame, path: str | Path) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def read_table(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
-    """Read a table this module wrote (or a thesis table), checking columns and finiteness."""
+def read_table(path: str | Path, columns: Sequence[str], text_columns: Sequence[str] = ()) -> pd.DataFrame:
+    """Read a table this module wrote (or a thesis table): ``columns`` must be numbers."""
     path = Path(path)
     try:
         df = pd.read_csv(path)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise UserError(f"{path}: cannot read table ({exc})") from None
-    missing = [c for c in columns if c not in df.columns]
+    missing = [c for c in (*columns, *text_columns) if c not in df.columns]
     if missing:
         raise UserError(f"{path}: missing column(s) {', '.join(missing)}")
     numeric = df[list(columns)].apply(pd.to_numeric, errors="coerce")
@@ -346,3 +346,51 @@ def breeder_from_config(section: Mapping[str, Any], threshold: float, max_genera
     if unknown:
         raise UserError(f"ga: unknown setting(s) {', '.join(unknown)}; allowed: {', '.join(GA_SETTINGS)}")
     return BreederGA(threshold=threshold, max_generations=max_generations, **settings)
+
+
+# ---- from the pipeline config ------------------------------------------------------------------
+
+
+def _stage_bounds(section: Mapping[str, Any]) -> Mapping[str, Sequence[float]] | None:
+    return section["bounds"] if section.get("use_bounds") else None
+
+
+def trial_from_csv(path: str | Path) -> np.ndarray:
+    """The one-row stage-1 trial solution (thesis table10)."""
+    df = read_table(path, STAGE1_GENES)
+    if len(df) != 1:
+        raise UserError(f"{path}: expected exactly one trial solution row, got {len(df)}")
+    return df[list(STAGE1_GENES)].to_numpy(dtype=np.float64)[0]
+
+
+def run_stage1(stage1: Mapping[str, Any], seed: int, progress: Progress | None = None,
+               ) -> tuple[list[TargetResult], list[TargetResult]]:
+    """The stage-1 grid sweep, then the extra frequencies (config section ``stage1``)."""
+    ga = breeder_from_config(stage1, stage1["threshold_s2"], stage1["max_generations"])
+    kw = dict(h=stage1["h_s"], integrator=stage1["integrator"], bounds=_stage_bounds(stage1), progress=progress)
+    grid = stage1_sweep(stage1["frequencies_hz"], trial_from_csv(stage1["trial_solution"]), ga,
+                        sweep_rng(seed, "stage1"), **kw)
+    oscillators = {r.target.frequency_hz: r.ga.best_genes for r in grid}
+    extra = nearest_seeded_stage1(stage1["extra_frequencies_hz"], oscillators, ga,
+                                  sweep_rng(seed, "stage1_extra"), **kw) if stage1["extra_frequencies_hz"] else []
+    return grid, extra
+
+
+def sweep_targets(spec: Mapping[str, Any], stage1_frequencies: Sequence[float]) -> list[Target]:
+    freqs = stage1_frequencies if spec["frequencies_hz"] == "stage1" else spec["frequencies_hz"]
+    return phase_targets(freqs, spec["phases_deg"])
+
+
+def run_stage2(name: str, stage2: Mapping[str, Any], stage1: Mapping[str, Any],
+               oscillators: Mapping[float, np.ndarray], seed: int, progress: Progress | None = None,
+               ) -> list[TargetResult]:
+    """One named stage-2 sweep of config section ``stage2`` on the given oscillators."""
+    if name not in stage2["sweeps"]:
+        raise UserError(f"stage2.sweeps has no sweep {name!r} (have {', '.join(stage2['sweeps'])})")
+    spec = stage2["sweeps"][name]
+    ga = breeder_from_config(stage2, stage2["threshold_deg2"], stage2["max_generations"])
+    return stage2_sweep(
+        sweep_targets(spec, stage1["frequencies_hz"]), oscillators, ga, sweep_rng(seed, name),
+        i23_scale=float(spec["i23_scale"]), h=stage1["h_s"], integrator=stage1["integrator"],
+        bounds=_stage_bounds(stage2), progress=progress,
+    )

@@ -153,7 +153,7 @@ properties:
         additionalProperties:
           type: object
           additionalProperties: false
-          required: [frequencies_hz, phases_deg, i23_scale]
+          required: [frequencies_hz, phases_deg, i23_scale, thesis_grid]
           properties:
             frequencies_hz:
               oneOf:
@@ -164,6 +164,7 @@ properties:
               minItems: 1
               items: {type: number, exclusiveMinimum: 0, maximum: 360}
             i23_scale: {type: number, exclusiveMinimum: 0}
+            thesis_grid: {type: boolean, description: "part of the thesis' experiments (compared with its numbers)"}
       threshold_deg2: {type: number, exclusiveMinimum: 0}
       max_generations: {type: integer, minimum: 1}
       ga: {$ref: "#/$defs/breeder"}

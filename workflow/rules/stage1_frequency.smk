@@ -1,0 +1,68 @@
+# Stage 1 (SPEC 6, thesis 15.1.1): OSCILLATIONS sweep over frequencies with behavioural memory.
+S1 = "results/stage1"
+
+
+def stage1_statistics_input(wildcards):
+    return {"statistics": "results/statistics/stage1.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
+
+
+rule stage1_frequency_sweep:
+    input:
+        trial=config["stage1"]["trial_solution"],
+    output:
+        table=f"{S1}/frequency_table.csv",
+        extra=f"{S1}/extra_frequencies.csv",
+        history=f"{S1}/history.csv",
+    log:
+        "logs/stage1_frequency/sweep.log",
+    benchmark:
+        "results/benchmarks/stage1_frequency/sweep.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage1_frequency.py"
+
+
+rule stage1_frequency_record:
+    input:
+        table=f"{S1}/frequency_table.csv",
+        extra=f"{S1}/extra_frequencies.csv",
+    output:
+        directory=directory(f"{S1}/recordings"),
+    params:
+        stage="stage1_frequency",
+    log:
+        "logs/stage1_frequency/record.log",
+    benchmark:
+        "results/benchmarks/stage1_frequency/record.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage_recordings.py"
+
+
+rule stage1_frequency:
+    input:
+        unpack(stage1_statistics_input),
+        table=f"{S1}/frequency_table.csv",
+        extra=f"{S1}/extra_frequencies.csv",
+        history=f"{S1}/history.csv",
+        thesis=config["stage1"]["thesis_table"],
+        recordings=f"{S1}/recordings",
+    output:
+        section=f"{S1}/section.html",
+        fig_sweep=report(f"{S1}/fig_frequency_sweep.png", caption="../report/stage1.rst", category="Stage 1"),
+        fig_convergence=report(f"{S1}/fig_convergence.png", caption="../report/stage1.rst", category="Stage 1"),
+        fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
+    log:
+        "logs/stage1_frequency/section.log",
+    benchmark:
+        "results/benchmarks/stage1_frequency/section.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage1_frequency_section.py"
+
+
+STAGE_TARGETS.append(f"{S1}/section.html")
+REPORT_SECTIONS.append(f"{S1}/section.html")

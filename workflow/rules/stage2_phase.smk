@@ -1,0 +1,109 @@
+# Stage 2 (SPEC 6, thesis 15.1.2): PHASES sweeps on the stage-1 oscillators; statistics over seeds.
+S2 = "results/stage2"
+STAGE2_SWEEPS = list(config["stage2"]["sweeps"])
+STATISTICS_SEEDS = list(range(config["stage1"]["statistics_seeds"]))
+
+
+wildcard_constraints:
+    sweep="|".join(STAGE2_SWEEPS),
+    seed=r"\d+",
+
+
+def stage2_statistics_input(wildcards):
+    return {"statistics": "results/statistics/stage2.csv"} if STATISTICS_SEEDS else {}
+
+
+rule stage2_phase_sweep:
+    input:
+        table="results/stage1/frequency_table.csv",
+        extra="results/stage1/extra_frequencies.csv",
+    output:
+        table=f"{S2}/{{sweep}}.csv",
+        history=f"{S2}/history/{{sweep}}.csv",
+    log:
+        "logs/stage2_phase/sweep_{sweep}.log",
+    benchmark:
+        "results/benchmarks/stage2_phase/sweep_{sweep}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage2_phase.py"
+
+
+rule stage2_phase_seed:
+    input:
+        trial=config["stage1"]["trial_solution"],
+    output:
+        stage1="results/statistics/seed_{seed}/stage1.csv",
+        stage2="results/statistics/seed_{seed}/stage2.csv",
+    log:
+        "logs/stage2_phase/seed_{seed}.log",
+    benchmark:
+        "results/benchmarks/stage2_phase/seed_{seed}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage_statistics_seed.py"
+
+
+rule stage2_phase_statistics:
+    input:
+        stage1=expand("results/statistics/seed_{seed}/stage1.csv", seed=STATISTICS_SEEDS),
+        stage2=expand("results/statistics/seed_{seed}/stage2.csv", seed=STATISTICS_SEEDS),
+    output:
+        stage1="results/statistics/stage1.csv",
+        stage2="results/statistics/stage2.csv",
+    params:
+        seeds=STATISTICS_SEEDS,
+    log:
+        "logs/stage2_phase/statistics.log",
+    benchmark:
+        "results/benchmarks/stage2_phase/statistics.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage_statistics.py"
+
+
+rule stage2_phase_record:
+    input:
+        table="results/stage1/frequency_table.csv",
+        extra="results/stage1/extra_frequencies.csv",
+        sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
+    output:
+        directory=directory(f"{S2}/recordings"),
+    params:
+        stage="stage2_phase",
+    log:
+        "logs/stage2_phase/record.log",
+    benchmark:
+        "results/benchmarks/stage2_phase/record.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage_recordings.py"
+
+
+rule stage2_phase:
+    input:
+        unpack(stage2_statistics_input),
+        sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
+        histories=expand(f"{S2}/history/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
+        thesis=[config["stage1"]["thesis_table"], *config["stage2"]["thesis_tables"].values()],
+        recordings=f"{S2}/recordings",
+    output:
+        section=f"{S2}/section.html",
+        fig_convergence=report(f"{S2}/fig_convergence.png", caption="../report/stage2.rst", category="Stage 2"),
+        fig_statistics=f"{S2}/fig_statistics.png" if STATISTICS_SEEDS else [],
+    log:
+        "logs/stage2_phase/section.log",
+    benchmark:
+        "results/benchmarks/stage2_phase/section.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/stage2_phase_section.py"
+
+
+STAGE_TARGETS.append(f"{S2}/section.html")
+REPORT_SECTIONS.append(f"{S2}/section.html")

@@ -1,0 +1,74 @@
+"""Rule stage1_frequency: figures, thesis-table replay and the report section of stage 1."""
+
+import pandas as pd
+
+from cpg import reporting as rp
+from cpg.objectives import STAGE1_GENES
+from cpg.pipeline import setup
+from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
+from cpg.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, read_table, replay_stage1
+
+smk = snakemake  # noqa: F821 (injected by Snakemake)
+log = setup(smk)
+cfg = smk.config["stage1"]
+out = smk.output
+threshold = cfg["threshold_s2"]
+THESIS_MAX_GENERATIONS = 3  # thesis Figure 58
+
+table = read_table(smk.input.table, STAGE1_COLUMNS)
+extra = read_table(smk.input.extra, STAGE1_COLUMNS)
+history = read_table(smk.input.history, HISTORY_COLUMNS)
+thesis = read_table(cfg["thesis_table"], ["frequency_hz", *STAGE1_GENES])
+replays = {integ: replay_stage1(thesis, threshold=threshold, h=cfg["h_s"], integrator=integ) for integ in ("split", "joint")}
+# table14 reprints the 0.5 Hz oscillator with ginc 0.0224 instead of table12's 0.02
+reprint = thesis[thesis["frequency_hz"] == 0.5].assign(ginc=0.0224)
+reprint_replay = replay_stage1(reprint, threshold=threshold, h=cfg["h_s"], integrator=cfg["integrator"])
+
+plot_sweep(table, x="frequency_hz", measured="measured_frequency_hz", desired="frequency_hz",
+           genes=STAGE1_GENES, path=out.fig_sweep, title="stage 1: frequency",
+           thesis=replays[cfg["integrator"]], thesis_max_generations=THESIS_MAX_GENERATIONS)
+plot_convergence({"stage 1 (every frequency)": history}, out.fig_convergence, threshold=threshold, unit="s^2")
+
+met = int((table["fitness_s2"] < threshold).sum())
+rows = [
+    dict(quantity="frequencies meeting fitness < 9e-6 s^2", thesis=f"{len(thesis)}/{len(thesis)}",
+         ours=f"{met}/{len(table)}", match="yes" if met == len(table) else "no"),
+    dict(quantity="max generations per frequency", thesis=THESIS_MAX_GENERATIONS, ours=int(table["generations"].max()),
+         match="yes" if table["generations"].max() <= THESIS_MAX_GENERATIONS else "no",
+         note=f"seed {smk.config['seed']}; over seeds see below"),
+    dict(quantity="mean generations per frequency", thesis="–", ours=round(float(table["generations"].mean()), 2)),
+    dict(quantity="worst |measured - desired| frequency", unit="Hz", thesis="–",
+         ours=float((table["measured_frequency_hz"] - table["frequency_hz"]).abs().max())),
+    dict(quantity="table12 rows reproducing in our simulator (split / joint RK4)", thesis=f"{len(thesis)}/{len(thesis)}",
+         ours=f"{(replays['split']['reproduces'] == 'yes').sum()} / {(replays['joint']['reproduces'] == 'yes').sum()}",
+         note="printed to 2 decimals: the slow rows cannot reproduce (SPEC 6)"),
+]
+parts = [
+    rp.paragraph(
+        "OSCILLATIONS (SPEC 6): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
+        f"frequency in turn, each seeded by the previous frequency's best (behavioural memory), from the table10 "
+        f"trial solution; stop at fitness < {threshold:g} s^2 or after {cfg['max_generations']} generations; "
+        f"population {cfg['ga'].get('population', 200)}, seed {smk.config['seed']}, integrator {cfg['integrator']}."),
+    rp.comparison_table(rows),
+    rp.figure(out.fig_sweep, "Figures 56-58 equivalent: measured vs desired frequency (x: the thesis' table12 "
+              "replayed), parameter magnitudes, generations per frequency."),
+    rp.figure(out.fig_convergence, "Best fitness per generation, every frequency."),
+    rp.html_table(table, caption="Stage-1 results (results/stage1/frequency_table.csv; full precision in the CSV)"),
+    rp.html_table(replays["split"].merge(replays["joint"], on="frequency_hz", suffixes=(" split", " joint")),
+                  caption="Replay of the thesis' table12 through our simulator"),
+    rp.html_table(reprint_replay, caption="Table12's 0.5 Hz row with table14's ginc = 0.0224"),
+]
+if len(extra):
+    parts.append(rp.html_table(extra, caption="Beyond the thesis: frequencies off the grid (stage1.extra_frequencies_hz), "
+                                              "each seeded by the nearest grid oscillator"))
+if smk.input.get("statistics"):
+    stats = read_table(smk.input.statistics, ["frequency_hz", "success_rate", "generations_median", "generations_max"])
+    plot_statistics(stats, out.fig_statistics, label="frequency_hz", thesis_max_generations=THESIS_MAX_GENERATIONS)
+    parts += [
+        rp.paragraph(f"Statistics mode: the whole of stage 1 repeated with seeds 0..{int(stats['seeds'].max()) - 1} "
+                     "(the thesis reports one run)."),
+        rp.figure(out.fig_statistics, "Success rate and generations per frequency over the seeds."),
+        rp.html_table(stats, caption="Per-target statistics over seeds"),
+    ]
+rp.write_section(out.section, "stage1", "Stage 1: evolving the oscillator frequency", *parts)
+log(f"section written: {met}/{len(table)} met")
