@@ -1,0 +1,122 @@
+"""Bad network input: one clear line naming the neuron/field, before any numba code runs.
+
+Every case of issue 2 item 6 is checked twice: through `load_network` (NetworkError)
+and through `cpg simulate` (exit status 2, one line on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import cpg.neuron
+from cpg.cli import main
+from cpg.network import NetworkError, load_network, network_from_dict
+
+GOOD = """\
+h: 0.002
+order: gauss-seidel
+integrator: split
+neurons:
+  - {name: CPG1, vthresh: 0.4, a: 10, b: 20, ginc: 0.015, d: -25.94, tau: 1.63, c: 0, t_reset: 0.3}
+  - {name: CPG2, vthresh: 0.4, a: 10, b: 20, ginc: 0.015, d: -25.94, tau: 1.63, c: 0, t_reset: 0.3}
+connections:
+  - {source: CPG1, target: CPG2, weight: -2000}
+  - {source: CPG2, target: CPG1, weight: -2000}
+"""
+
+CPG2_LINE = "  - {name: CPG2, vthresh: 0.4, a: 10, b: 20, ginc: 0.015, d: -25.94, tau: 1.63, c: 0, t_reset: 0.3}"
+
+# (case, edit of the good file, fragments the message must contain)
+CASES = [
+    ("unknown neuron in a link", ("target: CPG1", "target: CPG9"), ["connection 1", "unknown neuron 'CPG9'"]),
+    ("missing field", (" tau: 1.63, c: 0, t_reset: 0.3}\nconnections", " c: 0, t_reset: 0.3}\nconnections"),
+     ["neuron 'CPG2'", "missing field 'tau'"]),
+    ("NaN", (CPG2_LINE, CPG2_LINE.replace("a: 10", "a: .nan")), ["neuron 'CPG2'", "field 'a'", "finite"]),
+    ("inf", ("weight: -2000}\n  - {source: CPG2", "weight: -.inf}\n  - {source: CPG2"),
+     ["connection 0", "field 'weight'", "finite"]),
+    ("h = 0", ("h: 0.002", "h: 0"), ["h must be > 0"]),
+    ("h < 0", ("h: 0.002", "h: -0.002"), ["h must be > 0"]),
+    ("tau = 0", (CPG2_LINE, CPG2_LINE.replace("tau: 1.63", "tau: 0")), ["neuron 'CPG2'", "tau must not be 0"]),
+    ("self-link", ("{source: CPG2, target: CPG1", "{source: CPG2, target: CPG2"), ["CPG2 -> CPG2", "itself"]),
+    ("unknown order", ("order: gauss-seidel", "order: seidel"), ["unknown order 'seidel'", "gauss-seidel, jacobi"]),
+    ("unknown integrator", ("integrator: split", "integrator: euler"), ["unknown integrator 'euler'", "split, joint"]),
+    ("not valid YAML", ("weight: -2000}\n", "weight: -2000\n"), ["not valid YAML", "line"]),
+    ("field is not a number", (CPG2_LINE, CPG2_LINE.replace("b: 20", "b: twenty")), ["neuron 'CPG2'", "field 'b'", "number"]),
+]
+
+
+def write_case(tmp_path, edit):
+    old, new = edit
+    assert old in GOOD, old  # the edit must really change the file
+    path = tmp_path / "net.yaml"
+    path.write_text(GOOD.replace(old, new, 1))
+    return path
+
+
+@pytest.fixture
+def no_kernel(monkeypatch):
+    """Fail loudly if anything reaches the simulator."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the simulator ran on invalid input")
+
+    monkeypatch.setattr(cpg.neuron, "simulate_population", refuse)
+
+
+def test_the_good_file_is_good(tmp_path):
+    net = load_network(write_case(tmp_path, ("h: 0.002", "h: 0.002")))
+    assert net.names == ["CPG1", "CPG2"] and net.weights()[0, 1] == -2000
+
+
+@pytest.mark.parametrize("case,edit,fragments", CASES, ids=[c[0] for c in CASES])
+def test_load_network_names_the_culprit(tmp_path, case, edit, fragments):
+    path = write_case(tmp_path, edit)
+    with pytest.raises(NetworkError) as err:
+        load_network(path)
+    message = str(err.value)
+    assert "\n" not in message
+    assert str(path) in message
+    for fragment in fragments:
+        assert fragment in message
+
+
+@pytest.mark.parametrize("case,edit,fragments", CASES, ids=[c[0] for c in CASES])
+def test_cpg_simulate_prints_one_line_and_exits_2(tmp_path, capsys, no_kernel, case, edit, fragments):
+    path = write_case(tmp_path, edit)
+    code = main(["simulate", str(path), "--duration", "1", "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("cpg simulate: error: ")
+    assert "Traceback" not in captured.err
+    for fragment in fragments:
+        assert fragment in lines[0]
+    assert not (tmp_path / "out" / "spikes.csv").exists()
+
+
+@pytest.mark.parametrize("duration", ["0", "-1", "nan"])
+def test_non_positive_duration_is_refused(tmp_path, capsys, no_kernel, duration):
+    path = write_case(tmp_path, ("h: 0.002", "h: 0.002"))
+    code = main(["simulate", str(path), "--duration", duration, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--duration must be" in err[0]
+
+
+def test_missing_file(tmp_path, capsys, no_kernel):
+    code = main(["simulate", str(tmp_path / "nope.yaml"), "--duration", "1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "nope.yaml" in err[0] and "cannot read" in err[0]
+
+
+def test_negative_tau_is_accepted_and_makes_g_grow():
+    """Table 13's 3.5 Hz / 45 deg row prints tau < 0: dg/dt = -g/tau is applied literally (g grows)."""
+    net = network_from_dict({"neurons": [
+        {"name": "N", "vthresh": 0.4, "a": 10, "b": 20, "ginc": 0.015, "d": -25.94, "tau": -1.63}]})
+    res = cpg.neuron.simulate(net, 0.2, traces=True)
+    g = res.g[0, :, 0]
+    first = int(res.spikes(0)[0][0])
+    assert g[first] > 0 and not res.raster[0, first + 1, 0]
+    # the step after a spike: RK4 of dg/dt = g/1.63, i.e. growth by exp(h/1.63) to 1e-12
+    assert g[first + 1] / g[first] == pytest.approx(math.exp(0.002 / 1.63), rel=1e-12)
