@@ -1,0 +1,214 @@
+"""Kernel benchmark: chromosome evaluations per second of the stage-2 (PHASES) workload.
+
+Workload (issue 2 item 8): the three-neuron network of SPEC section 6 at 0.5 Hz
+(window 0 .. 4 s, 2001 steps), population 200 = table13's 0.5 Hz / 90 deg CPG3 row and
+199 copies with every gene times U(0, 5), as the GA makes them; CPG1/CPG2 are table12's
+0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.objectives.phases`
+(Python set-up included). The plain-Python oracle (tests/oracle.py) evaluates a sample of
+the same chromosomes for exactly the steps the kernel simulated for them (its early exit),
+and must give the same fitness. Also measured, each in a fresh process: numba compile time
+(first call with an empty NUMBA_CACHE_DIR) and cached-load time (first call, warm cache).
+
+Writes reports/benchmarks/kernel.json and kernel.md. Timings are wall-clock, best and
+median of several repeats; the load average is recorded because the machine may be shared.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from cpg.neuron import Watch, simulate_population, steps_for  # noqa: E402
+from cpg.objectives import (  # noqa: E402
+    CAPTURE, SEQUENCE, STAGE1_GENES, STAGE2_GENES, events_from_spikes, phase_fitness, phases, stage2_arrays,
+)
+
+OUT = ROOT / "reports" / "benchmarks"
+F, PHASE, POPULATION, SEED = 0.5, 90.0, 200, 2006
+REPEATS, POPULATIONS_PER_REPEAT, ORACLE_SAMPLE = 7, 25, 12
+THREADS = 2
+
+
+def workload(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    t12 = pd.read_csv(ROOT / "data" / "thesis" / "table12_stage1_frequency.csv")
+    t13 = pd.read_csv(ROOT / "data" / "thesis" / "table13_stage2_phase.csv")
+    oscillator = t12[t12.frequency_hz == F][list(STAGE1_GENES)].to_numpy(float)[0]
+    trial = t13[(t13.frequency_hz == F) & (t13.phase_deg == PHASE)][list(STAGE2_GENES)].to_numpy(float)[0]
+    return oscillator, trial
+
+
+def population(trial: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    genes = np.repeat(trial[None], POPULATION, axis=0)
+    genes[1:] *= rng.uniform(0.0, 5.0, size=(POPULATION - 1, trial.size))
+    return genes
+
+
+def time_kernel(oscillator, pops, threads: int) -> list[float]:
+    numba.set_num_threads(threads)
+    phases(pops[0], oscillator, F, PHASE)  # warm
+    rates = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        for genes in pops:
+            phases(genes, oscillator, F, PHASE)
+        rates.append(len(pops) * POPULATION / (time.perf_counter() - t0))
+    return rates
+
+
+def oracle_fitness(params: np.ndarray, weights: np.ndarray, n_steps: int) -> float:
+    from oracle import run as oracle_run
+
+    n = params.shape[0]
+    neurons = [dict(zip(("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset"), map(float, row))) for row in params]
+    links = [(j, i, float(weights[j, i])) for j in range(n) for i in range(n) if weights[j, i] != 0]
+    spikes, _, _ = oracle_run(neurons, links, n_steps)
+    ev = events_from_spikes(spikes)
+    _, c1s, _, c3s = ev.times(0.002)
+    return float(phase_fitness(c1s, c3s, F, PHASE))
+
+
+def time_oracle(oscillator, genes) -> tuple[float, int]:
+    """Oracle evaluations/s on a sample, each for the steps the kernel ran; checks the fitness agrees."""
+    sample = genes[:ORACLE_SAMPLE]
+    params, weights = stage2_arrays(sample, oscillator, F)
+    res = simulate_population(params, weights, steps_for(2 / F, 0.002), watch=Watch(SEQUENCE, (CAPTURE,), 2))
+    kernel = phases(sample, oscillator, F, PHASE).fitness
+    t0 = time.perf_counter()
+    mismatches = 0
+    for p in range(len(sample)):
+        value = oracle_fitness(params[p], weights[p], int(res.steps_run[p]))
+        mismatches += not (value == kernel[p] or (np.isinf(kernel[p]) and res.diverged[p, 0] >= 0))
+    return len(sample) / (time.perf_counter() - t0), mismatches
+
+
+FIRST_CALL = """
+import time, sys
+t0 = time.perf_counter()
+import numpy as np
+from cpg.objectives import phases, oscillations
+t1 = time.perf_counter()
+genes = np.array([[2.17, 113.91, 3.82, 0.07, -140.49, 0.43, -5925.0]] * 200)
+osc = np.array([0.94, 156.49, 34.09, 0.02, -63.27, 1.96, -1535.0])
+phases(genes, osc, 0.5, 90.0)
+oscillations(np.repeat(osc[None], 200, axis=0), 0.5)
+phases(genes, osc, 0.5, 90.0, integrator="joint")
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1)
+"""
+
+
+def first_call(cache_dir: str) -> tuple[float, float]:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", FIRST_CALL], env=env, capture_output=True, text=True, check=True, cwd=ROOT)
+    import_s, call_s = map(float, out.stdout.split())
+    return import_s, call_s
+
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "logical_cpus": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "numba_threading_layer": numba.threading_layer(),
+    }
+
+
+def main() -> int:
+    rng = np.random.default_rng(SEED)
+    oscillator, trial = workload(rng)
+    pops = [population(trial, rng) for _ in range(POPULATIONS_PER_REPEAT)]
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory() as cache:
+        cold = first_call(cache)
+        warm = first_call(cache)
+    threads = min(THREADS, numba.config.NUMBA_NUM_THREADS)
+    kernel = time_kernel(oscillator, pops, threads)
+    kernel_1 = time_kernel(oscillator, pops, 1)
+    oracle_rate, mismatches = time_oracle(oscillator, pops[0])
+    numba.set_num_threads(threads)
+    scores = phases(pops[0], oscillator, F, PHASE)
+    params, weights = stage2_arrays(pops[0], oscillator, F)
+    steps = simulate_population(params, weights, 2001, watch=Watch(SEQUENCE, (CAPTURE,), 2)).steps_run
+    best, median = max(kernel), statistics.median(kernel)
+    result = {
+        "workload": {
+            "objective": "stage-2 PHASES", "frequency_hz": F, "phase_deg": PHASE, "population": POPULATION,
+            "window_steps": steps_for(2 / F, 0.002), "mean_steps_simulated": float(steps.mean()),
+            "members_meeting_1deg2": int((scores.fitness < 1).sum()), "seed": SEED,
+            "evaluations_per_repeat": POPULATIONS_PER_REPEAT * POPULATION, "repeats": REPEATS,
+        },
+        "kernel_threads": threads,
+        "kernel_evals_per_s": {"best": best, "median": median, "all": kernel},
+        "kernel_1_thread_evals_per_s": {"best": max(kernel_1), "median": statistics.median(kernel_1)},
+        "oracle_evals_per_s": oracle_rate,
+        "oracle_sample": ORACLE_SAMPLE,
+        "oracle_fitness_mismatches": mismatches,
+        "speedup_vs_oracle": {"best": best / oracle_rate, "median": median / oracle_rate},
+        "targets": {"evals_per_s": 100000, "speedup": 300},
+        "numba_compile_s": cold[1], "numba_cached_load_s": warm[1],
+        "import_s": {"cold_cache": cold[0], "warm_cache": warm[0]},
+        "load_average_before": load_before, "load_average_after": os.getloadavg(),
+        "machine": machine(),
+        "measured_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "kernel.json").write_text(json.dumps(result, indent=2) + "\n")
+    (OUT / "kernel.md").write_text(markdown(result))
+    print(markdown(result))
+    return 1 if mismatches else 0
+
+
+def markdown(r: dict) -> str:
+    w = r["workload"]
+    ok = lambda value, target: "meets" if value >= target else "BELOW"  # noqa: E731
+    k, s = r["kernel_evals_per_s"], r["speedup_vs_oracle"]
+    return f"""# Kernel benchmark
+
+Stage-2 PHASES workload: population {w['population']} of the three-neuron network at {w['frequency_hz']} Hz,
+target {w['phase_deg']} deg, window {w['window_steps']} steps (members stop early once their score is fixed:
+{w['mean_steps_simulated']:.0f} steps on average). {w['evaluations_per_repeat']} evaluations per repeat, {w['repeats']} repeats.
+Measured {r['measured_at']} on {r['machine']['cpu']} ({r['machine']['logical_cpus']} logical CPUs,
+numba {r['machine']['numba']}, threading layer {r['machine']['numba_threading_layer']}); load average
+before {r['load_average_before'][0]:.2f}, after {r['load_average_after'][0]:.2f} (the machine may be shared).
+
+| measure | value | target |
+| --- | --- | --- |
+| kernel, {r['kernel_threads']} threads, evaluations/s (best / median) | {k['best']:,.0f} / {k['median']:,.0f} | >= 100,000 ({ok(k['best'], 100000)}) |
+| kernel, 1 thread, evaluations/s (best / median) | {r['kernel_1_thread_evals_per_s']['best']:,.0f} / {r['kernel_1_thread_evals_per_s']['median']:,.0f} | |
+| plain-Python oracle, evaluations/s ({r['oracle_sample']} members, same steps) | {r['oracle_evals_per_s']:,.2f} | |
+| speed-up kernel / oracle (best / median) | {s['best']:,.0f}x / {s['median']:,.0f}x | >= 300x ({ok(s['best'], 300)}) |
+| oracle fitness mismatches | {r['oracle_fitness_mismatches']} | 0 |
+| numba compile, first call, empty cache | {r['numba_compile_s']:.2f} s | |
+| first call, warm cache (cached load) | {r['numba_cached_load_s']:.2f} s | |
+| import cpg (cold / warm cache) | {r['import_s']['cold_cache']:.2f} / {r['import_s']['warm_cache']:.2f} s | |
+"""
+
+
+if __name__ == "__main__":
+    sys.exit(main())
