@@ -6,13 +6,14 @@ import json
 import numpy as np
 import pandas as pd
 
-from cpg.angles import SERVO_TICK_S, angles_from_raster, joint_mapping_from_dict
+from cpg.angles import joint_mapping_from_dict, joint_signals
+from cpg.filter import lowpass, scale
 from cpg.gait import read_cycle
 from cpg.human import (
     GENE_NAMES, ControllerFitness, combined_network, controller_from_record, hco_from_config,
     load_initial_genes, make_target, save_network_with_meta, summer_shares,
 )
-from cpg.neuron import simulate
+from cpg.neuron import simulate, steps_for
 from cpg.pipeline import setup
 from cpg.plots import human as plots
 from cpg.record import Recorder, run_metadata
@@ -64,7 +65,7 @@ for j in JOINTS:
     thesis_shares[j] = {n: (float(s), sg) for n, s, sg in zip(row["surviving_neurons"].split(";"),
                                                             row["summer_share_pct"].split(";"), row["signs"].split(";"))}
 plots.plot_survivors(shares, signs, thesis_shares, out.figures[0])
-plots.plot_spikes(spike_runs, hco_h := 0.002, out.figures[1])
+plots.plot_spikes(spike_runs, spike_runs["hip"][0].result.h, out.figures[1])
 plots.plot_trajectories(targets, curves, mses, out.figures[2])
 plots.plot_convergence(histories, [float(cfg["threshold_deg2"]), float(cfg["refine"]["threshold_deg2"])], out.figures[3])
 
@@ -76,23 +77,38 @@ periods = int(cfg["combined"]["periods"])
 tick = float(cfg["combined"]["servo_tick_s"])
 result = simulate(net, periods * T, traces=True)
 mapping = joint_mapping_from_dict(net.meta, "combined network")
-_, _, angles = angles_from_raster(result.raster[0], net.names, mapping, net.h, scale_from_s=T)
+# scale as the fitness did: by the extremes of the second period only (fixed gains afterwards)
+signals = joint_signals(result.raster[0], net.names, mapping)
+ref = slice(int(round(T / net.h)), steps_for(2 * T, net.h))
+angles = {}
+for joint in mapping.joints:
+    y = lowpass(signals[joint.name], net.h, joint.filter)
+    angles[joint.name] = scale(y, joint.min_angle, joint.max_angle, reference=y[ref])
 steps_per_tick = int(round(tick / net.h))
 idx = np.arange(0, result.raster.shape[1], steps_per_tick)
 t_all = np.arange(result.raster.shape[1]) * net.h
 columns = ["left_hip_deg", "left_knee_deg", "right_hip_deg", "right_knee_deg"]
 series = {c: angles[c[:-4]] for c in columns}
 pd.DataFrame({"time_s": t_all[idx], **{c: series[c][idx] for c in columns}}).to_csv(out.combined, index=False, float_format="%.6f")
-play_idx = np.arange(int(round(T / net.h)), int(round(2 * T / net.h)), steps_per_tick)
+play_idx = int(round(T / net.h)) + steps_per_tick * np.arange(int(round(T / tick)))  # one period of ticks from t = T
 pd.DataFrame({"tick": np.arange(len(play_idx)), "time_s": (play_idx - play_idx[0]) * net.h,
               **{c: series[c][play_idx] for c in columns}}).to_csv(out.playback, index=False, float_format="%.3f")
 plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.figures[4])
 
-# the right leg should be the left leg half a period later
+# the right leg should be the left leg half an oscillator period later: find that shift
 half = int(round(T / 2 / net.h))
-window = slice(int(round(T / net.h)), len(t_all) - half)
-shift_dev = {j: float(np.max(np.abs(series[f"right_{j}_deg"][window.start + half:window.stop + half]
-                                     - series[f"left_{j}_deg"][window]))) for j in JOINTS}
+start = int(round(T / net.h))
+length = len(t_all) - start - half - 25
+
+
+def deviation(j, shift):
+    return float(np.max(np.abs(series[f"right_{j}_deg"][start + shift:start + shift + length]
+                               - series[f"left_{j}_deg"][start:start + length])))
+
+
+best_shift = min(range(half - 20, half + 21), key=lambda k: deviation("hip", k) + deviation("knee", k))
+shift_dev = {j: deviation(j, best_shift) for j in JOINTS}
+shift_dev_half_t = {j: deviation(j, half) for j in JOINTS}
 combined_mse = {j: float(np.mean((targets[j].angle_deg - series[f"left_{j}_deg"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
                 for j in JOINTS}
 log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev}; left-leg MSE {combined_mse}")
@@ -120,8 +136,9 @@ summary = {
                    "summer_shares": shares[j], "start_mse_deg2": mses[j]["start (table16)"],
                    "generations": {s: records[j][s]["generations"] for s in ("evolved", "pruned", "refined") if records[j][s]},
                    "wall_time_s": records[j]["wall_time_s"], "combined_left_mse_deg2": combined_mse[j],
-                   "right_vs_left_half_period_max_dev_deg": shift_dev[j]} for j in JOINTS},
-    "combined_neurons": net.n, "playback_samples": int(len(play_idx)),
+                   "right_vs_left_max_dev_deg": shift_dev[j],
+                   "right_vs_left_at_half_T_max_dev_deg": shift_dev_half_t[j]} for j in JOINTS},
+    "combined_neurons": net.n, "playback_samples": int(len(play_idx)), "right_leg_shift_s": best_shift * net.h,
 }
 with open(out.summary, "w") as fh:
     json.dump(summary, fh, indent=1)
@@ -181,9 +198,10 @@ parts = [
     paragraph(
         f"Combined controller: hip and knee networks share one half-centre ({net.n} neurons); the right leg's copies are "
         f"inhibited by the other half-centre neuron, so they run half a period behind. Left-leg MSE of the combined run "
-        f"(scaled over periods 2-{periods}): hip {combined_mse['hip']:.3f}, knee {combined_mse['knee']:.3f} deg². Right leg vs "
-        f"left leg shifted by T/2: largest difference hip {shift_dev['hip']:.2f}°, knee {shift_dev['knee']:.2f}° (the "
-        f"oscillator's own period, not exactly T, makes it non-zero). results/human/combined.csv has 20 ms samples over "
+        f"(scale gains fixed by period 2, as in the fitness): hip {combined_mse['hip']:.3f}, knee {combined_mse['knee']:.3f} deg². "
+        f"The right leg equals the left leg {best_shift * net.h:.3f} s later (half the oscillator's own period; T/2 = "
+        f"{T / 2:.3f} s) within hip {shift_dev['hip']:.2f}°, knee {shift_dev['knee']:.2f}° (at exactly T/2: "
+        f"{shift_dev_half_t['hip']:.2f}°, {shift_dev_half_t['knee']:.2f}°). results/human/combined.csv has 20 ms samples over "
         f"{periods} periods; results/human/playback_table.csv holds one period ({len(play_idx)} ticks of {tick * 1000:g} ms) "
         f"for a microcontroller to replay; recordings/combined.mcap and .rrd have spikes, potentials, angles and the stick figure."),
     figure(out.figures[4], "Combined controller: both legs, 20 ms samples"),
