@@ -119,9 +119,12 @@ def _dg(g: float, tau: float) -> float:
 #: Fewest lanes for which LLVM's vectorised lane loop (4 float64 x unroll) kicks in;
 #: below it the loop runs scalar (measured: 13 ns per lane-step at 20 lanes, 4.5 ns at 24).
 MIN_VECTOR_LANES = 24
-#: Lanes per worker: members run side by side as the lanes of SIMD vectors; a lane whose
-#: member has finished (early exit, divergence, end of run) takes the next member.
-MAX_LANES = 32
+#: Most lanes per worker: members run side by side as the lanes of SIMD vectors, and a
+#: lane whose member has finished (early exit, divergence, end of run) takes the next
+#: one. Wide is better: each lane loop pays a fixed entry cost (LLVM's run-time overlap
+#: checks between the state arrays), so the stage-2 workload ran at 71k evaluations/s
+#: per thread with 32 lanes, 84k with 64 and 86k with 100.
+MAX_LANES = 128
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -254,8 +257,7 @@ def _simulate_members(
     while busy > 0:
         for i in range(n):
             if forced[i]:
-                for lane in range(width):
-                    fired_now[i, lane] = forced_raster[step[lane], i] != 0
+                # a shared neuron: its spikes are read from forced_raster where needed
                 if i == forced_div_neuron:
                     # the shared run of this neuron diverged: so does every member reaching that step
                     for lane in range(width):
@@ -274,7 +276,7 @@ def _simulate_members(
                             if record:
                                 v_out[p, k, i] = forced_v[k, i]
                                 g_out[p, k, i] = forced_g[k, i]
-                            if fired_now[i, lane] and not shared_q_mode:
+                            if not shared_q_mode and forced_raster[k, i] != 0:
                                 _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
                 continue
             # coupling input, summed in ascending source order from 0.0 (as the oracle does)
@@ -282,10 +284,18 @@ def _simulate_members(
                 inp[lane] = 0.0
             for s_ in range(n_sources[i]):
                 j = sources[i, s_]
-                src = fired_now if (order == 0 and j < i) else fired_prev
-                for lane in range(width):
-                    if src[j, lane]:
-                        inp[lane] += w_in[i, s_, lane]
+                this_step = order == 0 and j < i
+                if forced[j]:
+                    lag = 0 if this_step else 1
+                    for lane in range(width):
+                        kj = step[lane] - lag
+                        if kj >= 0 and forced_raster[kj, j] != 0:
+                            inp[lane] += w_in[i, s_, lane]
+                else:
+                    src = fired_now if this_step else fired_prev
+                    for lane in range(width):
+                        if src[j, lane]:
+                            inp[lane] += w_in[i, s_, lane]
             if integrator == 0:
                 for lane in range(width):
                     v0 = v[i, lane]
@@ -368,7 +378,7 @@ def _simulate_members(
                             )
                         else:
                             _record_spike(lane, p, step[lane], i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
-        fired_now, fired_prev = fired_prev, fired_now  # every row of fired_now is rewritten before it is read
+        fired_now, fired_prev = fired_prev, fired_now  # every simulated neuron's row is rewritten before it is read
         finished = False
         for lane in range(width):
             k = step[lane] + 1
@@ -550,10 +560,17 @@ def simulate_population(
         raise NetworkError(f"unknown order {order!r}; choose one of {', '.join(ORDERS)}")
     if integrator not in INTEGRATOR_CODES:
         raise NetworkError(f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
-    P, n, _ = params.shape
+    n = params.shape[1]
     seq, caps, stop_q = (watch or Watch(())).arrays()
     if ((seq < 0) | (seq >= n)).any() or ((caps[:, 0] < 0) | (caps[:, 0] >= n)).any():
         raise NetworkError(f"watch names a neuron index outside 0..{n - 1}")
+    return _simulate_valid(params, weights, int(n_steps), float(h), order, integrator, bool(traces), seq, caps, stop_q,
+                           share_invariant)
+
+
+def _simulate_valid(params, weights, n_steps, h, order, integrator, traces, seq, caps, stop_q, share_invariant) -> SimResult:
+    """`simulate_population` on arguments already checked."""
+    P, n, _ = params.shape
     forced = _invariant_neurons(params, weights) if share_invariant else np.zeros(n, dtype=np.bool_)
     if forced.all():
         forced[:] = False  # nothing varies: simulate everyone (the shared run would be the whole job)
@@ -563,9 +580,10 @@ def simulate_population(
     forced_div = (-1, -1)
     if forced.any():
         idx = np.flatnonzero(forced)
-        sub = simulate_population(
-            params[:1, idx], weights[:1][:, idx][:, :, idx], n_steps,
-            h=h, order=order, integrator=integrator, traces=traces, share_invariant=False,
+        no_watch = np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0
+        sub = _simulate_valid(
+            params[:1, idx], np.ascontiguousarray(weights[:1][:, idx][:, :, idx]), n_steps,
+            h, order, integrator, traces, *no_watch, False,
         )
         forced_raster[:, idx] = sub.raster[0]
         if traces:
@@ -601,7 +619,7 @@ def simulate_population(
     # a single worker needs no thread pool (waking it costs more than the work when cores are busy)
     kernel = _kernel_serial if workers == 1 else _kernel_parallel
     kernel(
-        params, weights, int(n_steps), float(h), ORDER_CODES[order], INTEGRATOR_CODES[integrator], bool(traces),
+        params, weights, n_steps, h, ORDER_CODES[order], INTEGRATOR_CODES[integrator], traces,
         seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
         shared, shared_q, shared_seq, forced_spikes,
         raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, workers,
@@ -614,7 +632,7 @@ def simulate_population(
         diverged=diverged,
         v=v_out if traces else None,
         g=g_out if traces else None,
-        h=float(h),
+        h=h,
     )
 
 

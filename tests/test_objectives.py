@@ -9,6 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import cpg.neuron
+
 from cpg.network import NetworkError
 from cpg.neuron import Watch, simulate, simulate_population, steps_for
 from cpg.objectives import (
@@ -197,7 +199,7 @@ def test_shared_oscillator_shortcut_changes_nothing(integrator, traces):
     rng = np.random.default_rng(5)
     t13 = pd.read_csv(DATA / "table13_stage2_phase.csv")
     trial = t13[list(STAGE2_GENES)].to_numpy(float)[5]
-    genes = mutated(trial, 70, rng)  # more members than lanes: lanes are refilled
+    genes = mutated(trial, 70, rng)
     params, weights = stage2_arrays(genes, oscillator(1.25), 1.25)
     watch = Watch((C2, C1, C2), ((C3, 1, 2),), 2)
     runs = [
@@ -221,3 +223,27 @@ def test_a_diverging_shared_oscillator_makes_every_member_diverge_at_the_same_pl
     np.testing.assert_array_equal(shared.steps_run, plain.steps_run)
     np.testing.assert_array_equal(shared.raster, plain.raster)
     assert np.isinf(phases(genes, osc, 1.0, 90.0).fitness).all()
+
+
+def test_lane_refill_changes_nothing(monkeypatch):
+    """With few lanes per worker, finished members hand their lane to the next one: same results."""
+    rng = np.random.default_rng(8)
+    genes = mutated(oscillator(1.75), 70, rng)
+    params, weights = stage1_arrays(genes, 1.75)
+    watch = Watch((C2, C1, C2))
+    wide = simulate_population(params, weights, 1200, watch=watch, traces=True)
+    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 8)
+    assert cpg.neuron._schedule(70)[0] == 8
+    narrow = simulate_population(params, weights, 1200, watch=watch, traces=True)
+    for field in ("raster", "steps_run", "sequence_steps", "capture_steps", "diverged", "v", "g"):
+        np.testing.assert_array_equal(getattr(wide, field), getattr(narrow, field), err_msg=field)
+    assert len(set(wide.steps_run)) > 5  # members finished at many different steps
+    # and the stage-2 path (shared oscillator, q from the shared run)
+    t13 = pd.read_csv(DATA / "table13_stage2_phase.csv")
+    cpg3 = mutated(t13[list(STAGE2_GENES)].to_numpy(float)[12], 70, rng)
+    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 128)
+    wide = phases(cpg3, oscillator(2.0), 2.0, 45.0)
+    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 8)
+    narrow = phases(cpg3, oscillator(2.0), 2.0, 45.0)
+    np.testing.assert_array_equal(wide.fitness, narrow.fitness)
+    np.testing.assert_array_equal(wide.cpg3start, narrow.cpg3start)
