@@ -26,6 +26,13 @@ Spike output is a raster ``uint8[member, step, neuron]`` (1 = fired in that step
 An optional `Watch` is a tiny state machine evaluated in neuron order within each
 step (exactly where the thesis' OSCILLATIONS/PHASES evaluate theirs): it lets an
 objective stop a member as soon as its answer is fixed; the raster is 0 after the stop.
+
+How it is fast (docs/simulator.md): members are the lanes of SIMD vectors (up to
+`MAX_LANES` per worker thread, one worker per thread); a lane whose member stops takes
+the next member; neurons identical in every member (stage 2's half-centre) are
+simulated once and read by all lanes. The floating-point operations per neuron and
+step are exactly the oracle's (no fast-math, no FMA contraction), so results are
+bit-identical to tests/oracle.py.
 """
 
 from __future__ import annotations
