@@ -1,0 +1,84 @@
+"""The kernel's wide, vectorised lane path against the oracle, bit for bit.
+
+`test_kernel_vs_oracle.py` checks single networks (one lane); here whole populations
+run as SIMD lanes (more than `MIN_VECTOR_LANES` per worker), with lane refill, shared
+neurons and the watch's early exit, and every member must equal its own oracle run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cpg.neuron
+from cpg.neuron import MIN_VECTOR_LANES, Watch, simulate_population
+from oracle import run as oracle_run
+from test_kernel_vs_oracle import as_arrays, random_network
+
+N_STEPS = 250
+FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")
+
+
+def member_network(params: np.ndarray, weights: np.ndarray):
+    """One member's arrays back into the oracle's (neurons, links) form."""
+    neurons = []
+    for row in params:
+        p = dict(zip(FIELDS, map(float, row)))
+        p["t_reset"] = None if np.isinf(p["t_reset"]) else p["t_reset"]
+        neurons.append(p)
+    n = len(neurons)
+    links = [(j, i, float(weights[j, i])) for j in range(n) for i in range(n) if weights[j, i] != 0]
+    return neurons, links
+
+
+def population(seed: int, members: int, vary: slice):
+    """A random topology; members differ by U(0.5, 2) factors on the neurons in `vary`."""
+    rng = np.random.default_rng(seed)
+    neurons, links = random_network(rng)
+    while len(neurons) < 3 or not links:
+        neurons, links = random_network(rng)
+    params, weights = as_arrays(neurons, links)
+    params = np.repeat(params, members, axis=0)
+    weights = np.repeat(weights, members, axis=0)
+    n = params.shape[1]
+    idx = np.arange(n)[vary]
+    params[1:, idx, :6] *= rng.uniform(0.5, 2.0, size=(members - 1, len(idx), 6))
+    return params, weights
+
+
+@pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("integrator", ["split", "joint"])
+def test_wide_population_equals_the_oracle_member_by_member(order, integrator, monkeypatch):
+    params, weights = population(31 + len(order) + len(integrator), 80, slice(None))
+    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 32)  # 80 members on <= 32 lanes: lanes are refilled
+    width, _ = cpg.neuron._schedule(80)
+    assert MIN_VECTOR_LANES <= width <= 32
+    res = simulate_population(params, weights, N_STEPS, order=order, integrator=integrator, traces=True)
+    full_runs = spikes_compared = 0
+    for p in range(0, 80, 3):
+        neurons, links = member_network(params[p], weights[p])
+        spikes, v_ref, g_ref = oracle_run(neurons, links, N_STEPS, order=order, integrator=integrator)
+        upto = res.steps_run[p] if res.diverged[p, 0] < 0 else res.diverged[p, 0]
+        assert sorted((s, i) for s, i in zip(*res.spikes(p)) if s < upto) == sorted(s for s in spikes if s[0] < upto)
+        assert np.array_equal(res.v[p, :upto], np.array(v_ref)[:upto])
+        assert np.array_equal(res.g[p, :upto], np.array(g_ref)[:upto])
+        full_runs += upto == N_STEPS
+        spikes_compared += sum(s[0] < upto for s in spikes)
+    assert full_runs >= 5 and spikes_compared >= 300  # the comparison is about members that do something
+
+
+def test_shared_neurons_and_early_exit_on_wide_lanes_equal_the_oracle():
+    """Only the last neuron varies (the others are shared); the watch stops members early."""
+    params, weights = population(77, 60, slice(-1, None))
+    last = params.shape[1] - 1
+    weights[:, last, :] = 0.0  # the varying neuron drives nobody, so the rest is shared
+    watch = Watch((0, 1, 0), ((last, 1, 2),), 2)
+    res = simulate_population(params, weights, N_STEPS, watch=watch)
+    for p in range(0, 60, 4):
+        neurons, links = member_network(params[p], weights[p])
+        spikes, _, _ = oracle_run(neurons, links, N_STEPS)
+        stop = res.steps_run[p]
+        assert sorted(zip(*res.spikes(p))) == sorted(s for s in spikes if s[0] < stop)
+        for j, nrn in enumerate((0, 1, 0)):
+            if res.sequence_steps[p, j] >= 0:
+                assert (res.sequence_steps[p, j], nrn) in spikes
