@@ -3,14 +3,6 @@
 CAN = "results/canonical"
 
 
-def canonical_stage_tables(wildcards):
-    """The application's stage-1/2 parameters: this project's GA results, or the printed tables."""
-    cfg = config["canonical"]
-    if cfg["source"] == "thesis":
-        return {"stage1": cfg["thesis_stage1_table"], "stage2": cfg["thesis_stage2_table"]}
-    return {"stage1": cfg["stage1_table"], "stage2": cfg["stage2_table"]}
-
-
 CANONICAL_CSVS = [f"{CAN}/{f:g}hz.csv" for f in config["canonical"]["frequencies_hz"]]
 
 

@@ -35,3 +35,30 @@ def section_order(path):
     stage = path.split("/")[1]
     order = config["report"]["sections"]
     return order.index(stage) if stage in order else len(order)
+
+
+# Input functions of the stage rules (kept here, out of the rule files).
+
+
+def stage1_statistics_input(wildcards):
+    return {"statistics": "results/statistics/stage1.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
+
+
+def stage2_statistics_input(wildcards):
+    return {"statistics": "results/statistics/stage2.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
+
+
+def canonical_stage_tables(wildcards):
+    """The application's stage-1/2 parameters: this project's GA results, or the printed tables."""
+    cfg = config["canonical"]
+    if cfg["source"] == "thesis":
+        return {"stage1": cfg["thesis_stage1_table"], "stage2": cfg["thesis_stage2_table"]}
+    return {"stage1": cfg["stage1_table"], "stage2": cfg["stage2_table"]}
+
+
+def human_inputs(wildcards=None):
+    """The gait cycle, plus the stage-1 oscillator table when the half-centre comes from it."""
+    inputs = {"cycle": config["human"]["cycle"]}
+    if config["human"]["hco"] == "stage1":
+        inputs["stage1"] = config["human"]["stage1_table"]
+    return inputs

@@ -6,14 +6,6 @@ HUMAN_JOINTS = ["hip", "knee"]
 HUMAN_SEEDS = HUMAN["statistics_seeds"]
 
 
-def human_inputs(wildcards=None):
-    """The gait cycle, plus the stage-1 oscillator table when the half-centre comes from it."""
-    inputs = {"cycle": HUMAN["cycle"]}
-    if HUMAN["hco"] == "stage1":
-        inputs["stage1"] = HUMAN["stage1_table"]
-    return inputs
-
-
 rule human_controller_evolve:
     input:
         unpack(human_inputs),

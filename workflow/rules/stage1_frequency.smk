@@ -2,10 +2,6 @@
 S1 = "results/stage1"
 
 
-def stage1_statistics_input(wildcards):
-    return {"statistics": "results/statistics/stage1.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
-
-
 rule stage1_frequency_sweep:
     input:
         trial=config["stage1"]["trial_solution"],

@@ -9,10 +9,6 @@ wildcard_constraints:
     seed=r"\d+",
 
 
-def stage2_statistics_input(wildcards):
-    return {"statistics": "results/statistics/stage2.csv"} if STATISTICS_SEEDS else {}
-
-
 rule stage2_phase_sweep:
     input:
         table="results/stage1/frequency_table.csv",
