@@ -143,7 +143,16 @@ canonical:
   stage2_table: results/stage2/phase90_vs_frequency.csv
   thesis_stage1_table: data/thesis/table12_stage1_frequency.csv
   thesis_stage2_table: data/thesis/table13_stage2_phase.csv
-  filters: data/thesis/table15_canonical_filters.csv
+  # filters of the application: "table15" (the thesis' Appendix 4, tuned for ITS neurons) or
+  # "tuned" (fc2, A, B re-tuned on our spikes: ripple-free, knee lagging its command wave like
+  # the hip does with table15's hip filter; docs/networks.md). Both are measured and reported.
+  filters: tuned
+  filters_table: data/thesis/table15_canonical_filters.csv
+  # candidates of the tuned filters (fc1 stays table15's 15 Hz)
+  filter_tuning:
+    fc2_hz: {min: 0.25, max: 10.0, step: 0.25}
+    A: [0, 40, 80, 160, 320]
+    B: [0, 8, 15]
   frequencies_hz: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
   # periods skipped before the scaling window / written to <f>hz.csv / measured by the checks
   settle_periods: 2

@@ -195,10 +195,16 @@ def angles_from_raster(
     return signals, filtered, angles
 
 
-def run_angles(net: Network, mapping: JointMapping, duration_s: float, scale_from_s: float = 0.0) -> AngleRun:
-    """Simulate `net` and turn its spikes into joint angles."""
+def run_angles(net: Network, mapping: JointMapping, duration_s: float, scale_from_s: float = 0.0,
+               result: SimResult | None = None) -> AngleRun:
+    """Simulate `net` and turn its spikes into joint angles.
+
+    A `result` of an earlier simulation of `net` is reused instead of simulating again,
+    e.g. to compare filters on the same spikes (`duration_s` is then ignored).
+    """
     mapping.check_against(net)
-    result = simulate(net, duration_s)
+    if result is None:
+        result = simulate(net, duration_s)
     signals, filtered, angles = angles_from_raster(result.raster[0], net.names, mapping, net.h, scale_from_s)
     t = np.arange(result.raster.shape[1]) * net.h
     return AngleRun(t, result, signals, filtered, angles)

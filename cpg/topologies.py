@@ -52,6 +52,14 @@ class Topology:
             mapping = mapping.with_filter(name, hip if name.endswith("hip") else knee)
         return Topology(self.network, mapping, self.expected_phase)
 
+    def with_joint_filters(self, filters: Mapping[str, FilterParams]) -> "Topology":
+        """The same network with the named joints' filters replaced."""
+        mapping = self.joints
+        for name, params in filters.items():
+            mapping.joint(name)
+            mapping = mapping.with_filter(name, params)
+        return Topology(self.network, mapping, self.expected_phase)
+
     def network_with_joints(self) -> Network:
         """The network with its joint mapping in `meta`, ready for `save_network`-like writers."""
         from dataclasses import replace
@@ -300,13 +308,15 @@ def canonical_application(stage1_row: Mapping[str, float], stage2_row: Mapping[s
     return top.with_filters(hip, knee)
 
 
-def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_periods: int):
+def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_periods: int, result=None):
     """Simulate a topology and measure it in steady state.
 
     Returns (run, summary): the `AngleRun` (scaled on t >= settle) and a dict with the
     measured frequency (CPG1 burst onsets), each motor neuron's onset lag against its
     designed value, and `gait_checks` of both legs over `check_periods` whole measured
-    periods starting at CPG1's first burst after the settling time.
+    periods starting at CPG1's first burst after the settling time. `result` (the
+    `SimResult` of an earlier `analyse` of the same network) skips the simulation, so
+    other filters can be measured on the same spikes.
     """
     import numpy as np
 
@@ -314,7 +324,8 @@ def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_perio
 
     target_period = 1.0 / frequency_hz
     settle = settle_periods * target_period
-    run = run_angles(top.network, top.joints, settle + (check_periods + 1.5) * target_period, scale_from_s=settle)
+    run = run_angles(top.network, top.joints, settle + (check_periods + 1.5) * target_period, scale_from_s=settle,
+                     result=result)
     h = top.network.h
     steps, neurons = run.result.spikes()
     times = {n: steps[neurons == i] * h for i, n in enumerate(top.network.names)}
@@ -335,7 +346,8 @@ def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_perio
     t = run.t[k0:k1] - run.t[k0]
     checks = {leg: gait_checks(t, run.angles[f"{leg}_hip"][k0:k1], run.angles[f"{leg}_knee"][k0:k1], 1 / period)
               for leg in ("left", "right")}
-    return run, {"frequency_hz": 1 / period, "window_start_s": float(run.t[k0]), "phases": phases, "checks": checks}
+    return run, {"frequency_hz": 1 / period, "window_start_s": float(run.t[k0]), "window_steps": [k0, k1],
+                 "phases": phases, "checks": checks}
 
 
 def coupling_ranges(net: Network) -> dict[str, float]:
@@ -354,3 +366,19 @@ def coupling_ranges(net: Network) -> dict[str, float]:
             "int32_headroom": (2**31 - 1) / largest,
             "int16_levels_of_smallest": levels,
             "int16_rel_error_of_smallest": 0.5 / levels if levels > 0 else float("inf")}
+
+
+def burst_shape(spike_times_s, period_s: float) -> dict[str, float]:
+    """Mean burst length (fraction of a period, first to last spike) and spikes per burst."""
+    import numpy as np
+
+    t = np.asarray(spike_times_s, dtype=np.float64)
+    onsets = burst_onsets(t, period_s)
+    if onsets.size < 2:
+        return {"length_periods": float("nan"), "spikes_per_burst": float("nan")}
+    lengths, counts = [], []
+    for start, stop in zip(onsets[:-1], onsets[1:]):
+        burst = t[(t >= start) & (t < stop)]
+        lengths.append((burst[-1] - burst[0]) / period_s)
+        counts.append(burst.size)
+    return {"length_periods": float(np.mean(lengths)), "spikes_per_burst": float(np.mean(counts))}

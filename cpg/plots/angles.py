@@ -124,3 +124,21 @@ def animate_gait(t, pose, path, title="", fps=25) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     anim.save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
+
+
+def plot_filter_comparison(curves: dict, path) -> None:
+    """Left hip and knee per frequency with each filter set (curves[label][f] = (t, angles))."""
+    labels = list(curves)
+    freqs = sorted(curves[labels[0]])
+    fig, ax = plt.subplots(len(freqs), 2, figsize=(10, 2.0 * len(freqs)), squeeze=False)
+    for r, f in enumerate(freqs):
+        for c, joint in enumerate(("hip", "knee")):
+            for k, label in enumerate(labels):
+                t, a = curves[label][f]
+                ax[r, c].plot(t, a[f"left_{joint}"], "-" if k == 0 else "--", label=f"{label} filters")
+            ax[r, c].set_ylabel(f"{f:g} Hz\nleft {joint} (deg)")
+    ax[0, 1].legend(loc="lower right", fontsize=7)
+    ax[-1, 0].set_xlabel("time (s)")
+    ax[-1, 1].set_xlabel("time (s)")
+    fig.tight_layout()
+    _save(fig, path)

@@ -43,12 +43,13 @@ rule canonical_networks:
 rule canonical_application:
     input:
         unpack(canonical_stage_tables),
-        filters=config["canonical"]["filters"],
+        filters_table=config["canonical"]["filters_table"],
         geometry=config["canonical"]["geometry"],
     output:
         csv=CANONICAL_CSVS,
         summary=f"{CAN}/application.json",
         figure=f"{CAN}/fig_application.png",
+        comparison_figure=f"{CAN}/fig_application_filters.png",
         directory=directory(f"{CAN}/application"),
     log:
         "logs/canonical_application/application.log",
@@ -68,6 +69,7 @@ rule canonical:
         network_dir=f"{CAN}/networks_1p5hz",
         application=f"{CAN}/application.json",
         application_figure=f"{CAN}/fig_application.png",
+        comparison_figure=f"{CAN}/fig_application_filters.png",
         application_dir=f"{CAN}/application",
     output:
         section=f"{CAN}/section.html",

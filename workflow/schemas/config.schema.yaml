@@ -173,7 +173,7 @@ properties:
   canonical:
     type: object
     additionalProperties: false
-    required: [source, stage1_table, stage2_table, thesis_stage1_table, thesis_stage2_table, filters,
+    required: [source, stage1_table, stage2_table, thesis_stage1_table, thesis_stage2_table, filters, filters_table, filter_tuning,
                frequencies_hz, settle_periods, output_periods, check_periods, table07, table08, table09,
                geometry, network_filter, filter_demo, gif_fps]
     $defs:
@@ -192,7 +192,23 @@ properties:
       stage2_table: {type: string}
       thesis_stage1_table: {type: string}
       thesis_stage2_table: {type: string}
-      filters: {type: string, description: per-frequency hip/knee filters (table15 layout)}
+      filters: {enum: [table15, tuned], description: filter set written to the outputs (both are reported)}
+      filters_table: {type: string, description: per-frequency hip/knee filters (table15 layout)}
+      filter_tuning:
+        type: object
+        additionalProperties: false
+        required: [fc2_hz, A, B]
+        properties:
+          fc2_hz:
+            type: object
+            additionalProperties: false
+            required: [min, max, step]
+            properties:
+              min: {type: number, exclusiveMinimum: 0}
+              max: {type: number, exclusiveMinimum: 0}
+              step: {type: number, exclusiveMinimum: 0}
+          A: {type: array, minItems: 1, items: {type: number, minimum: 0}}
+          B: {type: array, minItems: 1, items: {type: number}}
       frequencies_hz:
         type: array
         minItems: 1

@@ -1,8 +1,11 @@
-"""Rule canonical: stage-1 oscillators + stage-2 p = 90 deg neurons in the Canonical network.
+"""Rule canonical_application: stage-1 oscillators + stage-2 p = 90 deg neurons in the Canonical network.
 
-For every configured frequency (table15 filters): <f>hz.csv (two periods at the 20 ms
-tick, both legs), the numeric checks, a figure of all frequencies, a GIF per frequency
-and MCAP + .rrd recordings.
+For every configured frequency the network is simulated once and its spikes are turned
+into angles twice: with the table15 filters and with filters tuned on these spikes
+(`cpg.filter_tuning`: ripple-free, every joint lagging its command wave like the hip
+does with table15's hip filter). `canonical.filters` picks the set written to <f>hz.csv
+(two periods at the 20 ms tick, both legs), the GIFs and recordings; the summary holds
+both sets' checks, the tuned parameters and the spike-level diagnostics.
 """
 
 import json
@@ -12,18 +15,21 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cpg.angles import record_angle_run
+from cpg.angles import SERVO_TICK_S, fundamental_phase_deg, record_angle_run
 from cpg.errors import UserError
 from cpg.filter import FilterParams
+from cpg.filter_tuning import FilterGrid, Window, design_filters
 from cpg.pipeline import setup
-from cpg.plots.angles import animate_gait, plot_application
+from cpg.plots.angles import animate_gait, plot_application, plot_filter_comparison
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
-from cpg.topologies import analyse, canonical_application
+from cpg.topologies import analyse, burst_shape, canonical_application
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
 cfg = smk.config["canonical"]
+mode = cfg["filters"]
+grid = FilterGrid.from_config(cfg["filter_tuning"])
 out = Path(smk.output.directory)
 out.mkdir(parents=True, exist_ok=True)
 geo = load_geometry(cfg["geometry"])
@@ -31,7 +37,10 @@ stage1 = pd.read_csv(smk.input.stage1)
 stage2 = pd.read_csv(smk.input.stage2)
 if "phase_deg" in stage2.columns:
     stage2 = stage2[np.isclose(stage2["phase_deg"], 90.0)]
-filters = pd.read_csv(smk.input.filters)
+filters = pd.read_csv(smk.input.filters_table)
+#: every joint is tuned to the lag its leg's hip has with table15's hip filter
+REFERENCE_OF = {"left_hip": "left_hip", "left_knee": "left_hip", "right_hip": "right_hip", "right_knee": "right_hip"}
+JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
 
 
 def row(table, f, what):
@@ -44,29 +53,65 @@ def row(table, f, what):
 def filter_for(f, joint):
     r = filters[np.isclose(filters["frequency_hz"], f) & (filters["joint"] == joint)]
     if r.empty:
-        raise UserError(f"{smk.input.filters}: no {joint} filter for {f} Hz")
+        raise UserError(f"{smk.input.filters_table}: no {joint} filter for {f} Hz")
     r = r.iloc[0]
     return FilterParams(float(r["fc1_hz"]), float(r["fc2_hz"]), float(r["A"]), float(r["B"]))
 
 
-summary, curves = {}, {}
+def diagnostics(top, run, result, h):
+    """Spike-level reasons for the angle-level knee lag (left leg)."""
+    period = 1.0 / result["frequency_hz"]
+    k0, k1 = result["window_steps"]
+    t = run.t[k0:k1] - run.t[k0]
+    steps, neurons = run.result.spikes()
+    shape = {n: burst_shape(steps[neurons == top.network.index(n)] * h, period) for n in ("LHF", "LKE")}
+
+    def lag(knee, hip):
+        return (fundamental_phase_deg(knee[k0:k1], t, 1 / period) - fundamental_phase_deg(hip[k0:k1], t, 1 / period)) % 360
+
+    return {"knee_onset_lag_deg": result["phases"]["LKE"]["measured_deg"],
+            "hip_burst": shape["LHF"], "knee_burst": shape["LKE"],
+            "summed_signal_knee_lag_deg": float(lag(run.signals["left_knee"], run.signals["left_hip"]))}
+
+
+summary = {}
+curves = {"table15": {}, "tuned": {}}
 for f, csv_path in zip(cfg["frequencies_hz"], smk.output.csv, strict=True):
-    top = canonical_application(row(stage1, f, "stage 1"), row(stage2, f, "stage 2"), f,
-                                filter_for(f, "hip"), filter_for(f, "knee"))
-    run, result = analyse(top, f, cfg["settle_periods"], cfg["check_periods"])
-    result["checks"] = {leg: asdict(c) for leg, c in result["checks"].items()}
-    summary[f"{f:g}"] = result
-    log(f"{f:g} Hz: measured {result['frequency_hz']:.3f} Hz, left {result['checks']['left']}")
-    t, angles = run.servo_samples(result["window_start_s"], cfg["output_periods"] / f)
-    table = pd.DataFrame({"time_s": t, **{f"{j}_deg": angles[j] for j in
-                                           ("left_hip", "left_knee", "right_hip", "right_knee")}})
+    hip15, knee15 = filter_for(f, "hip"), filter_for(f, "knee")
+    top15 = canonical_application(row(stage1, f, "stage 1"), row(stage2, f, "stage 2"), f, hip15, knee15)
+    run15, res15 = analyse(top15, f, cfg["settle_periods"], cfg["check_periods"])
+    h = top15.network.h
+    k0, k1 = res15["window_steps"]
+    window = Window(int(round(cfg["settle_periods"] / f / h)), k0, k1, h, res15["frequency_hz"],
+                    int(round(SERVO_TICK_S / h)))
+    design = design_filters(run15, top15.network.names, top15.joints.joints, REFERENCE_OF,
+                            {"left_hip": hip15, "right_hip": hip15}, grid, window)
+    top_tuned = top15.with_joint_filters({j: d["tuned"].params for j, d in design.items()})
+    run_tuned, res_tuned = analyse(top_tuned, f, cfg["settle_periods"], cfg["check_periods"], result=run15.result)
+    runs = {"table15": (top15, run15, res15), "tuned": (top_tuned, run_tuned, res_tuned)}
+    by_filters = {}
+    for label, (top, run, res) in runs.items():
+        ripple_of = {j: design[j]["current" if label == "table15" else "tuned"] for j in JOINTS}
+        by_filters[label] = {**res, "checks": {leg: asdict(c) for leg, c in res["checks"].items()},
+                             "filters": {j: ripple_of[j].to_dict() for j in JOINTS}}
+        t, angles = run.servo_samples(res["window_start_s"], cfg["output_periods"] / f)
+        curves[label][f] = (t, angles)
+    summary[f"{f:g}"] = {"by_filters": by_filters, "diagnostics": diagnostics(top15, run15, res15, h),
+                         "target_lag_deg": {j: d["target_lag_deg"] for j, d in design.items()}}
+    for label in runs:
+        log(f"{f:g} Hz {label}: left {by_filters[label]['checks']['left']}, "
+            f"knee filter {by_filters[label]['filters']['left_knee']}")
+    top, run, res = runs[mode]
+    t, angles = curves[mode][f]
+    table = pd.DataFrame({"time_s": t, **{f"{j}_deg": angles[j] for j in JOINTS}})
     table.to_csv(csv_path, index=False, float_format="%.6f")
-    curves[f] = (t, angles)
-    n = int(round(1 / f / 0.02))
-    legs = pose(*(angles[j][:n] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
-    animate_gait(t[:n], legs, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz", cfg["gif_fps"])
+    n = int(round(1 / f / SERVO_TICK_S))
+    legs = pose(*(angles[j][:n] for j in JOINTS), geo)
+    animate_gait(t[:n], legs, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({mode} filters)", cfg["gif_fps"])
     record_angle_run(run, top.network, out / f"{f:g}hz.mcap", out / f"{f:g}hz.rrd",
-                     run_metadata(stage="canonical", config=smk.config, extra={"frequency_hz": f}), geo)
-plot_application(curves, smk.output.figure)
+                     run_metadata(stage="canonical", config=smk.config, extra={"frequency_hz": f, "filters": mode}),
+                     geo)
+plot_application(curves[mode], smk.output.figure)
+plot_filter_comparison(curves, smk.output.comparison_figure)
 with open(smk.output.summary, "w") as fh:
-    json.dump({"source": cfg["source"], "frequencies": summary}, fh, indent=2)
+    json.dump({"source": cfg["source"], "filters": mode, "frequencies": summary}, fh, indent=2)

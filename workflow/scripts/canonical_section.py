@@ -67,10 +67,34 @@ for name, result in nets.items():
     net_parts.append(figure(net_dir / f"wiring_{name}.png", f"{name}: generated wiring diagram"))
     net_parts.append(figure(net_dir / f"walk_{name}.gif", f"{name}: one period, treadmill view", width="320px"))
 
-app_rows = []
-for f, result in app["frequencies"].items():
+mode = app["filters"]
+app_rows, cause_rows, filter_rows_app, app_thesis_rows = [], [], [], []
+for f, entry in app["frequencies"].items():
+    result = entry["by_filters"][mode]
     app_rows += check_rows(f"Canonical {f} Hz", result, 1)
     app_rows[-1]["target f (Hz)"] = app_rows[-2]["target f (Hz)"] = float(f)
+    d = entry["diagnostics"]
+    cause_rows.append({
+        "f (Hz)": float(f), "knee onset after CPG1 (deg)": d["knee_onset_lag_deg"],
+        "hip burst (periods)": d["hip_burst"]["length_periods"], "knee burst (periods)": d["knee_burst"]["length_periods"],
+        "knee spikes/burst": d["knee_burst"]["spikes_per_burst"],
+        "summed-signal knee lag (deg)": d["summed_signal_knee_lag_deg"],
+        "filter lag target (deg)": entry["target_lag_deg"]["left_knee"]})
+    for label in ("table15", "tuned"):
+        r = entry["by_filters"][label]
+        c, kf, hf = r["checks"]["left"], r["filters"]["left_knee"], r["filters"]["left_hip"]
+        filter_rows_app.append({
+            "f (Hz)": float(f), "filters": label,
+            "hip fc2/A/B": f"{hf['fc2']:g} / {hf['A']:g} / {hf['B']:g}",
+            "knee fc2/A/B": f"{kf['fc2']:g} / {kf['A']:g} / {kf['B']:g}",
+            "knee filter lag (deg)": kf["lag_deg"], "knee extra reversals/period": kf["extra_reversals_per_period"],
+            "knee lag (deg)": c["knee_lag_deg"], "lag ~90": yes(abs(c["knee_lag_deg"] - 90) <= 20),
+            "stance knee": c["knee_at_midstance_deg"], "straight": yes(c["knee_at_midstance_deg"] > 165),
+            "swing knee": c["knee_at_midswing_deg"], "bent": yes(c["knee_at_midswing_deg"] < 140)})
+    lags = {label: entry["by_filters"][label]["checks"]["left"]["knee_lag_deg"] for label in ("table15", "tuned")}
+    app_thesis_rows.append({"quantity": f"knee lags hip at {f} Hz", "thesis": "about 90",
+                            "ours": f"table15 {lags['table15']:.1f}, tuned {lags['tuned']:.1f}", "unit": "deg",
+                            "match": yes(abs(lags[mode] - 90) <= 20), "note": f"{mode} filters are used"})
 
 thesis_rows = [
     {"quantity": "Canonical knee lags hip", "thesis": "about 90", "ours": nets["canonical"]["checks"]["left"]["knee_lag_deg"], "unit": "deg"},
@@ -79,6 +103,11 @@ thesis_rows = [
     {"quantity": "Canonical largest |weight| (I270)", "thesis": 5e8, "ours": nets["canonical"]["coupling"]["max_abs_weight"], "unit": ""},
     {"quantity": "Canonical 2 largest |weight| (I180+)", "thesis": 157181, "ours": nets["canonical2"]["coupling"]["max_abs_weight"], "unit": ""},
 ]
+spikes_lo, spikes_hi = (f(r["knee spikes/burst"] for r in cause_rows) for f in (min, max))
+raw_lo, raw_hi = (f(r["summed-signal knee lag (deg)"] for r in cause_rows) for f in (min, max))
+table15_rows = [r for r in filter_rows_app if r["filters"] == "table15"]
+rippling = ", ".join(f"{r['f (Hz)']:g}" for r in table15_rows if r["knee extra reversals/period"] > 0)
+lag_off = ", ".join(f"{r['f (Hz)']:g}" for r in table15_rows if r["lag ~90"] == "no")
 write_section(
     smk.output.section, "canonical", "From spikes to joint angles: filter, walking networks, Canonical application",
     "<h3>Filter design (Figures 30-34)</h3>",
@@ -98,10 +127,27 @@ write_section(
     *net_parts,
     "<h3>Canonical application (16.3, Figures 71-76)</h3>",
     paragraph(f"Stage-1 oscillators and stage-2 p = 90 deg neurons (source: {app['source']}) in the Canonical "
-              "network with the table15 filters; both legs, the right one 180 deg from the left. "
-              "Two periods at the 20 ms servo tick are in results/canonical/<f>hz.csv."),
-    figure(Path(inp.application_figure), "Hip and knee of both legs at each frequency"),
-    html_table(app_rows, caption="Gait checks per frequency and leg"),
+              "network; both legs, the right one 180 deg from the left. Two periods at the 20 ms servo tick are in "
+              f"results/canonical/<f>hz.csv, written with the {mode} filters (config canonical.filters)."),
+    paragraph("Why table15 does not fit these neurons: the knee extensor is held down by CPG2 and can only fire "
+              "between its release (~90 deg) and CPG2's next burst (180 deg), and the stage-2 neurons fire short "
+              f"bursts ({spikes_lo:.0f}-{spikes_hi:.0f} spikes). So the summed knee signal's fundamental lags the "
+              f"hip's by only {raw_lo:.0f}-{raw_hi:.0f} deg although the knee bursts start ~90 deg after the hip's; "
+              "the rest of the 90 deg must come "
+              "from the filter, whose adaptive first stage delays sparse spikes more (RC1 grows with the spike "
+              "interval). table15's knee filters were tuned by hand for the thesis' spike trains; on these the knee "
+              f"ripples at {rippling or 'no'} Hz and its lag is off 90 by more than 20 deg at {lag_off or 'no'} Hz. "
+              "The tuned filters (cpg.filter_tuning) keep fc1 = 15 Hz "
+              "and pick fc2, A, B from a grid: no spurious servo reversal, and every joint lagging its command "
+              "wave (+1 from an extensor/flexor burst onset to the next opposing onset) by the same amount as the "
+              "hip does with table15's hip filter. The knee lag is then the network's own onset delay; it is a "
+              "design target of the tuning, not an independent test (the stance/swing checks are)."),
+    comparison_table(app_thesis_rows, "Canonical application: thesis vs this project"),
+    html_table(cause_rows, caption="Spike-level causes (left leg): onset delay, burst lengths, lag of the summed signals"),
+    html_table(filter_rows_app, caption="table15 vs tuned filters on the same spikes (left leg)"),
+    figure(Path(inp.comparison_figure), "Left hip and knee with table15 (solid) and tuned (dashed) filters"),
+    figure(Path(inp.application_figure), f"Hip and knee of both legs at each frequency ({mode} filters)"),
+    html_table(app_rows, caption=f"Gait checks per frequency and leg ({mode} filters)"),
     *[figure(Path(inp.application_dir) / f"walk_{f}hz.gif", f"Canonical at {f} Hz, one period", width="320px")
       for f in app["frequencies"]],
 )
