@@ -193,13 +193,15 @@ human:
   stage1_table: results/stage1/frequency_table.csv
   initial_genes: data/thesis/table16_human_controller.csv
   initial_column: initial_hip_and_knee
+  # the thesis' published results (MSE, survivors, shares) for the comparison tables
+  thesis_results: data/thesis/human_controller_results.csv
   seed: 54
   # the thesis' protocol: GA stop, generations, pruning rule (Figure 55)
   threshold_deg2: 7.5
   max_generations: 20
   prune_fraction: 0.1
   accept_below_deg2: 14.0
-  ga:  # breeder settings (docs/ga.md), the same as stage 1's
+  ga:  # breeder settings (docs/ga.md); unlike stages 1-2: truncation 0.2, sigma_initial 0.5
     population: 200
     init_spread: 5.0
     truncation: 0.2
@@ -210,11 +212,15 @@ human:
     adapt_factor: 1.5
     target_success: 0.2
   # beyond the thesis: keep optimising the pruned network, with a neuron budget per joint
+  # (at each network size: `restarts` GA runs of at most `max_generations`, each re-spreading a
+  # population around the best so far; `ga` overrides human.ga while refining: a sigma floor of
+  # 0.05 stops the mutation collapsing to 0.001 within ~30 generations, docs/human_controller.md)
   refine:
     enabled: true
     threshold_deg2: 5.0
-    max_generations: 300
-    restarts: 3
+    max_generations: 45
+    restarts: 20
+    ga: {sigma_min: 0.05}
     max_neurons: {hip: 3, knee: 4}
   # combined two-leg controller: simulated periods and the servo tick of its tables
   combined:

@@ -34,8 +34,8 @@ import numpy as np
 import yaml
 
 from .errors import UserError
-from .angles import Joint, JointMapping
-from .filter import FilterParams
+from .angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals
+from .filter import FilterParams, lowpass, scale
 from .gait import GaitCycle, sample_cycle
 from .ga import BreederGA, GAResult, Problem
 from .network import PARAM_FIELDS, Connection, Network, Neuron
@@ -470,6 +470,7 @@ class Protocol:
     refine_threshold: float = 5.0
     refine_generations: int = 300
     refine_restarts: int = 3
+    refine_ga: Mapping[str, float] = field(default_factory=dict)  # BreederGA settings that differ when refining
     max_neurons: int = 6
 
 
@@ -503,7 +504,8 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
     Refinement (beyond the thesis): while more than ``max_neurons`` survive, remove the
     neuron with the smallest summer share; at every size run the GA ``refine_restarts``
     times in a row (each restart re-spreads a population around the best so far) for at
-    most ``refine_generations`` generations, stopping below ``refine_threshold``.
+    most ``refine_generations`` generations, stopping below ``refine_threshold``, with the
+    GA settings ``ga`` updated by ``refine_ga`` (the thesis protocol uses ``ga`` alone).
     """
     history: list[dict] = []
     thesis_ga = BreederGA(threshold=protocol.threshold, max_generations=protocol.max_generations, **protocol.ga)
@@ -539,7 +541,7 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
     refined = None
     if protocol.refine:
         refine_ga = BreederGA(threshold=protocol.refine_threshold, max_generations=protocol.refine_generations,
-                              **protocol.ga)
+                              **{**protocol.ga, **protocol.refine_ga})
         spent = 0
         while True:
             for _ in range(protocol.refine_restarts):
@@ -565,6 +567,7 @@ def protocol_from_config(section: Mapping, joint: str) -> Protocol:
         prune_fraction=float(section["prune_fraction"]), accept_below=float(section["accept_below_deg2"]),
         ga=dict(section["ga"]), refine=bool(refine["enabled"]), refine_threshold=float(refine["threshold_deg2"]),
         refine_generations=int(refine["max_generations"]), refine_restarts=int(refine["restarts"]),
+        refine_ga=dict(refine["ga"]),
         max_neurons=int(refine["max_neurons"][joint]),
     )
 
@@ -677,6 +680,27 @@ def combined_network(hco: HalfCentre, controllers: Sequence[JointController], na
     return Network(neurons=tuple(neurons), connections=tuple(links), name=name, meta=meta)
 
 
+def combined_angles(raster: np.ndarray, net: Network, period_s: float, reference_leg: str = "left") -> dict[str, np.ndarray]:
+    """Joint angles (deg) of a `combined_network` run, every leg scaled with the evolved leg's gains.
+
+    raster: (steps, neurons) of one run. The gains are those the fitness set: the extremes
+    of ``reference_leg``'s filtered signal over the second period (steps round(T/h) ..
+    floor(2T/h)). The other leg is the same controller half a period later, so it uses
+    the same gains: its own second-period window would catch a different part of the
+    start-up transient and give it different gains (docs/human_controller.md, "Right leg").
+    """
+    mapping = joint_mapping_from_dict(net.meta, f"network {net.name!r}")
+    signals = joint_signals(raster, net.names, mapping)
+    filtered = {j.name: lowpass(signals[j.name], net.h, j.filter) for j in mapping.joints}
+    ref = slice(int(round(period_s / net.h)), steps_for(2 * period_s, net.h))
+    angles = {}
+    for j in mapping.joints:
+        joint = j.name.split("_", 1)[1]
+        reference = filtered[f"{reference_leg}_{joint}"][ref]
+        angles[j.name] = scale(filtered[j.name], j.min_angle, j.max_angle, reference=reference)
+    return angles
+
+
 def joint_network(hco: HalfCentre, ctl: JointController, leg: str = "left") -> Network:
     """One joint's pruned network, its joint mapping in ``meta`` (for `cpg simulate` / `cpg angles`)."""
     net = build_network(hco, ctl.genes, ctl.survivors, name=f"human_{ctl.joint}")
@@ -709,5 +733,5 @@ __all__ = [
     "controller_from_record", "load_table07", "load_stage1_row", "load_initial_genes", "make_target",
     "samples_per_period", "population_arrays", "build_network", "lowpass_members", "scale_members", "mse",
     "optimise", "prune", "small_summer_weights", "drop_weakest", "summer_shares", "combined_network",
-    "joint_network", "joint_mapping", "save_network_with_meta", "motor_gene_indices",
+    "joint_network", "joint_mapping", "combined_angles", "save_network_with_meta", "motor_gene_indices",
 ]

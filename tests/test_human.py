@@ -4,14 +4,15 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from cpg.errors import UserError
 from cpg.filter import FilterParams, lowpass, scale
 from cpg.gait import GaitCycle
 from cpg.human import (
-    GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Target,
-    build_network, combined_network, load_initial_genes, load_table07, lowpass_members, make_target,
-    motor_gene_indices, mse, population_arrays, prune, samples_per_period, scale_members,
+    GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
+    build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, lowpass_members, make_target,
+    motor_gene_indices, mse, population_arrays, protocol_from_config, prune, samples_per_period, scale_members,
 )
 from cpg.neuron import simulate
 
@@ -223,3 +224,48 @@ def test_bad_gene_vectors_are_one_line_errors(hco):
         ControllerFitness(hco, tgt)(bad)
     with pytest.raises(UserError, match="survivors"):
         ControllerFitness(hco, tgt, ("CPG9",))
+
+
+def test_combined_legs_share_the_fitness_gains_and_the_right_leg_is_the_left_half_a_period_later(hco, initial):
+    hip = JointController("hip", ("CPG3", "CPG5", "CPG8"), initial, (-20.0, 21.0))
+    knee_genes = load_initial_genes(TABLE16, "final_knee")
+    knee = JointController("knee", ("CPG3", "CPG6", "CPG7", "CPG8"), knee_genes, (110.0, 180.0))
+    net = combined_network(hco, [hip, knee])
+    T = 1 / 1.5
+    run = simulate(net, 10 * T).raster[0]
+    angles = combined_angles(run, net, T)
+    for ctl in (hip, knee):
+        # the left leg is exactly what the fitness scored (same spikes, gains from the second period)
+        tgt = Target(ctl.joint, "left", 1.5, np.arange(67) / (67 * 1.5), np.linspace(*ctl.range_deg, 67))
+        fitness = ControllerFitness(hco, tgt, ctl.survivors).evaluate(ctl.genes).angle[0]
+        left, right = angles[f"left_{ctl.joint}"], angles[f"right_{ctl.joint}"]
+        np.testing.assert_allclose(left[: len(fitness)], fitness, rtol=1e-12, atol=1e-9)
+        # past the start-up, the right leg is the left one half the oscillator's period (343 steps,
+        # odd: 171 or 172 steps) later, to within the left leg's largest change in one 2 ms step
+        a, b = int(6 * T / net.h), int(9 * T / net.h)
+        deviation = min(np.max(np.abs(right[a + d:b + d] - left[a:b])) for d in (171, 172))
+        assert deviation <= np.max(np.abs(np.diff(left[a:b])))
+
+
+def test_refinement_uses_its_own_ga_settings_and_the_thesis_protocol_does_not(hco, initial):
+    cycle = sine_cycle()
+    tgt = make_target(cycle, "left", "hip", 1.5, 0.01)
+    ga = {"population": 10, "truncation": 0.2, "sigma_initial": 0.5, "sigma_min": 0.001, "sigma_max": 2.0}
+    protocol = Protocol(threshold=-1.0, max_generations=2, accept_below=-1.0, ga=ga, refine_threshold=-1.0,
+                        refine_generations=2, refine_restarts=2, refine_ga={"sigma_initial": 1.7, "sigma_min": 1.7},
+                        max_neurons=6)
+    run = evolve_joint(hco, tgt, initial, protocol, np.random.default_rng(3))
+    bred = {part: [r["sigma"] for r in run.history if r["part"] == part and r["generation"] == 2]
+            for part in ("evolve", "refine")}
+    assert bred["evolve"] == [0.5]
+    assert bred["refine"] == [1.7, 1.7]  # two restarts, each bred with the refinement's sigma
+    assert run.refined.mse <= run.pruned.mse  # elitism: refining never loses ground
+
+
+def test_protocol_reads_the_refinement_overrides_from_the_config():
+    with open("config/config.yaml") as fh:
+        section = yaml.safe_load(fh)["human"]
+    section["refine"]["ga"] = {"sigma_min": 0.07}
+    p = protocol_from_config(section, "knee")
+    assert p.refine_ga == {"sigma_min": 0.07}
+    assert p.ga == section["ga"] and p.max_neurons == section["refine"]["max_neurons"]["knee"]

@@ -51,6 +51,7 @@ rule human_controller_seed:
 rule human_controller_statistics:
     input:
         runs=expand("results/human/statistics/{joint}_seed{seed}.json", joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
+        thesis=HUMAN["thesis_results"],
     output:
         table="results/human/statistics.csv",
         figure="results/human/fig_statistics.png",
@@ -70,6 +71,7 @@ rule human_controller:
         runs=expand("results/human/{joint}_run.json", joint=HUMAN_JOINTS),
         histories=expand("results/human/{joint}_history.csv", joint=HUMAN_JOINTS),
         statistics=["results/human/statistics.csv"] if HUMAN_SEEDS else [],
+        thesis=HUMAN["thesis_results"],
     output:
         network="results/human/combined.yaml",
         combined="results/human/combined.csv",

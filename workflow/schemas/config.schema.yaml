@@ -244,8 +244,8 @@ properties:
     type: object
     additionalProperties: false
     required: [cycle, leg, frequency_hz, sample_spacing_s, hco, hco_table07, t_reset_s, stage1_table,
-               initial_genes, initial_column, seed, threshold_deg2, max_generations, prune_fraction,
-               accept_below_deg2, ga, refine, combined, statistics_seeds]
+               initial_genes, initial_column, thesis_results, seed, threshold_deg2, max_generations,
+               prune_fraction, accept_below_deg2, ga, refine, combined, statistics_seeds]
     properties:
       cycle: {type: string, description: gait cycle table (phase, time_s, <leg>_<joint>_deg columns)}
       leg: {enum: [left, right]}
@@ -257,6 +257,7 @@ properties:
       stage1_table: {type: string}
       initial_genes: {type: string}
       initial_column: {type: string}
+      thesis_results: {type: string, description: the thesis' human-controller results table}
       seed: {type: integer, minimum: 0}
       threshold_deg2: {type: number, exclusiveMinimum: 0}
       max_generations: {type: integer, minimum: 1}
@@ -266,12 +267,13 @@ properties:
       refine:
         type: object
         additionalProperties: false
-        required: [enabled, threshold_deg2, max_generations, restarts, max_neurons]
+        required: [enabled, threshold_deg2, max_generations, restarts, ga, max_neurons]
         properties:
           enabled: {type: boolean}
           threshold_deg2: {type: number, exclusiveMinimum: 0}
           max_generations: {type: integer, minimum: 1}
           restarts: {type: integer, minimum: 1}
+          ga: {$ref: "#/$defs/breeder", description: breeder settings that differ from human.ga while refining}
           max_neurons:
             type: object
             additionalProperties: false

@@ -6,14 +6,12 @@ import json
 import numpy as np
 import pandas as pd
 
-from cpg.angles import joint_mapping_from_dict, joint_signals
-from cpg.filter import lowpass, scale
 from cpg.gait import read_cycle
 from cpg.human import (
-    GENE_NAMES, ControllerFitness, combined_network, controller_from_record, hco_from_config,
+    GENE_NAMES, ControllerFitness, combined_angles, combined_network, controller_from_record, hco_from_config,
     load_initial_genes, make_target, save_network_with_meta, summer_shares,
 )
-from cpg.neuron import simulate, steps_for
+from cpg.neuron import simulate
 from cpg.pipeline import setup
 from cpg.plots import human as plots
 from cpg.record import Recorder, run_metadata
@@ -25,7 +23,7 @@ log = setup(smk)
 cfg = smk.config["human"]
 out = smk.output
 JOINTS = ("hip", "knee")
-THESIS = pd.read_csv("data/thesis/human_controller_results.csv").set_index("controller")
+THESIS = pd.read_csv(smk.input.thesis).set_index("controller")
 
 hco = hco_from_config(cfg)
 T = 1.0 / hco.frequency_hz
@@ -76,14 +74,7 @@ save_network_with_meta(net, out.network)
 periods = int(cfg["combined"]["periods"])
 tick = float(cfg["combined"]["servo_tick_s"])
 result = simulate(net, periods * T, traces=True)
-mapping = joint_mapping_from_dict(net.meta, "combined network")
-# scale as the fitness did: by the extremes of the second period only (fixed gains afterwards)
-signals = joint_signals(result.raster[0], net.names, mapping)
-ref = slice(int(round(T / net.h)), steps_for(2 * T, net.h))
-angles = {}
-for joint in mapping.joints:
-    y = lowpass(signals[joint.name], net.h, joint.filter)
-    angles[joint.name] = scale(y, joint.min_angle, joint.max_angle, reference=y[ref])
+angles = combined_angles(result.raster[0], net, T)  # both legs with the gains the fitness set
 steps_per_tick = int(round(tick / net.h))
 idx = np.arange(0, result.raster.shape[1], steps_per_tick)
 t_all = np.arange(result.raster.shape[1]) * net.h
@@ -98,20 +89,26 @@ plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.fig
 # the right leg should be the left leg half an oscillator period later: find that shift
 half = int(round(T / 2 / net.h))
 start = int(round(T / net.h))
-length = len(t_all) - start - half - 25
+cpg1 = np.flatnonzero(result.raster[0][:, 0])
+bursts = cpg1[np.r_[True, np.diff(cpg1) > int(round(T / 4 / net.h))]]
+osc_steps = int(np.median(np.diff(bursts)))  # the half-centre's own period, in steps
+last = max(start, int(round((periods - 1.5) * T / net.h)))  # about the run's last period: past the start-up
 
 
-def deviation(j, shift):
-    return float(np.max(np.abs(series[f"right_{j}_deg"][start + shift:start + shift + length]
-                               - series[f"left_{j}_deg"][start:start + length])))
+def deviation(j, shift, first=start):
+    length = len(t_all) - first - half - 25
+    return float(np.max(np.abs(series[f"right_{j}_deg"][first + shift:first + shift + length]
+                               - series[f"left_{j}_deg"][first:first + length])))
 
 
 best_shift = min(range(half - 20, half + 21), key=lambda k: deviation("hip", k) + deviation("knee", k))
 shift_dev = {j: deviation(j, best_shift) for j in JOINTS}
 shift_dev_half_t = {j: deviation(j, half) for j in JOINTS}
+last_dev = {j: deviation(j, best_shift, last) for j in JOINTS}
 combined_mse = {j: float(np.mean((targets[j].angle_deg - series[f"left_{j}_deg"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
                 for j in JOINTS}
-log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev}; left-leg MSE {combined_mse}")
+log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev} (last period {last_dev}); "
+    f"left-leg MSE {combined_mse}")
 
 meta = run_metadata(stage="human_controller", config=smk.config, seed=int(cfg["seed"]))
 with Recorder(mcap_path=out.mcap, rrd_path=out.rrd, source="sim", metadata=meta) as rec:
@@ -137,8 +134,9 @@ summary = {
                    "generations": {s: records[j][s]["generations"] for s in ("evolved", "pruned", "refined") if records[j][s]},
                    "wall_time_s": records[j]["wall_time_s"], "combined_left_mse_deg2": combined_mse[j],
                    "right_vs_left_max_dev_deg": shift_dev[j],
-                   "right_vs_left_at_half_T_max_dev_deg": shift_dev_half_t[j]} for j in JOINTS},
-    "combined_neurons": net.n, "playback_samples": int(len(play_idx)), "right_leg_shift_s": best_shift * net.h,
+                   "right_vs_left_at_half_T_max_dev_deg": shift_dev_half_t[j],
+                   "right_vs_left_last_period_max_dev_deg": last_dev[j]} for j in JOINTS},
+    "combined_neurons": net.n, "oscillator_period_steps": osc_steps, "playback_samples": int(len(play_idx)), "right_leg_shift_s": best_shift * net.h,
 }
 with open(out.summary, "w") as fh:
     json.dump(summary, fh, indent=1)
@@ -199,9 +197,13 @@ parts = [
         f"Combined controller: hip and knee networks share one half-centre ({net.n} neurons); the right leg's copies are "
         f"inhibited by the other half-centre neuron, so they run half a period behind. Left-leg MSE of the combined run "
         f"(scale gains fixed by period 2, as in the fitness): hip {combined_mse['hip']:.3f}, knee {combined_mse['knee']:.3f} deg². "
-        f"The right leg equals the left leg {best_shift * net.h:.3f} s later (half the oscillator's own period; T/2 = "
-        f"{T / 2:.3f} s) within hip {shift_dev['hip']:.2f}°, knee {shift_dev['knee']:.2f}° (at exactly T/2: "
-        f"{shift_dev_half_t['hip']:.2f}°, {shift_dev_half_t['knee']:.2f}°). results/human/combined.csv has 20 ms samples over "
+        f"Both legs use the gains the fitness set (the evolved left leg's second period). The right leg equals the left "
+        f"leg {best_shift * net.h:.3f} s later (half the oscillator's own period; T/2 = {T / 2:.3f} s) within hip "
+        f"{shift_dev['hip']:.2f}°, knee {shift_dev['knee']:.2f}° from t = T (at exactly T/2: {shift_dev_half_t['hip']:.2f}°, "
+        f"{shift_dev_half_t['knee']:.2f}°), and within {last_dev['hip']:.2f}°, {last_dev['knee']:.2f}° over the last period, "
+        f"past the start-up transient; the half-centre's period is {osc_steps} steps, so the half-period shift is "
+        f"{osc_steps // 2} or {osc_steps - osc_steps // 2} steps (docs/human_controller.md). "
+        f"results/human/combined.csv has 20 ms samples over "
         f"{periods} periods; results/human/playback_table.csv holds one period ({len(play_idx)} ticks of {tick * 1000:g} ms) "
         f"for a microcontroller to replay; recordings/combined.mcap and .rrd have spikes, potentials, angles and the stick figure."),
     figure(out.figures[4], "Combined controller: both legs, 20 ms samples"),

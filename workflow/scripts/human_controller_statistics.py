@@ -24,6 +24,6 @@ for path in smk.input.runs:
     })
     log(f"{rec['joint']} seed {rec['seed']}: thesis protocol {rec['pruned']['mse_deg2']:.3f}, final {final['mse_deg2']:.3f} deg^2")
 pd.DataFrame(rows).to_csv(smk.output.table, index=False)
-thesis = pd.read_csv("data/thesis/human_controller_results.csv").set_index("controller")["final_mse_deg2"].to_dict()
+thesis = pd.read_csv(smk.input.thesis).set_index("controller")["final_mse_deg2"].to_dict()
 plot_statistics(rows, thesis, smk.output.figure)
 log("done")
