@@ -27,7 +27,7 @@ def _command_modules():
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cpg",
-        description="Spiking CPGs for the RedBot biped: simulate networks, run stages, export controllers.",
+        description="Spiking CPGs for the RedBot biped: simulate network files and turn their spikes into joint angles.",
     )
     parser.add_argument("--version", action="version", version=f"cpg {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
