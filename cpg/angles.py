@@ -267,18 +267,25 @@ def gait_checks(t: np.ndarray, hip: np.ndarray, knee: np.ndarray, frequency_hz: 
     )
 
 
+#: Joints a run needs for the stick figure.
+LEG_JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
+
+
 def record_angle_run(run: AngleRun, net: Network, mcap_path, rrd_path, metadata: Mapping[str, str],
                      geometry=None) -> None:
-    """Spikes, joint angles, feet and the stick figure of a run on one timeline (MCAP + .rrd)."""
+    """Spikes and joint angles of a run on one timeline (MCAP + .rrd); with both legs'
+    hip and knee mapped, also the feet and the stick figure."""
     from .record import Recorder
     from .robot import Geometry, pose
 
-    legs = pose(run.angles["left_hip"], run.angles["left_knee"], run.angles["right_hip"], run.angles["right_knee"],
-                geometry or Geometry())
     steps, neurons = run.result.spikes()
     with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source="sim", metadata=dict(metadata)) as rec:
         rec.log_spikes(steps * net.h, neurons, net.names)
         rec.log_joint_angles(run.t, run.angles)
+        if not set(LEG_JOINTS) <= set(run.angles):
+            return
+        legs = pose(run.angles["left_hip"], run.angles["left_knee"], run.angles["right_hip"], run.angles["right_knee"],
+                    geometry or Geometry())
         rec.log_scalars(run.t, "/sim/feet", {
             "left_foot_x_m": legs.left.foot[:, 0], "left_foot_y_m": legs.left.foot[:, 1],
             "right_foot_x_m": legs.right.foot[:, 0], "right_foot_y_m": legs.right.foot[:, 1],

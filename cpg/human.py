@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-import yaml
 
 from .errors import UserError
 from .angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals
@@ -708,30 +707,11 @@ def joint_network(hco: HalfCentre, ctl: JointController, leg: str = "left") -> N
     return replace(net, meta=meta)
 
 
-def save_network_with_meta(net: Network, path: str | Path) -> None:
-    """Write a network file including its ``meta`` (which `Network.to_dict` leaves out)."""
-    data = net.to_dict()
-    data["meta"] = _plain(dict(net.meta))
-    Path(path).write_text(yaml.safe_dump(data, sort_keys=False, width=120))
-
-
-def _plain(obj):
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj)
-    if isinstance(obj, (np.integer, int)) and not isinstance(obj, bool):
-        return int(obj)
-    return obj
-
-
 __all__ = [
     "GENE_NAMES", "MOTOR_NEURONS", "INHIBITOR", "HalfCentre", "Target", "ControllerFitness", "Evaluation",
     "JointController", "PruneRound", "Protocol", "Stage", "JointRun", "evolve_joint", "protocol_from_config", "hco_from_config", "joint_rng", "run_record",
     "controller_from_record", "load_table07", "load_stage1_row", "load_initial_genes", "make_target",
     "samples_per_period", "population_arrays", "build_network", "lowpass_members", "scale_members", "mse",
     "optimise", "prune", "small_summer_weights", "drop_weakest", "summer_shares", "combined_network",
-    "joint_network", "joint_mapping", "combined_angles", "save_network_with_meta", "motor_gene_indices",
+    "joint_network", "joint_mapping", "combined_angles", "motor_gene_indices",
 ]

@@ -125,7 +125,7 @@ class Network:
                     d[f] = float(value)
             return d
 
-        return {
+        data = {
             "name": self.name,
             "h": self.h,
             "order": self.order,
@@ -135,6 +135,24 @@ class Network:
                 {"source": c.source, "target": c.target, "weight": float(c.weight)} for c in self.connections
             ],
         }
+        if self.meta:
+            data["meta"] = _plain(self.meta)
+        return data
+
+
+def _plain(obj: Any) -> Any:
+    """`meta` as plain YAML/JSON types (numpy scalars and tuples become floats, ints, lists)."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (np.integer, int)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        return float(obj)
+    return obj
 
 
 def _finite(where: str, field_name: str, value: Any) -> float:

@@ -47,11 +47,11 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     pd.DataFrame({"time_s": t, **{f"{k}_deg": v for k, v in angles.items()}}).to_csv(
         out / "angles.csv", index=False, float_format="%.6g")
-    legs = {"left_hip", "left_knee", "right_hip", "right_knee"}
-    if not args.no_record and legs <= set(mapping.names):
+    if not args.no_record:
         from ..record import run_metadata
 
         record_angle_run(result, net, out / "angles.mcap", out / "angles.rrd",
                          run_metadata(stage="angles", extra={"network": str(args.network)}))
-    print(f"wrote {out / 'angles.csv'} ({len(t)} samples, joints: {', '.join(mapping.names)})")
+    written = ["angles.csv"] + ([] if args.no_record else ["angles.mcap", "angles.rrd"])
+    print(f"wrote {', '.join(str(out / w) for w in written)} ({len(t)} samples, joints: {', '.join(mapping.names)})")
     return 0

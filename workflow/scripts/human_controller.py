@@ -9,9 +9,10 @@ import pandas as pd
 from cpg.gait import read_cycle
 from cpg.human import (
     GENE_NAMES, ControllerFitness, combined_angles, combined_network, controller_from_record, hco_from_config,
-    load_initial_genes, make_target, save_network_with_meta, summer_shares,
+    load_initial_genes, make_target, summer_shares,
 )
 from cpg.neuron import simulate
+from cpg.network import save_network
 from cpg.pipeline import setup
 from cpg.plots import human as plots
 from cpg.record import Recorder, run_metadata
@@ -70,7 +71,7 @@ plots.plot_convergence(histories, [float(cfg["threshold_deg2"]), float(cfg["refi
 # --- combined controller -------------------------------------------------------------------
 controllers = [controller_from_record(records[j]) for j in JOINTS]
 net = combined_network(hco, controllers)
-save_network_with_meta(net, out.network)
+save_network(net, out.network)
 periods = int(cfg["combined"]["periods"])
 tick = float(cfg["combined"]["servo_tick_s"])
 result = simulate(net, periods * T, traces=True)

@@ -7,8 +7,9 @@ import time
 from cpg.gait import read_cycle
 from cpg.human import (
     evolve_joint, hco_from_config, joint_network, joint_rng, load_initial_genes, make_target,
-    protocol_from_config, run_record, controller_from_record, save_network_with_meta,
+    protocol_from_config, run_record, controller_from_record,
 )
+from cpg.network import save_network
 from cpg.pipeline import setup
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
@@ -33,8 +34,8 @@ log(f"{joint}: thesis protocol MSE {run.pruned.mse:.3f} deg^2 with {len(run.prun
 with open(smk.output.run, "w") as fh:
     json.dump(record, fh, indent=1)
 if "network" in smk.output.keys():
-    save_network_with_meta(joint_network(hco, controller_from_record(record), cfg["leg"]), smk.output.network)
-    save_network_with_meta(joint_network(hco, controller_from_record(record, "pruned"), cfg["leg"]),
+    save_network(joint_network(hco, controller_from_record(record), cfg["leg"]), smk.output.network)
+    save_network(joint_network(hco, controller_from_record(record, "pruned"), cfg["leg"]),
                            smk.output.thesis_network)
     with open(smk.output.history, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(run.history[0]))
