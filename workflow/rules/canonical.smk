@@ -11,7 +11,7 @@ rule canonical_filter_design:
         table07=config["canonical"]["table07"],
     output:
         summary=f"{CAN}/filter_design.json",
-        figure=f"{CAN}/fig_filter_design.png",
+        figure=report(f"{CAN}/fig_filter_design.png", caption="../report/canonical_filter.rst", category="Spikes to angles"),
     log:
         "logs/canonical_filter_design/filter_design.log",
     benchmark:
@@ -48,8 +48,10 @@ rule canonical_application:
     output:
         csv=CANONICAL_CSVS,
         summary=f"{CAN}/application.json",
-        figure=f"{CAN}/fig_application.png",
-        comparison_figure=f"{CAN}/fig_application_filters.png",
+        figure=report(f"{CAN}/fig_application.png", caption="../report/canonical_application.rst", category="Spikes to angles"),
+        comparison_figure=report(
+            f"{CAN}/fig_application_filters.png", caption="../report/canonical_filters.rst", category="Spikes to angles"
+        ),
         directory=directory(f"{CAN}/application"),
     log:
         "logs/canonical_application/application.log",

@@ -1,6 +1,7 @@
 # Shared by all rule files (config validation, reproducible timestamps, target lists).
 import os
 import subprocess
+import sys
 
 from cpg.config import validate_config
 from cpg.errors import UserError

@@ -54,7 +54,7 @@ rule human_controller_statistics:
         thesis=HUMAN["thesis_results"],
     output:
         table="results/human/statistics.csv",
-        figure="results/human/fig_statistics.png",
+        figure=report("results/human/fig_statistics.png", caption="../report/human.rst", category="Human controller"),
     log:
         "logs/human_controller_statistics/statistics.log",
     benchmark:
@@ -80,8 +80,10 @@ rule human_controller:
         rrd="results/human/recordings/combined.rrd",
         summary="results/human/summary.json",
         section="results/human/section.html",
-        figures=multiext("results/human/fig_", "survivors.png", "spikes.png", "trajectories.png",
-                         "convergence.png", "combined.png"),
+        figures=[
+            report(f"results/human/fig_{name}.png", caption="../report/human.rst", category="Human controller")
+            for name in ("survivors", "spikes", "trajectories", "convergence", "combined")
+        ],
     params:
         recording_periods=config["recording"]["periods"],
     log:

@@ -20,6 +20,8 @@ rule report:
         sections=sorted(REPORT_SECTIONS, key=section_order),
     output:
         report(REPORT_HTML, caption="../report/report.rst", category="Report"),
+    params:
+        python=sys.executable,  # the interpreter running Snakemake (the project's venv)
     log:
         "logs/report/report.log",
     benchmark:
@@ -27,4 +29,4 @@ rule report:
     conda:
         "../envs/cpg.yaml"
     shell:
-        "python reports/build_report.py {output} {input.provenance} {input.sections} > {log} 2>&1"
+        "{params.python} reports/build_report.py {output} {input.provenance} {input.sections} > {log} 2>&1"
