@@ -83,6 +83,8 @@ stage1:
     sigma_max: 2.0
     adapt_factor: 1.5
     target_success: 0.2
+    sigma_spread: 5.0  # each child's sigma log-uniform in [sigma / 5, 5 sigma] (docs/ga.md: measured)
+    elite_children: 0.2  # a fifth of the children mutate the elite alone (local polish)
   # bounds keep results physically realisable (thesis' advice): off reproduces the thesis
   use_bounds: false
   bounds:  # gene: [lower, upper]; weights fit a signed 32-bit integer, h*b stays RK4-stable
@@ -123,6 +125,8 @@ stage2:
     sigma_max: 2.0
     adapt_factor: 1.5
     target_success: 0.2
+    sigma_spread: 1.0  # off: stage 2 already meets its target and got worse with stage 1's mixture (docs/ga.md)
+    elite_children: 0.0
   # bounds keep results physically realisable (thesis' advice): off reproduces the thesis
   use_bounds: false
   bounds:  # gene: [lower, upper]; weights fit a signed 32-bit integer, h*b stays RK4-stable

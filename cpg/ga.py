@@ -13,7 +13,12 @@ docs/ga.md explains the design choices; in short:
   independent U(0, init_spread) per gene. Every later generation keeps the best member
   unchanged (elitism: best fitness never worsens) and fills the rest with children of
   two parents drawn from the best ``truncation`` fraction: extended intermediate
-  recombination in y, then log-normal mutation of strength sigma.
+  recombination in y, then log-normal mutation of strength sigma. Two optional
+  settings (off by default, so an unchanged settings object breeds the same bits):
+  ``elite_children``, a fraction of the children that mutate the elite alone (a local
+  polish), and ``sigma_spread``, which gives every child its own mutation scale,
+  log-uniform in [sigma / spread, sigma * spread], because in a run of 2-5 generations
+  the feedback rule has no time to find the scale a target needs.
 - Feedback (the "adaptive mutation"): the success rate is the fraction of children
   that beat the better of their two parents; sigma grows by ``adapt_factor`` when it is
   above ``target_success`` and shrinks otherwise (Rechenberg's 1/5 rule applied to a
@@ -102,6 +107,8 @@ class BreederGA:
     sigma_max: float = 2.0
     adapt_factor: float = 1.5
     target_success: float = 0.2
+    sigma_spread: float = 1.0
+    elite_children: float = 0.0
 
     def __post_init__(self):
         def need(ok: bool, what: str, value) -> None:
@@ -123,10 +130,16 @@ class BreederGA:
         need(self.sigma_min <= self.sigma_initial <= self.sigma_max, "sigma_initial", self.sigma_initial)
         need(_real(self.adapt_factor) and 1 <= self.adapt_factor < np.inf, "adapt_factor", self.adapt_factor)
         need(_real(self.target_success) and 0 < self.target_success < 1, "target_success", self.target_success)
+        need(_real(self.sigma_spread) and 1 <= self.sigma_spread < np.inf, "sigma_spread", self.sigma_spread)
+        need(_real(self.elite_children) and 0 <= self.elite_children < 1, "elite_children", self.elite_children)
 
     @property
     def n_parents(self) -> int:
         return int(round(self.truncation * self.population))
+
+    @property
+    def n_elite_children(self) -> int:
+        return int(round(self.elite_children * (self.population - 1)))
 
     def minimise(
         self, problem: Problem, trial: Sequence[float], rng: np.random.Generator | int
@@ -169,9 +182,13 @@ class BreederGA:
             first = rng.integers(0, len(parents), size=P - 1)
             second = (first + rng.integers(1, len(parents), size=P - 1)) % len(parents)  # never the same parent
             pairs = parents[np.stack([first, second], axis=1)]
+            pairs[: self.n_elite_children] = order[0]  # these children mutate the elite alone
             alpha = rng.uniform(-self.recombination_extension, 1 + self.recombination_extension, size=(P - 1, G))
             ya, yb = y[pairs[:, 0]], y[pairs[:, 1]]
-            children = ya + alpha * (yb - ya) + sigma * rng.standard_normal((P - 1, G))
+            step = sigma * rng.standard_normal((P - 1, G))
+            if self.sigma_spread > 1:  # each child its own scale, log-uniform in [sigma / spread, sigma * spread]
+                step *= self.sigma_spread ** rng.uniform(-1.0, 1.0, size=(P - 1, 1))
+            children = ya + alpha * (yb - ya) + step
             children[:, ~live] = 0.0
             children = np.clip(children, y_lo, y_hi)
             child_genes = genes(children)
@@ -230,6 +247,8 @@ _RULES = {
     "sigma_max": "positive and finite",
     "adapt_factor": "a finite number >= 1",
     "target_success": "in (0, 1)",
+    "sigma_spread": "a finite number >= 1 (1 = every child uses sigma itself)",
+    "elite_children": "in [0, 1) (fraction of children that mutate the elite without recombination)",
 }
 _MIN_INT = {"population": 3, "max_generations": 1}
 

@@ -35,7 +35,7 @@ HISTORY_COLUMNS = ("frequency_hz", "phase_deg", *HISTORY_FIELDS)
 #: GA settings a config section may set under ``ga`` (the rest come from the stage).
 GA_SETTINGS = (
     "population", "init_spread", "truncation", "recombination_extension",
-    "sigma_initial", "sigma_min", "sigma_max", "adapt_factor", "target_success",
+    "sigma_initial", "sigma_min", "sigma_max", "adapt_factor", "target_success", "sigma_spread", "elite_children",
 )
 
 Progress = Callable[[str], None]

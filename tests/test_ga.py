@@ -123,6 +123,38 @@ def test_feedback_rule_grows_sigma_on_success_and_shrinks_it_on_failure():
     np.testing.assert_array_equal(down["evaluations"], [200, 399, 598, 797, 996, 1195])
 
 
+def _second_generation_steps(**settings):
+    """log|child| - log|elite| per child and gene of generation 2."""
+    obj = Recorder(rastrigin)
+    genes = 40
+    BreederGA(threshold=-np.inf, max_generations=2, **settings).minimise(
+        Problem(obj, tuple(f"g{k}" for k in range(genes))), np.full(genes, 3.0), 4)
+    first, second = obj.calls
+    elite = first[np.argmin(rastrigin(first))]
+    return np.log(np.abs(second)) - np.log(np.abs(elite))
+
+
+def test_elite_children_are_mutants_of_the_elite_alone():
+    # 0.3 of 199 children = 60 mutate the elite; a recombined child lies ~ log(5) away from it
+    steps = _second_generation_steps(elite_children=0.3, sigma_initial=0.01)
+    rms = np.sqrt((steps**2).mean(axis=1))
+    np.testing.assert_allclose(rms[:60], 0.01, rtol=0.3)  # 40 genes: the RMS estimates sigma to ~11 %
+    assert (rms[60:] > 0.1).all()
+
+
+def test_sigma_spread_gives_each_child_a_log_uniform_scale():
+    sigma, spread = 0.02, 10.0
+    steps = _second_generation_steps(elite_children=0.99, sigma_initial=sigma, sigma_spread=spread)
+    rms = np.sqrt((steps[:197] ** 2).mean(axis=1))  # per-child scale (40 genes: ~11 % noise)
+    assert rms.min() > 0.6 * sigma / spread and rms.max() < 1.4 * sigma * spread
+    # log-uniform: the scales' logs fill [-log spread, +log spread] around log sigma evenly
+    z = np.log(rms / sigma) / np.log(spread)
+    assert z.min() < -0.8 and z.max() > 0.8 and abs(np.median(z)) < 0.2
+    fixed = _second_generation_steps(elite_children=0.99, sigma_initial=sigma)  # spread 1: one scale
+    fixed_rms = np.sqrt((fixed[:197] ** 2).mean(axis=1))
+    assert fixed_rms.max() / fixed_rms.min() < 2
+
+
 def test_bounds_are_respected_by_every_evaluated_member():
     obj = Recorder(shifted_sphere)
     lower = np.array([1.0, -4.0, 0.4, 1.0])
@@ -144,6 +176,8 @@ def test_bounds_are_respected_by_every_evaluated_member():
         (dict(adapt_factor=0.5), "adapt_factor"),
         (dict(threshold=float("nan")), "threshold"),
         (dict(init_spread=-1.0), "init_spread"),
+        (dict(sigma_spread=0.5), "sigma_spread"),
+        (dict(elite_children=1.0), "elite_children"),
     ],
 )
 def test_bad_settings_are_named(kwargs, message):

@@ -318,3 +318,5 @@ $defs:
       sigma_max: {type: number, exclusiveMinimum: 0}
       adapt_factor: {type: number, minimum: 1}
       target_success: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      sigma_spread: {type: number, minimum: 1, default: 1, description: "per-child sigma log-uniform in [sigma/spread, sigma*spread]; 1 = off"}
+      elite_children: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0, description: "fraction of children that mutate the elite alone; 0 = off"}
