@@ -12,6 +12,8 @@ rule canonical_filter_design:
     output:
         summary=f"{CAN}/filter_design.json",
         figure=report(f"{CAN}/fig_filter_design.png", caption="../report/canonical_filter.rst", category="Spikes to angles"),
+    params:
+        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
     log:
         "logs/canonical_filter_design/filter_design.log",
     benchmark:
@@ -30,6 +32,8 @@ rule canonical_networks:
     output:
         summary=f"{CAN}/networks_1p5hz.json",
         directory=directory(f"{CAN}/networks_1p5hz"),
+    params:
+        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
     log:
         "logs/canonical_networks/networks_1p5hz.log",
     benchmark:
@@ -53,6 +57,8 @@ rule canonical_application:
             f"{CAN}/fig_application_filters.png", caption="../report/canonical_filters.rst", category="Spikes to angles"
         ),
         directory=directory(f"{CAN}/application"),
+    params:
+        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
     log:
         "logs/canonical_application/application.log",
     benchmark:
@@ -75,6 +81,8 @@ rule canonical:
         application_dir=f"{CAN}/application",
     output:
         section=f"{CAN}/section.html",
+    params:
+        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
     log:
         "logs/canonical/section.log",
     benchmark:

@@ -1,4 +1,5 @@
 # Shared by all rule files (config validation, reproducible timestamps, target lists).
+import json
 import os
 import subprocess
 import sys
@@ -29,6 +30,16 @@ STAGE_TARGETS = []
 # Report fragments in report order; each stage file appends its section.html.
 REPORT_SECTIONS = []
 REPORT_HTML = "results/report/index.html"
+
+
+def settings(*sections):
+    """The named config sections (all of them when none is named) as canonical JSON.
+
+    Rules pass this as a param, so that changing a target or seed in the config reruns
+    exactly the rules that read it (Snakemake's `params` rerun trigger).
+    """
+    chosen = {name: config[name] for name in (sections or sorted(config))}
+    return json.dumps(chosen, sort_keys=True)
 
 
 def section_order(path):

@@ -10,6 +10,8 @@ rule gait_ingest:
         figure=report("results/gait/cycle.png", caption="../report/gait_cycle.rst", category="Gait"),
         summary="results/gait/summary.json",
         section="results/gait/section.html",
+    params:
+        settings=settings("seed", "gait"),  # rerun when these config sections change
     log:
         "logs/gait_ingest/gait_ingest.log",
     benchmark:

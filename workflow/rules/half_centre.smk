@@ -16,6 +16,8 @@ rule half_centre_runs:
         fig_ifa2=report(f"{HC}/fig_hco_ifa2.png", caption="../report/half_centre.rst", category="Half-centre"),
         fig_frequency=report(f"{HC}/fig_hco_frequency.png", caption="../report/half_centre.rst", category="Half-centre"),
         fig_1p5hz=report(f"{HC}/fig_hco_1p5hz.png", caption="../report/half_centre.rst", category="Half-centre"),
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     log:
         "logs/half_centre/runs.log",
     benchmark:
@@ -36,6 +38,8 @@ rule half_centre_nsga2:
         summary=f"{HC}/nsga2.json",
         fig_counts=report(f"{HC}/fig_nsga2_counts.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
         fig_convergence=report(f"{HC}/fig_nsga2_convergence.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     log:
         "logs/half_centre/nsga2.log",
     benchmark:
@@ -60,6 +64,8 @@ rule half_centre:
         fig_convergence=f"{HC}/fig_nsga2_convergence.png",
     output:
         section=f"{HC}/section.html",
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     log:
         "logs/half_centre/section.log",
     benchmark:

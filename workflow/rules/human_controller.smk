@@ -15,6 +15,7 @@ rule human_controller_evolve:
         run="results/human/{joint}_run.json",
         history="results/human/{joint}_history.csv",
     params:
+        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
         seed=HUMAN["seed"],
     wildcard_constraints:
         joint="hip|knee",
@@ -34,6 +35,7 @@ rule human_controller_seed:
     output:
         run="results/human/statistics/{joint}_seed{seed}.json",
     params:
+        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
         seed=lambda wc: int(wc.seed),
     wildcard_constraints:
         joint="hip|knee",
@@ -55,6 +57,8 @@ rule human_controller_statistics:
     output:
         table="results/human/statistics.csv",
         figure=report("results/human/fig_statistics.png", caption="../report/human.rst", category="Human controller"),
+    params:
+        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
     log:
         "logs/human_controller_statistics/statistics.log",
     benchmark:
@@ -85,6 +89,7 @@ rule human_controller:
             for name in ("survivors", "spikes", "trajectories", "convergence", "combined")
         ],
     params:
+        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
         recording_periods=config["recording"]["periods"],
     log:
         "logs/human_controller/human_controller.log",

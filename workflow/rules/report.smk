@@ -4,6 +4,8 @@
 rule report_provenance:
     output:
         "results/report/provenance.json",
+    params:
+        settings=settings(),  # rerun when these config sections change
     log:
         "logs/report/provenance.log",
     benchmark:
@@ -21,6 +23,7 @@ rule report:
     output:
         report(REPORT_HTML, caption="../report/report.rst", category="Report"),
     params:
+        settings=settings(),  # rerun when these config sections change
         python=sys.executable,  # the interpreter running Snakemake (the project's venv)
     log:
         "logs/report/report.log",

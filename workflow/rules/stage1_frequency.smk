@@ -9,6 +9,8 @@ rule stage1_frequency_sweep:
         table=f"{S1}/frequency_table.csv",
         extra=f"{S1}/extra_frequencies.csv",
         history=f"{S1}/history.csv",
+    params:
+        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
     log:
         "logs/stage1_frequency/sweep.log",
     benchmark:
@@ -26,6 +28,7 @@ rule stage1_frequency_record:
     output:
         directory=directory(f"{S1}/recordings"),
     params:
+        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
         stage="stage1_frequency",
     log:
         "logs/stage1_frequency/record.log",
@@ -50,6 +53,8 @@ rule stage1_frequency:
         fig_sweep=report(f"{S1}/fig_frequency_sweep.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_convergence=report(f"{S1}/fig_convergence.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
+    params:
+        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
     log:
         "logs/stage1_frequency/section.log",
     benchmark:

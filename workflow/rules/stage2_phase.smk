@@ -16,6 +16,8 @@ rule stage2_phase_sweep:
     output:
         table=f"{S2}/{{sweep}}.csv",
         history=f"{S2}/history/{{sweep}}.csv",
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     log:
         "logs/stage2_phase/sweep_{sweep}.log",
     benchmark:
@@ -32,6 +34,8 @@ rule stage2_phase_seed:
     output:
         stage1="results/statistics/seed_{seed}/stage1.csv",
         stage2="results/statistics/seed_{seed}/stage2.csv",
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     log:
         "logs/stage2_phase/seed_{seed}.log",
     benchmark:
@@ -50,6 +54,7 @@ rule stage2_phase_statistics:
         stage1="results/statistics/stage1.csv",
         stage2="results/statistics/stage2.csv",
     params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         seeds=STATISTICS_SEEDS,
     log:
         "logs/stage2_phase/statistics.log",
@@ -69,6 +74,7 @@ rule stage2_phase_record:
     output:
         directory=directory(f"{S2}/recordings"),
     params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         stage="stage2_phase",
     log:
         "logs/stage2_phase/record.log",
@@ -91,6 +97,8 @@ rule stage2_phase:
         section=f"{S2}/section.html",
         fig_convergence=report(f"{S2}/fig_convergence.png", caption="../report/stage2.rst", category="Stage 2"),
         fig_statistics=f"{S2}/fig_statistics.png" if STATISTICS_SEEDS else [],
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     log:
         "logs/stage2_phase/section.log",
     benchmark:
