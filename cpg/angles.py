@@ -25,9 +25,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-import yaml
 
-from .errors import UserError
+from .errors import UserError, read_yaml
 from .filter import FilterParams, lowpass, scale
 from .network import Network
 from .neuron import SimResult, simulate
@@ -132,13 +131,7 @@ def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMa
 
 
 def load_joint_mapping(path: str | Path) -> JointMapping:
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read joint mapping ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path, "joint mapping")
     return joint_mapping_from_dict(data, str(path))
 
 

@@ -14,7 +14,7 @@ from typing import Any, Mapping
 import jsonschema
 import yaml
 
-from .errors import UserError
+from .errors import UserError, read_yaml
 
 DEFAULT_SCHEMA = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -47,12 +47,7 @@ def validate_config(config: Mapping[str, Any], schema_path: str | Path = DEFAULT
 
 def load_config(path: str | Path, schema_path: str | Path = DEFAULT_SCHEMA) -> dict[str, Any]:
     path = Path(path)
-    try:
-        config = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read config ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: not valid YAML: {exc}") from None
+    config = read_yaml(path, "config")
     if not isinstance(config, dict):
         raise UserError(f"{path}: expected a mapping of sections")
     validate_config(config, schema_path, source=str(path))

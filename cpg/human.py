@@ -38,6 +38,7 @@ from .filter import FilterParams, lowpass, scale
 from .gait import GaitCycle, sample_cycle
 from .ga import BreederGA, GAResult, Problem
 from .network import PARAM_FIELDS, Connection, Network, Neuron
+from .objectives import gene_array
 from .neuron import SimResult, simulate_population, steps_for
 
 HCO = ("CPG1", "CPG2")
@@ -190,17 +191,6 @@ def make_target(cycle: GaitCycle, leg: str, joint: str, frequency_hz: float, spa
 # ----------------------------------------------------------------------------- network
 
 
-def _check_genes(genes, what: str = "genes") -> np.ndarray:
-    arr = np.array(genes, dtype=np.float64, ndmin=2)
-    if arr.ndim != 2 or arr.shape[1] != len(GENE_NAMES):
-        raise UserError(f"{what}: expected (members, {len(GENE_NAMES)}) genes {', '.join(GENE_NAMES)}, got {np.shape(genes)}")
-    bad = np.argwhere(~np.isfinite(arr))
-    if len(bad):
-        p, k = bad[0]
-        raise UserError(f"{what}: member {p}, gene {GENE_NAMES[k]!r} is not finite")
-    return arr
-
-
 def _check_survivors(survivors: Sequence[str]) -> tuple[str, ...]:
     survivors = tuple(survivors)
     unknown = [s for s in survivors if s not in MOTOR_NEURONS]
@@ -211,7 +201,7 @@ def _check_survivors(survivors: Sequence[str]) -> tuple[str, ...]:
 
 def population_arrays(hco: HalfCentre, genes: np.ndarray, survivors: Sequence[str] = MOTOR_NEURONS):
     """(params (P, n, 8), weights (P, n, n)) of the Figure 54 network, HCO first, survivors after."""
-    genes = _check_genes(genes)
+    genes = gene_array(genes, GENE_NAMES, "genes", UserError)
     survivors = _check_survivors(survivors)
     P, n = genes.shape[0], 2 + len(survivors)
     params = np.empty((P, n, len(PARAM_FIELDS)))
@@ -227,7 +217,7 @@ def population_arrays(hco: HalfCentre, genes: np.ndarray, survivors: Sequence[st
 
 def build_network(hco: HalfCentre, genes, survivors: Sequence[str] = MOTOR_NEURONS, name: str = "human") -> Network:
     """One Figure 54 network (survivors only) as a `Network`."""
-    genes = _check_genes(genes)[0]
+    genes = gene_array(genes, GENE_NAMES, "genes", UserError)[0]
     survivors = _check_survivors(survivors)
     neurons = [Neuron(nm, *hco.row()) for nm in HCO]
     links = [Connection("CPG1", "CPG2", hco.weight), Connection("CPG2", "CPG1", hco.weight)]
@@ -323,7 +313,7 @@ class ControllerFitness:
 
     def evaluate(self, genes, *, n_steps: int | None = None, traces: bool = False) -> Evaluation:
         """Simulate, sum, filter, scale (by the second period) and score a population."""
-        genes = _check_genes(genes)
+        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
         win = self.window
         steps = win.n_steps if n_steps is None else max(int(n_steps), win.n_steps)
         params, weights = population_arrays(self.hco, genes, self.survivors)
@@ -360,7 +350,7 @@ def optimise(fitness: ControllerFitness, start: np.ndarray, ga: BreederGA, rng: 
     Genes of pruned neurons are held fixed; the GA's elitism keeps the start's fitness
     as an upper bound, since the start is member 0 of generation 1.
     """
-    start = _check_genes(start)[0]
+    start = gene_array(start, GENE_NAMES, "start genes", UserError)[0]
     live = [i for m in fitness.survivors for i in motor_gene_indices(m)] + [_gene(g) for g in FILTER_GENES]
     live = sorted(live)
 

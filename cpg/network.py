@@ -23,6 +23,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import yaml
 
+from .errors import read_yaml
+
 #: Order of the per-neuron parameter columns in every parameter array.
 PARAM_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")
 REQUIRED_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau")
@@ -262,16 +264,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
 def load_network(path: str | Path) -> Network:
     """Read a network file (YAML, or JSON, which YAML also parses)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise NetworkError(f"{path}: cannot read network file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise NetworkError(f"{path}: not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path, "network file", NetworkError)
     net = network_from_dict(data, source=str(path))
     if "name" not in (data or {}):
         net = replace(net, name=path.stem)

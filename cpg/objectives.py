@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -60,15 +60,15 @@ def _positive_frequency(frequency_hz: Any) -> float:
     return f
 
 
-def _genes(genes: Any, names: tuple[str, ...], what: str) -> np.ndarray:
-    """(P, 7) float64 copy of a gene array (a single chromosome becomes P = 1)."""
+def gene_array(genes: Any, names: Sequence[str], what: str, error: type[Exception] = NetworkError) -> np.ndarray:
+    """(P, len(names)) float64 copy of a gene array (a single chromosome becomes P = 1); bad shape or non-finite genes raise `error`."""
     arr = np.array(genes, dtype=np.float64, ndmin=2)
     if arr.ndim != 2 or arr.shape[1] != len(names) or arr.shape[0] == 0:
-        raise NetworkError(f"{what}: expected shape (members, {len(names)}) with genes {', '.join(names)}, got {np.shape(genes)}")
+        raise error(f"{what}: expected shape (members, {len(names)}) with genes {', '.join(names)}, got {np.shape(genes)}")
     bad = np.argwhere(~np.isfinite(arr))
     if len(bad):
         p, k = bad[0]
-        raise NetworkError(f"{what}: member {p}, gene {names[k]!r} is not finite ({arr[p, k]!r})")
+        raise error(f"{what}: member {p}, gene {names[k]!r} is not finite ({arr[p, k]!r})")
     return arr
 
 
@@ -83,7 +83,7 @@ def _neuron_rows(genes6: np.ndarray, t_reset: float) -> np.ndarray:
 
 def stage1_arrays(genes: Any, frequency_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """(params (P, 2, 8), weights (P, 2, 2)) of the OSCILLATIONS half-centre."""
-    g = _genes(genes, STAGE1_GENES, "stage-1 genes")
+    g = gene_array(genes, STAGE1_GENES, "stage-1 genes")
     rows = _neuron_rows(g[:, :6], t_reset_for(frequency_hz))
     params = np.stack([rows, rows], axis=1)
     weights = np.zeros((g.shape[0], 2, 2))
@@ -96,8 +96,8 @@ def stage2_arrays(
     genes: Any, oscillator_genes: Any, frequency_hz: float, i23_scale: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """(params (P, 3, 8), weights (P, 3, 3)) of the PHASES network; CPG3 varies per member."""
-    cpg3 = _genes(genes, STAGE2_GENES, "stage-2 genes")
-    osc = _genes(oscillator_genes, STAGE1_GENES, "oscillator genes")
+    cpg3 = gene_array(genes, STAGE2_GENES, "stage-2 genes")
+    osc = gene_array(oscillator_genes, STAGE1_GENES, "oscillator genes")
     if osc.shape[0] != 1:
         raise NetworkError(f"oscillator genes: expected one chromosome of {len(STAGE1_GENES)} genes, got {osc.shape[0]}")
     scale = float(i23_scale)
