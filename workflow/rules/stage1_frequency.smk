@@ -1,5 +1,6 @@
 # Stage 1 (SPEC 6, thesis 15.1.1): OSCILLATIONS sweep over frequencies with behavioural memory.
 S1 = "results/stage1"
+STAGE1_SWEEP_BENCHMARK = "results/benchmarks/stage1_frequency/sweep.tsv"
 
 
 rule stage1_frequency_sweep:
@@ -14,7 +15,7 @@ rule stage1_frequency_sweep:
     log:
         "logs/stage1_frequency/sweep.log",
     benchmark:
-        "results/benchmarks/stage1_frequency/sweep.tsv"
+        STAGE1_SWEEP_BENCHMARK
     conda:
         "../envs/cpg.yaml"
     script:

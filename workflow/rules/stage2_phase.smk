@@ -1,6 +1,7 @@
 # Stage 2 (SPEC 6, thesis 15.1.2): PHASES sweeps on the stage-1 oscillators; statistics over seeds.
 S2 = "results/stage2"
 STAGE2_SWEEPS = list(config["stage2"]["sweeps"])
+STAGE2_SWEEP_BENCHMARK = "results/benchmarks/stage2_phase/sweep_{sweep}.tsv"
 STATISTICS_SEEDS = list(range(config["stage1"]["statistics_seeds"]))
 
 
@@ -21,7 +22,7 @@ rule stage2_phase_sweep:
     log:
         "logs/stage2_phase/sweep_{sweep}.log",
     benchmark:
-        "results/benchmarks/stage2_phase/sweep_{sweep}.tsv"
+        STAGE2_SWEEP_BENCHMARK
     conda:
         "../envs/cpg.yaml"
     script:
@@ -93,6 +94,9 @@ rule stage2_phase:
         histories=expand(f"{S2}/history/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
         thesis=[config["stage1"]["thesis_table"], *config["stage2"]["thesis_tables"].values()],
         recordings=f"{S2}/recordings",
+        # wall time of the search itself, for the report's "whole grid in under 2 minutes" row
+        stage1_job_time=STAGE1_SWEEP_BENCHMARK,
+        sweep_job_times=expand(STAGE2_SWEEP_BENCHMARK, sweep=STAGE2_SWEEPS),
     output:
         section=f"{S2}/section.html",
         fig_convergence=report(f"{S2}/fig_convergence.png", caption="../report/stage2.rst", category="Stage 2"),

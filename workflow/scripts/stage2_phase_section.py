@@ -20,6 +20,7 @@ integrator = smk.config["stage1"]["integrator"]
 out = smk.output
 threshold = cfg["threshold_deg2"]
 THESIS_MAX_GENERATIONS, THESIS_MEAN_GENERATIONS = 4, 2  # thesis 15.1.2 (Figures 63, 64, 69, 70)
+GRID_TIME_TARGET_S = 120.0  # this project's goal for stages 1 and 2 of the thesis grid on 2 cores
 figdir = Path(out.section).parent
 
 tables = {Path(p).stem: read_table(p, STAGE2_COLUMNS) for p in smk.input.sweeps}
@@ -80,6 +81,20 @@ rows += [
     dict(quantity="table14 rows reproducing (I23 x 1000)", thesis=f"{len(t14)}/{len(t14)}",
          ours=f"{(replay14['reproduces'] == 'yes').sum()}/{len(t14)}"),
 ]
+
+
+def job_seconds(path) -> float:
+    """Wall time of one job from its Snakemake benchmark file (column s)."""
+    return float(pd.read_csv(path, sep="\t")["s"].iloc[0])
+
+
+sweep_seconds = {Path(p).stem.removeprefix("sweep_"): job_seconds(p) for p in smk.input.sweep_job_times}
+grid_sweeps = [name for name in sweep_seconds if cfg["sweeps"][name]["thesis_grid"]]
+grid_seconds = job_seconds(smk.input.stage1_job_time) + sum(sweep_seconds[name] for name in grid_sweeps)
+rows.append(dict(quantity="wall time of the thesis grid, stages 1 and 2 (s)", thesis="–", ours=round(grid_seconds, 1),
+                 match="yes" if grid_seconds < GRID_TIME_TARGET_S else "no",
+                 note=f"sum of the stage-1 sweep job and {len(grid_sweeps)} stage-2 sweep jobs run one after another "
+                      f"(an upper bound for 2 cores); goal < {GRID_TIME_TARGET_S:g} s"))
 plot_convergence(histories, out.fig_convergence, threshold=threshold, unit="deg^2")
 parts.insert(1, rp.comparison_table(rows))
 parts.insert(2, rp.figure(out.fig_convergence, "Best fitness per generation of every target, per sweep."))
