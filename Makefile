@@ -1,13 +1,14 @@
 # Two entry points (see README): `make pipeline` and `make test`.
-# Both create the virtual environment .venv on first use, from pinned versions.
+# Both create the virtual environment .venv on first use, from pinned versions
+# (direct dependencies in pyproject.toml, everything below them in constraints.txt).
 PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet -e '.[test]'
+	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[test]'
 	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
 
