@@ -69,8 +69,11 @@ def canonical_stage_tables(wildcards):
 
 
 def human_inputs(wildcards=None):
-    """The gait cycle, plus the stage-1 oscillator table when the half-centre comes from it."""
-    inputs = {"cycle": config["human"]["cycle"]}
-    if config["human"]["hco"] == "stage1":
-        inputs["stage1"] = config["human"]["stage1_table"]
+    """The gait cycle, the starting genes and the half-centre's source table (table07 or stage 1)."""
+    cfg = config["human"]
+    inputs = {"cycle": cfg["cycle"], "initial_genes": cfg["initial_genes"]}
+    if cfg["hco"] == "stage1":
+        inputs["stage1"] = cfg["stage1_table"]
+    else:
+        inputs["hco_table07"] = cfg["hco_table07"]
     return inputs

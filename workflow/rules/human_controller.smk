@@ -19,6 +19,7 @@ rule human_controller_evolve:
         seed=HUMAN["seed"],
     wildcard_constraints:
         joint="hip|knee",
+    threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
     log:
         "logs/human_controller_evolve/{joint}.log",
     benchmark:
@@ -90,7 +91,6 @@ rule human_controller:
         ],
     params:
         settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
-        recording_periods=config["recording"]["periods"],
     log:
         "logs/human_controller/human_controller.log",
     benchmark:

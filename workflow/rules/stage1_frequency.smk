@@ -12,6 +12,7 @@ rule stage1_frequency_sweep:
         history=f"{S1}/history.csv",
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
+    threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
     log:
         "logs/stage1_frequency/sweep.log",
     benchmark:
