@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -7,8 +9,9 @@ from cpg.angles import (
 from cpg.errors import UserError
 from cpg.topologies import burst_onsets, read_thesis_tables, thesis_1p5hz
 
-NETWORKS = thesis_1p5hz(*read_thesis_tables("data/thesis/table08_canonical_1p5hz.csv",
-                                            "data/thesis/table09_network2_1p5hz.csv"))
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data" / "thesis"
+NETWORKS = thesis_1p5hz(*read_thesis_tables(DATA / "table08_canonical_1p5hz.csv", DATA / "table09_network2_1p5hz.csv"))
 SETTLE_S = 2.0
 
 
@@ -41,7 +44,8 @@ def test_gait_checks_on_a_known_sinusoid():
     knee = 150 + 30 * np.sin(2 * np.pi * f * t - np.pi / 2)  # lags the hip by 90 deg
     c = gait_checks(t, hip, knee, f)
     assert c.knee_lag_deg == pytest.approx(90.0, abs=0.5)
-    assert c.hip_min_deg == pytest.approx(-10, abs=0.01) and c.knee_max_deg == pytest.approx(180, abs=0.01)
+    assert (c.hip_min_deg, c.hip_max_deg) == (pytest.approx(-10, abs=0.01), pytest.approx(35, abs=0.01))
+    assert (c.knee_min_deg, c.knee_max_deg) == (pytest.approx(120, abs=0.01), pytest.approx(180, abs=0.01))
     assert c.knee_flexion_peaks_per_period == pytest.approx(1.0)
 
 
@@ -55,15 +59,25 @@ def steady_checks(name):
     k1 = k0 + int(round(5 * period / top.network.h))
     t = run.t[k0:k1] - run.t[k0]
     a = {k: v[k0:k1] for k, v in run.angles.items()}
-    return run, {leg: gait_checks(t, a[f"{leg}_hip"], a[f"{leg}_knee"], 1 / period) for leg in ("left", "right")}
+    onsets = np.round(cpg1[cpg1 > SETTLE_S] / top.network.h).astype(int)
+    strides = list(zip(onsets[:-1], onsets[1:]))  # whole steady-state periods, onset to onset
+    checks = {leg: gait_checks(t, a[f"{leg}_hip"], a[f"{leg}_knee"], 1 / period) for leg in ("left", "right")}
+    return run, checks, strides
 
 
 @pytest.mark.parametrize("name", sorted(NETWORKS))
 def test_thesis_gait_claims_hold_at_1p5_hz(name):
-    _, checks = steady_checks(name)
+    run, checks, strides = steady_checks(name)
+    # scale() only puts the single most extreme sample after SETTLE_S on each end of the range;
+    # a steady gait must reach both ends in every stride (no amplitude drift or beating).
+    assert len(strides) >= 4, strides
+    for joint, lo, hi in (("hip", -10, 35), ("knee", 120, 180)):
+        for leg in ("left", "right"):
+            angle = run.angles[f"{leg}_{joint}"]
+            for s0, s1 in strides:
+                assert angle[s0:s1].min() == pytest.approx(lo, abs=0.5), (leg, joint, s0 * run.t[1])
+                assert angle[s0:s1].max() == pytest.approx(hi, abs=0.5), (leg, joint, s0 * run.t[1])
     for leg, c in checks.items():
-        assert c.hip_min_deg == pytest.approx(-10, abs=0.5) and c.hip_max_deg == pytest.approx(35, abs=0.5)
-        assert c.knee_min_deg == pytest.approx(120, abs=0.5) and c.knee_max_deg == pytest.approx(180, abs=0.5)
         assert c.knee_lag_deg == pytest.approx(90, abs=20), (leg, c)  # "knee lags hip by about 90 deg"
         assert c.knee_at_midstance_deg > 165, (leg, c)  # stance knee nearly straight
         assert c.knee_at_midswing_deg < 140, (leg, c)  # swing knee bent
@@ -72,8 +86,8 @@ def test_thesis_gait_claims_hold_at_1p5_hz(name):
 
 
 def test_double_bump_2_gives_the_same_angles_as_double_bump():
-    run1, _ = steady_checks("double_bump")
-    run2, _ = steady_checks("double_bump2")
+    run1, _, _ = steady_checks("double_bump")
+    run2, _, _ = steady_checks("double_bump2")
     window = run1.t >= SETTLE_S
     for joint in ("left_hip", "left_knee"):
         rms = np.sqrt(np.mean((run1.angles[joint][window] - run2.angles[joint][window]) ** 2))

@@ -1,6 +1,7 @@
 """The per-joint filter design: command waves, lag measurement, the ripple-first choice,
 and the Canonical application with the thesis' own 1.5 Hz stage-1/2 rows."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -12,6 +13,8 @@ from cpg.filter import FilterParams
 from cpg.filter_tuning import FilterGrid, Window, command_wave, design_filters, fit, tune
 from cpg.topologies import analyse, canonical_application
 
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data" / "thesis"
 H = 0.002
 F = 1.0
 HIP = Joint("hip", (("X", 1.0),), -10.0, 35.0, FilterParams(15.0, 1.0))
@@ -80,8 +83,8 @@ def test_tuned_knee_keeps_the_spike_level_delay_on_the_thesis_1p5hz_rows():
     """Thesis tables 12/13 at 1.5 Hz: one knee spike per burst, so the summed knee signal's
     fundamental barely lags the hip's; the tuned filter must carry the knee neurons' ~90 deg
     onset delay to the angle without ripple, and give a straight stance / bent swing knee."""
-    s1 = pd.read_csv("data/thesis/table12_stage1_frequency.csv")
-    s2 = pd.read_csv("data/thesis/table13_stage2_phase.csv")
+    s1 = pd.read_csv(DATA / "table12_stage1_frequency.csv")
+    s2 = pd.read_csv(DATA / "table13_stage2_phase.csv")
     row1 = s1[np.isclose(s1["frequency_hz"], 1.5)].iloc[0].to_dict()
     row2 = s2[np.isclose(s2["frequency_hz"], 1.5) & np.isclose(s2["phase_deg"], 90)].iloc[0].to_dict()
     hip, knee = FilterParams(15.0, 5.0, 160.0, 0.0), FilterParams(15.0, 5.0, 160.0, 0.0)  # table15, 1.5 Hz

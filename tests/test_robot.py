@@ -1,10 +1,13 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from cpg.errors import UserError
 from cpg.robot import Geometry, load_geometry, pose
 
-GEO = load_geometry("data/thesis/redbot_geometry.csv")
+ROOT = Path(__file__).resolve().parents[1]
+GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
 
 
 def test_geometry_file_in_si_units():

@@ -1,5 +1,7 @@
 """Sweep logic (behavioural memory order) on stub objectives, tables, replay, statistics."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -8,6 +10,9 @@ import cpg.sweeps as sweeps
 from cpg.errors import UserError
 from cpg.ga import BreederGA, Problem
 from cpg.sweeps import Target
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data" / "thesis"
 
 
 def test_memory_sweep_seeds_each_target_with_the_previous_best():
@@ -61,7 +66,7 @@ def test_stage2_sweep_names_a_missing_oscillator_before_working():
 
 
 def test_stage1_sweep_on_the_real_objective_meets_the_first_target_and_chains():
-    trial = pd.read_csv("data/thesis/table10_stage1_trial_solution.csv").iloc[0].to_numpy(float)
+    trial = pd.read_csv(DATA / "table10_stage1_trial_solution.csv").iloc[0].to_numpy(float)
     ga = BreederGA(threshold=9e-6, max_generations=10)
     res = sweeps.stage1_sweep([0.5, 0.75], trial, ga, sweeps.sweep_rng(0, "stage1"))
     table = sweeps.stage1_table(res)
@@ -105,7 +110,7 @@ def test_best_phase_fitness_is_the_step_quantisation_limit():
 
 def test_replay_of_table12_slow_rows_fail_fast_rows_reproduce():
     """SPEC 6: the two-decimal table12 cannot reproduce 0.5 and 0.75 Hz; the fast rows do."""
-    t12 = pd.read_csv("data/thesis/table12_stage1_frequency.csv")
+    t12 = pd.read_csv(DATA / "table12_stage1_frequency.csv")
     rep = sweeps.replay_stage1(t12, threshold=9e-6)
     by_f = dict(zip(rep["frequency_hz"], rep["reproduces"]))
     assert by_f[0.5] == "no" and by_f[0.75] == "no"

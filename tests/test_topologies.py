@@ -6,6 +6,8 @@ burst-onset jitter of one step; we allow 5 deg. The 90 deg knee delay is a recov
 time from a huge inhibition, not a designed constant: the thesis itself only says
 "about 90 deg", and one 20 ms servo tick is 10.8 deg at 1.5 Hz, so we allow +/-15 deg.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -13,7 +15,9 @@ from cpg.angles import joint_signals
 from cpg.neuron import simulate
 from cpg.topologies import burst_onsets, onset_lag_deg, read_thesis_tables, thesis_1p5hz
 
-TABLES = read_thesis_tables("data/thesis/table08_canonical_1p5hz.csv", "data/thesis/table09_network2_1p5hz.csv")
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data" / "thesis"
+TABLES = read_thesis_tables(DATA / "table08_canonical_1p5hz.csv", DATA / "table09_network2_1p5hz.csv")
 NETWORKS = thesis_1p5hz(*TABLES)
 SETTLE_S = 1.5
 DURATION_S = 5.0
