@@ -121,9 +121,10 @@ def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMa
         filt = raw["filter"]
         if not isinstance(filt, Mapping) or not {"fc1", "fc2"} <= set(filt) or set(filt) - {"fc1", "fc2", "A", "B"}:
             raise UserError(f"{where}: 'filter' needs fc1, fc2 and optionally A, B")
+        values = {key: _number(f"{where}: filter {key}", v) for key, v in filt.items()}  # names the joint itself
         try:
-            params = FilterParams(**{key: _number(f"{where}: filter {key}", v) for key, v in filt.items()})
-        except UserError as exc:
+            params = FilterParams(**values)
+        except UserError as exc:  # FilterParams' own checks ("filter: ...") do not know the joint
             raise UserError(f"{where}: {exc}") from None
         joints.append(Joint(name, tuple((str(n), _number(f"{where}: gain of {n}", g)) for n, g in terms.items()),
                             lo, hi, params))
@@ -161,14 +162,37 @@ class AngleRun:
 
     def servo_samples(self, start_s: float, duration_s: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Angles at the 20 ms servo ticks in [start_s, start_s + duration_s); time from 0."""
+        if not (_is_real(start_s) and math.isfinite(start_s) and start_s >= 0):
+            raise UserError(f"servo samples: start must be a finite number >= 0 s, got {start_s!r}")
+        if not (_is_real(duration_s) and math.isfinite(duration_s) and duration_s > 0):
+            raise UserError(f"servo samples: duration must be a finite number > 0 s, got {duration_s!r}")
+        n = int(math.floor(duration_s / SERVO_TICK_S + 1e-9))
+        if n == 0:
+            raise UserError(
+                f"servo samples: duration {duration_s} s is shorter than one servo tick ({SERVO_TICK_S} s); no samples")
+        if self.t.size < 2:
+            raise UserError(f"run too short for {duration_s} s of samples from {start_s} s")
         h = self.t[1] - self.t[0]
         stride = int(round(SERVO_TICK_S / h))
         k0 = int(round(start_s / h))
-        n = int(math.floor(duration_s / SERVO_TICK_S + 1e-9))
         idx = k0 + stride * np.arange(n)
         if idx[-1] >= self.t.size:
             raise UserError(f"run too short for {duration_s} s of samples from {start_s} s")
         return idx * h - start_s, {k: v[idx] for k, v in self.angles.items()}
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_run_window(duration_s: float, scale_from_s: float = 0.0, *, duration_name: str = "duration_s",
+                     scale_name: str = "scale_from_s") -> None:
+    """A run length that is a finite number > 0 s and a scaling start with 0 <= scale_from_s < duration_s."""
+    if not (_is_real(duration_s) and math.isfinite(duration_s) and duration_s > 0):
+        raise UserError(f"{duration_name} must be a finite number > 0 s, got {duration_s!r}")
+    if not (_is_real(scale_from_s) and math.isfinite(scale_from_s) and 0 <= scale_from_s < duration_s):
+        raise UserError(f"{scale_name} must be a finite number with 0 <= {scale_name} < {duration_name} "
+                        f"({duration_s!r} s), got {scale_from_s!r}")
 
 
 def angles_from_raster(
@@ -176,6 +200,8 @@ def angles_from_raster(
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(signals, filtered, angles); the scale is set by the samples at t >= scale_from_s
     so the start-up transient does not dictate the steady-state range."""
+    if not (_is_real(scale_from_s) and math.isfinite(scale_from_s) and scale_from_s >= 0):
+        raise UserError(f"scale_from_s must be a finite number >= 0 s, got {scale_from_s!r}")
     signals = joint_signals(raster, names, mapping)
     k0 = int(round(scale_from_s / h))
     if k0 >= raster.shape[0]:
@@ -197,6 +223,7 @@ def run_angles(net: Network, mapping: JointMapping, duration_s: float, scale_fro
     """
     mapping.check_against(net)
     if result is None:
+        check_run_window(duration_s, scale_from_s)
         result = simulate(net, duration_s)
     signals, filtered, angles = angles_from_raster(result.raster[0], net.names, mapping, net.h, scale_from_s)
     t = np.arange(result.raster.shape[1]) * net.h

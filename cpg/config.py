@@ -1,4 +1,4 @@
-"""The pipeline's one config file: validation against its JSON schema, and its hash.
+"""The pipeline's one config file: validation against its JSON schema, and its hash (`cpg.record.config_hash`).
 
 Validation happens before any rule runs; a bad value stops the run with one line that
 names the key path (``stage1.max_generations``), the value and what was expected.
@@ -6,8 +6,6 @@ names the key path (``stage1.max_generations``), the value and what was expected
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -15,6 +13,7 @@ import jsonschema
 import yaml
 
 from .errors import UserError, read_yaml
+from .record import config_hash  # noqa: F401  (one hash for the pipeline and its recordings)
 
 DEFAULT_SCHEMA = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -53,8 +52,3 @@ def load_config(path: str | Path, schema_path: str | Path = DEFAULT_SCHEMA) -> d
     validate_config(config, schema_path, source=str(path))
     return config
 
-
-def config_hash(config: Mapping[str, Any]) -> str:
-    """sha256 of the canonical JSON form: the same settings give the same hash."""
-    canonical = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(canonical.encode()).hexdigest()

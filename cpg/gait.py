@@ -198,9 +198,13 @@ def ingest_gait(
         raise UserError(f"gait samples_per_cycle must be at least 4, got {samples_per_cycle}")
     series = read_numeric_csv(series_path, source_columns(hip_angle))
     t = series[TIME_COLUMN]
+    if len(t) < 4:
+        raise UserError(
+            f"{series_path}: column {TIME_COLUMN!r} has {len(t)} data row(s); a stride needs at least 4 samples"
+        )
     strikes = read_foot_strikes(events_path, reference_leg)
     inside = strikes[(strikes >= t[0]) & (strikes <= t[-1])]
-    if len(t) < 4 or len(inside) < 2:
+    if len(inside) < 2:
         raise UserError(
             f"{series_path}: column {TIME_COLUMN!r} (rows 2-{len(t) + 1}, {t[0]:g} .. {t[-1]:g} s) holds fewer "
             f"samples than one full {reference_leg} stride: {len(inside)} {reference_leg} foot strike(s) of "

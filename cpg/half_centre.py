@@ -40,7 +40,7 @@ def read_table(path: str | Path, required: Sequence[str], text: Sequence[str] = 
     """A thesis table (data/thesis/*.csv) with its required columns present and, unless in `text`, numeric."""
     try:
         df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError) as exc:
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise UserError(f"{path}: cannot read ({exc})") from None
     missing = [c for c in required if c not in df.columns]
     if missing:
@@ -67,7 +67,7 @@ def hco_network(row: Mapping[str, float], *, t_reset: float | None, name: str, i
 
 def table04_networks(path: str | Path, integrator: str = "split") -> dict[str, Network]:
     """table04's half-centre as plain IFA (no t_reset) and as IFA2 (its t_reset)."""
-    df = read_table(path, NEURON_FIELDS + ("I12", "I21", "t_reset_s"))
+    df = read_table(path, ("model",) + NEURON_FIELDS + ("I12", "I21", "t_reset_s"), text=("model",))
     out = {}
     for _, row in df.iterrows():
         model = str(row["model"])
@@ -87,7 +87,7 @@ def table07_network(path: str | Path, integrator: str = "split") -> Network:
 
 def table11_neurons(path: str | Path) -> dict[str, Neuron]:
     """table11's demo neurons (plain IFA); their tonic input is stepped by `stepped_input_run`."""
-    df = read_table(path, ("b", "d", "ginc", "tau", "vthresh", "c"))
+    df = read_table(path, ("demo", "b", "d", "ginc", "tau", "vthresh", "c"), text=("demo",))
     return {str(r["demo"]): _neuron(str(r["demo"]), r, None, a=0.0) for _, r in df.iterrows()}
 
 
@@ -133,9 +133,16 @@ def stepped_input_run(
     neuron: Neuron, a_on: float, *, t_on: float, t_off: float, duration: float,
     h: float = 0.002, integrator: str = "split",
 ) -> SteppedRun:
-    """One neuron whose tonic input is 0, then `a_on` on [t_on, t_off), then 0 again."""
+    """One neuron whose tonic input is 0, then `a_on` on [t_on, t_off), then 0 again.
+
+    Plain IFA only (``neuron.t_reset is None``): the input-free decay after t_off does not
+    model IFA2's t_reset, so an IFA2 neuron raises `UserError`.
+    """
     if not 0 <= t_on < t_off <= duration:
         raise UserError(f"stepped input needs 0 <= t_on < t_off <= duration, got {t_on}, {t_off}, {duration}")
+    if neuron.t_reset is not None:
+        raise UserError(f"neuron {neuron.name}: stepped-input demo takes a plain IFA neuron; its input-free decay "
+                        f"does not apply IFA2's t_reset (got t_reset = {neuron.t_reset!r} s)")
     if neuron.d > 0 or neuron.c > neuron.vthresh:
         raise UserError(f"neuron {neuron.name}: stepped-input demo needs d <= 0 and c <= vthresh (input-free rest below threshold)")
     n = steps_for(duration, h)
@@ -183,7 +190,7 @@ class HCOCycles:
     onsets_s: np.ndarray
     other_onsets_s: np.ndarray
     frequency_hz: np.ndarray  # per complete cycle
-    steady_from_s: float  # onset of the first cycle of the steady run (nan if < 2 cycles)
+    steady_from_s: float  # onset of the first cycle of the steady run (nan without a complete cycle)
     steady_hz: float  # frequency of the last complete cycle
 
     @property

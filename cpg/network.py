@@ -18,7 +18,7 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import yaml
@@ -232,7 +232,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
         if bad:
             raise NetworkError(f"{label}: unknown field(s) {', '.join(map(repr, bad))}")
         for f in REQUIRED_FIELDS:
-            if f not in raw:
+            if raw.get(f) is None:  # absent or null (`a:` / `a: null`)
                 raise NetworkError(f"{label}: missing field {f!r}")
         values = {f: _finite(label, f, raw[f]) for f in PARAM_FIELDS if f in raw and raw[f] is not None}
         neurons.append(Neuron(name=str(name), **values))
@@ -249,6 +249,11 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
         connections.append(
             Connection(str(raw["source"]), str(raw["target"]), _finite(f"{source}: connection {k}", "weight", raw["weight"]))
         )
+    meta = data.get("meta")
+    if meta is None:
+        meta = {}
+    elif not isinstance(meta, Mapping):
+        raise NetworkError(f"{source}: 'meta' must be a mapping, got {type(meta).__name__}")
     h = data.get("h", DEFAULT_H)
     return Network(
         neurons=tuple(neurons),
@@ -257,7 +262,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
         order=data.get("order", DEFAULT_ORDER),
         integrator=data.get("integrator", DEFAULT_INTEGRATOR),
         name=str(data.get("name", source)),
-        meta=dict(data.get("meta") or {}),
+        meta=dict(meta),
     )
 
 
@@ -279,19 +284,3 @@ def save_network(net: Network, path: str | Path) -> None:
     else:
         path.write_text(yaml.safe_dump(net.to_dict(), sort_keys=False, width=120))
 
-
-def make_network(
-    names: Sequence[str],
-    params: np.ndarray | Sequence[Sequence[float]],
-    links: Iterable[tuple[str, str, float]],
-    **kw: Any,
-) -> Network:
-    """Build a network from a (n, 8) parameter array (t_reset = inf means plain IFA)."""
-    params = np.asarray(params, dtype=np.float64)
-    neurons = []
-    for name, row in zip(names, params):
-        values = dict(zip(PARAM_FIELDS, (float(x) for x in row)))
-        if math.isinf(values["t_reset"]):
-            values["t_reset"] = None
-        neurons.append(Neuron(name=name, **values))
-    return Network(neurons=tuple(neurons), connections=tuple(Connection(*l) for l in links), **kw)

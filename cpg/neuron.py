@@ -54,7 +54,8 @@ N_PARAMS = len(PARAM_FIELDS)
 def steps_for(duration: float, h: float) -> int:
     """Number of steps of a run from 0 to `duration` inclusive: floor(T/h) + 1.
 
-    The tiny tolerance makes 4.0 / 0.002 count as 2000 although it rounds to 2000.0000000000002.
+    The tiny tolerance absorbs the rounding of T/h: 0.086 / 0.002 evaluates to 42.99999999999999,
+    which plain floor would count as 42 whole steps; with the tolerance it is 43 (44 steps in all).
     """
     return int(math.floor(duration / h + 1e-9)) + 1
 
@@ -660,7 +661,7 @@ def simulate(
         if duration is None:
             raise NetworkError("give a duration or a number of steps")
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-            raise NetworkError(f"duration must be > 0 s, got {duration!r}")
+            raise NetworkError(f"duration must be a finite number > 0 s, got {duration!r}")
         n_steps = steps_for(duration, net.h)
     result = simulate_population(
         net.params()[None], net.weights()[None], n_steps,
@@ -698,12 +699,6 @@ def rk4_solve(f, x0: float, t_end: float, h: float) -> tuple[np.ndarray, np.ndar
     return t, x
 
 
-def spike_table(result: SimResult, member: int = 0) -> np.ndarray:
-    """(k, 2) int array of (step, neuron) rows for one member."""
-    steps, neurons = result.spikes(member)
-    return np.stack([steps, neurons], axis=1)
-
-
 __all__: Sequence[str] = (
     "Watch",
     "SimResult",
@@ -713,5 +708,4 @@ __all__: Sequence[str] = (
     "steps_for",
     "rk4_step",
     "rk4_solve",
-    "spike_table",
 )

@@ -37,7 +37,6 @@ from .neuron import Watch, simulate_population, steps_for
 
 STAGE1_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I12")
 STAGE2_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I23")
-NEURON_GENES = STAGE1_GENES[:6]
 CPG1, CPG2, CPG3 = 0, 1, 2
 NAMES = ("CPG1", "CPG2", "CPG3")
 #: The thesis' spike sequence CPG2, CPG1, CPG2 (start of a cycle, half-way, end).

@@ -50,6 +50,16 @@ _LEG_COLORS = {"left": (31, 119, 180), "right": (214, 39, 40)}
 # --------------------------------------------------------------------------- metadata
 
 
+def _open_for_writing(path: Path, what: str):
+    """`path` opened "wb" (parent directories created); an OSError becomes a one-line `UserError`."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return open(path, "wb")
+    except OSError as exc:
+        culprit = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
+        raise UserError(f"{path}: cannot write {what} ({exc.strerror or exc}{culprit})") from None
+
+
 def _canonical_json(value: Any, what: str) -> str:
     def refuse(obj: Any) -> Any:
         raise UserError(f"{what}: value {obj!r} of type {type(obj).__name__} cannot be written as JSON")
@@ -252,8 +262,7 @@ class Recorder:
         if mcap_path is not None:
             from mcap.writer import CompressionType, Writer
 
-            Path(mcap_path).parent.mkdir(parents=True, exist_ok=True)
-            self._mcap_file = open(mcap_path, "wb")
+            self._mcap_file = _open_for_writing(Path(mcap_path), "MCAP recording")
             self._mcap = Writer(self._mcap_file, compression=CompressionType.ZSTD)
             self._mcap.start(profile="", library=f"cpg {_version('cpg')} (mcap {_version('mcap')})")
             self._mcap.add_metadata("run", meta)
@@ -268,7 +277,7 @@ class Recorder:
     def _open_rrd(self, rrd_path: Path, app_id: str, recording_id: str | None) -> None:
         import rerun as rr
 
-        rrd_path.parent.mkdir(parents=True, exist_ok=True)
+        _open_for_writing(rrd_path, ".rrd recording").close()  # a clear error before rerun tries
         if recording_id is None:
             seed = _canonical_json(self.metadata, "metadata") + "\n" + rrd_path.name
             recording_id = str(uuid.uuid5(uuid.NAMESPACE_URL, seed))

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import html
 import math
+import numbers
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+import numpy as np
 import pandas as pd
 
 
@@ -22,10 +24,10 @@ def esc(text: Any) -> str:
 
 def fmt(value: Any, digits: int = 4) -> str:
     """Numbers with `digits` significant digits; everything else as text."""
-    if isinstance(value, bool) or value is None:
-        return esc("" if value is None else value)
-    if isinstance(value, (int,)) and not isinstance(value, bool):
-        return esc(value)
+    if isinstance(value, (bool, np.bool_)) or value is None:
+        return esc("" if value is None else bool(value))
+    if isinstance(value, numbers.Integral):  # ints (Python or numpy) are counts: print every digit
+        return esc(int(value))
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -42,10 +44,12 @@ def html_table(data: pd.DataFrame | Sequence[Mapping[str, Any]], *, caption: str
     df = data if isinstance(data, pd.DataFrame) else pd.DataFrame(list(data))
     head = "".join(f"<th>{esc(c)}</th>" for c in df.columns)
     rows = []
-    for _, row in df.iterrows():
+    # column by column, so every column keeps its dtype (iterrows would upcast an int column
+    # to float in a row that also holds floats); tolist() gives Python ints, floats, str
+    columns = [df.iloc[:, k].tolist() for k in range(df.shape[1])]
+    for i in range(len(df)):
         cells = []
-        for c in df.columns:
-            value = row[c]
+        for value in (col[i] for col in columns):
             css = ""
             if isinstance(value, str) and value in ("yes", "no"):
                 css = f' class="{"ok" if value == "yes" else "bad"}"'

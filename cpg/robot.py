@@ -32,18 +32,34 @@ class Geometry:
     shin_mass_kg: float = 0.031
 
 
+_LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
+_MASS_UNITS = {"g": 1e-3, "kg": 1.0}
+
+
 def load_geometry(path: str | Path) -> Geometry:
     """Read data/thesis/redbot_geometry.csv (mm and g) into SI units."""
     import pandas as pd
 
-    df = pd.read_csv(path)
-    values = {}
-    for _, row in df.iterrows():
-        key = row["symbol"] if isinstance(row["symbol"], str) else None
-        if key:
-            scale = 1e-3 if row["unit"] in ("mm", "g") else 1.0
-            values[key] = float(row["value"]) * scale
+    from .half_centre import read_table
+
+    # "value" is text here: rows without a symbol may hold ranges such as "0.5-3"
+    df = read_table(path, ("symbol", "value", "unit"), text=("symbol", "value", "unit"))
     needed = ("l1", "l2", "l3", "m1", "m2", "m3")
+    values = {}
+    for k, row in enumerate(df.itertuples(index=False)):
+        key = row.symbol.strip() if isinstance(row.symbol, str) else ""
+        if key not in needed:
+            continue
+        where = f"{path}: row {k + 2} (symbol {key})"
+        if key in values:
+            raise UserError(f"{where}: symbol {key} is defined twice")
+        value = pd.to_numeric(pd.Series([row.value]), errors="coerce").iloc[0]
+        if pd.isna(value) or not np.isfinite(value):
+            raise UserError(f"{where}, column 'value': {row.value!r} is not a finite number")
+        units = _LENGTH_UNITS if key.startswith("l") else _MASS_UNITS
+        if row.unit not in units:
+            raise UserError(f"{where}, column 'unit': {row.unit!r} is not one of {', '.join(units)}")
+        values[key] = float(value) * units[row.unit]
     missing = [k for k in needed if k not in values]
     if missing:
         raise UserError(f"{path}: missing geometry symbol(s) {', '.join(missing)}")

@@ -24,6 +24,7 @@ antiphase is exact and the stage-1 frequency is kept.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -205,7 +206,7 @@ def reduced(osc: Mapping[str, float], motor: Mapping[str, float], i_osc: float, 
 
 def thesis_1p5hz(table08: Mapping[str, Mapping[str, float]], table09: Mapping[str, Mapping[str, float]],
                  flt: FilterParams = DEFAULT_FILTER) -> dict[str, Topology]:
-    """The five networks with the thesis' 1.5 Hz parameters (tables 08 and 09 rows by group).
+    """The six networks with the thesis' 1.5 Hz parameters (tables 08 and 09 rows by group).
 
     Each table argument maps "oscillators"/"motor" to a row dict with the neuron fields,
     t_reset_s, I_oscillator, I180 and I270 (table08) or I180plus, I90 (table09).
@@ -230,17 +231,33 @@ def thesis_1p5hz(table08: Mapping[str, Mapping[str, float]], table09: Mapping[st
     }
 
 
+#: Cells `thesis_1p5hz` reads from each group's row, besides the neuron fields and t_reset_s.
+_THESIS_CELLS = (
+    {"oscillators": ("I_oscillator",), "motor": ("I180", "I270")},  # table08
+    {"oscillators": ("I_oscillator",), "motor": ("I180", "I180plus", "I90")},  # table09
+)
+
+
 def read_thesis_tables(table08_csv, table09_csv) -> tuple[dict, dict]:
     """Rows of table08/table09 keyed "oscillators" / "motor" (by their group label)."""
     import pandas as pd
 
+    from .half_centre import read_table
+
+    neuron_cells = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset_s")
     out = []
-    for path in (table08_csv, table09_csv):
-        df = pd.read_csv(path)
+    for path, cells in zip((table08_csv, table09_csv), _THESIS_CELLS):
+        numeric = neuron_cells + tuple(dict.fromkeys(c for group in cells.values() for c in group))
+        df = read_table(path, ("group",) + numeric, text=("group",))
         rows = {}
-        for _, row in df.iterrows():
+        for k, row in enumerate(df.to_dict("records")):
             key = "oscillators" if str(row["group"]).startswith("oscillators") else "motor"
-            rows[key] = {k: (float(v) if v == v else None) for k, v in row.items() if k != "group"}
+            if key in rows:
+                raise UserError(f"{path}: row {k + 2}: a second {key} row (group {row['group']!r})")
+            for c in neuron_cells + cells[key]:
+                if pd.isna(row[c]):
+                    raise UserError(f"{path}: row {k + 2} ({key}), column {c!r}: empty, but the {key} row needs it")
+            rows[key] = {c: (None if pd.isna(v) else float(v)) for c, v in row.items() if c in numeric}
         if set(rows) != {"oscillators", "motor"}:
             raise UserError(f"{path}: expected an oscillators row and a motor neurons row")
         out.append(rows)
@@ -303,7 +320,16 @@ def canonical_application(stage1_row: Mapping[str, float], stage2_row: Mapping[s
     if "I12" not in stage1_row or "I23" not in stage2_row:
         raise UserError(f"{frequency_hz} Hz: stage-1 row needs I12 and stage-2 row needs I23")
     i12 = float(stage1_row["I12"])
-    i23 = float(stage2_row["I23"]) * float(stage2_row.get("I23_scale", 1.0) or 1.0)
+    scale = stage2_row.get("I23_scale")
+    if scale is None:  # only a missing value means "no scale"; 0 is a scale and NaN an error
+        scale = 1.0
+    try:
+        scale = float(scale)
+    except (TypeError, ValueError):
+        raise UserError(f"{frequency_hz} Hz: stage-2 row's I23_scale must be a number, got {scale!r}") from None
+    if not math.isfinite(scale):
+        raise UserError(f"{frequency_hz} Hz: stage-2 row's I23_scale must be finite, got {scale!r}")
+    i23 = float(stage2_row["I23"]) * scale
     top = canonical(osc, osc, i12, i12, {"I270": i23}, hip, name=f"canonical_{frequency_hz:g}hz", knee_motor=knee_neuron)
     return top.with_filters(hip, knee)
 
@@ -353,6 +379,8 @@ def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_perio
 def coupling_ranges(net: Network) -> dict[str, float]:
     """Largest |weight| against int32, and the precision left when scaled into int16.
 
+    Raises `UserError` for a network without non-zero weights (there is nothing to scale).
+
     Scaling every weight by 32767 / max|w| fits them into 16 bits; the smallest weight
     then keeps round(|w_min| * scale) levels, so its relative quantisation error is
     about 0.5 / that.
@@ -360,6 +388,8 @@ def coupling_ranges(net: Network) -> dict[str, float]:
     import numpy as np
 
     w = np.abs([c.weight for c in net.connections if c.weight != 0])
+    if w.size == 0:
+        raise UserError(f"{net.name}: coupling ranges need at least one non-zero connection weight")
     largest, smallest = float(w.max()), float(w.min())
     levels = smallest * 32767.0 / largest
     return {"max_abs_weight": largest, "min_abs_weight": smallest,

@@ -9,11 +9,13 @@ the stick figure when the mapping has left/right hip and knee).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pandas as pd
 
-from ..angles import joint_mapping_from_dict, load_joint_mapping, record_angle_run, run_angles
+from ..angles import (SERVO_TICK_S, check_run_window, joint_mapping_from_dict, load_joint_mapping, record_angle_run,
+                      run_angles)
 from ..errors import UserError
 from ..network import load_network
 
@@ -32,6 +34,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    check_run_window(args.duration, args.scale_from, duration_name="--duration", scale_name="--scale-from")
+    if math.floor(args.duration / SERVO_TICK_S + 1e-9) < 1:
+        raise UserError(f"--duration {args.duration} s is shorter than one servo tick ({SERVO_TICK_S} s): "
+                        "there would be no angle samples")
     net = load_network(args.network)
     if args.joints:
         mapping = load_joint_mapping(args.joints)
@@ -39,14 +45,19 @@ def run(args) -> int:
         mapping = joint_mapping_from_dict({"joints": net.meta["joints"]}, f"{args.network}: meta")
     else:
         raise UserError(f"{args.network}: no meta.joints section; give a joint mapping with --joints FILE")
-    if not args.duration > 0:
-        raise UserError(f"--duration must be > 0 s, got {args.duration}")
     result = run_angles(net, mapping, args.duration, scale_from_s=args.scale_from)
     t, angles = result.servo_samples(0.0, args.duration)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame({"time_s": t, **{f"{k}_deg": v for k, v in angles.items()}}).to_csv(
-        out / "angles.csv", index=False, float_format="%.6g")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create directory ({exc.strerror})") from None
+    csv_path = out / "angles.csv"
+    try:
+        pd.DataFrame({"time_s": t, **{f"{k}_deg": v for k, v in angles.items()}}).to_csv(
+            csv_path, index=False, float_format="%.6g")
+    except OSError as exc:
+        raise UserError(f"{csv_path}: cannot write angles CSV ({exc.strerror})") from None
     if not args.no_record:
         from ..record import run_metadata
 

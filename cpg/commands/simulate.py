@@ -31,6 +31,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rrd", help="also write the run as a rerun .rrd recording to this file")
 
 
+def _write_csv(df: pd.DataFrame, path: Path, float_format: str) -> None:
+    try:
+        df.to_csv(path, index=False, float_format=float_format)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write CSV ({exc.strerror})") from None
+
+
 def run(args) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise UserError(f"--duration must be a finite number > 0 s, got {args.duration}")
@@ -43,9 +50,7 @@ def run(args) -> int:
     except OSError as exc:
         raise UserError(f"--out {out}: cannot create directory ({exc.strerror})") from None
     steps, neurons = result.spikes(0)
-    pd.DataFrame({"step": steps, "time_s": steps * net.h, "neuron": neurons}).to_csv(
-        out / "spikes.csv", index=False, float_format="%.6f"
-    )
+    _write_csv(pd.DataFrame({"step": steps, "time_s": steps * net.h, "neuron": neurons}), out / "spikes.csv", "%.6f")
     written = [out / "spikes.csv"]
     if args.traces:
         n_steps = result.raster.shape[1]
@@ -53,7 +58,7 @@ def run(args) -> int:
         for i, name in enumerate(net.names):
             columns[f"v_{name}"] = result.v[0, :, i]
             columns[f"g_{name}"] = result.g[0, :, i]
-        pd.DataFrame(columns).to_csv(out / "traces.csv", index=False, float_format="%.17g")
+        _write_csv(pd.DataFrame(columns), out / "traces.csv", "%.17g")
         written.append(out / "traces.csv")
     if recording:
         from ..record import record_simulation, run_metadata

@@ -1,0 +1,318 @@
+"""Bad input fails with one line naming the file/field (UserError / NetworkError), never a
+traceback or a silently wrong number; plus the reviewer's smaller fixes (formatting, docs,
+dead code, one config hash)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import cpg.config
+import cpg.network
+import cpg.neuron
+import cpg.objectives
+import cpg.record
+from cpg import topologies
+from cpg.angles import JointMapping, joint_mapping_from_dict, run_angles
+from cpg.cli import main
+from cpg.errors import UserError
+from cpg.filter import FilterParams
+from cpg.gait import ingest_gait, source_columns
+from cpg.half_centre import hco_cycles, read_table, stepped_input_run, table04_networks, table11_neurons
+from cpg.network import Connection, Network, NetworkError, Neuron, load_network, network_from_dict, save_network
+from cpg.neuron import steps_for
+from cpg.record import Recorder
+from cpg.reporting import fmt, html_table
+from cpg.robot import load_geometry
+from cpg.topologies import canonical_application, coupling_ranges, read_thesis_tables, thesis_1p5hz
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"
+T08, T09 = DATA / "table08_canonical_1p5hz.csv", DATA / "table09_network2_1p5hz.csv"
+NEURON = {"vthresh": 0.4, "a": 10, "b": 20, "ginc": 0.015, "d": -25.94, "tau": 1.63}
+
+
+def hco(**meta) -> Network:
+    neurons = tuple(Neuron(n, **NEURON) for n in ("CPG1", "CPG2"))
+    links = (Connection("CPG1", "CPG2", -2000.0), Connection("CPG2", "CPG1", -2000.0))
+    return Network(neurons, links, name="hco", meta=meta)
+
+
+MAPPING = joint_mapping_from_dict({"joints": [
+    {"name": "hip", "terms": {"CPG1": 1, "CPG2": -1}, "range_deg": [-10, 35], "filter": {"fc1": 15, "fc2": 2}}]})
+
+
+@pytest.fixture
+def net_file(tmp_path) -> Path:
+    path = tmp_path / "net.yaml"
+    save_network(hco(joints=MAPPING.to_dict()["joints"]), path)
+    return path
+
+
+def one_line_error(capsys, argv, *fragments) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    for f in fragments:
+        assert f in err, (f, err)
+    return err
+
+
+# --- 1, 2: network files ------------------------------------------------------------------
+
+def test_required_neuron_field_set_to_null_is_missing(tmp_path):
+    raw = {"neurons": [{"name": "A", **NEURON, "a": None}]}
+    with pytest.raises(NetworkError, match=r"neuron 'A': missing field 'a'"):
+        network_from_dict(raw, "net.yaml")
+    path = tmp_path / "net.yaml"
+    path.write_text("neurons:\n  - {name: A, vthresh: 0.4, a: null, b: 20, ginc: 0.015, d: -25.94, tau: 1.63}\n")
+    with pytest.raises(NetworkError, match=r"net\.yaml: neuron 'A': missing field 'a'"):
+        load_network(path)
+
+
+@pytest.mark.parametrize("meta", [[1, 2], "abc", 3])
+def test_meta_must_be_a_mapping(meta):
+    with pytest.raises(NetworkError, match=r"net\.yaml: 'meta' must be a mapping"):
+        network_from_dict({"neurons": [{"name": "A", **NEURON}], "meta": meta}, "net.yaml")
+
+
+def test_meta_null_is_empty():
+    assert network_from_dict({"neurons": [{"name": "A", **NEURON}], "meta": None}).meta == {}
+
+
+# --- 3, 4, 5: cpg angles --------------------------------------------------------------------
+
+def test_servo_samples_of_a_run_shorter_than_one_tick():
+    run = run_angles(hco(), MAPPING, 0.01)
+    with pytest.raises(UserError, match=r"duration 0\.01 s is shorter than one servo tick"):
+        run.servo_samples(0.0, 0.01)
+    with pytest.raises(UserError, match=r"start must be a finite number >= 0"):
+        run.servo_samples(-0.1, 0.01)
+
+
+def test_cli_duration_shorter_than_one_tick(capsys, net_file, tmp_path):
+    one_line_error(capsys, ["angles", str(net_file), "--duration", "0.01", "--out", str(tmp_path / "o")],
+                   "--duration 0.01 s is shorter than one servo tick")
+
+
+@pytest.mark.parametrize("scale_from", [math.nan, -0.5, 0.2, 1.0, math.inf])
+def test_run_angles_scale_from_must_lie_in_the_run(scale_from):
+    with pytest.raises(UserError, match=r"scale_from_s must be a finite number with 0 <= scale_from_s < duration_s"):
+        run_angles(hco(), MAPPING, 0.2, scale_from_s=scale_from)
+
+
+@pytest.mark.parametrize("duration", [math.nan, math.inf, 0.0, -1.0])
+def test_run_angles_duration_must_be_finite_and_positive(duration):
+    with pytest.raises(UserError, match=r"duration_s must be a finite number > 0 s"):
+        run_angles(hco(), MAPPING, duration)
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--duration", "inf"], "--duration must be a finite number > 0 s, got inf"),
+    (["--duration", "nan"], "--duration must be a finite number > 0 s, got nan"),
+    (["--duration", "0.5", "--scale-from", "nan"], "--scale-from must be a finite number with 0 <= --scale-from"),
+    (["--duration", "0.5", "--scale-from", "-1"], "got -1.0"),
+    (["--duration", "0.5", "--scale-from", "0.5"], "--scale-from < --duration (0.5 s), got 0.5"),
+])
+def test_cli_duration_and_scale_from(capsys, net_file, tmp_path, args, fragment):
+    one_line_error(capsys, ["angles", str(net_file), *args, "--out", str(tmp_path / "o"), "--no-record"], fragment)
+
+
+def test_simulate_inf_duration_message_says_finite():
+    with pytest.raises(NetworkError, match="duration must be a finite number > 0 s, got inf"):
+        cpg.neuron.simulate(hco(), math.inf)
+
+
+def test_cli_unwritable_out_and_recordings(capsys, net_file, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    one_line_error(capsys, ["angles", str(net_file), "--duration", "0.1", "--out", str(blocker / "o"), "--no-record"],
+                   f"--out {blocker / 'o'}: cannot create directory")
+    (tmp_path / "o" / "angles.csv").mkdir(parents=True)  # a directory where the CSV should go
+    one_line_error(capsys, ["angles", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "o"), "--no-record"],
+                   f"{tmp_path / 'o' / 'angles.csv'}: cannot write angles CSV")
+    for flag, what in (("--mcap", "MCAP recording"), ("--rrd", ".rrd recording")):
+        target = blocker / f"x{flag[1:]}"
+        one_line_error(capsys, ["simulate", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "s"),
+                                flag, str(target)], f"{target}: cannot write {what}", str(blocker))
+
+
+def test_recorder_unwritable_paths(tmp_path):
+    with pytest.raises(UserError, match=r"cannot write MCAP recording \(Is a directory\)"):
+        Recorder(mcap_path=tmp_path, metadata={"stage": "t"})
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(UserError, match=r"x\.rrd: cannot write \.rrd recording"):
+        Recorder(rrd_path=blocker / "x.rrd", metadata={"stage": "t"})
+
+
+# --- 6: gait time series --------------------------------------------------------------------
+
+def test_gait_series_with_only_a_header(tmp_path):
+    series = tmp_path / "walk.csv"
+    series.write_text(",".join(source_columns("hip_flexion")) + "\n")
+    events = tmp_path / "events.csv"
+    events.write_text("time_s,leg,event\n0.1,left,foot_strike\n1.1,left,foot_strike\n")
+    with pytest.raises(UserError, match=r"walk\.csv: column 'time_s' has 0 data row\(s\); a stride needs at least 4"):
+        ingest_gait(series, events)
+
+
+# --- 7, 8: thesis tables --------------------------------------------------------------------
+
+def test_read_table_of_an_empty_file(tmp_path):
+    (tmp_path / "empty.csv").write_text("")
+    with pytest.raises(UserError, match=r"empty\.csv: cannot read"):
+        read_table(tmp_path / "empty.csv", ["a"])
+
+
+@pytest.mark.parametrize("table, column, reader", [
+    ("table04_ifa2_test.csv", "model", table04_networks),
+    ("table11_single_neuron_demo.csv", "demo", table11_neurons),
+])
+def test_half_centre_tables_need_their_label_column(tmp_path, table, column, reader):
+    path = tmp_path / table
+    pd.read_csv(DATA / table).drop(columns=[column]).to_csv(path, index=False)
+    with pytest.raises(UserError, match=rf"{table}: missing column '{column}'"):
+        reader(path)
+
+
+def test_geometry_file_errors(tmp_path):
+    with pytest.raises(UserError, match=r"nope\.csv: cannot read"):
+        load_geometry(tmp_path / "nope.csv")
+    geo = pd.read_csv(DATA / "redbot_geometry.csv")
+    geo.drop(columns=["symbol"]).to_csv(tmp_path / "g1.csv", index=False)
+    with pytest.raises(UserError, match=r"g1\.csv: missing column 'symbol'"):
+        load_geometry(tmp_path / "g1.csv")
+    bad = geo.copy()
+    bad.loc[bad["symbol"] == "l2", "value"] = "x"
+    bad.to_csv(tmp_path / "g2.csv", index=False)
+    with pytest.raises(UserError, match=r"g2\.csv: row 3 \(symbol l2\), column 'value': 'x' is not a finite number"):
+        load_geometry(tmp_path / "g2.csv")
+    bad = geo.copy()
+    bad.loc[bad["symbol"] == "m2", "unit"] = "lb"
+    bad.to_csv(tmp_path / "g3.csv", index=False)
+    with pytest.raises(UserError, match=r"g3\.csv: row \d+ \(symbol m2\), column 'unit': 'lb' is not one of g, kg"):
+        load_geometry(tmp_path / "g3.csv")
+
+
+def test_thesis_network_table_errors(tmp_path):
+    with pytest.raises(UserError, match=r"nope\.csv: cannot read"):
+        read_thesis_tables(tmp_path / "nope.csv", T09)
+    t8 = pd.read_csv(T08)
+    t8.drop(columns=["group"]).to_csv(tmp_path / "a.csv", index=False)
+    with pytest.raises(UserError, match=r"a\.csv: missing column 'group'"):
+        read_thesis_tables(tmp_path / "a.csv", T09)
+    t8.drop(columns=["I270"]).to_csv(tmp_path / "b.csv", index=False)
+    with pytest.raises(UserError, match=r"b\.csv: missing column 'I270'"):
+        read_thesis_tables(tmp_path / "b.csv", T09)
+    blank = t8.copy()
+    blank.loc[1, "I180"] = np.nan
+    blank.to_csv(tmp_path / "c.csv", index=False)
+    with pytest.raises(UserError, match=r"c\.csv: row 3 \(motor\), column 'I180': empty"):
+        read_thesis_tables(tmp_path / "c.csv", T09)
+
+
+# --- 9: stepped input -----------------------------------------------------------------------
+
+def test_stepped_input_refuses_ifa2():
+    neuron = Neuron("n", **{**NEURON, "a": 0.0}, t_reset=0.2)
+    with pytest.raises(UserError, match=r"neuron n: stepped-input demo takes a plain IFA neuron.*t_reset = 0\.2"):
+        stepped_input_run(neuron, 10.0, t_on=0.1, t_off=0.2, duration=0.3)
+
+
+# --- 10, 11: topologies ---------------------------------------------------------------------
+
+def stage_rows():
+    s1 = pd.read_csv(DATA / "table12_stage1_frequency.csv")
+    s2 = pd.read_csv(DATA / "table13_stage2_phase.csv")
+    return s1[np.isclose(s1["frequency_hz"], 1.5)].iloc[0].to_dict(), \
+        s2[np.isclose(s2["frequency_hz"], 1.5) & np.isclose(s2["phase_deg"], 90)].iloc[0].to_dict()
+
+
+def knee_weight(top) -> float:
+    return next(c.weight for c in top.network.connections if c.target == "LKE")
+
+
+def test_i23_scale_zero_is_kept_and_nan_is_refused():
+    row1, row2 = stage_rows()
+    flt = FilterParams(15.0, 5.0, 160.0, 0.0)
+    row2.pop("I23_scale", None)
+    plain = knee_weight(canonical_application(row1, row2, 1.5, flt, flt))
+    assert plain == pytest.approx(row2["I23"])
+    assert knee_weight(canonical_application(row1, {**row2, "I23_scale": None}, 1.5, flt, flt)) == plain
+    assert knee_weight(canonical_application(row1, {**row2, "I23_scale": 2.0}, 1.5, flt, flt)) == 2 * plain
+    assert knee_weight(canonical_application(row1, {**row2, "I23_scale": 0.0}, 1.5, flt, flt)) == 0.0
+    for bad in (math.nan, math.inf):
+        with pytest.raises(UserError, match=r"1\.5 Hz: stage-2 row's I23_scale must be finite"):
+            canonical_application(row1, {**row2, "I23_scale": bad}, 1.5, flt, flt)
+    with pytest.raises(UserError, match=r"I23_scale must be a number, got 'x'"):
+        canonical_application(row1, {**row2, "I23_scale": "x"}, 1.5, flt, flt)
+
+
+def test_coupling_ranges_without_connections():
+    lonely = Network((Neuron("A", **NEURON),), name="lonely")
+    with pytest.raises(UserError, match=r"lonely: coupling ranges need at least one non-zero connection weight"):
+        coupling_ranges(lonely)
+
+
+# --- 12: report tables ----------------------------------------------------------------------
+
+def test_html_table_keeps_int_columns_ints():
+    df = pd.DataFrame({"count": [12345, 2], "ratio": [0.5, 1.25], "label": ["yes", "no"]})
+    out = html_table(df)
+    assert "<td>12345</td>" in out and "1.234e+04" not in out
+    assert "<td>0.5</td>" in out and "<td>1.25</td>" in out
+    assert '<td class="ok">yes</td>' in out
+    assert html_table(pd.DataFrame({"n": [123456789], "x": [0.1]})).count("<td>123456789</td>") == 1
+    assert fmt(np.int64(98765)) == "98765" and fmt(12345.0) == "1.234e+04" and fmt(True) == "True"
+
+
+# --- 13: joint mapping errors ---------------------------------------------------------------
+
+def test_filter_error_names_the_joint_once():
+    raw = {"joints": [{"name": "a", "terms": {"A": 1}, "range_deg": [0, 1], "filter": {"fc1": "x", "fc2": 1}}]}
+    with pytest.raises(UserError) as exc:
+        joint_mapping_from_dict(raw)
+    assert str(exc.value) == "joint mapping: joint 'a': filter fc1 must be a finite number, got 'x'"
+    raw["joints"][0]["filter"] = {"fc1": -1, "fc2": 1}
+    with pytest.raises(UserError) as exc:
+        joint_mapping_from_dict(raw)
+    assert str(exc.value).count("joint 'a'") == 1 and "cut-off frequencies must be > 0 Hz" in str(exc.value)
+
+
+# --- 14, 15, 17, 18, 19: dead code, one hash, docs ------------------------------------------
+
+def test_dead_code_is_gone():
+    assert not hasattr(cpg.network, "make_network")
+    assert not hasattr(cpg.neuron, "spike_table") and "spike_table" not in cpg.neuron.__all__
+    assert not hasattr(cpg.objectives, "NEURON_GENES")
+
+
+def test_one_config_hash_for_pipeline_and_recordings():
+    assert cpg.config.config_hash is cpg.record.config_hash
+    config = {"note": "Schrittfrequenz µ", "seed": 1}
+    assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.config.config_hash(config)
+
+
+def test_steps_for_docstring_example():
+    assert 0.086 / 0.002 < 43 and steps_for(0.086, 0.002) == 44
+    assert "0.086 / 0.002" in cpg.neuron.steps_for.__doc__
+
+
+def test_thesis_1p5hz_returns_the_six_networks_its_docstring_names():
+    assert len(thesis_1p5hz(*read_thesis_tables(T08, T09))) == 6
+    assert "six networks" in topologies.thesis_1p5hz.__doc__
+
+
+def test_steady_from_is_nan_only_without_a_complete_cycle():
+    raster = np.zeros((100, 2), dtype=np.uint8)
+    raster[[10, 30], 0] = 1
+    raster[20, 1] = 1
+    one_onset = raster.copy()
+    one_onset[30, 0] = 0
+    assert math.isnan(hco_cycles(one_onset, 0.002).steady_from_s)
+    one_cycle = hco_cycles(raster, 0.002)
+    assert len(one_cycle.frequency_hz) == 1 and one_cycle.steady_from_s == pytest.approx(0.02)
