@@ -59,6 +59,8 @@ half_centre:
     table: data/thesis/table07_hco_1p5hz.csv
     duration_s: 4.0
     figure_s: 1.0
+    # a cycle counts as steady when its frequency is within this fraction of the last cycle's
+    steady_tolerance: 0.01
 
 stage1:
   # OSCILLATIONS sweep (SPEC 6): frequencies in order, behavioural memory from table10
@@ -145,6 +147,8 @@ canonical:
   source: pipeline
   stage1_table: results/stage1/frequency_table.csv
   stage2_table: results/stage2/phase90_vs_frequency.csv
+  # the stage-2 neurons used as knee neurons: the rows of stage2_table with this phase (deg behind CPG1)
+  phase_deg: 90
   thesis_stage1_table: data/thesis/table12_stage1_frequency.csv
   thesis_stage2_table: data/thesis/table13_stage2_phase.csv
   # filters of the application: "table15" (the thesis' Appendix 4, tuned for ITS neurons) or

@@ -690,6 +690,82 @@ def combined_angles(raster: np.ndarray, net: Network, period_s: float, reference
     return angles
 
 
+@dataclass(frozen=True)
+class LegShift:
+    """How well the right leg repeats the left one some steps later (`right_leg_shift`).
+
+    Deviations are max |right(t + shift) - left(t)| in degrees, per joint.
+    """
+
+    shift_steps: int  # the best shift found
+    half_period_steps: int  # round(T / 2 / h), the centre of the search
+    oscillator_period_steps: int  # median interval of the half-centre neuron's burst onsets
+    deviation_deg: dict[str, float]  # at the best shift, from t = T to the end
+    half_period_deviation_deg: dict[str, float]  # at exactly T/2, from t = T to the end
+    last_period_deviation_deg: dict[str, float]  # at the best shift, over about the run's last period
+
+
+def right_leg_shift(
+    angles: Mapping[str, np.ndarray],
+    hco_spike_steps: np.ndarray,
+    h: float,
+    period_s: float,
+    joints: Sequence[str] = JOINTS,
+    *,
+    duration_s: float | None = None,
+    search_steps: int = 20,
+    tail_steps: int = 25,
+    burst_gap_fraction: float = 0.25,
+    last_period_from_end: float = 1.5,
+) -> LegShift:
+    """Find the step shift by which the right leg follows the left one (combined controller).
+
+    angles: ``left_<joint>`` and ``right_<joint>`` series (deg, one value per step h from
+    t = 0) of a `combined_network` run, e.g. `combined_angles`; hco_spike_steps: the
+    steps where the half-centre neuron driving the left leg (CPG1) spiked; period_s: T.
+
+    The right leg runs half the oscillator's own period behind, which need not be T/2
+    (the oscillator's period is not exactly T, and an odd number of steps halves into
+    two different shifts), so the shift is searched over half ± ``search_steps`` steps,
+    half = round(T / 2 / h): the one minimising the sum over ``joints`` of the maximum
+    deviation from t = T (past the fitness' first period). Every comparison window
+    stops ``tail_steps`` before the run's end minus ``half`` so the shifted right leg
+    stays inside the run (tail_steps must be at least search_steps). The "last period"
+    window starts ``last_period_from_end`` periods before the run's end (its length is
+    then about one period), or at t = T if that is later. The oscillator's own period is
+    the median interval between burst onsets: spikes after a silence longer than
+    ``burst_gap_fraction`` T. ``duration_s`` is the simulated time (default: the series'
+    (length - 1) h).
+    """
+    if tail_steps < search_steps:
+        raise UserError(f"right_leg_shift: tail_steps ({tail_steps}) must be at least search_steps ({search_steps})")
+    series = {f"{leg}_{j}": np.asarray(angles[f"{leg}_{j}"], dtype=np.float64) for j in joints for leg in LEGS}
+    n = min(len(s) for s in series.values())
+    if duration_s is None:
+        duration_s = (n - 1) * h
+    half = int(round(period_s / 2 / h))
+    start = int(round(period_s / h))
+    last = max(start, int(round((duration_s - last_period_from_end * period_s) / h)))
+    if n - start - half - tail_steps < 1:
+        raise UserError(f"right_leg_shift: {n} steps are too short for a period of {period_s:g} s")
+    steps = np.asarray(hco_spike_steps, dtype=np.int64)
+    onsets = steps[np.r_[True, np.diff(steps) > int(round(burst_gap_fraction * period_s / h))]] if steps.size else steps
+    osc_steps = int(np.median(np.diff(onsets))) if onsets.size > 1 else 0
+
+    def deviation(joint: str, shift: int, first: int = start) -> float:
+        length = n - first - half - tail_steps
+        right, left = series[f"right_{joint}"], series[f"left_{joint}"]
+        return float(np.max(np.abs(right[first + shift:first + shift + length] - left[first:first + length])))
+
+    best = min(range(half - search_steps, half + search_steps + 1), key=lambda k: sum(deviation(j, k) for j in joints))
+    return LegShift(
+        shift_steps=best, half_period_steps=half, oscillator_period_steps=osc_steps,
+        deviation_deg={j: deviation(j, best) for j in joints},
+        half_period_deviation_deg={j: deviation(j, half) for j in joints},
+        last_period_deviation_deg={j: deviation(j, best, last) for j in joints},
+    )
+
+
 def joint_network(hco: HalfCentre, ctl: JointController, leg: str = "left") -> Network:
     """One joint's pruned network, its joint mapping in ``meta`` (for `cpg simulate` / `cpg angles`)."""
     net = build_network(hco, ctl.genes, ctl.survivors, name=f"human_{ctl.joint}")
@@ -703,5 +779,5 @@ __all__ = [
     "controller_from_record", "load_table07", "load_stage1_row", "load_initial_genes", "make_target",
     "samples_per_period", "population_arrays", "build_network", "lowpass_members", "scale_members", "mse",
     "optimise", "prune", "small_summer_weights", "drop_weakest", "summer_shares", "combined_network",
-    "joint_network", "joint_mapping", "combined_angles", "motor_gene_indices",
+    "joint_network", "joint_mapping", "combined_angles", "motor_gene_indices", "LegShift", "right_leg_shift",
 ]

@@ -35,6 +35,9 @@ def test_shipped_config_is_valid(config):
         (lambda c: c.update(seed="seven"), "seed: 'seven' is not valid"),
         (lambda c: c["recording"].update(periods=0), "recording.periods: 0 is not valid"),
         (lambda c: c["report"].update(sections=["gait", "nonsense"]), "report.sections.1: 'nonsense' is not valid"),
+        (lambda c: c["canonical"].update(phase_deg=360), "canonical.phase_deg: 360 is not valid"),
+        (lambda c: c["canonical"].update(phase_deg=-1), "canonical.phase_deg: -1 is not valid"),
+        (lambda c: c["half_centre"]["table07"].pop("steady_tolerance"), "'steady_tolerance' is a required property"),
     ],
 )
 def test_bad_config_names_the_key(config, edit, expected):

@@ -1,6 +1,7 @@
 """The human-like controller (SPEC 7): targets, fitness, wiring, pruning rule, combined network."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,12 +13,14 @@ from cpg.gait import GaitCycle
 from cpg.human import (
     GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
     build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, lowpass_members, make_target,
-    motor_gene_indices, mse, population_arrays, protocol_from_config, prune, samples_per_period, scale_members,
+    motor_gene_indices, mse, population_arrays, protocol_from_config, prune, right_leg_shift, samples_per_period,
+    scale_members,
 )
-from cpg.neuron import simulate
+from cpg.neuron import simulate, steps_for
 
-TABLE07 = "data/thesis/table07_hco_1p5hz.csv"
-TABLE16 = "data/thesis/table16_human_controller.csv"
+ROOT = Path(__file__).resolve().parents[1]
+TABLE07 = ROOT / "data" / "thesis" / "table07_hco_1p5hz.csv"
+TABLE16 = ROOT / "data" / "thesis" / "table16_human_controller.csv"
 
 
 @pytest.fixture(scope="module")
@@ -263,9 +266,54 @@ def test_refinement_uses_its_own_ga_settings_and_the_thesis_protocol_does_not(hc
 
 
 def test_protocol_reads_the_refinement_overrides_from_the_config():
-    with open("config/config.yaml") as fh:
+    with open(ROOT / "config" / "config.yaml") as fh:
         section = yaml.safe_load(fh)["human"]
     section["refine"]["ga"] = {"sigma_min": 0.07}
     p = protocol_from_config(section, "knee")
     assert p.refine_ga == {"sigma_min": 0.07}
     assert p.ga == section["ga"] and p.max_neurons == section["refine"]["max_neurons"]["knee"]
+
+
+def shifted_legs(shift, period_steps=343, n=steps_for(4 / 1.5, 0.002), noise=0.0, seed=0):
+    """Two joints, each a periodic wave of `period_steps`; the right leg is the left one `shift` steps later."""
+    waves = {"hip": lambda k: 20 * np.sin(2 * np.pi * k / period_steps) + 5 * np.sin(4 * np.pi * k / period_steps),
+             "knee": lambda k: 150 + 30 * np.cos(2 * np.pi * k / period_steps) - 8 * np.sin(6 * np.pi * k / period_steps)}
+    k = np.arange(n)
+    rng = np.random.default_rng(seed)
+    angles = {}
+    for joint, wave in waves.items():
+        angles[f"left_{joint}"] = wave(k) + noise * rng.standard_normal(n)
+        angles[f"right_{joint}"] = wave(k - shift) + noise * rng.standard_normal(n)
+    # CPG1: a burst of 16 spikes 4 steps apart at the start of every oscillator period
+    spikes = np.concatenate([start + 4 * np.arange(16) for start in range(10, n - 64, period_steps)])
+    return angles, spikes
+
+
+@pytest.mark.parametrize("shift", [154, 171, 172, 187])
+def test_right_leg_shift_recovers_a_known_shift(shift):
+    T, h = 1 / 1.5, 0.002
+    angles, spikes = shifted_legs(shift)
+    legs = right_leg_shift(angles, spikes, h, T, duration_s=4 * T)
+    # half = round(T / 2 / h) = round(166.67); the search covers 167 +- 20 steps
+    assert legs.half_period_steps == 167
+    assert legs.shift_steps == shift
+    assert legs.oscillator_period_steps == 343
+    # the right leg is exactly the left one `shift` steps later: no deviation, over the whole run or the last period
+    assert legs.deviation_deg == {"hip": 0.0, "knee": 0.0}
+    assert legs.last_period_deviation_deg == {"hip": 0.0, "knee": 0.0}
+    if shift != 167:
+        assert min(legs.half_period_deviation_deg.values()) > 0
+
+
+def test_right_leg_shift_survives_noise_and_rejects_a_short_tail():
+    T, h = 1 / 1.5, 0.002
+    angles, spikes = shifted_legs(176, noise=0.05, seed=4)
+    legs = right_leg_shift(angles, spikes, h, T, duration_s=4 * T)
+    assert legs.shift_steps == 176
+    # what remains is the noise: |difference of two N(0, 0.05) samples| stays far below a one-step error (~0.5 deg)
+    assert max(legs.deviation_deg.values()) < 0.4
+    off_by_one = {j: np.max(np.abs(angles[f"right_{j}"][300 + 177:1100 + 177] - angles[f"left_{j}"][300:1100]))
+                  for j in ("hip", "knee")}
+    assert min(off_by_one.values()) > max(legs.deviation_deg.values())
+    with pytest.raises(UserError, match="tail_steps"):
+        right_leg_shift(angles, spikes, h, T, search_steps=30, tail_steps=25)

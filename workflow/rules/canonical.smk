@@ -13,7 +13,7 @@ rule canonical_filter_design:
         summary=f"{CAN}/filter_design.json",
         figure=report(f"{CAN}/fig_filter_design.png", caption="../report/canonical_filter.rst", category="Spikes to angles"),
     params:
-        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "half_centre", "canonical", "recording"),  # rerun when these config sections change
     log:
         "logs/canonical_filter_design/filter_design.log",
     benchmark:

@@ -49,6 +49,7 @@ rule stage1_frequency:
         extra=f"{S1}/extra_frequencies.csv",
         history=f"{S1}/history.csv",
         thesis=config["stage1"]["thesis_table"],
+        thesis_table14=config["stage2"]["thesis_tables"]["phase_i23x1000"],  # its reprinted 0.5 Hz ginc
         recordings=f"{S1}/recordings",
     output:
         section=f"{S1}/section.html",
@@ -56,7 +57,7 @@ rule stage1_frequency:
         fig_convergence=report(f"{S1}/fig_convergence.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
     params:
-        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     log:
         "logs/stage1_frequency/section.log",
     benchmark:

@@ -111,11 +111,12 @@ properties:
       table07:
         type: object
         additionalProperties: false
-        required: [table, duration_s, figure_s]
+        required: [table, duration_s, figure_s, steady_tolerance]
         properties:
           table: {type: string}
           duration_s: {type: number, exclusiveMinimum: 0}
           figure_s: {type: number, exclusiveMinimum: 0}
+          steady_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1}
   stage1:
     type: object
     additionalProperties: false
@@ -173,7 +174,7 @@ properties:
   canonical:
     type: object
     additionalProperties: false
-    required: [source, stage1_table, stage2_table, thesis_stage1_table, thesis_stage2_table, filters, filters_table, filter_tuning,
+    required: [source, stage1_table, stage2_table, phase_deg, thesis_stage1_table, thesis_stage2_table, filters, filters_table, filter_tuning,
                frequencies_hz, settle_periods, output_periods, check_periods, table07, table08, table09,
                geometry, network_filter, filter_demo, gif_fps]
     $defs:
@@ -190,6 +191,7 @@ properties:
       source: {enum: [pipeline, thesis], description: where the stage-1/2 parameters come from}
       stage1_table: {type: string}
       stage2_table: {type: string}
+      phase_deg: {type: number, minimum: 0, exclusiveMaximum: 360, description: "phase of the stage-2 rows used as knee neurons (deg)"}
       thesis_stage1_table: {type: string}
       thesis_stage2_table: {type: string}
       filters: {enum: [table15, tuned], description: filter set written to the outputs (both are reported)}

@@ -1,10 +1,10 @@
-"""Rule canonical_application: stage-1 oscillators + stage-2 p = 90 deg neurons in the Canonical network.
+"""Rule canonical_application: stage-1 oscillators + stage-2 neurons (p = canonical.phase_deg, 90 deg) in the Canonical network.
 
 For every configured frequency the network is simulated once and its spikes are turned
 into angles twice: with the table15 filters and with filters tuned on these spikes
 (`cpg.filter_tuning`: ripple-free, every joint lagging its command wave like the hip
 does with table15's hip filter). `canonical.filters` picks the set written to <f>hz.csv
-(two periods at the 20 ms tick, both legs), the GIFs and recordings; the summary holds
+(canonical.output_periods periods at the servo tick, both legs), the GIFs and recordings; the summary holds
 both sets' checks, the tuned parameters and the spike-level diagnostics.
 """
 
@@ -35,8 +35,12 @@ out.mkdir(parents=True, exist_ok=True)
 geo = load_geometry(cfg["geometry"])
 stage1 = pd.read_csv(smk.input.stage1)
 stage2 = pd.read_csv(smk.input.stage2)
+# the knee neurons: the stage-2 neurons of this phase behind CPG1 (the Canonical network's knee delay)
+phase_deg = float(cfg["phase_deg"])
 if "phase_deg" in stage2.columns:
-    stage2 = stage2[np.isclose(stage2["phase_deg"], 90.0)]
+    stage2 = stage2[np.isclose(stage2["phase_deg"], phase_deg)]
+    if stage2.empty:
+        raise UserError(f"{smk.input.stage2}: no row with phase_deg {phase_deg:g} (config canonical.phase_deg)")
 filters = pd.read_csv(smk.input.filters_table)
 #: every joint is tuned to the lag its leg's hip has with table15's hip filter
 REFERENCE_OF = {"left_hip": "left_hip", "left_knee": "left_hip", "right_hip": "right_hip", "right_knee": "right_hip"}

@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+from cpg.angles import SERVO_TICK_S
 from cpg.pipeline import setup
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
@@ -13,6 +14,7 @@ filt = json.loads(Path(inp.filter_design).read_text())
 nets = json.loads(Path(inp.networks).read_text())
 app = json.loads(Path(inp.application).read_text())
 net_dir, app_dir = Path(inp.network_dir), Path(inp.application_dir)
+cfg = smk.config["canonical"]
 
 
 def yes(ok):
@@ -21,16 +23,19 @@ def yes(ok):
 
 # Filter design (Figures 30-34)
 labels = list(filt["variants"])
-plain, adaptive = (filt["variants"][k]["servo_20ms"] for k in labels)
+plain, adaptive = (filt["variants"][k]["servo_tick"] for k in labels)
+demo_plain, demo_adaptive = (filt["variants"][k]["filter"] for k in labels)  # the filters filter_design ran
+demo_tick_ms = 1000 * filt["servo_tick_s"]
+demo = cfg["filter_demo"]
 filter_rows = [
     {"quantity": "fc1 read off the PSD", "thesis": 15, "ours": filt["suggested_fc1_hz"], "unit": "Hz",
-     "note": "frequency below which the configured fraction of the 0-50 Hz power lies"},
+     "note": f"frequency below which {100 * demo['psd_fraction']:g} % of the 0-{demo['psd_band_max_hz']:g} Hz power lies"},
     {"quantity": f"extra reversals per period, {labels[0]}", "thesis": "ripple", "ours": plain["extra_reversals_per_period"],
      "unit": "1/period", "match": yes(plain["extra_reversals_per_period"] > 0)},
     {"quantity": f"ripple amplitude, {labels[0]}", "thesis": "visible", "ours": plain["amplitude_deg"], "unit": "deg"},
     {"quantity": f"extra reversals per period, {labels[1]}", "thesis": 0, "ours": adaptive["extra_reversals_per_period"],
      "unit": "1/period", "match": yes(adaptive["extra_reversals_per_period"] == 0),
-     "note": "20 ms servo samples; the reconstruction of Figure 29 reduces but need not remove the ripple"},
+     "note": f"{demo_tick_ms:g} ms servo samples; the reconstruction of Figure 29 reduces but need not remove the ripple"},
     {"quantity": f"ripple amplitude, {labels[1]}", "thesis": "none", "ours": adaptive["amplitude_deg"], "unit": "deg",
      "match": yes(adaptive["amplitude_deg"] < plain["amplitude_deg"])},
 ]
@@ -108,26 +113,31 @@ raw_lo, raw_hi = (f(r["summed-signal knee lag (deg)"] for r in cause_rows) for f
 table15_rows = [r for r in filter_rows_app if r["filters"] == "table15"]
 rippling = ", ".join(f"{r['f (Hz)']:g}" for r in table15_rows if r["knee extra reversals/period"] > 0)
 lag_off = ", ".join(f"{r['f (Hz)']:g}" for r in table15_rows if r["lag ~90"] == "no")
+nf = cfg["network_filter"]  # the filter networks_1p5hz gave every 1.5 Hz network
 write_section(
     smk.output.section, "canonical", "From spikes to joint angles: filter, walking networks, Canonical application",
     "<h3>Filter design (Figures 30-34)</h3>",
-    paragraph("The table07 1.5 Hz half-centre's difference signal CPG1 - CPG2, its power spectrum, and the hip "
-              "angle after the two-stage low-pass (fc1 15 Hz, fc2 1 Hz) without and with the interval-adaptive "
-              "terms A and B (our reconstruction of Figure 29, docs/networks.md). Ripple is counted on the 20 ms "
+    paragraph("The table07 1.5 Hz half-centre's difference signal CPG1 - CPG2 "
+              f"({filt['integrator']} RK4; its own period {filt['period_s']:.3f} s), its power spectrum, and the hip "
+              f"angle after the two-stage low-pass (fc1 {demo_plain['fc1']:g} Hz, fc2 {demo_plain['fc2']:g} Hz) without "
+              f"and with the interval-adaptive terms A = {demo_adaptive['A']:g}, B = {demo_adaptive['B']:g} (our "
+              f"reconstruction of Figure 29, docs/networks.md). Ripple is counted on the {demo_tick_ms:g} ms "
               "servo samples: direction reversals beyond the two turning points of each period."),
     figure(Path(inp.filter_figure), "Difference signal, PSD, filtered angle without and with A, B"),
     comparison_table(filter_rows, "Filter: thesis vs this project"),
     "<h3>Networks at 1.5 Hz (tables 08 and 09; Figures 36, 38, 41)</h3>",
-    paragraph("Wiring derived from the stated phase relations (docs/networks.md). Checks over four steady-state "
-              "periods; filter fc1 15 Hz, fc2 2 Hz, A 140, B 15 for every network."),
+    paragraph(f"Wiring derived from the stated phase relations (docs/networks.md). Checks over {cfg['check_periods']} "
+              f"steady-state periods after {cfg['settle_periods']} settling periods; filter fc1 {nf['fc1']:g} Hz, "
+              f"fc2 {nf['fc2']:g} Hz, A {nf['A']:g}, B {nf['B']:g} for every network."),
     comparison_table(thesis_rows, "1.5 Hz networks: thesis vs this project"),
     html_table(net_rows, caption="Gait checks per network and leg"),
     html_table(phase_rows, caption="Burst-onset phases (tolerance 5 deg for antiphase links, 15 deg for the 90 deg knee delay)"),
     html_table(range_rows, caption="Largest coupling magnitude vs the 32-bit range and 16-bit scaling"),
     *net_parts,
     "<h3>Canonical application (16.3, Figures 71-76)</h3>",
-    paragraph(f"Stage-1 oscillators and stage-2 p = 90 deg neurons (source: {app['source']}) in the Canonical "
-              "network; both legs, the right one 180 deg from the left. Two periods at the 20 ms servo tick are in "
+    paragraph(f"Stage-1 oscillators and stage-2 p = {float(cfg['phase_deg']):g} deg neurons (source: {app['source']}) in the Canonical "
+              f"network; both legs, the right one 180 deg from the left. {cfg['output_periods']} periods at the "
+              f"{1000 * SERVO_TICK_S:g} ms servo tick are in "
               f"results/canonical/<f>hz.csv, written with the {mode} filters (config canonical.filters)."),
     paragraph("Why table15 does not fit these neurons: the knee extensor is held down by CPG2 and can only fire "
               "between its release (~90 deg) and CPG2's next burst (180 deg), and the stage-2 neurons fire short "

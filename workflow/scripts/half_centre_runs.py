@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from cpg.half_centre import (
-    hco_cycles, rk4_check, stepped_input_run, table04_networks, table07_network, table11_neurons,
+    hco_cycles, read_table, rk4_check, stepped_input_run, table04_networks, table07_network, table11_neurons,
 )
 from cpg.neuron import simulate
 from cpg.pipeline import setup
@@ -26,13 +26,22 @@ rec_dir = Path(out.recordings)
 rec_dir.mkdir(parents=True, exist_ok=True)
 integrators = cfg["integrators"]
 main = integrators[0]
+# the thesis' plain-IFA table04 half-centre (Table 6, sections 9.1 and 10.1, Figures 18-20; the reported_behaviour
+# column of data/thesis/table04_ifa2_test.csv): it starts just below 0.5 Hz and settles at 0.63 Hz from about 7.6 s
+THESIS_IFA_STEADY_HZ = 0.63
+THESIS_IFA_START_BELOW_HZ = 0.5
+THESIS_IFA_STEADY_FROM_S = 7.6
+#: table11 column of the tonic input between t_on and t_off, as printed (Appendix 1)
+TABLE11_A_ON = "a_0p5_to_2p5s"
 
 
 def meta(run, **extra):
     return run_metadata(stage="half_centre", config=smk.config, extra={"run": run, **extra})
 
 
-summary = {"integrators": integrators}
+summary = {"integrators": integrators,
+           "thesis_ifa": {"steady_hz": THESIS_IFA_STEADY_HZ, "start_below_hz": THESIS_IFA_START_BELOW_HZ,
+                          "steady_from_s": THESIS_IFA_STEADY_FROM_S}}
 
 check = rk4_check(cfg["rk4"]["t_end_s"], cfg["rk4"]["h"])
 plots.plot_rk4(check, out.fig_rk4)
@@ -43,14 +52,18 @@ log(f"RK4 check: x(1) = {check.x[-1]!r}, e = {check.exact[-1]!r}, max relative e
 sn = cfg["single_neuron"]
 demos = {}
 summary["single_neuron"] = {}
+printed_a_on = read_table(sn["table"], ("demo", TABLE11_A_ON), text=("demo",)).set_index("demo")[TABLE11_A_ON].astype(float)
 for name, neuron in table11_neurons(sn["table"]).items():
-    printed = stepped_input_run(neuron, 10.0, t_on=sn["t_on_s"], t_off=sn["t_off_s"], duration=sn["duration_s"], integrator=main)
+    printed = stepped_input_run(neuron, printed_a_on[name], t_on=sn["t_on_s"], t_off=sn["t_off_s"], duration=sn["duration_s"],
+                                integrator=main)
     run = stepped_input_run(neuron, sn["a_on"], t_on=sn["t_on_s"], t_off=sn["t_off_s"], duration=sn["duration_s"], integrator=main)
     demos[f"{name} (a = {sn['a_on']:g})"] = run
     spikes = run.spike_times()
     isi = np.diff(spikes)
     summary["single_neuron"][name] = {
-        "a_on": sn["a_on"], "spikes": int(len(spikes)), "spikes_with_printed_a_10": int(len(printed.spike_times())),
+        "a_on": sn["a_on"], "spikes": int(len(spikes)), "printed_a_on": float(printed_a_on[name]),
+        "b": float(neuron.b), "vthresh": float(neuron.vthresh),
+        "spikes_with_printed_a_on": int(len(printed.spike_times())),
         "first_isi_s": float(isi[0]) if len(isi) else None, "last_isi_s": float(isi[-1]) if len(isi) else None,
         "g_max": float(run.result.g.max()), "v_max": float(run.result.v.max()),
     }
@@ -61,7 +74,7 @@ for name, neuron in table11_neurons(sn["table"]).items():
         rec.log_traces(run.t, run.result.v[0], run.result.g[0], names)
         rec.log_scalars(run.t, "input", {"a": run.a})
     log(f"single neuron {name}: a_on {sn['a_on']:g}: {len(spikes)} spikes, g max {run.result.g.max():.4f} "
-        f"(printed a_on 10: {len(printed.spike_times())} spikes)")
+        f"(printed a_on {printed_a_on[name]:g}: {len(printed.spike_times())} spikes)")
 plots.plot_stepped_runs(demos, out.fig_single)
 
 
@@ -101,7 +114,8 @@ for ginc in t4["ginc_variants"]:
     log(f"table04 IFA with ginc {ginc:g}: cycle frequencies {np.round(cy.frequency_hz, 4).tolist()} Hz, steady from {cy.steady_from_s:.3f} s")
 plots.plot_cycle_frequencies(
     {k: v for k, v in cycles.items() if k.endswith(main)},
-    {"IFA steady 0.63 Hz": 0.63, "start just below 0.5 Hz": 0.5}, out.fig_frequency,
+    {f"IFA steady {THESIS_IFA_STEADY_HZ:g} Hz": THESIS_IFA_STEADY_HZ,
+     f"start just below {THESIS_IFA_START_BELOW_HZ:g} Hz": THESIS_IFA_START_BELOW_HZ}, out.fig_frequency,
 )
 
 t7 = cfg["table07"]
@@ -109,7 +123,7 @@ summary["table07"] = {}
 for integrator in integrators:
     net = table07_network(t7["table"], integrator)
     res = simulate(net, t7["duration_s"], traces=True)
-    cy = hco_cycles(res.raster[0], net.h, t4["steady_tolerance"])
+    cy = hco_cycles(res.raster[0], net.h, t7["steady_tolerance"])
     steps = np.flatnonzero(res.raster[0, :, 0])
     per_burst = np.diff(np.searchsorted(steps * net.h, cy.onsets_s)).tolist()
     summary["table07"][integrator] = {**cycles_summary(cy, res), "cpg1_spikes_per_burst": per_burst}

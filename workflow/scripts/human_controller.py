@@ -9,7 +9,7 @@ import pandas as pd
 from cpg.gait import read_cycle
 from cpg.human import (
     GENE_NAMES, ControllerFitness, combined_angles, combined_network, controller_from_record, hco_from_config,
-    load_initial_genes, make_target, summer_shares,
+    load_initial_genes, make_target, right_leg_shift, summer_shares,
 )
 from cpg.neuron import simulate
 from cpg.network import save_network
@@ -87,25 +87,11 @@ pd.DataFrame({"tick": np.arange(len(play_idx)), "time_s": (play_idx - play_idx[0
               **{c: series[c][play_idx] for c in columns}}).to_csv(out.playback, index=False, float_format="%.3f")
 plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.figures[4])
 
-# the right leg should be the left leg half an oscillator period later: find that shift
-half = int(round(T / 2 / net.h))
-start = int(round(T / net.h))
-cpg1 = np.flatnonzero(result.raster[0][:, 0])
-bursts = cpg1[np.r_[True, np.diff(cpg1) > int(round(T / 4 / net.h))]]
-osc_steps = int(np.median(np.diff(bursts)))  # the half-centre's own period, in steps
-last = max(start, int(round((periods - 1.5) * T / net.h)))  # about the run's last period: past the start-up
-
-
-def deviation(j, shift, first=start):
-    length = len(t_all) - first - half - 25
-    return float(np.max(np.abs(series[f"right_{j}_deg"][first + shift:first + shift + length]
-                               - series[f"left_{j}_deg"][first:first + length])))
-
-
-best_shift = min(range(half - 20, half + 21), key=lambda k: deviation("hip", k) + deviation("knee", k))
-shift_dev = {j: deviation(j, best_shift) for j in JOINTS}
-shift_dev_half_t = {j: deviation(j, half) for j in JOINTS}
-last_dev = {j: deviation(j, best_shift, last) for j in JOINTS}
+# the right leg should be the left leg half an oscillator period later: find that shift (cpg.human)
+legs = right_leg_shift(angles, np.flatnonzero(result.raster[0][:, net.index("CPG1")]), net.h, T, JOINTS,
+                       duration_s=periods * T)
+best_shift, osc_steps = legs.shift_steps, legs.oscillator_period_steps
+shift_dev, shift_dev_half_t, last_dev = legs.deviation_deg, legs.half_period_deviation_deg, legs.last_period_deviation_deg
 combined_mse = {j: float(np.mean((targets[j].angle_deg - series[f"left_{j}_deg"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
                 for j in JOINTS}
 log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev} (last period {last_dev}); "
@@ -159,8 +145,11 @@ for j in JOINTS:
          "match": yes(len(pr["survivors"]) <= n_thesis), "note": ", ".join(pr["survivors"]) + f" (thesis {th['surviving_neurons'].replace(';', ', ')})"},
         {"quantity": f"{j} neurons kept, refined", "thesis": n_thesis, "ours": len(fin["survivors"]), "unit": "",
          "match": yes(len(fin["survivors"]) <= n_thesis), "note": ", ".join(fin["survivors"])},
-        {"quantity": f"{j} generations of the first GA run", "thesis": "≤ 20", "ours": rec["evolved"]["generations"], "unit": "",
-         "match": yes(rec["evolved"]["generations"] <= int(th["max_generations"])), "note": f"stop below {th['stop_below_deg2']} deg²"},
+        {"quantity": f"{j} generations of the first GA run", "thesis": f"≤ {int(th['max_generations'])}",
+         "ours": rec["evolved"]["generations"], "unit": "",
+         "match": yes(rec["evolved"]["generations"] <= int(th["max_generations"])),
+         "note": f"stop below {th['stop_below_deg2']:g} deg² (ours: below {float(cfg['threshold_deg2']):g} deg² "
+                 f"or after {int(cfg['max_generations'])} generations)"},
         {"quantity": f"{j} samples compared per period", "thesis": int(th["samples_per_period"]), "ours": targets[j].n, "unit": "",
          "match": yes(targets[j].n == int(th["samples_per_period"]))},
     ]
@@ -187,8 +176,9 @@ parts = [
         f"and, while more neurons survive than the thesis kept (hip {cfg['refine']['max_neurons']['hip']}, knee "
         f"{cfg['refine']['max_neurons']['knee']}), the neuron with the smallest summer share is removed. Wall time of "
         f"evolution: hip {records['hip']['wall_time_s']:.1f} s, knee {records['knee']['wall_time_s']:.1f} s (seed {cfg['seed']})."),
-    html_table(prune_rows, caption="Pruning rounds (Figure 55): |A_k| < 0.1 max|A| removed, kept only below 14 deg²")
-    if prune_rows else paragraph("No pruning round: no summer weight was below 0.1 max|A|."),
+    html_table(prune_rows, caption=f"Pruning rounds (Figure 55): |A_k| < {float(cfg['prune_fraction']):g} max|A| removed, "
+                                   f"kept only below {float(cfg['accept_below_deg2']):g} deg²")
+    if prune_rows else paragraph(f"No pruning round: no summer weight was below {float(cfg['prune_fraction']):g} max|A|."),
     html_table(share_rows, caption="Surviving neurons: summer weight A, share of |A_k| x spikes (Figures 77-78)"),
     figure(out.figures[0], "Survivors' share of the summer and sign, ours vs the thesis (Figures 77-78)"),
     figure(out.figures[2], "Human target vs starting (table16) vs thesis-protocol vs final trajectories (Figures 79-80)"),
@@ -204,10 +194,10 @@ parts = [
         f"{shift_dev_half_t['knee']:.2f}°), and within {last_dev['hip']:.2f}°, {last_dev['knee']:.2f}° over the last period, "
         f"past the start-up transient; the half-centre's period is {osc_steps} steps, so the half-period shift is "
         f"{osc_steps // 2} or {osc_steps - osc_steps // 2} steps (docs/human_controller.md). "
-        f"results/human/combined.csv has 20 ms samples over "
+        f"results/human/combined.csv has {tick * 1000:g} ms samples over "
         f"{periods} periods; results/human/playback_table.csv holds one period ({len(play_idx)} ticks of {tick * 1000:g} ms) "
         f"for a microcontroller to replay; recordings/combined.mcap and .rrd have spikes, potentials, angles and the stick figure."),
-    figure(out.figures[4], "Combined controller: both legs, 20 ms samples"),
+    figure(out.figures[4], f"Combined controller: both legs, {tick * 1000:g} ms samples"),
     html_table(gene_rows, caption="Final genes (table16 layout)", digits=6),
 ]
 if stats_rows:

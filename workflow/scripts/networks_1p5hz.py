@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from cpg.angles import record_angle_run
+from cpg.angles import SERVO_TICK_S, record_angle_run
 from cpg.filter import FilterParams
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
@@ -40,7 +40,8 @@ for name, top in thesis_1p5hz(t8, t9, FilterParams(**cfg["network_filter"])).ite
                         f"{name} at 1.5 Hz (table0{8 if '2' not in name else 9})", out / f"fig_{name}.png")
     plot_wiring(top, out / f"wiring_{name}.png", labels)
     k0 = int(round(start / top.network.h))
-    idx = k0 + 10 * np.arange(int(1 / result["frequency_hz"] / 0.02))  # one period at the 20 ms tick
+    stride = int(round(SERVO_TICK_S / top.network.h))  # simulation steps per servo tick
+    idx = k0 + stride * np.arange(int(1 / result["frequency_hz"] / (stride * top.network.h)))  # one period of ticks
     legs = pose(*(run.angles[j][idx] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
     animate_gait(run.t[idx] - run.t[idx[0]], legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
     network_file = top.network_with_joints().to_dict() | {"meta": top.joints.to_dict()}

@@ -13,6 +13,7 @@ log = setup(smk)
 cfg = smk.config["stage1"]
 out = smk.output
 threshold = cfg["threshold_s2"]
+threshold_text = f"{threshold:g}".replace("e-0", "e-").replace("e+0", "e+")  # 9e-06 -> 9e-6
 THESIS_MAX_GENERATIONS = 3  # thesis Figure 58
 
 table = read_table(smk.input.table, STAGE1_COLUMNS)
@@ -20,9 +21,18 @@ extra = read_table(smk.input.extra, STAGE1_COLUMNS)
 history = read_table(smk.input.history, HISTORY_COLUMNS)
 thesis = read_table(cfg["thesis_table"], ["frequency_hz", *STAGE1_GENES])
 replays = {integ: replay_stage1(thesis, threshold=threshold, h=cfg["h_s"], integrator=integ) for integ in ("split", "joint")}
-# table14 reprints the 0.5 Hz oscillator with ginc 0.0224 instead of table12's 0.02
-reprint = thesis[thesis["frequency_hz"] == 0.5].assign(ginc=0.0224)
-reprint_replay = replay_stage1(reprint, threshold=threshold, h=cfg["h_s"], integrator=cfg["integrator"])
+# table14 reprints table12 oscillators (same frequency, vthresh, a, b, d, tau) with a different ginc:
+# replay those rows with table14's ginc (the thesis: its 0.5 Hz row, 0.0224 instead of 0.02)
+SHARED = ["frequency_hz", "vthresh", "a", "b", "d", "tau"]
+table14_path = smk.config["stage2"]["thesis_tables"]["phase_i23x1000"]
+table14 = read_table(table14_path, [*SHARED, "ginc"])
+reprinted = thesis.merge(table14[[*SHARED, "ginc"]].rename(columns={"ginc": "ginc_table14"}), on=SHARED)
+reprinted = reprinted[reprinted["ginc"] != reprinted["ginc_table14"]].drop_duplicates(SHARED)
+reprint = reprinted.assign(ginc=reprinted["ginc_table14"])[thesis.columns]
+reprint_replay = replay_stage1(reprint, threshold=threshold, h=cfg["h_s"], integrator=cfg["integrator"]) if len(reprint) else None
+reprint_caption = "Table12's " + "; ".join(
+    f"{r.frequency_hz:g} Hz row with table14's ginc = {r.ginc_table14:g} (table12: {r.ginc:g})" for r in reprinted.itertuples())
+log(f"{table14_path}: {len(reprint)} reprinted table12 oscillator(s) with another ginc")
 
 plot_sweep(table, x="frequency_hz", measured="measured_frequency_hz", desired="frequency_hz",
            genes=STAGE1_GENES, path=out.fig_sweep, title="stage 1: frequency",
@@ -31,7 +41,7 @@ plot_convergence({"stage 1 (every frequency)": history}, out.fig_convergence, th
 
 met = int((table["fitness_s2"] < threshold).sum())
 rows = [
-    dict(quantity="frequencies meeting fitness < 9e-6 s^2", thesis=f"{len(thesis)}/{len(thesis)}",
+    dict(quantity=f"frequencies meeting fitness < {threshold_text} s^2", thesis=f"{len(thesis)}/{len(thesis)}",
          ours=f"{met}/{len(table)}", match="yes" if met == len(table) else "no"),
     dict(quantity="max generations per frequency", thesis=THESIS_MAX_GENERATIONS, ours=int(table["generations"].max()),
          match="yes" if table["generations"].max() <= THESIS_MAX_GENERATIONS else "no",
@@ -47,7 +57,7 @@ parts = [
     rp.paragraph(
         "OSCILLATIONS (SPEC 6): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
         f"frequency in turn, each seeded by the previous frequency's best (behavioural memory), from the table10 "
-        f"trial solution; stop at fitness < {threshold:g} s^2 or after {cfg['max_generations']} generations; "
+        f"trial solution; stop at fitness < {threshold_text} s^2 or after {cfg['max_generations']} generations; "
         f"population {cfg['ga'].get('population', 200)}, seed {smk.config['seed']}, integrator {cfg['integrator']}."),
     rp.comparison_table(rows),
     rp.figure(out.fig_sweep, "Figures 56-58 equivalent: measured vs desired frequency (x: the thesis' table12 "
@@ -56,8 +66,9 @@ parts = [
     rp.html_table(table, caption="Stage-1 results (results/stage1/frequency_table.csv; full precision in the CSV)"),
     rp.html_table(replays["split"].merge(replays["joint"], on="frequency_hz", suffixes=(" split", " joint")),
                   caption="Replay of the thesis' table12 through our simulator"),
-    rp.html_table(reprint_replay, caption="Table12's 0.5 Hz row with table14's ginc = 0.0224"),
 ]
+if reprint_replay is not None:
+    parts.append(rp.html_table(reprint_replay, caption=reprint_caption))
 if len(extra):
     parts.append(rp.html_table(extra, caption="Beyond the thesis: frequencies off the grid (stage1.extra_frequencies_hz), "
                                               "each seeded by the nearest grid oscillator"))
