@@ -24,7 +24,7 @@ replays = {integ: replay_stage1(thesis, threshold=threshold, h=cfg["h_s"], integ
 # table14 reprints table12 oscillators (same frequency, vthresh, a, b, d, tau) with a different ginc:
 # replay those rows with table14's ginc (the thesis: its 0.5 Hz row, 0.0224 instead of 0.02)
 SHARED = ["frequency_hz", "vthresh", "a", "b", "d", "tau"]
-table14_path = smk.config["stage2"]["thesis_tables"]["phase_i23x1000"]
+table14_path = smk.input.thesis_table14
 table14 = read_table(table14_path, [*SHARED, "ginc"])
 reprinted = thesis.merge(table14[[*SHARED, "ginc"]].rename(columns={"ginc": "ginc_table14"}), on=SHARED)
 reprinted = reprinted[reprinted["ginc"] != reprinted["ginc_table14"]].drop_duplicates(SHARED)
