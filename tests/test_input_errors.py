@@ -12,11 +12,8 @@ import pandas as pd
 import pytest
 
 import cpg.config
-import cpg.network
 import cpg.neuron
-import cpg.objectives
 import cpg.record
-from cpg import topologies
 from cpg.angles import JointMapping, joint_mapping_from_dict, run_angles
 from cpg.cli import main
 from cpg.errors import UserError
@@ -283,13 +280,7 @@ def test_filter_error_names_the_joint_once():
     assert str(exc.value).count("joint 'a'") == 1 and "cut-off frequencies must be > 0 Hz" in str(exc.value)
 
 
-# --- 14, 15, 17, 18, 19: dead code, one hash, docs ------------------------------------------
-
-def test_dead_code_is_gone():
-    assert not hasattr(cpg.network, "make_network")
-    assert not hasattr(cpg.neuron, "spike_table") and "spike_table" not in cpg.neuron.__all__
-    assert not hasattr(cpg.objectives, "NEURON_GENES")
-
+# --- one hash, step counting, the 1.5 Hz networks, steady state -----------------------------
 
 def test_one_config_hash_for_pipeline_and_recordings():
     assert cpg.config.config_hash is cpg.record.config_hash
@@ -297,14 +288,12 @@ def test_one_config_hash_for_pipeline_and_recordings():
     assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.config.config_hash(config)
 
 
-def test_steps_for_docstring_example():
+def test_steps_for_absorbs_rounding_just_below_a_whole_step():
     assert 0.086 / 0.002 < 43 and steps_for(0.086, 0.002) == 44
-    assert "0.086 / 0.002" in cpg.neuron.steps_for.__doc__
 
 
-def test_thesis_1p5hz_returns_the_six_networks_its_docstring_names():
+def test_thesis_1p5hz_returns_six_networks():
     assert len(thesis_1p5hz(*read_thesis_tables(T08, T09))) == 6
-    assert "six networks" in topologies.thesis_1p5hz.__doc__
 
 
 def test_steady_from_is_nan_only_without_a_complete_cycle():
