@@ -6,7 +6,13 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-$(STAMP): pyproject.toml constraints.txt
+SYSTEM_STAMP := $(VENV)/.system-packages
+
+$(SYSTEM_STAMP): tools/system-packages.txt tools/install_system_packages.sh
+	bash tools/install_system_packages.sh
+	mkdir -p $(VENV) && touch $(SYSTEM_STAMP)
+
+$(STAMP): pyproject.toml constraints.txt $(SYSTEM_STAMP)
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[test]'
 	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
