@@ -3,7 +3,7 @@
 Workload (issue 2 item 8): the three-neuron network of SPEC section 6 at 0.5 Hz
 (window 0 .. 4 s, 2001 steps), population 200 = table13's 0.5 Hz / 90 deg CPG3 row and
 199 copies with every gene times U(0, 5), as the GA makes them; CPG1/CPG2 are table12's
-0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.objectives.phases`
+0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.search.objectives.phases`
 (Python set-up included). The plain-Python oracle (tests/oracle.py) evaluates a sample of
 the same chromosomes for exactly the steps the kernel simulated for them (its early exit),
 and must give the same fitness. Also measured, each in a fresh process: numba compile time
@@ -33,8 +33,8 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from cpg.neuron import Watch, simulate_population, steps_for  # noqa: E402
-from cpg.objectives import (  # noqa: E402
+from cpg.sim.kernel import Watch, simulate_population, steps_for  # noqa: E402
+from cpg.search.objectives import (  # noqa: E402
     CAPTURE, SEQUENCE, STAGE1_GENES, STAGE2_GENES, events_from_spikes, phase_fitness, phases, stage2_arrays,
 )
 
@@ -100,7 +100,7 @@ FIRST_CALL = """
 import time, sys
 t0 = time.perf_counter()
 import numpy as np
-from cpg.objectives import phases, oscillations
+from cpg.search.objectives import phases, oscillations
 t1 = time.perf_counter()
 genes = np.array([[2.17, 113.91, 3.82, 0.07, -140.49, 0.43, -5925.0]] * 200)
 osc = np.array([0.94, 156.49, 34.09, 0.02, -63.27, 1.96, -1535.0])

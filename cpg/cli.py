@@ -15,7 +15,7 @@ import sys
 
 from . import __version__, commands
 from .errors import UserError
-from .network import NetworkError
+from cpg.model.network import NetworkError
 
 
 def _command_modules():

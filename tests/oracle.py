@@ -1,7 +1,7 @@
 """A deliberately plain, slow reference simulator of the thesis' IFA/IFA2 networks.
 
 Written from the model's description (SPEC section 2, thesis Figures 11 and 17),
-separately from `cpg.neuron`: one Python object per neuron, lists, no numpy, no
+separately from `cpg.sim.kernel`: one Python object per neuron, lists, no numpy, no
 batching, no shared-neuron shortcut, no early exit. The differential tests require
 the kernel to produce exactly the spikes this produces.
 """

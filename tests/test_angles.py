@@ -3,11 +3,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cpg.angles import (
+from cpg.readout.angles import (
     gait_checks, joint_mapping_from_dict, joint_signals, run_angles,
 )
 from cpg.errors import UserError
-from cpg.topologies import burst_onsets, read_thesis_tables, thesis_1p5hz
+from cpg.model.topologies import burst_onsets, read_thesis_tables, thesis_1p5hz
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

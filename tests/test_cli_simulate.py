@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 
 from cpg.cli import main
-from cpg.network import load_network
-from cpg.neuron import simulate
+from cpg.model.network import load_network
+from cpg.sim.kernel import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "half_centre.yaml"

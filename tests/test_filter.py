@@ -3,7 +3,7 @@ import pytest
 from scipy.signal import lfilter
 
 from cpg.errors import UserError
-from cpg.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
+from cpg.readout.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
 
 H = 0.002
 

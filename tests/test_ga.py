@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cpg.errors import UserError
-from cpg.ga import BreederGA, Problem
+from cpg.search.ga import BreederGA, Problem
 
 TARGET = np.array([2.0, -3.0, 0.5, 70.0])
 

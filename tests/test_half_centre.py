@@ -7,12 +7,12 @@ import pytest
 
 import oracle
 from cpg.errors import UserError
-from cpg.half_centre import (
+from cpg.protocols.half_centre import (
     SEARCH_GENES, SpikeCountSpec, burst_onsets, count_objectives, gene_params, hco_cycles, read_bounds,
     rk4_check, run_nsga2, spike_counts, stepped_input_run, table04_networks, table11_neurons,
 )
-from cpg.network import PARAM_FIELDS
-from cpg.neuron import simulate
+from cpg.model.network import PARAM_FIELDS
+from cpg.sim.kernel import simulate
 
 THESIS = Path(__file__).resolve().parents[1] / "data" / "thesis"
 BOUNDS = read_bounds(THESIS / "table05_nsga2_bounds.csv")

@@ -8,15 +8,15 @@ import pytest
 import yaml
 
 from cpg.errors import UserError
-from cpg.filter import FilterParams, lowpass, scale
+from cpg.readout.filter import FilterParams, lowpass, scale
 from cpg.gait import GaitCycle
-from cpg.human import (
+from cpg.protocols.human import (
     GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
     build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, lowpass_members, make_target,
     motor_gene_indices, mse, population_arrays, protocol_from_config, prune, right_leg_shift, samples_per_period,
     scale_members,
 )
-from cpg.neuron import simulate, steps_for
+from cpg.sim.kernel import simulate, steps_for
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE07 = ROOT / "data" / "thesis" / "table07_hco_1p5hz.csv"

@@ -12,20 +12,20 @@ import pandas as pd
 import pytest
 
 import cpg.config
-import cpg.neuron
+import cpg.sim.kernel
 import cpg.record
-from cpg.angles import JointMapping, joint_mapping_from_dict, run_angles
+from cpg.readout.angles import JointMapping, joint_mapping_from_dict, run_angles
 from cpg.cli import main
 from cpg.errors import UserError
-from cpg.filter import FilterParams
+from cpg.readout.filter import FilterParams
 from cpg.gait import ingest_gait, source_columns
-from cpg.half_centre import hco_cycles, read_table, stepped_input_run, table04_networks, table11_neurons
-from cpg.network import Connection, Network, NetworkError, Neuron, load_network, network_from_dict, save_network
-from cpg.neuron import steps_for
+from cpg.protocols.half_centre import hco_cycles, read_table, stepped_input_run, table04_networks, table11_neurons
+from cpg.model.network import Connection, Network, NetworkError, Neuron, load_network, network_from_dict, save_network
+from cpg.sim.kernel import steps_for
 from cpg.record import Recorder
 from cpg.reporting import fmt, html_table
 from cpg.robot import load_geometry
-from cpg.topologies import canonical_application, coupling_ranges, read_thesis_tables, thesis_1p5hz
+from cpg.model.topologies import canonical_application, coupling_ranges, read_thesis_tables, thesis_1p5hz
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"
 T08, T09 = DATA / "table08_canonical_1p5hz.csv", DATA / "table09_network2_1p5hz.csv"
@@ -120,7 +120,7 @@ def test_cli_duration_and_scale_from(capsys, net_file, tmp_path, args, fragment)
 
 def test_simulate_inf_duration_message_says_finite():
     with pytest.raises(NetworkError, match="duration must be a finite number > 0 s, got inf"):
-        cpg.neuron.simulate(hco(), math.inf)
+        cpg.sim.kernel.simulate(hco(), math.inf)
 
 
 def test_cli_unwritable_out_and_recordings(capsys, net_file, tmp_path):

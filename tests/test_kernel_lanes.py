@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import cpg.neuron
-from cpg.neuron import MIN_VECTOR_LANES, Watch, simulate_population
+import cpg.sim.kernel
+from cpg.sim.kernel import MIN_VECTOR_LANES, Watch, simulate_population
 from oracle import run as oracle_run
 from test_kernel_vs_oracle import as_arrays, random_network
 
@@ -50,8 +50,8 @@ def population(seed: int, members: int, vary: slice):
 @pytest.mark.parametrize("integrator", ["split", "joint"])
 def test_wide_population_equals_the_oracle_member_by_member(order, integrator, monkeypatch):
     params, weights = population(31 + len(order) + len(integrator), 80, slice(None))
-    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 32)  # 80 members on <= 32 lanes: lanes are refilled
-    width, _ = cpg.neuron._schedule(80)
+    monkeypatch.setattr(cpg.sim.kernel, "MAX_LANES", 32)  # 80 members on <= 32 lanes: lanes are refilled
+    width, _ = cpg.sim.kernel._schedule(80)
     assert MIN_VECTOR_LANES <= width <= 32
     res = simulate_population(params, weights, N_STEPS, order=order, integrator=integrator, traces=True)
     full_runs = spikes_compared = 0

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cpg.neuron import Watch, simulate_population
+from cpg.sim.kernel import Watch, simulate_population
 from oracle import run as oracle_run
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"

@@ -10,9 +10,9 @@ import math
 
 import pytest
 
-import cpg.neuron
+import cpg.sim.kernel
 from cpg.cli import main
-from cpg.network import NetworkError, load_network, network_from_dict
+from cpg.model.network import NetworkError, load_network, network_from_dict
 
 GOOD = """\
 h: 0.002
@@ -62,7 +62,7 @@ def no_kernel(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the simulator ran on invalid input")
 
-    monkeypatch.setattr(cpg.neuron, "simulate_population", refuse)
+    monkeypatch.setattr(cpg.sim.kernel, "simulate_population", refuse)
 
 
 def test_the_good_file_is_good(tmp_path):
@@ -114,7 +114,7 @@ def test_negative_tau_is_accepted_and_makes_g_grow():
     """Table 13's 3.5 Hz / 45 deg row prints tau < 0: dg/dt = -g/tau is applied literally (g grows)."""
     net = network_from_dict({"neurons": [
         {"name": "N", "vthresh": 0.4, "a": 10, "b": 20, "ginc": 0.015, "d": -25.94, "tau": -1.63}]})
-    res = cpg.neuron.simulate(net, 0.2, traces=True)
+    res = cpg.sim.kernel.simulate(net, 0.2, traces=True)
     g = res.g[0, :, 0]
     first = int(res.spikes(0)[0][0])
     assert g[first] > 0 and not res.raster[0, first + 1, 0]

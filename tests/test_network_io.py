@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from cpg.cli import main
-from cpg.network import Connection, Network, Neuron, load_network, save_network
+from cpg.model.network import Connection, Network, Neuron, load_network, save_network
 from cpg.record import read_mcap
 
 HCO = dict(vthresh=0.4, a=150.0, b=50.0, ginc=0.2736, d=-35.0, tau=1.6251, c=0.0, t_reset=0.2)

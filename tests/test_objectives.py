@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import cpg.neuron
+import cpg.sim.kernel
 
-from cpg.network import NetworkError
-from cpg.neuron import Watch, simulate, simulate_population, steps_for
-from cpg.objectives import (
+from cpg.model.network import NetworkError
+from cpg.sim.kernel import Watch, simulate, simulate_population, steps_for
+from cpg.search.objectives import (
     STAGE1_GENES,
     STAGE2_GENES,
     events_from_spikes,
@@ -232,8 +232,8 @@ def test_lane_refill_changes_nothing(monkeypatch):
     params, weights = stage1_arrays(genes, 1.75)
     watch = Watch((C2, C1, C2))
     wide = simulate_population(params, weights, 1200, watch=watch, traces=True)
-    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 8)
-    assert cpg.neuron._schedule(70)[0] == 8
+    monkeypatch.setattr(cpg.sim.kernel, "MAX_LANES", 8)
+    assert cpg.sim.kernel._schedule(70)[0] == 8
     narrow = simulate_population(params, weights, 1200, watch=watch, traces=True)
     for field in ("raster", "steps_run", "sequence_steps", "capture_steps", "diverged", "v", "g"):
         np.testing.assert_array_equal(getattr(wide, field), getattr(narrow, field), err_msg=field)
@@ -241,9 +241,9 @@ def test_lane_refill_changes_nothing(monkeypatch):
     # and the stage-2 path (shared oscillator, q from the shared run)
     t13 = pd.read_csv(DATA / "table13_stage2_phase.csv")
     cpg3 = mutated(t13[list(STAGE2_GENES)].to_numpy(float)[12], 70, rng)
-    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 128)
+    monkeypatch.setattr(cpg.sim.kernel, "MAX_LANES", 128)
     wide = phases(cpg3, oscillator(2.0), 2.0, 45.0)
-    monkeypatch.setattr(cpg.neuron, "MAX_LANES", 8)
+    monkeypatch.setattr(cpg.sim.kernel, "MAX_LANES", 8)
     narrow = phases(cpg3, oscillator(2.0), 2.0, 45.0)
     np.testing.assert_array_equal(wide.fitness, narrow.fitness)
     np.testing.assert_array_equal(wide.cpg3start, narrow.cpg3start)

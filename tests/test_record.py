@@ -14,8 +14,8 @@ import pytest
 from mcap.reader import make_reader
 
 from cpg.errors import UserError
-from cpg.network import Connection, Network, Neuron
-from cpg.neuron import Watch, simulate, simulate_population
+from cpg.model.network import Connection, Network, Neuron
+from cpg.sim.kernel import Watch, simulate, simulate_population
 from cpg.record import Recorder, config_hash, read_mcap, record_simulation, run_metadata
 
 RERUN = Path(sys.executable).with_name("rerun")

@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cpg.network import Network, Neuron, load_network
-from cpg.neuron import rk4_solve, simulate
-from cpg.objectives import STAGE1_GENES, oscillations
+from cpg.model.network import Network, Neuron, load_network
+from cpg.sim.kernel import rk4_solve, simulate
+from cpg.search.objectives import STAGE1_GENES, oscillations
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import cpg.sweeps as sweeps
+import cpg.protocols.sweeps as sweeps
 from cpg.errors import UserError
-from cpg.ga import BreederGA, Problem
-from cpg.sweeps import Target
+from cpg.search.ga import BreederGA, Problem
+from cpg.protocols.sweeps import Target
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cpg.angles import joint_signals
-from cpg.neuron import simulate
-from cpg.topologies import burst_onsets, onset_lag_deg, read_thesis_tables, thesis_1p5hz
+from cpg.readout.angles import joint_signals
+from cpg.sim.kernel import simulate
+from cpg.model.topologies import burst_onsets, onset_lag_deg, read_thesis_tables, thesis_1p5hz
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..angles import (SERVO_TICK_S, check_run_window, joint_mapping_from_dict, load_joint_mapping, record_angle_run,
+from cpg.readout.angles import (SERVO_TICK_S, check_run_window, joint_mapping_from_dict, load_joint_mapping, record_angle_run,
                       run_angles)
 from ..errors import UserError
-from ..network import load_network
+from cpg.model.network import load_network
 
 NAME = "angles"
 HELP = "run a network file through summing, the low-pass filter and scaling into joint angles"

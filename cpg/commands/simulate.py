@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import UserError
-from ..network import load_network
-from ..neuron import simulate
+from cpg.model.network import load_network
+from cpg.sim.kernel import simulate
 
 NAME = "simulate"
 HELP = "simulate a network file (YAML/JSON) and write its spikes (and traces) as CSV"

@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..half_centre import HCOCycles, RK4Check, SearchRepeat, SteppedRun  # noqa: E402
-from ..neuron import SimResult  # noqa: E402
+from cpg.protocols.half_centre import HCOCycles, RK4Check, SearchRepeat, SteppedRun  # noqa: E402
+from cpg.sim.kernel import SimResult  # noqa: E402
 
 COLOURS = ("tab:blue", "tab:red")
 

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..human import Evaluation, JointController, Target  # noqa: E402
+from cpg.protocols.human import Evaluation, JointController, Target  # noqa: E402
 
 JOINT_COLOURS = {"hip": "tab:blue", "knee": "tab:green"}
 

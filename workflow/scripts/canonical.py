@@ -2,7 +2,7 @@
 
 For every configured frequency the network is simulated once and its spikes are turned
 into angles twice: with the table15 filters and with filters tuned on these spikes
-(`cpg.filter_tuning`: ripple-free, every joint lagging its command wave like the hip
+(`cpg.protocols.filter_tuning`: ripple-free, every joint lagging its command wave like the hip
 does with table15's hip filter). `canonical.filters` picks the set written to <f>hz.csv
 (canonical.output_periods periods at the servo tick, both legs), the GIFs and recordings; the summary holds
 both sets' checks, the tuned parameters and the spike-level diagnostics.
@@ -15,15 +15,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cpg.angles import SERVO_TICK_S, fundamental_phase_deg, record_angle_run
+from cpg.readout.angles import SERVO_TICK_S, fundamental_phase_deg, record_angle_run
 from cpg.errors import UserError
-from cpg.filter import FilterParams
-from cpg.filter_tuning import FilterGrid, Window, design_filters
+from cpg.readout.filter import FilterParams
+from cpg.protocols.filter_tuning import FilterGrid, Window, design_filters
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_application, plot_filter_comparison
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
-from cpg.topologies import analyse, burst_shape, canonical_application
+from cpg.model.topologies import analyse, burst_shape, canonical_application
 
 smk = snakemake  # noqa: F821
 log = setup(smk)

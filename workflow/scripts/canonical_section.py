@@ -3,7 +3,7 @@
 import json
 from pathlib import Path
 
-from cpg.angles import SERVO_TICK_S
+from cpg.readout.angles import SERVO_TICK_S
 from cpg.pipeline import setup
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
@@ -147,7 +147,7 @@ write_section(
               "from the filter, whose adaptive first stage delays sparse spikes more (RC1 grows with the spike "
               "interval). table15's knee filters were tuned by hand for the thesis' spike trains; on these the knee "
               f"ripples at {rippling or 'no'} Hz and its lag is off 90 by more than 20 deg at {lag_off or 'no'} Hz. "
-              "The tuned filters (cpg.filter_tuning) keep fc1 = 15 Hz "
+              "The tuned filters (cpg.protocols.filter_tuning) keep fc1 = 15 Hz "
               "and pick fc2, A, B from a grid: no spurious servo reversal, and every joint lagging its command "
               "wave (+1 from an extensor/flexor burst onset to the next opposing onset) by the same amount as the "
               "hip does with table15's hip filter. The knee lag is then the network's own onset delay; it is a "

@@ -4,13 +4,13 @@ import json
 
 import numpy as np
 
-from cpg.angles import SERVO_TICK_S
-from cpg.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
-from cpg.half_centre import hco_cycles, table07_network
-from cpg.neuron import simulate
+from cpg.readout.angles import SERVO_TICK_S
+from cpg.readout.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
+from cpg.protocols.half_centre import hco_cycles, table07_network
+from cpg.sim.kernel import simulate
 from cpg.pipeline import setup
 from cpg.plots.angles import plot_filter_design
-from cpg.topologies import HIP_RANGE_DEG
+from cpg.model.topologies import HIP_RANGE_DEG
 
 smk = snakemake  # noqa: F821
 log = setup(smk)

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cpg.half_centre import (
+from cpg.protocols.half_centre import (
     hco_cycles, read_table, rk4_check, stepped_input_run, table04_networks, table07_network, table11_neurons,
 )
-from cpg.neuron import simulate
+from cpg.sim.kernel import simulate
 from cpg.pipeline import setup
 from cpg.plots import half_centre as plots
 from cpg.record import Recorder, record_simulation, run_metadata

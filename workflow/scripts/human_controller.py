@@ -7,12 +7,12 @@ import numpy as np
 import pandas as pd
 
 from cpg.gait import read_cycle
-from cpg.human import (
+from cpg.protocols.human import (
     GENE_NAMES, ControllerFitness, combined_angles, combined_network, controller_from_record, hco_from_config,
     load_initial_genes, make_target, right_leg_shift, summer_shares,
 )
-from cpg.neuron import simulate
-from cpg.network import save_network
+from cpg.sim.kernel import simulate
+from cpg.model.network import save_network
 from cpg.pipeline import setup
 from cpg.plots import human as plots
 from cpg.record import Recorder, run_metadata
@@ -87,7 +87,7 @@ pd.DataFrame({"tick": np.arange(len(play_idx)), "time_s": (play_idx - play_idx[0
               **{c: series[c][play_idx] for c in columns}}).to_csv(out.playback, index=False, float_format="%.3f")
 plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.figures[4])
 
-# the right leg should be the left leg half an oscillator period later: find that shift (cpg.human)
+# the right leg should be the left leg half an oscillator period later: find that shift (cpg.protocols.human)
 legs = right_leg_shift(angles, np.flatnonzero(result.raster[0][:, net.index("CPG1")]), net.h, T, JOINTS,
                        duration_s=periods * T)
 best_shift, osc_steps = legs.shift_steps, legs.oscillator_period_steps

@@ -5,11 +5,11 @@ import json
 import time
 
 from cpg.gait import read_cycle
-from cpg.human import (
+from cpg.protocols.human import (
     evolve_joint, hco_from_config, joint_network, joint_rng, load_initial_genes, make_target,
     protocol_from_config, run_record, controller_from_record,
 )
-from cpg.network import save_network
+from cpg.model.network import save_network
 from cpg.pipeline import setup
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)

@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from cpg.angles import SERVO_TICK_S, record_angle_run
-from cpg.filter import FilterParams
+from cpg.readout.angles import SERVO_TICK_S, record_angle_run
+from cpg.readout.filter import FilterParams
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
-from cpg.topologies import analyse, coupling_ranges, read_thesis_tables, thesis_1p5hz
+from cpg.model.topologies import analyse, coupling_ranges, read_thesis_tables, thesis_1p5hz
 
 smk = snakemake  # noqa: F821
 log = setup(smk)

@@ -1,7 +1,7 @@
 """Rule stage1_frequency: OSCILLATIONS sweep (+ extra frequencies) -> tables and GA history."""
 
 from cpg.pipeline import setup
-from cpg.sweeps import history_table, run_stage1, stage1_table, write_table
+from cpg.protocols.sweeps import history_table, run_stage1, stage1_table, write_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

@@ -3,10 +3,10 @@
 import pandas as pd
 
 from cpg import reporting as rp
-from cpg.objectives import STAGE1_GENES
+from cpg.search.objectives import STAGE1_GENES
 from cpg.pipeline import setup
 from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
-from cpg.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, read_table, replay_stage1
+from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, read_table, replay_stage1
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 
 from cpg import reporting as rp
-from cpg.objectives import STAGE2_GENES
+from cpg.search.objectives import STAGE2_GENES
 from cpg.pipeline import setup
 from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
-from cpg.sweeps import (HISTORY_COLUMNS, STAGE1_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table,
+from cpg.protocols.sweeps import (HISTORY_COLUMNS, STAGE1_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table,
                         read_table, replay_stage2)
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)

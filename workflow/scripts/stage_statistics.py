@@ -1,7 +1,7 @@
 """Rule stage2_phase_statistics: success rate and generations per target over the seeds."""
 
 from cpg.pipeline import setup
-from cpg.sweeps import STAGE1_COLUMNS, STAGE2_COLUMNS, read_table, seed_statistics, write_table
+from cpg.protocols.sweeps import STAGE1_COLUMNS, STAGE2_COLUMNS, read_table, seed_statistics, write_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

@@ -3,7 +3,7 @@
 import pandas as pd
 
 from cpg.pipeline import setup
-from cpg.sweeps import run_stage1, run_stage2, stage1_table, stage2_table, write_table
+from cpg.protocols.sweeps import run_stage1, run_stage2, stage1_table, stage2_table, write_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

@@ -23,9 +23,9 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .errors import UserError
-from .ga import HISTORY_FIELDS, BreederGA, GAResult, Problem
-from .objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
+from cpg.errors import UserError
+from cpg.search.ga import HISTORY_FIELDS, BreederGA, GAResult, Problem
+from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
 STAGE1_COLUMNS = ("frequency_hz", *STAGE1_GENES, "fitness_s2", "generations", "measured_frequency_hz")
 STAGE2_COLUMNS = (

@@ -44,7 +44,7 @@ from typing import Sequence
 import numba as nb
 import numpy as np
 
-from .network import INTEGRATORS, ORDERS, PARAM_FIELDS, Network, NetworkError
+from cpg.model.network import INTEGRATORS, ORDERS, PARAM_FIELDS, Network, NetworkError
 
 ORDER_CODES = {name: k for k, name in enumerate(ORDERS)}
 INTEGRATOR_CODES = {name: k for k, name in enumerate(INTEGRATORS)}

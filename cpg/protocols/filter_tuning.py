@@ -25,9 +25,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .angles import Joint, fundamental_phase_deg
-from .errors import UserError
-from .filter import FilterParams, lowpass, ripple, scale
+from cpg.readout.angles import Joint, fundamental_phase_deg
+from cpg.errors import UserError
+from cpg.readout.filter import FilterParams, lowpass, ripple, scale
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ def tune(signal: np.ndarray, wave: np.ndarray, joint: Joint, grid: FilterGrid, t
 
 def command_waves(run, names: Sequence[str], joints: Sequence[Joint], period_s: float) -> dict[str, np.ndarray]:
     """Each joint's command wave from the burst onsets (`topologies.burst_onsets`) of its summed neurons."""
-    from .topologies import burst_onsets
+    from cpg.model.topologies import burst_onsets
 
     steps, neurons = run.result.spikes()
     h = run.t[1] - run.t[0]

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .errors import UserError
+from cpg.errors import UserError
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ and return the mean squared error in deg^2.
 
 Choices where the thesis is silent (docs/human_controller.md):
 - the second period is the steps round(T/h) .. the run's last (floor(2T/h)); its
-  extremes set the scale (as `cpg.angles` does with scale_from_s = T); sample k of the
+  extremes set the scale (as `cpg.readout.angles` does with scale_from_s = T); sample k of the
   human period (time k/(n f)) is compared with step round((T + k/(n f)) / h);
 - the scaling range is the human target's own [min, max], so a perfect shape scores 0;
 - a member that diverges or whose weighted sum never moves scores +inf;
@@ -32,14 +32,14 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import UserError
-from .angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals
-from .filter import FilterParams, lowpass, scale
-from .gait import GaitCycle, sample_cycle
-from .ga import BreederGA, GAResult, Problem
-from .network import PARAM_FIELDS, Connection, Network, Neuron
-from .objectives import gene_array
-from .neuron import SimResult, simulate_population, steps_for
+from cpg.errors import UserError
+from cpg.readout.angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals
+from cpg.readout.filter import FilterParams, lowpass, scale
+from cpg.gait import GaitCycle, sample_cycle
+from cpg.search.ga import BreederGA, GAResult, Problem
+from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.search.objectives import gene_array
+from cpg.sim.kernel import SimResult, simulate_population, steps_for
 
 HCO = ("CPG1", "CPG2")
 MOTOR_NEURONS = ("CPG3", "CPG4", "CPG5", "CPG6", "CPG7", "CPG8")
@@ -232,7 +232,7 @@ def build_network(hco: HalfCentre, genes, survivors: Sequence[str] = MOTOR_NEURO
 
 
 def lowpass_members(signal: np.ndarray, h: float, fc1: np.ndarray, fc2: np.ndarray) -> np.ndarray:
-    """`cpg.filter.lowpass` with A = B = 0 for P signals at once, each with its own fc1, fc2.
+    """`cpg.readout.filter.lowpass` with A = B = 0 for P signals at once, each with its own fc1, fc2.
 
     signal (P, S); returns y (P, S). With A = B = 0 the spike-interval bookkeeping of the
     filter has no effect, so two first-order stages remain; the loop runs over time and
@@ -252,7 +252,7 @@ def lowpass_members(signal: np.ndarray, h: float, fc1: np.ndarray, fc2: np.ndarr
 
 
 def scale_members(y: np.ndarray, reference: np.ndarray, min_angle: float, max_angle: float) -> np.ndarray:
-    """`cpg.filter.scale` per member: positive half-waves by max(reference), negative by |min|."""
+    """`cpg.readout.filter.scale` per member: positive half-waves by max(reference), negative by |min|."""
     half = (max_angle - min_angle) / 2.0
     top = reference.max(axis=1, keepdims=True)
     bottom = -reference.min(axis=1, keepdims=True)
@@ -632,7 +632,7 @@ def neuron_name(leg: str, joint: str, motor: str) -> str:
 
 def joint_mapping(controllers: Sequence[JointController], legs: Sequence[str] = ("left",),
                   plain_names: bool = False) -> JointMapping:
-    """The `cpg.angles` joint mapping (summer weights, filter, range) of evolved joints.
+    """The `cpg.readout.angles` joint mapping (summer weights, filter, range) of evolved joints.
 
     ``plain_names``: the neurons keep their Figure 54 names (a single-joint network);
     otherwise they are prefixed ``<leg>_<joint>_`` as in `combined_network`.

@@ -34,7 +34,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import UserError
+from cpg.errors import UserError
 
 Objective = Callable[[np.ndarray], np.ndarray]
 

@@ -32,8 +32,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .network import Connection, Network, NetworkError, Neuron
-from .neuron import Watch, simulate_population, steps_for
+from cpg.model.network import Connection, Network, NetworkError, Neuron
+from cpg.sim.kernel import Watch, simulate_population, steps_for
 
 STAGE1_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I12")
 STAGE2_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I23")

@@ -28,10 +28,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from .angles import Joint, JointMapping
-from .errors import UserError
-from .filter import FilterParams
-from .network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.readout.angles import Joint, JointMapping
+from cpg.errors import UserError
+from cpg.readout.filter import FilterParams
+from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
 
 HIP_RANGE_DEG = (-10.0, 35.0)
 KNEE_RANGE_DEG = (120.0, 180.0)
@@ -242,7 +242,7 @@ def read_thesis_tables(table08_csv, table09_csv) -> tuple[dict, dict]:
     """Rows of table08/table09 keyed "oscillators" / "motor" (by their group label)."""
     import pandas as pd
 
-    from .half_centre import read_table
+    from cpg.protocols.half_centre import read_table
 
     neuron_cells = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset_s")
     out = []
@@ -346,7 +346,7 @@ def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_perio
     """
     import numpy as np
 
-    from .angles import gait_checks, run_angles
+    from cpg.readout.angles import gait_checks, run_angles
 
     target_period = 1.0 / frequency_hz
     settle = settle_periods * target_period

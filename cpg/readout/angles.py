@@ -26,10 +26,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .errors import UserError, read_yaml
-from .filter import FilterParams, lowpass, scale
-from .network import Network
-from .neuron import SimResult, simulate
+from cpg.errors import UserError, read_yaml
+from cpg.readout.filter import FilterParams, lowpass, scale
+from cpg.model.network import Network
+from cpg.sim.kernel import SimResult, simulate
 
 #: The servo PWM period: a controller emits one joint-angle sample per tick.
 SERVO_TICK_S = 0.020
@@ -295,8 +295,8 @@ def record_angle_run(run: AngleRun, net: Network, mcap_path, rrd_path, metadata:
                      geometry=None) -> None:
     """Spikes and joint angles of a run on one timeline (MCAP + .rrd); with both legs'
     hip and knee mapped, also the feet and the stick figure."""
-    from .record import Recorder
-    from .robot import Geometry, pose
+    from cpg.record import Recorder
+    from cpg.robot import Geometry, pose
 
     steps, neurons = run.result.spikes()
     with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source="sim", metadata=dict(metadata)) as rec:

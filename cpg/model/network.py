@@ -23,7 +23,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from .errors import read_yaml
+from cpg.errors import read_yaml
 
 #: Order of the per-neuron parameter columns in every parameter array.
 PARAM_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")

@@ -26,9 +26,9 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .errors import UserError
-from .network import PARAM_FIELDS, Connection, Network, Neuron
-from .neuron import SimResult, rk4_solve, rk4_step, simulate, simulate_population, steps_for
+from cpg.errors import UserError
+from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.sim.kernel import SimResult, rk4_solve, rk4_step, simulate, simulate_population, steps_for
 
 NEURON_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c")
 HCO_NAMES = ("CPG1", "CPG2")

@@ -1,0 +1,59 @@
+"""The RedBot's servos (thesis table01): stall torque and no-load speed per joint.
+
+The servo table gives, per supply voltage, the maximum torque (N m) and the time to turn
+60 degrees without load (s / 60 deg); the speed limit is 60 deg / that time. The torque
+analysis and the physics model both read the servos from here, so the numbers have one
+source: data/thesis/table01_servos.csv.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from cpg.errors import UserError
+
+JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
+#: supply voltage -> the column suffix table01 uses for it
+_SUPPLIES = {4.8: "4p8V", 6.0: "6V"}
+
+
+@dataclass(frozen=True)
+class Servo:
+    joint: str
+    model: str
+    max_torque_nm: float
+    s_per_60deg: float
+    mass_kg: float
+
+    @property
+    def max_speed_rad_s(self) -> float:
+        """No-load speed: 60 degrees in `s_per_60deg` seconds."""
+        return (math.pi / 3.0) / self.s_per_60deg
+
+
+def load_servos(path: str | Path, supply_v: float = 6.0) -> dict[str, Servo]:
+    """table01 at `supply_v` (4.8 or 6 V) as joint -> Servo, for the four joints."""
+    from cpg.protocols.half_centre import read_table
+
+    suffix = _SUPPLIES.get(float(supply_v))
+    if suffix is None:
+        raise UserError(f"{path}: table01 lists servos at {', '.join(f'{v:g}' for v in _SUPPLIES)} V, not {supply_v!r} V")
+    torque, speed = f"max_torque_Nm_{suffix}", f"speed_s_per_60deg_{suffix}"
+    df = read_table(path, ("joint", "servo", torque, speed, "mass_g"), text=("joint", "servo"))
+    servos: dict[str, Servo] = {}
+    for k, row in enumerate(df.itertuples(index=False)):
+        joint = str(row.joint).strip()
+        where = f"{path}: row {k + 2} (joint {joint})"
+        if joint in servos:
+            raise UserError(f"{where}: joint listed twice")
+        values = {c: float(getattr(row, c)) for c in (torque, speed, "mass_g")}
+        for c, v in values.items():
+            if not (math.isfinite(v) and v > 0):
+                raise UserError(f"{where}, column {c!r}: {getattr(row, c)!r} is not a positive number")
+        servos[joint] = Servo(joint, str(row.servo), values[torque], values[speed], values["mass_g"] * 1e-3)
+    missing = [j for j in JOINTS if j not in servos]
+    if missing:
+        raise UserError(f"{path}: no servo for joint(s) {', '.join(missing)}")
+    return {j: servos[j] for j in JOINTS}
