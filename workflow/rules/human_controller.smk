@@ -41,6 +41,8 @@ rule human_controller_seed:
     wildcard_constraints:
         joint="hip|knee",
         seed=r"\d+",
+    group:
+        "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     log:
         "logs/human_controller_seed/{joint}_seed{seed}.log",
     benchmark:

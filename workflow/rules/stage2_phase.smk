@@ -37,6 +37,8 @@ rule stage2_phase_seed:
         stage2="results/statistics/seed_{seed}/stage2.csv",
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+    group:
+        "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     log:
         "logs/stage2_phase/seed_{seed}.log",
     benchmark:

@@ -1,0 +1,22 @@
+# Snakemake 9 profile for a SLURM cluster: `snakemake --profile profiles/slurm` runs the pipeline
+# (and its statistics mode, e.g. `--configfile config/presets/statistics.yaml`) as SLURM jobs
+# through snakemake-executor-plugin-slurm (pinned in pyproject.toml, extra "cluster").
+# Cores, memory and run time of every job come from the rules' `threads:` and `resources:`;
+# the many small per-seed jobs are bundled by their `group:` (group-components below).
+# Site settings (account, partition) belong on the command line or in default-resources, e.g.
+#   snakemake --profile profiles/slurm --default-resources slurm_account=ACC slurm_partition=PART
+executor: slurm
+jobs: 100                       # SLURM jobs in the queue at once
+latency-wait: 60                # shared file systems may show outputs late
+printshellcmds: true
+show-failed-logs: true
+rerun-incomplete: true          # a killed run resumes: incomplete outputs are redone, finished ones kept
+slurm-logdir: logs/slurm
+slurm-init-seconds-before-status-checks: 20
+default-resources:
+  mem_mb: 2000
+  runtime: 30                   # minutes
+# jobs of one group that SLURM runs as one allocation (one sbatch per bundle, not per seed)
+group-components:
+  stage_statistics_seeds: 10    # 10 seeds of stages 1+2 per SLURM job
+  human_statistics_seeds: 10    # 10 (joint, seed) human-controller runs per SLURM job
