@@ -12,9 +12,8 @@ from cpg.readout.filter import FilterParams, lowpass, scale
 from cpg.gait import GaitCycle
 from cpg.protocols.human import (
     GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
-    build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, lowpass_members, make_target,
+    build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, make_target,
     motor_gene_indices, mse, population_arrays, protocol_from_config, prune, right_leg_shift, samples_per_period,
-    scale_members,
 )
 from cpg.sim.kernel import simulate, steps_for
 
@@ -104,17 +103,6 @@ def test_network_builder_wires_figure_54(hco, initial):
     params, weights = population_arrays(hco, genes, ("CPG4", "CPG8"))
     np.testing.assert_array_equal(params[1], build_network(hco, genes[1], ("CPG4", "CPG8")).params())
     np.testing.assert_array_equal(weights[1], build_network(hco, genes[1], ("CPG4", "CPG8")).weights())
-
-
-def test_batched_filter_and_scaling_equal_the_single_signal_versions():
-    rng = np.random.default_rng(0)
-    signal = rng.choice([0.0, 0.0, 0.0, 2.5, -1.0], size=(3, 400))
-    fc1, fc2 = np.array([15.0, 4.2, 24.6]), np.array([1.0, 3.2, 4.7])
-    y = lowpass_members(signal, 0.002, fc1, fc2)
-    for p in range(3):
-        np.testing.assert_array_equal(y[p], lowpass(signal[p], 0.002, FilterParams(fc1[p], fc2[p])))
-        np.testing.assert_array_equal(scale_members(y[p:p + 1], y[p:p + 1, 100:], -20, 21)[0],
-                                      scale(y[p], -20, 21, reference=y[p, 100:]))
 
 
 def test_fitness_matches_an_independent_recomputation(hco, initial):

@@ -33,8 +33,9 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from cpg.errors import UserError
-from cpg.readout.angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals
-from cpg.readout.filter import FilterParams, lowpass, scale
+from cpg.readout.angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals, summed_signals
+from cpg.readout.filter import FilterParams, lowpass, lowpass_members, scale
+from cpg.readout.scaling import apply_scale, calibrate
 from cpg.gait import GaitCycle, sample_cycle
 from cpg.search.ga import BreederGA, GAResult, Problem
 from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
@@ -231,36 +232,6 @@ def build_network(hco: HalfCentre, genes, survivors: Sequence[str] = MOTOR_NEURO
 # ----------------------------------------------------------------------------- readout
 
 
-def lowpass_members(signal: np.ndarray, h: float, fc1: np.ndarray, fc2: np.ndarray) -> np.ndarray:
-    """`cpg.readout.filter.lowpass` with A = B = 0 for P signals at once, each with its own fc1, fc2.
-
-    signal (P, S); returns y (P, S). With A = B = 0 the spike-interval bookkeeping of the
-    filter has no effect, so two first-order stages remain; the loop runs over time and
-    is vectorised over members (S ~ 700 iterations on P-vectors).
-    """
-    signal = np.asarray(signal, dtype=np.float64)
-    alpha1 = h / (1.0 / (2.0 * np.pi * np.asarray(fc1, dtype=np.float64)) + h)
-    alpha2 = h / (1.0 / (2.0 * np.pi * np.asarray(fc2, dtype=np.float64)) + h)
-    x = np.zeros(signal.shape[0])
-    y = np.zeros(signal.shape[0])
-    out = np.empty_like(signal)
-    for k in range(signal.shape[1]):
-        x = alpha1 * signal[:, k] + (1.0 - alpha1) * x
-        y = alpha2 * x + (1.0 - alpha2) * y
-        out[:, k] = y
-    return out
-
-
-def scale_members(y: np.ndarray, reference: np.ndarray, min_angle: float, max_angle: float) -> np.ndarray:
-    """`cpg.readout.filter.scale` per member: positive half-waves by max(reference), negative by |min|."""
-    half = (max_angle - min_angle) / 2.0
-    top = reference.max(axis=1, keepdims=True)
-    bottom = -reference.min(axis=1, keepdims=True)
-    top = np.where(top > 0, top, 1.0)
-    bottom = np.where(bottom > 0, bottom, 1.0)
-    return min_angle + half + half * np.where(y >= 0, y / top, y / bottom)
-
-
 def mse(target: np.ndarray, simulated: np.ndarray) -> np.ndarray:
     """sum_k (human_k - sim_k)^2 / n along the last axis (deg^2)."""
     diff = np.asarray(target, dtype=np.float64) - np.asarray(simulated, dtype=np.float64)
@@ -319,12 +290,13 @@ class ControllerFitness:
         params, weights = population_arrays(self.hco, genes, self.survivors)
         result = simulate_population(params, weights, steps, h=self.h, traces=traces)
         A = genes[:, [motor_gene_indices(m)[2] for m in self.survivors]]
-        summed = np.einsum("psn,pn->ps", result.raster[:, :, 2:].astype(np.float64), A)
+        summed = summed_signals(result.raster[:, :, 2:], A)
         failed = (result.diverged[:, 0] >= 0) | ~(summed != 0).any(axis=1)
         summed[failed] = 0.0
         y = lowpass_members(summed, self.h, genes[:, _gene("fc1_hz")], genes[:, _gene("fc2_hz")])
         lo, hi = self.target.range_deg
-        angle = scale_members(y, y[:, win.ref_start:win.ref_stop], lo, hi)
+        positive, negative = calibrate(y[:, win.ref_start:win.ref_stop])
+        angle = apply_scale(y, lo, hi, positive[:, None], negative[:, None])
         sampled = angle[:, win.sample_steps]
         score = mse(self.target.angle_deg, sampled)
         score[failed | ~np.isfinite(score)] = np.inf
@@ -777,7 +749,7 @@ __all__ = [
     "GENE_NAMES", "MOTOR_NEURONS", "INHIBITOR", "HalfCentre", "Target", "ControllerFitness", "Evaluation",
     "JointController", "PruneRound", "Protocol", "Stage", "JointRun", "evolve_joint", "protocol_from_config", "hco_from_config", "joint_rng", "run_record",
     "controller_from_record", "load_table07", "load_stage1_row", "load_initial_genes", "make_target",
-    "samples_per_period", "population_arrays", "build_network", "lowpass_members", "scale_members", "mse",
+    "samples_per_period", "population_arrays", "build_network", "mse",
     "optimise", "prune", "small_summer_weights", "drop_weakest", "summer_shares", "combined_network",
     "joint_network", "joint_mapping", "combined_angles", "motor_gene_indices", "LegShift", "right_leg_shift",
 ]

@@ -26,7 +26,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from cpg.errors import UserError, read_yaml
+from cpg.errors import UserError
+from cpg.io.yaml import read_yaml
 from cpg.readout.filter import FilterParams, lowpass, scale
 from cpg.model.network import Network
 from cpg.sim.kernel import SimResult, simulate
@@ -136,17 +137,31 @@ def load_joint_mapping(path: str | Path) -> JointMapping:
     return joint_mapping_from_dict(data, str(path))
 
 
+def summed_signals(raster: np.ndarray, gains: np.ndarray) -> np.ndarray:
+    """sum_k gains[p, k] * raster[p, :, k] for P members (P, S, K) -> (P, S), terms added in order.
+
+    The one summer: `joint_signals`, the human fitness and the controller backends add the
+    same terms in the same order, so their sums agree bit for bit.
+    """
+    raster = np.asarray(raster)
+    gains = np.asarray(gains, dtype=np.float64)
+    out = np.zeros(raster.shape[:2])
+    for k in range(raster.shape[2]):
+        out += gains[:, k, None] * raster[:, :, k]
+    return out
+
+
 def joint_signals(raster: np.ndarray, names: Sequence[str], mapping: JointMapping) -> dict[str, np.ndarray]:
     """Signed sums of spike trains, one per joint; raster is (steps, neurons) 0/1."""
     index = {n: i for i, n in enumerate(names)}
     out = {}
     for j in mapping.joints:
-        sig = np.zeros(raster.shape[0])
-        for neuron, gain in j.terms:
+        for neuron, _ in j.terms:
             if neuron not in index:
                 raise UserError(f"joint {j.name!r}: neuron {neuron!r} is not in the network")
-            sig += gain * raster[:, index[neuron]]
-        out[j.name] = sig
+        cols = [index[neuron] for neuron, _ in j.terms]
+        gains = np.array([[gain for _, gain in j.terms]])
+        out[j.name] = summed_signals(raster[None][:, :, cols], gains)[0]
     return out
 
 

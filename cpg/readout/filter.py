@@ -52,63 +52,86 @@ class FilterParams:
             raise UserError(f"filter: A must be >= 0 (it lengthens the first stage's RC), got {self.A!r}")
 
 
-@nb.njit(cache=True)
-def _adaptive_lpf(signal, h, fc1, fc2, A, B):  # pragma: no cover - compiled
-    out = np.empty(signal.shape[0])
-    alpha2 = h / (1.0 / (2.0 * math.pi * fc2) + h)
-    x = 0.0
-    y = 0.0
-    lasttime = 0.0
-    tspike = 0.0
-    for k in range(signal.shape[0]):
-        s = signal[k]
-        if s != 0.0:
-            lasttime = tspike
-            tspike = 0.0
-        else:
-            tspike += h
-        rc1 = (1.0 + A * lasttime) / (2.0 * math.pi * fc1)
-        alpha1 = h / (rc1 + h)
-        x = alpha1 * s * (1.0 + B * lasttime) + (1.0 - alpha1) * x
-        y = alpha2 * x + (1.0 - alpha2) * y
-        out[k] = y
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def filter_step(s, h, fc1, A, B, alpha2, x, y, lasttime, tspike):  # pragma: no cover - compiled
+    """One sample of the filter: returns (x, y, lasttime, tspike). The one compiled copy of the
+    equations (batched readout and the numba controller backend both call it)."""
+    if s != 0.0:
+        lasttime = tspike
+        tspike = 0.0
+    else:
+        tspike += h
+    rc1 = (1.0 + A * lasttime) / (2.0 * math.pi * fc1)
+    alpha1 = h / (rc1 + h)
+    x = alpha1 * s * (1.0 + B * lasttime) + (1.0 - alpha1) * x
+    y = alpha2 * x + (1.0 - alpha2) * y
+    return x, y, lasttime, tspike
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def second_stage_alpha(h, fc2):  # pragma: no cover - compiled
+    """The second stage's constant coefficient h / (RC2 + h)."""
+    return h / (1.0 / (2.0 * math.pi * fc2) + h)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _filter_members(signal, h, fc1, fc2, A, B):  # pragma: no cover - compiled
+    P, S = signal.shape
+    out = np.empty((P, S))
+    for p in range(P):
+        alpha2 = second_stage_alpha(h, fc2[p])
+        x = 0.0
+        y = 0.0
+        lasttime = 0.0
+        tspike = 0.0
+        for k in range(S):
+            x, y, lasttime, tspike = filter_step(signal[p, k], h, fc1[p], A[p], B[p], alpha2, x, y, lasttime, tspike)
+            out[p, k] = y
     return out
 
 
-def lowpass(signal: np.ndarray, h: float, params: FilterParams) -> np.ndarray:
-    """Filter a summed spike signal sampled every `h` s; returns y (same length)."""
+def lowpass_members(signal: np.ndarray, h: float, fc1, fc2, A=0.0, B=0.0) -> np.ndarray:
+    """The filter for P signals (P, S) at once, each with its own fc1, fc2, A, B; returns y (P, S).
+
+    The human fitness filters a whole population with this; `lowpass` is its one-signal case.
+    """
     signal = np.ascontiguousarray(signal, dtype=np.float64)
-    if signal.ndim != 1:
-        raise UserError(f"filter: the signal must be 1-D, got shape {signal.shape}")
+    if signal.ndim != 2:
+        raise UserError(f"filter: the signals must be 2-D (members, samples), got shape {signal.shape}")
     if not np.all(np.isfinite(signal)):
         raise UserError("filter: the signal contains NaN or infinite samples")
     if not (h > 0 and math.isfinite(h)):
         raise UserError(f"filter: h must be > 0 s, got {h!r}")
-    return _adaptive_lpf(signal, float(h), float(params.fc1), float(params.fc2), float(params.A), float(params.B))
+    P = signal.shape[0]
+    cols = [np.ascontiguousarray(np.broadcast_to(np.asarray(c, dtype=np.float64), (P,))) for c in (fc1, fc2, A, B)]
+    return _filter_members(signal, float(h), *cols)
+
+
+def lowpass(signal: np.ndarray, h: float, params: FilterParams) -> np.ndarray:
+    """Filter a summed spike signal sampled every `h` s; returns y (same length)."""
+    signal = np.asarray(signal, dtype=np.float64)
+    if signal.ndim != 1:
+        raise UserError(f"filter: the signal must be 1-D, got shape {signal.shape}")
+    return lowpass_members(signal[None], h, params.fc1, params.fc2, params.A, params.B)[0]
 
 
 def scale(y: np.ndarray, min_angle: float, max_angle: float, reference: np.ndarray | None = None) -> np.ndarray:
-    """Asymmetric scaling into [min_angle, max_angle] (degrees).
+    """Asymmetric scaling into [min_angle, max_angle] (degrees), calibrated on `reference` (default `y`).
 
-    Positive samples are divided by max(y), negative ones by |min(y)|, so the largest
-    sample lands on max_angle and the most negative on min_angle. `reference` (default
-    `y` itself) is the stretch whose extremes set the scale, e.g. the steady-state
-    periods after the start-up transient. A half-wave that never occurs (no positive
-    or no negative sample) leaves its end of the range unreached: the mid-range is the
-    zero of the filtered signal, as in the thesis.
+    `cpg.readout.scaling.calibrate` then `apply_scale`: positive samples are divided by
+    max(reference), negative ones by |min(reference)|. A half-wave that never occurs leaves
+    its end of the range unreached: the mid-range is the zero of the filtered signal.
     """
+    from cpg.readout.scaling import apply_scale, calibrate
+
     if not max_angle > min_angle:
         raise UserError(f"scaling: max_angle ({max_angle!r}) must be greater than min_angle ({min_angle!r})")
     y = np.asarray(y, dtype=np.float64)
     ref = y if reference is None else np.asarray(reference, dtype=np.float64)
     if ref.size == 0:
         raise UserError("scaling: empty signal")
-    half = (max_angle - min_angle) / 2.0
-    top = float(np.max(ref))
-    bottom = float(-np.min(ref))
-    top = top if top > 0 else 1.0
-    bottom = bottom if bottom > 0 else 1.0
-    return min_angle + half + half * np.where(y >= 0, y / top, y / bottom)
+    positive, negative = calibrate(ref)
+    return apply_scale(y, min_angle, max_angle, positive, negative)
 
 
 def power_spectrum(signal: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

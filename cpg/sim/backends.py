@@ -1,0 +1,118 @@
+"""Controller instances: one interface, several backends (Brian2's model / device split).
+
+`make_instance(controller, backend, dtype)` returns an object with
+    tick() -> TickOutput      one servo tick (steps_per_tick updates) and its commands
+    run(n_ticks) -> Run       many ticks at once (the same arithmetic, fewer Python calls)
+    reset()                   back to the controller's start-up state
+    state() / restore(state)  a `ControllerState` to read, save and put back
+Backends: ``reference`` (plain Python, float64 or float32: the readable specification),
+``numba`` (compiled, float64: what long runs use) and ``c`` (the generated firmware built
+for the host, loaded with ctypes; registered by `cpg.firmware`). Every float64 backend
+gives the same bits.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from cpg.errors import UserError
+
+#: backend name -> "module:factory"; a factory takes (controller, dtype).
+BACKENDS: dict[str, str] = {
+    "reference": "cpg.sim.reference:ReferenceInstance",
+    "numba": "cpg.sim.stepper:NumbaInstance",
+    "c": "cpg.firmware.ctypes_backend:CInstance",
+}
+DTYPES = ("float64", "float32")
+
+
+def register_backend(name: str, factory: str) -> None:
+    """Make ``backend=name`` available; factory is "module:callable(controller, dtype)"."""
+    BACKENDS[name] = factory
+
+
+def make_instance(controller, backend: str = "numba", dtype: str = "float64"):
+    if backend not in BACKENDS:
+        raise UserError(f"unknown backend {backend!r}; choose one of {', '.join(sorted(BACKENDS))}")
+    if dtype not in DTYPES:
+        raise UserError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
+    module, attr = BACKENDS[backend].split(":")
+    try:
+        factory = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise UserError(f"backend {backend!r} is not available here ({exc})") from None
+    return factory(controller, dtype)
+
+
+@dataclass
+class Run:
+    """What `n` ticks produced. Tick i covers updates first_step + i*S .. first_step + (i+1)*S - 1."""
+
+    first_step: int
+    steps_per_tick: int
+    h: float
+    raster: np.ndarray  # uint8 (n*S, neurons): 1 = fired in that update
+    angles_deg: np.ndarray  # (n, joints) scaled readout before the limits
+    commands_deg: np.ndarray  # (n, joints) what the servos are sent (inside the limits)
+    clamped: np.ndarray  # bool (n, joints): the limits changed the command
+
+    @property
+    def n_ticks(self) -> int:
+        return self.commands_deg.shape[0]
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Each command's time from the run's start: the end of its tick."""
+        return (np.arange(self.n_ticks) + 1) * (self.steps_per_tick * self.h)
+
+    def spikes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(update, neuron) index arrays, updates counted from the run's start."""
+        steps, neurons = np.nonzero(self.raster)
+        return steps.astype(np.int64), neurons.astype(np.int64)
+
+
+@dataclass
+class TickOutput:
+    tick: int  # ticks since the instance's start-up state
+    commands_deg: np.ndarray  # (joints,)
+    angles_deg: np.ndarray  # (joints,) before the limits
+    clamped: np.ndarray  # bool (joints,)
+    spikes: np.ndarray  # uint8 (steps_per_tick, neurons)
+
+
+def diverged_error(controller, step: int, neuron: int) -> UserError:
+    name = controller.network.names[neuron]
+    return UserError(f"controller {controller.name!r}: {name} diverged at update {step} "
+                     f"(t = {step * controller.network.h:.3f} s): v or g is no longer finite; "
+                     f"RK4 is unstable when h*(b + g) exceeds about 2.79")
+
+
+class InstanceBase:
+    """Tick bookkeeping shared by the backends; a backend supplies `_advance`, `state`, `restore`."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.reset()
+
+    def reset(self) -> None:
+        self.restore(self.controller.initial_state())
+        self.ticks = 0
+        self.clamped_total = np.zeros(len(self.controller.joints), dtype=np.int64)
+
+    def run(self, n_ticks: int) -> Run:
+        if isinstance(n_ticks, bool) or not isinstance(n_ticks, (int, np.integer)) or n_ticks < 1:
+            raise UserError(f"run: the number of ticks must be a positive integer, got {n_ticks!r}")
+        first = self.state().step
+        raster, angles, commands = self._advance(int(n_ticks))
+        clamped = commands != angles
+        self.ticks += int(n_ticks)
+        self.clamped_total += clamped.sum(axis=0)
+        ctl = self.controller
+        return Run(first, ctl.steps_per_tick, ctl.network.h, raster, angles, commands, clamped)
+
+    def tick(self) -> TickOutput:
+        r = self.run(1)
+        return TickOutput(self.ticks - 1, r.commands_deg[0], r.angles_deg[0], r.clamped[0], r.raster)

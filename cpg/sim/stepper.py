@@ -1,0 +1,168 @@
+"""The numba controller backend: one network advanced update by update, with its readout.
+
+The neuron arithmetic is the reference's (`cpg.sim.reference`) operation for operation,
+the filter is `cpg.readout.filter.filter_step` itself, and the scaling is
+`cpg.readout.scaling`'s expression, so in float64 this backend, the reference and the
+batched GA kernel give identical bits (tests/test_controller.py). It keeps its state in
+arrays between calls, so a run can stop after any tick and go on later.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from cpg.model.controller import ControllerState
+from cpg.model.network import INTEGRATORS, ORDERS
+from cpg.readout.filter import filter_step, second_stage_alpha
+from cpg.sim.backends import InstanceBase, diverged_error
+from cpg.sim.kernel import _dg, _dv
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
+             term_idx, term_gain, n_terms, filt, scale,
+             v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged):  # pragma: no cover
+    n = par.shape[0]
+    J = term_idx.shape[0]
+    half = 0.5 * h
+    sixth = h / 6.0
+    prev = np.zeros(n, dtype=np.bool_)
+    for k in range(n_ticks * S):
+        for i in range(n):
+            prev[i] = out[i]
+        for i in range(n):
+            x = 0.0
+            for s_ in range(n_sources[i]):
+                j = sources[i, s_]
+                on = out[j] if (order == 0 and j < i) else prev[j]
+                if on:
+                    x += w_in[i, s_]
+            v0 = v[i]
+            g0 = g[i]
+            a = par[i, 1]
+            b = par[i, 2]
+            d = par[i, 4]
+            tau = par[i, 5]
+            if integrator == 0:
+                k1 = _dv(v0, g0, a, b, d, x)
+                k2 = _dv(v0 + half * k1, g0, a, b, d, x)
+                k3 = _dv(v0 + half * k2, g0, a, b, d, x)
+                k4 = _dv(v0 + h * k3, g0, a, b, d, x)
+                l1 = _dg(g0, tau)
+                l2 = _dg(g0 + half * l1, tau)
+                l3 = _dg(g0 + half * l2, tau)
+                l4 = _dg(g0 + h * l3, tau)
+            else:
+                k1 = _dv(v0, g0, a, b, d, x)
+                l1 = _dg(g0, tau)
+                k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
+                l2 = _dg(g0 + half * l1, tau)
+                k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
+                l3 = _dg(g0 + half * l2, tau)
+                k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
+                l4 = _dg(g0 + h * l3, tau)
+            v1 = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            g1 = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            if not (math.isfinite(v1) and math.isfinite(g1)):
+                diverged[0] = k
+                diverged[1] = i
+                return k
+            tf = t_fire[i] + h
+            spk = v1 > par[i, 0]
+            if spk:
+                v1 = par[i, 6]
+                g1 = g1 + par[i, 3]
+                tf = 0.0
+            if tf > par[i, 7]:
+                g1 = 0.0
+            v[i] = v1
+            g[i] = g1
+            t_fire[i] = tf
+            out[i] = spk
+            raster[k, i] = 1 if spk else 0
+        for c in range(J):
+            s = 0.0
+            for m in range(n_terms[c]):
+                s += term_gain[c, m] * raster[k, term_idx[c, m]]
+            fx[c], fy[c], flast[c], fspike[c] = filter_step(
+                s, h, filt[c, 0], filt[c, 2], filt[c, 3], filt[c, 4], fx[c], fy[c], flast[c], fspike[c])
+        if (k + 1) % S == 0:
+            tick = k // S
+            for c in range(J):
+                y = fy[c]
+                lo = scale[c, 0]
+                half_range = (scale[c, 1] - lo) / 2.0
+                divisor = scale[c, 2] if y >= 0 else scale[c, 3]
+                angle = lo + half_range + half_range * (y / divisor)
+                angles[tick, c] = angle
+                commands[tick, c] = min(max(angle, scale[c, 4]), scale[c, 5])
+    return -1
+
+
+class NumbaInstance(InstanceBase):
+    """`backend="numba"`: compiled, float64 only."""
+
+    def __init__(self, controller, dtype="float64"):
+        if dtype != "float64":
+            from cpg.errors import UserError
+
+            raise UserError(f"the numba backend runs float64 only (use backend='reference' for {dtype})")
+        net = controller.network
+        self.n, self.J = net.n, len(controller.joints)
+        self.par = np.ascontiguousarray(net.params())
+        w = net.weights()
+        linked = w != 0
+        self.n_sources = linked.sum(axis=0).astype(np.int64)
+        self.sources = np.zeros((self.n, max(1, int(self.n_sources.max()))), dtype=np.int64)
+        self.w_in = np.zeros(self.sources.shape)
+        for i in range(self.n):
+            src = np.flatnonzero(linked[:, i])
+            self.sources[i, :src.size] = src
+            self.w_in[i, :src.size] = w[src, i]
+        index = {name: i for i, name in enumerate(net.names)}
+        width = max(len(j.terms) for j in controller.joints)
+        self.term_idx = np.zeros((self.J, width), dtype=np.int64)
+        self.term_gain = np.zeros((self.J, width))
+        self.n_terms = np.array([len(j.terms) for j in controller.joints], dtype=np.int64)
+        self.filt = np.zeros((self.J, 5))
+        self.scale = np.zeros((self.J, 6))
+        for c, j in enumerate(controller.joints):
+            for m, (neuron, gain) in enumerate(j.terms):
+                self.term_idx[c, m] = index[neuron]
+                self.term_gain[c, m] = gain
+            f = j.filter
+            self.filt[c] = (f.fc1, f.fc2, f.A, f.B, 0.0)
+            self.scale[c] = (*j.range_deg, j.positive, j.negative, *j.limits_deg)
+        self.filt[:, 4] = [second_stage_alpha(net.h, fc2) for fc2 in self.filt[:, 1]]
+        self.order = ORDERS.index(net.order)
+        self.integrator = INTEGRATORS.index(net.integrator)
+        super().__init__(controller)
+
+    def _advance(self, n_ticks):
+        S = self.controller.steps_per_tick
+        raster = np.zeros((n_ticks * S, self.n), dtype=np.uint8)
+        angles = np.zeros((n_ticks, self.J))
+        commands = np.zeros((n_ticks, self.J))
+        diverged = np.full(2, -1, dtype=np.int64)
+        stopped = _advance(n_ticks, S, self.controller.network.h, self.order, self.integrator, self.par, self.sources,
+                           self.n_sources, self.w_in, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
+                           self.v, self.g, self.t_fire, self.out, self.fx, self.fy, self.flast, self.fspike,
+                           raster, angles, commands, diverged)
+        if stopped >= 0:
+            raise diverged_error(self.controller, self.step + int(diverged[0]), int(diverged[1]))
+        self.step += n_ticks * S
+        return raster, angles, commands
+
+    def state(self) -> ControllerState:
+        return ControllerState(self.step, self.v.copy(), self.g.copy(), self.t_fire.copy(), self.out.copy(),
+                               self.fx.copy(), self.fy.copy(), self.flast.copy(), self.fspike.copy())
+
+    def restore(self, state: ControllerState) -> None:
+        self.step = int(state.step)
+        self.v, self.g, self.t_fire = (np.array(a, dtype=np.float64) for a in (state.v, state.g, state.t_fire))
+        self.out = np.array(state.out, dtype=np.bool_)
+        self.fx, self.fy, self.flast, self.fspike = (
+            np.array(a, dtype=np.float64) for a in (state.x, state.y, state.lasttime, state.tspike))
