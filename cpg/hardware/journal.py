@@ -1,0 +1,109 @@
+"""The run journal: every sample and event appended to CSV as it arrives, flushed each heartbeat.
+
+The journal is what survives an abrupt end (a killed host, a pulled cable): `read_journal`
+reads whatever reached the file, and `cpg.hardware.session.finalise` turns it into the MCAP
+and .rrd recordings. A half-written last line is dropped, never guessed.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cpg.errors import UserError
+
+from .protocol import JOINTS, Sample
+
+SAMPLES_CSV = "samples.csv"
+EVENTS_CSV = "events.csv"
+SAMPLE_COLUMNS = (["host_time_s", "tick", "run_tick", "state", "reason", "overruns", "late_us"]
+                  + [f"adc_{j}" for j in JOINTS] + [f"pulse_us_{j}" for j in JOINTS]
+                  + [f"command_cdeg_{j}" for j in JOINTS] + ["spikes"])
+EVENT_COLUMNS = ["host_time_s", "tick", "kind", "count", "detail"]
+#: event kinds; a "gap" row says `count` samples before `tick` never arrived
+EVENT_KINDS = ("start", "gap", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "disconnect",
+               "interrupted", "host_error", "end")
+
+
+class Journal:
+    """Appends to samples.csv and events.csv in `out_dir`; OSErrors (full disk) become UserError."""
+
+    def __init__(self, out_dir: Path) -> None:
+        self.out_dir = Path(out_dir)
+        try:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            self._samples = open(self.out_dir / SAMPLES_CSV, "w", newline="")
+            self._events = open(self.out_dir / EVENTS_CSV, "w", newline="")
+        except OSError as exc:
+            raise UserError(f"{self.out_dir}: cannot write the run journal ({exc.strerror})") from None
+        self._sw, self._ew = csv.writer(self._samples), csv.writer(self._events)
+        self._guard(lambda: (self._sw.writerow(SAMPLE_COLUMNS), self._ew.writerow(EVENT_COLUMNS)))
+
+    def _guard(self, action):
+        try:
+            action()
+        except OSError as exc:
+            raise UserError(f"{self.out_dir}: cannot write the run journal ({exc.strerror or exc})") from None
+
+    def sample(self, host_time_s: float, s: Sample) -> None:
+        row = [f"{host_time_s:.6f}", s.tick, s.run_tick, s.state, s.reason, s.overruns, s.late_us,
+               *s.adc, *s.pulse_us, *s.command_cdeg, s.spikes]
+        self._guard(lambda: self._sw.writerow(row))
+
+    def event(self, host_time_s: float, tick: int, kind: str, count: int = 0, detail: str = "") -> None:
+        assert kind in EVENT_KINDS, kind
+        self._guard(lambda: self._ew.writerow([f"{host_time_s:.6f}", tick, kind, count, detail]))
+
+    def flush(self) -> None:
+        self._guard(lambda: (self._samples.flush(), self._events.flush()))
+
+    def close(self) -> None:
+        for f in (self._samples, self._events):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+@dataclass
+class JournalData:
+    samples: dict[str, np.ndarray]  # column -> (N,) array
+    events: list[dict[str, str]]
+    truncated_lines: int
+
+    def __len__(self) -> int:
+        return len(self.samples["tick"])
+
+    def gaps(self) -> list[dict[str, str]]:
+        return [e for e in self.events if e["kind"] == "gap"]
+
+
+def read_journal(out_dir: Path) -> JournalData:
+    out_dir = Path(out_dir)
+    rows, bad = [], 0
+    try:
+        with open(out_dir / SAMPLES_CSV, newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader, None)
+            if header != SAMPLE_COLUMNS:
+                raise UserError(f"{out_dir / SAMPLES_CSV}: not a hardware run journal (header differs)")
+            for line in reader:
+                try:
+                    if len(line) != len(SAMPLE_COLUMNS):
+                        raise ValueError
+                    rows.append((float(line[0]), *(int(v) for v in line[1:])))
+                except ValueError:
+                    bad += 1  # the line being written when the run ended
+        with open(out_dir / EVENTS_CSV, newline="") as f:
+            events = [e for e in csv.DictReader(f) if e.get("kind") in EVENT_KINDS and e.get("detail") is not None]
+    except OSError as exc:
+        raise UserError(f"{out_dir}: cannot read the run journal ({exc.strerror})") from None
+    columns = list(zip(*rows)) if rows else [()] * len(SAMPLE_COLUMNS)
+    samples = {}
+    for name, values in zip(SAMPLE_COLUMNS, columns):
+        dtype = np.float64 if name == "host_time_s" else (np.uint64 if name == "spikes" else np.int64)
+        samples[name] = np.array(values, dtype=dtype)
+    return JournalData(samples, events, bad)

@@ -1,0 +1,294 @@
+"""The RedBot serial link, protocol version 1 (docs/protocol.md): frames, messages, angles.
+
+A frame on the wire is ``COBS(type u8, seq u8, body, crc16 LE) 0x00``; the CRC is
+CRC-16/CCITT-FALSE over type, seq and body. Every number here mirrors
+firmware/link/protocol.h (a test compares the two). Pure functions, no I/O.
+"""
+
+from __future__ import annotations
+
+import binascii
+import struct
+from dataclasses import dataclass
+
+PROTOCOL_VERSION = 1
+JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
+MAX_BODY = 240
+TICK_US = 20000
+WATCHDOG_TICKS = 25
+
+# message types
+HELLO, HEARTBEAT, SET_PARAM, TABLE_BEGIN, TABLE_CHUNK, START, STOP, STREAM = range(0x01, 0x09)
+ACK, HELLO_REPLY, SAMPLE, ERROR, BOOT = range(0x80, 0x85)
+MESSAGE_NAMES = {HELLO: "HELLO", HEARTBEAT: "HEARTBEAT", SET_PARAM: "SET_PARAM", TABLE_BEGIN: "TABLE_BEGIN",
+                 TABLE_CHUNK: "TABLE_CHUNK", START: "START", STOP: "STOP", STREAM: "STREAM", ACK: "ACK",
+                 HELLO_REPLY: "HELLO_REPLY", SAMPLE: "SAMPLE", ERROR: "ERROR", BOOT: "BOOT"}
+
+STATE_IDLE, STATE_TABLE, STATE_CPG = 0, 1, 2
+STATE_NAMES = {STATE_IDLE: "idle", STATE_TABLE: "table", STATE_CPG: "cpg"}
+MODE_TABLE, MODE_CPG = 1, 2
+MODES = {"table": MODE_TABLE, "cpg": MODE_CPG}
+REASON_BOOT, REASON_HOST_STOP, REASON_WATCHDOG, REASON_RUNNING = 0, 1, 2, 3
+REASON_NAMES = {REASON_BOOT: "boot", REASON_HOST_STOP: "host stop", REASON_WATCHDOG: "watchdog", REASON_RUNNING: "running"}
+
+ERROR_NAMES = {
+    1: "unknown message type", 2: "bad length", 3: "bad table offset", 4: "empty or incomplete table",
+    5: "COBS error", 6: "CRC error", 7: "watchdog: no host frame for 0.5 s, legs straightened",
+    8: "protocol version mismatch", 9: "bad parameter", 10: "mode not available", 11: "frame too long",
+    12: "busy (robot is running)", 13: "no version handshake yet",
+}
+ERR_COBS, ERR_CRC, ERR_WATCHDOG, ERR_VERSION = 5, 6, 7, 8
+
+PARAM_WATCHDOG_TICKS = 0x01
+
+
+def param_cal_gain(joint: int) -> int:
+    return 0x10 + joint
+
+
+def param_cal_offset(joint: int) -> int:
+    return 0x20 + joint
+
+
+def param_home(joint: int) -> int:
+    return 0x30 + joint
+
+
+# angles (docs/protocol.md, "Angles")
+PULSE_CENTRE_US, PULSE_US_PER_DEG, PULSE_MIN_US, PULSE_MAX_US = 1500, 10, 600, 2400
+ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG = 512, 1023, 270
+NEUTRAL_DEG = (0.0, 135.0, 0.0, 135.0)  # joint angle at a 1500 us pulse (and at ADC 512)
+HOME_DEG = (0.0, 180.0, 0.0, 180.0)  # the stopped pose: straight legs
+HELLO_FLAG_CPG = 0x01
+
+
+def adc_to_deg(adc, joint: int):
+    """The joint angle a potentiometer reading stands for (nominal mapping, before calibration)."""
+    return NEUTRAL_DEG[joint] + (adc - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
+
+
+def pulse_to_deg(pulse_us, joint: int):
+    return NEUTRAL_DEG[joint] + (pulse_us - PULSE_CENTRE_US) / PULSE_US_PER_DEG
+
+
+# --------------------------------------------------------------------------- framing
+
+
+class FrameError(ValueError):
+    """A frame that does not decode (COBS) or check (length, CRC)."""
+
+
+def crc16(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF)."""
+    return binascii.crc_hqx(data, 0xFFFF)
+
+
+def cobs_encode(data: bytes) -> bytes:
+    out = bytearray([0])
+    code_at, code = 0, 1
+    for byte in data:
+        if byte == 0:
+            out[code_at] = code
+            code_at, code = len(out), 1
+            out.append(0)
+        else:
+            out.append(byte)
+            code += 1
+            if code == 0xFF:
+                out[code_at] = code
+                code_at, code = len(out), 1
+                out.append(0)
+    out[code_at] = code
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes:
+    out = bytearray()
+    i, n = 0, len(data)
+    while i < n:
+        code = data[i]
+        i += 1
+        if code == 0 or i + code - 1 > n:
+            raise FrameError("COBS: bad code byte")
+        block = data[i:i + code - 1]
+        if 0 in block:
+            raise FrameError("COBS: zero inside a block")
+        out += block
+        i += code - 1
+        if code != 0xFF and i < n:
+            out.append(0)
+    return bytes(out)
+
+
+def encode_frame(msg_type: int, seq: int, body: bytes = b"") -> bytes:
+    if len(body) > MAX_BODY:
+        raise ValueError(f"body of {len(body)} bytes exceeds {MAX_BODY}")
+    raw = bytes([msg_type, seq & 0xFF]) + body
+    return cobs_encode(raw + struct.pack("<H", crc16(raw))) + b"\x00"
+
+
+def decode_frame(encoded: bytes) -> tuple[int, int, bytes]:
+    """(type, seq, body) of one frame without its 0x00 delimiter; FrameError if it is damaged."""
+    raw = cobs_decode(encoded)
+    if len(raw) < 4:
+        raise FrameError(f"frame of {len(raw)} bytes is shorter than type, seq and CRC")
+    if crc16(raw[:-2]) != struct.unpack("<H", raw[-2:])[0]:
+        raise FrameError("CRC mismatch")
+    return raw[0], raw[1], raw[2:-2]
+
+
+class FrameDecoder:
+    """Feeds bytes, yields (type, seq, body); damaged frames are counted and skipped.
+
+    A 0x00 ends every frame, so after any loss the decoder is back in step at the next
+    delimiter: the bytes in between are one damaged frame (counted in ``bad_frames``).
+    """
+
+    def __init__(self, max_frame: int = 2 * MAX_BODY) -> None:
+        self._buf = bytearray()
+        self.max_frame = max_frame
+        self.bad_frames = 0
+        self.frames = 0
+
+    def feed(self, data: bytes):
+        out = []
+        data = bytes(data)
+        start = 0
+        while True:
+            end = data.find(b"\x00", start)
+            if end < 0:
+                self._buf += data[start:]
+                if len(self._buf) > self.max_frame:
+                    self._buf.clear()
+                    self.bad_frames += 1
+                break
+            self._buf += data[start:end]
+            start = end + 1
+            if self._buf:
+                try:
+                    out.append(decode_frame(bytes(self._buf)))
+                    self.frames += 1
+                except FrameError:
+                    self.bad_frames += 1
+                self._buf.clear()
+        return out
+
+
+# --------------------------------------------------------------------------- messages
+
+
+@dataclass(frozen=True)
+class Ack:
+    acked_type: int
+    acked_seq: int
+    state: int
+    reason: int
+    tick: int
+    overruns: int
+    table_fill: int
+
+
+@dataclass(frozen=True)
+class HelloReply:
+    version: int
+    joints: int
+    table_capacity: int
+    tick_us: int
+    flags: int
+    neurons: int
+    name: str
+
+    @property
+    def has_cpg(self) -> bool:
+        return bool(self.flags & HELLO_FLAG_CPG)
+
+
+@dataclass(frozen=True)
+class Sample:
+    tick: int
+    run_tick: int
+    state: int
+    reason: int
+    overruns: int
+    late_us: int
+    adc: tuple[int, ...]
+    pulse_us: tuple[int, ...]
+    command_cdeg: tuple[int, ...]
+    spikes: int
+
+
+@dataclass(frozen=True)
+class Error:
+    code: int
+    offending_type: int
+    offending_seq: int
+    detail: int
+
+    def describe(self) -> str:
+        what = ERROR_NAMES.get(self.code, f"error code {self.code}")
+        about = MESSAGE_NAMES.get(self.offending_type)
+        return what + (f" (in reply to {about})" if about and self.code != ERR_WATCHDOG else "")
+
+
+@dataclass(frozen=True)
+class Boot:
+    version: int
+
+
+_SAMPLE = struct.Struct("<IIBBHH" + "HHh" * 4 + "QB")
+
+
+def parse(msg_type: int, body: bytes):
+    """The message object of a robot -> host frame; FrameError for a wrong length or unknown type."""
+    try:
+        if msg_type == ACK:
+            return Ack(*struct.unpack("<BBBBIHH", body))
+        if msg_type == SAMPLE:
+            v = _SAMPLE.unpack(body)
+            joints = v[-1]
+            if joints != len(JOINTS):
+                raise FrameError(f"SAMPLE for {joints} joints; this host knows {len(JOINTS)}")
+            per = v[6:18]
+            return Sample(v[0], v[1], v[2], v[3], v[4], v[5], tuple(per[0::3]), tuple(per[1::3]), tuple(per[2::3]), v[18])
+        if msg_type == HELLO_REPLY:
+            fixed = struct.unpack("<HBHIBB", body[:11])
+            return HelloReply(*fixed, body[11:].decode("ascii", "replace"))
+        if msg_type == ERROR:
+            return Error(*struct.unpack("<BBBH", body))
+        if msg_type == BOOT:
+            return Boot(*struct.unpack("<H", body))
+    except struct.error as exc:
+        raise FrameError(f"{MESSAGE_NAMES.get(msg_type, msg_type)}: {exc}") from None
+    raise FrameError(f"unknown message type 0x{msg_type:02x}")
+
+
+def hello_body(version: int = PROTOCOL_VERSION) -> bytes:
+    return struct.pack("<H", version)
+
+
+def set_param_body(param: int, value: int) -> bytes:
+    return struct.pack("<Bi", param, int(value))
+
+
+def table_begin_body(rows: int) -> bytes:
+    return struct.pack("<H", rows)
+
+
+def table_chunk_body(offset: int, rows_cdeg) -> bytes:
+    rows = [tuple(int(v) for v in row) for row in rows_cdeg]
+    body = struct.pack("<HB", offset, len(rows))
+    for row in rows:
+        body += struct.pack(f"<{len(JOINTS)}h", *row)
+    return body
+
+
+#: rows per TABLE_CHUNK that fit in MAX_BODY
+CHUNK_ROWS = (MAX_BODY - 3) // (2 * len(JOINTS))
+
+
+def start_body(mode: int) -> bytes:
+    return bytes([mode])
+
+
+def stream_body(on: bool, decimation: int = 1) -> bytes:
+    return bytes([1 if on else 0, decimation])

@@ -1,0 +1,311 @@
+"""One recorded run on the robot: handshake, upload, start, heartbeats, samples, stop, recordings.
+
+`run_session` drives an open `Link`; every sample and event goes to the journal as it
+arrives (flushed at each heartbeat), and `finalise` writes the MCAP and .rrd recordings
+from the journal, so a run that ends abruptly is recovered with the same code
+(`cpg hw finalise DIR`). Whatever ends the run (its duration, Ctrl-C, a lost port, a full
+disk, the robot's own watchdog), the robot is told to stop before anything else happens.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from cpg.errors import UserError
+
+from . import protocol as p
+from .journal import Journal, read_journal
+from .link import Link, LinkError
+from .plan import TICK_S, Plan
+
+RUN_JSON = "run.json"
+PLAN_CSV = "plan.csv"
+#: gap causes written in the events' detail column
+CAUSE_LINK, CAUSE_OVERRUN = "link", "firmware overrun"
+
+
+@dataclass
+class Gap:
+    tick: int  # the first sample that did arrive after the gap
+    lost: int
+    cause: str
+
+
+class SampleTracker:
+    """Finds every missing sample from the tick counter (and tells link losses from firmware overruns)."""
+
+    def __init__(self, decimation: int = 1) -> None:
+        self.decimation = decimation
+        self.last: p.Sample | None = None
+        self.received = 0
+        self.lost = 0
+
+    def add(self, s: p.Sample) -> list[Gap]:
+        gaps = []
+        if self.last is not None and s.tick > self.last.tick:
+            missing = (s.tick - self.last.tick) // self.decimation - 1
+            if missing > 0:
+                overrun = max(0, min(missing, (s.overruns - self.last.overruns) & 0xFFFF))
+                if overrun:
+                    gaps.append(Gap(s.tick, overrun, CAUSE_OVERRUN))
+                if missing - overrun:
+                    gaps.append(Gap(s.tick, missing - overrun, CAUSE_LINK))
+                self.lost += missing
+        self.last = s
+        self.received += 1
+        return gaps
+
+
+@dataclass
+class RunOutcome:
+    out_dir: Path
+    samples: int
+    lost: int
+    gaps: int
+    ended: str  # why the run ended
+    robot_stopped: bool
+    error: str | None = None
+    files: list[str] = field(default_factory=list)
+
+
+def _write_plan(plan: Plan, out_dir: Path, n_ticks: int) -> None:
+    ticks = np.arange(n_ticks)
+    planned = plan.planned_deg(ticks)
+    pd.DataFrame({"run_tick": ticks, **{f"{j}_deg": planned[:, k] for k, j in enumerate(p.JOINTS)}}).to_csv(
+        out_dir / PLAN_CSV, index=False, float_format="%.6f")
+
+
+def upload(link: Link, plan: Plan, calibration: dict | None) -> p.HelloReply:
+    """Handshake, stop, calibration, table: everything before START."""
+    hello = link.handshake()
+    link.command(p.STOP)
+    cal = calibration or {}
+    for k, joint in enumerate(p.JOINTS):
+        entry = cal.get(joint, {})
+        link.command(p.SET_PARAM, p.set_param_body(p.param_cal_gain(k), round(float(entry.get("gain", 1.0)) * 65536)))
+        link.command(p.SET_PARAM, p.set_param_body(p.param_cal_offset(k), round(float(entry.get("offset_deg", 0.0)) * 100)))
+    if plan.mode == "table":
+        table = plan.table_cdeg()
+        if len(table) > hello.table_capacity:
+            raise UserError(f"{plan.source}: {len(table)} rows; the robot's table holds {hello.table_capacity}")
+        link.command(p.TABLE_BEGIN, p.table_begin_body(len(table)))
+        for offset in range(0, len(table), p.CHUNK_ROWS):
+            link.command(p.TABLE_CHUNK, p.table_chunk_body(offset, table[offset:offset + p.CHUNK_ROWS]))
+    elif not hello.has_cpg:
+        raise UserError(f"the robot's firmware ({hello.name}) has no on-chip CPG: flash one built with "
+                        "`cpg firmware export` (docs/hardware.md), or use --mode table")
+    return hello
+
+
+def run_session(
+    link: Link,
+    plan: Plan,
+    duration_s: float,
+    out_dir: str | Path,
+    *,
+    port_name: str = "",
+    calibration: dict | None = None,
+    heartbeat_s: float = 0.2,
+    progress: Callable[[str], None] | None = None,
+    stall: tuple[float, float] | None = None,
+    on_tick: Callable[[float], None] | None = None,
+    record: bool = True,
+    metadata_extra: dict | None = None,
+) -> RunOutcome:
+    """Run `plan` for `duration_s` and record it in `out_dir`; returns how it went.
+
+    ``stall=(at_s, for_s)`` makes the host stop sending heartbeats for a while (fault
+    injection: the robot's watchdog must stop it). ``on_tick(t)`` is called each heartbeat
+    (tests use it to inject faults at a given time).
+    """
+    if not duration_s > 0:
+        raise UserError(f"--duration must be > 0 s, got {duration_s!r}")
+    out = Path(out_dir)
+    journal = Journal(out)
+    tracker = SampleTracker()
+    ended, error, robot_stopped = "duration", None, False
+    start_tick = None
+    try:
+        hello = upload(link, plan, calibration)
+        n_ticks = int(round(duration_s / TICK_S))
+        _write_plan(plan, out, n_ticks + 50)
+        (out / RUN_JSON).write_text(json.dumps({
+            "mode": plan.mode, "plan": plan.source, "port": port_name, "duration_s": duration_s,
+            "firmware": hello.name, "protocol_version": hello.version, "tick_s": TICK_S,
+            "neurons": plan.neuron_names, "calibration": calibration, **(metadata_extra or {}),
+        }, indent=1))
+        link.command(p.STREAM, p.stream_body(True, 1))
+        link.drain_samples()
+        link.drain_events()
+        ack = link.command(p.START, p.start_body(p.MODES[plan.mode]))
+        start_tick = ack.tick
+        t0 = time.monotonic()
+        journal.event(t0, ack.tick, "start", 0, plan.mode)
+        next_beat = t0
+        while True:
+            now = time.monotonic()
+            if now - t0 >= duration_s:
+                break
+            if stall and stall[0] <= now - t0 < stall[0] + stall[1]:
+                time.sleep(min(0.05, stall[0] + stall[1] - (now - t0)))
+            elif now >= next_beat:
+                beat = link.command(p.HEARTBEAT)
+                next_beat += heartbeat_s
+                if beat.state == p.STATE_IDLE:
+                    ended = f"robot stopped itself ({p.REASON_NAMES.get(beat.reason, beat.reason)})"
+            else:
+                time.sleep(min(0.02, next_beat - now))
+            stop_now = _collect(link, journal, tracker, start_tick)
+            journal.flush()
+            if on_tick:
+                on_tick(time.monotonic() - t0)
+            if progress:
+                progress(f"\r{time.monotonic() - t0:6.1f}/{duration_s:g} s  samples {tracker.received}  "
+                         f"lost {tracker.lost}  frames bad {link.stats.bad_frames}  retries {link.stats.retries}")
+            if stop_now or ended != "duration":
+                ended = stop_now or ended
+                break
+    except KeyboardInterrupt:
+        ended = "interrupted (Ctrl-C)"
+    except LinkError as exc:
+        ended, error = "link lost" if link.disconnected else "link error", str(exc)
+    except UserError as exc:
+        ended, error = "host error", str(exc)
+    finally:
+        robot_stopped = _stop_robot(link)
+    if progress:
+        progress("\n")
+    try:
+        _collect(link, journal, tracker, start_tick)
+        now = time.monotonic()
+        journal.event(now, tracker.last.tick if tracker.last else 0,
+                      "stop" if robot_stopped else "stop_unconfirmed", 0, ended)
+        journal.event(now, 0, "end", tracker.received, error or "")
+        journal.flush()
+    except UserError as exc:
+        error = error or str(exc)
+    finally:
+        journal.close()
+    outcome = RunOutcome(out, tracker.received, tracker.lost, 0, ended, robot_stopped, error)
+    if record:
+        try:
+            outcome.files = finalise(out, metadata_extra=metadata_extra)
+        except UserError as exc:
+            outcome.error = outcome.error or str(exc)
+    outcome.gaps = len(read_journal(out).gaps()) if (out / "events.csv").exists() and outcome.files else 0
+    return outcome
+
+
+def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: int | None) -> str | None:
+    """Journal the samples and events that arrived; returns why the run must end, if it must."""
+    reason = None
+    for now, ev in link.drain_events():
+        if isinstance(ev, p.Boot):
+            journal.event(now, 0, "reset", 0, f"firmware rebooted (protocol {ev.version})")
+            reason = "firmware reset mid-run (the robot rebooted and is stopped)"
+        elif isinstance(ev, p.Error) and ev.code == p.ERR_WATCHDOG:
+            journal.event(now, tracker.last.tick if tracker.last else 0, "watchdog", ev.detail, ev.describe())
+            reason = "robot stopped itself (watchdog: no heartbeat for 0.5 s)"
+        elif isinstance(ev, p.Error):
+            journal.event(now, 0, "robot_error", ev.code, ev.describe())
+    for now, s in link.drain_samples():
+        if start_tick is not None and tracker.last is not None and s.tick <= tracker.last.tick:
+            reason = reason or "firmware reset mid-run (tick counter restarted)"
+            continue  # samples of the new boot belong to no run
+        if start_tick is not None and tracker.last is None and s.tick <= start_tick:
+            continue  # sent before START was executed
+        for gap in tracker.add(s):
+            journal.event(now, gap.tick, "gap", gap.lost, gap.cause)
+        journal.sample(now, s)
+    return reason
+
+
+def _stop_robot(link: Link) -> bool:
+    """STOP until acknowledged (a few tries); False if the robot cannot be reached."""
+    for _ in range(3):
+        try:
+            link.command(p.STOP)
+            return True
+        except KeyboardInterrupt:
+            continue
+        except LinkError:
+            if link.disconnected:
+                return False
+    return False
+
+
+# --------------------------------------------------------------------------- recordings
+
+
+def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list[str]:
+    """Write run.mcap/.rrd (source hardware) and plan.mcap/.rrd (source sim) from the journal; returns the files."""
+    from cpg.record import Recorder, run_metadata
+
+    out = Path(out_dir)
+    data = read_journal(out)
+    info = json.loads((out / RUN_JSON).read_text()) if (out / RUN_JSON).exists() else {}
+    s = data.samples
+    if len(data) == 0:
+        raise UserError(f"{out}: the journal holds no samples; nothing to record")
+    start = [e for e in data.events if e["kind"] == "start"]
+    start_tick = int(start[0]["tick"]) if start else int(s["tick"][0] - s["run_tick"][0] - 1)
+    t = (s["tick"] - start_tick - 1) * TICK_S
+    measured = {j: p.adc_to_deg(s[f"adc_{j}"].astype(float), k) for k, j in enumerate(p.JOINTS)}
+    commanded = {j: s[f"command_cdeg_{j}"] / 100.0 for j in p.JOINTS}
+    meta = run_metadata("hardware", source="hardware", extra={
+        "mode": str(info.get("mode", "unknown")), "plan": str(info.get("plan", "")), "port": str(info.get("port", "")),
+        "firmware": str(info.get("firmware", "")), "samples": str(len(data)), **(metadata_extra or {})})
+    files = []
+    with Recorder(out / "run.mcap", out / "run.rrd", source="hardware", metadata=meta) as rec:
+        rec.log_joint_angles(t, measured)
+        rec.log_scalars(t, "commanded", commanded, units="deg")
+        rec.log_scalars(t, "adc", {j: s[f"adc_{j}"] for j in p.JOINTS}, units="counts (10 bit)")
+        rec.log_scalars(t, "pulse", {j: s[f"pulse_us_{j}"] for j in p.JOINTS}, units="us")
+        rec.log_scalars(t, "link", {"state": s["state"], "overruns": s["overruns"], "late_us": s["late_us"],
+                                    "run_tick": s["run_tick"]}, units="state code, count, us, tick")
+        gaps = data.gaps()
+        if gaps:
+            gt = np.maximum(0.0, (np.array([int(g["tick"]) for g in gaps]) - start_tick - 1) * TICK_S)
+            rec.log_scalars(gt, "gaps", {"lost_samples": [int(g["count"]) for g in gaps],
+                                         "overrun": [1 if g["detail"] == CAUSE_OVERRUN else 0 for g in gaps]},
+                            units="samples missing before t; overrun 1 = the firmware skipped them")
+        names = info.get("neurons")
+        bits = s["spikes"]
+        if names and np.any(bits):
+            ti, ni = [], []
+            for k in range(len(names)):
+                fired = np.flatnonzero((bits >> np.uint64(k)) & np.uint64(1))
+                ti.extend(t[fired]); ni.extend([k] * len(fired))
+            order = np.argsort(ti, kind="stable")
+            rec.log_spikes(np.asarray(ti)[order], np.asarray(ni)[order], names)
+        _log_stick_figure(rec, t, measured)
+    files += [str(out / "run.mcap"), str(out / "run.rrd")]
+    if (out / PLAN_CSV).exists():
+        plan = pd.read_csv(out / PLAN_CSV)
+        ticks = plan["run_tick"].to_numpy()
+        keep = ticks <= (s["run_tick"].max() if len(data) else 0)
+        tp = ticks[keep] * TICK_S
+        planned = {j: plan[f"{j}_deg"].to_numpy()[keep] for j in p.JOINTS}
+        ok = np.all([np.isfinite(v) for v in planned.values()], axis=0)
+        with Recorder(out / "plan.mcap", out / "plan.rrd", source="sim",
+                      metadata=run_metadata("hardware_plan", source="sim", extra={"plan": str(info.get("plan", ""))})) as rec:
+            rec.log_joint_angles(tp[ok], {j: v[ok] for j, v in planned.items()})
+            _log_stick_figure(rec, tp[ok], {j: v[ok] for j, v in planned.items()})
+        files += [str(out / "plan.mcap"), str(out / "plan.rrd")]
+    return files
+
+
+def _log_stick_figure(rec, t, angles) -> None:
+    try:
+        from cpg.robot import pose
+    except ImportError:
+        return
+    legs = pose(*(angles[j] for j in p.JOINTS))
+    rec.log_stick_figure(t, {"left": legs.left.stick(), "right": legs.right.stick()})

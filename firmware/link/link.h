@@ -1,0 +1,29 @@
+/* The robot side of the serial link: frame receiver, command dispatcher, 50 Hz tick, watchdog.
+   A target supplies the HAL below (UART out, servo pulses, ADC) and calls link_rx_byte for every
+   received byte and link_tick every 20 ms. */
+#ifndef LINK_LINK_H
+#define LINK_LINK_H
+#include <stddef.h>
+#include <stdint.h>
+#include "protocol.h"
+
+/* HAL, implemented per target. */
+void hal_uart_write(const uint8_t *data, size_t n);
+void hal_servo_write_us(uint8_t joint, uint16_t pulse_us);
+uint16_t hal_adc_read(uint8_t joint);
+
+/* The on-chip CPG (the firmware core, or a stand-in), see firmware/link/README.md. */
+int link_core_neurons(void);    /* 0: no on-chip CPG */
+void link_core_reset(void);
+void link_core_tick(int16_t cmd_centideg[LINK_JOINTS], uint64_t *spike_bits);
+
+void link_init(const char *target_name);
+void link_rx_byte(uint8_t byte);
+/* One servo tick. late_us: how late this tick started; skipped: ticks missed since the last
+   call (firmware overruns; counted, and the tick counter jumps by them). */
+void link_tick(uint16_t late_us, uint16_t skipped);
+
+/* For tests and targets: the announced protocol version (host builds may override it). */
+extern uint16_t link_announced_version;
+
+#endif

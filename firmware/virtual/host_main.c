@@ -1,0 +1,123 @@
+/* The virtual RedBot, host build: the link firmware and the servo model on a pseudo-terminal.
+   Prints "port /dev/pts/N" on stdout, then ticks every 20 ms (clock_nanosleep, TIMER_ABSTIME).
+   SIGUSR1 resets the firmware (the servos keep their position, as after a brown-out);
+   SIGTERM/SIGINT end the process. Option --announce-version N (tests) overrides the version. */
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../link/link.h"
+#include "servo_model.h"
+
+static int master_fd = -1;
+static volatile sig_atomic_t reset_requested, quit_requested;
+static unsigned long tx_dropped;
+
+void hal_uart_write(const uint8_t *data, size_t n)
+{
+    while (n > 0) {
+        ssize_t w = write(master_fd, data, n);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            tx_dropped += n;  /* nobody reading: the bytes are lost, as on a real wire */
+            return;
+        }
+        data += w;
+        n -= (size_t)w;
+    }
+}
+
+void hal_servo_write_us(uint8_t joint, uint16_t pulse_us) { servo_model_set_pulse(joint, pulse_us); }
+uint16_t hal_adc_read(uint8_t joint) { return servo_model_adc(joint); }
+
+static void on_signal(int sig)
+{
+    if (sig == SIGUSR1)
+        reset_requested = 1;
+    else
+        quit_requested = 1;
+}
+
+static int64_t ns_of(const struct timespec *t) { return (int64_t)t->tv_sec * 1000000000 + t->tv_nsec; }
+static struct timespec ts_of(int64_t ns) { struct timespec t = {ns / 1000000000, ns % 1000000000}; return t; }
+
+int main(int argc, char **argv)
+{
+    for (int i = 1; i + 1 < argc; i++)
+        if (strcmp(argv[i], "--announce-version") == 0)
+            link_announced_version = (uint16_t)atoi(argv[++i]);
+    master_fd = posix_openpt(O_RDWR | O_NOCTTY);
+    if (master_fd < 0 || grantpt(master_fd) || unlockpt(master_fd)) {
+        perror("virtual redbot: pseudo-terminal");
+        return 1;
+    }
+    const char *slave_name = ptsname(master_fd);
+    int slave_fd = open(slave_name, O_RDWR | O_NOCTTY);  /* kept open: a late client gets no EIO */
+    struct termios tio;
+    if (slave_fd < 0 || tcgetattr(slave_fd, &tio)) {
+        perror("virtual redbot: slave side");
+        return 1;
+    }
+    cfmakeraw(&tio);
+    tcsetattr(slave_fd, TCSANOW, &tio);
+    fcntl(master_fd, F_SETFL, fcntl(master_fd, F_GETFL) | O_NONBLOCK);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGUSR1, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    servo_model_init();
+    link_init("virtual-host");
+    printf("port %s\n", slave_name);
+    fflush(stdout);
+
+    const int64_t period = (int64_t)LINK_TICK_US * 1000;
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    int64_t deadline = ns_of(&now) + period, last_tick = ns_of(&now);
+    while (!quit_requested) {
+        for (;;) {  /* serve bytes until the tick is due */
+            clock_gettime(CLOCK_MONOTONIC, &now);
+            int64_t left = deadline - ns_of(&now);
+            if (left <= 0 || quit_requested)
+                break;
+            struct pollfd p = {master_fd, POLLIN, 0};
+            int ms = (int)((left + 999999) / 1000000);
+            if (poll(&p, 1, ms) > 0 && (p.revents & POLLIN)) {
+                uint8_t buf[256];
+                ssize_t n = read(master_fd, buf, sizeof buf);
+                for (ssize_t i = 0; i < n; i++)
+                    link_rx_byte(buf[i]);
+            } else if (ms > 1) {
+                struct timespec d = ts_of(deadline);
+                clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &d, NULL);
+            }
+        }
+        if (reset_requested) {
+            reset_requested = 0;
+            link_init("virtual-host");
+        }
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        int64_t late = ns_of(&now) - deadline;
+        uint16_t skipped = late >= period ? (uint16_t)(late / period) : 0;
+        deadline += period * (1 + skipped);
+        servo_model_advance_us((uint32_t)((ns_of(&now) - last_tick) / 1000));
+        last_tick = ns_of(&now);
+        link_tick((uint16_t)((late % period) / 1000), skipped);
+    }
+    close(slave_fd);
+    close(master_fd);
+    return 0;
+}
