@@ -1,13 +1,14 @@
 # The virtual RedBot. `make host` / `make m3` build into $(OUT) (default build/); cpg.hardware.virtual
 # runs these with OUT set to a cache directory holding the generated virtual_config.h.
-# CORE_SRC: the on-chip CPG sources (default: none, START in CPG mode is refused); CORE_CFLAGS its flags.
+# CORE_SRC: the on-chip CPG sources (default no_core.c: START in CPG mode is refused; with a controller
+# cpg.hardware.virtual passes the exported core, its cpg_params.c and core_link.c); CORE_CFLAGS its -I flags.
 OUT ?= build
 CONFIG_DIR ?= $(OUT)
 CORE_SRC ?= no_core.c
 CORE_CFLAGS ?=
 LINK_SRC = ../link/link.c ../link/cobs.c ../link/crc16.c
 COMMON_SRC = $(LINK_SRC) servo_model.c
-WARN = -Wall -Wextra -Werror -std=c11
+WARN = -Wall -Wextra -Werror -std=c11 -ffp-contract=off
 M3_CC ?= arm-none-eabi-gcc
 M3_FLAGS = -mcpu=cortex-m3 -mthumb -O2 -ffreestanding -fno-builtin -nostdlib
 

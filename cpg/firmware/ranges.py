@@ -1,0 +1,146 @@
+"""What the fixed-point core has to hold: the extremes of every quantity over a simulated run.
+
+The fixed-point tick (firmware/core/cpg_core.c) computes, per neuron and update,
+    z = h (b + g)        G = h g         hA = h (a + I)        gd = G d
+    e = hA + gd - z v    v' = v + e P(z)
+and per joint the spike sum s and the filter stages x, y. `measure_ranges` runs the
+controller from its start-up state in float64 (the same equations as the reference
+backend, the split integrator) and records the largest magnitude each of them reaches,
+plus the longest interval between a joint's input spikes (the filter's ``lasttime``).
+Scales are then chosen from these with headroom (`cpg.firmware.fixed`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """Largest magnitudes over the run (per neuron / per joint) and the run's length."""
+
+    steps: int
+    v: np.ndarray  # |v| and |v'| before the reset
+    h_input: np.ndarray  # |h (a + I)|
+    gd: np.ndarray  # |G d|
+    zv: np.ndarray  # |z v|
+    e: np.ndarray  # |hA + gd - z v| and its partial sums
+    z: np.ndarray  # z = h (b + g)
+    s: np.ndarray  # per joint: |spike sum|
+    x: np.ndarray
+    y: np.ndarray
+    lasttime_steps: np.ndarray  # per joint: longest input-spike interval (updates)
+    spikes: np.ndarray  # per neuron: spike count
+
+    def to_dict(self) -> dict:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_neuron, term_gain,
+             fc1, fc2, A, B, x0, y0, lt0, ts0):  # pragma: no cover - compiled
+    n = params.shape[0]
+    J = term_first.shape[0] - 1
+    v, g, tf = v0.copy(), g0.copy(), tf0.copy()
+    out = out0.copy()
+    prev = out0.copy()
+    x, y, lt, ts = x0.copy(), y0.copy(), lt0.copy(), ts0.copy()
+    rv, rin, rgd, rzv, re, rz = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    rs, rx, ry, rlt = np.zeros(J), np.zeros(J), np.zeros(J), np.zeros(J)
+    count = np.zeros(n, dtype=np.int64)
+    half, sixth = 0.5 * h, h / 6.0
+    for k in range(n_steps):
+        prev[:] = out
+        for i in range(n):
+            vth, a, b, ginc, d = params[i, 0], params[i, 1], params[i, 2], params[i, 3], params[i, 4]
+            tau, c, trs = params[i, 5], params[i, 6], params[i, 7]
+            inp = 0.0
+            for j in range(n):
+                if w[j, i] != 0.0 and (prev[j] if jacobi else out[j]):
+                    inp += w[j, i]
+            vv, gg = v[i], g[i]
+            hin = h * (a + inp)
+            gd = h * gg * d
+            z = h * (b + gg)
+            zv = z * vv
+            rv[i] = max(rv[i], abs(vv))
+            rin[i] = max(rin[i], abs(hin))
+            rgd[i] = max(rgd[i], abs(gd))
+            rzv[i] = max(rzv[i], abs(zv))
+            re[i] = max(re[i], abs(hin + gd), abs(hin + gd - zv))
+            rz[i] = max(rz[i], abs(z))
+            k1 = a + inp - b * vv - gg * (vv - d)
+            k2 = a + inp - b * (vv + half * k1) - gg * ((vv + half * k1) - d)
+            k3 = a + inp - b * (vv + half * k2) - gg * ((vv + half * k2) - d)
+            k4 = a + inp - b * (vv + h * k3) - gg * ((vv + h * k3) - d)
+            vn = vv + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            l1 = -gg / tau
+            l2 = -(gg + half * l1) / tau
+            l3 = -(gg + half * l2) / tau
+            l4 = -(gg + h * l3) / tau
+            gn = gg + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            rv[i] = max(rv[i], abs(vn))
+            t = tf[i] + h
+            spk = vn > vth
+            if spk:
+                vn = c
+                gn = gn + ginc
+                t = 0.0
+                count[i] += 1
+            if t > trs:
+                gn = 0.0
+            v[i], g[i], tf[i], out[i] = vn, gn, t, spk
+        for jt in range(J):
+            s = 0.0
+            for t_ in range(term_first[jt], term_first[jt + 1]):
+                s = s + term_gain[t_] * (1.0 if out[term_neuron[t_]] else 0.0)
+            if s != 0.0:
+                lt[jt] = ts[jt]
+                ts[jt] = 0.0
+            else:
+                ts[jt] += h
+            rc1 = (1.0 + A[jt] * lt[jt]) / (2.0 * math.pi * fc1[jt])
+            alpha1 = h / (rc1 + h)
+            alpha2 = h / (1.0 / (2.0 * math.pi * fc2[jt]) + h)
+            x[jt] = alpha1 * s * (1.0 + B[jt] * lt[jt]) + (1.0 - alpha1) * x[jt]
+            y[jt] = alpha2 * x[jt] + (1.0 - alpha2) * y[jt]
+            rs[jt] = max(rs[jt], abs(s))
+            rx[jt] = max(rx[jt], abs(x[jt]))
+            ry[jt] = max(ry[jt], abs(y[jt]))
+            rlt[jt] = max(rlt[jt], lt[jt] / h, ts[jt] / h)
+    return rv, rin, rgd, rzv, re, rz, rs, rx, ry, rlt, count
+
+
+def term_arrays(controller) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(first index per joint + end, neuron index, gain) of the readout sums, in summation order."""
+    index = {name: i for i, name in enumerate(controller.network.names)}
+    first, neuron, gain = [0], [], []
+    for j in controller.joints:
+        for name, g in j.terms:
+            neuron.append(index[name])
+            gain.append(float(g))
+        first.append(len(neuron))
+    return np.array(first, dtype=np.int64), np.array(neuron, dtype=np.int64), np.array(gain, dtype=np.float64)
+
+
+def measure_ranges(controller, duration_s: float) -> Ranges:
+    """Run `controller` from its start-up state for `duration_s` and record the extremes."""
+    net = controller.network
+    st = controller.initial_state()
+    n_steps = int(round(duration_s / net.h))
+    first, neuron, gain = term_arrays(controller)
+    flt = [j.filter for j in controller.joints]
+    res = _measure(
+        np.ascontiguousarray(net.params()), np.ascontiguousarray(net.weights()), net.order == "jacobi", float(net.h),
+        n_steps, st.v.astype(np.float64), st.g.astype(np.float64), st.t_fire.astype(np.float64),
+        st.out.astype(np.bool_), first, neuron, gain,
+        np.array([f.fc1 for f in flt]), np.array([f.fc2 for f in flt]), np.array([f.A for f in flt]),
+        np.array([f.B for f in flt]), st.x.astype(np.float64), st.y.astype(np.float64),
+        st.lasttime.astype(np.float64), st.tspike.astype(np.float64),
+    )
+    rv, rin, rgd, rzv, re, rz, rs, rx, ry, rlt, count = res
+    return Ranges(n_steps, rv, rin, rgd, rzv, re, rz, rs, rx, ry, np.ceil(rlt).astype(np.int64), count)
