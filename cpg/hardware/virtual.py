@@ -84,30 +84,47 @@ def config_header(settings: ServoSettings) -> str:
             f"#define VIRT_STEP_US {int(settings.step_us)}u\n")
 
 
-def core_sources() -> tuple[str, str]:
-    """(CORE_SRC, CORE_CFLAGS) for make: the on-chip CPG if the firmware core provides a link seam."""
-    seam = REPO / "firmware" / "virtual" / "core_seam.mk"
-    if seam.exists():
-        text = seam.read_text()
-        src = re.search(r"^CORE_SRC\s*=\s*(.*)$", text, re.M)
-        flags = re.search(r"^CORE_CFLAGS\s*=\s*(.*)$", text, re.M)
-        return (src.group(1).strip() if src else "no_core.c"), (flags.group(1).strip() if flags else "")
-    return "no_core.c", ""
+def _export_core(controller_path: Path, fmt: str, out: Path) -> tuple[str, str]:
+    """Export the controller's C core into `out`/core (cpg.firmware.export); (CORE_SRC, CORE_CFLAGS) for make."""
+    from cpg.firmware.export import export
+    from cpg.model.controller import load_controller
+
+    ctl = load_controller(controller_path)
+    missing = [j for j in JOINTS if j not in ctl.joint_names]
+    if missing:
+        raise UserError(f"{controller_path}: the robot needs joint(s) {', '.join(missing)}; the controller has {', '.join(ctl.joint_names)}")
+    core = out / "core"
+    export(ctl, fmt, core, source=controller_path)
+    index = ", ".join(str(ctl.joint_names.index(j)) for j in JOINTS)
+    (out / "core_map.h").write_text(f"/* generated: the controller's joint index for {', '.join(JOINTS)} */\n"
+                                    f"#define LINK_CORE_JOINT_INDEX {{{index}}}\n")
+    sources = [core / "src" / "core" / "cpg_core.c", core / "generated" / "cpg_params.c", FIRMWARE_DIR / "core_link.c"]
+    flags = f"-I{core / 'generated'} -I{core / 'src' / 'core'} -I{out}"
+    return " ".join(str(x) for x in sources), flags
 
 
-def build_virtual(target: str, settings: ServoSettings, build_root: Path | None = None) -> Path:
-    """Build the virtual robot for `target` ("host" or "m3"); returns the executable / ELF."""
+def build_virtual(target: str, settings: ServoSettings, build_root: Path | None = None, *,
+                  controller: str | Path | None = None, core_format: str = "fixed") -> Path:
+    """Build the virtual robot for `target` ("host" or "m3"); returns the executable / ELF.
+
+    With `controller`, the firmware carries that controller's on-chip CPG (exported in
+    `core_format`); without, START in CPG mode is refused.
+    """
     if target not in ("host", "m3"):
         raise UserError(f"virtual robot target must be host or m3, got {target!r}")
     tool = "cc" if target == "host" else "arm-none-eabi-gcc"
     if shutil.which(tool) is None:
         raise UserError(f"{tool} not found: install the packages in tools/system-packages.txt (make install)")
     header = config_header(settings)
-    core_src, core_flags = core_sources()
-    sources = sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "firmware").rglob("*.mk"))
-    digest = hashlib.sha256(header.encode() + core_src.encode() + core_flags.encode())
-    for src in sources:
+    digest = hashlib.sha256(header.encode() + core_format.encode())
+    for src in sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "cpg" / "firmware").rglob("*.py")):
         digest.update(src.read_bytes())
+    if controller is not None:
+        controller = Path(controller)
+        try:
+            digest.update(controller.read_bytes())
+        except OSError as exc:
+            raise UserError(f"{controller}: cannot read the controller ({exc.strerror})") from None
     root = Path(build_root or os.environ.get("CPG_VIRTUAL_BUILD", Path(tempfile.gettempdir()) / "cpg-virtual-redbot"))
     out = root / digest.hexdigest()[:16]
     exe = out / ("virtual_redbot" if target == "host" else "virtual_redbot_m3.elf")
@@ -115,10 +132,12 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
         return exe
     out.mkdir(parents=True, exist_ok=True)
     (out / "virtual_config.h").write_text(header)
+    core_src, core_flags = _export_core(controller, core_format, out) if controller is not None else ("no_core.c", "")
     cmd = ["make", "-s", "-C", str(FIRMWARE_DIR), f"OUT={out}", f"CORE_SRC={core_src}", f"CORE_CFLAGS={core_flags}", target]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
-        raise UserError(f"building the virtual robot ({target}) failed: {done.stderr.strip().splitlines()[-1:] or done.stdout}")
+        last = (done.stderr.strip() or done.stdout.strip()).splitlines()[-3:]
+        raise UserError(f"building the virtual robot ({target}) failed: {' | '.join(last)}")
     return exe
 
 
@@ -129,10 +148,11 @@ class VirtualRobot:
     """A running virtual robot; ``port`` is its pseudo-terminal. Context manager; `close` ends it."""
 
     def __init__(self, target: str = "host", settings: ServoSettings | None = None, *,
-                 announce_version: int | None = None, build_root: Path | None = None) -> None:
+                 announce_version: int | None = None, build_root: Path | None = None,
+                 controller: str | Path | None = None, core_format: str = "fixed") -> None:
         self.target = target
         self.settings = settings or ServoSettings()
-        exe = build_virtual(target, self.settings, build_root)
+        exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format)
         if target == "host":
             cmd = [str(exe)] + (["--announce-version", str(announce_version)] if announce_version is not None else [])
         else:

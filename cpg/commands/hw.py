@@ -1,0 +1,168 @@
+"""`cpg hw ...`: runs on the RedBot or a virtual one over the serial link (docs/hardware.md).
+
+  cpg hw virtual [--qemu]                          start a virtual robot, print its port, serve until Ctrl-C
+  cpg hw run --port PORT|virtual|qemu --mode table|cpg PLAN --duration S --out DIR
+  cpg hw calibrate --port ... --out DIR            sweep the joints, fit gain/offset, write calibration.yaml
+  cpg hw compare SIM.mcap RUN_DIR [--out DIR]      plan vs measured: deviation, lag, jitter, lost samples
+  cpg hw finalise RUN_DIR                          rebuild the recordings from the journal after an abrupt end
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+import time
+from pathlib import Path
+
+from ..errors import UserError
+
+NAME = "hw"
+HELP = "run controllers on the RedBot or a virtual one over the serial link, record and compare the runs"
+
+
+def _virtual_options(p) -> None:
+    p.add_argument("--servo-lag", type=float, default=0.03, help="virtual servos' first-order lag, s (default 0.03)")
+    p.add_argument("--supply", type=float, default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
+    p.add_argument("--cal-error", action="append", default=[], metavar="JOINT:GAIN:OFFSET_DEG",
+                   help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")
+    p.add_argument("--core-format", default="fixed", choices=("fixed", "float32", "float64"),
+                   help="number format of the virtual robot's on-chip CPG (cpg firmware export)")
+
+
+def _port_options(p) -> None:
+    p.add_argument("--port", required=True, help="serial device (/dev/ttyUSB0), pyserial URL, or virtual | qemu")
+    p.add_argument("--baud", type=int, default=115200)
+    p.add_argument("--calibration", help="calibration.yaml from `cpg hw calibrate` (sent to the robot before START)")
+    p.add_argument("--heartbeat", type=float, default=0.2, help="s between heartbeats (watchdog: 0.5 s)")
+    _virtual_options(p)
+
+
+def add_arguments(parser) -> None:
+    sub = parser.add_subparsers(dest="hw_command", metavar="HW_COMMAND")
+    sub.required = True
+    v = sub.add_parser("virtual", help="start a virtual robot and print its port")
+    v.add_argument("--qemu", action="store_true", help="the firmware on a Cortex-M3 under QEMU (else the host build)")
+    v.add_argument("--controller", help="controller file for the on-chip CPG (else the robot refuses CPG mode)")
+    _virtual_options(v)
+    r = sub.add_parser("run", help="upload, start, heartbeat, record every sample; Ctrl-C stops the robot first")
+    _port_options(r)
+    r.add_argument("--mode", required=True, choices=("table", "cpg"))
+    r.add_argument("plan", help="table mode: playback table CSV; cpg mode: controller file")
+    r.add_argument("--duration", type=float, required=True, help="s")
+    r.add_argument("--out", required=True, help="run directory")
+    c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
+    _port_options(c)
+    c.add_argument("--out", required=True)
+    c.add_argument("--levels", type=int, default=6)
+    c.add_argument("--hold", type=float, default=0.5, help="s per level")
+    c.add_argument("--settle", type=float, default=0.3, help="s of each hold ignored")
+    c.add_argument("--no-verify", action="store_true", help="skip the second sweep with the fit applied")
+    m = sub.add_parser("compare", help="plan vs measured: per joint RMS/max deviation, lag, jitter, lost samples")
+    m.add_argument("sim", help="plan or simulation recording (.mcap with joint angles)")
+    m.add_argument("hw", help="hardware run directory (or its run.mcap)")
+    m.add_argument("--out", help="write compare.json and fig_compare.png here")
+    f = sub.add_parser("finalise", help="write the recordings of a run from its journal (after an abrupt end)")
+    f.add_argument("run_dir")
+
+
+def _settings(args):
+    from ..hardware.protocol import JOINTS
+    from ..hardware.virtual import ServoSettings
+
+    gains, offsets = {}, {}
+    for spec in args.cal_error:
+        parts = spec.split(":")
+        if len(parts) != 3 or parts[0] not in JOINTS:
+            raise UserError(f"--cal-error {spec!r}: expected JOINT:GAIN:OFFSET_DEG with JOINT one of {', '.join(JOINTS)}")
+        try:
+            gains[parts[0]], offsets[parts[0]] = float(parts[1]), float(parts[2])
+        except ValueError:
+            raise UserError(f"--cal-error {spec!r}: gain and offset must be numbers") from None
+    return ServoSettings(lag_s=args.servo_lag, supply_v=args.supply, calibration_gain=gains, calibration_offset_deg=offsets)
+
+
+@contextlib.contextmanager
+def _robot_port(args, controller=None):
+    """The port to talk to: a device/URL as given, or a virtual robot started for the run."""
+    if args.port in ("virtual", "qemu"):
+        from ..hardware.virtual import VirtualRobot
+
+        with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
+                          core_format=args.core_format) as robot:
+            yield robot.port
+    else:
+        yield args.port
+
+
+def _run(args) -> int:
+    from ..hardware.calibrate import load_calibration
+    from ..hardware.link import Link, open_port
+    from ..hardware.plan import load_plan
+    from ..hardware.session import run_session
+
+    plan = load_plan(args.plan, args.mode, args.duration)
+    calibration = load_calibration(args.calibration) if args.calibration else None
+    with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
+        with Link(open_port(port, args.baud)) as link:
+            outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
+                                  heartbeat_s=args.heartbeat, progress=lambda s: print(s, end="", file=sys.stderr, flush=True))
+    stopped = "robot stopped" if outcome.robot_stopped else "robot NOT confirmed stopped (its watchdog stops it within 0.5 s)"
+    print(f"{outcome.ended}: {outcome.samples} samples, {outcome.lost} lost in {outcome.gaps} gaps; {stopped}; "
+          f"wrote {', '.join(outcome.files) or 'the journal only'}")
+    if outcome.error:
+        raise UserError(outcome.error)
+    return 0 if outcome.ended == "duration" else 1
+
+
+def _calibrate(args) -> int:
+    from ..hardware.calibrate import SweepSettings, calibrate
+    from ..hardware.link import Link, open_port
+
+    sweep = SweepSettings(levels=args.levels, hold_s=args.hold, settle_s=args.settle)
+    SweepSettings.from_config({"levels": sweep.levels, "hold_s": sweep.hold_s, "settle_s": sweep.settle_s})
+    with _robot_port(args) as port:
+        result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify)
+    for joint, fit in result["joints"].items():
+        after = result["error_after_deg"][joint] if result["error_after_deg"] else float("nan")
+        print(f"{joint:<11} gain {fit['gain']:.4f} offset {fit['offset_deg']:+.2f} deg; "
+              f"error {result['error_before_deg'][joint]:.2f} -> {after:.2f} deg")
+    print(f"wrote {Path(args.out) / 'calibration.yaml'} and {Path(args.out) / 'calibration.h'}")
+    return 0
+
+
+def _compare(args) -> int:
+    from ..hardware.compare import compare_runs, format_comparison, plot_comparison
+
+    result = compare_runs(args.sim, args.hw)
+    print(format_comparison(result))
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "compare.json").write_text(json.dumps(result.to_dict(), indent=1))
+        plot_comparison(args.sim, args.hw, out / "fig_compare.png")
+        print(f"wrote {out / 'compare.json'}, {out / 'fig_compare.png'}")
+    return 0
+
+
+def _virtual(args) -> int:
+    from ..hardware.virtual import VirtualRobot
+
+    with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
+                      core_format=args.core_format) as robot:
+        print(f"port {robot.port}", flush=True)
+        try:
+            while robot.alive():
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def run(args) -> int:
+    if args.hw_command == "finalise":
+        from ..hardware.session import finalise
+
+        print("wrote " + ", ".join(finalise(Path(args.run_dir))))
+        return 0
+    return {"run": _run, "calibrate": _calibrate, "compare": _compare, "virtual": _virtual}[args.hw_command](args)
