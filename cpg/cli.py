@@ -1,9 +1,14 @@
 """The `cpg` command line: one entry point, one module per sub-command.
 
-Each module in `cpg.commands` defines ``NAME``, ``HELP``, ``add_arguments(parser)``
-and ``run(args) -> int``; they are discovered automatically, so adding a command
-never means editing this file. Errors the user can fix (bad files, bad values) are
-raised as `UserError` (or `NetworkError`) and printed as one line, exit status 2.
+Each module in `cpg.commands` that defines ``NAME``, ``HELP``, ``add_arguments(parser)``
+and ``run(args) -> int`` is a sub-command, discovered automatically (so adding a command
+never means editing this file; `cpg.commands.common` holds the options they share).
+
+Exit status, as the usual Unix tools have it: 0 success; 1 a runtime error (a bad input
+file, a run that diverges, an unwritable output: `UserError`, `NetworkError`); 2 a usage
+error (argparse's own, or an option value or combination that cannot be used:
+`UsageError`); 130 interrupted with Ctrl-C. Every error is one line on stderr, and an
+interrupted or failed command leaves no half-written output (`cpg.io.csv.atomic_path`).
 """
 
 from __future__ import annotations
@@ -13,19 +18,32 @@ import importlib
 import pkgutil
 import sys
 
-from . import __version__, commands
-from .errors import UserError
+from cpg import __version__, commands
+from cpg.errors import UsageError, UserError
 from cpg.model.network import NetworkError
+
+EXIT_RUNTIME = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
 
 
 def _command_modules():
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         if not info.name.startswith("_"):
-            yield importlib.import_module(f"{commands.__name__}.{info.name}")
+            module = importlib.import_module(f"{commands.__name__}.{info.name}")
+            if hasattr(module, "NAME") and hasattr(module, "run"):
+                yield module
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (the full usage is in --help)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse hook
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cpg",
         description="Spiking CPGs for the RedBot biped: simulate network files and turn their spikes into joint angles.",
     )
@@ -39,13 +57,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: --help/--version (0) or a usage error (2)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+    except KeyboardInterrupt:
+        print("cpg: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    prefix = f"cpg {args.command}"
     try:
         return int(args._run(args) or 0)
+    except UsageError as exc:
+        print(f"{prefix}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
     except (UserError, NetworkError) as exc:
-        print(f"cpg {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"{prefix}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_RUNTIME
+    except KeyboardInterrupt:
+        print(f"{prefix}: interrupted (no output file was left half-written)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except MemoryError:
+        print(f"{prefix}: error: out of memory (see docs/input_checks.md: runs are estimated first; "
+              "this one was not)", file=sys.stderr)
+        return EXIT_RUNTIME
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cpg.config import config_hash, load_config, validate_config
+from cpg.io.config import config_hash, load_config, validate_config
 from cpg.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]

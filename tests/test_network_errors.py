@@ -1,7 +1,7 @@
 """Bad network input: one clear line naming the neuron/field, before any numba code runs.
 
 Every case of issue 2 item 6 is checked twice: through `load_network` (NetworkError)
-and through `cpg simulate` (exit status 2, one line on stderr, no traceback).
+and through `cpg simulate` (exit status 1, a runtime error; one line on stderr, no traceback).
 """
 
 from __future__ import annotations
@@ -83,11 +83,11 @@ def test_load_network_names_the_culprit(tmp_path, case, edit, fragments):
 
 
 @pytest.mark.parametrize("case,edit,fragments", CASES, ids=[c[0] for c in CASES])
-def test_cpg_simulate_prints_one_line_and_exits_2(tmp_path, capsys, no_kernel, case, edit, fragments):
+def test_cpg_simulate_prints_one_line_and_exits_1(tmp_path, capsys, no_kernel, case, edit, fragments):
     path = write_case(tmp_path, edit)
     code = main(["simulate", str(path), "--duration", "1", "--out", str(tmp_path / "out")])
     captured = capsys.readouterr()
-    assert code == 2
+    assert code == 1
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("cpg simulate: error: ")
     assert "Traceback" not in captured.err
@@ -101,13 +101,13 @@ def test_non_positive_duration_is_refused(tmp_path, capsys, no_kernel, duration)
     path = write_case(tmp_path, ("h: 0.002", "h: 0.002"))
     code = main(["simulate", str(path), "--duration", duration, "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "--duration must be" in err[0]
+    assert code == 2 and len(err) == 1 and "--duration: must be a finite number > 0 s" in err[0]  # usage error
 
 
 def test_missing_file(tmp_path, capsys, no_kernel):
     code = main(["simulate", str(tmp_path / "nope.yaml"), "--duration", "1", "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "nope.yaml" in err[0] and "cannot read" in err[0]
+    assert code == 1 and len(err) == 1 and "nope.yaml" in err[0] and "cannot read" in err[0]
 
 
 def test_negative_tau_is_accepted_and_makes_g_grow():

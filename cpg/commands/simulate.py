@@ -3,69 +3,147 @@
 ``DIR/spikes.csv``: ``step,time_s,neuron`` (neuron = 0-based index in file order,
 time_s = step * h), one row per spike in time, then neuron order. With ``--traces``
 also ``DIR/traces.csv``: ``step,time_s`` then ``v_<name>,g_<name>`` per neuron, the
-state after each step. ``--mcap`` / ``--rrd`` write the same run as recordings.
+state after each step. Recordings (MCAP and .rrd) as every command writes them
+(`cpg.commands.common`): ``DIR/simulate.mcap`` and ``DIR/simulate.rrd`` unless
+``--no-record``, or where ``--mcap`` / ``--rrd`` say.
+
+Any duration runs in fixed memory: the simulation advances in chunks (`cpg.io.stream`) and
+every chunk goes to disk before the next. Only the recordings need the whole run in memory;
+their size is estimated before any work, and a run whose recordings would not fit is refused
+with the estimate (``--no-record`` runs it). Outputs appear only when complete.
 """
 
 from __future__ import annotations
 
-import math
-from pathlib import Path
+import contextlib
+import shutil
 
 import numpy as np
-import pandas as pd
 
-from ..errors import UserError
+from cpg.commands.common import (Progress, add_output_argument, add_recording_arguments, make_output_dir,
+                                 output_dir, positive_seconds, recordings)
+from cpg.errors import UsageError, UserError
+from cpg.io.csv import CsvWriter
+from cpg.io.stream import chunk_bytes, stream_simulation
 from cpg.model.network import load_network
-from cpg.sim.kernel import simulate
+from cpg.sim.kernel import SimResult, steps_for
 
 NAME = "simulate"
 HELP = "simulate a network file (YAML/JSON) and write its spikes (and traces) as CSV"
+#: A run shorter than this many steps says nothing about the network (and is usually a unit slip).
+MIN_RUN_STEPS = 10
+#: Fraction of the currently available memory a command may plan to use.
+MEMORY_FRACTION = 0.5
+#: Characters per neuron and trace row, for the disk estimate (repr of a float is at most 24).
+_TRACE_CHARS_PER_NEURON = 2 * 23
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("network", help="network file (YAML or JSON)")
-    parser.add_argument("--duration", type=float, required=True, help="simulated time in s (steps 0 .. floor(T/h))")
-    parser.add_argument("--out", required=True, help="output directory (created if needed)")
+    parser.add_argument("--duration", type=positive_seconds, required=True,
+                        help="simulated time in s (steps 0 .. floor(T/h))")
+    add_output_argument(parser)
     parser.add_argument("--traces", action="store_true", help="also write traces.csv with v and g of every neuron")
-    parser.add_argument("--mcap", help="also write the run as an MCAP recording to this file")
-    parser.add_argument("--rrd", help="also write the run as a rerun .rrd recording to this file")
+    add_recording_arguments(parser)
 
 
-def _write_csv(df: pd.DataFrame, path: Path, float_format: str) -> None:
+def available_memory_bytes() -> int:
+    """Memory available now (MemAvailable on Linux), else the physical memory."""
     try:
-        df.to_csv(path, index=False, float_format=float_format)
-    except OSError as exc:
-        raise UserError(f"{path}: cannot write CSV ({exc.strerror})") from None
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    from cpg.io.config import memory_bytes
+
+    return memory_bytes()
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.3g} GiB"
 
 
 def run(args) -> int:
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise UserError(f"--duration must be a finite number > 0 s, got {args.duration}")
+    out = output_dir(args.out)
+    rec = recordings(args, out, NAME)
     net = load_network(args.network)
-    recording = bool(args.mcap or args.rrd)
-    result = simulate(net, args.duration, traces=args.traces or recording)
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out {out}: cannot create directory ({exc.strerror})") from None
-    steps, neurons = result.spikes(0)
-    _write_csv(pd.DataFrame({"step": steps, "time_s": steps * net.h, "neuron": neurons}), out / "spikes.csv", "%.6f")
-    written = [out / "spikes.csv"]
+    n_steps = steps_for(args.duration, net.h)
+    if n_steps < MIN_RUN_STEPS:
+        raise UsageError(f"--duration {args.duration!r} s is {n_steps} step(s) of h = {net.h!r} s "
+                         f"({args.network}); a run needs at least {MIN_RUN_STEPS} steps")
+    record_bytes = n_steps * net.n * 17 * 2 if rec.any else 0  # arrays, and the recorder's copies
+    need = chunk_bytes(net.n, args.traces) * 4 + record_bytes
+    budget = MEMORY_FRACTION * available_memory_bytes()
+    if need > budget:
+        raise UsageError(
+            f"--duration {args.duration!r} s is {n_steps} steps of {net.n} neurons: the recordings would need "
+            f"about {_gib(need)} of memory, more than the {_gib(budget)} this machine can spare; "
+            "add --no-record (spikes and traces stream to disk in fixed memory) or shorten --duration")
     if args.traces:
-        n_steps = result.raster.shape[1]
-        columns = {"step": np.arange(n_steps), "time_s": np.arange(n_steps) * net.h}
-        for i, name in enumerate(net.names):
-            columns[f"v_{name}"] = result.v[0, :, i]
-            columns[f"g_{name}"] = result.g[0, :, i]
-        _write_csv(pd.DataFrame(columns), out / "traces.csv", "%.17g")
-        written.append(out / "traces.csv")
-    if recording:
-        from ..record import record_simulation, run_metadata
+        row = 2 * (len(str(n_steps)) + 1) + 10 + net.n * _TRACE_CHARS_PER_NEURON
+        disk = n_steps * row
+        probe = out if out.exists() else out.parent
+        free = shutil.disk_usage(probe).free
+        if disk > 0.9 * free:
+            raise UserError(f"traces.csv of {n_steps} steps would take up to {_gib(disk)}, but {probe} has only "
+                            f"{_gib(free)} free; shorten --duration or leave out --traces")
+    make_output_dir(out)
+    h = net.h
+    names = net.names
+    kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    n_spikes = 0
+    trace_columns = ["step", "time_s"] + [f"{q}_{name}" for name in names for q in ("v", "g")]
+    with contextlib.ExitStack() as stack:
+        spikes = stack.enter_context(CsvWriter(out / "spikes.csv", ["step", "time_s", "neuron"], "spikes CSV"))
+        traces = (stack.enter_context(CsvWriter(out / "traces.csv", trace_columns, "traces CSV"))
+                  if args.traces else None)
+        bar = stack.enter_context(Progress(n_steps, f"{net.name}: {n_steps} steps"))
 
-        meta = run_metadata(stage="simulate", extra={"network": str(args.network), "duration_s": repr(args.duration)})
-        record_simulation(result, net, args.mcap, args.rrd, stage="simulate", metadata=meta)
-        written += [Path(p) for p in (args.mcap, args.rrd) if p]
-    print(f"{net.name}: {len(steps)} spikes of {net.n} neurons in {result.raster.shape[1]} steps; wrote "
+        def on_chunk(first: int, raster: np.ndarray, v, g) -> None:
+            nonlocal n_spikes
+            steps, neurons = np.nonzero(raster)
+            steps = steps.astype(np.int64) + first
+            spikes.write_columns({"step": steps, "time_s": steps * h, "neuron": neurons.astype(np.int64)})
+            n_spikes += len(steps)
+            if traces is not None:
+                k = first + np.arange(raster.shape[0], dtype=np.int64)
+                cols = {"step": k, "time_s": k * h}
+                for i, name in enumerate(names):
+                    cols[f"v_{name}"] = v[:, i]
+                    cols[f"g_{name}"] = g[:, i]
+                traces.write_columns(cols)
+            if rec.any:
+                kept.append((raster.copy(), v.copy(), g.copy()))
+
+        stream_simulation(net, n_steps, on_chunk, traces=args.traces or rec.any, progress=bar)
+        bar.close()
+        if rec.any:
+            _record(net, kept, rec, args)
+    written = [out / "spikes.csv"] + ([out / "traces.csv"] if args.traces else []) + rec.paths()
+    print(f"{net.name}: {n_spikes} spikes of {net.n} neurons in {n_steps} steps; wrote "
           + ", ".join(map(str, written)))
     return 0
+
+
+def _record(net, kept, rec, args) -> None:
+    """The whole run as MCAP and .rrd (written before the CSVs are renamed into place)."""
+    from cpg.record import record_simulation, run_metadata
+
+    raster = np.concatenate([r for r, _, _ in kept])[None]
+    v = np.concatenate([x for _, x, _ in kept])[None]
+    g = np.concatenate([x for _, _, x in kept])[None]
+    kept.clear()
+    n_steps = raster.shape[1]
+    result = SimResult(raster=raster, steps_run=np.array([n_steps]), sequence_steps=np.zeros((1, 0), dtype=np.int64),
+                       capture_steps=np.zeros((1, 0), dtype=np.int64), diverged=np.full((1, 2), -1, dtype=np.int64),
+                       v=v, g=g, h=net.h)
+    meta = run_metadata(stage=NAME, extra={"network": str(args.network), "duration_s": repr(args.duration)})
+    try:
+        record_simulation(result, net, rec.mcap, rec.rrd, stage=NAME, metadata=meta)
+    except BaseException:
+        for p in rec.paths():  # a failed or interrupted recording leaves no half file either
+            with contextlib.suppress(OSError):
+                p.unlink()
+        raise

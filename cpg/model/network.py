@@ -23,7 +23,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from cpg.errors import read_yaml
+from cpg.io.yaml import read_yaml
 
 #: Order of the per-neuron parameter columns in every parameter array.
 PARAM_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")
@@ -35,6 +35,8 @@ DEFAULT_ORDER = "gauss-seidel"
 #: "split" (v with g frozen, then g) is the thesis' flow chart (Figure 11). It is the
 #: default because it is what produced the thesis' tables; see docs/simulator.md.
 DEFAULT_INTEGRATOR = "split"
+#: RK4's stability limit on the negative real axis: h * lambda must stay below 2.785 (|R| < 1).
+RK4_LIMIT = 2.785
 
 
 class NetworkError(ValueError):
@@ -137,6 +139,8 @@ class Network:
                 {"source": c.source, "target": c.target, "weight": float(c.weight)} for c in self.connections
             ],
         }
+        if any(c.weight > 0 for c in self.connections):
+            data["excitatory"] = True  # positive weights are meant (load_network refuses them otherwise)
         if self.meta:
             data["meta"] = _plain(self.meta)
         return data
@@ -195,6 +199,18 @@ def validate(net: Network) -> None:
             _finite(label, f, value)
         if nrn.tau == 0:
             raise NetworkError(f"{label}: tau must not be 0 (dg/dt = -g/tau)")
+        # RK4 stability (docs/input_checks.md): dv/dt decays at rate b + g, dg/dt at 1/tau. g is 0 at
+        # rest and ginc right after a first spike; it can grow further (spikes closer than tau add up),
+        # which the kernel catches at run time if v or g stops being finite.
+        rate = nrn.b + max(nrn.ginc, 0.0)
+        if h * rate >= RK4_LIMIT:
+            raise NetworkError(
+                f"{label}: h*(b + ginc) = {h * rate:.4g} is not below RK4's stability limit {RK4_LIMIT} "
+                f"(h = {h!r} s, b = {nrn.b!r}, ginc = {nrn.ginc!r}): after a spike every step amplifies v's "
+                "error; reduce h, b or ginc")
+        if nrn.tau > 0 and h / nrn.tau >= RK4_LIMIT:
+            raise NetworkError(f"{label}: h/tau = {h / nrn.tau:.4g} is not below RK4's stability limit {RK4_LIMIT} "
+                               f"(h = {h!r} s, tau = {nrn.tau!r} s); reduce h or raise tau")
         if nrn.t_reset is not None and nrn.t_reset < 0:
             raise NetworkError(f"{label}: t_reset must be >= 0 s, got {nrn.t_reset!r}")
     for k, con in enumerate(net.connections):
@@ -211,7 +227,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
     """Build and validate a `Network` from the parsed file contents."""
     if not isinstance(data, Mapping):
         raise NetworkError(f"{source}: expected a mapping with 'neurons' and 'connections', got {type(data).__name__}")
-    known = {"name", "h", "order", "integrator", "neurons", "connections", "meta"}
+    known = {"name", "h", "order", "integrator", "neurons", "connections", "meta", "excitatory"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise NetworkError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}")
@@ -249,6 +265,12 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
         connections.append(
             Connection(str(raw["source"]), str(raw["target"]), _finite(f"{source}: connection {k}", "weight", raw["weight"]))
         )
+        if connections[-1].weight > 0 and data.get("excitatory") is not True:
+            raise NetworkError(
+                f"{source}: connection {k} ({raw['source']} -> {raw['target']}): weight {raw['weight']!r} > 0 is "
+                "excitatory; links are inhibitory (weight < 0) unless the file says 'excitatory: true'")
+    if "excitatory" in data and not isinstance(data["excitatory"], bool):
+        raise NetworkError(f"{source}: 'excitatory' must be true or false, got {data['excitatory']!r}")
     meta = data.get("meta")
     if meta is None:
         meta = {}

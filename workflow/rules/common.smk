@@ -4,13 +4,20 @@ import os
 import subprocess
 import sys
 
-from cpg.config import validate_config
 from cpg.errors import UserError
+from cpg.io.config import check_pipeline_config
 
+# Before any job is planned (so `snakemake -n` refuses what the run would): re-read the config
+# files strictly, merge them in Snakemake's order, check schema and cross-field rules; messages
+# name config/config.yaml, the --configfile path or --config, whichever gave the bad value.
 try:
-    validate_config(config, workflow.source_path("../schemas/config.schema.yaml"), source="config/config.yaml")
+    _checked = check_pipeline_config(
+        "config/config.yaml", workflow.config_settings.configfiles, workflow.config_settings.config
+    )
 except UserError as exc:
     raise WorkflowError(str(exc)) from None
+config.clear()
+config.update(_checked)  # the strict reading (1e-9 is a number, as YAML 1.2 and JSON say)
 
 
 def _commit_time():

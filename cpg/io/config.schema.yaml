@@ -1,9 +1,9 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: Configuration of the spiking-CPG pipeline
-description: config/config.yaml; every stage owns one top-level section.
+description: config/config.yaml (shipped inside the package as cpg/io/config.schema.yaml); every stage owns one top-level section.
 type: object
 additionalProperties: false
-required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, human]
+required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human]
 properties:
   seed:
     type: integer
@@ -242,6 +242,23 @@ properties:
           psd_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
           psd_band_max_hz: {type: number, exclusiveMinimum: 0}
       gif_fps: {type: integer, minimum: 1}
+  controller:
+    type: object
+    additionalProperties: false
+    required: [servo_tick_s, joint_limits_deg, startup, warm_start_periods, precision_check_s]
+    description: what every written controller file carries (docs/controller.md)
+    properties:
+      servo_tick_s: {type: number, exclusiveMinimum: 0, description: servo PWM period; one command per tick}
+      joint_limits_deg:
+        type: object
+        additionalProperties: false
+        required: [hip, knee]
+        properties:
+          hip: {$ref: "#/$defs/ordered_pair"}
+          knee: {$ref: "#/$defs/ordered_pair"}
+      startup: {enum: [warm, cold]}
+      warm_start_periods: {type: number, exclusiveMinimum: 0}
+      precision_check_s: {type: number, exclusiveMinimum: 0}
   human:
     type: object
     additionalProperties: false
@@ -286,16 +303,20 @@ properties:
       combined:
         type: object
         additionalProperties: false
-        required: [periods, servo_tick_s]
+        required: [periods]
         properties:
           periods: {type: integer, minimum: 2}
-          servo_tick_s: {type: number, exclusiveMinimum: 0}
       statistics_seeds:
         type: array
         items: {type: integer, minimum: 0}
         uniqueItems: true
         description: one full run per seed and joint (empty = statistics mode off)
 $defs:
+  ordered_pair:
+    type: array
+    items: {type: number}
+    minItems: 2
+    maxItems: 2
   frequency_list:
     type: array
     items: {type: number, exclusiveMinimum: 0}

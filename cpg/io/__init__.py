@@ -1,0 +1,11 @@
+"""The input/output layer: every file the project reads or writes goes through here.
+
+- `cpg.io.yaml`: YAML/JSON files (networks, joint mappings, controllers, config) as UTF-8
+  text, with duplicate keys, excessive nesting and YAML 1.1's number quirks refused or fixed;
+- `cpg.io.tables`: CSV tables (thesis tables, stage tables, gait series and events);
+- `cpg.io.config`: the pipeline config: JSON schema (shipped in this package) and cross-field checks;
+- `cpg.io.csv`: the one CSV writer (atomic, one float format);
+- `cpg.io.stream`: a single-network simulation streamed to disk in chunks (bounded memory).
+
+Every problem is a one-line `cpg.errors.UserError` naming the file, line and key.
+"""

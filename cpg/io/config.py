@@ -1,0 +1,339 @@
+"""The pipeline's one config: read strictly, validated by its JSON schema and a cross-field check.
+
+The schema ships inside the package (``cpg/io/config.schema.yaml``). `check_pipeline_config`
+runs in ``workflow/rules/common.smk`` before Snakemake plans a single job, so ``snakemake -n``
+refuses exactly what the real run would refuse. Every message is one line naming where the
+bad value came from (``config/config.yaml``, a ``--configfile`` path, or ``--config``), its
+key path (``stage1.max_generations``), the value and what was expected.
+
+The cross-field check (`cross_check`) covers what a schema cannot say: bounds ordered,
+windows inside their runs, frequencies that the 2 ms step and the half-centre can represent,
+filter cut-offs below the step's Nyquist frequency, the human frequency its oscillator can
+give, and run sizes the machine can hold. docs/input_checks.md lists every check.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import jsonschema
+
+from cpg.errors import UserError
+from cpg.io.yaml import FLOAT_PATTERN, read_yaml
+from cpg.record import config_hash  # noqa: F401  (one hash for the pipeline and its recordings)
+
+DEFAULT_SCHEMA = Path(__file__).with_name("config.schema.yaml")
+DEFAULT_CONFIG = "config/config.yaml"
+#: A frequency needs at least this many simulation steps per period (a half-centre burst
+#: of each neuron needs several steps; below this the measured frequency is the step's).
+MIN_STEPS_PER_PERIOD = 20
+#: The thesis' stage GAs and the half-centre (IFA2, t_reset = 11/(24 f)) are meant for the
+#: walking range; below this a stage window (2 periods) is longer than any run needs.
+MIN_FREQUENCY_HZ = 0.01
+#: Largest number of cells (members x steps x neurons) one simulation call may allocate,
+#: as a fraction of the machine's memory (raster 1 byte per cell, traces 16).
+MEMORY_FRACTION = 0.5
+
+
+def _key_path(error: jsonschema.ValidationError) -> str:
+    parts = [str(p) for p in error.absolute_path]
+    return ".".join(parts) if parts else "(top level)"
+
+
+def _describe(error: jsonschema.ValidationError) -> str:
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(set(error.instance) - set(allowed))
+        return f"unknown key(s) {', '.join(map(repr, extra))}; allowed: {', '.join(allowed)}"
+    if error.validator == "required":
+        return error.message
+    return f"{error.instance!r} is not valid: {error.message.split(' is ', 1)[-1] if ' is ' in error.message else error.message}"
+
+
+class Sources:
+    """Where each key's value came from: the last of --config, --configfile files, the default file."""
+
+    def __init__(self, layers: Sequence[tuple[str, Any]] = ()):
+        self.layers = list(layers)  # (name, parsed mapping), lowest priority first
+
+    def of(self, path: Sequence[Any]) -> str:
+        for name, data in reversed(self.layers):
+            node = data
+            for part in path:
+                if isinstance(node, Mapping) and part in node:
+                    node = node[part]
+                elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+                    node = node[part]
+                else:
+                    break
+            else:
+                return name
+        return self.layers[-1][0] if self.layers else "config"
+
+
+def _fail(sources: Sources | str, path: Sequence[Any], message: str) -> UserError:
+    origin = sources if isinstance(sources, str) else sources.of(path)
+    key = ".".join(map(str, path)) if path else "(top level)"
+    return UserError(f"{origin}: {key}: {message}")
+
+
+def validate_config(config: Mapping[str, Any], schema_path: str | Path = DEFAULT_SCHEMA,
+                    source: str | Sources = DEFAULT_CONFIG) -> None:
+    """Schema and cross-field check; raise `UserError` naming the first (deepest-path) problem."""
+    schema = read_yaml(schema_path, "config schema")
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(dict(config)), key=lambda e: (list(map(str, e.absolute_path)), e.message))
+    if errors:
+        err = errors[0]
+        more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
+        origin = source if isinstance(source, str) else source.of(list(err.absolute_path))
+        raise UserError(f"{origin}: {_key_path(err)}: {_describe(err)}{more}")
+    cross_check(config, source)
+
+
+def load_config(path: str | Path, schema_path: str | Path = DEFAULT_SCHEMA) -> dict[str, Any]:
+    """Read and check one config file."""
+    path = Path(path)
+    config = read_yaml(path, "config")
+    if not isinstance(config, dict):
+        raise UserError(f"{path}: expected a mapping of sections, got {type(config).__name__}")
+    validate_config(config, schema_path, source=str(path))
+    return config
+
+
+# ------------------------------------------------------------------ the pipeline's layers
+
+
+def _merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    """Snakemake's merge (`update_config`): mappings merge key by key, anything else replaces."""
+    for k, v in update.items():
+        if isinstance(v, Mapping) and isinstance(base.get(k), dict):
+            _merge(base[k], v)
+        else:
+            base[k] = _copy(v)
+    return base
+
+
+def _copy(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _copy(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_copy(x) for x in v]
+    return v
+
+
+def _numbers(v: Any) -> Any:
+    """--config values as YAML 1.2 reads them: ``1e-9`` given on the command line is a float."""
+    if isinstance(v, Mapping):
+        return {k: _numbers(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_numbers(x) for x in v]
+    if isinstance(v, str) and FLOAT_PATTERN.match(v.strip()):
+        return float(v.strip().replace("_", ""))
+    return v
+
+
+def check_pipeline_config(default_path: str | Path = DEFAULT_CONFIG, configfiles: Iterable[str | Path] = (),
+                          overrides: Mapping[str, Any] | None = None,
+                          schema_path: str | Path = DEFAULT_SCHEMA) -> dict[str, Any]:
+    """The config Snakemake runs with, re-read strictly, merged in Snakemake's order, and checked.
+
+    Order (later wins): `default_path` (the Snakefile's ``configfile:``), each ``--configfile``
+    in turn, then the ``--config`` key=value overrides. Returns the merged config.
+    """
+    layers: list[tuple[str, Any]] = []
+    for path in [default_path, *configfiles]:
+        path = Path(path)
+        if not path.exists() and layers:
+            raise UserError(f"{path}: config file not found")
+        if not path.exists():
+            continue
+        data = read_yaml(path, "config")
+        if data is None:
+            data = {}
+        if not isinstance(data, Mapping):
+            raise UserError(f"{path}: expected a mapping of sections, got {type(data).__name__}")
+        layers.append((str(path), data))
+    if overrides:
+        layers.append(("--config", _numbers(dict(overrides))))
+    merged: dict[str, Any] = {}
+    for _, data in layers:
+        _merge(merged, data)
+    validate_config(merged, schema_path, Sources(layers))
+    return merged
+
+
+# ------------------------------------------------------------------ cross-field checks
+
+
+def memory_bytes() -> int:
+    """The machine's physical memory (bytes); a conservative 4 GiB when it cannot be read."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 4 << 30
+
+
+def _walk(value: Any, path: list[Any]):
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            yield from _walk(v, path + [k])
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _walk(v, path + [i])
+    else:
+        yield path, value
+
+
+def _steps(duration_s: float, h: float) -> int:
+    return int(math.floor(duration_s / h + 1e-9)) + 1
+
+
+def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG) -> None:
+    """What the schema cannot say; assumes the config already matches the schema."""
+    src = source
+
+    def fail(path: Sequence[Any], message: str) -> UserError:
+        return _fail(src, list(path), message)
+
+    for path, value in _walk(config, []):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise fail(path, f"{value!r} is not a finite number")
+    memory = memory_bytes()
+
+    def fits(path: Sequence[Any], cells: float, what: str, bytes_per_cell: float = 1.0) -> None:
+        need = cells * bytes_per_cell
+        if need > MEMORY_FRACTION * memory:
+            raise fail(path, f"{what} needs about {need / 2**30:.3g} GiB, more than half of this machine's "
+                             f"{memory / 2**30:.3g} GiB")
+
+    h = float(config["stage1"]["h_s"])
+    nyquist = 1.0 / (2.0 * h)
+    f_max = 1.0 / (MIN_STEPS_PER_PERIOD * h)
+
+    def frequency(path: Sequence[Any], f: float) -> None:
+        if f > f_max:
+            raise fail(path, f"{f!r} Hz is too fast for the {h * 1000:g} ms step: a period needs at least "
+                             f"{MIN_STEPS_PER_PERIOD} steps, so at most {f_max:g} Hz")
+        if f < MIN_FREQUENCY_HZ:
+            raise fail(path, f"{f!r} Hz is below {MIN_FREQUENCY_HZ} Hz: a 2-period window would be "
+                             f"{2 / f:.3g} s long")
+        t_reset = 11.0 / (24.0 * f)
+        if t_reset < h:
+            raise fail(path, f"{f!r} Hz gives the half-centre's t_reset = 11/(24 f) = {t_reset:.3g} s, "
+                             f"shorter than one {h:g} s step")
+
+    def cutoff(path: Sequence[Any], fc: float, step: float = h) -> None:
+        limit = 1.0 / (2.0 * step)
+        if fc >= limit:
+            raise fail(path, f"cut-off {fc!r} Hz is not below the Nyquist frequency {limit:g} Hz of the "
+                             f"{step * 1000:g} ms step")
+
+    def ordered_bounds(section: str) -> None:
+        for gene, (lo, hi) in config[section]["bounds"].items():
+            if not lo <= hi:
+                raise fail([section, "bounds", gene], f"[{lo!r}, {hi!r}]: lower bound above upper bound")
+
+    def window(path: Sequence[Any], start: float, end: float, what: str) -> None:
+        if not start < end:
+            raise fail(path, f"{what}: {start!r} s must come before {end!r} s")
+
+    # steps, durations and windows
+    hc = config["half_centre"]
+    rk4 = hc["rk4"]
+    if _steps(rk4["t_end_s"], rk4["h"]) < 4:
+        raise fail(["half_centre", "rk4", "t_end_s"], f"{rk4['t_end_s']!r} s is fewer than 4 steps of h = {rk4['h']!r} s")
+    sn = hc["single_neuron"]
+    window(["half_centre", "single_neuron", "t_on_s"], sn["t_on_s"], sn["t_off_s"], "the input must switch on before it switches off")
+    if sn["t_off_s"] > sn["duration_s"]:
+        raise fail(["half_centre", "single_neuron", "t_off_s"], f"{sn['t_off_s']!r} s is after the run's end "
+                   f"(duration_s = {sn['duration_s']!r} s)")
+    t07 = hc["table07"]
+    if t07["figure_s"] > t07["duration_s"]:
+        raise fail(["half_centre", "table07", "figure_s"], f"{t07['figure_s']!r} s is longer than the run "
+                   f"(duration_s = {t07['duration_s']!r} s)")
+    ends = hc["nsga2"]["window_ends_s"]
+    window(["half_centre", "nsga2", "window_ends_s"], ends[0], ends[1], "the first window must end before the second")
+    for key in ("table04", "table07", "single_neuron"):
+        d = hc[key]["duration_s"]
+        if _steps(d, h) < MIN_STEPS_PER_PERIOD:
+            raise fail(["half_centre", key, "duration_s"], f"{d!r} s is fewer than {MIN_STEPS_PER_PERIOD} steps")
+        fits(["half_centre", key, "duration_s"], _steps(d, h) * 2 * 17, f"a {d!r} s run with traces")
+    ordered_bounds("stage1")
+    ordered_bounds("stage2")
+
+    # frequencies
+    grid = list(config["stage1"]["frequencies_hz"]) + list(config["stage1"]["extra_frequencies_hz"])
+    for key in ("frequencies_hz", "extra_frequencies_hz"):
+        for i, f in enumerate(config["stage1"][key]):
+            frequency(["stage1", key, i], f)
+    for name, sweep in config["stage2"]["sweeps"].items():
+        fs = sweep["frequencies_hz"]
+        if fs == "stage1":
+            continue
+        for i, f in enumerate(fs):
+            frequency(["stage2", "sweeps", name, "frequencies_hz", i], f)
+            if not any(abs(f - g) < 1e-9 for g in grid):
+                raise fail(["stage2", "sweeps", name, "frequencies_hz", i],
+                           f"{f!r} Hz has no stage-1 oscillator: add it to stage1.extra_frequencies_hz")
+    for section in ("stage1", "stage2"):
+        pop = config[section]["ga"].get("population", 200)
+        slowest = min(grid) if section == "stage1" else min(
+            [g for s in config["stage2"]["sweeps"].values()
+             for g in (grid if s["frequencies_hz"] == "stage1" else s["frequencies_hz"])])
+        fits([section, "ga", "population"], pop * _steps(2.0 / slowest, h) * 3,
+             f"a population of {pop} over the {slowest:g} Hz window (2 periods)")
+    can = config["canonical"]
+    for i, f in enumerate(can["frequencies_hz"]):
+        frequency(["canonical", "frequencies_hz", i], f)
+        periods = can["settle_periods"] + max(can["output_periods"], can["check_periods"])
+        fits(["canonical", "frequencies_hz", i], _steps(periods / f, h) * 14 * 17,
+             f"{periods} periods at {f:g} Hz")
+    fc2 = can["filter_tuning"]["fc2_hz"]
+    if not fc2["min"] <= fc2["max"]:
+        raise fail(["canonical", "filter_tuning", "fc2_hz", "min"], f"{fc2['min']!r} Hz is above max = {fc2['max']!r} Hz")
+    candidates = (fc2["max"] - fc2["min"]) / fc2["step"] + 1
+    if candidates > 10_000:
+        raise fail(["canonical", "filter_tuning", "fc2_hz", "step"], f"{fc2['step']!r} Hz gives {candidates:.3g} "
+                   "candidates (at most 10000)")
+    cutoff(["canonical", "filter_tuning", "fc2_hz", "max"], fc2["max"])
+    for key in ("fc1", "fc2"):
+        cutoff(["canonical", "network_filter", key], can["network_filter"][key])
+        cutoff(["canonical", "filter_demo", key], can["filter_demo"][key])
+    fd = can["filter_demo"]
+    window(["canonical", "filter_demo", "settle_s"], fd["settle_s"], fd["duration_s"], "settling must end before the run does")
+    cutoff(["canonical", "filter_demo", "psd_band_max_hz"], fd["psd_band_max_hz"])
+
+    # recordings and the gait cycle
+    periods = config["recording"]["periods"]
+    slowest = min(grid + list(can["frequencies_hz"]))
+    fits(["recording", "periods"], _steps(periods / slowest, h) * 14 * 17,
+         f"{periods!r} recorded periods at {slowest:g} Hz")
+    n = config["gait"]["samples_per_cycle"]
+    fits(["gait", "samples_per_cycle"], n * 8 * 12, f"{n} samples per cycle")
+    if n > 1_000_000:
+        raise fail(["gait", "samples_per_cycle"], f"{n} samples per cycle is more than 1000000")
+
+    # the human controller: its frequency, its oscillator, its samples
+    hu = config["human"]
+    f = hu["frequency_hz"]
+    frequency(["human", "frequency_hz"], f)
+    if hu["hco"] == "table07" and abs(f - 1.5) > 1e-9:
+        raise fail(["human", "frequency_hz"], f"{f!r} Hz, but hco: table07 is the thesis' 1.5 Hz oscillator; "
+                   "use hco: stage1 for other frequencies")
+    if hu["hco"] == "stage1" and not any(abs(f - g) < 1e-9 for g in grid):
+        raise fail(["human", "frequency_hz"], f"{f!r} Hz has no stage-1 oscillator (hco: stage1): add it to "
+                   "stage1.extra_frequencies_hz")
+    spacing = hu["sample_spacing_s"]
+    if spacing < h:
+        raise fail(["human", "sample_spacing_s"], f"{spacing!r} s is shorter than the {h:g} s step")
+    if round(1.0 / (f * spacing)) < 4:
+        raise fail(["human", "sample_spacing_s"], f"{spacing!r} s gives fewer than 4 samples per {1 / f:g} s period")
+    tick = config["controller"]["servo_tick_s"]
+    if tick < h or abs(tick / h - round(tick / h)) > 1e-9:
+        raise fail(["controller", "servo_tick_s"], f"{tick!r} s is not a whole number of {h:g} s steps")
+    fits(["human", "combined", "periods"], _steps(hu["combined"]["periods"] / f, h) * 20 * 17,
+         f"{hu['combined']['periods']} periods at {f:g} Hz")
