@@ -89,8 +89,9 @@ def test_mcap_round_trip_is_exact(tmp_path, pinned_time):
         assert rec.legs[leg].tobytes() == pts.tobytes()
     filt = rec.scalars["/sim/filter"]
     assert filt.units == "deg" and filt.values["left_hip_raw"].tobytes() == logged["filter"]["left_hip_raw"].tobytes()
-    # log_time is the step time in integer ns: step k at k*h s -> round(k*h*1e9)
-    expected_ns = np.array([round(k * 0.002 * 1e9) for k in range(300)])
+    # log_time is the run's start (SOURCE_DATE_EPOCH, 1700000000 s) plus the step time in integer ns
+    expected_ns = 1_700_000_000 * 10**9 + np.array([round(k * 0.002 * 1e9) for k in range(300)])
+    assert rec.start_ns == 1_700_000_000 * 10**9
     np.testing.assert_array_equal(rec.log_times["/sim/neurons/v"], expected_ns)
     np.testing.assert_array_equal(rec.log_times["/sim/spikes"], expected_ns[[3, 3, 50, 120, 299]])
 
@@ -111,12 +112,15 @@ def test_every_message_validates_against_its_channel_schema(tmp_path, pinned_tim
         for _, channel, message in reader.iter_messages():
             data = json.loads(message.data)
             validators[channel.id].validate(data)
+            if channel.topic.endswith("/scene"):  # foxglove.SceneUpdate primitives (checked in test_record_looks)
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+                continue
             # flat: every field but the spike label is a plain number, so Foxglove can plot it
             assert all(isinstance(v, (int, float)) for k, v in data.items() if k != "label")
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     assert counts == {
         "/sim/spikes": 5, "/sim/neurons/v": 300, "/sim/neurons/g": 300,
-        "/sim/joints": 300, "/sim/robot/legs": 300, "/sim/filter": 300,
+        "/sim/joints": 300, "/sim/robot/legs": 300, "/sim/robot/scene": 300, "/sim/filter": 300,
     }
 
 
@@ -127,11 +131,13 @@ def test_identical_runs_give_byte_identical_mcap(tmp_path, pinned_time):
     assert read_mcap(tmp_path / "a.mcap").metadata["start_time"] == "2023-11-14T22:13:20.000+00:00"
 
 
-def test_hardware_runs_use_the_same_topics_under_hw(tmp_path, pinned_time):
-    write_everything(tmp_path / "hw.mcap", None, np.random.default_rng(4), source="hw")
-    rec = read_mcap(tmp_path / "hw.mcap")
-    assert rec.source == "hw" and rec.metadata["source"] == "hw"
-    assert set(rec.log_times) == {"/hw/spikes", "/hw/neurons/v", "/hw/neurons/g", "/hw/joints", "/hw/robot/legs", "/hw/filter"}
+@pytest.mark.parametrize("source", ["firmware", "physics", "hardware"])
+def test_every_source_uses_the_same_topics_under_its_name(tmp_path, pinned_time, source):
+    write_everything(tmp_path / "run.mcap", None, np.random.default_rng(4), source=source)
+    rec = read_mcap(tmp_path / "run.mcap")
+    assert rec.source == source and rec.metadata["source"] == source
+    groups = ("spikes", "neurons/v", "neurons/g", "joints", "robot/legs", "robot/scene", "filter")
+    assert set(rec.log_times) == {f"/{source}/{group}" for group in groups}
 
 
 def test_record_simulation_round_trip(tmp_path, pinned_time):
@@ -241,7 +247,7 @@ def test_rrd_raster_marks_each_spiking_neuron_at_its_index(tmp_path):
         (lambda r: r.log_stick_figure([0.0], {"middle": np.zeros((1, 3, 2))}), "unknown leg"),
         (lambda r: r.log_stick_figure([0.0], {"left": np.zeros((1, 2, 2))}), "expected shape"),
         (lambda r: r.log_scalars([0.0], "/sim/joints", {"x": [1.0]}), "pick another topic"),
-        (lambda r: r.log_scalars([0.0], "/hw/filter", {"x": [1.0]}), "/sim/"),
+        (lambda r: r.log_scalars([0.0], "/hardware/filter", {"x": [1.0]}), "/sim/"),
     ],
 )
 def test_bad_arguments_give_one_clear_error(tmp_path, call, message):
@@ -254,7 +260,7 @@ def test_recorder_misuse_is_refused(tmp_path):
     with pytest.raises(UserError, match="mcap_path"):
         Recorder()
     with pytest.raises(UserError, match="source"):
-        Recorder(tmp_path / "x.mcap", source="hw", metadata=run_metadata("t"))  # metadata says sim
+        Recorder(tmp_path / "x.mcap", source="hardware", metadata=run_metadata("t"))  # metadata says sim
     with Recorder(tmp_path / "y.mcap", metadata=run_metadata("t")) as rec:
         rec.log_joint_angles([0.0], {"left_hip": [1.0]})
         with pytest.raises(UserError, match="differ"):

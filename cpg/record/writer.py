@@ -1,0 +1,306 @@
+"""`Recorder`: one run, simulated or on hardware, fanned out to an MCAP file and a rerun .rrd.
+
+Every series goes to both files under the same name: MCAP topic ``/<source>/<group>``
+and rerun entity ``<source>/<group>``. Times are seconds since the run start (MCAP log
+times add the start time, see `mcap_sink`). Arguments are checked before anything is
+written, so a bad call leaves both files as they were. Both files are written under
+temporary names and renamed on `close`; an exception (Ctrl-C included) inside the
+``with`` block deletes them instead, so no half recording is ever left under its name.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from cpg.errors import UserError
+
+from . import checks
+from .mcap_sink import McapSink
+from .metadata import SOURCES, check_source, run_metadata, start_ns
+from .rrd_sink import RrdSink
+from .style import LEG_COLORS
+
+LEGS = ("left", "right")
+LEG_POINTS = ("hip", "knee", "foot")
+#: Topic groups written by the dedicated log_* methods; log_scalars may not reuse them.
+RESERVED_GROUPS = ("spikes", "neurons", "joints", "robot")
+
+
+class Recorder:
+    """Writes one run to an MCAP file and/or a rerun .rrd file; use as a context manager.
+
+    ``metadata`` (from `run_metadata`) becomes the MCAP metadata record "run" and the rerun
+    recording property "run"; its "source", if present, must agree with ``source`` (one of
+    `SOURCES`). Every log_* call may be repeated (e.g. per hardware tick batch); later
+    calls on the same topic must use the same series names. ``recording_id`` defaults to
+    a UUID derived from the metadata and the .rrd file name, so re-running a stage reuses
+    the id while two recordings of one stage stay distinct in the viewer.
+    """
+
+    def __init__(
+        self,
+        mcap_path: str | Path | None = None,
+        rrd_path: str | Path | None = None,
+        *,
+        source: str = "sim",
+        metadata: Mapping[str, str] | None = None,
+        app_id: str = "cpg",
+        recording_id: str | None = None,
+    ) -> None:
+        check_source(source, "recorder: source")
+        if mcap_path is None and rrd_path is None:
+            raise UserError("recorder: give an mcap_path, an rrd_path or both")
+        meta = dict(run_metadata("unspecified", source=source) if metadata is None else metadata)
+        for key, value in meta.items():
+            if not isinstance(key, str) or not isinstance(value, str):
+                raise UserError(f"recorder: metadata must map str to str; {key!r}: {value!r} does not")
+        if meta.setdefault("source", source) != source:
+            raise UserError(f"recorder: metadata says source {meta['source']!r} but the recorder writes {source!r}")
+        self.source = source
+        self.metadata = meta
+        self.start_ns = start_ns(meta)
+        self._fields: dict[str, tuple[str, ...]] = {}
+        self._closed = False
+        self._mcap: McapSink | None = None
+        self._rrd: RrdSink | None = None
+        if mcap_path is not None:
+            self._mcap = McapSink(mcap_path, meta, self.start_ns)
+        if rrd_path is not None:
+            try:
+                self._rrd = RrdSink(rrd_path, meta, source, app_id, recording_id)
+            except BaseException:
+                if self._mcap is not None:
+                    self._mcap.discard()
+                raise
+
+    # ------------------------------------------------------------------ plumbing
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, exc_type, *exc: Any) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise UserError("recorder: already closed; open a new Recorder to write more")
+
+    def _topic(self, group: str) -> str:
+        return f"/{self.source}/{group}"
+
+    def _claim(self, topic: str, fields: Sequence[str]) -> None:
+        """The series names of a topic are fixed by its first call."""
+        fields = tuple(fields)
+        known = self._fields.setdefault(topic, fields)
+        if known != fields:
+            raise UserError(f"{topic}: series {list(fields)} differ from the ones first logged on this topic {list(known)}")
+
+    def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
+        """Another named str -> str record (MCAP metadata and rerun recording property)."""
+        self._check_open()
+        if not isinstance(name, str) or not checks.TOPIC_SEGMENT.match(name) or name == "run":
+            raise UserError(f"recorder: metadata name must be a word other than 'run', got {name!r}")
+        values = dict(values)
+        for key, value in values.items():
+            if not isinstance(key, str) or not isinstance(value, str):
+                raise UserError(f"recorder: metadata {name!r} must map str to str; {key!r}: {value!r} does not")
+        if self._mcap is not None:
+            self._mcap.add_metadata(name, values)
+        if self._rrd is not None:
+            self._rrd.property(name, values)
+
+    # ------------------------------------------------------------------ what runs log
+
+    def log_spikes(self, times_s: Any, neurons: Any, names: Sequence[str]) -> None:
+        """Spike events: ``neurons[k]`` (an index into ``names``) fired in the step at ``times_s[k]``."""
+        self._check_open()
+        topic = self._topic("spikes")
+        t, ns = checks.times(times_s, topic)
+        names = checks.series_names(names, topic)
+        idx = np.asarray(neurons)
+        if idx.shape != t.shape:
+            raise UserError(f"{topic}: {len(t)} spike times but neuron indices of shape {idx.shape}")
+        if len(idx) and (not np.issubdtype(idx.dtype, np.integer) or idx.min() < 0 or idx.max() >= len(names)):
+            raise UserError(f"{topic}: neuron indices must be integers in 0..{len(names) - 1} (one per name)")
+        idx = idx.astype(np.int64)
+        self._claim(topic, names)
+        if self._mcap is not None:
+            self._mcap.spikes(topic, t, ns, idx, names)
+        if self._rrd is not None:
+            # raster: one row per spiking step, the neuron's own index where it fired, NaN elsewhere
+            steps, inverse = np.unique(ns, return_inverse=True)
+            raster = np.full((len(steps), len(names)), np.nan)
+            raster[inverse, idx] = idx
+            self._rrd.series(topic[1:], names, steps, raster, points=True)
+
+    def log_traces(self, t_s: Any, v: Any, g: Any, names: Sequence[str]) -> None:
+        """Membrane potential ``v`` and adaptation ``g``, both (samples, neurons), of the named neurons."""
+        self._check_open()
+        what = self._topic("neurons")
+        t, ns = checks.times(t_s, what)
+        names = checks.series_names(names, what)
+        shape = (len(t), len(names))
+        v = checks.finite_array(v, shape, f"{what}/v")
+        g = checks.finite_array(g, shape, f"{what}/g")
+        self._claim(f"{what}/v", names)
+        self._claim(f"{what}/g", names)
+        for var, values, title in (("v", v, "cpg.MembranePotential"), ("g", g, "cpg.Adaptation")):
+            topic = f"{what}/{var}"
+            if self._mcap is not None:
+                self._mcap.table(topic, f"neuron_{var}", title, "model units (no physical unit)", t, ns, names, values)
+            if self._rrd is not None:
+                self._rrd.series(topic[1:], names, ns, values, track_range=var == "v")
+
+    def log_joint_angles(self, t_s: Any, angles: Mapping[str, Any]) -> None:
+        """Joint angles in degrees, RedBot conventions (hip + forward, knee 180 = straight)."""
+        self._log_named_series("joints", "joints", "cpg.JointAngles", "deg", t_s, angles)
+
+    def log_scalars(self, t_s: Any, topic: str, series: Mapping[str, Any], *, units: str = "") -> None:
+        """Any other named series, e.g. ``log_scalars(t, "/sim/filter", {"left_hip_raw": x})``.
+
+        ``topic`` is a path below the source ("filter" or "/sim/filter"); the groups the
+        other log_* methods own (`RESERVED_GROUPS`) are refused. ``units`` is stored in
+        the channel metadata.
+        """
+        group = self._scalar_group(topic)
+        self._log_named_series(group, "scalars", "cpg.Scalars", str(units), t_s, series)
+
+    def _scalar_group(self, topic: str) -> str:
+        if not isinstance(topic, str):
+            raise UserError(f"log_scalars: topic must be a string, got {topic!r}")
+        parts = topic.strip("/").split("/")
+        if topic.startswith("/"):
+            if parts[0] != self.source:
+                raise UserError(f"log_scalars: topic {topic!r} must start with /{self.source}/ (the recorder's source)")
+            parts = parts[1:]
+        if not parts or not all(checks.TOPIC_SEGMENT.match(p) for p in parts):
+            raise UserError(f"log_scalars: topic {topic!r} must be words (letters, digits, _) separated by /")
+        if parts[0] in RESERVED_GROUPS:
+            raise UserError(f"log_scalars: /{self.source}/{parts[0]} is written by log_{parts[0]}-style methods; pick another topic")
+        return "/".join(parts)
+
+    def _log_named_series(self, group: str, kind: str, title: str, units: str, t_s: Any, series: Mapping[str, Any]) -> None:
+        self._check_open()
+        topic = self._topic(group)
+        t, ns = checks.times(t_s, topic)
+        if not isinstance(series, Mapping):
+            raise UserError(f"{topic}: expected a mapping of series name -> array, got {type(series).__name__}")
+        names = checks.series_names(series.keys(), topic)
+        columns = []
+        for name in names:
+            col = np.asarray(series[name], dtype=np.float64)
+            if col.shape != t.shape:
+                raise UserError(f"{topic}: series {name!r} has shape {col.shape}, times have {t.shape}")
+            columns.append(col)
+        values = checks.finite_array(np.stack(columns, axis=1), (len(t), len(names)), topic)
+        self._claim(topic, names)
+        if self._mcap is not None:
+            self._mcap.table(topic, kind, title, units, t, ns, names, values)
+        if self._rrd is not None:
+            self._rrd.series(topic[1:], names, ns, values)
+
+    def log_stick_figure(self, t_s: Any, legs: Mapping[str, Any]) -> None:
+        """Leg poses: per leg an (S, 3, 2) array of hip, knee, foot (x forward, y up) in m.
+
+        MCAP: ``/<src>/robot/legs``, one message per sample with flat fields
+        ``<leg>_<point>_<x|y>`` (plottable), and ``/<src>/robot/scene``, the same poses as
+        foxglove.SceneUpdate line strips with a ground line (drawable in Foxglove's 3D
+        panel). rerun: one LineStrips2D entity per leg, a static ground line, fixed bounds.
+        """
+        self._check_open()
+        topic = self._topic("robot/legs")
+        t, ns = checks.times(t_s, topic)
+        if not isinstance(legs, Mapping) or not legs:
+            raise UserError(f"{topic}: expected a mapping of leg ('left'/'right') -> (S, 3, 2) array")
+        unknown = [leg for leg in legs if leg not in LEGS]
+        if unknown:
+            raise UserError(f"{topic}: unknown leg(s) {', '.join(map(repr, unknown))}; legs are {', '.join(LEGS)}")
+        poses = {leg: checks.finite_array(legs[leg], (len(t), 3, 2), f"{topic} {leg}") for leg in LEGS if leg in legs}
+        names = [f"{leg}_{point}_{axis}" for leg in poses for point in LEG_POINTS for axis in "xy"]
+        self._claim(topic, names)
+        if self._mcap is not None:
+            flat = np.concatenate([poses[leg].reshape(len(t), 6) for leg in poses], axis=1)
+            self._mcap.table(topic, "legs", "cpg.LegPoses", "m", t, ns, names, flat)
+            xs = np.concatenate([p[..., 0].ravel() for p in poses.values()])
+            ground = (float(xs.min()) - 0.1, float(xs.max()) + 0.1) if xs.size else (-0.1, 0.1)
+            self._mcap.scene(self._topic("robot/scene"), ns, poses, LEG_COLORS, ground)
+        if self._rrd is not None:
+            self._rrd.stick_figure(ns, poses)
+
+    # ------------------------------------------------------------------ finishing
+
+    def close(self) -> None:
+        """Finish both files (idempotent) and rename them into place: summary, blueprint, ground line."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._mcap is not None:
+                self._mcap.finish()
+            if self._rrd is not None:
+                self._rrd.finish()
+        except BaseException:
+            self._discard()
+            raise
+
+    def abort(self) -> None:
+        """Stop without keeping anything: the temporary files are deleted, the targets untouched."""
+        if self._closed:
+            return
+        self._closed = True
+        self._discard()
+
+    def _discard(self) -> None:
+        for sink in (self._mcap, self._rrd):
+            if sink is not None:
+                try:
+                    sink.discard()
+                except Exception:  # noqa: BLE001 - discarding must not hide the original error
+                    pass
+
+
+def record_simulation(
+    result: Any,
+    net: Any,
+    mcap_path: str | Path | None = None,
+    rrd_path: str | Path | None = None,
+    *,
+    stage: str = "simulate",
+    metadata: Mapping[str, str] | None = None,
+    member: int = 0,
+) -> None:
+    """Write one member of a `SimResult` (spikes, and v/g when it has traces) to both files.
+
+    Step k is at t = k*h. Only the steps the member actually ran are written (an early
+    stop leaves the rest of the raster empty, not silent). ``net`` supplies the neuron
+    names and h; its name, order and integrator go into a "network" metadata record.
+    """
+    n_members, _, n = result.raster.shape
+    if not (0 <= member < n_members):
+        raise UserError(f"record_simulation: member {member} is outside 0..{n_members - 1}")
+    if len(net.names) != n:
+        raise UserError(f"record_simulation: network {net.name!r} has {len(net.names)} neurons, the result {n}")
+    if result.h != net.h:
+        raise UserError(f"record_simulation: result step {result.h!r} s differs from network {net.name!r} h = {net.h!r} s")
+    steps = int(result.steps_run[member])
+    t = np.arange(steps) * result.h
+    spike_steps, spike_neurons = np.nonzero(result.raster[member, :steps])
+    meta = run_metadata(stage) if metadata is None else metadata
+    with Recorder(mcap_path, rrd_path, metadata=meta) as rec:
+        rec.add_metadata("network", {
+            "name": net.name, "h": repr(float(net.h)), "order": net.order, "integrator": net.integrator,
+            "member": str(member), "neurons": json.dumps(net.names),
+        })
+        rec.log_spikes(t[spike_steps], spike_neurons, net.names)
+        if result.v is not None:
+            rec.log_traces(t, result.v[member, :steps], result.g[member, :steps], net.names)
+
+
+__all__ = ["Recorder", "record_simulation", "LEGS", "LEG_POINTS", "RESERVED_GROUPS", "SOURCES"]
