@@ -200,7 +200,10 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
         y = h / p[i, 5]
         decay.append(fx.q(1.0 - y + y**2 / 2 - y**3 / 6 + y**4 / 24, fx.FA))  # RK4 of dg/dt = -g/tau
     e.int_array("int32_t", "cpg_q_gamma", decay, "RK4 decay factor of g per update, Q30")
-    e.int_array("int32_t", "cpg_q_ginc", [fx.q(h * p[i, 3], fx.FZ) for i in range(n)], "h ginc, Q28")
+    Fg = scales.g_frac
+    e.int_array("int32_t", "cpg_q_ginc", [fx.q(h * p[i, 3], Fg[i]) for i in range(n)], "h ginc, G format")
+    e.int_array("uint8_t", "cpg_q_g_frac", Fg, "fraction bits of G = h g per neuron")
+    e.int_array("uint8_t", "cpg_q_gz_shift", [f - fx.FZ for f in Fg], "G format -> Q28")
     e.int_array("int32_t", "cpg_q_vthresh", [qv(i, p[i, 0]) for i in range(n)])
     e.int_array("int32_t", "cpg_q_c", [qv(i, p[i, 6]) for i in range(n)])
     first, src, weight = [0], [], []
@@ -243,8 +246,10 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
     e.int_array("int32_t", "cpg_limit_lo", [fx.q(j.limits_deg[0], fx.ANGLE_FRAC) for j in joints], "Q16 deg")
     e.int_array("int32_t", "cpg_limit_hi", [fx.q(j.limits_deg[1], fx.ANGLE_FRAC) for j in joints], "Q16 deg")
     st = controller.initial_state()
+    e.int_array("uint8_t", "cpg_q_v_frac", F, "fraction bits of each neuron's v format (host programs only)")
+    e.int_array("uint8_t", "cpg_q_filter_frac", jf, "fraction bits of each joint's filter format (host programs only)")
     e.int_array("int32_t", "cpg_init_v", [qv(i, st.v[i]) for i in range(n)])
-    e.int_array("int32_t", "cpg_init_g", [fx.q(h * st.g[i], fx.FZ) for i in range(n)], "h g, Q28")
+    e.int_array("int32_t", "cpg_init_g", [fx.q(h * st.g[i], Fg[i]) for i in range(n)], "h g, G format")
     e.int_array("uint32_t", "cpg_init_fire_steps", [int(round(t / h)) for t in st.t_fire])
     e.int_array("int32_t", "cpg_init_fx", [fx.q(st.x[k], jf[k]) for k in range(len(joints))])
     e.int_array("int32_t", "cpg_init_fy", [fx.q(st.y[k], jf[k]) for k in range(len(joints))])
@@ -265,7 +270,8 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     e.define("CPG_N_NEURONS", net.n)
     e.define("CPG_N_JOINTS", len(controller.joints))
     e.define("CPG_STEPS_PER_TICK", controller.steps_per_tick)
-    e.define("CPG_SERVO_TICK_S", float(controller.servo_tick_s).hex(), "for printing only")
+    e.define("CPG_SERVO_TICK_S", float(controller.servo_tick_s).hex(), "host programs only")
+    e.define("CPG_STEP_S", float(net.h).hex(), "h as a double: host programs only")
     e.define("CPG_ORDER_JACOBI", int(net.order == "jacobi"))
     e.define("CPG_INTEGRATOR_JOINT", int(net.integrator == "joint"))
     st = controller.initial_state()

@@ -5,7 +5,8 @@ its own format for v (and for everything added to v: h a, the coupling weights t
 G d, z v): the most fraction bits that keep the largest magnitude the run reached, times
 the headroom, inside int32. Dimensionless quantities have fixed formats: z = h (b + g),
 G = h g and P(z) in Q28 (|z| < 8; RK4 itself is unstable beyond z = 2.79), the decay
-factor of g and the filter coefficients in Q30, the filter's input gain in Q24. Each
+factor of g and the filter coefficients in Q30 (G = h g itself is stored per neuron in Q28 ..
+Q60, its increments h*ginc can be ~1e-5), the filter's input gain in Q24. Each
 joint's filter (spike sum, x, y) gets its own format the same way. Everything is a
 constant of the generated header; the shifts in the C code are compile-time constants.
 
@@ -29,6 +30,7 @@ FA = 30  # g decay factor, filter alpha
 FG1 = 24  # filter gain1 = alpha1 (1 + B lasttime)
 ANGLE_FRAC = 16  # commands: Q16.16 degrees
 MAX_FRAC = 28  # more fraction bits than this buys nothing for v or the filter
+MAX_G_FRAC = 60
 
 
 @dataclass(frozen=True)
@@ -60,13 +62,14 @@ def q(value: float, frac: int) -> int:
 @dataclass(frozen=True)
 class Scales:
     v_frac: list[int]  # per neuron
+    g_frac: list[int]  # per neuron: G = h g
     filter_frac: list[int]  # per joint
     neuron_bound: list[dict]  # per neuron: the magnitudes that set v_frac
     joint_bound: list[dict]
 
     def to_dict(self) -> dict:
         return {"z_frac": FZ, "decay_frac": FA, "filter_gain_frac": FG1, "angle_frac": ANGLE_FRAC,
-                "v_frac": self.v_frac, "filter_frac": self.filter_frac,
+                "v_frac": self.v_frac, "g_frac": self.g_frac, "filter_frac": self.filter_frac,
                 "neurons": self.neuron_bound, "joints": self.joint_bound}
 
 
@@ -79,7 +82,7 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
     h = net.h
     params, w = net.params(), net.weights()
     z_limit = 2.0 ** (31 - FZ) / settings.headroom
-    v_frac, bounds = [], []
+    v_frac, g_frac, bounds = [], [], []
     for i, name in enumerate(net.names):
         vth, a, b, ginc, d, tau, c, t_reset = params[i]
         if ranges.z[i] > z_limit:
@@ -103,8 +106,13 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
                 f"{settings.headroom:g}); resolving vthresh - c = {vth - c:.3g} to {settings.min_v_resolution:g} "
                 f"needs {needed}")
         v_frac.append(bits)
-        bounds.append({"neuron": name, "frac": bits, "limited_by": culprit, "magnitude": candidates[culprit],
-                       "v_max": float(ranges.v[i]), "z_max": float(ranges.z[i])})
+        # G = h g gets its own format (Q28 .. Q60): its increments h*ginc can be ~1e-5
+        g_max = max(float(ranges.G[i]), abs(h * ginc))
+        gbits = max(FZ, min(MAX_G_FRAC, math.floor(math.log2(INT32_MAX / (max(g_max, 1e-300) * settings.headroom)))))
+        g_frac.append(gbits)
+        bounds.append({"neuron": name, "frac": bits, "g_frac": gbits, "limited_by": culprit,
+                       "magnitude": candidates[culprit], "v_max": float(ranges.v[i]), "G_max": g_max,
+                       "z_max": float(ranges.z[i])})
     filter_frac, jbounds = [], []
     for k, jt in enumerate(controller.joints):
         lt_max = float(ranges.lasttime_steps[k]) * h
@@ -124,7 +132,7 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
         filter_frac.append(bits)
         jbounds.append({"joint": jt.name, "frac": bits, "limited_by": culprit, "magnitude": candidates[culprit],
                         "lasttime_max_steps": int(ranges.lasttime_steps[k])})
-    return Scales(v_frac, filter_frac, bounds, jbounds)
+    return Scales(v_frac, g_frac, filter_frac, bounds, jbounds)
 
 
 def _describe(culprit: str, i: int, net, w: np.ndarray) -> str:

@@ -30,6 +30,7 @@ class Ranges:
     zv: np.ndarray  # |z v|
     e: np.ndarray  # |hA + gd - z v| and its partial sums
     z: np.ndarray  # z = h (b + g)
+    G: np.ndarray  # G = h g (after spikes too)
     s: np.ndarray  # per joint: |spike sum|
     x: np.ndarray
     y: np.ndarray
@@ -50,6 +51,7 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
     prev = out0.copy()
     x, y, lt, ts = x0.copy(), y0.copy(), lt0.copy(), ts0.copy()
     rv, rin, rgd, rzv, re, rz = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    rG = np.zeros(n)
     rs, rx, ry, rlt = np.zeros(J), np.zeros(J), np.zeros(J), np.zeros(J)
     count = np.zeros(n, dtype=np.int64)
     half, sixth = 0.5 * h, h / 6.0
@@ -93,6 +95,7 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
                 count[i] += 1
             if t > trs:
                 gn = 0.0
+            rG[i] = max(rG[i], abs(h * gg), abs(h * gn))
             v[i], g[i], tf[i], out[i] = vn, gn, t, spk
         for jt in range(J):
             s = 0.0
@@ -112,7 +115,7 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
             rx[jt] = max(rx[jt], abs(x[jt]))
             ry[jt] = max(ry[jt], abs(y[jt]))
             rlt[jt] = max(rlt[jt], lt[jt] / h, ts[jt] / h)
-    return rv, rin, rgd, rzv, re, rz, rs, rx, ry, rlt, count
+    return rv, rin, rgd, rzv, re, rz, rG, rs, rx, ry, rlt, count
 
 
 def term_arrays(controller) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -142,5 +145,5 @@ def measure_ranges(controller, duration_s: float) -> Ranges:
         np.array([f.B for f in flt]), st.x.astype(np.float64), st.y.astype(np.float64),
         st.lasttime.astype(np.float64), st.tspike.astype(np.float64),
     )
-    rv, rin, rgd, rzv, re, rz, rs, rx, ry, rlt, count = res
-    return Ranges(n_steps, rv, rin, rgd, rzv, re, rz, rs, rx, ry, np.ceil(rlt).astype(np.int64), count)
+    rv, rin, rgd, rzv, re, rz, rG, rs, rx, ry, rlt, count = res
+    return Ranges(n_steps, rv, rin, rgd, rzv, re, rz, rG, rs, rx, ry, np.ceil(rlt).astype(np.int64), count)

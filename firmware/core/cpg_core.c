@@ -5,7 +5,7 @@
  * coupling inputs summed from 0 in ascending source order. The fixed-point build uses
  * the exact RK4 solution of the split integrator's linear v equation (docs/firmware.md):
  *   z = h (b + g),  P(z) = 1 - z/2 + z^2/6 - z^3/24,  v' = v + (h (a + I + g d) - z v) P(z)
- * and g' = g * gamma with gamma = RK4's decay factor for h/tau (a constant per neuron).
+ * (G = h g in the neuron's own G format) and g' = g * gamma with gamma = RK4's decay factor for h/tau (a constant per neuron).
  * No libc beyond <stdint.h>/<stddef.h>; no floating point in the fixed build.
  */
 #include "cpg_core.h"
@@ -78,6 +78,17 @@ void cpg_init(cpg_state_t *s)
     s->playback = NULL;
 }
 
+void cpg_state_changed(cpg_state_t *s)
+{
+#if defined(CPG_FORMAT_FIXED)
+    uint8_t j;
+    for (j = 0; j < CPG_N_JOINTS; ++j)
+        filter_gains(s, j);
+#else
+    (void)s;
+#endif
+}
+
 int cpg_playback_load(cpg_state_t *s, const int16_t *centideg, uint16_t rows)
 {
     if (centideg == NULL || rows == 0)
@@ -137,11 +148,11 @@ static void network_update(cpg_state_t *s, uint8_t *row)
         for (l = cpg_link_first[i]; l < cpg_link_first[i + 1]; ++l)
             if (SOURCE_ON(cpg_link_source[l]))
                 inp += cpg_link_weight[l];
-        z = cpg_q_hb[i] + g;
+        z = cpg_q_hb[i] + (g >> cpg_q_gz_shift[i]);
         p = SIXTH_Z - CPG_MULQ(z, TWENTYFOURTH_Z, FZ);
         p = CPG_MULQ(z, p, FZ) - HALF_Z;
         p = ONE_Z + CPG_MULQ(z, p, FZ);
-        e = cpg_q_ha[i] + inp + CPG_MULQ(g, cpg_q_d[i], FZ) - CPG_MULQ(z, v, FZ);
+        e = cpg_q_ha[i] + inp + CPG_MULQ(g, cpg_q_d[i], cpg_q_g_frac[i]) - CPG_MULQ(z, v, FZ);
         vn = v + CPG_MULQ(e, p, FZ);
         gn = CPG_MULQ(g, cpg_q_gamma[i], FA);
         fired_ago = s->fire_steps[i];

@@ -24,7 +24,7 @@
 #include "cpg_params.h"
 
 #if defined(CPG_FORMAT_FIXED)
-typedef int32_t cpg_real_t;   /* v in the neuron's Q format, g as h*g in Q28, filter in the joint's Q format */
+typedef int32_t cpg_real_t;   /* v in the neuron's Q format, g as G = h g in its own, filter in the joint's */
 typedef int32_t cpg_angle_t;  /* Q16.16 degrees */
 #elif defined(CPG_FORMAT_FLOAT32)
 typedef float cpg_real_t;
@@ -80,6 +80,9 @@ typedef struct {
 
 /* Start-up state of the controller file (warm) or all zeros (cold); network mode. */
 void cpg_init(cpg_state_t *s);
+/* Recompute what the core caches from the state (the fixed build's filter gains) after
+ * the caller wrote into it, e.g. restoring a saved or received state. */
+void cpg_state_changed(cpg_state_t *s);
 /* One servo tick: CPG_STEPS_PER_TICK updates (network mode) or the next table row (playback). */
 void cpg_tick(cpg_state_t *s, cpg_tick_out_t *out);
 /* Table playback: `rows` rows of CPG_N_JOINTS angles in centidegrees, played cyclically

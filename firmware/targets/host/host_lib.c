@@ -34,3 +34,88 @@ void cpg_lib_run(void *state, uint32_t n, double *angles, double *commands, uint
                     (uint8_t)((out.spikes[k][m >> 3] >> (m & 7u)) & 1u);
     }
 }
+
+/* The state as doubles (v, g, t_fire per neuron; x, y, lasttime, tspike per joint). */
+#if defined(CPG_FORMAT_FIXED)
+static double pow2(int e)
+{
+    double r = 1.0;
+    for (; e > 0; --e)
+        r *= 2.0;
+    for (; e < 0; ++e)
+        r *= 0.5;
+    return r;
+}
+#define V_TO_D(i, x) ((double)(x) * pow2(-(int)cpg_q_v_frac[i]))
+#define G_TO_D(i, x) ((double)(x) * pow2(-(int)cpg_q_g_frac[i]) / CPG_STEP_S)
+#define F_TO_D(j, x) ((double)(x) * pow2(-(int)cpg_q_filter_frac[j]))
+#define ROUND(x) ((int32_t)((x) >= 0 ? (x) + 0.5 : (x) - 0.5))
+#endif
+
+void cpg_lib_get_state(const void *state, uint32_t *step, double *v, double *g, double *t_fire, uint8_t *out,
+                       double *x, double *y, double *lasttime, double *tspike)
+{
+    const cpg_state_t *s = (const cpg_state_t *)state;
+    uint8_t i;
+    *step = s->step;
+    for (i = 0; i < CPG_N_NEURONS; ++i) {
+#if defined(CPG_FORMAT_FIXED)
+        v[i] = V_TO_D(i, s->v[i]);
+        g[i] = G_TO_D(i, s->g[i]);
+        t_fire[i] = (double)s->fire_steps[i] * CPG_STEP_S;
+#else
+        v[i] = (double)s->v[i];
+        g[i] = (double)s->g[i];
+        t_fire[i] = (double)s->t_fire[i];
+#endif
+        out[i] = s->out[i];
+    }
+    for (i = 0; i < CPG_N_JOINTS; ++i) {
+#if defined(CPG_FORMAT_FIXED)
+        x[i] = F_TO_D(i, s->fx[i]);
+        y[i] = F_TO_D(i, s->fy[i]);
+        lasttime[i] = (double)s->lasttime_steps[i] * CPG_STEP_S;
+        tspike[i] = (double)s->tspike_steps[i] * CPG_STEP_S;
+#else
+        x[i] = (double)s->fx[i];
+        y[i] = (double)s->fy[i];
+        lasttime[i] = (double)s->lasttime[i];
+        tspike[i] = (double)s->tspike[i];
+#endif
+    }
+}
+
+void cpg_lib_set_state(void *state, uint32_t step, const double *v, const double *g, const double *t_fire,
+                       const uint8_t *out, const double *x, const double *y, const double *lasttime,
+                       const double *tspike)
+{
+    cpg_state_t *s = (cpg_state_t *)state;
+    uint8_t i;
+    s->step = step;
+    for (i = 0; i < CPG_N_NEURONS; ++i) {
+#if defined(CPG_FORMAT_FIXED)
+        s->v[i] = ROUND(v[i] * pow2(cpg_q_v_frac[i]));
+        s->g[i] = ROUND(g[i] * CPG_STEP_S * pow2(cpg_q_g_frac[i]));
+        s->fire_steps[i] = (uint32_t)(t_fire[i] / CPG_STEP_S + 0.5);
+#else
+        s->v[i] = (cpg_real_t)v[i];
+        s->g[i] = (cpg_real_t)g[i];
+        s->t_fire[i] = (cpg_real_t)t_fire[i];
+#endif
+        s->out[i] = out[i] ? 1u : 0u;
+    }
+    for (i = 0; i < CPG_N_JOINTS; ++i) {
+#if defined(CPG_FORMAT_FIXED)
+        s->fx[i] = ROUND(x[i] * pow2(cpg_q_filter_frac[i]));
+        s->fy[i] = ROUND(y[i] * pow2(cpg_q_filter_frac[i]));
+        s->lasttime_steps[i] = (uint16_t)(lasttime[i] / CPG_STEP_S + 0.5);
+        s->tspike_steps[i] = (uint16_t)(tspike[i] / CPG_STEP_S + 0.5);
+#else
+        s->fx[i] = (cpg_real_t)x[i];
+        s->fy[i] = (cpg_real_t)y[i];
+        s->lasttime[i] = (cpg_real_t)lasttime[i];
+        s->tspike[i] = (cpg_real_t)tspike[i];
+#endif
+    }
+    cpg_state_changed(s);
+}

@@ -1,0 +1,55 @@
+"""`cpg firmware export CONTROLLER --format fixed|float32|float64 --out DIR [--build host,cortex-m3,avr]`.
+
+Writes the controller as C around the portable core of firmware/ (generated header and
+constants, a copy of the core and HALs, a Makefile, manifest.json; docs/firmware.md), so
+that ``make -C DIR host|cortex-m3|avr`` builds it. ``fixed`` chooses its scales from a
+``--range-run`` seconds simulation with ``--headroom``; a controller that does not fit is
+refused with one line naming the parameter and its range. ``--build`` also runs make.
+"""
+
+from __future__ import annotations
+
+from cpg.commands.common import make_output_dir, output_dir, positive_seconds
+from cpg.errors import UsageError
+from cpg.firmware.build import TARGETS, make
+from cpg.firmware.export import FORMATS, export
+from cpg.firmware.fixed import FixedSettings
+from cpg.model.controller import load_controller
+
+NAME = "firmware"
+HELP = "export a controller as C firmware (host, Cortex-M3, AVR, dsPIC30F4011) and build it"
+
+
+def add_arguments(parser) -> None:
+    sub = parser.add_subparsers(dest="firmware_command", metavar="ACTION")
+    sub.required = True
+    p = sub.add_parser("export", help="write the generated C, Makefile and manifest for a controller file")
+    p.add_argument("controller", help="controller file (docs/controller.md)")
+    p.add_argument("--format", required=True, choices=FORMATS, help="number format of the tick path")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
+    p.add_argument("--range-run", type=positive_seconds, default=60.0, metavar="S",
+                   help="seconds simulated to measure the ranges the fixed-point scales must hold (default 60)")
+    p.add_argument("--headroom", type=float, default=FixedSettings.headroom,
+                   help="factor between the largest simulated magnitude and the int32 limit (default 4)")
+    p.add_argument("--build", default="", metavar="TARGETS",
+                   help=f"comma-separated make targets to build after exporting ({', '.join(TARGETS)})")
+
+
+def run(args) -> int:
+    targets = [t for t in args.build.split(",") if t]
+    unknown = sorted(set(targets) - set(TARGETS) - {"host-lib"})
+    if unknown:
+        raise UsageError(f"--build: unknown target(s) {', '.join(unknown)}; choose from {', '.join(TARGETS)}")
+    if not args.headroom >= 1.0:
+        raise UsageError(f"--headroom must be >= 1, got {args.headroom}")
+    out = output_dir(args.out)
+    ctl = load_controller(args.controller)
+    make_output_dir(out)
+    result = export(ctl, args.format, out, source=args.controller, range_duration_s=args.range_run,
+                    fixed_settings=FixedSettings(headroom=args.headroom))
+    for target in targets:
+        make(out, target)
+    scales = result.manifest["scales"]
+    detail = f"; v formats Q{min(scales['v_frac'])}..Q{max(scales['v_frac'])}" if scales else ""
+    print(f"{ctl.name}: {args.format} firmware in {out}{detail}; build with make -C {out} host|cortex-m3|avr")
+    return 0
