@@ -1,0 +1,49 @@
+"""A physics run written through `cpg.record` with source ``physics`` (MCAP + rerun .rrd).
+
+One sample per 20 ms servo tick (the state at the tick's end), on the gait's own time
+axis (`Commands.t0_s` onwards), so a physics recording lines up with the spike recording
+of the run that made the commands. Topics (below /physics/):
+- robot/legs: the stick figure (hip, knee, sole per leg, x forward, y up, m);
+- joints: achieved joint angles, RedBot conventions (deg); commands: commanded angles (deg);
+- torques: servo torques (N m, + = towards a larger joint angle);
+- contacts: per foot normal and tangential force (N) and contact flag (0/1);
+- body: hip x, hip height (m) and pitch (rad).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from cpg.robot import JOINTS
+
+from .simulate import LEGS, Trajectory
+
+
+def tick_samples(traj: Trajectory) -> slice:
+    return slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
+
+
+def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str | Path | None,
+                   metadata: Mapping[str, str]) -> None:
+    from cpg.record import Recorder
+
+    at = tick_samples(traj)
+    t = traj.t_s[at]
+    n = len(t)
+    legs = {leg: traj.points_xz[:n, k] for k, leg in enumerate(LEGS)}
+    with Recorder(mcap_path, rrd_path, source="physics", metadata=metadata) as rec:
+        rec.log_stick_figure(t, legs)
+        rec.log_joint_angles(t, {j: traj.joint_deg[at, k] for k, j in enumerate(JOINTS)})
+        rec.log_scalars(t, "commands", {j: traj.command_deg[at, k] for k, j in enumerate(JOINTS)}, units="deg")
+        rec.log_scalars(t, "torques", {j: traj.torque_nm[at, k] for k, j in enumerate(JOINTS)}, units="N m")
+        contacts = {}
+        for k, leg in enumerate(LEGS):
+            contacts[f"{leg}_normal_N"] = traj.normal_force_n[at, k]
+            contacts[f"{leg}_tangential_N"] = traj.tangential_force_n[at, k]
+            contacts[f"{leg}_contact"] = traj.contact[at, k].astype(np.float64)
+        rec.log_scalars(t, "contacts", contacts, units="N (flags 0/1)")
+        rec.log_scalars(t, "body", {"hip_x_m": traj.hip_xz[at, 0], "hip_height_m": traj.hip_xz[at, 1],
+                                    "pitch_rad": traj.pitch_rad[at]}, units="m, rad")

@@ -1,0 +1,100 @@
+"""Figures of the physics stage: the thesis GUI's torque plots, a contact run, the friction sweep."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+JOINT_ORDER = ("left_hip", "left_knee", "right_hip", "right_knee")
+
+
+def _save(fig, path) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+
+
+def plot_torque_period(analysis, servos: Mapping, period_slice: slice, title: str, path, sim_torque=None) -> None:
+    """The thesis GUI's plots over one period: torques (gravity, net, motor vs stall torque), velocities, accelerations.
+
+    `sim_torque` (joint -> per-tick torque) adds the contact simulation's servo torque for comparison.
+    """
+    fig, ax = plt.subplots(3, 4, figsize=(13, 7.5), sharex=True)
+    t = analysis.t_s[period_slice] - analysis.t_s[period_slice][0]
+    for c, joint in enumerate(JOINT_ORDER):
+        jt = analysis.joints[joint]
+        servo = servos[joint]
+        a = ax[0, c]
+        a.plot(t, jt.gravity_nm[period_slice], label="gravity")
+        a.plot(t, jt.net_nm[period_slice], label="net (I alpha)")
+        a.plot(t, jt.motor_nm[period_slice], label="motor (glued foot)", lw=2)
+        if sim_torque is not None:
+            a.plot(t, sim_torque[joint][period_slice], "k--", lw=1, label="servo (contact sim)")
+        for s in (1, -1):
+            a.axhline(s * servo.max_torque_nm, color="C3", ls=":", lw=1)
+        a.set(title=f"{joint} ({servo.model})", ylabel="torque (N m)" if c == 0 else None)
+        b = ax[1, c]
+        b.plot(t, jt.omega_rad_s[period_slice], color="C4")
+        for s in (1, -1):
+            b.axhline(s * servo.max_speed_rad_s, color="C3", ls=":", lw=1)
+        b.set(ylabel="angular velocity (rad/s)" if c == 0 else None)
+        ax[2, c].plot(t, jt.alpha_rad_s2[period_slice], color="C5")
+        ax[2, c].set(xlabel="time in period (s)", ylabel="angular acceleration (rad/s²)" if c == 0 else None)
+        stance = jt.stance[period_slice]
+        for row in ax[:, c]:
+            row.fill_between(t, 0, 1, where=stance, transform=row.get_xaxis_transform(), color="0.9", zorder=0)
+    ax[0, 0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"{title}: glued-foot torque analysis over one period (grey = stance; dotted = servo limit at 6 V)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_run(traj, title: str, path, seconds: float = 3.0) -> None:
+    """A contact run: hip path, support, commanded vs achieved angles, servo torques vs limits."""
+    t = traj.t_s
+    sel = t <= t[0] + seconds
+    fig, ax = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
+    ax[0].plot(t[sel], traj.hip_xz[sel, 0], label="hip x (m)")
+    ax[0].plot(t[sel], traj.hip_xz[sel, 1], label="hip height (m)")
+    ax[0].legend(fontsize=8)
+    ax[0].set(title=f"{title}: contact simulation, first {seconds:g} s")
+    for k, leg in enumerate(("left", "right")):
+        ax[1].plot(t[sel], traj.normal_force_n[sel, k], label=f"{leg} foot normal force")
+    ax[1].set(ylabel="N")
+    ax[1].legend(fontsize=8)
+    for k, joint in enumerate(JOINT_ORDER):
+        line, = ax[2].plot(t[sel], traj.joint_deg[sel, k], label=joint)
+        ax[2].plot(t[sel], traj.command_deg[sel, k], ls=":", color=line.get_color())
+        ax[3].plot(t[sel], traj.torque_nm[sel, k], color=line.get_color(), label=joint)
+    ax[2].set(ylabel="deg (dotted = command)")
+    ax[2].legend(fontsize=7, ncol=4)
+    ax[3].set(ylabel="servo torque (N m)", xlabel="time (s)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_friction_sweep(rows: Sequence[Mapping], gait: str, path) -> None:
+    mu = [r["friction"] for r in rows]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    ax[0].plot(mu, [r["speed_m_s"] for r in rows], "o-", label="speed")
+    ax[0].plot(mu, [r["ideal_speed_m_s"] for r in rows], "k--", label="ideal no-slip speed")
+    ax[0].set(xlabel="friction coefficient", ylabel="m/s", title=f"{gait}: speed vs friction")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(mu, [r["slip_per_m"] for r in rows], "o-", color="C3")
+    ax[1].set(xlabel="friction coefficient", ylabel="slip per metre walked", title="slip")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_search(history: Mapping[str, np.ndarray], label: str, path) -> None:
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(history["generation"], -np.asarray(history["best_fitness"]), "o-")
+    ax.set(xlabel="generation", ylabel="objective (speed, penalised) m/s", title=f"physics GA: {label}")
+    fig.tight_layout()
+    _save(fig, path)
