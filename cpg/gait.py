@@ -18,16 +18,17 @@ seam. See docs/gait.md.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .errors import UserError
+from cpg.errors import UserError
+from cpg.io.csv import write_csv
+from cpg.io.tables import read_events, read_numeric_csv
 
 LEGS = ("left", "right")
 JOINTS = ("hip", "knee")
@@ -47,81 +48,10 @@ CYCLE_COLUMNS = ("phase", "time_s") + ANGLE_COLUMNS
 STRAIGHT_KNEE_DEG = 180.0
 
 
-def _read_rows(path: Path, required: Sequence[str]) -> tuple[list[str], list[tuple[int, list[str]]]]:
-    """Header and (line number, cells) rows of a CSV file, checking required columns."""
-    try:
-        with open(path, newline="") as fh:
-            lines = list(csv.reader(fh))
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read ({exc.strerror})") from None
-    if not lines:
-        raise UserError(f"{path}: file is empty")
-    header = [h.strip() for h in lines[0]]
-    missing = [c for c in required if c not in header]
-    if missing:
-        raise UserError(f"{path}: missing column {missing[0]!r} (columns are: {', '.join(header)})")
-    rows = [(n, cells) for n, cells in enumerate(lines[1:], start=2) if any(c.strip() for c in cells)]
-    return header, rows
-
-
-def _cell(path: Path, line: int, header: list[str], cells: list[str], column: str) -> str:
-    k = header.index(column)
-    if k >= len(cells):
-        raise UserError(f"{path}: row {line}, column {column!r}: value is missing")
-    return cells[k].strip()
-
-
-def _number(path: Path, line: int, column: str, text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        x = math.nan
-    if not math.isfinite(x):
-        raise UserError(f"{path}: row {line}, column {column!r}: {text!r} is not a finite number")
-    return x
-
-
-def read_numeric_csv(path: str | Path, columns: Sequence[str], time_column: str | None = TIME_COLUMN) -> dict[str, np.ndarray]:
-    """The named columns of a CSV file as float arrays, validated cell by cell.
-
-    Rows are named by their line number in the file (the header is row 1). If
-    `time_column` is given, it must strictly increase.
-    """
-    path = Path(path)
-    header, rows = _read_rows(path, columns)
-    out = {c: np.empty(len(rows)) for c in columns}
-    for r, (line, cells) in enumerate(rows):
-        for c in columns:
-            out[c][r] = _number(path, line, c, _cell(path, line, header, cells, c))
-    if time_column is not None:
-        t = out[time_column]
-        bad = np.flatnonzero(np.diff(t) <= 0)
-        if len(bad):
-            r = bad[0] + 1
-            raise UserError(
-                f"{path}: row {rows[r][0]}, column {time_column!r}: {t[r]:g} s does not come after "
-                f"the previous row's {t[r - 1]:g} s (time must strictly increase)"
-            )
-    return out
-
-
 def read_foot_strikes(path: str | Path, leg: str) -> np.ndarray:
     """Sorted foot-strike times (s) of `leg` from an events CSV (time_s, leg, event)."""
-    path = Path(path)
-    header, rows = _read_rows(path, EVENT_COLUMNS)
-    times = []
-    previous = -math.inf
-    for line, cells in rows:
-        t = _number(path, line, "time_s", _cell(path, line, header, cells, "time_s"))
-        if t < previous:
-            raise UserError(f"{path}: row {line}, column 'time_s': {t:g} s comes before the previous event's {previous:g} s")
-        previous = t
-        who = _cell(path, line, header, cells, "leg")
-        if who not in LEGS:
-            raise UserError(f"{path}: row {line}, column 'leg': {who!r} is not one of {', '.join(LEGS)}")
-        if who == leg and _cell(path, line, header, cells, "event") == FOOT_STRIKE:
-            times.append(t)
-    return np.asarray(times)
+    events = read_events(path, EVENT_COLUMNS, LEGS)
+    return np.asarray([t for _, t, who, event in events if who == leg and event == FOOT_STRIKE])
 
 
 @dataclass(frozen=True)
@@ -196,7 +126,8 @@ def ingest_gait(
         raise UserError(f"gait reference_leg {reference_leg!r} is not one of {', '.join(LEGS)}")
     if samples_per_cycle < 4:
         raise UserError(f"gait samples_per_cycle must be at least 4, got {samples_per_cycle}")
-    series = read_numeric_csv(series_path, source_columns(hip_angle))
+    # regular steps: a gap inside a stride would be bridged by the spline without a trace
+    series = read_numeric_csv(series_path, source_columns(hip_angle), regular=True)
     t = series[TIME_COLUMN]
     if len(t) < 4:
         raise UserError(
@@ -233,14 +164,10 @@ def ingest_gait(
 
 
 def write_cycle(cycle: GaitCycle, path: str | Path) -> None:
+    """The cycle table as CSV (floats as repr, so `read_cycle` gets the same bits back)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    cols = cycle.table()
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(CYCLE_COLUMNS)
-        for k in range(len(cycle.phase)):
-            w.writerow([repr(float(cols[c][k])) for c in CYCLE_COLUMNS])
+    write_csv(cycle.table(), path, columns=CYCLE_COLUMNS, what="gait cycle CSV")
 
 
 def read_cycle(path: str | Path) -> GaitCycle:
@@ -285,6 +212,5 @@ __all__ = [
     "sample_cycle",
     "close_cycle",
     "redbot_angles",
-    "read_numeric_csv",
     "read_foot_strikes",
 ]

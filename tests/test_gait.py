@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from cpg.errors import UserError
+from cpg.io.tables import read_numeric_csv
 from cpg.gait import (
-    CYCLE_COLUMNS, close_cycle, ingest_gait, read_cycle, read_numeric_csv, sample_cycle, write_cycle,
+    CYCLE_COLUMNS, close_cycle, ingest_gait, read_cycle, sample_cycle, write_cycle,
 )
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "gait"

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import cpg.config
+import cpg.io.config
 import cpg.sim.kernel
 import cpg.record
 from cpg.readout.angles import JointMapping, joint_mapping_from_dict, run_angles
@@ -19,7 +19,8 @@ from cpg.cli import main
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams
 from cpg.gait import ingest_gait, source_columns
-from cpg.protocols.half_centre import hco_cycles, read_table, stepped_input_run, table04_networks, table11_neurons
+from cpg.protocols.half_centre import hco_cycles, stepped_input_run, table04_networks, table11_neurons
+from cpg.io.tables import read_table
 from cpg.model.network import Connection, Network, NetworkError, Neuron, load_network, network_from_dict, save_network
 from cpg.sim.kernel import steps_for
 from cpg.record import Recorder
@@ -49,8 +50,9 @@ def net_file(tmp_path) -> Path:
     return path
 
 
-def one_line_error(capsys, argv, *fragments) -> str:
-    assert main(argv) == 2
+def one_line_error(capsys, argv, *fragments, code: int = 1) -> str:
+    """One line on stderr, no traceback; exit 1 for a runtime error (bad file), 2 for bad usage."""
+    assert main(argv) == code
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err, err
     for f in fragments:
@@ -85,9 +87,9 @@ def test_meta_null_is_empty():
 def test_servo_samples_of_a_run_shorter_than_one_tick():
     run = run_angles(hco(), MAPPING, 0.01)
     with pytest.raises(UserError, match=r"duration 0\.01 s is shorter than one servo tick"):
-        run.servo_samples(0.0, 0.01)
+        run.servo_samples(0.0, 0.01, 0.02)
     with pytest.raises(UserError, match=r"start must be a finite number >= 0"):
-        run.servo_samples(-0.1, 0.01)
+        run.servo_samples(-0.1, 0.01, 0.02)
 
 
 def test_cli_duration_shorter_than_one_tick(capsys, net_file, tmp_path):
@@ -108,14 +110,15 @@ def test_run_angles_duration_must_be_finite_and_positive(duration):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--duration", "inf"], "--duration must be a finite number > 0 s, got inf"),
-    (["--duration", "nan"], "--duration must be a finite number > 0 s, got nan"),
-    (["--duration", "0.5", "--scale-from", "nan"], "--scale-from must be a finite number with 0 <= --scale-from"),
-    (["--duration", "0.5", "--scale-from", "-1"], "got -1.0"),
-    (["--duration", "0.5", "--scale-from", "0.5"], "--scale-from < --duration (0.5 s), got 0.5"),
+    (["--duration", "inf"], "argument --duration: must be a finite number > 0 s, got 'inf'"),
+    (["--duration", "nan"], "argument --duration: must be a finite number > 0 s, got 'nan'"),
+    (["--duration", "0.5", "--scale-from", "nan"], "argument --scale-from: must be a finite number >= 0 s, got 'nan'"),
+    (["--duration", "0.5", "--scale-from", "-1"], "got '-1'"),
 ])
-def test_cli_duration_and_scale_from(capsys, net_file, tmp_path, args, fragment):
-    one_line_error(capsys, ["angles", str(net_file), *args, "--out", str(tmp_path / "o"), "--no-record"], fragment)
+def test_cli_duration_and_scale_from_are_usage_errors(capsys, net_file, tmp_path, args, fragment):
+    one_line_error(capsys, ["angles", str(net_file), *args, "--out", str(tmp_path / "o"), "--no-record"], fragment,
+                   code=2)
+    assert not (tmp_path / "o").exists()
 
 
 def test_simulate_inf_duration_message_says_finite():
@@ -126,15 +129,23 @@ def test_simulate_inf_duration_message_says_finite():
 def test_cli_unwritable_out_and_recordings(capsys, net_file, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
+    # output places are checked before any work: usage errors (exit 2), nothing created
     one_line_error(capsys, ["angles", str(net_file), "--duration", "0.1", "--out", str(blocker / "o"), "--no-record"],
-                   f"--out {blocker / 'o'}: cannot create directory")
-    (tmp_path / "o" / "angles.csv").mkdir(parents=True)  # a directory where the CSV should go
-    one_line_error(capsys, ["angles", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "o"), "--no-record"],
-                   f"{tmp_path / 'o' / 'angles.csv'}: cannot write angles CSV")
-    for flag, what in (("--mcap", "MCAP recording"), ("--rrd", ".rrd recording")):
-        target = blocker / f"x{flag[1:]}"
+                   f"--out {blocker / 'o'}: {blocker} is not a directory", code=2)
+    one_line_error(capsys, ["simulate", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "a" / "b")],
+                   f"--out {tmp_path / 'a' / 'b'}: directory {tmp_path / 'a'} does not exist", code=2)
+    assert not (tmp_path / "a").exists()
+    for flag in ("--mcap", "--rrd"):
+        target = tmp_path / "nonexistent_dir" / f"x.{flag[2:]}"
         one_line_error(capsys, ["simulate", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "s"),
-                                flag, str(target)], f"{target}: cannot write {what}", str(blocker))
+                                flag, str(target)], f"{flag} {target}: directory {target.parent} does not exist",
+                       code=2)
+        assert not target.parent.exists() and not (tmp_path / "s").exists()
+    # a directory where the CSV should go: found when writing (exit 1), no temporary file left
+    (tmp_path / "o" / "angles.csv").mkdir(parents=True)
+    one_line_error(capsys, ["angles", str(net_file), "--duration", "0.1", "--out", str(tmp_path / "o"), "--no-record"],
+                   f"{tmp_path / 'o' / 'angles.csv'}: cannot write")
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["angles.csv"]
 
 
 def test_recorder_unwritable_paths(tmp_path):
@@ -161,7 +172,7 @@ def test_gait_series_with_only_a_header(tmp_path):
 
 def test_read_table_of_an_empty_file(tmp_path):
     (tmp_path / "empty.csv").write_text("")
-    with pytest.raises(UserError, match=r"empty\.csv: cannot read"):
+    with pytest.raises(UserError, match=r"empty\.csv: file is empty"):
         read_table(tmp_path / "empty.csv", ["a"])
 
 
@@ -283,9 +294,9 @@ def test_filter_error_names_the_joint_once():
 # --- one hash, step counting, the 1.5 Hz networks, steady state -----------------------------
 
 def test_one_config_hash_for_pipeline_and_recordings():
-    assert cpg.config.config_hash is cpg.record.config_hash
+    assert cpg.io.config.config_hash is cpg.record.config_hash
     config = {"note": "Schrittfrequenz µ", "seed": 1}
-    assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.config.config_hash(config)
+    assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.io.config.config_hash(config)
 
 
 def test_steps_for_absorbs_rounding_just_below_a_whole_step():

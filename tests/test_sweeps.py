@@ -8,6 +8,7 @@ import pytest
 
 import cpg.protocols.sweeps as sweeps
 from cpg.errors import UserError
+from cpg.io.tables import read_table
 from cpg.search.ga import BreederGA, Problem
 from cpg.protocols.sweeps import Target
 
@@ -87,7 +88,7 @@ def test_tables_round_trip_bit_for_bit(tmp_path):
     values = np.array([1 / 3, 2.0**-40, 1e300 / 7, -123456789.123456789])
     df = pd.DataFrame({"frequency_hz": [0.5, 0.75, 1.0, 1.1], "x": values, "generations": [1, 2, 3, 10]})
     sweeps.write_table(df, tmp_path / "t.csv")
-    back = sweeps.read_table(tmp_path / "t.csv", ["frequency_hz", "x", "generations"])
+    back = read_table(tmp_path / "t.csv", ["frequency_hz", "x", "generations"])
     assert back["x"].to_numpy().tobytes() == values.tobytes()
     assert back["generations"].dtype.kind == "i"
 
@@ -95,10 +96,10 @@ def test_tables_round_trip_bit_for_bit(tmp_path):
 def test_read_table_names_file_row_and_column(tmp_path):
     p = tmp_path / "bad.csv"
     p.write_text("frequency_hz,a\n0.5,1\n0.75,abc\n")
-    with pytest.raises(UserError, match="bad.csv: row 3, column a: not a number"):
-        sweeps.read_table(p, ["frequency_hz", "a"])
+    with pytest.raises(UserError, match="bad.csv: row 3, column 'a': 'abc' is not a number"):
+        read_table(p, ["frequency_hz", "a"])
     with pytest.raises(UserError, match="missing column"):
-        sweeps.read_table(p, ["frequency_hz", "b"])
+        read_table(p, ["frequency_hz", "b"])
 
 
 def test_best_phase_fitness_is_the_step_quantisation_limit():

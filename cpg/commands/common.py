@@ -76,9 +76,17 @@ def output_dir(out: str | Path, option: str = "--out") -> Path:
         if not out.is_dir():
             raise UsageError(f"{option} {out}: exists and is not a directory")
         return out
-    if not out.parent.is_dir():
-        raise UsageError(f"{option} {out}: parent directory {out.parent} does not exist (create it first)")
+    _parent_must_exist(out, option)
     return out
+
+
+def _parent_must_exist(path: Path, option: str) -> None:
+    parent = path.parent
+    if parent.is_dir():
+        return
+    if parent.exists():
+        raise UsageError(f"{option} {path}: {parent} is not a directory")
+    raise UsageError(f"{option} {path}: directory {parent} does not exist (create it first)")
 
 
 def make_output_dir(out: Path, option: str = "--out") -> Path:
@@ -96,8 +104,8 @@ def output_file(path: str | Path, option: str, out: Path | None = None) -> Path:
     parent = path.parent
     if path.exists() and path.is_dir():
         raise UsageError(f"{option} {path}: is a directory, expected a file name")
-    if not parent.is_dir() and (out is None or parent.resolve() != out.resolve()):
-        raise UsageError(f"{option} {path}: directory {parent} does not exist (create it first)")
+    if out is None or parent.resolve() != out.resolve():
+        _parent_must_exist(path, option)
     return path
 
 

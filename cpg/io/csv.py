@@ -21,9 +21,9 @@ from cpg.errors import UserError
 
 
 def format_cell(value: Any) -> str:
-    """One cell: floats as ``repr`` (nan, inf, -inf spelled so), ints as digits, bools as true/false."""
+    """One cell: floats as ``repr`` (nan, inf, -inf spelled so), ints as digits, bools as True/False."""
     if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
+        return "True" if value else "False"
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):

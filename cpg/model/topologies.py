@@ -242,7 +242,7 @@ def read_thesis_tables(table08_csv, table09_csv) -> tuple[dict, dict]:
     """Rows of table08/table09 keyed "oscillators" / "motor" (by their group label)."""
     import pandas as pd
 
-    from cpg.protocols.half_centre import read_table
+    from cpg.io.tables import read_table
 
     neuron_cells = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset_s")
     out = []

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from cpg.errors import UserError
+from cpg.io.tables import read_table
 from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
 from cpg.sim.kernel import SimResult, rk4_solve, rk4_step, simulate, simulate_population, steps_for
 
@@ -35,23 +36,6 @@ HCO_NAMES = ("CPG1", "CPG2")
 
 
 # --- tables -------------------------------------------------------------------------------
-
-def read_table(path: str | Path, required: Sequence[str], text: Sequence[str] = ()) -> pd.DataFrame:
-    """A thesis table (data/thesis/*.csv) with its required columns present and, unless in `text`, numeric."""
-    try:
-        df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise UserError(f"{path}: cannot read ({exc})") from None
-    missing = [c for c in required if c not in df.columns]
-    if missing:
-        raise UserError(f"{path}: missing column {missing[0]!r}")
-    for c in (c for c in required if c not in text):
-        values = pd.to_numeric(df[c], errors="coerce")
-        bad = np.flatnonzero(values.isna() & df[c].notna())
-        if len(bad):
-            raise UserError(f"{path}: row {bad[0] + 2}, column {c!r}: {df[c].iloc[bad[0]]!r} is not a number")
-    return df
-
 
 def _neuron(name: str, row: Mapping[str, float], t_reset: float | None, **override: float) -> Neuron:
     values = {f: float(override[f]) if f in override else float(row[f]) for f in NEURON_FIELDS}

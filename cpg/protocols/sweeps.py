@@ -24,6 +24,8 @@ import numpy as np
 import pandas as pd
 
 from cpg.errors import UserError
+from cpg.io.csv import write_csv
+from cpg.io.tables import read_table
 from cpg.search.ga import HISTORY_FIELDS, BreederGA, GAResult, Problem
 from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
@@ -234,40 +236,10 @@ def history_table(results: Sequence[TargetResult]) -> pd.DataFrame:
 
 
 def write_table(df: pd.DataFrame, path: str | Path) -> None:
-    """CSV with floats as repr (exact round trip), integers as integers."""
+    """CSV with floats as repr (exact round trip), integers as integers (`cpg.io.csv.write_csv`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-
-    def cell(value: Any) -> str:
-        if isinstance(value, (bool, np.bool_)):
-            return str(bool(value))
-        if isinstance(value, (int, np.integer)):
-            return str(int(value))
-        if isinstance(value, (float, np.floating)):
-            return repr(float(value))
-        return str(value)
-
-    lines = [",".join(df.columns)]
-    lines += [",".join(cell(v) for v in row) for row in df.itertuples(index=False, name=None)]
-    path.write_text("\n".join(lines) + "\n")
-
-
-def read_table(path: str | Path, columns: Sequence[str], text_columns: Sequence[str] = ()) -> pd.DataFrame:
-    """Read a table this module wrote (or a thesis table): ``columns`` must be numbers."""
-    path = Path(path)
-    try:
-        df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise UserError(f"{path}: cannot read table ({exc})") from None
-    missing = [c for c in (*columns, *text_columns) if c not in df.columns]
-    if missing:
-        raise UserError(f"{path}: missing column(s) {', '.join(missing)}")
-    numeric = df[list(columns)].apply(pd.to_numeric, errors="coerce")
-    bad = numeric.isna() & df[list(columns)].notna()
-    if bad.any().any():
-        row, col = np.argwhere(bad.to_numpy())[0]
-        raise UserError(f"{path}: row {row + 2}, column {columns[col]}: not a number ({df[columns[col]].iloc[row]!r})")
-    return df
+    write_csv(df, path)
 
 
 def oscillators_from_table(df: pd.DataFrame, source: str = "stage-1 table") -> dict[float, np.ndarray]:

@@ -9,7 +9,8 @@ import json
 
 import numpy as np
 
-from cpg.protocols.half_centre import SEARCH_GENES, SpikeCountSpec, best_of, read_bounds, read_table, run_nsga2, spike_counts
+from cpg.protocols.half_centre import SEARCH_GENES, SpikeCountSpec, best_of, read_bounds, run_nsga2, spike_counts
+from cpg.io.tables import read_table
 from cpg.pipeline import setup
 from cpg.plots import half_centre as plots
 

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from cpg.protocols.half_centre import (
-    hco_cycles, read_table, rk4_check, stepped_input_run, table04_networks, table07_network, table11_neurons,
+    hco_cycles, rk4_check, stepped_input_run, table04_networks, table07_network, table11_neurons,
 )
+from cpg.io.tables import read_table
 from cpg.sim.kernel import simulate
 from cpg.pipeline import setup
 from cpg.plots import half_centre as plots

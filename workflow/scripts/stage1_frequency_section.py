@@ -6,7 +6,8 @@ from cpg import reporting as rp
 from cpg.search.objectives import STAGE1_GENES
 from cpg.pipeline import setup
 from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
-from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, read_table, replay_stage1
+from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, replay_stage1
+from cpg.io.tables import read_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

@@ -3,7 +3,8 @@
 import pandas as pd
 
 from cpg.pipeline import setup
-from cpg.protocols.sweeps import STAGE1_COLUMNS, history_table, oscillators_from_table, read_table, run_stage2
+from cpg.protocols.sweeps import STAGE1_COLUMNS, history_table, oscillators_from_table, run_stage2
+from cpg.io.tables import read_table
 from cpg.protocols.sweeps import stage2_table, write_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)

@@ -10,7 +10,8 @@ from cpg.search.objectives import STAGE2_GENES
 from cpg.pipeline import setup
 from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
 from cpg.protocols.sweeps import (HISTORY_COLUMNS, STAGE1_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table,
-                        read_table, replay_stage2)
+                        replay_stage2)
+from cpg.io.tables import read_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

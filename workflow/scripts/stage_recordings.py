@@ -8,7 +8,8 @@ from cpg.sim.kernel import simulate
 from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, stage1_network, stage2_network
 from cpg.pipeline import setup
 from cpg.record import record_simulation, run_metadata
-from cpg.protocols.sweeps import STAGE1_COLUMNS, STAGE2_COLUMNS, oscillator_for, oscillators_from_table, read_table
+from cpg.protocols.sweeps import STAGE1_COLUMNS, STAGE2_COLUMNS, oscillator_for, oscillators_from_table
+from cpg.io.tables import read_table
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
