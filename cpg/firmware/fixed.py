@@ -102,7 +102,8 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
         if bits < needed:
             raise UserError(
                 f"fixed point cannot hold neuron {name}: {_describe(culprit, i, net, w)} reaches "
-                f"{candidates[culprit]:.3g}, which leaves {bits} fraction bits of int32 (headroom "
+                f"{candidates[culprit]:.3g} ({_driver(i, net, w, float(ranges.G[i]))}), which leaves {bits} "
+                f"fraction bits of int32 (headroom "
                 f"{settings.headroom:g}); resolving vthresh - c = {vth - c:.3g} to {settings.min_v_resolution:g} "
                 f"needs {needed}")
         v_frac.append(bits)
@@ -133,6 +134,17 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
         jbounds.append({"joint": jt.name, "frac": bits, "limited_by": culprit, "magnitude": candidates[culprit],
                         "lasttime_max_steps": int(ranges.lasttime_steps[k])})
     return Scales(v_frac, g_frac, filter_frac, bounds, jbounds)
+
+
+def _driver(i: int, net, w: np.ndarray, g_max: float) -> str:
+    """The parameter that contributes most to v's per-step drive h*(a + I + g d)."""
+    h = net.h
+    a, d = net.params()[i, 1], net.params()[i, 4]
+    terms = {f"parameter a = {a:.3g}": abs(h * a), f"parameter d = {d:.3g}": abs(g_max * d)}
+    for j in np.flatnonzero(w[:, i]):
+        terms[f"weight {w[j, i]:.3g} from {net.names[j]}"] = abs(h * w[j, i])
+    top = max(terms, key=terms.get)
+    return f"driven by {top}, range of h*(a + I + g d) up to {sum(terms.values()):.3g}"
 
 
 def _describe(culprit: str, i: int, net, w: np.ndarray) -> str:
