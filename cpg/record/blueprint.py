@@ -1,8 +1,8 @@
 """The rerun viewer's default layout: time series on the left, the stick figure on the right.
 
-Only what was logged is shown. Membrane-potential views get a y range that holds 98 % of
-the samples (inhibitory kicks can reach -1e5 and would flatten everything else); the
-excursions outside it are named in the view's title. The stick figure has fixed bounds
+Only what was logged is shown. Membrane-potential views get a y range that keeps the
+approach to threshold visible (inhibition can drive v to -1e5 and would flatten it); what
+lies below is named in the view's title (`style.RangeTracker`). The stick figure has fixed bounds
 around every pose of the run and the ground line, so the legs are never cropped.
 """
 

@@ -7,12 +7,11 @@ entity the multiset of its rows (timeline values and components) with rerun's ro
 left out. Chunk boundaries do not matter. The layout (blueprint) is not compared: rerun
 gives its views random ids.
 
-    python -m cpg.record.rrd a.rrd b.rrd   # prints the differences, exit 1 if there are any
+    python -m cpg.record.compare a.rrd b.rrd   # prints the differences, exit 1 if there are any
 """
 
 from __future__ import annotations
 
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -69,20 +68,3 @@ def rrd_differences(a: str | Path, b: str | Path, limit: int = 10) -> list[str]:
 def rrd_equal(a: str | Path, b: str | Path) -> bool:
     """True when two .rrd recordings hold the same data (see the module docstring for what is compared)."""
     return not rrd_differences(a, b, limit=1)
-
-
-def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print("usage: python -m cpg.record.rrd A.rrd B.rrd", file=sys.stderr)
-        return 2
-    try:
-        diffs = rrd_differences(*argv)
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    print("\n".join(diffs) if diffs else f"equal: {argv[0]} and {argv[1]} hold the same data")
-    return 1 if diffs else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -11,8 +11,8 @@ _TAB10 = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 10
           (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 LEG_COLORS = {"left": (31, 119, 180), "right": (214, 39, 40)}
 GROUND_COLOR = (110, 110, 110)
-#: Share of the samples allowed outside the v axis range on either side (clipped, noted in the title).
-V_CLIP_QUANTILE = 0.01
+#: The v axis reaches down to -V_DEPTH times the largest |v| (about the threshold); deeper is clipped and noted.
+V_DEPTH = 20.0
 
 
 def series_colors(n: int) -> list[tuple[int, int, int]]:
@@ -25,38 +25,41 @@ def series_colors(n: int) -> list[tuple[int, int, int]]:
 
 
 class RangeTracker:
-    """Running extremes and 1 %/99 % quantiles of values logged in batches (for an axis range)."""
+    """Extremes of the membrane potentials logged in batches, and a y range that keeps the spiking visible.
+
+    An integrate-and-fire neuron's interesting part lies between its reset and its
+    threshold (about the largest v); strong inhibition drives v far below (table07's
+    half-centre to -895, large weights to -1e5) and would flatten it. The range is the
+    data's own when the lowest v is within `V_DEPTH` times the top's magnitude of zero;
+    otherwise it is clipped there and the excursions are named (minimum, share below).
+    """
 
     def __init__(self) -> None:
-        self.lo = self.hi = self.min = self.max = None
-        self.count = 0
+        self.min = self.max = None
+        self.sample: list[np.ndarray] = []  # every k-th value, for the share below the clip
 
     def add(self, values: np.ndarray) -> None:
         if values.size == 0:
             return
-        lo, hi = np.quantile(values, [V_CLIP_QUANTILE, 1 - V_CLIP_QUANTILE])
         vmin, vmax = float(values.min()), float(values.max())
-        if self.count == 0:
-            self.lo, self.hi, self.min, self.max = float(lo), float(hi), vmin, vmax
-        else:
-            self.lo, self.hi = min(self.lo, float(lo)), max(self.hi, float(hi))
-            self.min, self.max = min(self.min, vmin), max(self.max, vmax)
-        self.count += values.size
+        self.min = vmin if self.min is None else min(self.min, vmin)
+        self.max = vmax if self.max is None else max(self.max, vmax)
+        flat = values.ravel()
+        self.sample.append(flat[:: max(1, flat.size // 20_000)])
 
     def axis(self) -> tuple[tuple[float, float], str] | None:
-        """(range, note): the quantile range padded by 10 %, and what lies outside it ("" if nothing)."""
-        if self.count == 0:
+        """((lo, hi), note): the y range, and what lies outside it ("" when nothing is clipped)."""
+        if self.min is None:
             return None
-        pad = 0.1 * max(self.hi - self.lo, 1e-9)
-        lo, hi = self.lo - pad, self.hi + pad
-        outside = []
-        if self.min < lo:
-            outside.append(f"min {self.min:.4g}")
-        if self.max > hi:
-            outside.append(f"max {self.max:.4g}")
-        if not outside:
+        scale = max(abs(self.max), 1e-9)
+        floor = -V_DEPTH * scale
+        if self.min >= floor:
+            pad = 0.05 * max(self.max - self.min, 1e-9)
             return (self.min - pad, self.max + pad), ""
-        return (lo, hi), f"axis {lo:.3g} .. {hi:.3g}; excursions clipped: {', '.join(outside)}"
+        pad = 0.05 * (self.max - floor)
+        below = float(np.mean(np.concatenate(self.sample) < floor))
+        return (floor - pad, self.max + pad), (f"clipped at {floor:.3g}: {100 * below:.0f} % of samples lie below, "
+                                               f"down to {self.min:.4g}")
 
 
 class BoundsTracker:
