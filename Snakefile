@@ -17,6 +17,8 @@ include: "workflow/rules/stage1_frequency.smk"
 include: "workflow/rules/stage2_phase.smk"
 include: "workflow/rules/canonical.smk"
 include: "workflow/rules/human_controller.smk"
+include: "workflow/rules/physics.smk"
+include: "workflow/rules/firmware.smk"
 include: "workflow/rules/report.smk"
 
 

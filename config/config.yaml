@@ -10,7 +10,7 @@ recording:
 
 report:
   # order of the report's sections (each a stage's results/<stage>/section.html)
-  sections: [gait, half_centre, stage1, stage2, canonical, human]
+  sections: [gait, half_centre, stage1, stage2, canonical, human, physics]
 
 gait:
   # raw joint-angle time series (60 Hz) and its foot-strike events (data/gait/README.md)
@@ -236,3 +236,53 @@ human:
     servo_tick_s: 0.02
   # statistics mode: the whole protocol once per seed, one Snakemake job per joint and seed
   statistics_seeds: [1, 2, 3, 4, 5, 6]
+
+physics:
+  # Does it walk? (issue 12, docs/physics.md): every gait through the thesis' glued-foot torque
+  # analysis (SPEC 8) and a MuJoCo contact simulation of the RedBot built from these two tables.
+  geometry: data/thesis/redbot_geometry.csv
+  servos: data/thesis/table01_servos.csv
+  supply_v: 6.0              # table01 column set: 4.8 or 6 V (the thesis ran the servos at 6 V)
+  # gaits: the Canonical application's <f>hz.csv (canonical.frequencies_hz) and the combined human controller
+  canonical: true
+  human: true
+  duration_s: 10.0           # simulated per gait (the gait CSV's last period repeated)
+  settle_s: 0.5              # not measured: the robot lands on its feet first
+  fall_hip_height_m: 0.1     # a fall: the hips below half the leg length
+  model:
+    friction: 0.8            # feet and floor (MuJoCo's sliding friction)
+    pitch: locked            # locked: the boom holds the hips' pitch; free: a hinge (it falls without a balance controller)
+    timestep_s: 0.001
+    integrator: implicitfast
+    foot_radius_m: 0.01      # sphere feet inside the shin's end (a straight leg stays 200 mm long)
+    kp_hip_nm_per_rad: 9.0   # servo position gain: the stall torque at ~5 deg of error
+    kp_knee_nm_per_rad: 3.0
+    kv_hip_nm_s_per_rad: 0.1
+    kv_knee_nm_s_per_rad: 0.02
+    armature_kg_m2: 1.0e-4   # reflected rotor inertia per servo; without it the straight stance leg chatters
+    contact_timeconst_s: 0.01
+    contact_dampratio: 1.0
+    slew_limit: true         # setpoints ramp at most at the servo's no-load speed (table01)
+  verdict:
+    min_speed_fraction_of_ideal: 0.3
+    max_slip_per_m: 0.3
+    max_saturation_pct: 5.0
+  video: {seconds: 2.0, fps: 10, playback: 0.5, width: 240, height: 180}
+  friction_sweep: [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+  # beyond the thesis: the contact simulation as the GA objective for the Canonical readout
+  # (hip scaling, knee scaling, knee lag; cpg/physics/search.py). Off by default: ~1 min per
+  # frequency on 2 cores; docs/physics.md has the last run's numbers.
+  search:
+    enabled: false
+    frequencies_hz: [1.0, 1.5]
+    seed: 12
+    duration_s: 6.0
+    max_slip_per_m: 0.3
+    max_saturation_pct: 5.0
+    penalty_m_s: 1.0         # fitness = -speed + penalty * (fell + relative slip and saturation excess)
+    max_generations: 4
+    bounds:
+      hip_amplitude: [0.5, 1.3]
+      knee_flexion: [0.3, 1.2]
+      knee_lag: [0.75, 1.25]
+    ga: {population: 10, init_spread: 1.5, truncation: 0.3, sigma_initial: 0.1, sigma_min: 0.01, sigma_max: 0.5}

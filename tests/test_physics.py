@@ -176,3 +176,30 @@ def test_bad_settings_and_commands():
 def test_free_pitch_falls_without_the_boom():
     traj = Simulator(GEO, SERVOS, PhysicsSettings(pitch="free")).run(sine_gait(3.0))
     assert traj.fell_at_s is not None
+
+
+def summary_of(gait, speed, walks, slip_ok):
+    return {"gait": gait, "metrics": {"speed_m_s": speed}, "verdict": {"walks": walks, "slip_ok": slip_ok}}
+
+
+def test_best_gait_prefers_walking_with_low_slip():
+    from cpg.physics.evaluate import best_gait
+
+    gaits = [summary_of("a", 0.9, False, True), summary_of("b", 0.5, True, False), summary_of("c", 0.3, True, True)]
+    assert best_gait(gaits)["gait"] == "c"
+    assert best_gait(gaits[:2])["gait"] == "b"
+    assert best_gait(gaits[:1])["gait"] == "a"
+
+
+def test_search_fitness_rewards_speed_and_penalises_violations():
+    from cpg.physics.search import fitness
+
+    bounds = {"max_slip_per_m": 0.3, "max_saturation_pct": 5.0, "penalty_m_s": 1.0}
+    ok = {"speed_m_s": 0.4, "slip_per_m": 0.2, "saturation_pct": 2.0, "fell": False}
+    assert fitness(ok, bounds) == pytest.approx(-0.4)
+    slipping = {**ok, "slip_per_m": 0.6}  # twice the bound: one bound's worth of excess
+    assert fitness(slipping, bounds) == pytest.approx(-0.4 + 1.0)
+    saturating = {**ok, "saturation_pct": 15.0}  # 10 % over a 5 % bound
+    assert fitness(saturating, bounds) == pytest.approx(-0.4 + 2.0)
+    assert fitness({**ok, "fell": True}, bounds) == pytest.approx(0.6)
+    assert fitness({**ok, "slip_per_m": float("inf")}, bounds) == pytest.approx(0.6)

@@ -3,7 +3,7 @@ title: Configuration of the spiking-CPG pipeline
 description: config/config.yaml (shipped inside the package as cpg/io/config.schema.yaml); every stage owns one top-level section.
 type: object
 additionalProperties: false
-required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human]
+required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics]
 properties:
   seed:
     type: integer
@@ -26,7 +26,7 @@ properties:
       sections:
         type: array
         items:
-          enum: [gait, half_centre, stage1, stage2, canonical, human]
+          enum: [gait, half_centre, stage1, stage2, canonical, human, physics]
         uniqueItems: true
   gait:
     type: object
@@ -311,7 +311,89 @@ properties:
         items: {type: integer, minimum: 0}
         uniqueItems: true
         description: one full run per seed and joint (empty = statistics mode off)
+  physics:
+    type: object
+    additionalProperties: false
+    description: servo torques and the MuJoCo contact simulation of every gait (docs/physics.md)
+    required: [geometry, servos, supply_v, canonical, human, duration_s, settle_s, fall_hip_height_m, model, verdict, video, friction_sweep, search]
+    properties:
+      geometry: {type: string, description: redbot_geometry.csv (lengths, point masses)}
+      servos: {type: string, description: table01 (stall torque and speed per joint)}
+      supply_v: {enum: [4.8, 6.0, 6]}
+      canonical: {type: boolean, description: simulate the Canonical application's gaits}
+      human: {type: boolean, description: simulate the combined human controller}
+      duration_s: {type: number, minimum: 2, description: simulated seconds per gait (the issue asks for >= 10)}
+      settle_s: {type: number, minimum: 0}
+      fall_hip_height_m: {type: number, exclusiveMinimum: 0}
+      model:
+        type: object
+        additionalProperties: false
+        required: [friction, pitch, timestep_s, integrator, foot_radius_m, kp_hip_nm_per_rad, kp_knee_nm_per_rad,
+                   kv_hip_nm_s_per_rad, kv_knee_nm_s_per_rad, armature_kg_m2, contact_timeconst_s, contact_dampratio, slew_limit]
+        properties:
+          friction: {type: number, exclusiveMinimum: 0}
+          pitch: {enum: [locked, free]}
+          timestep_s: {type: number, exclusiveMinimum: 0, maximum: 0.02, description: must divide the 20 ms servo tick}
+          integrator: {enum: [Euler, RK4, implicit, implicitfast]}
+          foot_radius_m: {type: number, exclusiveMinimum: 0, maximum: 0.05}
+          kp_hip_nm_per_rad: {type: number, exclusiveMinimum: 0}
+          kp_knee_nm_per_rad: {type: number, exclusiveMinimum: 0}
+          kv_hip_nm_s_per_rad: {type: number, minimum: 0}
+          kv_knee_nm_s_per_rad: {type: number, minimum: 0}
+          armature_kg_m2: {type: number, minimum: 0}
+          contact_timeconst_s: {type: number, exclusiveMinimum: 0}
+          contact_dampratio: {type: number, exclusiveMinimum: 0}
+          slew_limit: {type: boolean}
+      verdict:
+        type: object
+        additionalProperties: false
+        required: [min_speed_fraction_of_ideal, max_slip_per_m, max_saturation_pct]
+        properties:
+          min_speed_fraction_of_ideal: {type: number, minimum: 0}
+          max_slip_per_m: {type: number, exclusiveMinimum: 0}
+          max_saturation_pct: {type: number, minimum: 0, maximum: 100}
+      video:
+        type: object
+        additionalProperties: false
+        required: [seconds, fps, playback, width, height]
+        properties:
+          seconds: {type: number, exclusiveMinimum: 0}
+          fps: {type: number, exclusiveMinimum: 0, maximum: 60}
+          playback: {type: number, exclusiveMinimum: 0, description: video speed as a multiple of real time}
+          width: {type: integer, minimum: 64, maximum: 1920}
+          height: {type: integer, minimum: 64, maximum: 1080}
+      friction_sweep:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+      search:
+        type: object
+        additionalProperties: false
+        required: [enabled, frequencies_hz, seed, duration_s, max_slip_per_m, max_saturation_pct, penalty_m_s, max_generations, bounds, ga]
+        properties:
+          enabled: {type: boolean}
+          frequencies_hz: {$ref: "#/$defs/frequency_list", description: Canonical frequencies to tune (each must be in canonical.frequencies_hz)}
+          seed: {type: integer, minimum: 0}
+          duration_s: {type: number, minimum: 1}
+          max_slip_per_m: {type: number, exclusiveMinimum: 0}
+          max_saturation_pct: {type: number, minimum: 0, maximum: 100}
+          penalty_m_s: {type: number, minimum: 0}
+          max_generations: {type: integer, minimum: 1}
+          bounds:
+            type: object
+            additionalProperties: false
+            required: [hip_amplitude, knee_flexion, knee_lag]
+            properties:
+              hip_amplitude: {$ref: "#/$defs/positive_pair"}
+              knee_flexion: {$ref: "#/$defs/positive_pair"}
+              knee_lag: {$ref: "#/$defs/positive_pair"}
+          ga: {$ref: "#/$defs/breeder"}
 $defs:
+  positive_pair:
+    type: array
+    items: {type: number, exclusiveMinimum: 0}
+    minItems: 2
+    maxItems: 2
   ordered_pair:
     type: array
     items: {type: number}
