@@ -1,14 +1,17 @@
 """Small HTML helpers for the report fragments every stage writes.
 
 A stage writes ``results/<stage>/section.html``: one ``<section>`` built with these
-helpers. Image ``src`` attributes are paths relative to the repository root; the
-report builder (``reports/build_report.py``) inlines them so the final report is a
-single self-contained file.
+helpers. Image and video ``src`` attributes are paths relative to the repository root;
+the report builder (``reports/build_report.py``) inlines them so the final report is a
+single self-contained file. Every `comparison_table` also embeds its rows, each with a
+verdict (`VERDICTS`), as JSON in the fragment: the builder gathers them into the
+scorecard at the top of the report.
 """
 
 from __future__ import annotations
 
 import html
+import json
 import math
 import numbers
 from pathlib import Path
@@ -39,38 +42,113 @@ def fmt(value: Any, digits: int = 4) -> str:
     return esc(f"{x:.{digits}g}")
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def html_table(data: pd.DataFrame | Sequence[Mapping[str, Any]], *, caption: str | None = None,
                digits: int = 4, classes: str = "") -> str:
+    """A table in a horizontal scroll box (wide tables never widen the page); numbers right-aligned, text left."""
     df = data if isinstance(data, pd.DataFrame) else pd.DataFrame(list(data))
-    head = "".join(f"<th>{esc(c)}</th>" for c in df.columns)
-    rows = []
     # column by column, so every column keeps its dtype (iterrows would upcast an int column
     # to float in a row that also holds floats); tolist() gives Python ints, floats, str
     columns = [df.iloc[:, k].tolist() for k in range(df.shape[1])]
+    numeric = [bool(col) and all(_is_number(v) or v is None for v in col) for col in columns]
+    num_attr = ' class="num"'
+    head = "".join(f"<th{num_attr if num else ''}>{esc(c)}</th>" for c, num in zip(df.columns, numeric))
+    rows = []
     for i in range(len(df)):
         cells = []
         for value in (col[i] for col in columns):
-            css = ""
+            css = []
+            if _is_number(value):
+                css.append("num")
             if isinstance(value, str) and value in ("yes", "no"):
-                css = f' class="{"ok" if value == "yes" else "bad"}"'
-            cells.append(f"<td{css}>{fmt(value, digits)}</td>")
+                css.append("ok" if value == "yes" else "bad")
+            if isinstance(value, str) and value in VERDICTS:
+                css.append("verdict-" + value.replace(" ", "-"))
+            attr = f' class="{" ".join(css)}"' if css else ""
+            cells.append(f"<td{attr}>{fmt(value, digits)}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""
-    return f'<table class="{esc(classes)}">{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
+    table = f'<table class="{esc(classes)}">{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
+    return f'<div class="table-wrap">{table}</div>'
+
+
+#: How a result compares with the thesis: as good (met), better (beaten), worse (missed), or
+#: a qualitative statement or a quantity the thesis does not give (not comparable).
+VERDICTS = ("met", "beaten", "missed", "not comparable")
+
+
+def _as_number(value: Any) -> float | None:
+    if _is_number(value):
+        return float(value)
+    return None
+
+
+def verdict(row: Mapping[str, Any]) -> str:
+    """A row's verdict: its own ``verdict`` if given; "not comparable" without a thesis value; else
+    from ``match`` ("yes"/"no"), where a
+    match with ``better`` ("lower"/"higher") and numbers strictly on that side of the thesis' is "beaten"."""
+    explicit = row.get("verdict")
+    if explicit:
+        if explicit not in VERDICTS:
+            raise ValueError(f"comparison row {row.get('quantity')!r}: verdict {explicit!r} is not one of {VERDICTS}")
+        return explicit
+    if str(row.get("thesis", "")).strip() in ("", "–", "-"):
+        return "not comparable"  # the thesis gives no number: this project's own goal or measurement
+    match = row.get("match", "")
+    if match == "no":
+        return "missed"
+    if match != "yes":
+        return "not comparable"
+    better = row.get("better")
+    thesis, ours = _as_number(row.get("thesis")), _as_number(row.get("ours"))
+    if better in ("lower", "higher") and thesis is not None and ours is not None:
+        if (ours < thesis) if better == "lower" else (ours > thesis):
+            return "beaten"
+    return "met"
+
+
+def _plain(value: Any, digits: int = 4) -> Any:
+    """JSON-safe value for the scorecard (numbers stay numbers, NaN becomes None)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return None if math.isnan(float(value)) else float(value)
+    return "" if value is None else str(value)
 
 
 def comparison_table(rows: Iterable[Mapping[str, Any]], caption: str = "Thesis vs this project") -> str:
-    """Rows with keys quantity, thesis, ours, unit and optionally match ("yes"/"no") and note."""
-    cols = ["quantity", "thesis", "ours", "unit", "match", "note"]
-    df = pd.DataFrame([{c: r.get(c, "") for c in cols} for r in rows])
+    """Rows with keys quantity, thesis, ours, unit and optionally match ("yes"/"no"), better
+    ("lower"/"higher"), verdict and note; shown with a verdict column, and embedded for the scorecard.
+    A row whose thesis value is empty or "–" is "not comparable" (its match, if any, is this project's goal)."""
+    rows = list(rows)
+    cols = ["quantity", "thesis", "ours", "unit", "match", "verdict", "note"]
+    shown = [{**{c: r.get(c, "") for c in cols}, "verdict": verdict(r)} for r in rows]
+    df = pd.DataFrame(shown, columns=cols)
     df = df[[c for c in cols if (df[c].astype(str) != "").any()]]
-    return html_table(df, caption=caption, classes="comparison")
+    card = [{"quantity": str(r["quantity"]), "thesis": _plain(r["thesis"]), "ours": _plain(r["ours"]),
+             "unit": _plain(r["unit"]), "verdict": r["verdict"], "table": caption} for r in shown]
+    data = json.dumps(card, ensure_ascii=False, allow_nan=False).replace("</", "<\\/")
+    return (html_table(df, caption=caption, classes="comparison")
+            + f'\n<script type="application/json" class="cpg-scorecard">{data}</script>')
 
 
 def figure(path: str | Path, caption: str = "", width: str | None = None) -> str:
+    """An image, or a video for ``.mp4`` / ``.webm`` (looping, muted, with controls)."""
     style = f' style="max-width:{width}"' if width else ""
     cap = f"<figcaption>{esc(caption)}</figcaption>" if caption else ""
-    return f'<figure><img src="{esc(Path(path).as_posix())}" alt="{esc(caption)}"{style}>{cap}</figure>'
+    src = esc(Path(path).as_posix())
+    if Path(path).suffix.lower() in (".mp4", ".webm"):
+        kind = "video/mp4" if Path(path).suffix.lower() == ".mp4" else "video/webm"
+        media = (f'<video controls loop muted autoplay playsinline{style} title="{esc(caption)}">'
+                 f'<source src="{src}" type="{kind}"></video>')
+    else:
+        media = f'<img src="{src}" alt="{esc(caption)}"{style}>'
+    return f"<figure>{media}{cap}</figure>"
 
 
 def paragraph(text: str) -> str:

@@ -19,7 +19,7 @@ JOINT_COLOURS = {"hip": "tab:blue", "knee": "tab:green"}
 def _save(fig, path: str | Path) -> None:
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, bbox_inches="tight")  # whole titles and labels, never cropped
     plt.close(fig)
 
 
@@ -126,7 +126,7 @@ def plot_combined(t: np.ndarray, angles: Mapping[str, np.ndarray], period_s: flo
         ax.set_ylabel("angle (deg)")
         ax.legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time (s)")
-    axes[0].set_title("combined controller: one network, both legs (right leg from the other half-centre neuron)")
+    axes[0].set_title("combined controller: one network, both legs\n(right leg driven by the other half-centre neuron)")
     _save(fig, path)
 
 

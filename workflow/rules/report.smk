@@ -21,7 +21,8 @@ rule report:
         provenance="results/report/provenance.json",
         sections=sorted(REPORT_SECTIONS, key=section_order),
     output:
-        report(REPORT_HTML, caption="../report/report.rst", category="Report"),
+        html=report(REPORT_HTML, caption="../report/report.rst", category="Report"),
+        scorecard="results/report/scorecard.json",  # every thesis result with its verdict (reports/build_report.py)
     params:
         settings=settings(),  # rerun when these config sections change
         python=sys.executable,  # the interpreter running Snakemake (the project's venv)
@@ -32,4 +33,4 @@ rule report:
     conda:
         "../envs/cpg.yaml"
     shell:
-        "{params.python} reports/build_report.py {output} {input.provenance} {input.sections} > {log} 2>&1"
+        "{params.python} reports/build_report.py {output.html} {input.provenance} {input.sections} > {log} 2>&1"

@@ -93,6 +93,7 @@ rows = [
      "thesis": f"{THESIS_BEST_COUNTS[0]} / {THESIS_BEST_COUNTS[1]} (trial 3, solution 17)",
      "ours": f"{best['n1']} / {best['n2']} (repeat {best['repeat']}, solution {best['solution']})",
      "match": yes(best["f1_plus_f2"] <= thesis_best_objective),
+     "verdict": "beaten" if best["f1_plus_f2"] < thesis_best_objective else "",
      "note": f"ours at least as close to {target_text} as the thesis' best"},
     {"quantity": "table07 single neuron: spikes n1 / n2", "thesis": "16 / 1",
      "ours": f"{search['table07_single_neuron']['n1']} / {search['table07_single_neuron']['n2']}",

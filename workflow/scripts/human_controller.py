@@ -1,23 +1,27 @@
 """Combined two-leg controller, its tables and recording, figures and the report section (rule human_controller)."""
 
-import csv
 import json
+from dataclasses import asdict
 
 import numpy as np
 import pandas as pd
 
 from cpg.gait import read_cycle
+from cpg.io.csv import write_csv
+from cpg.model.controller import save_controller
+from cpg.protocols.controller_design import (
+    Limits, batch_run, measure_startup, ticks_after, warm_start_ticks,
+)
 from cpg.protocols.human import (
-    GENE_NAMES, ControllerFitness, combined_angles, combined_network, controller_from_record, hco_from_config,
+    GENE_NAMES, ControllerFitness, combined_controller, controller_from_record, hco_from_config,
     load_initial_genes, make_target, right_leg_shift, summer_shares,
 )
-from cpg.sim.kernel import simulate
-from cpg.model.network import save_network
+from cpg.readout.angles import record_controller_run
+from cpg.sim.kernel import steps_for
 from cpg.pipeline import setup
 from cpg.plots import human as plots
-from cpg.record import Recorder, run_metadata
+from cpg.record import run_metadata
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
-from cpg.robot import pose
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
@@ -68,43 +72,39 @@ plots.plot_spikes(spike_runs, spike_runs["hip"][0].result.h, out.figures[1])
 plots.plot_trajectories(targets, curves, mses, out.figures[2])
 plots.plot_convergence(histories, [float(cfg["threshold_deg2"]), float(cfg["refine"]["threshold_deg2"])], out.figures[3])
 
-# --- combined controller -------------------------------------------------------------------
+# --- combined controller: one controller file, run tick by tick --------------------------------
 controllers = [controller_from_record(records[j]) for j in JOINTS]
-net = combined_network(hco, controllers)
-save_network(net, out.network)
+ccfg = smk.config["controller"]
+tick = float(ccfg["servo_tick_s"])
+ctl = combined_controller(hco, controllers, Limits.from_config(ccfg), tick, warm_start_ticks(ccfg, T),
+                          provenance={"stage": "human_controller", "seed": int(cfg["seed"])})
+save_controller(ctl, out.network)
+net = ctl.network
 periods = int(cfg["combined"]["periods"])
-tick = float(cfg["combined"]["servo_tick_s"])
-result = simulate(net, periods * T, traces=True)
-angles = combined_angles(result.raster[0], net, T)  # both legs with the gains the fitness set
-steps_per_tick = int(round(tick / net.h))
-idx = np.arange(0, result.raster.shape[1], steps_per_tick)
-t_all = np.arange(result.raster.shape[1]) * net.h
-columns = ["left_hip_deg", "left_knee_deg", "right_hip_deg", "right_knee_deg"]
-series = {c: angles[c[:-4]] for c in columns}
-pd.DataFrame({"time_s": t_all[idx], **{c: series[c][idx] for c in columns}}).to_csv(out.combined, index=False, float_format="%.6f")
-play_idx = int(round(T / net.h)) + steps_per_tick * np.arange(int(round(T / tick)))  # one period of ticks from t = T
-pd.DataFrame({"tick": np.arange(len(play_idx)), "time_s": (play_idx - play_idx[0]) * net.h,
-              **{c: series[c][play_idx] for c in columns}}).to_csv(out.playback, index=False, float_format="%.3f")
-plots.plot_combined(t_all[idx], {c: series[c][idx] for c in columns}, T, out.figures[4])
+run = ctl.make_instance("numba").run(ticks_after(periods * T, tick), traces=True)
+write_csv(run.table(ctl.joint_names), out.combined)
+n_play = int(round(T / tick))  # one period of ticks from the start-up state, for table playback
+write_csv({k: v[:n_play] for k, v in run.table(ctl.joint_names).items()}, out.playback)
+columns = [f"{j}_deg" for j in ctl.joint_names]
+plots.plot_combined(run.time_s, {c: run.commands_deg[:, k] for k, c in enumerate(columns)}, T, out.figures[4])
+startup = measure_startup(ctl, run.n_ticks)
+log(f"start-up: cold start clamps {startup.cold_clamped}, leaves the range until {startup.cold_settling_s:.2f} s; "
+    f"warm start clamps {startup.warm_clamped}")
 
-# the right leg should be the left leg half an oscillator period later: find that shift (cpg.protocols.human)
-legs = right_leg_shift(angles, np.flatnonzero(result.raster[0][:, net.index("CPG1")]), net.h, T, JOINTS,
+# the design run (from rest, every update): the fitness' MSE and the right leg's shift
+design = batch_run(ctl, steps_for(periods * T, net.h))
+angles = {name: design.angles_deg[name] for name in ctl.joint_names}
+legs = right_leg_shift(angles, np.flatnonzero(design.raster[:, net.index("CPG1")]), net.h, T, JOINTS,
                        duration_s=periods * T)
 best_shift, osc_steps = legs.shift_steps, legs.oscillator_period_steps
 shift_dev, shift_dev_half_t, last_dev = legs.deviation_deg, legs.half_period_deviation_deg, legs.last_period_deviation_deg
-combined_mse = {j: float(np.mean((targets[j].angle_deg - series[f"left_{j}_deg"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
+combined_mse = {j: float(np.mean((targets[j].angle_deg - angles[f"left_{j}"][np.rint((T + targets[j].t_s) / net.h).astype(int)]) ** 2))
                 for j in JOINTS}
 log(f"combined: {net.n} neurons; left-vs-right-shifted max deviation {shift_dev} (last period {last_dev}); "
     f"left-leg MSE {combined_mse}")
 
 meta = run_metadata(stage="human_controller", config=smk.config, seed=int(cfg["seed"]))
-with Recorder(mcap_path=out.mcap, rrd_path=out.rrd, source="sim", metadata=meta) as rec:
-    steps, neurons = np.nonzero(result.raster[0])
-    rec.log_spikes(t_all[steps], neurons, net.names)
-    rec.log_traces(t_all, result.v[0], result.g[0], net.names)
-    rec.log_joint_angles(t_all, {c[:-4]: series[c] for c in columns})
-    p = pose(*(series[c][idx] for c in columns))
-    rec.log_stick_figure(t_all[idx], {"left": p.left.stick(), "right": p.right.stick()})
+record_controller_run(run, ctl, out.mcap, out.rrd, meta)
 log("recording written")
 
 # --- statistics ------------------------------------------------------------------------------
@@ -123,7 +123,8 @@ summary = {
                    "right_vs_left_max_dev_deg": shift_dev[j],
                    "right_vs_left_at_half_T_max_dev_deg": shift_dev_half_t[j],
                    "right_vs_left_last_period_max_dev_deg": last_dev[j]} for j in JOINTS},
-    "combined_neurons": net.n, "oscillator_period_steps": osc_steps, "playback_samples": int(len(play_idx)), "right_leg_shift_s": best_shift * net.h,
+    "combined_neurons": net.n, "oscillator_period_steps": osc_steps, "playback_samples": n_play,
+    "startup": asdict(startup), "right_leg_shift_s": best_shift * net.h,
 }
 with open(out.summary, "w") as fh:
     json.dump(summary, fh, indent=1)
@@ -138,11 +139,11 @@ for j in JOINTS:
     n_thesis = len(th["surviving_neurons"].split(";"))
     rows += [
         {"quantity": f"{j} MSE, thesis protocol", "thesis": th["final_mse_deg2"], "ours": pr["mse_deg2"], "unit": "deg²",
-         "match": yes(pr["mse_deg2"] <= th["final_mse_deg2"]), "note": "at or below the thesis = match"},
+         "match": yes(pr["mse_deg2"] <= th["final_mse_deg2"]), "better": "lower", "note": "at or below the thesis = match"},
         {"quantity": f"{j} MSE, refined (beyond)", "thesis": th["final_mse_deg2"], "ours": fin["mse_deg2"], "unit": "deg²",
          "match": yes(fin["mse_deg2"] < float(cfg["refine"]["threshold_deg2"])), "note": f"goal < {cfg['refine']['threshold_deg2']} deg²"},
         {"quantity": f"{j} neurons kept, thesis protocol", "thesis": n_thesis, "ours": len(pr["survivors"]), "unit": "",
-         "match": yes(len(pr["survivors"]) <= n_thesis), "note": ", ".join(pr["survivors"]) + f" (thesis {th['surviving_neurons'].replace(';', ', ')})"},
+         "match": yes(len(pr["survivors"]) <= n_thesis), "better": "lower", "note": ", ".join(pr["survivors"]) + f" (thesis {th['surviving_neurons'].replace(';', ', ')})"},
         {"quantity": f"{j} neurons kept, refined", "thesis": n_thesis, "ours": len(fin["survivors"]), "unit": "",
          "match": yes(len(fin["survivors"]) <= n_thesis), "note": ", ".join(fin["survivors"])},
         {"quantity": f"{j} generations of the first GA run", "thesis": f"≤ {int(th['max_generations'])}",
@@ -168,7 +169,7 @@ parts = [
         f"as the thesis used): the RedBot's pelvis cannot tilt, so this is also the robot's hip angle. Knee = 180 - knee "
         f"flexion. One stride ({cycle.stride_s:.3f} s) is time-scaled to the controller's {hco.frequency_hz:g} Hz "
         f"({T:.4f} s) and sampled at n = round(T / {cfg['sample_spacing_s']} s) = {targets['hip'].n} points. "
-        f"Fitness = MSE between those samples and the second simulated period of the scaled output (SPEC 7)."),
+        f"Fitness = MSE between those samples and the second simulated period of the scaled output (docs/human_controller.md)."),
     comparison_table(rows, caption="Thesis vs this project (thesis protocol = Figure 55 as published; refined = beyond the thesis)"),
     paragraph(
         f"Refinement (beyond the thesis): starting from the pruned network, the GA keeps running ({cfg['refine']['restarts']} "
@@ -195,7 +196,7 @@ parts = [
         f"past the start-up transient; the half-centre's period is {osc_steps} steps, so the half-period shift is "
         f"{osc_steps // 2} or {osc_steps - osc_steps // 2} steps (docs/human_controller.md). "
         f"results/human/combined.csv has {tick * 1000:g} ms samples over "
-        f"{periods} periods; results/human/playback_table.csv holds one period ({len(play_idx)} ticks of {tick * 1000:g} ms) "
+        f"{periods} periods; results/human/playback_table.csv holds one period ({n_play} ticks of {tick * 1000:g} ms) "
         f"for a microcontroller to replay; recordings/combined.mcap and .rrd have spikes, potentials, angles and the stick figure."),
     figure(out.figures[4], f"Combined controller: both legs, {tick * 1000:g} ms samples"),
     html_table(gene_rows, caption="Final genes (table16 layout)", digits=6),
@@ -216,5 +217,5 @@ if stats_rows:
                     "neurons (refined)": ", ".join(map(str, sorted(d.final_neurons)))})
     parts += [html_table(agg, caption=f"Statistics mode: seeds {', '.join(map(str, cfg['statistics_seeds']))}"),
               figure("results/human/fig_statistics.png", "MSE and surviving-neuron counts over seeds")]
-write_section(out.section, "human", "Human-like controller (SPEC 7, thesis 15.2 and 16.4)", *parts)
+write_section(out.section, "human", "Human-like controller (thesis 15.2 and 16.4)", *parts)
 log("section written")

@@ -45,18 +45,18 @@ rows = [
     dict(quantity=f"frequencies meeting fitness < {threshold_text} s^2", thesis=f"{len(thesis)}/{len(thesis)}",
          ours=f"{met}/{len(table)}", match="yes" if met == len(table) else "no"),
     dict(quantity="max generations per frequency", thesis=THESIS_MAX_GENERATIONS, ours=int(table["generations"].max()),
-         match="yes" if table["generations"].max() <= THESIS_MAX_GENERATIONS else "no",
+         match="yes" if table["generations"].max() <= THESIS_MAX_GENERATIONS else "no", better="lower",
          note=f"seed {smk.config['seed']}; over seeds see below"),
     dict(quantity="mean generations per frequency", thesis="–", ours=round(float(table["generations"].mean()), 2)),
     dict(quantity="worst |measured - desired| frequency", unit="Hz", thesis="–",
          ours=float((table["measured_frequency_hz"] - table["frequency_hz"]).abs().max())),
     dict(quantity="table12 rows reproducing in our simulator (split / joint RK4)", thesis=f"{len(thesis)}/{len(thesis)}",
          ours=f"{(replays['split']['reproduces'] == 'yes').sum()} / {(replays['joint']['reproduces'] == 'yes').sum()}",
-         note="printed to 2 decimals: the slow rows cannot reproduce (SPEC 6)"),
+         note="printed to 2 decimals: the slow rows cannot reproduce (docs/ga.md)"),
 ]
 parts = [
     rp.paragraph(
-        "OSCILLATIONS (SPEC 6): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
+        "OSCILLATIONS (docs/ga.md): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
         f"frequency in turn, each seeded by the previous frequency's best (behavioural memory), from the table10 "
         f"trial solution; stop at fitness < {threshold_text} s^2 or after {cfg['max_generations']} generations; "
         f"population {cfg['ga'].get('population', 200)}, seed {smk.config['seed']}, integrator {cfg['integrator']}."),

@@ -39,7 +39,7 @@ def limit(df):
 
 
 parts = [rp.paragraph(
-    "PHASES (SPEC 6): CPG3's six parameters and I23 are evolved for each (frequency, phase) target with CPG1/CPG2 "
+    "PHASES (docs/ga.md): CPG3's six parameters and I23 are evolved for each (frequency, phase) target with CPG1/CPG2 "
     "fixed at this project's stage-1 oscillator; the first target starts from that frequency's oscillator genes, "
     f"every later one from the previous best. Stop at fitness < {threshold:g} deg^2 or after {cfg['max_generations']} "
     f"generations. Event times are whole 2 ms steps, so the phase moves in steps of 360 f h degrees: a target "
@@ -72,11 +72,11 @@ for name, df in tables.items():
     parts.append(rp.html_table(shown, caption=f"{name} (results/stage2/{name}.csv)"))
 rows += [
     dict(quantity="max generations per feasible thesis-grid target", thesis=THESIS_MAX_GENERATIONS,
-         ours=int(max(grid_gens)), match="yes" if max(grid_gens) <= THESIS_MAX_GENERATIONS else "no",
+         ours=int(max(grid_gens)), match="yes" if max(grid_gens) <= THESIS_MAX_GENERATIONS else "no", better="lower",
          note="infeasible at h = 2 ms (run to max generations): " + (", ".join(infeasible) or "none")),
     dict(quantity="mean generations per feasible thesis-grid target", thesis=THESIS_MEAN_GENERATIONS,
          ours=round(float(np.mean(grid_gens)), 2),
-         match="yes" if np.mean(grid_gens) <= THESIS_MEAN_GENERATIONS else "no"),
+         match="yes" if np.mean(grid_gens) <= THESIS_MEAN_GENERATIONS else "no", better="lower"),
     dict(quantity="table13 rows reproducing on the table12 oscillators", thesis=f"{len(t13)}/{len(t13)}",
          ours=f"{(replay13['reproduces'] == 'yes').sum()}/{len(t13)}"),
     dict(quantity="table14 rows reproducing (I23 x 1000)", thesis=f"{len(t14)}/{len(t14)}",
