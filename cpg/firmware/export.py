@@ -193,7 +193,9 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
     qv = lambda i, x: fx.q(x, F[i])  # noqa: E731 - v format of neuron i
     n = net.n
     e.int_array("int32_t", "cpg_q_ha", [qv(i, h * p[i, 1]) for i in range(n)], "h a, v format")
-    e.int_array("int32_t", "cpg_q_hb", [fx.q(h * p[i, 2], fx.FZ) for i in range(n)], "h b, Q28")
+    hb = [fx.q(h * p[i, 2], fx.FZ) for i in range(n)]
+    e.int_array("int32_t", "cpg_q_hb", hb, "h b, Q28")
+    e.int_array("int32_t", "cpg_q_p0", [fx.rk4_factor_q28(z) for z in hb], "P(h b) as the core computes it, Q28")
     e.int_array("int32_t", "cpg_q_d", [qv(i, p[i, 4]) for i in range(n)], "d, v format")
     decay = []
     for i in range(n):

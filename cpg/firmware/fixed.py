@@ -59,6 +59,19 @@ def q(value: float, frac: int) -> int:
     return r
 
 
+def mulq(a: int, b: int, s: int) -> int:
+    """The core's CPG_MULQ: round(a*b / 2^s) with an arithmetic shift, kept to int32."""
+    r = (a * b + (1 << (s - 1))) >> s
+    return ((r + 2**31) % 2**32) - 2**31
+
+
+def rk4_factor_q28(z: int) -> int:
+    """P(z) = 1 - z/2 + z^2/6 - z^3/24 for z in Q28, with the core's exact integer operations."""
+    p = 44739243 - mulq(z, 11184811, FZ)
+    p = mulq(z, p, FZ) - (1 << (FZ - 1))
+    return (1 << FZ) + mulq(z, p, FZ)
+
+
 @dataclass(frozen=True)
 class Scales:
     v_frac: list[int]  # per neuron

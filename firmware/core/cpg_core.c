@@ -148,13 +148,22 @@ static void network_update(cpg_state_t *s, uint8_t *row)
         for (l = cpg_link_first[i]; l < cpg_link_first[i + 1]; ++l)
             if (SOURCE_ON(cpg_link_source[l]))
                 inp += cpg_link_weight[l];
-        z = cpg_q_hb[i] + (g >> cpg_q_gz_shift[i]);
-        p = SIXTH_Z - CPG_MULQ(z, TWENTYFOURTH_Z, FZ);
-        p = CPG_MULQ(z, p, FZ) - HALF_Z;
-        p = ONE_Z + CPG_MULQ(z, p, FZ);
-        e = cpg_q_ha[i] + inp + CPG_MULQ(g, cpg_q_d[i], cpg_q_g_frac[i]) - CPG_MULQ(z, v, FZ);
+        if (g == 0) {
+            /* no adaptation (IFA2 after t_reset, or never fired): z = h b, P(z) precomputed with
+             * exactly the integer operations below, g d = 0 and g stays 0 */
+            z = cpg_q_hb[i];
+            p = cpg_q_p0[i];
+            e = cpg_q_ha[i] + inp - CPG_MULQ(z, v, FZ);
+            gn = 0;
+        } else {
+            z = cpg_q_hb[i] + (g >> cpg_q_gz_shift[i]);
+            p = SIXTH_Z - CPG_MULQ(z, TWENTYFOURTH_Z, FZ);
+            p = CPG_MULQ(z, p, FZ) - HALF_Z;
+            p = ONE_Z + CPG_MULQ(z, p, FZ);
+            e = cpg_q_ha[i] + inp + CPG_MULQ(g, cpg_q_d[i], cpg_q_g_frac[i]) - CPG_MULQ(z, v, FZ);
+            gn = CPG_MULQ(g, cpg_q_gamma[i], FA);
+        }
         vn = v + CPG_MULQ(e, p, FZ);
-        gn = CPG_MULQ(g, cpg_q_gamma[i], FA);
         fired_ago = s->fire_steps[i];
         if (fired_ago < cpg_reset_steps[i])
             ++fired_ago;
@@ -243,7 +252,9 @@ static void readout_update(cpg_state_t *s)
             ++s->tspike_steps[j];
         }
         /* x += alpha1 (sig (1 + B lasttime) - x);  y += alpha2 (x - y) */
-        x = x + CPG_MULQ(sig, s->gain1[j], FG1) - CPG_MULQ(x, s->alpha1[j], FA);
+        x = x - CPG_MULQ(x, s->alpha1[j], FA);
+        if (sig != 0)
+            x += CPG_MULQ(sig, s->gain1[j], FG1);
         s->fx[j] = x;
         s->fy[j] = s->fy[j] + CPG_MULQ(x - s->fy[j], cpg_q_alpha2[j], FA);
 #else

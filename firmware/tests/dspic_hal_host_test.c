@@ -71,6 +71,9 @@ int main(void)
             ++bad;
         if (CPG_MULQ(a, b, s) != (int32_t)((((int64_t)a * (int64_t)b) + ((int64_t)1 << (s - 1))) >> s))
             ++bad;
+        s = 1 + k % 62;   /* the AVR's 16x16 form, every shift */
+        if (cpg_mulq_16x16(a, b, (uint8_t)s) != (int32_t)((((int64_t)a * (int64_t)b) + ((int64_t)1 << (s - 1))) >> s))
+            ++bad;
     }
     printf("mul_mismatches=%u\n", (unsigned)bad);
     return 0;

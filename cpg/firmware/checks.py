@@ -1,0 +1,124 @@
+"""The pipeline's firmware checks: export + build per format, equivalence, budgets, the soft-float model.
+
+`export_and_build` writes one format's directory and builds what the machine can build,
+recording in ``status.json`` what was not built and why (a machine without the cross
+toolchains still runs the rest of the pipeline). `check_controller` then compares every
+format's host build with the Python float64 backend and runs the emulated budgets.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cpg.errors import UserError
+from cpg.firmware import build
+from cpg.firmware.compare import agreement
+from cpg.firmware.export import ServoCalibration, export
+from cpg.firmware.fixed import FixedSettings
+
+
+def pins_from_table03(path: str | Path) -> dict[str, int]:
+    """joint -> HAL servo channel (OC1..OC4 -> 0..3) from the thesis' table03."""
+    table = pd.read_csv(path)
+    pwm = table[table.function == "pwm"]
+    return {row.signal: int(str(row.pin_name)[2:]) - 1 for row in pwm.itertuples()}
+
+
+def export_and_build(controller, fmt: str, out_dir: str | Path, cfg: dict, source: str | Path) -> dict:
+    """Export, then make every configured target whose tools exist; returns (and writes) the status."""
+    fixed = FixedSettings(cfg["headroom"], cfg["min_v_resolution"], cfg["min_filter_bits"])
+    servo = cfg["servo"]
+    cal = ServoCalibration(servo["centre_us"], servo["us_per_deg"], servo["min_us"], servo["max_us"])
+    status = {"format": fmt, "built": [], "not_built": {}, "refused": None}
+    out = Path(out_dir)
+    try:
+        export(controller, fmt, out, source=source, range_duration_s=cfg["range_run_s"], fixed_settings=fixed,
+               calibration=cal, servo_channels=pins_from_table03(cfg["pins"]))
+    except UserError as exc:  # a controller that cannot fit: reported, not fatal for the pipeline
+        out.mkdir(parents=True, exist_ok=True)
+        status["refused"] = str(exc)
+        (out / "status.json").write_text(json.dumps(status, indent=1))
+        return status
+    for target in cfg["targets"]:
+        missing = build.missing_tools(target)
+        if missing:
+            status["not_built"][target] = f"missing {', '.join(missing)}"
+            continue
+        build.make(out, target, BENCH_TICKS=cfg["bench_ticks"][target] if target != "host" else 1)
+        status["built"].append(target)
+    (out / "status.json").write_text(json.dumps(status, indent=1))
+    return status
+
+
+def soft_float_ops(controller) -> dict[str, int]:
+    """Float operations of one tick of the float core (counted from firmware/core/cpg_core.c).
+
+    Per neuron update (split RK4): 31 add/sub, 20 mul, 4 div, 2 compares, one add per active
+    input (counted as all links); per joint and update: 6 add/sub + one per readout term,
+    6 mul + one per term, 2 div, 2 compares. Per joint and tick: 2 add, 1 mul, 1 div, 2 compares.
+    """
+    n, J, S = controller.network.n, len(controller.joints), controller.steps_per_tick
+    links = int(np.count_nonzero(controller.network.weights()))
+    terms = sum(len(j.terms) for j in controller.joints)
+    return {
+        "add": S * (31 * n + links + 6 * J + terms) + 2 * J,
+        "mul": S * (20 * n + 6 * J + terms) + J,
+        "div": S * (4 * n + 2 * J) + J,
+        "cmp": S * (2 * n + 2 * J) + 2 * J,
+    }
+
+
+def soft_float_ms(ops: dict[str, int], cycles: dict[str, float], mips: float) -> float:
+    """Predicted ms per tick on a float-less chip: operations x library cycles / instruction rate."""
+    return 1e3 * sum(ops[k] * cycles[k] for k in ops) / (mips * 1e6)
+
+
+def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[dict, pd.DataFrame, object]:
+    """Equivalence of every built format against the numba float64 backend, budgets and sizes.
+
+    Returns (checks, angles table of the first seconds: Python float64 and C fixed, the fixed C run)."""
+    ticks = int(round(cfg["equivalence_s"] / controller.servo_tick_s))
+    ref = controller.make_instance(backend="numba").run(ticks)
+    first = controller.initial_state().step
+    checks = {"controller": controller.name, "neurons": controller.network.n, "joints": controller.joint_names,
+              "ticks": ticks, "formats": {}}
+    c_run = None
+    for fmt, d in exports.items():
+        status = json.loads((Path(d) / "status.json").read_text())
+        entry = {"status": status}
+        checks["formats"][fmt] = entry
+        if status["refused"] or "host" not in status["built"]:
+            continue
+        angles_csv, spikes_csv = Path(d) / "host_angles.csv", Path(d) / "host_spikes.csv"
+        build.run_host(d, ticks, angles_csv, spikes_csv)
+        a, s = pd.read_csv(angles_csv), pd.read_csv(spikes_csv)
+        cmd = a[[f"{j}_deg" for j in controller.joint_names]].to_numpy()
+        raster = np.zeros_like(ref.raster)
+        raster[s.step.to_numpy() - first, s.neuron.to_numpy()] = 1
+        entry["agreement"] = agreement(ref.raster, ref.commands_deg, raster, cmd, controller.servo_tick_s).to_dict()
+        entry["bit_identical"] = bool(np.array_equal(raster, ref.raster) and np.array_equal(cmd, ref.commands_deg))
+        if fmt == "fixed":
+            c_run = (raster, cmd)
+        entry["targets"] = {}
+        for target in ("cortex-m3", "avr"):
+            if target not in status["built"]:
+                continue
+            res = (build.run_cortex_m3 if target == "cortex-m3" else build.run_avr)(d)
+            elf = Path(d) / "build" / target / "cpg_bench.elf"
+            entry["targets"][target] = {
+                **res.__dict__, "elf": build.size(elf, target).__dict__,
+                "tick_path": build.tick_path_size(d, target).__dict__,
+                "float_symbols": build.float_symbols(d, target),
+            }
+    n_show = int(round(cfg["plot_s"] / controller.servo_tick_s))
+    table = pd.DataFrame({"time_s": ref.time_s[:n_show]})
+    for k, j in enumerate(controller.joint_names):
+        table[f"{j}_python_deg"] = ref.commands_deg[:n_show, k]
+        if c_run is not None:
+            table[f"{j}_c_fixed_deg"] = c_run[1][:n_show, k]
+    checks["soft_float_ops_per_tick"] = soft_float_ops(controller)
+    return checks, table, c_run

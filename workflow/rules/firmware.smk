@@ -1,0 +1,89 @@
+# Firmware export (issue 10, docs/firmware.md): every controller the pipeline writes as C,
+# built for host / Cortex-M3 / AVR, checked against the Python float64 backend, budgeted.
+
+FW = config["firmware"]
+FW_DIR = "results/firmware"
+
+
+def firmware_controllers():
+    """name -> (controller file, the rule output that holds it): the combined human controller
+    and the Canonical application's controllers (one per canonical.frequencies_hz)."""
+    found = {}
+    if FW["controllers"]["human"]:
+        found["human_combined"] = ("results/human/combined.yaml", "results/human/combined.yaml")
+    if FW["controllers"]["canonical"]:
+        for f in config["canonical"]["frequencies_hz"]:
+            found[f"canonical_{f:g}hz"] = (f"results/canonical/application/{f:g}hz.yaml", "results/canonical/application")
+    return found
+
+
+FW_CONTROLLERS = firmware_controllers()
+
+
+rule firmware_export:
+    """Generated C, Makefile and manifest of one controller in one format, built for every target whose tools exist."""
+    input:
+        controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
+    output:
+        directory(f"{FW_DIR}/{{controller}}/{{fmt}}"),
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
+        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
+    wildcard_constraints:
+        fmt="fixed|float32|float64",
+    log:
+        "logs/firmware_export/{controller}_{fmt}.log",
+    benchmark:
+        "results/benchmarks/firmware_export/{controller}_{fmt}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/firmware_export.py"
+
+
+rule firmware_check:
+    """Equivalence with the Python float64 backend (spikes, angles, frequency), budgets, sizes, no-float proof."""
+    input:
+        exports=lambda wc: expand(f"{FW_DIR}/{wc.controller}/{{fmt}}", fmt=FW["formats"]),
+        controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
+    output:
+        checks=f"{FW_DIR}/{{controller}}/checks.json",
+        angles=f"{FW_DIR}/{{controller}}/angles.csv",
+        mcap=f"{FW_DIR}/{{controller}}/recordings/firmware.mcap",
+        rrd=f"{FW_DIR}/{{controller}}/recordings/firmware.rrd",
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
+        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
+    log:
+        "logs/firmware_check/{controller}.log",
+    benchmark:
+        "results/benchmarks/firmware_check/{controller}.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/firmware_check.py"
+
+
+rule firmware:
+    """The report section: code size, budgets per target and format, equivalence, C vs Python angles, the thesis' 21 ms."""
+    input:
+        checks=expand(f"{FW_DIR}/{{controller}}/checks.json", controller=list(FW_CONTROLLERS)),
+        angles=expand(f"{FW_DIR}/{{controller}}/angles.csv", controller=list(FW_CONTROLLERS)),
+    output:
+        section=f"{FW_DIR}/section.html",
+        figure=report(f"{FW_DIR}/fig_c_vs_python.png", caption="../report/firmware.rst", category="Firmware"),
+        summary=f"{FW_DIR}/summary.json",
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
+    log:
+        "logs/firmware/section.log",
+    benchmark:
+        "results/benchmarks/firmware/section.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/firmware_section.py"
+
+
+STAGE_TARGETS.append(f"{FW_DIR}/summary.json")
+REPORT_SECTIONS.append(f"{FW_DIR}/section.html")
