@@ -10,7 +10,7 @@ recording:
 
 report:
   # order of the report's sections (each a stage's results/<stage>/section.html)
-  sections: [gait, half_centre, stage1, stage2, canonical, human, physics]
+  sections: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware]
 
 gait:
   # raw joint-angle time series (60 Hz) and its foot-strike events (data/gait/README.md)
@@ -286,3 +286,31 @@ physics:
       knee_flexion: [0.3, 1.2]
       knee_lag: [0.75, 1.25]
     ga: {population: 10, init_spread: 1.5, truncation: 0.3, sigma_initial: 0.1, sigma_min: 0.01, sigma_max: 0.5}
+
+firmware:
+  # Firmware export (issue 10, docs/firmware.md): every controller the pipeline writes as C,
+  # built, checked against the Python float64 backend and budgeted in emulation.
+  controllers: {human: true, canonical: true}   # results/human/combined.yaml, results/canonical/application/<f>hz.yaml
+  formats: [fixed, float32, float64]
+  targets: [host, cortex-m3, avr]             # a target whose tools are missing is reported as not built
+  range_run_s: 60            # simulated run the fixed-point scales are chosen from
+  headroom: 4.0              # largest simulated magnitude x headroom must fit int32
+  min_v_resolution: 1.0e-3   # v's fixed-point step at most this fraction of vthresh - c (else refused)
+  min_filter_bits: 12        # fewest fraction bits of a joint's filter format (else refused)
+  equivalence_s: 60          # C vs Python float64 comparison per format
+  plot_s: 4                  # seconds of the C vs Python angle plot
+  bench_ticks: {cortex-m3: 250, avr: 25}   # ticks timed per emulated run (simavr is slow on soft float)
+  pins: data/thesis/table03_dspic_pins.csv # OC1..OC4 servo channels per joint
+  servo: {centre_us: 1500, us_per_deg: 10.0, min_us: 500, max_us: 2500}  # placeholder calibration until measured
+  budget:
+    cortex_m3_instructions: 60000   # 10 % of the 600,000 cycles a 30 MIPS dsPIC30F4011 has per 20 ms
+    avr_cycles: 320000              # 16 MHz x 20 ms
+    avr_fraction: 0.5
+    dspic_cycles_per_tick: 600000
+  error_targets: {max_deg: 1.0, rms_deg: 0.25, frequency: 0.001}   # fixed / float32 vs float64
+  thesis: {tick_work_ms: 21.0}
+  # dsPIC30 float library, cycles per operation (Microchip's public sources, common paths; div assumed 4x mul
+  # as on the Cortex-M3's soft float) at 30 MIPS: the model of why the thesis' float firmware missed real time
+  soft_float_model:
+    mips: 30
+    cycles: {add: 150, mul: 120, div: 480, cmp: 40}

@@ -3,7 +3,7 @@ title: Configuration of the spiking-CPG pipeline
 description: config/config.yaml (shipped inside the package as cpg/io/config.schema.yaml); every stage owns one top-level section.
 type: object
 additionalProperties: false
-required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics]
+required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics, firmware]
 properties:
   seed:
     type: integer
@@ -26,7 +26,7 @@ properties:
       sections:
         type: array
         items:
-          enum: [gait, half_centre, stage1, stage2, canonical, human, physics]
+          enum: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware]
         uniqueItems: true
   gait:
     type: object
@@ -311,6 +311,83 @@ properties:
         items: {type: integer, minimum: 0}
         uniqueItems: true
         description: one full run per seed and joint (empty = statistics mode off)
+  firmware:
+    type: object
+    additionalProperties: false
+    description: the firmware export, its equivalence checks and emulated budgets (docs/firmware.md)
+    required: [controllers, formats, targets, range_run_s, headroom, min_v_resolution, min_filter_bits, equivalence_s,
+               plot_s, bench_ticks, pins, servo, budget, error_targets, thesis, soft_float_model]
+    properties:
+      controllers:
+        type: object
+        additionalProperties: false
+        required: [human, canonical]
+        properties:
+          human: {type: boolean, description: export results/human/combined.yaml}
+          canonical: {type: boolean, description: export the Canonical application's controllers}
+      formats: {type: array, minItems: 1, uniqueItems: true, items: {enum: [fixed, float32, float64]}}
+      targets: {type: array, minItems: 1, uniqueItems: true, items: {enum: [host, cortex-m3, avr]}}
+      range_run_s: {type: number, exclusiveMinimum: 0, description: run the fixed-point ranges are measured on}
+      headroom: {type: number, minimum: 1}
+      min_v_resolution: {type: number, exclusiveMinimum: 0, maximum: 1}
+      min_filter_bits: {type: integer, minimum: 1, maximum: 28}
+      equivalence_s: {type: number, exclusiveMinimum: 0}
+      plot_s: {type: number, exclusiveMinimum: 0}
+      bench_ticks:
+        type: object
+        additionalProperties: false
+        required: [cortex-m3, avr]
+        properties:
+          cortex-m3: {type: integer, minimum: 1, maximum: 65535}
+          avr: {type: integer, minimum: 1, maximum: 65535}
+      pins: {type: string, description: table03 (dsPIC pins per joint)}
+      servo:
+        type: object
+        additionalProperties: false
+        required: [centre_us, us_per_deg, min_us, max_us]
+        properties:
+          centre_us: {type: number, minimum: 0}
+          us_per_deg: {type: number}
+          min_us: {type: integer, minimum: 0, maximum: 65535}
+          max_us: {type: integer, minimum: 0, maximum: 65535}
+      budget:
+        type: object
+        additionalProperties: false
+        required: [cortex_m3_instructions, avr_cycles, avr_fraction, dspic_cycles_per_tick]
+        properties:
+          cortex_m3_instructions: {type: number, exclusiveMinimum: 0}
+          avr_cycles: {type: number, exclusiveMinimum: 0}
+          avr_fraction: {type: number, exclusiveMinimum: 0}
+          dspic_cycles_per_tick: {type: number, exclusiveMinimum: 0}
+      error_targets:
+        type: object
+        additionalProperties: false
+        required: [max_deg, rms_deg, frequency]
+        properties:
+          max_deg: {type: number, exclusiveMinimum: 0}
+          rms_deg: {type: number, exclusiveMinimum: 0}
+          frequency: {type: number, exclusiveMinimum: 0}
+      thesis:
+        type: object
+        additionalProperties: false
+        required: [tick_work_ms]
+        properties:
+          tick_work_ms: {type: number, exclusiveMinimum: 0}
+      soft_float_model:
+        type: object
+        additionalProperties: false
+        required: [mips, cycles]
+        properties:
+          mips: {type: number, exclusiveMinimum: 0}
+          cycles:
+            type: object
+            additionalProperties: false
+            required: [add, mul, div, cmp]
+            properties:
+              add: {type: number, minimum: 0}
+              mul: {type: number, minimum: 0}
+              div: {type: number, minimum: 0}
+              cmp: {type: number, minimum: 0}
   physics:
     type: object
     additionalProperties: false
