@@ -113,8 +113,8 @@ class CsvWriter:
 
 
 def _column_text(a: np.ndarray) -> list[str]:
-    if a.dtype.kind == "f":
-        return [format_cell(x) for x in a.tolist()]
+    if a.dtype.kind == "f":  # repr spells nan, inf and -inf as format_cell does
+        return list(map(repr, a.astype(np.float64).tolist()))
     if a.dtype.kind in "iu":
         return list(map(str, a.tolist()))
     return [_quote(format_cell(x)) for x in a.tolist()]

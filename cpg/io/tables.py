@@ -32,7 +32,7 @@ def read_rows(path: str | Path, required: Sequence[str] = (), what: str = "table
     """Header and (line number, cells) rows of a CSV file; blank rows are skipped."""
     path = Path(path)
     text = read_text(path, what)
-    reader = csv.reader(io.StringIO(text, newline=""))
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     try:
         lines = [(reader.line_num, cells) for cells in reader]
     except csv.Error as exc:
@@ -45,13 +45,13 @@ def read_rows(path: str | Path, required: Sequence[str] = (), what: str = "table
         if name in seen:
             raise UserError(f"{path}: row 1: column {name!r} appears twice in the header")
         seen.add(name)
-    missing = [c for c in required if c not in header]
-    if missing:
-        raise UserError(f"{path}: missing column {missing[0]!r} (columns are: {', '.join(header)})")
     rows = [(n, cells) for n, cells in lines[1:] if any(c.strip() for c in cells)]
     for n, cells in rows:
         if len(cells) > len(header):
             raise UserError(f"{path}: row {n}: {len(cells)} cells for {len(header)} columns")
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise UserError(f"{path}: missing column {missing[0]!r} (columns are: {', '.join(header)})")
     return header, rows
 
 
