@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -23,6 +24,7 @@ import jsonschema
 
 from cpg.errors import UserError
 from cpg.io.yaml import FLOAT_PATTERN, read_yaml
+from cpg.model.network import DEFAULT_H
 from cpg.record import config_hash  # noqa: F401  (one hash for the pipeline and its recordings)
 
 DEFAULT_SCHEMA = Path(__file__).with_name("config.schema.yaml")
@@ -125,14 +127,22 @@ def _copy(v: Any) -> Any:
     return v
 
 
+_INT = re.compile(r"^[-+]?[0-9]+$")
+_DECIMAL = re.compile(r"^[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)$")
+
+
 def _numbers(v: Any) -> Any:
-    """--config values as YAML 1.2 reads them: ``1e-9`` given on the command line is a float."""
+    """--config values as numbers where they spell one (Snakemake passes some as strings: '1000.0', '1e-9')."""
     if isinstance(v, Mapping):
         return {k: _numbers(x) for k, x in v.items()}
     if isinstance(v, list):
         return [_numbers(x) for x in v]
-    if isinstance(v, str) and FLOAT_PATTERN.match(v.strip()):
-        return float(v.strip().replace("_", ""))
+    if isinstance(v, str):
+        text = v.strip().replace("_", "")
+        if _INT.match(text):
+            return int(text)
+        if FLOAT_PATTERN.match(text) or _DECIMAL.match(text):
+            return float(text)
     return v
 
 
@@ -210,11 +220,13 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
             raise fail(path, f"{what} needs about {need / 2**30:.3g} GiB, more than half of this machine's "
                              f"{memory / 2**30:.3g} GiB")
 
-    h = float(config["stage1"]["h_s"])
-    nyquist = 1.0 / (2.0 * h)
-    f_max = 1.0 / (MIN_STEPS_PER_PERIOD * h)
+    # the stage GAs step with stage1.h_s; the half-centre, canonical and human networks with the
+    # network default (DEFAULT_H, 2 ms)
+    h_stage = float(config["stage1"]["h_s"])
+    h = DEFAULT_H
 
-    def frequency(path: Sequence[Any], f: float) -> None:
+    def frequency(path: Sequence[Any], f: float, h: float = h) -> None:
+        f_max = 1.0 / (MIN_STEPS_PER_PERIOD * h)
         if f > f_max:
             raise fail(path, f"{f!r} Hz is too fast for the {h * 1000:g} ms step: a period needs at least "
                              f"{MIN_STEPS_PER_PERIOD} steps, so at most {f_max:g} Hz")
@@ -269,13 +281,13 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     grid = list(config["stage1"]["frequencies_hz"]) + list(config["stage1"]["extra_frequencies_hz"])
     for key in ("frequencies_hz", "extra_frequencies_hz"):
         for i, f in enumerate(config["stage1"][key]):
-            frequency(["stage1", key, i], f)
+            frequency(["stage1", key, i], f, h_stage)
     for name, sweep in config["stage2"]["sweeps"].items():
         fs = sweep["frequencies_hz"]
         if fs == "stage1":
             continue
         for i, f in enumerate(fs):
-            frequency(["stage2", "sweeps", name, "frequencies_hz", i], f)
+            frequency(["stage2", "sweeps", name, "frequencies_hz", i], f, h_stage)
             if not any(abs(f - g) < 1e-9 for g in grid):
                 raise fail(["stage2", "sweeps", name, "frequencies_hz", i],
                            f"{f!r} Hz has no stage-1 oscillator: add it to stage1.extra_frequencies_hz")
@@ -284,7 +296,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
         slowest = min(grid) if section == "stage1" else min(
             [g for s in config["stage2"]["sweeps"].values()
              for g in (grid if s["frequencies_hz"] == "stage1" else s["frequencies_hz"])])
-        fits([section, "ga", "population"], pop * _steps(2.0 / slowest, h) * 3,
+        fits([section, "ga", "population"], pop * _steps(2.0 / slowest, h_stage) * 3,
              f"a population of {pop} over the {slowest:g} Hz window (2 periods)")
     can = config["canonical"]
     for i, f in enumerate(can["frequencies_hz"]):

@@ -25,6 +25,7 @@ properties:
     properties:
       sections:
         type: array
+        minItems: 1
         items:
           enum: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware]
         uniqueItems: true

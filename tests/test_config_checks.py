@@ -1,0 +1,146 @@
+"""The config's cross-field check and where messages say a value came from (issue 15, item 3)."""
+
+from __future__ import annotations
+
+import copy
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cpg.errors import UserError
+from cpg.io.config import MIN_STEPS_PER_PERIOD, Sources, check_pipeline_config, validate_config
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "config" / "config.yaml"
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return yaml.safe_load(CONFIG.read_text())
+
+
+def set_key(config, path, value):
+    node = config
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+
+
+# the issue's configs that passed `snakemake -n`, and the neighbours of each
+CASES = [
+    (("stage1", "extra_frequencies_hz"), [1000.0], "stage1.extra_frequencies_hz.0: 1000.0 Hz is too fast for the 2 ms step"),
+    (("stage1", "frequencies_hz"), [0.5, math.nan], "stage1.frequencies_hz.1: nan is not a finite number"),
+    (("human", "frequency_hz"), 1000.0, "human.frequency_hz: 1000.0 Hz is too fast"),
+    (("human", "frequency_hz"), 2.0, "human.frequency_hz: 2.0 Hz, but hco: table07 is the thesis' 1.5 Hz oscillator"),
+    (("stage1", "bounds", "b"), [1000.0, 0.0], "stage1.bounds.b: [1000.0, 0.0]: lower bound above upper bound"),
+    (("stage2", "bounds", "tau"), [5.0, 0.002], "stage2.bounds.tau: [5.0, 0.002]: lower bound above upper bound"),
+    (("canonical", "filter_tuning", "fc2_hz", "min"), 20.0, "canonical.filter_tuning.fc2_hz.min: 20.0 Hz is above max = 10.0 Hz"),
+    (("half_centre", "single_neuron", "t_on_s"), 2.8, "half_centre.single_neuron.t_on_s: the input must switch on before it switches off"),
+    (("half_centre", "single_neuron", "t_off_s"), 5.0, "half_centre.single_neuron.t_off_s: 5.0 s is after the run's end (duration_s = 3.0 s)"),
+    (("gait", "samples_per_cycle"), 1000000000, "gait.samples_per_cycle: 1000000000 samples per cycle"),
+    (("recording", "periods"), 1e9, "recording.periods: 1000000000.0 recorded periods at 0.5 Hz needs about"),
+    (("report", "sections"), [], "report.sections: [] is not valid"),
+    (("canonical", "network_filter", "fc1"), 1e12, "canonical.network_filter.fc1: cut-off 1000000000000.0 Hz is not below the Nyquist frequency 250 Hz"),
+    (("canonical", "filter_demo", "settle_s"), 4.0, "canonical.filter_demo.settle_s: settling must end before the run does"),
+    (("half_centre", "table07", "figure_s"), 5.0, "half_centre.table07.figure_s: 5.0 s is longer than the run"),
+    (("half_centre", "nsga2", "window_ends_s"), [0.4, 0.3], "half_centre.nsga2.window_ends_s: the first window must end before the second"),
+    (("stage1", "ga", "population"), 10**9, "stage1.ga.population: a population of 1000000000 over the 0.5 Hz window"),
+    (("human", "sample_spacing_s"), 0.001, "human.sample_spacing_s: 0.001 s is shorter than the 0.002 s step"),
+    (("stage1", "h_s"), 0.2, "stage1.frequencies_hz.0: 0.5 Hz is too fast for the 200 ms step"),
+    (("stage1", "frequencies_hz"), [0.001], "stage1.frequencies_hz.0: 0.001 Hz is below 0.01 Hz"),
+]
+
+
+@pytest.mark.parametrize("path, value, fragment", CASES, ids=[".".join(map(str, c[0])) + f"={c[1]!r}" for c in CASES])
+def test_cross_field_problems_are_named(shipped, path, value, fragment):
+    bad = copy.deepcopy(shipped)
+    set_key(bad, path, value)
+    with pytest.raises(UserError) as err:
+        validate_config(bad, source="cfg.yaml")
+    message = str(err.value)
+    assert message.startswith("cfg.yaml: ") and "\n" not in message
+    assert fragment in message, message
+
+
+def test_stage2_frequency_needs_a_stage1_oscillator(shipped):
+    bad = copy.deepcopy(shipped)
+    bad["stage2"]["sweeps"]["custom_targets"]["frequencies_hz"] = [1.3]
+    with pytest.raises(UserError, match=r"stage2\.sweeps\.custom_targets\.frequencies_hz\.0: 1\.3 Hz has no stage-1 "
+                                        r"oscillator: add it to stage1\.extra_frequencies_hz"):
+        validate_config(bad)
+
+
+def test_human_stage1_oscillator_must_exist(shipped):
+    bad = copy.deepcopy(shipped)
+    bad["human"].update(hco="stage1", frequency_hz=1.3)
+    with pytest.raises(UserError, match=r"human\.frequency_hz: 1\.3 Hz has no stage-1 oscillator \(hco: stage1\)"):
+        validate_config(bad)
+    bad["human"]["frequency_hz"] = 2.0  # on the grid: fine
+    validate_config(bad)
+
+
+def test_the_limits_are_where_the_docs_say(shipped):
+    """f_max = 1 / (MIN_STEPS_PER_PERIOD h): the fastest allowed frequency passes, just above it fails."""
+    f_max = 1.0 / (MIN_STEPS_PER_PERIOD * shipped["stage1"]["h_s"])
+    ok = copy.deepcopy(shipped)
+    ok["stage1"]["extra_frequencies_hz"] = [1.1, f_max]
+    ok["canonical"]["frequencies_hz"] = [0.5]
+    validate_config(ok)
+    ok["stage1"]["extra_frequencies_hz"] = [1.1, f_max * 1.001]
+    with pytest.raises(UserError, match="too fast"):
+        validate_config(ok)
+
+
+def test_sources_name_the_layer_that_gave_the_value():
+    layers = [("config/config.yaml", {"a": {"b": 1, "c": 2}}), ("my.yaml", {"a": {"c": 3}}), ("--config", {"d": 4})]
+    src = Sources(layers)
+    assert src.of(["a", "b"]) == "config/config.yaml"
+    assert src.of(["a", "c"]) == "my.yaml"
+    assert src.of(["d"]) == "--config"
+
+
+def test_messages_name_the_configfile_or_the_command_line(tmp_path):
+    override = tmp_path / "mine.yaml"
+    override.write_text("stage1:\n  extra_frequencies_hz: [1000]\n")
+    with pytest.raises(UserError, match=rf"^{override}: stage1\.extra_frequencies_hz\.0: 1000 Hz is too fast"):
+        check_pipeline_config(CONFIG, [override])
+    with pytest.raises(UserError, match=r"^--config: human\.frequency_hz: 1000\.0 Hz is too fast"):
+        check_pipeline_config(CONFIG, [], {"human": {"frequency_hz": "1e3"}})  # as Snakemake passes 1e3
+    default = tmp_path / "config.yaml"
+    default.write_text(CONFIG.read_text().replace("frequency_hz: 1.5", "frequency_hz: 1000", 1))
+    with pytest.raises(UserError, match=rf"^{default}: human\.frequency_hz: 1000 Hz is too fast"):
+        check_pipeline_config(default)
+    # the value fixed by a later layer is not blamed on the default file
+    fixed = tmp_path / "fixed.yaml"
+    fixed.write_text("human:\n  frequency_hz: 1.5\n")
+    assert check_pipeline_config(default, [fixed])["human"]["frequency_hz"] == 1.5
+
+
+def test_duplicate_keys_in_a_configfile_are_refused(tmp_path):
+    dup = tmp_path / "dup.yaml"
+    dup.write_text("seed: 1\nseed: 2\n")
+    with pytest.raises(UserError, match=rf"{dup}: not valid YAML at line 2, column 1: duplicate key 'seed'"):
+        check_pipeline_config(CONFIG, [dup])
+
+
+def test_exponent_spellings_in_a_configfile_are_numbers(tmp_path):
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("stage1:\n  threshold_s2: 9e-6\n")
+    assert check_pipeline_config(CONFIG, [mine])["stage1"]["threshold_s2"] == 9e-6
+
+
+def snakemake_dry_run(*args):
+    snakemake = Path(sys.executable).with_name("snakemake")
+    return subprocess.run([str(snakemake), "-n", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+
+def test_snakemake_dry_run_refuses_what_the_run_would_and_names_the_source(tmp_path):
+    out = snakemake_dry_run("--config", "stage1={extra_frequencies_hz: [1000.0]}")
+    assert out.returncode != 0
+    text = out.stdout + out.stderr
+    assert "--config: stage1.extra_frequencies_hz.0: 1000.0 Hz is too fast for the 2 ms step" in text
+    assert "Traceback" not in text
