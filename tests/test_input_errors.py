@@ -5,6 +5,7 @@ dead code, one config hash)."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -316,3 +317,82 @@ def test_steady_from_is_nan_only_without_a_complete_cycle():
     assert math.isnan(hco_cycles(one_onset, 0.002).steady_from_s)
     one_cycle = hco_cycles(raster, 0.002)
     assert len(one_cycle.frequency_hz) == 1 and one_cycle.steady_from_s == pytest.approx(0.02)
+
+
+# --- issue 15: physical and numerical sanity before any work ---------------------------------
+
+def mapping_with(**joint) -> dict:
+    base = {"name": "hip", "terms": {"CPG1": 1, "CPG2": -1}, "range_deg": [-10, 35], "filter": {"fc1": 15, "fc2": 2}}
+    base.update(joint)
+    return {"joints": [base]}
+
+
+@pytest.mark.parametrize("joint, fragment", [
+    ({"name": None}, "joint 0: 'name' must be a non-empty string, got None"),
+    ({"name": ""}, "joint 0: 'name' must be a non-empty string, got ''"),
+    ({"terms": {None: 1}}, "joint 'hip': terms: neuron names must be non-empty strings, got None"),
+    ({"terms": {"CPG1": 0, "CPG2": 0.0}}, "joint 'hip': every gain in 'terms' is 0: the joint would never move"),
+    ({"filter": {"fc1": 15, "fc2": 2, "B": -1e6}}, "joint 'hip': filter B must be >= 0 1/s"),
+    ({"filter": {"fc1": 15, "fc2": 2, "A": 1e7}}, "joint 'hip': filter A = 10000000.0 1/s is above 10000 1/s"),
+])
+def test_joint_mappings_that_cannot_move_a_joint(joint, fragment):
+    with pytest.raises(UserError) as err:
+        joint_mapping_from_dict(mapping_with(**joint), "j.yaml")
+    assert str(err.value) == f"j.yaml: {fragment}" or str(err.value).startswith(f"j.yaml: {fragment}")
+
+
+@pytest.mark.parametrize("key", ["fc1", "fc2"])
+def test_filter_cut_off_must_be_below_the_steps_nyquist_frequency(key):
+    filt = {"fc1": 15, "fc2": 2, key: 1e12}
+    mapping = joint_mapping_from_dict(mapping_with(filter=filt))
+    with pytest.raises(UserError, match=rf"joint 'hip': filter {key} = 1000000000000.0 Hz is not below the Nyquist "
+                                        r"frequency 250 Hz of network 'hco'"):
+        mapping.check_against(hco())
+    with pytest.raises(UserError, match="Nyquist"):
+        run_angles(hco(), mapping, 0.2)
+    filt[key] = 249.0  # just below: accepted
+    joint_mapping_from_dict(mapping_with(filter=filt)).check_against(hco())
+
+
+@pytest.mark.parametrize("change, fragment", [
+    ({"b": 1400.0}, "h*(b + ginc) = 2.8 is not below RK4's stability limit 2.785"),
+    ({"b": 20.0, "ginc": 1400.0}, "h*(b + ginc) = 2.84 is not below RK4's stability limit 2.785"),
+    ({"tau": 0.0005}, "h/tau = 4 is not below RK4's stability limit 2.785"),
+])
+def test_rk4_stability_limit_is_checked_per_neuron(change, fragment):
+    with pytest.raises(NetworkError, match=re.escape(fragment)):
+        Network((Neuron("A", **{**NEURON, **change}),), name="n")
+
+
+def test_rk4_limit_oracle_the_growth_factor():
+    """The limit is where RK4's amplification |1 + z + z^2/2 + z^3/6 + z^4/24| reaches 1 on z = -h(b+g)."""
+    from cpg.model.network import RK4_LIMIT
+
+    def growth(z):
+        return abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+
+    assert growth(-RK4_LIMIT) < 1 < growth(-RK4_LIMIT - 0.001)
+    Network((Neuron("A", **{**NEURON, "b": 1390.0, "ginc": 0.0}),), name="n")  # h b = 2.78: accepted
+
+
+def test_excitatory_flag_must_be_a_boolean():
+    raw = {"neurons": [{"name": "A", **NEURON}, {"name": "B", **NEURON}],
+           "connections": [{"source": "A", "target": "B", "weight": 3}], "excitatory": "yes please"}
+    with pytest.raises(NetworkError, match=r"'excitatory' must be true or false, got 'yes please'"):
+        network_from_dict(raw, "net.yaml")
+    raw["excitatory"] = True
+    net = network_from_dict(raw, "net.yaml")
+    assert network_from_dict(net.to_dict(), "again").weights()[0, 1] == 3
+
+
+def test_gait_gap_is_refused_at_ingest(tmp_path):
+    cols = source_columns("hip_flexion")
+    t = np.arange(0, 3, 1 / 60)
+    t[100:] += 1000.0
+    lines = [",".join(cols)] + [",".join([repr(float(x))] + ["1.0"] * (len(cols) - 1)) for x in t]
+    series = tmp_path / "walk.csv"
+    series.write_text("\n".join(lines) + "\n")
+    events = tmp_path / "events.csv"
+    events.write_text("time_s,leg,event\n0.1,left,foot_strike\n1.1,left,foot_strike\n")
+    with pytest.raises(UserError, match=r"walk\.csv: rows 101-102, column 'time_s': a step of 1000\.02 s"):
+        ingest_gait(series, events)

@@ -252,6 +252,8 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
                 raise NetworkError(f"{label}: missing field {f!r}")
         values = {f: _finite(label, f, raw[f]) for f in PARAM_FIELDS if f in raw and raw[f] is not None}
         neurons.append(Neuron(name=str(name), **values))
+    if "excitatory" in data and not isinstance(data["excitatory"], bool):
+        raise NetworkError(f"{source}: 'excitatory' must be true or false, got {data['excitatory']!r}")
     connections = []
     raw_cons = data.get("connections") or []
     if not isinstance(raw_cons, list):
@@ -269,8 +271,6 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
             raise NetworkError(
                 f"{source}: connection {k} ({raw['source']} -> {raw['target']}): weight {raw['weight']!r} > 0 is "
                 "excitatory; links are inhibitory (weight < 0) unless the file says 'excitatory: true'")
-    if "excitatory" in data and not isinstance(data["excitatory"], bool):
-        raise NetworkError(f"{source}: 'excitatory' must be true or false, got {data['excitatory']!r}")
     meta = data.get("meta")
     if meta is None:
         meta = {}
