@@ -279,13 +279,13 @@ physics:
     duration_s: 6.0
     max_slip_per_m: 0.3
     max_saturation_pct: 5.0
-    penalty_m_s: 1.0         # fitness = -speed + penalty * (fell + relative slip and saturation excess)
-    max_generations: 4
+    penalty_m_s: 1.0         # fitness = -speed + penalty * (fell + not walking + relative slip and saturation excess)
+    max_generations: 5
     bounds:
       hip_amplitude: [0.5, 1.3]
       knee_flexion: [0.3, 1.2]
       knee_lag: [0.75, 1.25]
-    ga: {population: 10, init_spread: 1.5, truncation: 0.3, sigma_initial: 0.1, sigma_min: 0.01, sigma_max: 0.5}
+    ga: {population: 12, init_spread: 1.5, truncation: 0.3, sigma_initial: 0.1, sigma_min: 0.01, sigma_max: 0.5}
 
 firmware:
   # Firmware export (issue 10, docs/firmware.md): every controller the pipeline writes as C,

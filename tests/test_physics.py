@@ -195,7 +195,7 @@ def test_search_fitness_rewards_speed_and_penalises_violations():
     from cpg.physics.search import fitness
 
     bounds = {"max_slip_per_m": 0.3, "max_saturation_pct": 5.0, "penalty_m_s": 1.0}
-    ok = {"speed_m_s": 0.4, "slip_per_m": 0.2, "saturation_pct": 2.0, "fell": False}
+    ok = {"speed_m_s": 0.4, "ideal_speed_m_s": 0.5, "slip_per_m": 0.2, "saturation_pct": 2.0, "fell": False}
     assert fitness(ok, bounds) == pytest.approx(-0.4)
     slipping = {**ok, "slip_per_m": 0.6}  # twice the bound: one bound's worth of excess
     assert fitness(slipping, bounds) == pytest.approx(-0.4 + 1.0)
@@ -203,3 +203,7 @@ def test_search_fitness_rewards_speed_and_penalises_violations():
     assert fitness(saturating, bounds) == pytest.approx(-0.4 + 2.0)
     assert fitness({**ok, "fell": True}, bounds) == pytest.approx(0.6)
     assert fitness({**ok, "slip_per_m": float("inf")}, bounds) == pytest.approx(0.6)
+    # walking backwards within every bound still breaks "walks"; so does too slow a walk
+    assert fitness({**ok, "speed_m_s": -0.1}, bounds, 0.3) == pytest.approx(0.1 + 1.0)
+    assert fitness({**ok, "speed_m_s": 0.1}, bounds, 0.3) == pytest.approx(-0.1 + 1.0)
+    assert fitness(ok, bounds, 0.3) == pytest.approx(-0.4)
