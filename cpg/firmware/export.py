@@ -205,7 +205,7 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
     Fg = scales.g_frac
     e.int_array("int32_t", "cpg_q_ginc", [fx.q(h * p[i, 3], Fg[i]) for i in range(n)], "h ginc, G format")
     e.int_array("uint8_t", "cpg_q_g_frac", Fg, "fraction bits of G = h g per neuron")
-    e.int_array("uint8_t", "cpg_q_gz_shift", [f - fx.FZ for f in Fg], "G format -> Q28")
+    e.int_array("uint8_t", "cpg_q_gz_shift", [f - fx.FZ for f in Fg], "G format -> Q28 (>= 1)")
     e.int_array("int32_t", "cpg_q_vthresh", [qv(i, p[i, 0]) for i in range(n)])
     e.int_array("int32_t", "cpg_q_c", [qv(i, p[i, 6]) for i in range(n)])
     first, src, weight = [0], [], []

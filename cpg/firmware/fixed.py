@@ -122,7 +122,7 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
         v_frac.append(bits)
         # G = h g gets its own format (Q28 .. Q60): its increments h*ginc can be ~1e-5
         g_max = max(float(ranges.G[i]), abs(h * ginc))
-        gbits = max(FZ, min(MAX_G_FRAC, math.floor(math.log2(INT32_MAX / (max(g_max, 1e-300) * settings.headroom)))))
+        gbits = max(FZ + 1, min(MAX_G_FRAC, math.floor(math.log2(INT32_MAX / (max(g_max, 1e-300) * settings.headroom)))))
         g_frac.append(gbits)
         bounds.append({"neuron": name, "frac": bits, "g_frac": gbits, "limited_by": culprit,
                        "magnitude": candidates[culprit], "v_max": float(ranges.v[i]), "G_max": g_max,

@@ -156,11 +156,13 @@ static void network_update(cpg_state_t *s, uint8_t *row)
             e = cpg_q_ha[i] + inp - CPG_MULQ(z, v, FZ);
             gn = 0;
         } else {
-            z = cpg_q_hb[i] + (g >> cpg_q_gz_shift[i]);
+            /* G in Q28 for this update's products (G itself keeps its finer format) */
+            int32_t g28 = (g + ((int32_t)1 << (cpg_q_gz_shift[i] - 1))) >> cpg_q_gz_shift[i];
+            z = cpg_q_hb[i] + g28;
             p = SIXTH_Z - CPG_MULQ(z, TWENTYFOURTH_Z, FZ);
             p = CPG_MULQ(z, p, FZ) - HALF_Z;
             p = ONE_Z + CPG_MULQ(z, p, FZ);
-            e = cpg_q_ha[i] + inp + CPG_MULQ(g, cpg_q_d[i], cpg_q_g_frac[i]) - CPG_MULQ(z, v, FZ);
+            e = cpg_q_ha[i] + inp + CPG_MULQ(g28, cpg_q_d[i], FZ) - CPG_MULQ(z, v, FZ);
             gn = CPG_MULQ(g, cpg_q_gamma[i], FA);
         }
         vn = v + CPG_MULQ(e, p, FZ);
@@ -246,7 +248,8 @@ static void readout_update(cpg_state_t *s)
             s->tspike_steps[j] = 0;
             if (n != s->lasttime_steps[j]) {
                 s->lasttime_steps[j] = n;
-                filter_gains(s, j);
+                if (cpg_q_ah[j] != 0 || cpg_q_bh[j] != 0)   /* else the gains do not depend on lasttime */
+                    filter_gains(s, j);
             }
         } else if (s->tspike_steps[j] != UINT16_MAX) {
             ++s->tspike_steps[j];
