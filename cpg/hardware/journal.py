@@ -42,10 +42,15 @@ class Journal:
         self._sw, self._ew = csv.writer(self._samples), csv.writer(self._events)
         self._guard(lambda: (self._sw.writerow(SAMPLE_COLUMNS), self._ew.writerow(EVENT_COLUMNS)))
 
+    failed = False
+
     def _guard(self, action):
+        if self.failed:
+            raise UserError(f"{self.out_dir}: the run journal could not be written earlier in this run")
         try:
             action()
         except OSError as exc:
+            self.failed = True
             raise UserError(f"{self.out_dir}: cannot write the run journal ({exc.strerror or exc})") from None
 
     def sample(self, host_time_s: float, s: Sample) -> None:

@@ -17,18 +17,22 @@ from cpg.errors import UserError
 from . import protocol as p
 
 BAUD = 115200
+#: bytes per read; with the port's 5 ms timeout the reader wakes ~200 times a second, not per byte
+READ_CHUNK = 4096
 
 
 class LinkError(UserError):
     """The robot answered with an ERROR, did not answer, or the port went away."""
 
 
-def open_port(url: str, baud: int = BAUD, timeout_s: float = 0.02):
+def open_port(url: str, baud: int = BAUD, timeout_s: float = 0.005):
     """A pyserial port for a device path, pty or pyserial URL (loop://, socket://, spy://)."""
     import serial
 
     try:
-        return serial.serial_for_url(url, baudrate=baud, timeout=timeout_s, write_timeout=1.0)
+        port = serial.serial_for_url(url, baudrate=baud, timeout=timeout_s, write_timeout=1.0)
+        port.reset_input_buffer()  # whatever the robot sent before we listened
+        return port
     except (serial.SerialException, ValueError, OSError) as exc:
         raise LinkError(f"--port {url}: cannot open ({exc})") from None
 
@@ -45,7 +49,7 @@ class LinkStats:
 class Link:
     """Talks to one robot over an open pyserial port; use as a context manager."""
 
-    def __init__(self, port, *, ack_timeout_s: float = 0.25, retries: int = 4) -> None:
+    def __init__(self, port, *, ack_timeout_s: float = 0.1, retries: int = 10) -> None:
         self.port = port
         self.ack_timeout_s = ack_timeout_s
         self.retries = retries
@@ -68,7 +72,7 @@ class Link:
     def _read_loop(self) -> None:
         while not self._stop.is_set():
             try:
-                data = self.port.read(max(1, getattr(self.port, "in_waiting", 0) or 1))
+                data = self.port.read(READ_CHUNK)  # returns after the port's timeout with what arrived
             except Exception as exc:  # a pulled cable: SerialException, OSError, ...
                 self.disconnected = f"{type(exc).__name__}: {exc}"
                 self._replies.put(None)
@@ -114,7 +118,7 @@ class Link:
             seq = self._seq
             self._seq = (self._seq + 1) & 0xFF
             frame = p.encode_frame(msg_type, seq, body)
-            name = p.MESSAGE_NAMES[msg_type]
+            name = p.MESSAGE_NAMES.get(msg_type, f"message 0x{msg_type:02x}")
             for attempt in range((self.retries if retries is None else retries) + 1):
                 if self.disconnected:
                     raise LinkError(f"serial port lost ({self.disconnected})")

@@ -29,6 +29,8 @@ RUN_JSON = "run.json"
 PLAN_CSV = "plan.csv"
 #: gap causes written in the events' detail column
 CAUSE_LINK, CAUSE_OVERRUN = "link", "firmware overrun"
+#: table rows per TABLE_CHUNK (the protocol allows up to p.CHUNK_ROWS): short frames survive a noisy line
+UPLOAD_ROWS = 8
 
 
 @dataclass
@@ -44,21 +46,28 @@ class SampleTracker:
     def __init__(self, decimation: int = 1) -> None:
         self.decimation = decimation
         self.last: p.Sample | None = None
+        self._last_tick: int | None = None
+        self._last_overruns = 0
         self.received = 0
         self.lost = 0
 
+    def started(self, ack: p.Ack) -> None:
+        """START was acknowledged at `ack.tick`: the first sample of the run is the next tick's."""
+        self._last_tick, self._last_overruns = ack.tick, ack.overruns
+
     def add(self, s: p.Sample) -> list[Gap]:
         gaps = []
-        if self.last is not None and s.tick > self.last.tick:
-            missing = (s.tick - self.last.tick) // self.decimation - 1
+        if self._last_tick is not None and s.tick > self._last_tick:
+            missing = (s.tick - self._last_tick) // self.decimation - 1
             if missing > 0:
-                overrun = max(0, min(missing, (s.overruns - self.last.overruns) & 0xFFFF))
+                overrun = max(0, min(missing, (s.overruns - self._last_overruns) & 0xFFFF))
                 if overrun:
                     gaps.append(Gap(s.tick, overrun, CAUSE_OVERRUN))
                 if missing - overrun:
                     gaps.append(Gap(s.tick, missing - overrun, CAUSE_LINK))
                 self.lost += missing
         self.last = s
+        self._last_tick, self._last_overruns = s.tick, s.overruns
         self.received += 1
         return gaps
 
@@ -96,8 +105,8 @@ def upload(link: Link, plan: Plan, calibration: dict | None) -> p.HelloReply:
         if len(table) > hello.table_capacity:
             raise UserError(f"{plan.source}: {len(table)} rows; the robot's table holds {hello.table_capacity}")
         link.command(p.TABLE_BEGIN, p.table_begin_body(len(table)))
-        for offset in range(0, len(table), p.CHUNK_ROWS):
-            link.command(p.TABLE_CHUNK, p.table_chunk_body(offset, table[offset:offset + p.CHUNK_ROWS]))
+        for offset in range(0, len(table), UPLOAD_ROWS):
+            link.command(p.TABLE_CHUNK, p.table_chunk_body(offset, table[offset:offset + UPLOAD_ROWS]))
     elif not hello.has_cpg:
         raise UserError(f"the robot's firmware ({hello.name}) has no on-chip CPG: flash one built with "
                         "`cpg firmware export` (docs/hardware.md), or use --mode table")
@@ -146,6 +155,7 @@ def run_session(
         link.drain_events()
         ack = link.command(p.START, p.start_body(p.MODES[plan.mode]))
         start_tick = ack.tick
+        tracker.started(ack)
         t0 = time.monotonic()
         journal.event(t0, ack.tick, "start", 0, plan.mode)
         next_beat = t0
@@ -182,6 +192,8 @@ def run_session(
         robot_stopped = _stop_robot(link)
     if progress:
         progress("\n")
+    if robot_stopped:
+        time.sleep(3 * TICK_S)  # so that the recording ends with the robot's own word that it stopped
     try:
         _collect(link, journal, tracker, start_tick)
         now = time.monotonic()
@@ -194,7 +206,7 @@ def run_session(
     finally:
         journal.close()
     outcome = RunOutcome(out, tracker.received, tracker.lost, 0, ended, robot_stopped, error)
-    if record:
+    if record and not journal.failed:
         try:
             outcome.files = finalise(out, metadata_extra=metadata_extra)
         except UserError as exc:

@@ -1,0 +1,151 @@
+"""The serial link's framing and message codec: COBS, CRC-16, frames, resynchronisation on loop://."""
+
+import re
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+import serial
+
+from cpg.hardware import protocol as p
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+# Published COBS examples (Cheshire & Baker 1999; the Wikipedia table).
+COBS_VECTORS = [
+    (b"\x00", b"\x01\x01"),
+    (b"\x00\x00", b"\x01\x01\x01"),
+    (b"\x00\x11\x00", b"\x01\x02\x11\x01"),
+    (b"\x11\x22\x00\x33", b"\x03\x11\x22\x02\x33"),
+    (b"\x11\x22\x33\x44", b"\x05\x11\x22\x33\x44"),
+    (b"\x11\x00\x00\x00", b"\x02\x11\x01\x01\x01"),
+    (bytes(range(1, 255)), b"\xff" + bytes(range(1, 255)) + b"\x01"),
+    (bytes(range(0, 255)), b"\x01\xff" + bytes(range(1, 255)) + b"\x01"),
+]
+
+
+@pytest.mark.parametrize("raw,encoded", COBS_VECTORS)
+def test_cobs_matches_published_examples(raw, encoded):
+    assert p.cobs_encode(raw) == encoded
+    assert p.cobs_decode(encoded) == raw
+
+
+def test_cobs_round_trips_random_data_and_never_emits_zero():
+    rng = np.random.default_rng(7)
+    for n in [0, 1, 2, 253, 254, 255, 256, 508, 509, 1000]:
+        for density in (0.0, 0.01, 0.5):
+            data = bytes(rng.integers(1, 256, n, dtype=np.uint8))
+            data = bytes(b if rng.random() > density else 0 for b in data)
+            enc = p.cobs_encode(data)
+            assert 0 not in enc
+            assert len(enc) <= n + n // 254 + 1
+            assert p.cobs_decode(enc) == data
+
+
+def test_crc16_ccitt_false_check_value():
+    assert p.crc16(b"123456789") == 0x29B1  # the catalogue's check value for CRC-16/CCITT-FALSE
+
+
+def test_frame_round_trip_and_damage_detection():
+    body = bytes(range(40))
+    frame = p.encode_frame(p.SAMPLE, 200, body)
+    assert frame.endswith(b"\x00") and frame.count(0) == 1
+    assert p.decode_frame(frame[:-1]) == (p.SAMPLE, 200, body)
+    for k in range(len(frame) - 1):  # every single-bit flip is caught (by COBS or the CRC)
+        for bit in range(8):
+            damaged = bytearray(frame[:-1])
+            damaged[k] ^= 1 << bit
+            if 0 in damaged:
+                continue  # a new delimiter: the decoder sees two short frames instead
+            with pytest.raises(p.FrameError):
+                p.decode_frame(bytes(damaged))
+
+
+def test_sample_codec_round_trip():
+    body = struct.pack("<IIBBHH" + "HHh" * 4 + "QB", 1234, 99, p.STATE_CPG, p.REASON_RUNNING, 3, 450,
+                       500, 1700, 2000, 600, 1450, 13000, 512, 1300, -2000, 1023, 1750, 16000, (1 << 63) | 5, 4)
+    s = p.parse(p.SAMPLE, body)
+    assert (s.tick, s.run_tick, s.state, s.overruns, s.late_us) == (1234, 99, p.STATE_CPG, 3, 450)
+    assert s.adc == (500, 600, 512, 1023) and s.pulse_us == (1700, 1450, 1300, 1750)
+    assert s.command_cdeg == (2000, 13000, -2000, 16000) and s.spikes == (1 << 63) | 5
+    with pytest.raises(p.FrameError):
+        p.parse(p.SAMPLE, body[:-1])
+    with pytest.raises(p.FrameError):
+        p.parse(0x99, b"")
+
+
+def test_table_chunks_fit_one_frame():
+    rows = np.arange(p.CHUNK_ROWS * 4, dtype=np.int16).reshape(-1, 4) - 100
+    body = p.table_chunk_body(7, rows)
+    assert len(body) <= p.MAX_BODY
+    offset, n = struct.unpack("<HB", body[:3])
+    assert (offset, n) == (7, p.CHUNK_ROWS)
+    assert np.array_equal(np.frombuffer(body[3:], "<i2").reshape(-1, 4), rows)
+
+
+def _c_constants() -> dict[str, int]:
+    text = (REPO / "firmware" / "link" / "protocol.h").read_text()
+    values = {m[0]: int(m[1], 0) for m in re.findall(r"#define\s+(\w+)\s+(0x[0-9A-Fa-f]+|\d+)u?\b", text)}
+    values.update({m[0]: int(m[1], 0) for m in re.findall(r"\b([A-Z_]+)\s*=\s*(0x[0-9A-Fa-f]+|\d+)", text)})
+    return values
+
+
+def test_python_mirrors_the_firmware_header():
+    c = _c_constants()
+    assert c["LINK_PROTOCOL_VERSION"] == p.PROTOCOL_VERSION
+    assert c["LINK_JOINTS"] == len(p.JOINTS)
+    assert c["LINK_MAX_BODY"] == p.MAX_BODY and c["LINK_TICK_US"] == p.TICK_US
+    assert c["LINK_WATCHDOG_TICKS"] == p.WATCHDOG_TICKS
+    for name in ("HELLO", "HEARTBEAT", "SET_PARAM", "TABLE_BEGIN", "TABLE_CHUNK", "START", "STOP", "STREAM",
+                 "ACK", "HELLO_REPLY", "SAMPLE", "ERROR", "BOOT"):
+        assert c[f"MSG_{name}"] == getattr(p, name), name
+    for name in ("ERR_COBS", "ERR_CRC", "ERR_WATCHDOG", "ERR_VERSION"):
+        assert c[name] == getattr(p, name)
+    assert {c[k] for k in c if k.startswith("ERR_")} == set(p.ERROR_NAMES)
+    assert (c["LINK_PULSE_CENTRE_US"], c["LINK_PULSE_US_PER_DEG"]) == (p.PULSE_CENTRE_US, p.PULSE_US_PER_DEG)
+    assert (c["LINK_ADC_CENTRE"], c["LINK_ADC_MAX"], c["LINK_ADC_SPAN_DEG"]) == (p.ADC_CENTRE, p.ADC_MAX, p.ADC_SPAN_DEG)
+
+
+def test_adc_mapping_inverts_the_pot_model():
+    # 10 bits over 270 deg: one count is 0.264 deg; the centre count is the neutral angle
+    assert p.adc_to_deg(512, 1) == 135.0
+    assert p.adc_to_deg(1023, 0) - p.adc_to_deg(0, 0) == pytest.approx(270.0)
+
+
+def test_decoder_resynchronises_on_loop_url():
+    """Frames through pyserial's loopback with garbage, cut frames and stray delimiters between them."""
+    port = serial.serial_for_url("loop://", timeout=0.1)
+    rng = np.random.default_rng(3)
+    sent, stream = [], bytearray()
+    for k in range(200):
+        body = bytes(rng.integers(0, 256, int(rng.integers(0, 60)), dtype=np.uint8))
+        frame = p.encode_frame(p.SAMPLE, k, body)
+        kind = k % 5
+        if kind == 1:  # garbage between frames, ending in a delimiter so it is its own (bad) frame
+            stream += bytes(rng.integers(1, 256, 7, dtype=np.uint8)) + b"\x00"
+        if kind == 2:  # a frame cut short (dropped bytes): it merges into nothing, only itself is lost
+            stream += frame[: len(frame) // 2] + b"\x00"
+            continue
+        if kind == 3:
+            stream += b"\x00\x00"  # empty frames are ignored
+        stream += frame
+        sent.append((p.SAMPLE, k, body))
+    port.write(bytes(stream))
+    decoder = p.FrameDecoder()
+    got = []
+    while len(got) < len(sent):
+        data = port.read(4096)
+        if not data:
+            break
+        got += decoder.feed(data)
+    assert got == sent
+    assert decoder.bad_frames == 40 + 40  # the 40 garbage bursts and the 40 cut frames
+
+
+def test_decoder_survives_an_endless_run_without_delimiter():
+    decoder = p.FrameDecoder()
+    assert decoder.feed(b"\x05" * 5000) == []
+    frame = p.encode_frame(p.ACK, 1, b"abc")
+    assert decoder.feed(b"\x00" + frame) == [(p.ACK, 1, b"abc")]
