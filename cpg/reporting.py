@@ -138,7 +138,13 @@ def comparison_table(rows: Iterable[Mapping[str, Any]], caption: str = "Thesis v
 
 
 def figure(path: str | Path, caption: str = "", width: str | None = None) -> str:
-    """An image, or a video for ``.mp4`` / ``.webm`` (looping, muted, with controls)."""
+    """An image, or a video for ``.mp4`` / ``.webm`` (looping, muted, with controls).
+
+    A ``.gif`` with an ``.mp4`` of the same name beside it is shown as the MP4: the
+    animation writer (`cpg.plots.angles.animate_gait`) leaves one only when it is smaller.
+    """
+    if Path(path).suffix.lower() == ".gif" and Path(path).with_suffix(".mp4").is_file():
+        path = Path(path).with_suffix(".mp4")
     style = f' style="max-width:{width}"' if width else ""
     cap = f"<figcaption>{esc(caption)}</figcaption>" if caption else ""
     src = esc(Path(path).as_posix())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import matplotlib
@@ -103,15 +104,52 @@ def plot_application(results: dict, path) -> None:
     _save(fig, path)
 
 
-def animate_gait(t, pose, path, title="", fps=25) -> None:
-    """GIF of the treadmill-view stick figure (one frame per sample given)."""
+def animation_frames(t, max_fps: float | None = None) -> tuple[np.ndarray, float]:
+    """Indices of the samples to show and the frame rate that plays them at real time.
+
+    Samples ``dt`` apart play at 1/dt frames/s; with ``max_fps`` below that, every k-th
+    sample is shown (k = round(1 / (dt * max_fps))) at 1/(k dt) frames/s: still real time.
+    GIF frame delays are whole centiseconds, so dt * k should be a multiple of 10 ms.
+    """
+    t = np.asarray(t, dtype=float)
+    if len(t) < 2:
+        return np.arange(len(t)), float(max_fps or 1.0)
+    dt = float(np.median(np.diff(t)))
+    step = 1 if max_fps is None else max(1, int(round(1.0 / (dt * max_fps))))
+    return np.arange(0, len(t), step), 1.0 / (dt * step)
+
+
+def _write_animation(anim, path: Path, fps: float) -> None:
+    from matplotlib.animation import FFMpegWriter
+
+    if path.suffix.lower() == ".mp4":
+        # H.264 in yuv420p: plays in every browser; -movflags +faststart lets it start before it has loaded
+        writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p", "-crf", "28",
+                                                                     "-movflags", "+faststart"])
+    else:
+        writer = PillowWriter(fps=fps)
+    anim.save(path, writer=writer)
+
+
+def animate_gait(t, pose, path, title="", fps=None) -> Path:
+    """Animation of the treadmill-view stick figure, at real time (``fps``: at most that many frames/s).
+
+    The title says the speed. A ``.gif`` path also gets an ``.mp4`` beside it when
+    ffmpeg is there and the MP4 is smaller (`cpg.reporting.figure` then shows the MP4);
+    returns the smaller file.
+    """
+    path = Path(path)
+    frames, frame_rate = animation_frames(t, fps)
     fig, ax = plt.subplots(figsize=(3.2, 3.6))
-    ax.set(xlim=(-0.2, 0.2), ylim=(-0.02, 0.24), aspect="equal", title=title)
+    ax.set(xlim=(-0.2, 0.2), ylim=(-0.02, 0.24), aspect="equal")
+    ax.set_title(f"{title}\nreal time, {frame_rate:g} frames/s" if title else f"real time, {frame_rate:g} frames/s",
+                 fontsize=9)
     ax.axhline(0, color="0.5", lw=1)
     left, = ax.plot([], [], "-o", color="C0", lw=2, ms=3, label="left")
     right, = ax.plot([], [], "-o", color="C1", lw=2, ms=3, label="right")
     stamp = ax.text(-0.19, 0.225, "", fontsize=7)
     ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
 
     def draw(k):
         for line, leg in ((left, pose.left), (right, pose.right)):
@@ -120,10 +158,19 @@ def animate_gait(t, pose, path, title="", fps=25) -> None:
         stamp.set_text(f"t = {t[k]:.2f} s")
         return left, right, stamp
 
-    anim = FuncAnimation(fig, draw, frames=len(t), blit=True)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    anim.save(path, writer=PillowWriter(fps=fps))
+    anim = FuncAnimation(fig, draw, frames=frames.tolist(), blit=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _write_animation(anim, path, frame_rate)
+    kept = path
+    if path.suffix.lower() == ".gif" and shutil.which("ffmpeg"):
+        mp4 = path.with_suffix(".mp4")
+        _write_animation(anim, mp4, frame_rate)
+        if mp4.stat().st_size < path.stat().st_size:
+            kept = mp4
+        else:
+            mp4.unlink()
     plt.close(fig)
+    return kept
 
 
 def plot_filter_comparison(curves: dict, path) -> None:
