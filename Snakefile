@@ -23,6 +23,7 @@ include: "workflow/rules/report.smk"
 
 
 rule all:
+    """Every stage's results and the report (the default target)."""
     default_target: True
     input:
         STAGE_TARGETS,

@@ -7,6 +7,7 @@ CANONICAL_CSVS = [f"{CAN}/{f:g}hz.csv" for f in config["canonical"]["frequencies
 
 
 rule canonical_filter_design:
+    """Filter design (thesis Figures 30-34): the 1.5 Hz half-centre's difference signal, its PSD and the filtered hip angle without and with A, B."""
     input:
         table07=config["canonical"]["table07"],
     output:
@@ -25,6 +26,7 @@ rule canonical_filter_design:
 
 
 rule canonical_networks:
+    """The 1.5 Hz walking networks (tables 08 and 09): wiring, gait checks, phases, controller files, animations and recordings."""
     input:
         config["canonical"]["table08"],
         config["canonical"]["table09"],
@@ -45,6 +47,7 @@ rule canonical_networks:
 
 
 rule canonical_application:
+    """The Canonical network on this project's stage-1/2 neurons at 0.5-3 Hz (16.3): angles of both legs, table15 vs tuned filters."""
     input:
         unpack(canonical_stage_tables),
         filters_table=config["canonical"]["filters_table"],
@@ -70,6 +73,7 @@ rule canonical_application:
 
 
 rule canonical:
+    """The report section of the spikes-to-angles stage (filter, 1.5 Hz networks, Canonical application)."""
     input:
         filter_design=f"{CAN}/filter_design.json",
         filter_figure=f"{CAN}/fig_filter_design.png",

@@ -2,6 +2,7 @@
 
 
 rule gait_ingest:
+    """OpenSim's subject01 walk -> one closed gait cycle in RedBot conventions, its figure and report section."""
     input:
         series=config["gait"]["series"],
         events=config["gait"]["events"],

@@ -3,6 +3,7 @@ HC = "results/half_centre"
 
 
 rule half_centre_runs:
+    """Thesis chapters 8 and 10: RK4 check, single neuron, IFA and IFA2 half-centres, the 1.5 Hz half-centre; figures and recordings."""
     input:
         config["half_centre"]["single_neuron"]["table"],
         config["half_centre"]["table04"]["table"],
@@ -29,6 +30,7 @@ rule half_centre_runs:
 
 
 rule half_centre_nsga2:
+    """Thesis section 9.3: the NSGA-II spike-count search (repeats over seeds) and its figures."""
     input:
         config["half_centre"]["nsga2"]["bounds"],
         config["half_centre"]["table07"]["table"],
@@ -51,6 +53,7 @@ rule half_centre_nsga2:
 
 
 rule half_centre:
+    """The report section of the half-centre stage (thesis chapters 8-10 against this project's runs)."""
     input:
         runs=f"{HC}/runs.json",
         search=f"{HC}/nsga2.json",

@@ -7,6 +7,7 @@ HUMAN_SEEDS = HUMAN["statistics_seeds"]
 
 
 rule human_controller_evolve:
+    """Evolve, prune (Figure 55) and refine the network that follows one human joint (hip or knee)."""
     input:
         unpack(human_inputs),
     output:
@@ -31,6 +32,7 @@ rule human_controller_evolve:
 
 
 rule human_controller_seed:
+    """Statistics mode: the human-joint protocol for one more seed."""
     input:
         unpack(human_inputs),
     output:
@@ -54,6 +56,7 @@ rule human_controller_seed:
 
 
 rule human_controller_statistics:
+    """Statistics mode: MSE and surviving neurons of the human-joint protocol over the seeds."""
     input:
         runs=expand("results/human/statistics/{joint}_seed{seed}.json", joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
         thesis=HUMAN["thesis_results"],
@@ -73,6 +76,7 @@ rule human_controller_statistics:
 
 
 rule human_controller:
+    """The combined two-leg controller from the hip and knee networks: angles, playback table, recordings, report section."""
     input:
         unpack(human_inputs),
         runs=expand("results/human/{joint}_run.json", joint=HUMAN_JOINTS),

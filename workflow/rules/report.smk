@@ -2,6 +2,7 @@
 
 
 rule report_provenance:
+    """Provenance of the run for the report: commit, config hash, versions, start time."""
     output:
         "results/report/provenance.json",
     params:
@@ -17,6 +18,7 @@ rule report_provenance:
 
 
 rule report:
+    """The self-contained HTML report: the scorecard, then every stage's section (results/report/index.html)."""
     input:
         provenance="results/report/provenance.json",
         sections=sorted(REPORT_SECTIONS, key=section_order),

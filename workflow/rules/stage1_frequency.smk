@@ -4,6 +4,7 @@ STAGE1_SWEEP_BENCHMARK = "results/benchmarks/stage1_frequency/sweep.tsv"
 
 
 rule stage1_frequency_sweep:
+    """Stage 1 (OSCILLATIONS): the breeder GA evolves the half-centre for every frequency, with behavioural memory."""
     input:
         trial=config["stage1"]["trial_solution"],
     output:
@@ -24,6 +25,7 @@ rule stage1_frequency_sweep:
 
 
 rule stage1_frequency_record:
+    """MCAP and .rrd recordings of the stage-1 oscillators."""
     input:
         table=f"{S1}/frequency_table.csv",
         extra=f"{S1}/extra_frequencies.csv",
@@ -43,6 +45,7 @@ rule stage1_frequency_record:
 
 
 rule stage1_frequency:
+    """Stage-1 figures, the replay of the thesis' table12 and the report section."""
     input:
         unpack(stage1_statistics_input),
         table=f"{S1}/frequency_table.csv",

@@ -11,6 +11,7 @@ wildcard_constraints:
 
 
 rule stage2_phase_sweep:
+    """Stage 2 (PHASES): the GA sets a third neuron's phase for every target of one sweep."""
     input:
         table="results/stage1/frequency_table.csv",
         extra="results/stage1/extra_frequencies.csv",
@@ -30,6 +31,7 @@ rule stage2_phase_sweep:
 
 
 rule stage2_phase_seed:
+    """Statistics mode: stages 1 and 2 for one more seed."""
     input:
         trial=config["stage1"]["trial_solution"],
     output:
@@ -50,6 +52,7 @@ rule stage2_phase_seed:
 
 
 rule stage2_phase_statistics:
+    """Statistics mode: success rates and generation counts of stages 1 and 2 over the seeds."""
     input:
         stage1=expand("results/statistics/seed_{seed}/stage1.csv", seed=STATISTICS_SEEDS),
         stage2=expand("results/statistics/seed_{seed}/stage2.csv", seed=STATISTICS_SEEDS),
@@ -70,6 +73,7 @@ rule stage2_phase_statistics:
 
 
 rule stage2_phase_record:
+    """MCAP and .rrd recordings of the stage-2 networks."""
     input:
         table="results/stage1/frequency_table.csv",
         extra="results/stage1/extra_frequencies.csv",
@@ -90,6 +94,7 @@ rule stage2_phase_record:
 
 
 rule stage2_phase:
+    """Stage-2 figures, the replay of the thesis' tables 13 and 14 and the report section."""
     input:
         unpack(stage2_statistics_input),
         sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
