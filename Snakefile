@@ -19,6 +19,7 @@ include: "workflow/rules/canonical.smk"
 include: "workflow/rules/human_controller.smk"
 include: "workflow/rules/physics.smk"
 include: "workflow/rules/firmware.smk"
+include: "workflow/rules/hardware.smk"
 include: "workflow/rules/report.smk"
 
 

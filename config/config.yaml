@@ -10,7 +10,7 @@ recording:
 
 report:
   # order of the report's sections (each a stage's results/<stage>/section.html)
-  sections: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware]
+  sections: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware, hardware]
 
 gait:
   # raw joint-angle time series (60 Hz) and its foot-strike events (data/gait/README.md)
@@ -314,3 +314,21 @@ firmware:
   soft_float_model:
     mips: 30
     cycles: {add: 150, mul: 120, div: 480, cmp: 40}
+
+hardware:
+  # Hardware runs (issue 11, docs/hardware.md): the combined human controller on the robot over the
+  # serial link (docs/protocol.md), in table playback and on-chip CPG mode, recorded and compared.
+  port: virtual          # virtual (host build on a pty) | qemu (Cortex-M3 under QEMU) | a device, e.g. /dev/ttyUSB0
+  baud: 115200
+  modes: [table, cpg]
+  duration_s: 10
+  heartbeat_s: 0.2       # the robot's watchdog stops it 0.5 s after the last host frame
+  calibrate: true        # sweep and fit the joints first (cpg hw calibrate); the runs send the fit
+  core_format: fixed     # number format of the virtual robot's on-chip CPG (a real robot runs what was flashed)
+  qemu_icount: shift=5,align=on,sleep=on   # 32 ns per instruction: a 31.25 MIPS core, in real time
+  virtual:
+    servo_lag_s: 0.03
+    supply_v: 6.0        # picks table01's no-load speeds (6 V: 0.10 s / 60 deg hips, 0.09 s knees)
+    # the thesis' robot: the knee went to 140 deg when 120 was commanded
+    calibration_error: {left_knee: {gain: 1.0, offset_deg: 20.0}}
+  sweep: {hip_deg: [-30.0, 30.0], knee_deg: [110.0, 175.0], levels: 6, hold_s: 0.5, settle_s: 0.3}

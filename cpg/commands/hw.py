@@ -28,6 +28,7 @@ def _virtual_options(p) -> None:
                    help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")
     p.add_argument("--core-format", default="fixed", choices=("fixed", "float32", "float64"),
                    help="number format of the virtual robot's on-chip CPG (cpg firmware export)")
+    p.add_argument("--qemu-icount", default="shift=5,align=on,sleep=on", help="QEMU -icount option of the qemu robot")
 
 
 def _port_options(p) -> None:
@@ -89,10 +90,25 @@ def _robot_port(args, controller=None):
         from ..hardware.virtual import VirtualRobot
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
-                          core_format=args.core_format) as robot:
+                          core_format=args.core_format, qemu_icount=args.qemu_icount) as robot:
             yield robot.port
     else:
         yield args.port
+
+
+def _progress():
+    """A live progress line on a terminal; in a log file one line every 5 s."""
+    if sys.stderr.isatty():
+        return lambda s: print(s, end="", file=sys.stderr, flush=True)
+    last = [0.0]
+
+    def every_5_s(s: str) -> None:
+        now = time.monotonic()
+        if s.strip() and now - last[0] >= 5.0:
+            last[0] = now
+            print(s.strip(), file=sys.stderr, flush=True)
+
+    return every_5_s
 
 
 def _run(args) -> int:
@@ -106,7 +122,7 @@ def _run(args) -> int:
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
-                                  heartbeat_s=args.heartbeat, progress=lambda s: print(s, end="", file=sys.stderr, flush=True))
+                                  heartbeat_s=args.heartbeat, progress=_progress())
     stopped = "robot stopped" if outcome.robot_stopped else "robot NOT confirmed stopped (its watchdog stops it within 0.5 s)"
     print(f"{outcome.ended}: {outcome.samples} samples, {outcome.lost} lost in {outcome.gaps} gaps; {stopped}; "
           f"wrote {', '.join(outcome.files) or 'the journal only'}")
@@ -149,7 +165,7 @@ def _virtual(args) -> int:
     from ..hardware.virtual import VirtualRobot
 
     with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
-                      core_format=args.core_format) as robot:
+                      core_format=args.core_format, qemu_icount=args.qemu_icount) as robot:
         print(f"port {robot.port}", flush=True)
         try:
             while robot.alive():

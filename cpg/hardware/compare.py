@@ -88,9 +88,14 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
         raise UserError(f"{hw.path}: source {hw.source!r}, not a hardware run")
     if sim.joints is None or hw.joints is None:
         raise UserError(f"{sim.path if sim.joints is None else hw.path}: no joint angles recorded")
-    hw_ticks = _by_tick(hw.joints.t)
+    link = hw.scalars.get("/hardware/link")
+    running = link.values["state"] != p.STATE_IDLE if link is not None else np.ones(len(hw.joints.t), bool)
+    if not running.any():
+        raise UserError(f"{hw.path}: the robot never ran (every sample is idle)")
+    hw_ticks_all = _by_tick(hw.joints.t)
+    hw_ticks = hw_ticks_all[running]  # deviations while running: after STOP the legs straighten on purpose
     sim_ticks = _by_tick(sim.joints.t)
-    n = int(hw_ticks.max()) + 1
+    n = int(hw_ticks_all.max()) + 1
     grid_plan = np.full((n, len(p.JOINTS)), np.nan)
     grid_meas = np.full((n, len(p.JOINTS)), np.nan)
     grid_cmd = np.full((n, len(p.JOINTS)), np.nan)
@@ -100,9 +105,9 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
         if j not in sim.joints.values:
             raise UserError(f"{sim.path}: no joint {j!r}")
         grid_plan[sim_ticks[inside], k] = sim.joints.values[j][inside]
-        grid_meas[hw_ticks, k] = hw.joints.values[j]
+        grid_meas[hw_ticks, k] = hw.joints.values[j][running]
         if commanded is not None:
-            grid_cmd[hw_ticks, k] = commanded.values[j]
+            grid_cmd[hw_ticks, k] = commanded.values[j][running]
     joints = {}
     for k, j in enumerate(p.JOINTS):
         d = grid_meas[:, k] - grid_plan[:, k]
@@ -119,7 +124,6 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
             float(np.sqrt(np.nanmean(dl ** 2))),
             float(np.sqrt(np.mean(dc[okc] ** 2))) if okc.any() else float("nan"),
             float(np.abs(dc[okc]).max()) if okc.any() else float("nan"))
-    link = hw.scalars.get("/hardware/link")
     gaps = hw.scalars.get("/hardware/gaps")
     late_us = link.values["late_us"] if link is not None else np.zeros(1)
     overruns = int(link.values["overruns"].max() - link.values["overruns"].min()) if link is not None else 0
@@ -135,7 +139,7 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
             late = int(np.sum(arrival - arrival.min() > LATE_AFTER_TICKS * TICK_S))
             rate = float((len(s["tick"]) + lost - 1) / (s["host_time_s"][-1] - s["host_time_s"][0]))
             jitter = float(np.std(np.diff(s["host_time_s"])[np.diff(s["tick"]) == 1]) * 1e3)
-    return Comparison(joints, len(hw_ticks), int(hw_ticks.max() - hw_ticks.min() + 1), lost,
+    return Comparison(joints, len(hw_ticks_all), int(hw_ticks_all.max() - hw_ticks_all.min() + 1), lost,
                       len(gaps.t) if gaps is not None else 0, late, rate, float(np.mean(late_us)),
                       float(np.max(late_us)), jitter, overruns)
 

@@ -173,7 +173,8 @@ class VirtualRobot:
 
     def __init__(self, target: str = "host", settings: ServoSettings | None = None, *,
                  announce_version: int | None = None, build_root: Path | None = None,
-                 controller: str | Path | None = None, core_format: str = "fixed", realtime: bool = True) -> None:
+                 controller: str | Path | None = None, core_format: str = "fixed", realtime: bool = True,
+                 qemu_icount: str = QEMU_ICOUNT) -> None:
         self.target = target
         self.settings = settings or ServoSettings()
         exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format)
@@ -185,7 +186,7 @@ class VirtualRobot:
             if shutil.which(QEMU) is None:
                 raise UserError(f"{QEMU} not found: install qemu-system-arm (tools/system-packages.txt)")
             cmd = [QEMU, "-M", "mps2-an385", "-display", "none", "-monitor", "none", "-serial", "pty",
-                   "-icount", QEMU_ICOUNT, "-kernel", str(exe)]
+                   "-icount", qemu_icount, "-kernel", str(exe)]
         if realtime and _can_realtime():
             cmd = ["chrt", "--rr", "1", *cmd]  # a robot's MCU has its core to itself; so does the virtual one
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

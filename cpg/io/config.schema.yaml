@@ -3,7 +3,7 @@ title: Configuration of the spiking-CPG pipeline
 description: config/config.yaml (shipped inside the package as cpg/io/config.schema.yaml); every stage owns one top-level section.
 type: object
 additionalProperties: false
-required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics, firmware]
+required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics, firmware, hardware]
 properties:
   seed:
     type: integer
@@ -27,7 +27,7 @@ properties:
         type: array
         minItems: 1
         items:
-          enum: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware]
+          enum: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware, hardware]
         uniqueItems: true
   gait:
     type: object
@@ -466,6 +466,46 @@ properties:
               knee_flexion: {$ref: "#/$defs/positive_pair"}
               knee_lag: {$ref: "#/$defs/positive_pair"}
           ga: {$ref: "#/$defs/breeder"}
+  hardware:
+    type: object
+    additionalProperties: false
+    description: hardware runs over the serial link, on a virtual robot or a real one (docs/hardware.md)
+    required: [port, baud, modes, duration_s, heartbeat_s, calibrate, core_format, qemu_icount, virtual, sweep]
+    properties:
+      port: {type: string, minLength: 1, description: "virtual | qemu | a serial device or pyserial URL"}
+      baud: {type: integer, minimum: 1200}
+      modes: {type: array, minItems: 1, uniqueItems: true, items: {enum: [table, cpg]}}
+      duration_s: {type: number, exclusiveMinimum: 0, maximum: 3600}
+      heartbeat_s: {type: number, exclusiveMinimum: 0, maximum: 0.4, description: must stay below the 0.5 s watchdog}
+      calibrate: {type: boolean}
+      core_format: {enum: [fixed, float32, float64]}
+      qemu_icount: {type: string, minLength: 1, description: "QEMU -icount option of the qemu robot"}
+      virtual:
+        type: object
+        additionalProperties: false
+        required: [servo_lag_s, supply_v, calibration_error]
+        properties:
+          servo_lag_s: {type: number, exclusiveMinimum: 0, maximum: 1}
+          supply_v: {enum: [4.8, 6.0]}
+          calibration_error:
+            type: object
+            additionalProperties: false
+            properties:
+              left_hip: {$ref: "#/$defs/hardware_cal_error"}
+              left_knee: {$ref: "#/$defs/hardware_cal_error"}
+              right_hip: {$ref: "#/$defs/hardware_cal_error"}
+              right_knee: {$ref: "#/$defs/hardware_cal_error"}
+      sweep:
+        type: object
+        additionalProperties: false
+        required: [hip_deg, knee_deg, levels, hold_s, settle_s]
+        properties:
+          hip_deg: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: -90, maximum: 90}}
+          knee_deg: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 45, maximum: 225}}
+          levels: {type: integer, minimum: 2, maximum: 50}
+          hold_s: {type: number, exclusiveMinimum: 0, maximum: 10}
+          settle_s: {type: number, minimum: 0, maximum: 10}
+
 $defs:
   positive_pair:
     type: array
@@ -503,3 +543,9 @@ $defs:
       target_success: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       sigma_spread: {type: number, minimum: 1, default: 1, description: "per-child sigma log-uniform in [sigma/spread, sigma*spread]; 1 = off"}
       elite_children: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0, description: "fraction of children that mutate the elite alone; 0 = off"}
+  hardware_cal_error:
+    type: object
+    additionalProperties: false
+    properties:
+      gain: {type: number, minimum: 0.5, maximum: 2}
+      offset_deg: {type: number, minimum: -45, maximum: 45}

@@ -1,0 +1,91 @@
+# Hardware runs (issue 11, docs/hardware.md): the combined human controller on the robot over the
+# serial link, table playback and on-chip CPG, recorded like a simulation and compared with the plan.
+# hardware.port: virtual (host build on a pty), qemu (Cortex-M3 under QEMU), or a device path.
+
+HWC = config["hardware"]
+HW_DIR = "results/hardware"
+HW_PLANS = {"table": "results/human/playback_table.csv", "cpg": "results/human/combined.yaml"}
+
+
+def hardware_robot_options():
+    """The `cpg hw` options that pick and shape the robot (the virtual robots' servos and error)."""
+    v = HWC["virtual"]
+    errors = " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}" for j, e in v["calibration_error"].items())
+    return (f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} --servo-lag {v['servo_lag_s']} "
+            f"--supply {v['supply_v']} --core-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} {errors}")
+
+
+rule hardware_calibrate:
+    """Sweep every joint, fit gain and offset from the ADC, check the fit with a second sweep."""
+    output:
+        calibration=f"{HW_DIR}/calibration/calibration.yaml",
+    params:
+        settings=settings("hardware"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=hardware_robot_options(),
+        sweep="--levels {levels} --hold {hold_s} --settle {settle_s}".format(**HWC["sweep"]),
+        out_dir=f"{HW_DIR}/calibration",
+    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    log:
+        "logs/hardware_calibrate/calibrate.log",
+    benchmark:
+        "results/benchmarks/hardware_calibrate/calibrate.tsv"
+    shell:
+        "{params.python} -m cpg hw calibrate {params.robot} {params.sweep} "
+        "--out {params.out_dir} > {log} 2>&1"
+
+
+rule hardware_run:
+    """One run of the combined controller on the robot (table playback or on-chip CPG), every sample recorded."""
+    input:
+        plan=lambda wc: HW_PLANS[wc.mode],
+        calibration=[f"{HW_DIR}/calibration/calibration.yaml"] if HWC["calibrate"] else [],
+    output:
+        run_mcap=f"{HW_DIR}/{{mode}}/run.mcap",
+        run_rrd=f"{HW_DIR}/{{mode}}/run.rrd",
+        plan_mcap=f"{HW_DIR}/{{mode}}/plan.mcap",
+        samples=f"{HW_DIR}/{{mode}}/samples.csv",
+    params:
+        settings=settings("hardware"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=hardware_robot_options(),
+        calibration=lambda wc, input: f"--calibration {input.calibration}" if input.calibration else "",
+        duration=HWC["duration_s"],
+        out_dir=lambda wc: f"{HW_DIR}/{wc.mode}",
+    wildcard_constraints:
+        mode="table|cpg",
+    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    log:
+        "logs/hardware_run/{mode}.log",
+    benchmark:
+        "results/benchmarks/hardware_run/{mode}.tsv"
+    shell:
+        "{params.python} -m cpg hw run {params.robot} {params.calibration} "
+        "--mode {wildcards.mode} {input.plan} --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+
+
+rule hardware_compare:
+    """Plan vs ADC per joint and mode (the thesis' plots), link statistics, calibration: the report section."""
+    input:
+        runs=expand(f"{HW_DIR}/{{mode}}/run.mcap", mode=HWC["modes"]),
+        plans=expand(f"{HW_DIR}/{{mode}}/plan.mcap", mode=HWC["modes"]),
+        calibration=[f"{HW_DIR}/calibration/calibration.yaml"] if HWC["calibrate"] else [],
+    output:
+        section=f"{HW_DIR}/section.html",
+        summary=f"{HW_DIR}/summary.json",
+        figures=[report(f"{HW_DIR}/fig_{mode}.png", caption="../report/hardware.rst", category="Hardware")
+                 for mode in HWC["modes"]],
+    params:
+        settings=settings("hardware"),  # rerun when these config sections change
+    log:
+        "logs/hardware_compare/compare.log",
+    benchmark:
+        "results/benchmarks/hardware_compare/compare.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/hardware_section.py"
+
+
+STAGE_TARGETS.append(f"{HW_DIR}/summary.json")
+REPORT_SECTIONS.append(f"{HW_DIR}/section.html")
