@@ -260,9 +260,13 @@ physics:
     kv_hip_nm_s_per_rad: 0.1
     kv_knee_nm_s_per_rad: 0.02
     armature_kg_m2: 1.0e-4   # reflected rotor inertia per servo; without it the straight stance leg chatters
-    contact_timeconst_s: 0.01
-    contact_dampratio: 1.0
+    # contact softness: MuJoCo's default time constant, damping ratio 3 (1 made the feet bounce
+    # 10-17 times per second at 1-3 Hz instead of landing once per step; docs/physics.md)
+    contact_timeconst_s: 0.02
+    contact_dampratio: 3.0
     slew_limit: true         # setpoints ramp at most at the servo's no-load speed (table01)
+    hip_range_deg: [-90.0, 90.0]   # mechanical stops (without the knee's, a stance knee buckled to 210 deg)
+    knee_range_deg: [60.0, 180.0]
   verdict:
     min_speed_fraction_of_ideal: 0.3
     max_slip_per_m: 0.3

@@ -49,7 +49,7 @@ def test_model_has_the_tables_masses_and_lengths(sim):
 def test_straight_legs_stand_still_with_no_torque(sim):
     traj = sim.run(Commands.constant(pose_of(0.0, 180.0, 0.0, 180.0), 2.0))
     assert traj.fell_at_s is None
-    np.testing.assert_allclose(traj.hip_xz[-500:, 1], 0.2, atol=1e-3)  # two 100 mm segments
+    np.testing.assert_allclose(traj.hip_xz[-500:, 1], 0.2, atol=2e-3)  # two 100 mm segments; soft contact sinks ~1 mm
     assert np.abs(traj.hip_xz[:, 0]).max() < 1e-4
     assert np.abs(traj.torque_nm[-500:]).max() < 1e-3
     assert traj.contact[-500:].all()
@@ -74,16 +74,20 @@ def test_static_torques_match_gravity_on_one_leg(sim):
 
 def test_zero_hip_amplitude_does_not_move_forward(sim):
     t = np.arange(0, 4.0, 0.02)
-    lift = 30.0 * np.clip(np.sin(2 * np.pi * t), 0, None)  # knees flex in turn: marching on the spot
-    lift_r = 30.0 * np.clip(-np.sin(2 * np.pi * t), 0, None)
-    cmd = Commands(np.stack([np.zeros_like(t), 180 - lift, np.zeros_like(t), 180 - lift_r], axis=1), 0.02)
-    traj = sim.run(cmd)
+    ph = 2 * np.pi * t
+    left_knee = 180 - 40 * np.clip(np.cos(ph), 0, None)  # the sine gait's knees (below) ...
+    right_knee = 180 - 40 * np.clip(-np.cos(ph), 0, None)
+    still_hips = np.zeros_like(t)  # ... with the hips held: marching on the spot
+    march = Commands(np.stack([still_hips, left_knee, still_hips, right_knee], axis=1), 0.02)
+    traj = sim.run(march)
     assert traj.fell_at_s is None
     moved = traj.hip_xz[-1, 0] - traj.hip_xz[500, 0]
-    # no forward progress; touch-down impacts of the flexing knees let it creep back ~1 cm/s,
-    # an order of magnitude below the 20 deg sine gait's 0.13 m/s (test below)
-    assert moved < 0.005 and abs(moved) / 3.5 < 0.015
-    assert ideal_speed(cmd, GEO) == pytest.approx(0.0, abs=1e-12)
+    walked = sim.run(sine_gait(4.0))
+    walked_moved = walked.hip_xz[-1, 0] - walked.hip_xz[500, 0]
+    # no forward progress (touch-down impacts let it creep back a little), far from the gait's
+    assert moved < 0.005
+    assert abs(moved) < 0.2 * walked_moved
+    assert ideal_speed(march, GEO) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_slip_is_zero_for_a_pinned_foot_and_counts_sliding():

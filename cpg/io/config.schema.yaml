@@ -407,7 +407,8 @@ properties:
         type: object
         additionalProperties: false
         required: [friction, pitch, timestep_s, integrator, foot_radius_m, kp_hip_nm_per_rad, kp_knee_nm_per_rad,
-                   kv_hip_nm_s_per_rad, kv_knee_nm_s_per_rad, armature_kg_m2, contact_timeconst_s, contact_dampratio, slew_limit]
+                   kv_hip_nm_s_per_rad, kv_knee_nm_s_per_rad, armature_kg_m2, contact_timeconst_s, contact_dampratio, slew_limit,
+                   hip_range_deg, knee_range_deg]
         properties:
           friction: {type: number, exclusiveMinimum: 0}
           pitch: {enum: [locked, free]}
@@ -422,6 +423,8 @@ properties:
           contact_timeconst_s: {type: number, exclusiveMinimum: 0}
           contact_dampratio: {type: number, exclusiveMinimum: 0}
           slew_limit: {type: boolean}
+          hip_range_deg: {$ref: "#/$defs/ordered_pair", description: mechanical stops of the hips (thesis angle)}
+          knee_range_deg: {$ref: "#/$defs/ordered_pair", description: "mechanical stops of the knees (180 = straight, the upper stop may not pass it)"}
       verdict:
         type: object
         additionalProperties: false

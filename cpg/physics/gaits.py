@@ -97,3 +97,27 @@ def reshape_readout(commands: Commands, frequency_hz: float, *, hip_amplitude: f
                                     period=period_ticks)
             a[:, j] = 180.0 - knee_flexion * (180.0 - a[:, j])
     return Commands(a, commands.tick_s, commands.t0_s)
+
+
+def controller_commands(path: str | Path, duration_s: float, backend: str = "numba") -> Commands:
+    """`duration_s` of commands from a controller file, one `instance.tick()` per servo tick.
+
+    The physics consumes the controller exactly as the robot would: the instance starts from
+    the file's start-up state and each tick's clamped command is the servo target for the
+    next tick. Command k is stamped (k + 1) * servo_tick_s (docs/controller.md), which is
+    where it starts to act.
+    """
+    from cpg.model.controller import load_controller
+
+    ctl = load_controller(path)
+    names = ctl.joint_names
+    missing = [j for j in JOINTS if j not in names]
+    if missing:
+        raise UserError(f"{path}: controller has no joint(s) {', '.join(missing)} (it has {', '.join(names)})")
+    n = int(round(duration_s / ctl.servo_tick_s))
+    if n < 1:
+        raise UserError(f"{path}: {duration_s!r} s is less than one servo tick")
+    inst = ctl.make_instance(backend=backend)
+    order = [names.index(j) for j in JOINTS]
+    rows = np.array([inst.tick().commands_deg[order] for _ in range(n)])
+    return Commands(rows, ctl.servo_tick_s, t0_s=ctl.servo_tick_s)

@@ -7,7 +7,9 @@ Measured over the steady window (after `settle_s`):
 - slip: the integral of |v_x| of each foot's material point at its contact while it
   touches the floor (`Trajectory.slip_speed_m_s`), summed over the feet; slip per metre is
   that divided by the distance walked (inf when the robot does not move);
-- support: the fraction of time with no foot (flight), one foot or both feet down;
+- support: the fraction of time with no foot (flight), one foot or both feet down, and the
+  landings per second and foot (the gait frequency when every foot lands once per stride;
+  more is a foot bouncing on the floor);
 - saturation: the fraction of time a servo's torque sits at its stall torque;
 - glued vs contact: the thesis' motor torque (`cpg.robot.analyse_torques` on the commands)
   against the simulated servo torque averaged over each 20 ms tick.
@@ -32,6 +34,12 @@ def slip_distance(slip_speed_m_s: np.ndarray, contact: np.ndarray, dt_s: float) 
 def support_fractions(contact: np.ndarray) -> dict[str, float]:
     feet = np.asarray(contact, dtype=bool).sum(axis=1)
     return {name: float(np.mean(feet == k)) for k, name in enumerate(("flight", "single", "double"))}
+
+
+def touchdowns_per_s(contact: np.ndarray, duration_s: float) -> np.ndarray:
+    """Per foot, landings per second: one per step in a clean gait, many when a foot chatters."""
+    landings = np.sum(np.diff(np.asarray(contact, dtype=np.int8), axis=0) == 1, axis=0)
+    return landings / duration_s
 
 
 def ideal_speed(commands: Commands, geo: Geometry, first_tick: int = 0) -> float:
@@ -106,6 +114,7 @@ def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Ma
         "slip_m": float(slip.sum()),
         "slip_per_m": float(slip.sum() / abs(distance)) if abs(distance) > 1e-6 else float("inf"),
         "support": support_fractions(traj.contact[window]),
+        "touchdowns_per_s": float(touchdowns_per_s(traj.contact[window], duration).mean()),
         "fell": fell,
         "fell_at_s": traj.fell_at_s,
         "hip_height_min_m": float(traj.hip_xz[window, 1].min()),

@@ -15,10 +15,13 @@ below its knee (the kinematics' reading of the table). Limbs are massless beams 
 capsules that touch nothing; only the spherical feet collide, with the floor only. The
 foot sphere is inside the shin's end, so a straight vertical leg is exactly l1 + l1 long.
 Servos are `<position>` actuators: kp, kv, and a force range of the servo's stall torque.
+Joint stops (`hip_range_deg`, `knee_range_deg`): the knee cannot bend past straight; without
+the stop a loaded stance knee buckled backwards to 210 deg.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
@@ -45,9 +48,11 @@ class PhysicsSettings:
     kv_hip_nm_s_per_rad: float = 0.1
     kv_knee_nm_s_per_rad: float = 0.02
     armature_kg_m2: float = 1e-4
-    contact_timeconst_s: float = 0.01
-    contact_dampratio: float = 1.0
+    contact_timeconst_s: float = 0.02
+    contact_dampratio: float = 3.0
     slew_limit: bool = True  # ramp each servo's setpoint at most at its no-load speed
+    hip_range_deg: tuple = (-90.0, 90.0)  # mechanical stops (thesis hip angle)
+    knee_range_deg: tuple = (60.0, 180.0)  # mechanical stops: the knee cannot bend past straight (180)
     supply_v: float = 6.0
 
     def __post_init__(self):
@@ -60,6 +65,13 @@ class PhysicsSettings:
             if f.type in ("float",) and not (isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
                                              and value == value and value != float("inf")):
                 raise UserError(f"physics: {f.name} must be a finite number >= 0, got {value!r}")
+        for name in ("hip_range_deg", "knee_range_deg"):
+            lo, hi = (float(v) for v in getattr(self, name))
+            if not lo < hi:
+                raise UserError(f"physics: {name} must be [low, high] with low < high, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, (lo, hi))
+        if self.knee_range_deg[1] > 180.0:
+            raise UserError(f"physics: knee_range_deg may not pass 180 (straight), got {self.knee_range_deg!r}")
         for name in ("timestep_s", "foot_radius_m", "contact_timeconst_s", "kp_hip_nm_per_rad", "kp_knee_nm_per_rad"):
             if getattr(self, name) <= 0:
                 raise UserError(f"physics: {name} must be > 0, got {getattr(self, name)!r}")
@@ -79,13 +91,17 @@ def _inertial(pos_z: float, mass: float) -> str:
 def _leg(side: str, y: float, geo: Geometry, settings: PhysicsSettings, rgba: str) -> str:
     r = settings.foot_radius_m
     l1, l2 = geo.thigh_m, geo.shin_m
+    hip_lo, hip_hi = settings.hip_range_deg
+    knee_lo, knee_hi = settings.knee_range_deg
     return f"""
       <body name="{side}_thigh" pos="0 {y:.6g} 0">
-        <joint name="{side}_hip" type="hinge" axis="0 -1 0" armature="{settings.armature_kg_m2:.6g}"/>
+        <joint name="{side}_hip" type="hinge" axis="0 -1 0" armature="{settings.armature_kg_m2:.6g}"
+               limited="true" range="{math.radians(hip_lo):.6g} {math.radians(hip_hi):.6g}"/>
         {_inertial(-geo.thigh_mass_offset_m, geo.thigh_mass_kg)}
         <geom name="{side}_thigh" type="capsule" fromto="0 0 0 0 0 {-l1:.6g}" size="0.006" rgba="{rgba}" contype="0" conaffinity="0"/>
         <body name="{side}_shin" pos="0 0 {-l1:.6g}">
-          <joint name="{side}_knee" type="hinge" axis="0 -1 0" armature="{settings.armature_kg_m2:.6g}"/>
+          <joint name="{side}_knee" type="hinge" axis="0 -1 0" armature="{settings.armature_kg_m2:.6g}"
+                 limited="true" range="{math.radians(knee_lo - 180.0):.6g} {math.radians(knee_hi - 180.0):.6g}"/>
           {_inertial(-geo.shin_mass_offset_m, geo.shin_mass_kg)}
           <geom name="{side}_shin" type="capsule" fromto="0 0 0 0 0 {-(l2 - r):.6g}" size="0.005" rgba="{rgba}" contype="0" conaffinity="0"/>
           <geom name="{side}_foot" type="sphere" pos="0 0 {-(l2 - r):.6g}" size="{r:.6g}" rgba="{rgba}"
