@@ -7,8 +7,8 @@
 #include <stdint.h>
 #include "protocol.h"
 
-/* HAL, implemented per target. */
-void hal_uart_write(const uint8_t *data, size_t n);
+/* HAL, implemented per target (the same signatures as firmware/hal/hal.h). */
+size_t hal_uart_write(const uint8_t *data, size_t n);
 void hal_servo_write_us(uint8_t joint, uint16_t pulse_us);
 uint16_t hal_adc_read(uint8_t joint);
 

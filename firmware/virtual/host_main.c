@@ -21,19 +21,21 @@ static int master_fd = -1;
 static volatile sig_atomic_t reset_requested, quit_requested;
 static unsigned long tx_dropped;
 
-void hal_uart_write(const uint8_t *data, size_t n)
+size_t hal_uart_write(const uint8_t *data, size_t n)
 {
+    size_t total = n;
     while (n > 0) {
         ssize_t w = write(master_fd, data, n);
         if (w < 0) {
             if (errno == EINTR)
                 continue;
             tx_dropped += n;  /* nobody reading: the bytes are lost, as on a real wire */
-            return;
+            return total - n;
         }
         data += w;
         n -= (size_t)w;
     }
+    return total;
 }
 
 void hal_servo_write_us(uint8_t joint, uint16_t pulse_us) { servo_model_set_pulse(joint, pulse_us); }

@@ -64,10 +64,11 @@ void uart0_tx_handler(void)
     tx_next();
 }
 
-void hal_uart_write(const uint8_t *data, size_t n)
+size_t hal_uart_write(const uint8_t *data, size_t n)
 {
+    size_t i;
     __asm volatile("cpsid i");
-    for (size_t i = 0; i < n; i++) {
+    for (i = 0; i < n; i++) {
         uint16_t next = (uint16_t)((tx_head + 1) & TX_MASK);
         if (next == tx_tail)
             break;  /* a full ring drops the rest: the host sees a damaged frame and a seq gap */
@@ -76,6 +77,7 @@ void hal_uart_write(const uint8_t *data, size_t n)
     }
     tx_next();
     __asm volatile("cpsie i");
+    return i;
 }
 
 void hal_servo_write_us(uint8_t joint, uint16_t pulse_us) { servo_model_set_pulse(joint, pulse_us); }
