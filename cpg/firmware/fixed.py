@@ -94,13 +94,14 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
                         f"this network uses {net.integrator!r} (export it as float32 or float64)")
     h = net.h
     params, w = net.params(), net.weights()
-    z_limit = 2.0 ** (31 - FZ) / settings.headroom
+    # z = h (b + g) is bounded by RK4's stability (2.79): Q28 (< 8) keeps a fixed 2x margin over z_limit
+    z_limit = 2.0 ** (31 - FZ) / 2.0
     v_frac, g_frac, bounds = [], [], []
     for i, name in enumerate(net.names):
         vth, a, b, ginc, d, tau, c, t_reset = params[i]
         if ranges.z[i] > z_limit:
             raise UserError(f"fixed point: neuron {name}: h*(b + g) reaches {ranges.z[i]:.3g} (b = {b:.6g}), "
-                            f"beyond the {z_limit:.3g} that Q{FZ} holds with headroom {settings.headroom:g}")
+                            f"beyond the {z_limit:.3g} that Q{FZ} holds with a 2x margin")
         if abs(1.0 - h / tau) > 2.0 ** (31 - FA) / 1.01:
             raise UserError(f"fixed point: neuron {name}: tau = {tau:.6g} s makes g's decay factor leave Q{FA}")
         worst_input = abs(h * a) + float(np.abs(h * w[:, i]).sum())
