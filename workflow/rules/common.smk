@@ -3,6 +3,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 from cpg.errors import UserError
 from cpg.io.config import check_pipeline_config
@@ -31,6 +32,9 @@ def _commit_time():
 
 # MCAP recordings are byte-identical for identical runs when this is fixed (see docs/recordings.md).
 os.environ.setdefault("SOURCE_DATE_EPOCH", _commit_time())
+# One id per Snakemake invocation: every job also keeps its log under logs/runs/<id>/ (cpg.pipeline),
+# so the next run does not overwrite it.
+os.environ.setdefault("CPG_RUN_ID", time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + f"-{os.getpid()}")
 
 # Final outputs of every stage; each rule file appends its own, `rule all` asks for them.
 STAGE_TARGETS = []
