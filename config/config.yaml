@@ -243,9 +243,12 @@ physics:
   geometry: data/thesis/redbot_geometry.csv
   servos: data/thesis/table01_servos.csv
   supply_v: 6.0              # table01 column set: 4.8 or 6 V (the thesis ran the servos at 6 V)
-  # gaits: the Canonical application's <f>hz.csv (canonical.frequencies_hz) and the combined human controller
+  # gaits: the Canonical application at canonical.frequencies_hz and the combined human controller
   canonical: true
   human: true
+  # controller: run each controller file tick by tick (results/canonical/application/<f>hz.yaml,
+  # results/human/combined.yaml); csv: repeat the last period of its 20 ms table (<f>hz.csv, combined.csv)
+  commands: controller
   duration_s: 10.0           # simulated per gait (the gait CSV's last period repeated)
   settle_s: 0.5              # not measured: the robot lands on its feet first
   fall_hip_height_m: 0.1     # a fall: the hips below half the leg length

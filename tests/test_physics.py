@@ -211,3 +211,18 @@ def test_search_fitness_rewards_speed_and_penalises_violations():
     assert fitness({**ok, "speed_m_s": -0.1}, bounds, 0.3) == pytest.approx(0.1 + 1.0)
     assert fitness({**ok, "speed_m_s": 0.1}, bounds, 0.3) == pytest.approx(-0.1 + 1.0)
     assert fitness(ok, bounds, 0.3) == pytest.approx(-0.4)
+
+
+def test_controller_commands_tick_by_tick_match_a_batch_run():
+    from cpg.model.controller import load_controller
+    from cpg.physics.gaits import controller_commands
+
+    path = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+    cmd = controller_commands(path, 0.4, backend="reference")
+    ctl = load_controller(path)
+    batch = ctl.make_instance(backend="reference").run(20).commands_deg
+    order = [ctl.joint_names.index(j) for j in JOINTS]
+    np.testing.assert_array_equal(cmd.angles_deg, batch[:, order])
+    assert cmd.tick_s == ctl.servo_tick_s and cmd.t0_s == ctl.servo_tick_s  # tick 0 is stamped at its end
+    with pytest.raises(UserError, match="less than one servo tick"):
+        controller_commands(path, 0.001, backend="reference")

@@ -393,13 +393,14 @@ properties:
     type: object
     additionalProperties: false
     description: servo torques and the MuJoCo contact simulation of every gait (docs/physics.md)
-    required: [geometry, servos, supply_v, canonical, human, duration_s, settle_s, fall_hip_height_m, model, verdict, video, friction_sweep, search]
+    required: [geometry, servos, supply_v, canonical, human, commands, duration_s, settle_s, fall_hip_height_m, model, verdict, video, friction_sweep, search]
     properties:
       geometry: {type: string, description: redbot_geometry.csv (lengths, point masses)}
       servos: {type: string, description: table01 (stall torque and speed per joint)}
       supply_v: {enum: [4.8, 6.0, 6]}
       canonical: {type: boolean, description: simulate the Canonical application's gaits}
       human: {type: boolean, description: simulate the combined human controller}
+      commands: {enum: [controller, csv], description: "controller files run tick by tick, or the 20 ms CSVs' last period repeated"}
       duration_s: {type: number, minimum: 2, description: simulated seconds per gait (the issue asks for >= 10)}
       settle_s: {type: number, minimum: 0}
       fall_hip_height_m: {type: number, exclusiveMinimum: 0}

@@ -121,3 +121,13 @@ def controller_commands(path: str | Path, duration_s: float, backend: str = "num
     order = [names.index(j) for j in JOINTS]
     rows = np.array([inst.tick().commands_deg[order] for _ in range(n)])
     return Commands(rows, ctl.servo_tick_s, t0_s=ctl.servo_tick_s)
+
+
+def load_gait(kind: str, path: str | Path, frequency_hz: float, duration_s: float, tick_s: float = 0.02,
+              backend: str = "numba") -> Commands:
+    """Commands of a gait given as a controller file (``kind`` "controller") or a 20 ms CSV ("csv")."""
+    if kind == "controller":
+        return controller_commands(path, duration_s, backend)
+    if kind == "csv":
+        return gait_commands(path, frequency_hz, duration_s, tick_s)
+    raise UserError(f"gait source must be 'controller' or 'csv', got {kind!r}")

@@ -9,13 +9,22 @@ PHYS_CFG = config["physics"]
 
 
 def physics_gaits():
-    """Gait name -> (its 20 ms command CSV, its frequency in Hz)."""
+    """Gait name -> (what the rule waits for, the file it reads, frequency in Hz).
+
+    physics.commands: "controller" runs each controller file tick by tick (docs/controller.md),
+    "csv" repeats the last period of its 20 ms command table.
+    """
+    controller = PHYS_CFG["commands"] == "controller"
     gaits = {}
     if PHYS_CFG["canonical"]:
         for f in config["canonical"]["frequencies_hz"]:
-            gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv", float(f))
+            if controller:
+                gaits[f"canonical_{f:g}hz"] = ("results/canonical/application", f"results/canonical/application/{f:g}hz.yaml", float(f))
+            else:
+                gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
     if PHYS_CFG["human"]:
-        gaits["human_combined"] = ("results/human/combined.csv", float(config["human"]["frequency_hz"]))
+        human = "results/human/combined.yaml" if controller else "results/human/combined.csv"
+        gaits["human_combined"] = (human, human, float(config["human"]["frequency_hz"]))
     return gaits
 
 
@@ -38,7 +47,8 @@ rule physics_gait:
         rrd=f"{PHYS}/recordings/{{gait}}.rrd",
     params:
         settings=settings("physics", "recording"),  # rerun when these config sections change
-        frequency_hz=lambda wc: PHYSICS_GAITS[wc.gait][1],
+        path=lambda wc: PHYSICS_GAITS[wc.gait][1],
+        frequency_hz=lambda wc: PHYSICS_GAITS[wc.gait][2],
     wildcard_constraints:
         gait="|".join(re.escape(g) for g in PHYSICS_GAITS) or "no_gait",
     log:
@@ -55,7 +65,7 @@ rule physics_friction:
     """The friction sweep (physics.friction_sweep) for the best walking gait of the verdict table."""
     input:
         summaries=expand(f"{PHYS}/{{gait}}.json", gait=PHYSICS_GAITS),
-        gaits=[csv for csv, _ in PHYSICS_GAITS.values()],
+        gaits=sorted({waits for waits, _, _ in PHYSICS_GAITS.values()}),
         geometry=PHYS_CFG["geometry"],
         servos=PHYS_CFG["servos"],
     output:
@@ -63,7 +73,7 @@ rule physics_friction:
         figure=f"{PHYS}/fig_friction_sweep.png",
     params:
         settings=settings("physics"),  # rerun when these config sections change
-        gaits={name: {"csv": csv, "frequency_hz": f} for name, (csv, f) in PHYSICS_GAITS.items()},
+        gaits={name: {"path": path, "frequency_hz": f} for name, (_, path, f) in PHYSICS_GAITS.items()},
     log:
         "logs/physics_friction/friction_sweep.log",
     benchmark:
@@ -77,7 +87,7 @@ rule physics_friction:
 rule physics_search:
     """Beyond the thesis: the breeder GA tunes the Canonical readout (hip scaling, knee scaling and lag) for speed in the contact simulation."""
     input:
-        gait="results/canonical/{f}hz.csv",
+        gait=lambda wc: PHYSICS_GAITS[f"canonical_{wc.f}hz"][0],
         geometry=PHYS_CFG["geometry"],
         servos=PHYS_CFG["servos"],
     output:
@@ -85,6 +95,7 @@ rule physics_search:
         figure=f"{PHYS}/fig_search_{{f}}hz.png",
     params:
         settings=settings("physics", "seed"),  # rerun when these config sections change
+        path=lambda wc: PHYSICS_GAITS[f"canonical_{wc.f}hz"][1],
     wildcard_constraints:
         f=r"[0-9.]+",
     log:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from cpg.physics import Simulator
 from cpg.physics.evaluate import best_gait, json_ready, evaluate_commands, gait_label, settings_from_config
-from cpg.physics.gaits import gait_commands
+from cpg.physics.gaits import load_gait
 from cpg.pipeline import setup
 from cpg.plots.physics import plot_friction_sweep
 from cpg.robot import load_geometry, load_servos
@@ -18,7 +18,7 @@ best = best_gait(summaries)
 gait = smk.params.gaits[best["gait"]]
 geo = load_geometry(smk.input.geometry)
 servos = load_servos(smk.input.servos, cfg["supply_v"])
-commands = gait_commands(gait["csv"], gait["frequency_hz"], cfg["duration_s"])
+commands = load_gait(cfg["commands"], gait["path"], gait["frequency_hz"], cfg["duration_s"])
 rows = []
 for mu in cfg["friction_sweep"]:
     sim = Simulator(geo, servos, settings_from_config(cfg, friction=float(mu)))

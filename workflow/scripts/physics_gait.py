@@ -6,7 +6,7 @@ from pathlib import Path
 
 from cpg.physics import Simulator
 from cpg.physics.evaluate import evaluate_commands, gait_label, settings_from_config, sim_torque_per_tick, summary
-from cpg.physics.gaits import gait_commands
+from cpg.physics.gaits import load_gait
 from cpg.physics.recording import record_physics
 from cpg.physics.render import render_frames, write_gif
 from cpg.pipeline import setup
@@ -23,7 +23,7 @@ geo = load_geometry(smk.input.geometry)
 servos = load_servos(smk.input.servos, cfg["supply_v"])
 video = cfg["video"]
 sim = Simulator(geo, servos, settings_from_config(cfg), render_size=(video["width"], video["height"]))
-commands = gait_commands(smk.input.gait, f, cfg["duration_s"])
+commands = load_gait(cfg["commands"], smk.params.path, f, cfg["duration_s"])
 start = time.perf_counter()
 run = evaluate_commands(sim, commands, f, geo, servos, cfg)
 wall = time.perf_counter() - start

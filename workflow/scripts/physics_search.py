@@ -5,7 +5,7 @@ from pathlib import Path
 
 from cpg.physics import Simulator
 from cpg.physics.evaluate import json_ready, settings_from_config
-from cpg.physics.gaits import gait_commands
+from cpg.physics.gaits import load_gait
 from cpg.physics.search import search_readout
 from cpg.pipeline import setup
 from cpg.plots.physics import plot_search
@@ -18,7 +18,7 @@ f = float(smk.wildcards.f)
 geo = load_geometry(smk.input.geometry)
 servos = load_servos(smk.input.servos, cfg["supply_v"])
 sim = Simulator(geo, servos, settings_from_config(cfg))
-base = gait_commands(smk.input.gait, f, cfg["duration_s"])
+base = load_gait(cfg["commands"], smk.params.path, f, cfg["duration_s"])
 seed = int(cfg["search"]["seed"]) + int(round(1000 * f))  # one stream per frequency
 result = search_readout(sim, base, f, geo, servos, cfg, seed)
 for name, d in result["designs"].items():
