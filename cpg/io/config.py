@@ -14,6 +14,7 @@ give, and run sizes the machine can hold. docs/input_checks.md lists every check
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -48,7 +49,7 @@ def _key_path(error: jsonschema.ValidationError) -> str:
 def _describe(error: jsonschema.ValidationError) -> str:
     if error.validator == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
-        extra = sorted(set(error.instance) - set(allowed))
+        extra = sorted(set(error.instance) - set(allowed), key=str)
         return f"unknown key(s) {', '.join(map(repr, extra))}; allowed: {', '.join(allowed)}"
     if error.validator == "required":
         return error.message
@@ -82,11 +83,21 @@ def _fail(sources: Sources | str, path: Sequence[Any], message: str) -> UserErro
     return UserError(f"{origin}: {key}: {message}")
 
 
+@functools.lru_cache(maxsize=4)
+def _validator(schema_path: str, mtime_ns: int) -> jsonschema.Draft202012Validator:
+    """The schema's validator, parsed once per file version."""
+    return jsonschema.Draft202012Validator(read_yaml(schema_path, "config schema"))
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_yaml(path: str, mtime_ns: int, size: int) -> Any:
+    return read_yaml(path, "config")
+
+
 def validate_config(config: Mapping[str, Any], schema_path: str | Path = DEFAULT_SCHEMA,
                     source: str | Sources = DEFAULT_CONFIG) -> None:
     """Schema and cross-field check; raise `UserError` naming the first (deepest-path) problem."""
-    schema = read_yaml(schema_path, "config schema")
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = _validator(str(schema_path), Path(schema_path).stat().st_mtime_ns)
     errors = sorted(validator.iter_errors(dict(config)), key=lambda e: (list(map(str, e.absolute_path)), e.message))
     if errors:
         err = errors[0]
@@ -161,7 +172,8 @@ def check_pipeline_config(default_path: str | Path = DEFAULT_CONFIG, configfiles
             raise UserError(f"{path}: config file not found")
         if not path.exists():
             continue
-        data = read_yaml(path, "config")
+        stat = path.stat()
+        data = _copy(_cached_yaml(str(path), stat.st_mtime_ns, stat.st_size))
         if data is None:
             data = {}
         if not isinstance(data, Mapping):

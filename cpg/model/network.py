@@ -228,7 +228,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
     if not isinstance(data, Mapping):
         raise NetworkError(f"{source}: expected a mapping with 'neurons' and 'connections', got {type(data).__name__}")
     known = {"name", "h", "order", "integrator", "neurons", "connections", "meta", "excitatory"}
-    unknown = sorted(set(data) - known)
+    unknown = sorted(set(data) - known, key=str)
     if unknown:
         raise NetworkError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}")
     if "neurons" not in data:
@@ -244,7 +244,7 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
         label = f"{source}: neuron {name!r}" if name is not None else f"{source}: neuron {k}"
         if name is None:
             raise NetworkError(f"{label}: missing field 'name'")
-        bad = sorted(set(raw) - set(PARAM_FIELDS) - {"name"})
+        bad = sorted(set(raw) - set(PARAM_FIELDS) - {"name"}, key=str)
         if bad:
             raise NetworkError(f"{label}: unknown field(s) {', '.join(map(repr, bad))}")
         for f in REQUIRED_FIELDS:
