@@ -21,6 +21,22 @@ config.clear()
 config.update(_checked)  # the strict reading (1e-9 is a number, as YAML 1.2 and JSON say)
 
 
+def _check_gait_inputs():
+    """The raw gait data are inputs of the first job: damaged rows or a time gap stop the plan, in one line."""
+    from cpg.gait import ingest_gait
+
+    cfg = config["gait"]
+    if os.path.exists(cfg["series"]) and os.path.exists(cfg["events"]):
+        ingest_gait(cfg["series"], cfg["events"], reference_leg=cfg["reference_leg"], hip_angle=cfg["hip_angle"],
+                    samples_per_cycle=cfg["samples_per_cycle"])
+
+
+try:
+    _check_gait_inputs()
+except UserError as exc:
+    raise WorkflowError(str(exc)) from None
+
+
 def _commit_time():
     """The checkout's commit time: recordings made at one commit carry one start time."""
     try:
