@@ -236,6 +236,25 @@ def test_killed_host_leaves_a_readable_journal_and_a_stopped_robot(robot, table,
     assert str(out / "run.rrd") in files
 
 
+def test_ctrl_c_stops_the_robot_first_then_writes_the_recordings(robot, table, tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "cpg.cli", "hw", "run", "--port", robot.port, "--mode", "table", str(table),
+           "--duration", "10", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        time.sleep(0.2)
+        if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
+            break
+    proc.send_signal(signal.SIGINT)
+    stdout, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 1 and "interrupted (Ctrl-C)" in stdout and "robot stopped;" in stdout
+    ack = _robot_state(robot.port)
+    assert ack.state == p.STATE_IDLE and ack.reason == p.REASON_HOST_STOP  # told to stop, not left to its watchdog
+    s = read_journal(out).samples
+    assert s["state"][-1] == p.STATE_IDLE and len(read_mcap(out / "run.mcap").joints.t) == len(s["tick"])
+
+
 def test_calibration_recovers_an_injected_error_within_one_degree(tmp_path):
     injected = ServoSettings(calibration_gain={"right_hip": 1.06}, calibration_offset_deg={"left_knee": 20.0, "right_hip": -3.0})
     sweep = SweepSettings(levels=4, hold_s=0.3, settle_s=0.2)
