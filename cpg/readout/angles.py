@@ -68,12 +68,18 @@ class JointMapping:
         raise UserError(f"joint mapping: no joint named {name!r} (have {', '.join(self.names)})")
 
     def check_against(self, net: Network) -> None:
-        """Every summed neuron must exist in the network."""
+        """Every summed neuron must exist in the network; cut-offs must lie below the step's Nyquist frequency."""
         known = set(net.names)
+        nyquist = 1.0 / (2.0 * net.h)
         for j in self.joints:
             for neuron, _ in j.terms:
                 if neuron not in known:
                     raise UserError(f"joint {j.name!r}: neuron {neuron!r} is not in network {net.name!r}")
+            for key in ("fc1", "fc2"):
+                fc = getattr(j.filter, key)
+                if fc >= nyquist:
+                    raise UserError(f"joint {j.name!r}: filter {key} = {fc!r} Hz is not below the Nyquist frequency "
+                                    f"{nyquist:g} Hz of network {net.name!r}'s step h = {net.h!r} s")
 
     def with_filter(self, name: str, params: FilterParams) -> "JointMapping":
         return JointMapping(tuple(
@@ -82,6 +88,10 @@ class JointMapping:
 
     def to_dict(self) -> dict[str, Any]:
         return {"joints": [j.to_dict() for j in self.joints]}
+
+
+#: Largest interval gain A or B of a joint filter (1/s); table15 uses at most 160.
+MAX_FILTER_GAIN = 1.0e4
 
 
 def _number(where: str, value: Any) -> float:
@@ -99,13 +109,15 @@ def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMa
         where = f"{source}: joint {k}"
         if not isinstance(raw, Mapping):
             raise UserError(f"{where} must be a mapping")
-        unknown = sorted(set(raw) - {"name", "terms", "range_deg", "filter"})
+        unknown = sorted(set(raw) - {"name", "terms", "range_deg", "filter"}, key=str)
         if unknown:
             raise UserError(f"{where}: unknown field(s) {', '.join(map(repr, unknown))}")
         for f in ("name", "terms", "range_deg", "filter"):
             if f not in raw:
                 raise UserError(f"{where}: missing field {f!r}")
-        name = str(raw["name"])
+        name = raw["name"]
+        if not isinstance(name, str) or not name.strip():
+            raise UserError(f"{where}: 'name' must be a non-empty string, got {name!r}")
         where = f"{source}: joint {name!r}"
         if name in seen:
             raise UserError(f"{where} is defined twice")
@@ -113,6 +125,9 @@ def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMa
         terms = raw["terms"]
         if not isinstance(terms, Mapping) or not terms:
             raise UserError(f"{where}: 'terms' must be a non-empty mapping neuron -> gain")
+        for n in terms:
+            if not isinstance(n, str) or not n:
+                raise UserError(f"{where}: terms: neuron names must be non-empty strings, got {n!r}")
         rng = raw["range_deg"]
         if not isinstance(rng, Sequence) or isinstance(rng, str) or len(rng) != 2:
             raise UserError(f"{where}: 'range_deg' must be [min, max]")
@@ -123,12 +138,23 @@ def joint_mapping_from_dict(data: Any, source: str = "joint mapping") -> JointMa
         if not isinstance(filt, Mapping) or not {"fc1", "fc2"} <= set(filt) or set(filt) - {"fc1", "fc2", "A", "B"}:
             raise UserError(f"{where}: 'filter' needs fc1, fc2 and optionally A, B")
         values = {key: _number(f"{where}: filter {key}", v) for key, v in filt.items()}  # names the joint itself
+        # (1 + B * interval) scales the summed input: B < 0 flips its sign once the spike interval
+        # exceeds 1/|B|; (1 + A * interval) lengthens RC1: beyond MAX_FILTER_GAIN a 0.1 s interval
+        # multiplies it by 1000 or more and nothing passes (docs/input_checks.md)
+        if values.get("B", 0.0) < 0:
+            raise UserError(f"{where}: filter B must be >= 0 1/s (a negative B inverts the spike sum once the "
+                            f"spike interval exceeds 1/|B| s), got {values['B']!r}")
+        for key in ("A", "B"):
+            if values.get(key, 0.0) > MAX_FILTER_GAIN:
+                raise UserError(f"{where}: filter {key} = {values[key]!r} 1/s is above {MAX_FILTER_GAIN:g} 1/s")
         try:
             params = FilterParams(**values)
         except UserError as exc:  # FilterParams' own checks ("filter: ...") do not know the joint
             raise UserError(f"{where}: {exc}") from None
-        joints.append(Joint(name, tuple((str(n), _number(f"{where}: gain of {n}", g)) for n, g in terms.items()),
-                            lo, hi, params))
+        gains = tuple((str(n), _number(f"{where}: gain of {n}", g)) for n, g in terms.items())
+        if all(g == 0 for _, g in gains):
+            raise UserError(f"{where}: every gain in 'terms' is 0: the joint would never move")
+        joints.append(Joint(name, gains, lo, hi, params))
     return JointMapping(tuple(joints))
 
 
