@@ -15,6 +15,10 @@ rule canonical_filter_design:
         figure=report(f"{CAN}/fig_filter_design.png", caption="../report/canonical_filter.rst", category="Spikes to angles"),
     params:
         settings=settings("seed", "half_centre", "canonical", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/canonical_filter_design/filter_design.log",
     benchmark:
@@ -36,6 +40,10 @@ rule canonical_networks:
         directory=directory(f"{CAN}/networks_1p5hz"),
     params:
         settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
     log:
         "logs/canonical_networks/networks_1p5hz.log",
     benchmark:
@@ -62,6 +70,10 @@ rule canonical_application:
         directory=directory(f"{CAN}/application"),
     params:
         settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
     log:
         "logs/canonical_application/application.log",
     benchmark:
@@ -87,6 +99,10 @@ rule canonical:
         section=f"{CAN}/section.html",
     params:
         settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/canonical/section.log",
     benchmark:

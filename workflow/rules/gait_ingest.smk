@@ -13,6 +13,10 @@ rule gait_ingest:
         section="results/gait/section.html",
     params:
         settings=settings("seed", "gait"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/gait_ingest/gait_ingest.log",
     benchmark:

@@ -19,6 +19,10 @@ rule half_centre_runs:
         fig_1p5hz=report(f"{HC}/fig_hco_1p5hz.png", caption="../report/half_centre.rst", category="Half-centre"),
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/half_centre/runs.log",
     benchmark:
@@ -42,6 +46,10 @@ rule half_centre_nsga2:
         fig_convergence=report(f"{HC}/fig_nsga2_convergence.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/half_centre/nsga2.log",
     benchmark:
@@ -69,6 +77,10 @@ rule half_centre:
         section=f"{HC}/section.html",
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/half_centre/section.log",
     benchmark:

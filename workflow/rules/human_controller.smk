@@ -21,6 +21,9 @@ rule human_controller_evolve:
     wildcard_constraints:
         joint="hip|knee",
     threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
     log:
         "logs/human_controller_evolve/{joint}.log",
     benchmark:
@@ -45,6 +48,10 @@ rule human_controller_seed:
         seed=r"\d+",
     group:
         "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
+    threads: 1  # seeds run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
     log:
         "logs/human_controller_seed/{joint}_seed{seed}.log",
     benchmark:
@@ -65,6 +72,11 @@ rule human_controller_statistics:
         figure=report("results/human/fig_statistics.png", caption="../report/human.rst", category="Human controller"),
     params:
         settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/human_controller_statistics/statistics.log",
     benchmark:
@@ -97,6 +109,10 @@ rule human_controller:
         ],
     params:
         settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
     log:
         "logs/human_controller/human_controller.log",
     benchmark:

@@ -7,6 +7,10 @@ rule report_provenance:
         "results/report/provenance.json",
     params:
         settings=settings(),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=500,
+        runtime=5,  # minutes
     log:
         "logs/report/provenance.log",
     benchmark:
@@ -28,6 +32,10 @@ rule report:
     params:
         settings=settings(),  # rerun when these config sections change
         python=sys.executable,  # the interpreter running Snakemake (the project's venv)
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=10,  # minutes
     log:
         "logs/report/report.log",
     benchmark:

@@ -14,6 +14,9 @@ rule stage1_frequency_sweep:
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
     threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/stage1_frequency/sweep.log",
     benchmark:
@@ -34,6 +37,10 @@ rule stage1_frequency_record:
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
         stage="stage1_frequency",
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/stage1_frequency/record.log",
     benchmark:
@@ -61,6 +68,10 @@ rule stage1_frequency:
         fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/stage1_frequency/section.log",
     benchmark:

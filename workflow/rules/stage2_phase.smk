@@ -20,6 +20,10 @@ rule stage2_phase_sweep:
         history=f"{S2}/history/{{sweep}}.csv",
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+    threads: 1  # the sweeps run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/stage2_phase/sweep_{sweep}.log",
     benchmark:
@@ -41,6 +45,10 @@ rule stage2_phase_seed:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     group:
         "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
+    threads: 1  # seeds run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/stage2_phase/seed_{seed}.log",
     benchmark:
@@ -62,6 +70,11 @@ rule stage2_phase_statistics:
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         seeds=STATISTICS_SEEDS,
+    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/stage2_phase/statistics.log",
     benchmark:
@@ -83,6 +96,10 @@ rule stage2_phase_record:
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         stage="stage2_phase",
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/stage2_phase/record.log",
     benchmark:
@@ -110,6 +127,10 @@ rule stage2_phase:
         fig_statistics=f"{S2}/fig_statistics.png" if STATISTICS_SEEDS else [],
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/stage2_phase/section.log",
     benchmark:
