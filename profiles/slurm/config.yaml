@@ -3,8 +3,8 @@
 # through snakemake-executor-plugin-slurm (pinned in pyproject.toml, extra "cluster").
 # Cores, memory and run time of every job come from the rules' `threads:` and `resources:`;
 # the many small per-seed jobs are bundled by their `group:` (group-components below).
-# Site settings (account, partition) belong on the command line or in default-resources, e.g.
-#   snakemake --profile profiles/slurm --default-resources slurm_account=ACC slurm_partition=PART
+# Site settings: add slurm_account and slurm_partition under default-resources below (the plugin
+# otherwise guesses the account from sacct and uses the cluster's default partition).
 executor: slurm
 jobs: 100                       # SLURM jobs in the queue at once
 latency-wait: 60                # shared file systems may show outputs late
@@ -16,6 +16,9 @@ slurm-init-seconds-before-status-checks: 20
 default-resources:
   mem_mb: 2000
   runtime: 30                   # minutes
+# CPUs per job: --cores (2 from profiles/default, which Snakemake applies after this profile).
+# A GA chain (threads: workflow.cores) spreads its populations over that many, and a group of
+# seeds runs that many side by side, the rest in series. On bigger nodes pass e.g. --cores 16.
 # jobs of one group that SLURM runs as one allocation (one sbatch per bundle, not per seed)
 group-components:
   stage_statistics_seeds: 10    # 10 seeds of stages 1+2 per SLURM job

@@ -123,6 +123,14 @@ EOF
 chmod 600 "$DIR/slurmdbd.conf"
 export SLURM_CONF="$DIR/slurm.conf"
 echo "export SLURM_CONF=$SLURM_CONF" >"$DIR/env"
+# Inside a job the slurm-jobstep plugin drops SLURM_* variables before its srun, which then reads
+# the default /etc/slurm/slurm.conf: link it to this cluster's file (a real file there is kept).
+SYSTEM_CONF=/etc/slurm/slurm.conf
+if [ -e "$SYSTEM_CONF" ] && [ ! -L "$SYSTEM_CONF" ]; then
+    die "$SYSTEM_CONF exists and is not a test-cluster link: refusing to replace a real SLURM configuration"
+fi
+mkdir -p /etc/slurm
+ln -sfn "$SLURM_CONF" "$SYSTEM_CONF"
 
 # --- daemons: accounting first, then register the cluster, then controller and node ---------------
 slurmdbd

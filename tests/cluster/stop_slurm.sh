@@ -31,4 +31,8 @@ stop_pid_file "$DIR/slurmdbd.pid"
 stop_pid_file "$DIR/mariadb.pid"
 stop_pid_file "$DIR/munge/munged.pid"
 rm -f "$DIR/env"
+# the /etc/slurm/slurm.conf link start_slurm.sh made, if it still points here
+if [ -L /etc/slurm/slurm.conf ] && [ "$(readlink /etc/slurm/slurm.conf)" = "$DIR/slurm.conf" ]; then
+    rm -f /etc/slurm/slurm.conf
+fi
 echo "stop_slurm: cluster in $DIR stopped"
