@@ -52,9 +52,9 @@ def run_stats(out: Path, faulty: FaultyPort, outcome) -> dict:
     s = data.samples
     start = int(next(e for e in data.events if e["kind"] == "start")["tick"])
     run = s["state"] != p.STATE_IDLE
+    received = set(s["tick"].tolist())  # the whole journal: the run and the stopped robot's last samples
+    span = set(range(start + 1, int(s["tick"].max()) + 1))
     ticks = s["tick"][run]
-    received = set(ticks.tolist())
-    span = set(range(start + 1, int(ticks.max()) + 1))
     flagged = sum(int(g["count"]) for g in data.gaps())
     sent = {t for t in faulty.counts.sent_sample_ticks if t in span}
     host_t = s["host_time_s"][run]
@@ -136,7 +136,11 @@ def report(r: dict) -> str:
         lines.append(f"| {names[target]} | {x['samples']} | {x['expected']} | {x['lost']} | {x['undetected_gaps']} | "
                      f"{x['rate_hz']:.3f} | {x['rate_error_pct']:+.2f} % | {x['firmware_late_us_mean']:.0f} / "
                      f"{x['firmware_late_us_max']} | {x['overruns']} | {100 * sm['adc_equal_fraction']:.1f} % equal, max "
-                     f"{sm['adc_max_diff_counts']} counts | {x['load_average']:.1f} |")
+                     f"{sm['adc_max_diff_counts']} counts, RMS {sm['adc_rms_diff_deg']:.2f} deg | {x['load_average']:.1f} |")
+    lines += ["", "ADC = servo model: the measured ADC against `cpg.hardware.servo_model` fed the recorded pulses with "
+              "exact 20 ms ticks. Under QEMU every tick is exactly 20 ms of emulated time, so they must agree count for "
+              "count; the host build advances its servos by the real time between ticks (and a skipped tick shifts the "
+              "model by one tick from then on), so it agrees only closely."]
     f = r["faults"]
     lines += ["", "## Faults (host build, table mode, "
               f"{FAULT_S:g} s)", "", "| injected | count |", "|---|---|",
@@ -160,4 +164,7 @@ def report(r: dict) -> str:
 
 
 if __name__ == "__main__":
+    if sys.argv[1:] == ["--report-only"]:  # rewrite hardware.md from hardware.json
+        (OUT / "hardware.md").write_text(report(json.loads((OUT / "hardware.json").read_text())))
+        sys.exit(0)
     sys.exit(main())
