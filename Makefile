@@ -14,7 +14,7 @@ $(SYSTEM_STAMP): tools/system-packages.txt tools/install_system_packages.sh
 
 $(STAMP): pyproject.toml constraints.txt $(SYSTEM_STAMP)
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[test,cluster]'
+	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[test,pipeline,cluster]'
 	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
 

@@ -20,7 +20,6 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
-from markupsafe import Markup
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -124,8 +123,8 @@ def build(out: Path, provenance: dict, fragments: list[Path], root: Path) -> dic
     parsed = [read_fragment(Path(f), root) for f in fragments]
     card = scorecard(parsed)
     page = environment().get_template("report.html.j2").render(
-        style=Markup((HERE / "style.css").read_text()),
-        sections=[{"id": f.id, "title": f.title, "html": Markup(f.html)} for f in parsed],
+        style=(HERE / "style.css").read_text(),
+        sections=[{"id": f.id, "title": f.title, "html": f.html} for f in parsed],
         card=card, provenance=provenance,
     )
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -135,17 +135,14 @@ def scale(y: np.ndarray, min_angle: float, max_angle: float, reference: np.ndarr
 
 
 def power_spectrum(signal: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided periodogram (frequencies in Hz, power per Hz) of a mean-removed signal."""
+    """One-sided periodogram (frequencies in Hz, power per Hz) of a mean-removed, Hann-windowed signal."""
+    from scipy.signal import periodogram
+
     signal = np.asarray(signal, dtype=np.float64)
     n = signal.size
     if n < 4:
         raise UserError(f"power spectrum: need at least 4 samples, got {n}")
-    centred = signal - signal.mean()
-    window = np.hanning(n)
-    spectrum = np.fft.rfft(centred * window)
-    power = (np.abs(spectrum) ** 2) / (np.sum(window**2) / h)
-    power[1:] *= 2.0
-    return np.fft.rfftfreq(n, h), power
+    return periodogram(signal, fs=1.0 / h, window="hann", detrend="constant", scaling="density")
 
 
 def suggest_fc1(signal: np.ndarray, h: float, fraction: float = 0.95, band_max_hz: float = 50.0) -> float:
