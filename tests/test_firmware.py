@@ -264,3 +264,20 @@ def test_joint_integrator_is_refused_in_fixed_point(tmp_path):
     ctl = replace(ctl, network=replace(ctl.network, integrator="joint"))
     with pytest.raises(UserError, match="split integrator only"):
         export(ctl, "fixed", tmp_path, range_duration_s=1.0)
+
+
+def test_a_machine_without_a_toolchain_reports_what_was_not_built(human, tmp_path, monkeypatch):
+    import yaml
+
+    from cpg.firmware import checks
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["firmware"]
+    cfg = {**cfg, "range_run_s": 2.0, "pins": str(ROOT / cfg["pins"])}
+    real = build.shutil.which
+    monkeypatch.setattr(build.shutil, "which", lambda tool: None if tool == "avr-gcc" else real(tool))
+    status = checks.export_and_build(human, "fixed", tmp_path / "fw", cfg, HUMAN)
+    assert status["built"] == ["host", "cortex-m3"]
+    assert status["not_built"] == {"avr": "missing avr-gcc"}
+    assert json.loads((tmp_path / "fw" / "status.json").read_text()) == status
+    with pytest.raises(build.ToolMissing, match="apt-get install -y gcc-avr"):
+        build.make(tmp_path / "fw", "avr")
