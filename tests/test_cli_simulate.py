@@ -71,5 +71,5 @@ def test_console_script_runs_the_example_and_lists_the_command(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(EXAMPLE.read_text().replace("tau: 1.63", "tau: 0", 1))
     done = subprocess.run([cpg_bin, "simulate", bad, "--duration", "1", "--out", tmp_path], capture_output=True, text=True)
-    assert done.returncode == 2
+    assert done.returncode == 1  # a bad file is a runtime error (2 is for usage errors)
     assert done.stderr.count("\n") == 1 and "neuron 'CPG1': tau must not be 0" in done.stderr
