@@ -4,7 +4,7 @@ Workload (issue 2 item 8): the three-neuron network of SPEC section 6 at 0.5 Hz
 (window 0 .. 4 s, 2001 steps), population 200 = table13's 0.5 Hz / 90 deg CPG3 row and
 199 copies with every gene times U(0, 5), as the GA makes them; CPG1/CPG2 are table12's
 0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.search.objectives.phases`
-(Python set-up included). The plain-Python oracle (tests/oracle.py) evaluates a sample of
+(Python set-up included). The plain-Python reference (cpg/sim/reference.py) evaluates a sample of
 the same chromosomes for exactly the steps the kernel simulated for them (its early exit),
 and must give the same fitness. Also measured, each in a fresh process: numba compile time
 (first call with an empty NUMBA_CACHE_DIR) and cached-load time (first call, warm cache).
@@ -71,7 +71,7 @@ def time_kernel(oscillator, pops, threads: int) -> list[float]:
 
 
 def oracle_fitness(params: np.ndarray, weights: np.ndarray, n_steps: int) -> float:
-    from oracle import run as oracle_run
+    from cpg.sim.reference import run as oracle_run
 
     n = params.shape[0]
     neurons = [dict(zip(("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset"), map(float, row))) for row in params]

@@ -184,6 +184,17 @@ canonical:
     psd_band_max_hz: 50.0
   gif_fps: 25
 
+# One controller format for every backend (docs/controller.md): the servo tick, the joints'
+# mechanical limits and how a controller starts. The knee's 120..180 deg is the RedBot's
+# (SPEC 4); the hip's +-45 deg keeps the stance leg's hip at least 0.71 of the leg's length
+# above the ground (the boom holds the hips). Limits widen to a design range that needs more.
+controller:
+  servo_tick_s: 0.02
+  joint_limits_deg: {hip: [-45.0, 45.0], knee: [120.0, 180.0]}
+  startup: warm            # warm: start from the state recorded after warm_start_periods; cold: from rest
+  warm_start_periods: 2    # periods from rest before the start-up state is recorded (rounded up to a tick)
+  precision_check_s: 60    # length of the float32 vs float64 comparison of every written controller
+
 human:
   # Human-like controller (SPEC 7): Figure 54 network evolved per joint, pruned, combined.
   # gait source: a cycle table in RedBot conventions (gait_ingest writes this one; any file
@@ -233,7 +244,6 @@ human:
   # combined two-leg controller: simulated periods and the servo tick of its tables
   combined:
     periods: 4
-    servo_tick_s: 0.02
   # statistics mode: the whole protocol once per seed, one Snakemake job per joint and seed
   statistics_seeds: [1, 2, 3, 4, 5, 6]
 

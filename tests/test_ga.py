@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cpg.errors import UserError
-from cpg.search.ga import BreederGA, Problem
+from cpg.search.ga import BreederGA, Search, Termination, Problem
 
 TARGET = np.array([2.0, -3.0, 0.5, 70.0])
 
@@ -34,7 +34,7 @@ class Recorder:
 
 
 def test_converges_on_shifted_sphere_to_the_known_minimum():
-    ga = BreederGA(threshold=1e-6, max_generations=300)
+    ga = Search(BreederGA(), Termination(1e-6, 300))
     r = ga.minimise(Problem(shifted_sphere, tuple("abcd")), [1.0, -1.0, 1.0, 1.0], 3)
     assert r.converged and r.best_fitness < 1e-6 and r.generations < 300
     np.testing.assert_allclose(r.best_genes, TARGET, rtol=2e-3)  # fitness < 1e-6: each gene within 0.1 %
@@ -42,7 +42,7 @@ def test_converges_on_shifted_sphere_to_the_known_minimum():
 
 def test_converges_on_rosenbrock_valley():
     # slow for a breeder GA (docs/ga.md): a loose threshold, but the minimum must be found
-    ga = BreederGA(threshold=1e-4, max_generations=300)
+    ga = Search(BreederGA(), Termination(1e-4, 300))
     r = ga.minimise(Problem(rosenbrock, ("x", "y")), [0.3, 0.3], 0)
     assert r.converged
     np.testing.assert_allclose(r.best_genes, [1.0, 1.0], atol=2e-2)
@@ -50,7 +50,7 @@ def test_converges_on_rosenbrock_valley():
 
 def test_elitism_best_never_worsens_and_elite_is_kept():
     obj = Recorder(rastrigin)
-    r = BreederGA(threshold=-np.inf, max_generations=25).minimise(Problem(obj, tuple("abcde")), [3.0] * 5, 0)
+    r = Search(BreederGA(), Termination(-np.inf, 25)).minimise(Problem(obj, tuple("abcde")), [3.0] * 5, 0)
     best = r.history["best_fitness"]
     assert r.generations == 25 and len(best) == 25
     assert (np.diff(best) <= 0).all()
@@ -63,7 +63,7 @@ def test_elitism_best_never_worsens_and_elite_is_kept():
 
 def test_same_seed_same_bits_different_seed_different_result():
     def run(seed):
-        return BreederGA(threshold=-np.inf, max_generations=8).minimise(
+        return Search(BreederGA(), Termination(-np.inf, 8)).minimise(
             Problem(rastrigin, tuple("abc")), [2.0, -4.0, 0.1], seed)
 
     a, b, c = run(11), run(11), run(12)
@@ -72,7 +72,7 @@ def test_same_seed_same_bits_different_seed_different_result():
         assert a.history[k].tobytes() == b.history[k].tobytes()
     assert a.best_genes.tobytes() != c.best_genes.tobytes()
     # a Generator passed in is used as is (one explicit stream)
-    d = BreederGA(threshold=-np.inf, max_generations=8).minimise(
+    d = Search(BreederGA(), Termination(-np.inf, 8)).minimise(
         Problem(rastrigin, tuple("abc")), [2.0, -4.0, 0.1], np.random.default_rng(11))
     assert d.best_genes.tobytes() == a.best_genes.tobytes()
 
@@ -80,7 +80,7 @@ def test_same_seed_same_bits_different_seed_different_result():
 def test_initial_population_is_trial_times_uniform_0_5_with_signs_kept():
     obj = Recorder(shifted_sphere)
     trial = np.array([2.0, -3.0, 0.0, 7.0])
-    BreederGA(threshold=-np.inf, max_generations=3).minimise(Problem(obj, tuple("abcd")), trial, 5)
+    Search(BreederGA(), Termination(-np.inf, 3)).minimise(Problem(obj, tuple("abcd")), trial, 5)
     first = obj.calls[0]
     assert first.shape == (200, 4)
     np.testing.assert_array_equal(first[0], trial)
@@ -95,7 +95,7 @@ def test_initial_population_is_trial_times_uniform_0_5_with_signs_kept():
 
 def test_stops_at_threshold_after_first_generation_if_trial_meets_it():
     obj = Recorder(shifted_sphere)
-    r = BreederGA(threshold=1e-3, max_generations=10).minimise(Problem(obj, tuple("abcd")), TARGET, 0)
+    r = Search(BreederGA(), Termination(1e-3, 10)).minimise(Problem(obj, tuple("abcd")), TARGET, 0)
     assert r.converged and r.generations == 1 and len(obj.calls) == 1 and r.evaluations == 200
     np.testing.assert_array_equal(r.best_genes, TARGET)
 
@@ -111,8 +111,7 @@ def test_feedback_rule_grows_sigma_on_success_and_shrinks_it_on_failure():
         calls["n"] += 1
         return np.full(X.shape[0], float(calls["n"]))
 
-    ga = BreederGA(threshold=-np.inf, max_generations=6, sigma_initial=0.1, adapt_factor=2.0, sigma_max=1.0,
-                   sigma_min=0.01)
+    ga = Search(BreederGA(sigma_initial=0.1, adapt_factor=2.0, sigma_max=1.0, sigma_min=0.01), Termination(-np.inf, 6))
     up = ga.minimise(Problem(improving, ("a",)), [1.0], 0).history
     np.testing.assert_allclose(up["mutation_sigma"][1:], [0.1, 0.2, 0.4, 0.8, 1.0])
     np.testing.assert_array_equal(up["success_rate"][1:], 1.0)
@@ -127,7 +126,7 @@ def _second_generation_steps(**settings):
     """log|child| - log|elite| per child and gene of generation 2."""
     obj = Recorder(rastrigin)
     genes = 40
-    BreederGA(threshold=-np.inf, max_generations=2, **settings).minimise(
+    Search(BreederGA(**settings), Termination(-np.inf, 2)).minimise(
         Problem(obj, tuple(f"g{k}" for k in range(genes))), np.full(genes, 3.0), 4)
     first, second = obj.calls
     elite = first[np.argmin(rastrigin(first))]
@@ -159,7 +158,7 @@ def test_bounds_are_respected_by_every_evaluated_member():
     obj = Recorder(shifted_sphere)
     lower = np.array([1.0, -4.0, 0.4, 1.0])
     upper = np.array([2.5, -0.5, 3.0, 50.0])  # the optimum's 70 is outside: it must push against 50
-    r = BreederGA(threshold=-np.inf, max_generations=15).minimise(
+    r = Search(BreederGA(), Termination(-np.inf, 15)).minimise(
         Problem(obj, tuple("abcd"), lower, upper), [1.5, -1.0, 1.0, 10.0], 2)
     allX = np.concatenate(obj.calls)
     assert (allX >= lower).all() and (allX <= upper).all()
@@ -181,13 +180,14 @@ def test_bounds_are_respected_by_every_evaluated_member():
     ],
 )
 def test_bad_settings_are_named(kwargs, message):
-    args = dict(threshold=1.0, max_generations=5) | kwargs
+    stop = {k: kwargs.pop(k) for k in ("threshold", "max_generations") if k in kwargs}
     with pytest.raises(UserError, match=message):
-        BreederGA(**args)
+        Termination(**({"threshold": 1.0, "max_generations": 5} | stop))
+        BreederGA(**kwargs)
 
 
 def test_bad_problem_and_trial_errors_are_clear():
-    ga = BreederGA(threshold=1.0, max_generations=2)
+    ga = Search(BreederGA(), Termination(1.0, 2))
     with pytest.raises(UserError, match="3 genes, the problem has 4"):
         ga.minimise(Problem(shifted_sphere, tuple("abcd")), [1, 2, 3], 0)
     with pytest.raises(UserError, match="'b' is not finite"):

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import oracle
+from cpg.sim import reference as oracle
 from cpg.errors import UserError
 from cpg.protocols.half_centre import (
     SEARCH_GENES, SpikeCountSpec, burst_onsets, count_objectives, gene_params, hco_cycles, read_bounds,

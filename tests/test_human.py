@@ -12,10 +12,13 @@ from cpg.readout.filter import FilterParams, lowpass, scale
 from cpg.gait import GaitCycle
 from cpg.protocols.human import (
     GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
-    build_network, combined_angles, combined_network, evolve_joint, load_initial_genes, load_table07, make_target,
+    build_network, combined_controller, combined_network, evolve_joint, load_initial_genes, load_table07, make_target,
     motor_gene_indices, mse, population_arrays, protocol_from_config, prune, right_leg_shift, samples_per_period,
 )
+from cpg.protocols.controller_design import Limits, batch_run
 from cpg.sim.kernel import simulate, steps_for
+
+LIMITS = Limits({"hip": (-45.0, 45.0), "knee": (120.0, 180.0)})
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE07 = ROOT / "data" / "thesis" / "table07_hco_1p5hz.csv"
@@ -198,11 +201,13 @@ def test_combined_network_left_leg_spikes_equal_the_separate_networks(hco, initi
         for m in ctl.survivors:
             src = np.flatnonzero(net.weights()[:, net.index(f"right_{ctl.joint}_{m}")])
             assert [net.names[s] for s in src] == [{"CPG1": "CPG2", "CPG2": "CPG1"}[INHIBITOR[m]]]
-    # the joint mapping in meta names the network's neurons and the evolved summer weights
-    joints = {j["name"]: j for j in net.meta["joints"]}
+    # the controller's readout names the network's neurons and the evolved summer weights
+    ctl = combined_controller(hco, [hip, knee], LIMITS, 0.02, None)
+    joints = {j.name: j for j in ctl.joints}
     assert set(joints) == {"left_hip", "left_knee", "right_hip", "right_knee"}
-    assert joints["right_knee"]["terms"]["right_knee_CPG7"] == knee_genes[motor_gene_indices("CPG7")[2]]
-    assert joints["left_hip"]["range_deg"] == [-20.0, 21.0]
+    assert dict(joints["right_knee"].terms)["right_knee_CPG7"] == knee_genes[motor_gene_indices("CPG7")[2]]
+    assert joints["left_hip"].range_deg == (-20.0, 21.0)
+    assert joints["left_knee"].limits_deg == (110.0, 180.0)  # the data's knee bends past the RedBot default
 
 
 def test_bad_gene_vectors_are_one_line_errors(hco):
@@ -221,10 +226,10 @@ def test_combined_legs_share_the_fitness_gains_and_the_right_leg_is_the_left_hal
     hip = JointController("hip", ("CPG3", "CPG5", "CPG8"), initial, (-20.0, 21.0))
     knee_genes = load_initial_genes(TABLE16, "final_knee")
     knee = JointController("knee", ("CPG3", "CPG6", "CPG7", "CPG8"), knee_genes, (110.0, 180.0))
-    net = combined_network(hco, [hip, knee])
     T = 1 / 1.5
-    run = simulate(net, 10 * T).raster[0]
-    angles = combined_angles(run, net, T)
+    ctl = combined_controller(hco, [hip, knee], LIMITS, 0.02, None)
+    net = ctl.network
+    angles = batch_run(ctl, steps_for(10 * T, net.h)).angles_deg
     for ctl in (hip, knee):
         # the left leg is exactly what the fitness scored (same spikes, gains from the second period)
         tgt = Target(ctl.joint, "left", 1.5, np.arange(67) / (67 * 1.5), np.linspace(*ctl.range_deg, 67))

@@ -12,7 +12,7 @@ import pytest
 
 import cpg.sim.kernel
 from cpg.sim.kernel import MIN_VECTOR_LANES, Watch, simulate_population
-from oracle import run as oracle_run
+from cpg.sim.reference import run as oracle_run
 from test_kernel_vs_oracle import as_arrays, random_network
 
 N_STEPS = 250

@@ -1,4 +1,4 @@
-"""Differential tests: the numba kernel against the plain-Python oracle."""
+"""Differential tests: the numba kernel against the plain-Python reference (cpg.sim.reference)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from cpg.sim.kernel import Watch, simulate_population
-from oracle import run as oracle_run
+from cpg.sim.reference import run as oracle_run
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"
 FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau")

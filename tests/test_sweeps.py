@@ -9,7 +9,7 @@ import pytest
 import cpg.protocols.sweeps as sweeps
 from cpg.errors import UserError
 from cpg.io.tables import read_table
-from cpg.search.ga import BreederGA, Problem
+from cpg.search.ga import BreederGA, Search, Termination, Problem
 from cpg.protocols.sweeps import Target
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,7 +27,7 @@ def test_memory_sweep_seeds_each_target_with_the_previous_best():
 
         return Problem(f, ("a", "b"))
 
-    ga = BreederGA(threshold=-np.inf, max_generations=2)
+    ga = Search(BreederGA(), Termination(-np.inf, 2))
     targets = [Target(2.0), Target(7.0), Target(0.5)]
     out = sweeps.memory_sweep(targets, problem_for, [1.0, 1.0], ga, np.random.default_rng(0))
     np.testing.assert_array_equal(first_members[0], [1.0, 1.0])
@@ -48,7 +48,7 @@ def test_stage2_sweep_starts_from_the_first_frequencys_oscillator(monkeypatch):
     monkeypatch.setattr(sweeps, "phases", fake_phases)
     oscillators = {0.5: np.arange(1.0, 8.0), 1.0: np.arange(11.0, 18.0), 2.0: np.arange(21.0, 28.0)}
     targets = sweeps.phase_targets([1.0, 2.0], [90.0, 45.0])
-    ga = BreederGA(threshold=-np.inf, max_generations=1)
+    ga = Search(BreederGA(), Termination(-np.inf, 1))
     res = sweeps.stage2_sweep(targets, oscillators, ga, np.random.default_rng(1), i23_scale=1000.0)
     assert [(f, p) for f, p, *_ in seen] == [(1.0, 90.0), (1.0, 45.0), (2.0, 90.0), (2.0, 45.0)]
     np.testing.assert_array_equal(seen[0][3], oscillators[1.0])  # first trial: that frequency's oscillator
@@ -62,13 +62,13 @@ def test_stage2_sweep_starts_from_the_first_frequencys_oscillator(monkeypatch):
 
 def test_stage2_sweep_names_a_missing_oscillator_before_working():
     with pytest.raises(UserError, match="no stage-1 oscillator for 1.1 Hz.*extra_frequencies_hz"):
-        sweeps.stage2_sweep([Target(1.1, 37.0)], {1.0: np.ones(7)}, BreederGA(threshold=1, max_generations=1),
+        sweeps.stage2_sweep([Target(1.1, 37.0)], {1.0: np.ones(7)}, Search(BreederGA(), Termination(1, 1)),
                             np.random.default_rng(0))
 
 
 def test_stage1_sweep_on_the_real_objective_meets_the_first_target_and_chains():
     trial = pd.read_csv(DATA / "table10_stage1_trial_solution.csv").iloc[0].to_numpy(float)
-    ga = BreederGA(threshold=9e-6, max_generations=10)
+    ga = Search(BreederGA(), Termination(9e-6, 10))
     res = sweeps.stage1_sweep([0.5, 0.75], trial, ga, sweeps.sweep_rng(0, "stage1"))
     table = sweeps.stage1_table(res)
     assert list(table.columns) == list(sweeps.STAGE1_COLUMNS)
@@ -130,6 +130,6 @@ def test_seed_statistics_counts_success_and_generations():
 
 def test_breeder_from_config_rejects_unknown_settings():
     ga = sweeps.breeder_from_config({"ga": {"population": 50}}, 1.0, 10)
-    assert ga.population == 50 and ga.threshold == 1.0
+    assert ga.algorithm.population == 50 and ga.termination == Termination(1.0, 10)
     with pytest.raises(UserError, match="unknown setting.*popsize"):
         sweeps.breeder_from_config({"ga": {"popsize": 50}}, 1.0, 10)

@@ -1,10 +1,12 @@
-"""`cpg angles NETWORK_FILE --duration S --out DIR`: spikes -> filter -> scaled joint angles.
+"""`cpg angles FILE --duration S --out DIR`: run a controller tick by tick and write its joint commands.
 
-The joint mapping comes from the network file's ``meta: {joints: [...]}`` section or,
-if given, from ``--joints FILE`` (same layout; see cpg/angles.py). Writes
-``angles.csv`` (one row per 20 ms servo tick: time_s and one column per joint, deg),
-and, unless --no-record, ``angles.mcap`` and ``angles.rrd`` (spikes, angles, feet, and
-the stick figure when the mapping has left/right hip and knee).
+FILE is a controller file (docs/controller.md: network, frozen readout, limits, start-up
+state) or a network file with a joint mapping (its ``meta.joints`` or ``--joints FILE``);
+a network is first made into a cold-start controller calibrated on ``--scale-from`` .. the
+end of the run. Writes ``angles.csv`` (tick, time_s, <joint>_deg: one row per servo tick,
+the command sent), ``spikes.csv`` (update, neuron) and the recordings (MCAP + .rrd).
+On a controller file the pipeline wrote, the same --duration reproduces the pipeline's
+CSV exactly (the pipeline runs the same instance).
 """
 
 from __future__ import annotations
@@ -12,57 +14,114 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import pandas as pd
+import numpy as np
 
-from cpg.readout.angles import (SERVO_TICK_S, check_run_window, joint_mapping_from_dict, load_joint_mapping, record_angle_run,
-                      run_angles)
-from ..errors import UserError
-from cpg.model.network import load_network
+from cpg.commands.common import (
+    Progress, add_output_argument, add_recording_arguments, make_output_dir, nonnegative_seconds, output_dir,
+    positive_seconds, recordings,
+)
+from cpg.errors import UsageError, UserError
+from cpg.io.csv import write_csv
+from cpg.io.yaml import read_yaml
+from cpg.model.controller import controller_from_dict, is_controller_file
+from cpg.sim.backends import BACKENDS, DTYPES
 
 NAME = "angles"
-HELP = "run a network file through summing, the low-pass filter and scaling into joint angles"
+HELP = "run a controller (or a network with a joint mapping) tick by tick into joint commands"
+#: ticks per call of the backend: progress granularity, bounded memory per chunk
+CHUNK_TICKS = 500
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("network", help="network file (YAML/JSON) with a meta.joints section, or use --joints")
-    parser.add_argument("--duration", type=float, required=True, help="simulated time in s")
-    parser.add_argument("--out", required=True, help="output directory")
-    parser.add_argument("--joints", help="joint mapping YAML (overrides the network file's meta.joints)")
-    parser.add_argument("--scale-from", type=float, default=0.0,
-                        help="s; extremes for the scaling are taken from t >= this (skip the start-up)")
-    parser.add_argument("--no-record", action="store_true", help="skip the MCAP and .rrd recordings")
+    parser.add_argument("controller", help="controller file, or a network file with meta.joints (or --joints)")
+    parser.add_argument("--duration", type=positive_seconds, required=True, help="run length in s (whole ticks)")
+    add_output_argument(parser)
+    parser.add_argument("--joints", help="joint mapping YAML for a network file (overrides its meta.joints)")
+    parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,
+                        help="network files only: s; the scale is calibrated on t >= this (skip the start-up)")
+    parser.add_argument("--backend", choices=sorted(BACKENDS), default="numba", help="controller backend")
+    parser.add_argument("--dtype", choices=DTYPES, default="float64", help="arithmetic (float32: reference backend)")
+    parser.add_argument("--cold", action="store_true", help="start from rest instead of the file's start-up state")
+    add_recording_arguments(parser)
 
 
-def run(args) -> int:
-    check_run_window(args.duration, args.scale_from, duration_name="--duration", scale_name="--scale-from")
-    if math.floor(args.duration / SERVO_TICK_S + 1e-9) < 1:
-        raise UserError(f"--duration {args.duration} s is shorter than one servo tick ({SERVO_TICK_S} s): "
-                        "there would be no angle samples")
-    net = load_network(args.network)
+def _controller(args):
+    from cpg.model.network import network_from_dict
+    from cpg.protocols.controller_design import Limits, design_controller
+    from cpg.readout.angles import joint_mapping_from_dict, load_joint_mapping
+    from cpg.sim.kernel import steps_for
+
+    data = read_yaml(args.controller, "controller or network file")
+    if is_controller_file(data):
+        if args.joints:
+            raise UsageError("--joints applies to network files; a controller file has its own readout")
+        return controller_from_dict(data, str(args.controller))
+    net = network_from_dict(data, str(args.controller))
+    if "name" not in (data or {}):
+        from dataclasses import replace
+
+        net = replace(net, name=Path(args.controller).stem)
     if args.joints:
         mapping = load_joint_mapping(args.joints)
     elif "joints" in net.meta:
-        mapping = joint_mapping_from_dict({"joints": net.meta["joints"]}, f"{args.network}: meta")
+        mapping = joint_mapping_from_dict({"joints": net.meta["joints"]}, f"{args.controller}: meta")
     else:
-        raise UserError(f"{args.network}: no meta.joints section; give a joint mapping with --joints FILE")
-    result = run_angles(net, mapping, args.duration, scale_from_s=args.scale_from)
-    t, angles = result.servo_samples(0.0, args.duration)
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out {out}: cannot create directory ({exc.strerror})") from None
-    csv_path = out / "angles.csv"
-    try:
-        pd.DataFrame({"time_s": t, **{f"{k}_deg": v for k, v in angles.items()}}).to_csv(
-            csv_path, index=False, float_format="%.6g")
-    except OSError as exc:
-        raise UserError(f"{csv_path}: cannot write angles CSV ({exc.strerror})") from None
-    if not args.no_record:
-        from ..record import run_metadata
+        raise UserError(f"{args.controller}: no meta.joints section; give a joint mapping with --joints FILE")
+    if args.scale_from >= args.duration:
+        raise UsageError(f"--scale-from ({args.scale_from} s) must be shorter than --duration ({args.duration} s)")
+    # a bare network knows no joint limits: nothing is clamped
+    wide = Limits({kind: (-math.inf, math.inf) for kind in {j.name.rsplit("_", 1)[-1] for j in mapping.joints}})
+    k0 = int(round(args.scale_from / net.h))
+    return design_controller(net, mapping, wide, (k0, steps_for(args.duration, net.h)), None,
+                             name=net.name, provenance={"source": str(args.controller)})
 
-        record_angle_run(result, net, out / "angles.mcap", out / "angles.rrd",
-                         run_metadata(stage="angles", extra={"network": str(args.network)}))
-    written = ["angles.csv"] + ([] if args.no_record else ["angles.mcap", "angles.rrd"])
-    print(f"wrote {', '.join(str(out / w) for w in written)} ({len(t)} samples, joints: {', '.join(mapping.names)})")
+
+def run(args) -> int:
+    out = output_dir(args.out)
+    recs = recordings(args, out, "angles")
+    ctl = _controller(args)
+    if args.cold:
+        ctl = ctl.with_startup("cold")
+    n_ticks = int(math.floor(args.duration / ctl.servo_tick_s + 1e-9))
+    if n_ticks < 1:
+        raise UserError(f"--duration {args.duration} s is shorter than one servo tick ({ctl.servo_tick_s} s): "
+                        "there would be no commands")
+    inst = ctl.make_instance(args.backend, args.dtype)
+    runs = []
+    with Progress(n_ticks, f"{ctl.name}: ticks") as progress:
+        done = 0
+        while done < n_ticks:
+            chunk = min(CHUNK_TICKS, n_ticks - done)
+            runs.append(inst.run(chunk))
+            done += chunk
+            progress(done)
+    result = _concatenate(runs)
+    make_output_dir(out)
+    write_csv(result.table(ctl.joint_names), out / "angles.csv")
+    steps, neurons = result.spikes()
+    write_csv({"step": steps, "neuron": np.array(ctl.network.names, dtype=object)[neurons]}, out / "spikes.csv")
+    if recs.any:
+        from cpg.readout.angles import record_controller_run
+        from cpg.record import run_metadata
+
+        record_controller_run(result, ctl, recs.mcap, recs.rrd,
+                              run_metadata(stage="angles", extra={"controller": str(args.controller),
+                                                                  "backend": args.backend, "dtype": args.dtype}))
+    clamped = {name: int(c) for name, c in zip(ctl.joint_names, result.clamped.sum(axis=0)) if c}
+    written = ["angles.csv", "spikes.csv"] + [p.name for p in recs.paths()]
+    print(f"wrote {', '.join(str(out / w) for w in written)} ({n_ticks} ticks of {ctl.servo_tick_s * 1000:g} ms, "
+          f"joints: {', '.join(ctl.joint_names)}; clamped commands: {clamped or 'none'})")
     return 0
+
+
+def _concatenate(runs):
+    from dataclasses import replace
+
+    first = runs[0]
+    if len(runs) == 1:
+        return first
+    return replace(first, raster=np.concatenate([r.raster for r in runs]),
+                   angles_deg=np.concatenate([r.angles_deg for r in runs]),
+                   commands_deg=np.concatenate([r.commands_deg for r in runs]),
+                   clamped=np.concatenate([r.clamped for r in runs]), v=None, g=None)
+

@@ -23,9 +23,9 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.model.controller import SERVO_TICK_S, Controller, JointReadout
 from cpg.model.network import Network
-from cpg.readout.angles import JointMapping, joint_signals
+from cpg.readout.angles import Joint, JointMapping, joint_signals
 from cpg.readout.filter import lowpass
-from cpg.readout.scaling import calibrate
+from cpg.readout.scaling import apply_scale, calibrate
 from cpg.sim.kernel import simulate
 
 
@@ -99,6 +99,39 @@ def design_controller(
     inst = ctl.make_instance("numba")
     inst.run(int(warm_start_ticks))
     return replace(ctl, startup="warm", state=inst.state())
+
+
+@dataclass
+class BatchRun:
+    """A controller run from rest as one batch (kernel + batched readout), every update kept."""
+
+    raster: np.ndarray  # uint8 (steps, neurons)
+    angles_deg: dict[str, np.ndarray]  # scaled readout at every update, before the limits
+    v: np.ndarray | None
+    g: np.ndarray | None
+
+
+def batch_run(ctl: Controller, n_steps: int, traces: bool = False) -> BatchRun:
+    """`ctl` from rest for `n_steps` updates through the batched path the GA uses.
+
+    Its values at the ticks' last updates are the commands a cold instance gives (tested bit
+    for bit); the design-time analyses (fitness MSE of the combined run, leg shift) use it.
+    """
+    net = ctl.network
+    result = simulate(net, n_steps=n_steps, traces=traces)
+    raster = result.raster[0]
+    mapping = JointMapping(tuple(Joint(j.name, j.terms, *j.range_deg, j.filter) for j in ctl.joints))
+    signals = joint_signals(raster, net.names, mapping)
+    angles = {j.name: apply_scale(lowpass(signals[j.name], net.h, j.filter), *j.range_deg, j.positive, j.negative)
+              for j in ctl.joints}
+    return BatchRun(raster, angles, result.v[0] if traces else None, result.g[0] if traces else None)
+
+
+def warm_start_ticks(section: Mapping[str, Any], period_s: float) -> int | None:
+    """The config's start-up policy as `design_controller`'s argument (None = cold)."""
+    if section["startup"] == "cold":
+        return None
+    return ticks_after(float(section["warm_start_periods"]) * period_s, float(section["servo_tick_s"]))
 
 
 def ticks_after(seconds: float, servo_tick_s: float = SERVO_TICK_S) -> int:

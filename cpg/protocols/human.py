@@ -24,23 +24,25 @@ Choices where the thesis is silent (docs/human_controller.md):
 
 from __future__ import annotations
 
-import csv
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from cpg.errors import UserError
-from cpg.readout.angles import Joint, JointMapping, joint_mapping_from_dict, joint_signals, summed_signals
-from cpg.readout.filter import FilterParams, lowpass, lowpass_members, scale
+from cpg.io.tables import read_records, record_number
+from cpg.readout.angles import Joint, JointMapping, summed_signals
+from cpg.readout.filter import FilterParams, lowpass_members
 from cpg.readout.scaling import apply_scale, calibrate
 from cpg.gait import GaitCycle, sample_cycle
-from cpg.search.ga import BreederGA, GAResult, Problem
+from cpg.search.ga import BreederGA, Search, Termination, GAResult, Problem
 from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
 from cpg.search.objectives import gene_array
 from cpg.sim.kernel import SimResult, simulate_population, steps_for
+from cpg.model.controller import Controller
+from cpg.protocols.controller_design import Limits, design_controller
 
 HCO = ("CPG1", "CPG2")
 MOTOR_NEURONS = ("CPG3", "CPG4", "CPG5", "CPG6", "CPG7", "CPG8")
@@ -91,59 +93,36 @@ class HalfCentre:
         return (self.vthresh, self.a if a is None else a, self.b, self.ginc, self.d, self.tau, self.c, self.t_reset)
 
 
-def _read_csv_rows(path: str | Path) -> list[dict[str, str]]:
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read ({exc.strerror})") from None
-    if not rows:
-        raise UserError(f"{path}: no data rows")
-    return rows
-
-
-def _float(path, row: int, column: str, record: Mapping[str, str]) -> float:
-    if column not in record:
-        raise UserError(f"{path}: missing column {column!r}")
-    try:
-        x = float(record[column])
-    except (TypeError, ValueError):
-        x = math.nan
-    if not math.isfinite(x):
-        raise UserError(f"{path}: row {row}, column {column!r}: {record[column]!r} is not a finite number")
-    return x
-
-
 def load_table07(path: str | Path, t_reset: float, frequency_hz: float = 1.5) -> HalfCentre:
     """The thesis' 1.5 Hz half-centre (table07) with the IFA2 reset time SPEC 7 gives (0.3 s)."""
-    rec = _read_csv_rows(path)[0]
-    v = {c: _float(path, 2, c, rec) for c in ("vthresh", "c", "b", "a", "ginc", "d", "tau", "I12")}
+    line, rec = read_records(path)[0]
+    v = {c: record_number(path, line, rec, c) for c in ("vthresh", "c", "b", "a", "ginc", "d", "tau", "I12")}
     return HalfCentre(v["vthresh"], v["a"], v["b"], v["ginc"], v["d"], v["tau"], v["c"], float(t_reset), v["I12"],
                       float(frequency_hz))
 
 
 def load_stage1_row(path: str | Path, frequency_hz: float) -> HalfCentre:
     """The stage-1 GA's oscillator for `frequency_hz` (t_reset = 11/(24 f), as stage 1 evolved it)."""
-    rows = _read_csv_rows(path)
-    for r, rec in enumerate(rows, start=2):
-        if abs(_float(path, r, "frequency_hz", rec) - frequency_hz) < 1e-9:
-            v = {c: _float(path, r, c, rec) for c in ("vthresh", "a", "b", "ginc", "d", "tau", "I12")}
+    rows = read_records(path)
+    for r, rec in rows:
+        if abs(record_number(path, r, rec, "frequency_hz") - frequency_hz) < 1e-9:
+            v = {c: record_number(path, r, rec, c) for c in ("vthresh", "a", "b", "ginc", "d", "tau", "I12")}
             return HalfCentre(v["vthresh"], v["a"], v["b"], v["ginc"], v["d"], v["tau"], 0.0,
                               11.0 / (24.0 * frequency_hz), v["I12"], float(frequency_hz))
-    found = ", ".join(r.get("frequency_hz", "?") for r in rows)
+    found = ", ".join(rec.get("frequency_hz", "?") for _, rec in rows)
     raise UserError(f"{path}: no oscillator for {frequency_hz:g} Hz (rows have frequency_hz {found})")
 
 
 def load_initial_genes(path: str | Path, column: str = "initial_hip_and_knee") -> np.ndarray:
     """The 20 genes of one column of table16, in GENE_NAMES order."""
-    rows = _read_csv_rows(path)
-    by_name = {rec.get("parameter"): (r, rec) for r, rec in enumerate(rows, start=2)}
+    rows = read_records(path)
+    by_name = {rec.get("parameter"): (r, rec) for r, rec in rows}
     genes = np.empty(len(GENE_NAMES))
     for g, name in enumerate(GENE_NAMES):
         if name not in by_name:
             raise UserError(f"{path}: no row for gene {name!r} (column 'parameter')")
         r, rec = by_name[name]
-        genes[g] = _float(path, r, column, rec)
+        genes[g] = record_number(path, r, rec, column)
     return genes
 
 
@@ -250,9 +229,8 @@ class Window:
     @classmethod
     def for_target(cls, target: Target, h: float) -> "Window":
         T = target.period_s
-        n_steps = steps_for(2 * T, h)
-        start = int(round(T / h))
-        stop = n_steps
+        start, stop = fitness_window_steps(T, h)
+        n_steps = stop
         sample = np.rint((T + target.t_s) / h).astype(np.int64)
         return cls(n_steps=n_steps, ref_start=start, ref_stop=stop, sample_steps=np.minimum(sample, n_steps - 1))
 
@@ -316,7 +294,7 @@ class Optimised:
     ga: GAResult
 
 
-def optimise(fitness: ControllerFitness, start: np.ndarray, ga: BreederGA, rng: np.random.Generator) -> Optimised:
+def optimise(fitness: ControllerFitness, start: np.ndarray, ga: Search, rng: np.random.Generator) -> Optimised:
     """Run the GA over the live genes (a, I, A of the survivors; fc1, fc2) from `start`.
 
     Genes of pruned neurons are held fixed; the GA's elitism keeps the start's fitness
@@ -469,9 +447,9 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
     GA settings ``ga`` updated by ``refine_ga`` (the thesis protocol uses ``ga`` alone).
     """
     history: list[dict] = []
-    thesis_ga = BreederGA(threshold=protocol.threshold, max_generations=protocol.max_generations, **protocol.ga)
+    thesis_ga = Search(BreederGA(**protocol.ga), Termination(protocol.threshold, protocol.max_generations))
 
-    def run(part: str, genes, survivors, ga: BreederGA) -> Optimised:
+    def run(part: str, genes, survivors, ga: Search) -> Optimised:
         res = optimise(ControllerFitness(hco, target, survivors), genes, ga, rng)
         k = sum(1 for row in history if row["part"] == part and row["generation"] == 1)
         for g, best, med, sigma in zip(res.ga.history["generation"], res.ga.history["best_fitness"],
@@ -501,8 +479,7 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
             f"{'kept' if r.accepted else 'reverted'}")
     refined = None
     if protocol.refine:
-        refine_ga = BreederGA(threshold=protocol.refine_threshold, max_generations=protocol.refine_generations,
-                              **{**protocol.ga, **protocol.refine_ga})
+        refine_ga = Search(BreederGA(**{**protocol.ga, **protocol.refine_ga}), Termination(protocol.refine_threshold, protocol.refine_generations))
         spent = 0
         while True:
             for _ in range(protocol.refine_restarts):
@@ -619,7 +596,7 @@ def joint_mapping(controllers: Sequence[JointController], legs: Sequence[str] = 
 
 
 def combined_network(hco: HalfCentre, controllers: Sequence[JointController], name: str = "human_combined") -> Network:
-    """Hip and knee networks on one half-centre, for both legs; the joint mapping is in ``meta``.
+    """Hip and knee networks on one half-centre, for both legs.
 
     The left leg is each controller as evolved; the right leg's copies are inhibited by
     the other half-centre neuron (CPG1 <-> CPG2), which fires half a period later, so the
@@ -637,29 +614,30 @@ def combined_network(hco: HalfCentre, controllers: Sequence[JointController], na
                 neurons.append(Neuron(nm, *hco.row(a=float(ctl.genes[a_idx]))))
                 source = INHIBITOR[m] if leg == "left" else OTHER_HCO[INHIBITOR[m]]
                 links.append(Connection(source, nm, float(ctl.genes[w_idx])))
-    meta = {**joint_mapping(controllers, LEGS).to_dict(), "scale_from_s": 1.0 / hco.frequency_hz}
-    return Network(neurons=tuple(neurons), connections=tuple(links), name=name, meta=meta)
+    return Network(neurons=tuple(neurons), connections=tuple(links), name=name)
 
 
-def combined_angles(raster: np.ndarray, net: Network, period_s: float, reference_leg: str = "left") -> dict[str, np.ndarray]:
-    """Joint angles (deg) of a `combined_network` run, every leg scaled with the evolved leg's gains.
+def fitness_window_steps(period_s: float, h: float) -> tuple[int, int]:
+    """The updates whose filtered signal set the fitness' scale: the second period, round(T/h) .. floor(2T/h)."""
+    return int(round(period_s / h)), steps_for(2 * period_s, h)
 
-    raster: (steps, neurons) of one run. The gains are those the fitness set: the extremes
-    of ``reference_leg``'s filtered signal over the second period (steps round(T/h) ..
-    floor(2T/h)). The other leg is the same controller half a period later, so it uses
+
+def combined_controller(hco: HalfCentre, controllers: Sequence[JointController], limits: Limits,
+                        servo_tick_s: float, warm_start_ticks: int | None, name: str = "human_combined",
+                        provenance: Mapping | None = None) -> Controller:
+    """The two-leg controller: `combined_network`, every joint scaled with the evolved (left) leg's gains.
+
+    The gains are those the fitness set: the extremes of the left leg's filtered signal over
+    the second period. The right leg is the same controller half a period later, so it uses
     the same gains: its own second-period window would catch a different part of the
     start-up transient and give it different gains (docs/human_controller.md, "Right leg").
     """
-    mapping = joint_mapping_from_dict(net.meta, f"network {net.name!r}")
-    signals = joint_signals(raster, net.names, mapping)
-    filtered = {j.name: lowpass(signals[j.name], net.h, j.filter) for j in mapping.joints}
-    ref = slice(int(round(period_s / net.h)), steps_for(2 * period_s, net.h))
-    angles = {}
-    for j in mapping.joints:
-        joint = j.name.split("_", 1)[1]
-        reference = filtered[f"{reference_leg}_{joint}"][ref]
-        angles[j.name] = scale(filtered[j.name], j.min_angle, j.max_angle, reference=reference)
-    return angles
+    net = combined_network(hco, controllers, name)
+    mapping = joint_mapping(controllers, LEGS)
+    reference = {f"{leg}_{c.joint}": f"left_{c.joint}" for leg in LEGS for c in controllers}
+    return design_controller(net, mapping, limits, fitness_window_steps(1.0 / hco.frequency_hz, net.h),
+                             warm_start_ticks, reference=reference, servo_tick_s=servo_tick_s, name=name,
+                             provenance=provenance)
 
 
 @dataclass(frozen=True)
@@ -738,11 +716,13 @@ def right_leg_shift(
     )
 
 
-def joint_network(hco: HalfCentre, ctl: JointController, leg: str = "left") -> Network:
-    """One joint's pruned network, its joint mapping in ``meta`` (for `cpg simulate` / `cpg angles`)."""
+def joint_controller(hco: HalfCentre, ctl: JointController, limits: Limits, servo_tick_s: float,
+                     warm_start_ticks: int | None, leg: str = "left", provenance: Mapping | None = None) -> Controller:
+    """One joint's pruned network as a controller, scaled exactly as its fitness scaled it."""
     net = build_network(hco, ctl.genes, ctl.survivors, name=f"human_{ctl.joint}")
-    meta = {**joint_mapping([ctl], [leg], plain_names=True).to_dict(), "scale_from_s": 1.0 / hco.frequency_hz}
-    return replace(net, meta=meta)
+    mapping = joint_mapping([ctl], [leg], plain_names=True)
+    return design_controller(net, mapping, limits, fitness_window_steps(1.0 / hco.frequency_hz, net.h),
+                             warm_start_ticks, servo_tick_s=servo_tick_s, name=net.name, provenance=provenance)
 
 
 __all__ = [
@@ -751,5 +731,5 @@ __all__ = [
     "controller_from_record", "load_table07", "load_stage1_row", "load_initial_genes", "make_target",
     "samples_per_period", "population_arrays", "build_network", "mse",
     "optimise", "prune", "small_summer_weights", "drop_weakest", "summer_shares", "combined_network",
-    "joint_network", "joint_mapping", "combined_angles", "motor_gene_indices", "LegShift", "right_leg_shift",
+    "joint_controller", "joint_mapping", "combined_controller", "fitness_window_steps", "motor_gene_indices", "LegShift", "right_leg_shift",
 ]

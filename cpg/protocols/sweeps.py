@@ -26,7 +26,7 @@ import pandas as pd
 from cpg.errors import UserError
 from cpg.io.csv import write_csv
 from cpg.io.tables import read_table
-from cpg.search.ga import HISTORY_FIELDS, BreederGA, GAResult, Problem
+from cpg.search.ga import HISTORY_FIELDS, BreederGA, Search, Termination, GAResult, Problem
 from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
 STAGE1_COLUMNS = ("frequency_hz", *STAGE1_GENES, "fitness_s2", "generations", "measured_frequency_hz")
@@ -75,7 +75,7 @@ def memory_sweep(
     targets: Sequence[Target],
     problem_for: Callable[[Target], Problem],
     first_trial: Sequence[float],
-    ga: BreederGA,
+    ga: Search,
     rng: np.random.Generator,
     progress: Progress | None = None,
 ) -> list[tuple[Target, GAResult]]:
@@ -107,7 +107,7 @@ def _bounds(genes: tuple[str, ...], bounds: Mapping[str, Sequence[float]] | None
 def stage1_sweep(
     frequencies_hz: Sequence[float],
     trial: Sequence[float],
-    ga: BreederGA,
+    ga: Search,
     rng: np.random.Generator,
     *,
     h: float = 0.002,
@@ -133,7 +133,7 @@ def stage1_sweep(
 def nearest_seeded_stage1(
     frequencies_hz: Sequence[float],
     oscillators: Mapping[float, np.ndarray],
-    ga: BreederGA,
+    ga: Search,
     rng: np.random.Generator,
     **kw: Any,
 ) -> list[TargetResult]:
@@ -162,7 +162,7 @@ def oscillator_for(oscillators: Mapping[float, np.ndarray], frequency_hz: float)
 def stage2_sweep(
     targets: Sequence[Target],
     oscillators: Mapping[float, np.ndarray],
-    ga: BreederGA,
+    ga: Search,
     rng: np.random.Generator,
     *,
     i23_scale: float = 1.0,
@@ -311,13 +311,13 @@ def seed_statistics(per_seed: Mapping[int, pd.DataFrame], keys: Sequence[str], f
     }).reset_index()
 
 
-def breeder_from_config(section: Mapping[str, Any], threshold: float, max_generations: int) -> BreederGA:
-    """A `BreederGA` from a config section's ``ga`` mapping plus the stage's stop criteria."""
+def breeder_from_config(section: Mapping[str, Any], threshold: float, max_generations: int) -> Search:
+    """A `Search` (breeder GA + its `Termination`) from a config section's ``ga`` mapping plus the stage's stop criteria."""
     settings = dict(section.get("ga") or {})
     unknown = sorted(set(settings) - set(GA_SETTINGS))
     if unknown:
         raise UserError(f"ga: unknown setting(s) {', '.join(unknown)}; allowed: {', '.join(GA_SETTINGS)}")
-    return BreederGA(threshold=threshold, max_generations=max_generations, **settings)
+    return Search(BreederGA(**settings), Termination(threshold, max_generations))
 
 
 # ---- from the pipeline config ------------------------------------------------------------------

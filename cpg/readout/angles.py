@@ -32,8 +32,6 @@ from cpg.readout.filter import FilterParams, lowpass, scale
 from cpg.model.network import Network
 from cpg.sim.kernel import SimResult, simulate
 
-#: The servo PWM period: a controller emits one joint-angle sample per tick.
-SERVO_TICK_S = 0.020
 
 
 @dataclass(frozen=True)
@@ -201,20 +199,20 @@ class AngleRun:
     filtered: dict[str, np.ndarray]
     angles: dict[str, np.ndarray]  # degrees
 
-    def servo_samples(self, start_s: float, duration_s: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Angles at the 20 ms servo ticks in [start_s, start_s + duration_s); time from 0."""
+    def servo_samples(self, start_s: float, duration_s: float, tick_s: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Angles every `tick_s` (the servo tick) in [start_s, start_s + duration_s); time from 0."""
         if not (_is_real(start_s) and math.isfinite(start_s) and start_s >= 0):
             raise UserError(f"servo samples: start must be a finite number >= 0 s, got {start_s!r}")
         if not (_is_real(duration_s) and math.isfinite(duration_s) and duration_s > 0):
             raise UserError(f"servo samples: duration must be a finite number > 0 s, got {duration_s!r}")
-        n = int(math.floor(duration_s / SERVO_TICK_S + 1e-9))
+        n = int(math.floor(duration_s / tick_s + 1e-9))
         if n == 0:
             raise UserError(
-                f"servo samples: duration {duration_s} s is shorter than one servo tick ({SERVO_TICK_S} s); no samples")
+                f"servo samples: duration {duration_s} s is shorter than one servo tick ({tick_s} s); no samples")
         if self.t.size < 2:
             raise UserError(f"run too short for {duration_s} s of samples from {start_s} s")
         h = self.t[1] - self.t[0]
-        stride = int(round(SERVO_TICK_S / h))
+        stride = int(round(tick_s / h))
         k0 = int(round(start_s / h))
         idx = k0 + stride * np.arange(n)
         if idx[-1] >= self.t.size:
@@ -328,27 +326,33 @@ def gait_checks(t: np.ndarray, hip: np.ndarray, knee: np.ndarray, frequency_hz: 
     )
 
 
-#: Joints a run needs for the stick figure.
-LEG_JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
-
-
-def record_angle_run(run: AngleRun, net: Network, mcap_path, rrd_path, metadata: Mapping[str, str],
-                     geometry=None) -> None:
-    """Spikes and joint angles of a run on one timeline (MCAP + .rrd); with both legs'
-    hip and knee mapped, also the feet and the stick figure."""
+def record_controller_run(run, ctl, mcap_path, rrd_path, metadata: Mapping[str, str], geometry=None,
+                          source: str = "sim") -> None:
+    """A controller run (`cpg.sim.backends.Run`) on one timeline: spikes at every update, v and g
+    if the run kept them, the joint commands at the servo ticks and, with both legs' hip and
+    knee, the feet and the stick figure. Time 0 is the run's start."""
     from cpg.record import Recorder
     from cpg.robot import Geometry, pose
 
-    steps, neurons = run.result.spikes()
-    with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source="sim", metadata=dict(metadata)) as rec:
-        rec.log_spikes(steps * net.h, neurons, net.names)
-        rec.log_joint_angles(run.t, run.angles)
-        if not set(LEG_JOINTS) <= set(run.angles):
+    h = ctl.network.h
+    names = ctl.network.names
+    steps, neurons = run.spikes()
+    commands = {name: run.commands_deg[:, k] for k, name in enumerate(ctl.joint_names)}
+    t = run.time_s
+    with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source=source, metadata=dict(metadata)) as rec:
+        rec.log_spikes(steps * h, neurons, names)
+        if run.v is not None:
+            rec.log_traces(np.arange(run.raster.shape[0]) * h, run.v, run.g, names)
+        rec.log_joint_angles(t, commands)
+        if not set(LEG_JOINTS) <= set(commands):
             return
-        legs = pose(run.angles["left_hip"], run.angles["left_knee"], run.angles["right_hip"], run.angles["right_knee"],
-                    geometry or Geometry())
-        rec.log_scalars(run.t, "/sim/feet", {
+        legs = pose(*(commands[j] for j in LEG_JOINTS), geometry or Geometry())
+        rec.log_scalars(t, f"/{source}/feet", {
             "left_foot_x_m": legs.left.foot[:, 0], "left_foot_y_m": legs.left.foot[:, 1],
             "right_foot_x_m": legs.right.foot[:, 0], "right_foot_y_m": legs.right.foot[:, 1],
             "hip_height_m": legs.hip_height}, units="m")
-        rec.log_stick_figure(run.t, {"left": legs.left.stick(), "right": legs.right.stick()})
+        rec.log_stick_figure(t, {"left": legs.left.stick(), "right": legs.right.stick()})
+
+
+#: Joints a run needs for the stick figure.
+LEG_JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")

@@ -2,7 +2,8 @@
 
 A single-objective minimiser that knows nothing about neurons: a `Problem` is a
 batched objective ``f(population (P, G)) -> fitness (P,)`` plus optional per-gene
-bounds; `BreederGA` holds the algorithm's settings and `BreederGA.minimise` runs it.
+bounds; `BreederGA` holds the algorithm's settings, a `Termination` says when to stop, and
+`BreederGA.minimise(problem, trial, rng, termination)` runs it (a `Search` bundles the two).
 docs/ga.md explains the design choices; in short:
 
 - Genes are searched as sign * exp(y): the sign of every gene is the trial solution's
@@ -23,8 +24,8 @@ docs/ga.md explains the design choices; in short:
   that beat the better of their two parents; sigma grows by ``adapt_factor`` when it is
   above ``target_success`` and shrinks otherwise (Rechenberg's 1/5 rule applied to a
   population), clipped to [sigma_min, sigma_max].
-- Stop when the best fitness is below ``threshold`` or after ``max_generations``
-  generations (generation = one batched objective call).
+- Stop (`Termination`) when the best fitness is below ``threshold`` or after
+  ``max_generations`` generations (generation = one batched objective call).
 """
 
 from __future__ import annotations
@@ -93,11 +94,46 @@ class GAResult:
 
 
 @dataclass(frozen=True)
-class BreederGA:
-    """Settings of the breeder GA (defaults: the thesis' population and spread, our breeder)."""
+class Termination:
+    """When a run stops: the best fitness below ``threshold`` (converged) or ``max_generations`` done.
+
+    Generation 1 is the seeded initial population, so ``max_generations = 1`` evaluates it
+    and stops. ``threshold = -inf`` runs the full budget.
+    """
 
     threshold: float
     max_generations: int
+
+    def __post_init__(self):
+        if not (isinstance(self.max_generations, (int, np.integer)) and not isinstance(self.max_generations, bool)
+                and self.max_generations >= 1):
+            raise UserError(f"GA setting max_generations must be an integer >= 1, got {self.max_generations!r}")
+        if not (_real(self.threshold) and not np.isnan(self.threshold)):
+            raise UserError(f"GA setting threshold must be a number (stop once the best fitness is below it), "
+                            f"got {self.threshold!r}")
+
+    def converged(self, best: float) -> bool:
+        return bool(best < self.threshold)
+
+    def reached(self, generation: int, best: float) -> bool:
+        return self.converged(best) or generation >= self.max_generations
+
+
+@dataclass(frozen=True)
+class Search:
+    """An algorithm with its stop rule (pymoo's minimize(problem, algorithm, termination, seed))."""
+
+    algorithm: "BreederGA"
+    termination: Termination
+
+    def minimise(self, problem: Problem, trial: Sequence[float], rng: np.random.Generator | int) -> GAResult:
+        return self.algorithm.minimise(problem, trial, rng, self.termination)
+
+
+@dataclass(frozen=True)
+class BreederGA:
+    """Settings of the breeder GA (defaults: the thesis' population and spread, our breeder)."""
+
     population: int = 200
     init_spread: float = 5.0
     truncation: float = 0.1
@@ -115,11 +151,8 @@ class BreederGA:
             if not ok:
                 raise UserError(f"GA setting {what} must be {_RULES[what]}, got {value!r}")
 
-        for name in ("population", "max_generations"):
-            value = getattr(self, name)
-            need(isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-                 and value >= _MIN_INT[name], name, value)
-        need(_real(self.threshold) and not np.isnan(self.threshold), "threshold", self.threshold)
+        need(isinstance(self.population, (int, np.integer)) and not isinstance(self.population, bool)
+             and self.population >= 3, "population", self.population)
         need(_real(self.init_spread) and 0 < self.init_spread < np.inf, "init_spread", self.init_spread)
         need(_real(self.truncation) and 0 < self.truncation <= 1
              and round(self.truncation * self.population) >= 2, "truncation", self.truncation)
@@ -142,9 +175,9 @@ class BreederGA:
         return int(round(self.elite_children * (self.population - 1)))
 
     def minimise(
-        self, problem: Problem, trial: Sequence[float], rng: np.random.Generator | int
+        self, problem: Problem, trial: Sequence[float], rng: np.random.Generator | int, termination: "Termination"
     ) -> GAResult:
-        """Minimise ``problem`` starting from ``trial``; ``rng`` is a Generator or a seed."""
+        """Minimise ``problem`` from ``trial`` until ``termination``; ``rng`` is a Generator or a seed."""
         rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(_seed(rng))
         trial = np.asarray(trial, dtype=np.float64).reshape(-1)
         names = problem.gene_names
@@ -176,7 +209,7 @@ class BreederGA:
         self._log(history, 1, evaluations, fitness, np.nan, np.nan)
 
         generation = 1
-        while fitness.min() >= self.threshold and generation < self.max_generations:
+        while not termination.reached(generation, float(fitness.min())):
             order = np.argsort(fitness, kind="stable")
             parents = order[: self.n_parents]
             first = rng.integers(0, len(parents), size=P - 1)
@@ -211,7 +244,7 @@ class BreederGA:
             best_genes=x[best].copy(),
             best_fitness=float(fitness[best]),
             generations=generation,
-            converged=bool(fitness[best] < self.threshold),
+            converged=termination.converged(float(fitness[best])),
             evaluations=evaluations,
             history={k: np.asarray(v, dtype=np.int64 if k in ("generation", "evaluations") else np.float64)
                      for k, v in history.items()},
@@ -237,8 +270,6 @@ class BreederGA:
 
 _RULES = {
     "population": "an integer >= 3",
-    "max_generations": "an integer >= 1",
-    "threshold": "a number (stop once the best fitness is below it)",
     "init_spread": "a positive finite number",
     "truncation": "in (0, 1] and select at least 2 parents",
     "recombination_extension": "a finite number >= 0",
@@ -250,7 +281,6 @@ _RULES = {
     "sigma_spread": "a finite number >= 1 (1 = every child uses sigma itself)",
     "elite_children": "in [0, 1) (fraction of children that mutate the elite without recombination)",
 }
-_MIN_INT = {"population": 3, "max_generations": 1}
 
 
 def _real(value) -> bool:

@@ -58,6 +58,8 @@ class Run:
     angles_deg: np.ndarray  # (n, joints) scaled readout before the limits
     commands_deg: np.ndarray  # (n, joints) what the servos are sent (inside the limits)
     clamped: np.ndarray  # bool (n, joints): the limits changed the command
+    v: np.ndarray | None = None  # (n*S, neurons) after each update, when traces were asked for
+    g: np.ndarray | None = None
 
     @property
     def n_ticks(self) -> int:
@@ -67,6 +69,11 @@ class Run:
     def time_s(self) -> np.ndarray:
         """Each command's time from the run's start: the end of its tick."""
         return (np.arange(self.n_ticks) + 1) * (self.steps_per_tick * self.h)
+
+    def table(self, joint_names) -> dict[str, np.ndarray]:
+        """The commands as CSV columns: tick, time_s, <joint>_deg."""
+        return {"tick": np.arange(self.n_ticks), "time_s": self.time_s,
+                **{f"{name}_deg": self.commands_deg[:, k] for k, name in enumerate(joint_names)}}
 
     def spikes(self) -> tuple[np.ndarray, np.ndarray]:
         """(update, neuron) index arrays, updates counted from the run's start."""
@@ -102,16 +109,19 @@ class InstanceBase:
         self.ticks = 0
         self.clamped_total = np.zeros(len(self.controller.joints), dtype=np.int64)
 
-    def run(self, n_ticks: int) -> Run:
+    def run(self, n_ticks: int, traces: bool = False) -> Run:
+        """`n_ticks` ticks at once; ``traces`` keeps v and g after every update (backends that can)."""
         if isinstance(n_ticks, bool) or not isinstance(n_ticks, (int, np.integer)) or n_ticks < 1:
             raise UserError(f"run: the number of ticks must be a positive integer, got {n_ticks!r}")
         first = self.state().step
-        raster, angles, commands = self._advance(int(n_ticks))
+        self.traces = None
+        raster, angles, commands = self._advance(int(n_ticks), traces) if traces else self._advance(int(n_ticks))
         clamped = commands != angles
         self.ticks += int(n_ticks)
         self.clamped_total += clamped.sum(axis=0)
         ctl = self.controller
-        return Run(first, ctl.steps_per_tick, ctl.network.h, raster, angles, commands, clamped)
+        v, g = self.traces if self.traces is not None else (None, None)
+        return Run(first, ctl.steps_per_tick, ctl.network.h, raster, angles, commands, clamped, v, g)
 
     def tick(self) -> TickOutput:
         r = self.run(1)

@@ -24,7 +24,7 @@ from cpg.sim.kernel import _dg, _dv
 @nb.njit(cache=True, error_model="numpy")
 def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
              term_idx, term_gain, n_terms, filt, scale,
-             v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged):  # pragma: no cover
+             v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged, v_tr, g_tr):  # pragma: no cover
     n = par.shape[0]
     J = term_idx.shape[0]
     half = 0.5 * h
@@ -83,6 +83,9 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
             t_fire[i] = tf
             out[i] = spk
             raster[k, i] = 1 if spk else 0
+            if v_tr.shape[0] > 0:
+                v_tr[k, i] = v1
+                g_tr[k, i] = g1
         for c in range(J):
             s = 0.0
             for m in range(n_terms[c]):
@@ -141,19 +144,23 @@ class NumbaInstance(InstanceBase):
         self.integrator = INTEGRATORS.index(net.integrator)
         super().__init__(controller)
 
-    def _advance(self, n_ticks):
+    def _advance(self, n_ticks, traces=False):
         S = self.controller.steps_per_tick
         raster = np.zeros((n_ticks * S, self.n), dtype=np.uint8)
+        v_tr = np.zeros((n_ticks * S if traces else 0, self.n))
+        g_tr = np.zeros_like(v_tr)
         angles = np.zeros((n_ticks, self.J))
         commands = np.zeros((n_ticks, self.J))
         diverged = np.full(2, -1, dtype=np.int64)
         stopped = _advance(n_ticks, S, self.controller.network.h, self.order, self.integrator, self.par, self.sources,
                            self.n_sources, self.w_in, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
                            self.v, self.g, self.t_fire, self.out, self.fx, self.fy, self.flast, self.fspike,
-                           raster, angles, commands, diverged)
+                           raster, angles, commands, diverged, v_tr, g_tr)
         if stopped >= 0:
             raise diverged_error(self.controller, self.step + int(diverged[0]), int(diverged[1]))
         self.step += n_ticks * S
+        if traces:
+            self.traces = (v_tr, g_tr)
         return raster, angles, commands
 
     def state(self) -> ControllerState:

@@ -15,7 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cpg.readout.angles import SERVO_TICK_S, fundamental_phase_deg, record_angle_run
+from cpg.io.csv import write_csv
+from cpg.model.controller import save_controller
+from cpg.protocols.controller_design import Limits, design_controller, ticks_after
+from cpg.readout.angles import fundamental_phase_deg, record_controller_run
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams
 from cpg.protocols.filter_tuning import FilterGrid, Window, design_filters
@@ -33,6 +36,8 @@ grid = FilterGrid.from_config(cfg["filter_tuning"])
 out = Path(smk.output.directory)
 out.mkdir(parents=True, exist_ok=True)
 geo = load_geometry(cfg["geometry"])
+tick = float(smk.config["controller"]["servo_tick_s"])
+limits = Limits.from_config(smk.config["controller"])
 stage1 = pd.read_csv(smk.input.stage1)
 stage2 = pd.read_csv(smk.input.stage2)
 # the knee neurons: the stage-2 neurons of this phase behind CPG1 (the Canonical network's knee delay)
@@ -87,7 +92,7 @@ for f, csv_path in zip(cfg["frequencies_hz"], smk.output.csv, strict=True):
     h = top15.network.h
     k0, k1 = res15["window_steps"]
     window = Window(int(round(cfg["settle_periods"] / f / h)), k0, k1, h, res15["frequency_hz"],
-                    int(round(SERVO_TICK_S / h)))
+                    int(round(tick / h)))
     design = design_filters(run15, top15.network.names, top15.joints.joints, REFERENCE_OF,
                             {"left_hip": hip15, "right_hip": hip15}, grid, window)
     top_tuned = top15.with_joint_filters({j: d["tuned"].params for j, d in design.items()})
@@ -98,23 +103,27 @@ for f, csv_path in zip(cfg["frequencies_hz"], smk.output.csv, strict=True):
         ripple_of = {j: design[j]["current" if label == "table15" else "tuned"] for j in JOINTS}
         by_filters[label] = {**res, "checks": {leg: asdict(c) for leg, c in res["checks"].items()},
                              "filters": {j: ripple_of[j].to_dict() for j in JOINTS}}
-        t, angles = run.servo_samples(res["window_start_s"], cfg["output_periods"] / f)
-        curves[label][f] = (t, angles)
+        curves[label][f] = run.servo_samples(res["window_start_s"], cfg["output_periods"] / f, tick)
     summary[f"{f:g}"] = {"by_filters": by_filters, "diagnostics": diagnostics(top15, run15, res15, h),
                          "target_lag_deg": {j: d["target_lag_deg"] for j, d in design.items()}}
     for label in runs:
         log(f"{f:g} Hz {label}: left {by_filters[label]['checks']['left']}, "
             f"knee filter {by_filters[label]['filters']['left_knee']}")
     top, run, res = runs[mode]
-    t, angles = curves[mode][f]
-    table = pd.DataFrame({"time_s": t, **{f"{j}_deg": angles[j] for j in JOINTS}})
-    table.to_csv(csv_path, index=False, float_format="%.6f")
-    n = int(round(1 / f / SERVO_TICK_S))
-    legs = pose(*(angles[j][:n] for j in JOINTS), geo)
-    animate_gait(t[:n], legs, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({mode} filters)", cfg["gif_fps"])
-    record_angle_run(run, top.network, out / f"{f:g}hz.mcap", out / f"{f:g}hz.rrd",
-                     run_metadata(stage="canonical", config=smk.config, extra={"frequency_hz": f, "filters": mode}),
-                     geo)
+    # the written controller: these filters, scaled on the settled run, starting at the measured window
+    k_settle = int(round(cfg["settle_periods"] / f / h))
+    ctl = design_controller(top.network, top.joints, limits, (k_settle, run.t.size), ticks_after(res["window_start_s"], tick),
+                            servo_tick_s=tick, name=top.network.name,
+                            provenance={"stage": "canonical", "frequency_hz": f, "filters": mode, "source": cfg["source"]})
+    save_controller(ctl, out / f"{f:g}hz.yaml")
+    played = ctl.make_instance("numba").run(ticks_after(cfg["output_periods"] / f, tick), traces=True)
+    write_csv(played.table(ctl.joint_names), csv_path)
+    curves[mode][f] = (played.time_s, {j: played.commands_deg[:, k] for k, j in enumerate(ctl.joint_names)})
+    n = int(round(1 / f / tick))
+    legs = pose(*(played.commands_deg[:n, ctl.joint_names.index(j)] for j in JOINTS), geo)
+    animate_gait(played.time_s[:n], legs, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({mode} filters)", cfg["gif_fps"])
+    record_controller_run(played, ctl, out / f"{f:g}hz.mcap", out / f"{f:g}hz.rrd",
+                          run_metadata(stage="canonical", config=smk.config, extra={"frequency_hz": f, "filters": mode}), geo)
 plot_application(curves[mode], smk.output.figure)
 plot_filter_comparison(curves, smk.output.comparison_figure)
 with open(smk.output.summary, "w") as fh:

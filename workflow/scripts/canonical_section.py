@@ -3,7 +3,6 @@
 import json
 from pathlib import Path
 
-from cpg.readout.angles import SERVO_TICK_S
 from cpg.pipeline import setup
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
@@ -137,7 +136,7 @@ write_section(
     "<h3>Canonical application (16.3, Figures 71-76)</h3>",
     paragraph(f"Stage-1 oscillators and stage-2 p = {float(cfg['phase_deg']):g} deg neurons (source: {app['source']}) in the Canonical "
               f"network; both legs, the right one 180 deg from the left. {cfg['output_periods']} periods at the "
-              f"{1000 * SERVO_TICK_S:g} ms servo tick are in "
+              f"{1000 * float(smk.config['controller']['servo_tick_s']):g} ms servo tick are in "
               f"results/canonical/<f>hz.csv, written with the {mode} filters (config canonical.filters)."),
     paragraph("Why table15 does not fit these neurons: the knee extensor is held down by CPG2 and can only fire "
               "between its release (~90 deg) and CPG2's next burst (180 deg), and the stage-2 neurons fire short "

@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 
-from cpg.readout.angles import SERVO_TICK_S
 from cpg.readout.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
 from cpg.protocols.half_centre import hco_cycles, table07_network
 from cpg.sim.kernel import simulate
@@ -31,7 +30,7 @@ freqs, psd = power_spectrum(signal[k0:whole], h)
 fc1 = suggest_fc1(signal[k0:whole], h, cfg["psd_fraction"], cfg["psd_band_max_hz"])
 variants = {"A = B = 0": FilterParams(cfg["fc1"], cfg["fc2"]),
             f"A = {cfg['adaptive']['A']:g}, B = {cfg['adaptive']['B']:g}": FilterParams(cfg["fc1"], cfg["fc2"], **cfg["adaptive"])}
-stride = int(round(SERVO_TICK_S / h))  # simulation steps per servo tick
+stride = int(round(float(smk.config["controller"]["servo_tick_s"]) / h))  # simulation steps per servo tick
 angles, summary = {}, {"period_s": period, "suggested_fc1_hz": fc1, "integrator": net.integrator,
                        "servo_tick_s": stride * h, "step_s": h, "variants": {}}
 for label, params in variants.items():

@@ -21,7 +21,8 @@ from cpg.sim.kernel import steps_for
 from cpg.pipeline import setup
 from cpg.plots import human as plots
 from cpg.record import run_metadata
-from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
+from cpg.reporting import (comparison_table, count_summary, figure, html_table, paragraph, quantile_table, seed_summary,
+                           write_section)
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
@@ -211,11 +212,13 @@ if stats_rows:
                     "thesis protocol MSE median": d.thesis_protocol_mse_deg2.median(),
                     "min": d.thesis_protocol_mse_deg2.min(), "max": d.thesis_protocol_mse_deg2.max(),
                     f"≤ thesis": f"{(d.thesis_protocol_mse_deg2 <= th).sum()}/{len(d)}",
-                    "neurons (thesis protocol)": ", ".join(map(str, sorted(d.thesis_protocol_neurons))),
+                    "neurons (thesis protocol)": count_summary(d.thesis_protocol_neurons),
                     "refined MSE median": d.final_mse_deg2.median(), "refined max": d.final_mse_deg2.max(),
                     "refined < goal": f"{(d.final_mse_deg2 < float(cfg['refine']['threshold_deg2'])).sum()}/{len(d)}",
-                    "neurons (refined)": ", ".join(map(str, sorted(d.final_neurons)))})
-    parts += [html_table(agg, caption=f"Statistics mode: seeds {', '.join(map(str, cfg['statistics_seeds']))}"),
-              figure("results/human/fig_statistics.png", "MSE and surviving-neuron counts over seeds")]
+                    "neurons (refined)": count_summary(d.final_neurons)})
+    parts += [html_table(agg, caption=f"Statistics mode: seeds {seed_summary(cfg['statistics_seeds'])}"),
+              figure("results/human/fig_statistics.png", "MSE and surviving-neuron counts over seeds"),
+              html_table(quantile_table(df, ["joint"], ["thesis_protocol_mse_deg2", "final_mse_deg2", "wall_time_s"]),
+                         caption="MSE (deg^2) and wall time (s) per joint over the seeds: mean and quantiles")]
 write_section(out.section, "human", "Human-like controller (thesis 15.2 and 16.4)", *parts)
 log("section written")

@@ -5,11 +5,12 @@ import json
 import time
 
 from cpg.gait import read_cycle
+from cpg.model.controller import save_controller
+from cpg.protocols.controller_design import Limits, warm_start_ticks
 from cpg.protocols.human import (
-    evolve_joint, hco_from_config, joint_network, joint_rng, load_initial_genes, make_target,
+    evolve_joint, hco_from_config, joint_controller, joint_rng, load_initial_genes, make_target,
     protocol_from_config, run_record, controller_from_record,
 )
-from cpg.model.network import save_network
 from cpg.pipeline import setup
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
@@ -34,9 +35,13 @@ log(f"{joint}: thesis protocol MSE {run.pruned.mse:.3f} deg^2 with {len(run.prun
 with open(smk.output.run, "w") as fh:
     json.dump(record, fh, indent=1)
 if "network" in smk.output.keys():
-    save_network(joint_network(hco, controller_from_record(record), cfg["leg"]), smk.output.network)
-    save_network(joint_network(hco, controller_from_record(record, "pruned"), cfg["leg"]),
-                           smk.output.thesis_network)
+    ccfg = smk.config["controller"]
+    for stage, path in ((None, smk.output.network), ("pruned", smk.output.thesis_network)):
+        ctl = joint_controller(hco, controller_from_record(record, stage), Limits.from_config(ccfg),
+                               float(ccfg["servo_tick_s"]), warm_start_ticks(ccfg, target.period_s), cfg["leg"],
+                               provenance={"stage": "human_controller", "joint": joint, "seed": seed,
+                                           "protocol": stage or record["final"]})
+        save_controller(ctl, path)
     with open(smk.output.history, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(run.history[0]))
         writer.writeheader()

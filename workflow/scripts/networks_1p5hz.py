@@ -8,10 +8,10 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
-import yaml
 
-from cpg.readout.angles import SERVO_TICK_S, record_angle_run
+from cpg.model.controller import save_controller
+from cpg.protocols.controller_design import Limits, design_controller, ticks_after
+from cpg.readout.angles import record_controller_run
 from cpg.readout.filter import FilterParams
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
@@ -25,6 +25,8 @@ cfg = smk.config["canonical"]
 out = Path(smk.output.directory)
 out.mkdir(parents=True, exist_ok=True)
 geo = load_geometry(cfg["geometry"])
+tick = float(smk.config["controller"]["servo_tick_s"])
+limits = Limits.from_config(smk.config["controller"])
 t8, t9 = read_thesis_tables(cfg["table08"], cfg["table09"])
 labels = {t8["oscillators"]["I_oscillator"]: "I", t8["motor"]["I270"]: "I270",
           t9["motor"]["I180plus"]: "I180+", t9["motor"]["I90"]: "I90"}
@@ -39,14 +41,15 @@ for name, top in thesis_1p5hz(t8, t9, FilterParams(**cfg["network_filter"])).ite
     plot_network_angles(run, top.network.names, (start, start + 2 / result["frequency_hz"]),
                         f"{name} at 1.5 Hz (table0{8 if '2' not in name else 9})", out / f"fig_{name}.png")
     plot_wiring(top, out / f"wiring_{name}.png", labels)
-    k0 = int(round(start / top.network.h))
-    stride = int(round(SERVO_TICK_S / top.network.h))  # simulation steps per servo tick
-    idx = k0 + stride * np.arange(int(1 / result["frequency_hz"] / (stride * top.network.h)))  # one period of ticks
-    legs = pose(*(run.angles[j][idx] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
-    animate_gait(run.t[idx] - run.t[idx[0]], legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
-    network_file = top.network_with_joints().to_dict() | {"meta": top.joints.to_dict()}
-    (out / f"{name}.yaml").write_text(yaml.safe_dump(network_file, sort_keys=False, width=120))
-    record_angle_run(run, top.network, out / f"{name}.mcap", out / f"{name}.rrd",
-                     run_metadata(stage="canonical", config=smk.config, extra={"network": name}), geo)
+    h = top.network.h
+    ctl = design_controller(top.network, top.joints, limits, (int(round(cfg["settle_periods"] / 1.5 / h)), run.t.size),
+                            ticks_after(start, tick), servo_tick_s=tick, name=name,
+                            provenance={"stage": "canonical", "network": name, "frequency_hz": 1.5})
+    save_controller(ctl, out / f"{name}.yaml")
+    played = ctl.make_instance("numba").run(ticks_after(1 / result["frequency_hz"], tick), traces=True)
+    legs = pose(*(played.commands_deg[:, ctl.joint_names.index(j)] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
+    animate_gait(played.time_s, legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
+    record_controller_run(played, ctl, out / f"{name}.mcap", out / f"{name}.rrd",
+                          run_metadata(stage="canonical", config=smk.config, extra={"network": name}), geo)
 with open(smk.output.summary, "w") as fh:
     json.dump(summary, fh, indent=2)
