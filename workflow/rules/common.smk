@@ -104,3 +104,23 @@ def human_inputs(wildcards=None):
     else:
         inputs["hco_table07"] = cfg["hco_table07"]
     return inputs
+
+
+def physics_gaits():
+    """Gait name -> (what the rule waits for, the file it reads, frequency in Hz).
+
+    physics.commands: "controller" runs each controller file tick by tick (docs/controller.md),
+    "csv" repeats the last period of its 20 ms command table.
+    """
+    controller = config["physics"]["commands"] == "controller"
+    gaits = {}
+    if config["physics"]["canonical"]:
+        for f in config["canonical"]["frequencies_hz"]:
+            if controller:
+                gaits[f"canonical_{f:g}hz"] = ("results/canonical/application", f"results/canonical/application/{f:g}hz.yaml", float(f))
+            else:
+                gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
+    if config["physics"]["human"]:
+        human = "results/human/combined.yaml" if controller else "results/human/combined.csv"
+        gaits["human_combined"] = (human, human, float(config["human"]["frequency_hz"]))
+    return gaits

@@ -6,28 +6,6 @@ import re
 
 PHYS = "results/physics"
 PHYS_CFG = config["physics"]
-
-
-def physics_gaits():
-    """Gait name -> (what the rule waits for, the file it reads, frequency in Hz).
-
-    physics.commands: "controller" runs each controller file tick by tick (docs/controller.md),
-    "csv" repeats the last period of its 20 ms command table.
-    """
-    controller = PHYS_CFG["commands"] == "controller"
-    gaits = {}
-    if PHYS_CFG["canonical"]:
-        for f in config["canonical"]["frequencies_hz"]:
-            if controller:
-                gaits[f"canonical_{f:g}hz"] = ("results/canonical/application", f"results/canonical/application/{f:g}hz.yaml", float(f))
-            else:
-                gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
-    if PHYS_CFG["human"]:
-        human = "results/human/combined.yaml" if controller else "results/human/combined.csv"
-        gaits["human_combined"] = (human, human, float(config["human"]["frequency_hz"]))
-    return gaits
-
-
 PHYSICS_GAITS = physics_gaits()
 PHYSICS_SEARCH = [f"{f:g}" for f in PHYS_CFG["search"]["frequencies_hz"]] if PHYS_CFG["search"]["enabled"] else []
 
