@@ -31,6 +31,10 @@ rule firmware_export:
         controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
     wildcard_constraints:
         fmt="fixed|float32|float64",
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds
+        mem_mb=1000,
+        runtime=15,  # minutes
     log:
         "logs/firmware_export/{controller}_{fmt}.log",
     benchmark:
@@ -54,6 +58,10 @@ rule firmware_check:
     params:
         settings=settings("firmware"),  # rerun when these config sections change
         controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
+    threads: 1
+    resources:  # requests on a cluster: 60 s runs per format, QEMU and simavr budgets
+        mem_mb=2000,
+        runtime=30,  # minutes
     log:
         "logs/firmware_check/{controller}.log",
     benchmark:
@@ -75,6 +83,10 @@ rule firmware:
         summary=f"{FW_DIR}/summary.json",
     params:
         settings=settings("firmware"),  # rerun when these config sections change
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/firmware/section.log",
     benchmark:
