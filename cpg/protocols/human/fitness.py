@@ -1,0 +1,102 @@
+"""The SPEC 7 fitness of one joint (batched): simulate two periods, sum, filter, scale, score.
+
+Simulate 0 .. 2T (T = 1/f), scale the filtered signal by the extremes of its second period,
+sample that period at the n instants of one human period and return the mean squared error
+in deg^2 (the choices where the thesis is silent: docs/human_controller.md and the package
+docstring).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cpg.errors import UserError
+from cpg.readout.angles import summed_signals
+from cpg.readout.filter import lowpass_members
+from cpg.readout.scaling import apply_scale, calibrate
+from cpg.search.objectives import gene_array
+from cpg.sim.kernel import SimResult, simulate_population, steps_for
+from cpg.protocols.human.network import (
+    GENE_NAMES, MOTOR_NEURONS, HalfCentre, _check_survivors, _gene, motor_gene_indices, population_arrays,
+)
+from cpg.protocols.human.targets import Target
+
+
+def fitness_window_steps(period_s: float, h: float) -> tuple[int, int]:
+    """The updates whose filtered signal set the fitness' scale: the second period, round(T/h) .. floor(2T/h)."""
+    return int(round(period_s / h)), steps_for(2 * period_s, h)
+
+
+def mse(target: np.ndarray, simulated: np.ndarray) -> np.ndarray:
+    """sum_k (human_k - sim_k)^2 / n along the last axis (deg^2)."""
+    diff = np.asarray(target, dtype=np.float64) - np.asarray(simulated, dtype=np.float64)
+    return np.mean(diff * diff, axis=-1)
+
+
+@dataclass(frozen=True)
+class Window:
+    """Where the fitness looks: the second period's steps and the target's sample steps."""
+
+    n_steps: int  # simulated steps, 0 .. 2T
+    ref_start: int  # first step of the second period
+    ref_stop: int  # one past the run's last step (the scale's reference runs to the end)
+    sample_steps: np.ndarray  # (n,) step compared with each target sample
+
+    @classmethod
+    def for_target(cls, target: Target, h: float) -> "Window":
+        T = target.period_s
+        start, stop = fitness_window_steps(T, h)
+        n_steps = stop
+        sample = np.rint((T + target.t_s) / h).astype(np.int64)
+        return cls(n_steps=n_steps, ref_start=start, ref_stop=stop, sample_steps=np.minimum(sample, n_steps - 1))
+
+
+@dataclass
+class Evaluation:
+    """Everything one fitness call computed, kept for figures and files."""
+
+    mse: np.ndarray  # (P,) deg^2 (+inf for failed members)
+    angle: np.ndarray  # (P, S) scaled joint angle at every 2 ms step
+    summed: np.ndarray  # (P, S) weighted spike sum before the filter
+    sampled: np.ndarray  # (P, n) the angle at the target's instants
+    result: SimResult
+
+
+@dataclass(frozen=True)
+class ControllerFitness:
+    """The SPEC 7 fitness of one joint for networks with the given survivors (batched)."""
+
+    hco: HalfCentre
+    target: Target
+    survivors: tuple[str, ...] = MOTOR_NEURONS
+    h: float = 0.002
+    window: Window = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "survivors", _check_survivors(self.survivors))
+        object.__setattr__(self, "window", Window.for_target(self.target, self.h))
+
+    def evaluate(self, genes, *, n_steps: int | None = None, traces: bool = False) -> Evaluation:
+        """Simulate, sum, filter, scale (by the second period) and score a population."""
+        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
+        win = self.window
+        steps = win.n_steps if n_steps is None else max(int(n_steps), win.n_steps)
+        params, weights = population_arrays(self.hco, genes, self.survivors)
+        result = simulate_population(params, weights, steps, h=self.h, traces=traces)
+        A = genes[:, [motor_gene_indices(m)[2] for m in self.survivors]]
+        summed = summed_signals(result.raster[:, :, 2:], A)
+        failed = (result.diverged[:, 0] >= 0) | ~(summed != 0).any(axis=1)
+        summed[failed] = 0.0
+        y = lowpass_members(summed, self.h, genes[:, _gene("fc1_hz")], genes[:, _gene("fc2_hz")])
+        lo, hi = self.target.range_deg
+        positive, negative = calibrate(y[:, win.ref_start:win.ref_stop])
+        angle = apply_scale(y, lo, hi, positive[:, None], negative[:, None])
+        sampled = angle[:, win.sample_steps]
+        score = mse(self.target.angle_deg, sampled)
+        score[failed | ~np.isfinite(score)] = np.inf
+        return Evaluation(mse=score, angle=angle, summed=summed, sampled=sampled, result=result)
+
+    def __call__(self, genes) -> np.ndarray:
+        return self.evaluate(genes).mse
