@@ -65,9 +65,10 @@ def _host_run(d: Path, ticks: int, tmp: Path):
     return pd.read_csv(angles), pd.read_csv(spikes)
 
 
-def _raster(spikes: pd.DataFrame, first: int, n_steps: int, n: int) -> np.ndarray:
-    r = np.zeros((n_steps, n), dtype=np.uint8)
-    r[spikes.step.to_numpy() - first, spikes.neuron.to_numpy()] = 1
+def _raster(spikes: pd.DataFrame, names: list[str], n_steps: int) -> np.ndarray:
+    """The host program's spikes.csv (run-relative update, neuron name) as a raster."""
+    r = np.zeros((n_steps, len(names)), dtype=np.uint8)
+    r[spikes.step.to_numpy(), spikes.neuron.map({n: i for i, n in enumerate(names)}).to_numpy()] = 1
     return r
 
 
@@ -76,8 +77,7 @@ def test_float64_host_build_equals_the_python_reference_bit_for_bit(exported, hu
     assert list(angles.columns[:2]) == ["tick", "time_s"]
     cmd = angles[[f"{j}_deg" for j in human.joint_names]].to_numpy()
     np.testing.assert_array_equal(cmd, reference_run.commands_deg)  # %.17g round-trips doubles exactly
-    first = human.initial_state().step
-    np.testing.assert_array_equal(_raster(spikes, first, 2500, human.network.n), reference_run.raster)
+    np.testing.assert_array_equal(_raster(spikes, human.network.names, 2500), reference_run.raster)
     np.testing.assert_allclose(angles.time_s, reference_run.time_s, rtol=0, atol=1e-12)
 
 
@@ -112,7 +112,7 @@ def test_float32_c_equals_the_float32_reference(human, tmp_path, monkeypatch):
 def test_fixed_point_meets_the_error_targets(exported, human, reference_run, tmp_path):
     angles, spikes = _host_run(exported["fixed"], 250, tmp_path)
     cmd = angles[[f"{j}_deg" for j in human.joint_names]].to_numpy()
-    raster = _raster(spikes, human.initial_state().step, 2500, human.network.n)
+    raster = _raster(spikes, human.network.names, 2500)
     agr = agreement(reference_run.raster, reference_run.commands_deg, raster, cmd, human.servo_tick_s)
     assert agr.within_2 >= 0.99
     assert agr.max_angle_error_deg <= 1.0 and agr.rms_angle_error_deg <= 0.25
@@ -281,3 +281,14 @@ def test_a_machine_without_a_toolchain_reports_what_was_not_built(human, tmp_pat
     assert json.loads((tmp_path / "fw" / "status.json").read_text()) == status
     with pytest.raises(build.ToolMissing, match="apt-get install -y gcc-avr"):
         build.make(tmp_path / "fw", "avr")
+
+
+def test_host_program_output_compares_directly_with_cpg_angles(exported, human, tmp_path):
+    """The float64 host program writes what `cpg angles` writes for the same controller and length."""
+    angles, spikes = _host_run(exported["float64"], 100, tmp_path)
+    assert main(["angles", str(HUMAN), "--duration", "2", "--out", str(tmp_path / "py"), "--no-record"]) == 0
+    py_angles, py_spikes = pd.read_csv(tmp_path / "py" / "angles.csv"), pd.read_csv(tmp_path / "py" / "spikes.csv")
+    cols = [f"{j}_deg" for j in human.joint_names]
+    np.testing.assert_array_equal(angles[cols].to_numpy(), py_angles[cols].to_numpy())
+    np.testing.assert_array_equal(angles.tick, py_angles.tick)
+    pd.testing.assert_frame_equal(spikes, py_spikes[["step", "neuron"]])

@@ -83,7 +83,6 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
     Returns (checks, angles table of the first seconds: Python float64 and C fixed, the fixed C run)."""
     ticks = int(round(cfg["equivalence_s"] / controller.servo_tick_s))
     ref = controller.make_instance(backend="numba").run(ticks)
-    first = controller.initial_state().step
     checks = {"controller": controller.name, "neurons": controller.network.n, "joints": controller.joint_names,
               "ticks": ticks, "formats": {}}
     c_run = None
@@ -98,7 +97,8 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
         a, s = pd.read_csv(angles_csv), pd.read_csv(spikes_csv)
         cmd = a[[f"{j}_deg" for j in controller.joint_names]].to_numpy()
         raster = np.zeros_like(ref.raster)
-        raster[s.step.to_numpy() - first, s.neuron.to_numpy()] = 1
+        index = {name: i for i, name in enumerate(controller.network.names)}
+        raster[s.step.to_numpy(), s.neuron.map(index).to_numpy()] = 1
         entry["agreement"] = agreement(ref.raster, ref.commands_deg, raster, cmd, controller.servo_tick_s).to_dict()
         entry["bit_identical"] = bool(np.array_equal(raster, ref.raster) and np.array_equal(cmd, ref.commands_deg))
         if fmt == "fixed":

@@ -302,6 +302,9 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     channels = servo_channels or {}
     e.int_array("uint8_t", "cpg_servo_channel", [channels.get(j.name, k) for k, j in enumerate(controller.joints)],
                 "HAL servo/sensor channel of each joint")
+    neuron_names = ", ".join(json.dumps(name) for name in net.names)
+    e.h.append(f"extern const char *const cpg_neuron_names[{net.n}];")
+    e.c.append(f"const char *const cpg_neuron_names[{net.n}] = {{{neuron_names}}};")
     names = ", ".join(json.dumps(j.name) for j in controller.joints)
     e.h.append(f"extern const char *const cpg_joint_names[{len(controller.joints)}];")
     e.c.append(f"const char *const cpg_joint_names[{len(controller.joints)}] = {{{names}}};")

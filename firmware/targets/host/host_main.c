@@ -2,7 +2,8 @@
  *
  *   cpg_host TICKS ANGLES.csv SPIKES.csv [--playback TABLE.csv]
  * ANGLES.csv: tick,time_s,<joint>_deg... (the clamped commands, %.17g: exact for doubles)
- * and <joint>_pulse_us; SPIKES.csv: step,neuron (update index from the start of the run).
+ * and <joint>_pulse_us; SPIKES.csv: step,neuron (update index from the start of the run, neuron
+ * name): the layout of `cpg angles`' angles.csv and spikes.csv.
  * With --playback, TABLE.csv (one row of centidegree integers per tick, joint order,
  * no header) is played instead of the network: the thesis' table mode.
  */
@@ -80,7 +81,7 @@ int main(int argc, char **argv)
     fprintf(angles, "\n");
     fprintf(spikes, "step,neuron\n");
     for (i = 0; i < ticks; ++i) {
-        unsigned long first = (unsigned long)state.step;
+        unsigned long first = (unsigned long)(state.step - CPG_INIT_STEP);
         uint8_t k, n;
         cpg_tick(&state, &out);
         for (j = 0; j < CPG_N_JOINTS; ++j)
@@ -94,7 +95,7 @@ int main(int argc, char **argv)
         for (k = 0; k < CPG_STEPS_PER_TICK; ++k)
             for (n = 0; n < CPG_N_NEURONS; ++n)
                 if (out.spikes[k][n >> 3] & (1u << (n & 7u)))
-                    fprintf(spikes, "%lu,%u\n", first + k, (unsigned)n);
+                    fprintf(spikes, "%lu,%s\n", first + k, cpg_neuron_names[n]);
         hal_tick_wait();
     }
     fclose(angles);
