@@ -133,10 +133,23 @@ def test_file_round_trip_is_exact(tmp_path):
                                   ctl.make_instance("numba").run(50).commands_deg)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_float32_numba_equals_the_float32_reference(seed):
+    ctl = random_controller(seed)
+    try:
+        ref = ctl.make_instance("reference", "float32").run(20)
+    except UserError:
+        return
+    fast = ctl.make_instance("numba", "float32").run(20)
+    assert fast.commands_deg.dtype == np.float32
+    np.testing.assert_array_equal(ref.raster, fast.raster)
+    np.testing.assert_array_equal(ref.commands_deg, fast.commands_deg)
+
+
 def test_float32_stays_close_to_float64():
     ctl = hco_controller(warm_ticks=100)
     f64 = ctl.make_instance("reference", "float64").run(250)
-    f32 = ctl.make_instance("reference", "float32").run(250)
+    f32 = ctl.make_instance("numba", "float32").run(250)
     assert f32.commands_deg.dtype == np.float32
     diff = np.abs(f32.commands_deg.astype(np.float64) - f64.commands_deg)
     # the half-centre's spikes are robust to rounding; the angle error is rounding-level
@@ -186,8 +199,8 @@ def test_bad_joint_and_backend_requests():
         controller_from_dict(_with(data, ("readout", "joints"), [joint]), "c.yaml")
     with pytest.raises(UserError, match="unknown backend"):
         hco_controller().make_instance("gpu")
-    with pytest.raises(UserError, match="float64 only"):
-        hco_controller().make_instance("numba", "float32")
+    with pytest.raises(UserError, match="unknown dtype"):
+        hco_controller().make_instance("numba", "float16")
 
 
 def test_cpg_angles_reproduces_an_instance_run_from_the_file(tmp_path):

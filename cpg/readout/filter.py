@@ -52,26 +52,31 @@ class FilterParams:
             raise UserError(f"filter: A must be >= 0 (it lengthens the first stage's RC), got {self.A!r}")
 
 
+#: 2 pi as the filter multiplies it (2.0 * math.pi, exact in binary)
+TWO_PI = 2.0 * math.pi
+
+
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def filter_step(s, h, fc1, A, B, alpha2, x, y, lasttime, tspike):  # pragma: no cover - compiled
+def filter_step(s, h, fc1, A, B, alpha2, x, y, lasttime, tspike, zero, one, two_pi):  # pragma: no cover - compiled
     """One sample of the filter: returns (x, y, lasttime, tspike). The one compiled copy of the
-    equations (batched readout and the numba controller backend both call it)."""
-    if s != 0.0:
+    equations (batched readout and the numba controller backend both call it); the constants
+    come in as arguments so the same code runs in float64 or float32."""
+    if s != zero:
         lasttime = tspike
-        tspike = 0.0
+        tspike = zero
     else:
         tspike += h
-    rc1 = (1.0 + A * lasttime) / (2.0 * math.pi * fc1)
+    rc1 = (one + A * lasttime) / (two_pi * fc1)
     alpha1 = h / (rc1 + h)
-    x = alpha1 * s * (1.0 + B * lasttime) + (1.0 - alpha1) * x
-    y = alpha2 * x + (1.0 - alpha2) * y
+    x = alpha1 * s * (one + B * lasttime) + (one - alpha1) * x
+    y = alpha2 * x + (one - alpha2) * y
     return x, y, lasttime, tspike
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def second_stage_alpha(h, fc2):  # pragma: no cover - compiled
+def second_stage_alpha(h, fc2, one, two_pi):  # pragma: no cover - compiled
     """The second stage's constant coefficient h / (RC2 + h)."""
-    return h / (1.0 / (2.0 * math.pi * fc2) + h)
+    return h / (one / (two_pi * fc2) + h)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -79,13 +84,14 @@ def _filter_members(signal, h, fc1, fc2, A, B):  # pragma: no cover - compiled
     P, S = signal.shape
     out = np.empty((P, S))
     for p in range(P):
-        alpha2 = second_stage_alpha(h, fc2[p])
+        alpha2 = second_stage_alpha(h, fc2[p], 1.0, TWO_PI)
         x = 0.0
         y = 0.0
         lasttime = 0.0
         tspike = 0.0
         for k in range(S):
-            x, y, lasttime, tspike = filter_step(signal[p, k], h, fc1[p], A[p], B[p], alpha2, x, y, lasttime, tspike)
+            x, y, lasttime, tspike = filter_step(signal[p, k], h, fc1[p], A[p], B[p], alpha2, x, y, lasttime, tspike,
+                                                 0.0, 1.0, TWO_PI)
             out[p, k] = y
     return out
 

@@ -6,7 +6,7 @@
     reset()                   back to the controller's start-up state
     state() / restore(state)  a `ControllerState` to read, save and put back
 Backends: ``reference`` (plain Python, float64 or float32: the readable specification),
-``numba`` (compiled, float64: what long runs use) and ``c`` (the generated firmware built
+``numba`` (compiled, float64 or float32: what long runs use) and ``c`` (the generated firmware built
 for the host, loaded with ctypes; registered by `cpg.firmware`). Every float64 backend
 gives the same bits.
 """

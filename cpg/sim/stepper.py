@@ -3,7 +3,8 @@
 The neuron arithmetic is the reference's (`cpg.sim.reference`) operation for operation,
 the filter is `cpg.readout.filter.filter_step` itself, and the scaling is
 `cpg.readout.scaling`'s expression, so in float64 this backend, the reference and the
-batched GA kernel give identical bits (tests/test_controller.py). It keeps its state in
+batched GA kernel give identical bits (tests/test_controller.py). In float32 every operation
+stays float32 (the constants come in typed), and it equals the float32 reference bit for bit. It keeps its state in
 arrays between calls, so a run can stop after any tick and go on later.
 """
 
@@ -24,17 +25,20 @@ from cpg.sim.kernel import _dg, _dv
 @nb.njit(cache=True, error_model="numpy")
 def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
              term_idx, term_gain, n_terms, filt, scale,
-             v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged, v_tr, g_tr):  # pragma: no cover
+             v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged, v_tr, g_tr,
+             consts):  # pragma: no cover
+    # every literal comes from `consts` in the state's dtype, so float32 runs stay float32
+    c_half, c_six, two, zero, one, two_pi = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
     n = par.shape[0]
     J = term_idx.shape[0]
-    half = 0.5 * h
-    sixth = h / 6.0
+    half = c_half * h
+    sixth = h / c_six
     prev = np.zeros(n, dtype=np.bool_)
     for k in range(n_ticks * S):
         for i in range(n):
             prev[i] = out[i]
         for i in range(n):
-            x = 0.0
+            x = zero
             for s_ in range(n_sources[i]):
                 j = sources[i, s_]
                 on = out[j] if (order == 0 and j < i) else prev[j]
@@ -64,8 +68,8 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
                 l3 = _dg(g0 + half * l2, tau)
                 k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
                 l4 = _dg(g0 + h * l3, tau)
-            v1 = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            g1 = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            v1 = v0 + sixth * (k1 + two * k2 + two * k3 + k4)
+            g1 = g0 + sixth * (l1 + two * l2 + two * l3 + l4)
             if not (math.isfinite(v1) and math.isfinite(g1)):
                 diverged[0] = k
                 diverged[1] = i
@@ -75,9 +79,9 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
             if spk:
                 v1 = par[i, 6]
                 g1 = g1 + par[i, 3]
-                tf = 0.0
+                tf = zero
             if tf > par[i, 7]:
-                g1 = 0.0
+                g1 = zero
             v[i] = v1
             g[i] = g1
             t_fire[i] = tf
@@ -87,17 +91,17 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
                 v_tr[k, i] = v1
                 g_tr[k, i] = g1
         for c in range(J):
-            s = 0.0
+            s = zero
             for m in range(n_terms[c]):
-                s += term_gain[c, m] * raster[k, term_idx[c, m]]
+                s += term_gain[c, m] * (one if raster[k, term_idx[c, m]] else zero)
             fx[c], fy[c], flast[c], fspike[c] = filter_step(
-                s, h, filt[c, 0], filt[c, 2], filt[c, 3], filt[c, 4], fx[c], fy[c], flast[c], fspike[c])
+                s, h, filt[c, 0], filt[c, 2], filt[c, 3], filt[c, 4], fx[c], fy[c], flast[c], fspike[c], zero, one, two_pi)
         if (k + 1) % S == 0:
             tick = k // S
             for c in range(J):
                 y = fy[c]
                 lo = scale[c, 0]
-                half_range = (scale[c, 1] - lo) / 2.0
+                half_range = (scale[c, 1] - lo) / two
                 divisor = scale[c, 2] if y >= 0 else scale[c, 3]
                 angle = lo + half_range + half_range * (y / divisor)
                 angles[tick, c] = angle
@@ -106,13 +110,11 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
 
 
 class NumbaInstance(InstanceBase):
-    """`backend="numba"`: compiled, float64 only."""
+    """`backend="numba"`: compiled; float64, or float32 with every operation in float32."""
 
     def __init__(self, controller, dtype="float64"):
-        if dtype != "float64":
-            from cpg.errors import UserError
-
-            raise UserError(f"the numba backend runs float64 only (use backend='reference' for {dtype})")
+        self.dtype = np.dtype(dtype)
+        T = self.dtype.type
         net = controller.network
         self.n, self.J = net.n, len(controller.joints)
         self.par = np.ascontiguousarray(net.params())
@@ -139,7 +141,12 @@ class NumbaInstance(InstanceBase):
             f = j.filter
             self.filt[c] = (f.fc1, f.fc2, f.A, f.B, 0.0)
             self.scale[c] = (*j.range_deg, j.positive, j.negative, *j.limits_deg)
-        self.filt[:, 4] = [second_stage_alpha(net.h, fc2) for fc2 in self.filt[:, 1]]
+        self.consts = np.array([0.5, 6.0, 2.0, 0.0, 1.0, 0.0], dtype=self.dtype)
+        self.consts[5] = T(2.0) * T(math.pi)
+        self.h = T(net.h)
+        for name in ("par", "w_in", "term_gain", "filt", "scale"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=self.dtype))
+        self.filt[:, 4] = [second_stage_alpha(self.h, fc2, T(1.0), self.consts[5]) for fc2 in self.filt[:, 1]]
         self.order = ORDERS.index(net.order)
         self.integrator = INTEGRATORS.index(net.integrator)
         super().__init__(controller)
@@ -147,15 +154,15 @@ class NumbaInstance(InstanceBase):
     def _advance(self, n_ticks, traces=False):
         S = self.controller.steps_per_tick
         raster = np.zeros((n_ticks * S, self.n), dtype=np.uint8)
-        v_tr = np.zeros((n_ticks * S if traces else 0, self.n))
+        v_tr = np.zeros((n_ticks * S if traces else 0, self.n), dtype=self.dtype)
         g_tr = np.zeros_like(v_tr)
-        angles = np.zeros((n_ticks, self.J))
-        commands = np.zeros((n_ticks, self.J))
+        angles = np.zeros((n_ticks, self.J), dtype=self.dtype)
+        commands = np.zeros((n_ticks, self.J), dtype=self.dtype)
         diverged = np.full(2, -1, dtype=np.int64)
-        stopped = _advance(n_ticks, S, self.controller.network.h, self.order, self.integrator, self.par, self.sources,
+        stopped = _advance(n_ticks, S, self.h, self.order, self.integrator, self.par, self.sources,
                            self.n_sources, self.w_in, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
                            self.v, self.g, self.t_fire, self.out, self.fx, self.fy, self.flast, self.fspike,
-                           raster, angles, commands, diverged, v_tr, g_tr)
+                           raster, angles, commands, diverged, v_tr, g_tr, self.consts)
         if stopped >= 0:
             raise diverged_error(self.controller, self.step + int(diverged[0]), int(diverged[1]))
         self.step += n_ticks * S
@@ -164,12 +171,12 @@ class NumbaInstance(InstanceBase):
         return raster, angles, commands
 
     def state(self) -> ControllerState:
-        return ControllerState(self.step, self.v.copy(), self.g.copy(), self.t_fire.copy(), self.out.copy(),
-                               self.fx.copy(), self.fy.copy(), self.flast.copy(), self.fspike.copy())
+        f64 = [np.array(a, dtype=np.float64) for a in (self.v, self.g, self.t_fire, self.fx, self.fy, self.flast, self.fspike)]
+        return ControllerState(self.step, *f64[:3], self.out.copy(), *f64[3:])
 
     def restore(self, state: ControllerState) -> None:
         self.step = int(state.step)
-        self.v, self.g, self.t_fire = (np.array(a, dtype=np.float64) for a in (state.v, state.g, state.t_fire))
+        self.v, self.g, self.t_fire = (np.array(a, dtype=self.dtype) for a in (state.v, state.g, state.t_fire))
         self.out = np.array(state.out, dtype=np.bool_)
         self.fx, self.fy, self.flast, self.fspike = (
-            np.array(a, dtype=np.float64) for a in (state.x, state.y, state.lasttime, state.tspike))
+            np.array(a, dtype=self.dtype) for a in (state.x, state.y, state.lasttime, state.tspike))
