@@ -4,10 +4,12 @@ import numpy as np
 import pytest
 
 from cpg.readout.angles import (
-    gait_checks, joint_mapping_from_dict, joint_signals, run_angles,
+    joint_mapping_from_dict, joint_signals, run_angles,
 )
 from cpg.errors import UserError
-from cpg.model.topologies import burst_onsets, read_thesis_tables, thesis_1p5hz
+from cpg.analysis.bursts import burst_onsets
+from cpg.analysis.gait import gait_checks
+from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

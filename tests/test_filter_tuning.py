@@ -11,7 +11,7 @@ from cpg.readout.angles import Joint
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams
 from cpg.protocols.filter_tuning import FilterGrid, Window, command_wave, design_filters, fit, tune
-from cpg.model.topologies import analyse, canonical_application
+from cpg.protocols.canonical import analyse, canonical_application
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

@@ -8,9 +8,10 @@ import pytest
 from cpg.sim import reference as oracle
 from cpg.errors import UserError
 from cpg.protocols.half_centre import (
-    SEARCH_GENES, SpikeCountSpec, burst_onsets, count_objectives, gene_params, hco_cycles, read_bounds,
+    SEARCH_GENES, SpikeCountSpec, count_objectives, gene_params, hco_cycles, read_bounds,
     rk4_check, run_nsga2, spike_counts, stepped_input_run, table04_networks, table11_neurons,
 )
+from cpg.analysis.bursts import alternation_onsets
 from cpg.model.network import PARAM_FIELDS
 from cpg.sim.kernel import simulate
 
@@ -54,15 +55,15 @@ def test_table11_as_printed_cannot_fire_and_the_chosen_input_adapts():
     assert isi[-1] > 2 * isi[0]  # spike-frequency adaptation
 
 
-def test_burst_onsets_and_cycle_frequency_of_a_hand_built_raster():
+def test_alternation_onsets_and_cycle_frequency_of_a_hand_built_raster():
     """CPG1 bursts start at steps 0, 12, 22, 32 (periods 12, 10, 10 steps), CPG2 bursts in between."""
     raster = np.zeros((40, 2), dtype=np.uint8)
     for start in (0, 12, 22, 32):
         raster[start:start + 3, 0] = 1
         raster[start + 5:start + 7, 1] = 1
     raster[5, 0] = 1  # CPG1 and CPG2 in the same step: CPG1 was updated first, no new CPG1 burst
-    np.testing.assert_array_equal(burst_onsets(raster, 0), [0, 12, 22, 32])
-    np.testing.assert_array_equal(burst_onsets(raster, 1), [5, 17, 27, 37])
+    np.testing.assert_array_equal(alternation_onsets(raster, 0), [0, 12, 22, 32])
+    np.testing.assert_array_equal(alternation_onsets(raster, 1), [5, 17, 27, 37])
     cy = hco_cycles(raster, h=0.01, steady_tolerance=0.01)
     np.testing.assert_allclose(cy.frequency_hz, [1 / 0.12, 10.0, 10.0])
     assert cy.steady_from_s == pytest.approx(0.12)
@@ -78,7 +79,7 @@ def test_ifa2_half_centre_is_steady_from_the_first_cycle_and_ifa_is_not():
     ifa2 = hco_cycles(ifa2_raster, 0.002)
     assert ifa.frequency_hz[-1] > 1.2 * ifa.frequency_hz[0]
     assert ifa.steady_from_s > ifa.onsets_s[1]
-    periods = np.diff(burst_onsets(ifa2_raster, 0))
+    periods = np.diff(alternation_onsets(ifa2_raster, 0))
     assert len(periods) >= 4 and (periods == periods[0]).all()  # the same number of steps every cycle
     assert ifa2.steady_from_s == ifa2.onsets_s[0]
     np.testing.assert_allclose(ifa2.phase_deg, 180, atol=2)

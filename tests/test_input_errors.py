@@ -27,7 +27,9 @@ from cpg.sim.kernel import steps_for
 from cpg.record import Recorder
 from cpg.reporting import fmt, html_table
 from cpg.robot import load_geometry
-from cpg.model.topologies import canonical_application, coupling_ranges, read_thesis_tables, thesis_1p5hz
+from cpg.analysis.coupling import coupling_ranges
+from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
+from cpg.protocols.canonical import canonical_application
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"
 T08, T09 = DATA / "table08_canonical_1p5hz.csv", DATA / "table09_network2_1p5hz.csv"

@@ -13,7 +13,8 @@ import pytest
 
 from cpg.readout.angles import joint_signals
 from cpg.sim.kernel import simulate
-from cpg.model.topologies import burst_onsets, onset_lag_deg, read_thesis_tables, thesis_1p5hz
+from cpg.analysis.bursts import burst_onsets, onset_lag_deg
+from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"

@@ -25,7 +25,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from cpg.readout.angles import Joint, fundamental_phase_deg
+from cpg.analysis.bursts import burst_onsets
+from cpg.analysis.gait import fundamental_phase_deg
+from cpg.readout.angles import Joint
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams, lowpass, ripple, scale
 
@@ -125,8 +127,7 @@ def tune(signal: np.ndarray, wave: np.ndarray, joint: Joint, grid: FilterGrid, t
 
 
 def command_waves(run, names: Sequence[str], joints: Sequence[Joint], period_s: float) -> dict[str, np.ndarray]:
-    """Each joint's command wave from the burst onsets (`topologies.burst_onsets`) of its summed neurons."""
-    from cpg.model.topologies import burst_onsets
+    """Each joint's command wave from the burst onsets (`cpg.analysis.bursts.burst_onsets`) of its summed neurons."""
 
     steps, neurons = run.result.spikes()
     h = run.t[1] - run.t[0]

@@ -26,6 +26,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from cpg.analysis.bursts import alternation_onsets
 from cpg.errors import UserError
 from cpg.io.tables import read_table
 from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
@@ -191,17 +192,10 @@ class HCOCycles:
         return np.asarray(out)
 
 
-def burst_onsets(raster: np.ndarray, neuron: int) -> np.ndarray:
-    """Steps where `neuron` spikes and the pair's previous spike (in update order) was the other's."""
-    steps, who = np.nonzero(raster)
-    previous = np.concatenate([[-1], who[:-1]])
-    return steps[(who == neuron) & (previous != neuron)]
-
-
 def hco_cycles(raster: np.ndarray, h: float, steady_tolerance: float = 0.01) -> HCOCycles:
     """Cycle frequencies and time to steady state of a (steps, 2) spike raster."""
-    onsets = burst_onsets(raster, 0) * h
-    other = burst_onsets(raster, 1) * h
+    onsets = alternation_onsets(raster, 0) * h
+    other = alternation_onsets(raster, 1) * h
     freq = 1.0 / np.diff(onsets) if len(onsets) > 1 else np.zeros(0)
     if len(freq) == 0:
         return HCOCycles(onsets, other, freq, math.nan, math.nan)

@@ -18,7 +18,9 @@ import pandas as pd
 from cpg.io.csv import write_csv
 from cpg.model.controller import save_controller
 from cpg.protocols.controller_design import Limits, design_controller, ticks_after
-from cpg.readout.angles import fundamental_phase_deg, record_controller_run
+from cpg.analysis.bursts import burst_shape
+from cpg.analysis.gait import fundamental_phase_deg
+from cpg.readout.angles import record_controller_run
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams
 from cpg.protocols.filter_tuning import FilterGrid, Window, design_filters
@@ -26,7 +28,7 @@ from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_application, plot_filter_comparison
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
-from cpg.model.topologies import analyse, burst_shape, canonical_application
+from cpg.protocols.canonical import analyse, canonical_application
 
 smk = snakemake  # noqa: F821
 log = setup(smk)

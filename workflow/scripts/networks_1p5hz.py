@@ -17,7 +17,9 @@ from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
-from cpg.model.topologies import analyse, coupling_ranges, read_thesis_tables, thesis_1p5hz
+from cpg.analysis.coupling import coupling_ranges
+from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
+from cpg.protocols.canonical import analyse
 
 smk = snakemake  # noqa: F821
 log = setup(smk)

@@ -7,6 +7,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from cpg.analysis.bursts import burst_onset_steps
 from cpg.errors import UserError
 from cpg.model.controller import Controller
 from cpg.model.network import Connection, Network, Neuron
@@ -121,8 +122,8 @@ def right_leg_shift(
     stays inside the run (tail_steps must be at least search_steps). The "last period"
     window starts ``last_period_from_end`` periods before the run's end (its length is
     then about one period), or at t = T if that is later. The oscillator's own period is
-    the median interval between burst onsets: spikes after a silence longer than
-    ``burst_gap_fraction`` T. ``duration_s`` is the simulated time (default: the series'
+    the median interval between burst onsets (`cpg.analysis.bursts`): spikes after a silence of
+    at least ``burst_gap_fraction`` T. ``duration_s`` is the simulated time (default: the series'
     (length - 1) h).
     """
     if tail_steps < search_steps:
@@ -137,7 +138,7 @@ def right_leg_shift(
     if n - start - half - tail_steps < 1:
         raise UserError(f"right_leg_shift: {n} steps are too short for a period of {period_s:g} s")
     steps = np.asarray(hco_spike_steps, dtype=np.int64)
-    onsets = steps[np.r_[True, np.diff(steps) > int(round(burst_gap_fraction * period_s / h))]] if steps.size else steps
+    onsets = burst_onset_steps(steps, h, period_s, burst_gap_fraction)
     osc_steps = int(np.median(np.diff(onsets))) if onsets.size > 1 else 0
 
     def deviation(joint: str, shift: int, first: int = start) -> float:
