@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import UserError
+from ..errors import UsageError, UserError
 
 NAME = "hw"
 HELP = "run controllers on the RedBot or a virtual one over the serial link, record and compare the runs"
@@ -75,11 +75,11 @@ def _settings(args):
     for spec in args.cal_error:
         parts = spec.split(":")
         if len(parts) != 3 or parts[0] not in JOINTS:
-            raise UserError(f"--cal-error {spec!r}: expected JOINT:GAIN:OFFSET_DEG with JOINT one of {', '.join(JOINTS)}")
+            raise UsageError(f"--cal-error {spec!r}: expected JOINT:GAIN:OFFSET_DEG with JOINT one of {', '.join(JOINTS)}")
         try:
             gains[parts[0]], offsets[parts[0]] = float(parts[1]), float(parts[2])
         except ValueError:
-            raise UserError(f"--cal-error {spec!r}: gain and offset must be numbers") from None
+            raise UsageError(f"--cal-error {spec!r}: gain and offset must be numbers") from None
     return ServoSettings(lag_s=args.servo_lag, supply_v=args.supply, calibration_gain=gains, calibration_offset_deg=offsets)
 
 
@@ -117,6 +117,10 @@ def _run(args) -> int:
     from ..hardware.plan import load_plan
     from ..hardware.session import run_session
 
+    if not args.duration > 0:
+        raise UsageError(f"--duration must be > 0 s, got {args.duration!r}")
+    if not 0 < args.heartbeat < 0.5:
+        raise UsageError(f"--heartbeat must lie between 0 and the robot's 0.5 s watchdog, got {args.heartbeat!r}")
     plan = load_plan(args.plan, args.mode, args.duration)
     calibration = load_calibration(args.calibration) if args.calibration else None
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
