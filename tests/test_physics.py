@@ -226,3 +226,23 @@ def test_controller_commands_tick_by_tick_match_a_batch_run():
     assert cmd.tick_s == ctl.servo_tick_s and cmd.t0_s == ctl.servo_tick_s  # tick 0 is stamped at its end
     with pytest.raises(UserError, match="less than one servo tick"):
         controller_commands(path, 0.001, backend="reference")
+
+
+def test_physics_recording_round_trip(sim, tmp_path):
+    from cpg.physics.recording import record_physics
+    from cpg.record import read_mcap, run_metadata
+
+    cmd = sine_gait(0.4)
+    cmd.t0_s = 1.0  # the gait's own time axis: the recording starts where the commands do
+    traj = sim.run(cmd)
+    record_physics(traj, tmp_path / "run.mcap", None, run_metadata("physics", source="physics"))
+    rec = read_mcap(tmp_path / "run.mcap")
+    assert rec.source == "physics"
+    ticks = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
+    np.testing.assert_array_equal(rec.joints.t, traj.t_s[ticks])
+    assert rec.joints.t[0] == pytest.approx(1.02)
+    for k, joint in enumerate(JOINTS):
+        np.testing.assert_array_equal(rec.joints.values[joint], traj.joint_deg[ticks, k])
+        np.testing.assert_array_equal(rec.scalars["/physics/commands"].values[joint], traj.command_deg[ticks, k])
+    np.testing.assert_array_equal(rec.scalars["/physics/contacts"].values["left_normal_N"], traj.normal_force_n[ticks, 0])
+    np.testing.assert_array_equal(rec.legs["left"][:, 2], traj.points_xz[:, 0, 2])  # sole positions
