@@ -10,7 +10,7 @@ recording:
 
 report:
   # order of the report's sections (each a stage's results/<stage>/section.html)
-  sections: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware, hardware]
+  sections: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, firmware, hardware]
 
 gait:
   # raw joint-angle time series (60 Hz) and its foot-strike events (data/gait/README.md)
@@ -194,6 +194,7 @@ controller:
   startup: warm            # warm: start from the state recorded after warm_start_periods; cold: from rest
   warm_start_periods: 2    # periods from rest before the start-up state is recorded (rounded up to a tick)
   precision_check_s: 60    # length of the float32 vs float64 comparison of every written controller
+  startup_check_s: 10      # length of the cold-start vs warm-start comparison
 
 human:
   # Human-like controller (SPEC 7): Figure 54 network evolved per joint, pruned, combined.

@@ -227,3 +227,24 @@ def test_changing_one_readout_field_changes_the_controller():
     np.testing.assert_array_equal(a.raster, b.raster)
     assert not np.array_equal(a.commands_deg[:, 0], b.commands_deg[:, 0])
     np.testing.assert_array_equal(a.commands_deg[:, 1], b.commands_deg[:, 1])
+
+
+def test_table_check_finds_a_command_outside_the_limits_and_a_tampered_row():
+    from cpg.analysis.controller import check_table
+
+    ctl = hco_controller(warm_ticks=100)
+    table = ctl.make_instance("numba").run(80).table(ctl.joint_names)
+    clean = check_table(ctl, table)
+    assert clean.rows == 80 and clean.outside_limits == 0 and clean.max_deviation_deg == 0.0
+    tampered = {k: v.copy() for k, v in table.items()}
+    tampered["left_knee_deg"][5] = 181.5  # past a straight knee
+    bad = check_table(ctl, tampered)
+    assert bad.outside_limits == 1 and bad.max_deviation_deg == pytest.approx(181.5 - table["left_knee_deg"][5])
+
+
+def test_precision_check_reports_float32_against_float64():
+    from cpg.analysis.controller import precision
+
+    p = precision(hco_controller(warm_ticks=100), 4.0)
+    assert p["reference_spikes"] > 0 and p["within_2"] >= p["within_1"] >= p["exact"] > 0.99
+    assert 0 < p["max_angle_error_deg"] < 0.1 and p["rms_angle_error_deg"] <= p["max_angle_error_deg"]

@@ -27,7 +27,7 @@ properties:
         type: array
         minItems: 1
         items:
-          enum: [gait, half_centre, stage1, stage2, canonical, human, physics, firmware, hardware]
+          enum: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, firmware, hardware]
         uniqueItems: true
   gait:
     type: object
@@ -246,7 +246,7 @@ properties:
   controller:
     type: object
     additionalProperties: false
-    required: [servo_tick_s, joint_limits_deg, startup, warm_start_periods, precision_check_s]
+    required: [servo_tick_s, joint_limits_deg, startup, warm_start_periods, precision_check_s, startup_check_s]
     description: what every written controller file carries (docs/controller.md)
     properties:
       servo_tick_s: {type: number, exclusiveMinimum: 0, description: servo PWM period; one command per tick}
@@ -259,7 +259,8 @@ properties:
           knee: {$ref: "#/$defs/ordered_pair"}
       startup: {enum: [warm, cold]}
       warm_start_periods: {type: number, exclusiveMinimum: 0}
-      precision_check_s: {type: number, exclusiveMinimum: 0}
+      precision_check_s: {type: number, exclusiveMinimum: 0, description: s of float32 vs float64 per controller}
+      startup_check_s: {type: number, exclusiveMinimum: 0, description: s of cold vs warm start-up per controller}
   human:
     type: object
     additionalProperties: false

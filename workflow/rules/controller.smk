@@ -1,0 +1,28 @@
+# Checks of every controller file the pipeline writes (docs/controller.md): float32 against
+# float64, the start-up policy, joint limits of the written tables, reproduction by an instance.
+
+
+rule controller_checks:
+    """Float32 vs float64, start-up, joint limits and reproduction of every written controller."""
+    input:
+        human="results/human/combined.yaml",
+        human_tables=["results/human/combined.csv", "results/human/playback_table.csv"],
+        canonical_dir="results/canonical/application",
+        canonical_tables=CANONICAL_CSVS,
+    output:
+        summary="results/controller/checks.json",
+        section="results/controller/section.html",
+    params:
+        settings=settings("controller", "canonical"),  # rerun when these config sections change
+    log:
+        "logs/controller_checks/checks.log",
+    benchmark:
+        "results/benchmarks/controller_checks/checks.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    script:
+        "../scripts/controller_checks.py"
+
+
+STAGE_TARGETS.append("results/controller/section.html")
+REPORT_SECTIONS.append("results/controller/section.html")
