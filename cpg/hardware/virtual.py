@@ -13,6 +13,7 @@ import csv
 import hashlib
 import os
 import re
+import select
 import shutil
 import signal
 import subprocess
@@ -196,7 +197,9 @@ class VirtualRobot:
     def _read_port(self) -> str:
         deadline = time.monotonic() + 10.0
         seen = []
-        while time.monotonic() < deadline:
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([self.proc.stdout], [], [], left)[0]:
+                break  # silent for 10 s: give up rather than wait for ever
             line = self.proc.stdout.readline()
             if not line:
                 break
