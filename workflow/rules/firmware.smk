@@ -5,18 +5,6 @@ FW = config["firmware"]
 FW_DIR = "results/firmware"
 
 
-def firmware_controllers():
-    """name -> (controller file, the rule output that holds it): the combined human controller
-    and the Canonical application's controllers (one per canonical.frequencies_hz)."""
-    found = {}
-    if FW["controllers"]["human"]:
-        found["human_combined"] = ("results/human/combined.yaml", "results/human/combined.yaml")
-    if FW["controllers"]["canonical"]:
-        for f in config["canonical"]["frequencies_hz"]:
-            found[f"canonical_{f:g}hz"] = (f"results/canonical/application/{f:g}hz.yaml", "results/canonical/application")
-    return found
-
-
 FW_CONTROLLERS = firmware_controllers()
 
 

@@ -63,7 +63,9 @@ for ax, col in zip(axes[:, 0], cols):
     cfix = col.replace("_python_deg", "_c_fixed_deg")
     if cfix in angles:
         ax.plot(angles.time_s, angles[cfix], label="C fixed point", lw=0.8, color="C3")
-        ax.twinx().plot(angles.time_s, angles[cfix] - angles[col], lw=0.5, color="C0")
+        diff = ax.twinx()
+        diff.plot(angles.time_s, angles[cfix] - angles[col], lw=0.5, color="C0")
+        diff.set_ylabel("C - Python (deg)", fontsize=7, color="C0")
     ax.set_ylabel(col.replace("_python_deg", "").replace("_", " ") + " (deg)")
 axes[0, 0].legend(loc="upper right", fontsize=7)
 axes[-1, 0].set_xlabel("time (s)")
