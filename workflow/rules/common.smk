@@ -124,3 +124,15 @@ def physics_gaits():
         human = "results/human/combined.yaml" if controller else "results/human/combined.csv"
         gaits["human_combined"] = (human, human, float(config["human"]["frequency_hz"]))
     return gaits
+
+
+def firmware_controllers():
+    """Firmware export: controller name -> (controller file, the rule output that holds it): the
+    combined human controller and the Canonical application's (one per canonical.frequencies_hz)."""
+    found = {}
+    if config["firmware"]["controllers"]["human"]:
+        found["human_combined"] = ("results/human/combined.yaml", "results/human/combined.yaml")
+    if config["firmware"]["controllers"]["canonical"]:
+        for f in config["canonical"]["frequencies_hz"]:
+            found[f"canonical_{f:g}hz"] = (f"results/canonical/application/{f:g}hz.yaml", "results/canonical/application")
+    return found
