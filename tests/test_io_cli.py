@@ -175,3 +175,23 @@ def test_ctrl_c_exits_130_with_one_line_and_no_half_file(tmp_path):
     assert proc.returncode == 130, err
     assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
     assert list(out.iterdir()) == []  # the temporary files are gone, nothing half-written remains
+
+
+def test_a_failing_recording_leaves_no_csv_behind(capsys, tmp_path, monkeypatch):
+    import cpg.record
+    from cpg.errors import UserError
+
+    def broken(*args, **kwargs):
+        raise UserError("disk full (simulated)")
+
+    monkeypatch.setattr(cpg.record, "record_simulation", broken)
+    code, _, err = run_cli(capsys, "simulate", str(EXAMPLE), "--duration", "0.5", "--out", str(tmp_path / "o"), "--traces")
+    assert code == 1 and "disk full (simulated)" in err
+    assert list((tmp_path / "o").iterdir()) == []
+
+
+def test_recording_paths_must_differ(capsys, tmp_path):
+    same = tmp_path / "x.rec"
+    code, _, err = run_cli(capsys, "simulate", str(EXAMPLE), "--duration", "0.5", "--out", str(tmp_path / "o"),
+                           "--mcap", str(same), "--rrd", str(same))
+    assert code == 2 and "--mcap and --rrd name the same file" in err
