@@ -191,6 +191,8 @@ static void dispatch(uint8_t type, uint8_t seq, const uint8_t *b, size_t n)
             send_error(ERR_BAD_PARAM, type, seq, b[0]);
             return;
         }
+        if (r.state == STATE_IDLE)
+            stop(r.reason);  /* the stopped pose follows a new calibration or home at once */
         break;
     case MSG_TABLE_BEGIN:
         if (n != 2)
