@@ -168,3 +168,40 @@ def section(stage: str, title: str, *parts: str) -> str:
 def write_section(path: str | Path, stage: str, title: str, *parts: str) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(section(stage, title, *parts))
+
+
+QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+
+
+def quantile_table(runs: pd.DataFrame, by: Sequence[str], columns: Sequence[str],
+                   quantiles: Sequence[float] = QUANTILES) -> pd.DataFrame:
+    """One row per group of `by` and column: run count, mean and the given quantiles.
+
+    Statistics over many seeds are shown as distributions, so a section's tables keep one row
+    per target however many seeds ran (linear interpolation between order statistics).
+    """
+    if runs.empty:
+        raise ValueError("quantile_table needs at least one run")
+    rows = []
+    for key, group in runs.groupby(list(by), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        for column in columns:
+            values = group[column].to_numpy(dtype=float)
+            row = dict(zip(by, key), quantity=column, runs=int(len(values)), mean=float(values.mean()))
+            row.update({f"q{round(100 * q):02d}": float(np.quantile(values, q)) for q in quantiles})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def count_summary(values: Iterable[Any]) -> str:
+    """How often each value occurs, e.g. "3 ×40, 4 ×60": one short cell however many runs."""
+    counts = pd.Series(list(values)).value_counts().sort_index()
+    return ", ".join(f"{fmt(value)} ×{int(n)}" for value, n in counts.items())
+
+
+def seed_summary(seeds: Sequence[int]) -> str:
+    """A seed list for a caption: listed when short, else its count and range."""
+    seeds = sorted(int(s) for s in seeds)
+    if len(seeds) <= 10:
+        return ", ".join(map(str, seeds))
+    return f"{len(seeds)} seeds, {seeds[0]} .. {seeds[-1]}"

@@ -83,3 +83,22 @@ def plot_statistics(stats: pd.DataFrame, path: str | Path, *, label: str, thesis
     for ax in (ax_s, ax_g):
         ax.set_xticks(pos, names, rotation=90, fontsize=6)
     _save(fig, path)
+
+
+def plot_seed_distributions(runs: pd.DataFrame, path: str | Path, *, label: str, threshold: float, fitness: str,
+                            unit: str) -> None:
+    """Distributions over seeds per target: generations used and best fitness (box plots, any seed count)."""
+    names = list(dict.fromkeys(runs[label].astype(str)))
+    groups = [runs[runs[label].astype(str) == name] for name in names]
+    fig, (ax_g, ax_f) = plt.subplots(2, 1, figsize=(max(8.0, 0.22 * len(names)), 6.5), sharex=True)
+    pos = np.arange(1, len(names) + 1)
+    ax_g.boxplot([g["generations"].to_numpy(float) for g in groups], positions=pos, widths=0.6, whis=(5, 95),
+                 flierprops={"markersize": 2})
+    ax_g.set(ylabel="generations", title=f"over {runs.groupby(label).size().max()} seeds (whiskers 5-95 %)")
+    fitness_values = [np.maximum(g[fitness].to_numpy(float), 1e-12) for g in groups]
+    ax_f.boxplot(fitness_values, positions=pos, widths=0.6, whis=(5, 95), flierprops={"markersize": 2})
+    ax_f.axhline(threshold, color="tab:red", ls="--", label=f"threshold {threshold:g} {unit}")
+    ax_f.set(yscale="log", ylabel=f"best fitness ({unit}; 0 drawn at 1e-12)")
+    ax_f.legend(fontsize=8)
+    ax_f.set_xticks(pos, names, rotation=90, fontsize=6)
+    _save(fig, path)

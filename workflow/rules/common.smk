@@ -65,8 +65,19 @@ def settings(*sections):
     Rules pass this as a param, so that changing a target or seed in the config reruns
     exactly the rules that read it (Snakemake's `params` rerun trigger).
     """
-    chosen = {name: config[name] for name in (sections or sorted(config))}
+    chosen = {name: _without_seed_counts(config[name]) for name in (sections or sorted(config))}
     return json.dumps(chosen, sort_keys=True)
+
+
+def _without_seed_counts(section):
+    """A section less its statistics_seeds: how many seeds run is not what any one job computes.
+
+    The jobs that depend on the seed list see it through their inputs (the per-seed files), so
+    growing a statistics run from 10 to 100 seeds keeps every finished seed, sweep and stage.
+    """
+    if not isinstance(section, dict):
+        return section
+    return {key: value for key, value in section.items() if key != "statistics_seeds"}
 
 
 def section_order(path):
@@ -80,11 +91,15 @@ def section_order(path):
 
 
 def stage1_statistics_input(wildcards):
-    return {"statistics": "results/statistics/stage1.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
+    if config["stage1"]["statistics_seeds"] == 0:
+        return {}
+    return {"statistics": "results/statistics/stage1.csv", "runs": "results/statistics/stage1_runs.csv"}
 
 
 def stage2_statistics_input(wildcards):
-    return {"statistics": "results/statistics/stage2.csv"} if config["stage1"]["statistics_seeds"] > 0 else {}
+    if config["stage1"]["statistics_seeds"] == 0:
+        return {}
+    return {"statistics": "results/statistics/stage2.csv", "runs": "results/statistics/stage2_runs.csv"}
 
 
 def canonical_stage_tables(wildcards):

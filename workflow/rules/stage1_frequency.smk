@@ -66,6 +66,7 @@ rule stage1_frequency:
         fig_sweep=report(f"{S1}/fig_frequency_sweep.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_convergence=report(f"{S1}/fig_convergence.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
+        fig_distributions=f"{S1}/fig_seed_distributions.png" if config["stage1"]["statistics_seeds"] > 0 else [],
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     threads: 1

@@ -67,6 +67,8 @@ rule stage2_phase_statistics:
     output:
         stage1="results/statistics/stage1.csv",
         stage2="results/statistics/stage2.csv",
+        stage1_runs="results/statistics/stage1_runs.csv",  # every seed's rows, for the report's distributions
+        stage2_runs="results/statistics/stage2_runs.csv",
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         seeds=STATISTICS_SEEDS,
@@ -125,6 +127,7 @@ rule stage2_phase:
         section=f"{S2}/section.html",
         fig_convergence=report(f"{S2}/fig_convergence.png", caption="../report/stage2.rst", category="Stage 2"),
         fig_statistics=f"{S2}/fig_statistics.png" if STATISTICS_SEEDS else [],
+        fig_distributions=f"{S2}/fig_seed_distributions.png" if STATISTICS_SEEDS else [],
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     threads: 1

@@ -5,7 +5,7 @@ import pandas as pd
 from cpg import reporting as rp
 from cpg.search.objectives import STAGE1_GENES
 from cpg.pipeline import setup
-from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
+from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
 from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, replay_stage1
 from cpg.io.tables import read_table
 
@@ -81,6 +81,15 @@ if smk.input.get("statistics"):
                      "(the thesis reports one run)."),
         rp.figure(out.fig_statistics, "Success rate and generations per frequency over the seeds."),
         rp.html_table(stats, caption="Per-target statistics over seeds"),
+    ]
+    # distributions over the seeds: box plots and quantiles, one row per frequency whatever the seed count
+    runs = read_table(smk.input.runs, ["seed", "frequency_hz", "generations", "fitness_s2"])
+    plot_seed_distributions(runs, out.fig_distributions, label="frequency_hz", threshold=threshold,
+                            fitness="fitness_s2", unit="s^2")
+    parts += [
+        rp.figure(out.fig_distributions, "Generations and best fitness per frequency over the seeds."),
+        rp.html_table(rp.quantile_table(runs, ["frequency_hz"], ["generations"]),
+                      caption="Generations per frequency over the seeds: mean and quantiles"),
     ]
 rp.write_section(out.section, "stage1", "Stage 1: evolving the oscillator frequency", *parts)
 log(f"section written: {met}/{len(table)} met")

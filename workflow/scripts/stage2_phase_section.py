@@ -8,7 +8,7 @@ import pandas as pd
 from cpg import reporting as rp
 from cpg.search.objectives import STAGE2_GENES
 from cpg.pipeline import setup
-from cpg.plots.ga import plot_convergence, plot_statistics, plot_sweep
+from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
 from cpg.protocols.sweeps import (HISTORY_COLUMNS, STAGE1_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table,
                         replay_stage2)
 from cpg.io.tables import read_table
@@ -119,6 +119,17 @@ if smk.input.get("statistics"):
                      f"max {int(stats['generations_max'].max())}."),
         rp.figure(out.fig_statistics, "Success rate and generations per target over the seeds."),
         rp.html_table(stats.drop(columns="target"), caption="Per-target statistics over seeds"),
+    ]
+    # distributions over the seeds: box plots per target, quantiles per sweep (any seed count)
+    runs = read_table(smk.input.runs, ["seed", "frequency_hz", "phase_deg", "generations", "fitness_deg2", "sweep"],
+                      text=("sweep",))
+    runs = runs.assign(target=[f"{s}:{f:g}Hz/{p:g}" for s, f, p in zip(runs["sweep"], runs["frequency_hz"], runs["phase_deg"])])
+    plot_seed_distributions(runs, out.fig_distributions, label="target", threshold=threshold,
+                            fitness="fitness_deg2", unit="deg^2")
+    parts += [
+        rp.figure(out.fig_distributions, "Generations and best fitness per target over the seeds."),
+        rp.html_table(rp.quantile_table(runs, ["sweep"], ["generations", "fitness_deg2"]),
+                      caption="Per sweep, all its targets and seeds: mean and quantiles"),
     ]
 rp.write_section(out.section, "stage2", "Stage 2: evolving the hip-to-knee phase", *parts)
 log("section written")

@@ -1,4 +1,7 @@
-"""Rule stage2_phase_statistics: success rate and generations per target over the seeds."""
+"""Rule stage2_phase_statistics: success rate and generations per target over the seeds, and every
+seed's runs in one long table each (the report's distributions)."""
+
+import pandas as pd
 
 from cpg.pipeline import setup
 from cpg.protocols.sweeps import STAGE1_COLUMNS, STAGE2_COLUMNS, seed_statistics, write_table
@@ -13,4 +16,6 @@ write_table(seed_statistics(stage1, ["frequency_hz"], "fitness_s2", smk.config["
             smk.output.stage1)
 write_table(seed_statistics(stage2, ["sweep", "frequency_hz", "phase_deg"], "fitness_deg2",
                             smk.config["stage2"]["threshold_deg2"]), smk.output.stage2)
+for per_seed, path in ((stage1, smk.output.stage1_runs), (stage2, smk.output.stage2_runs)):
+    write_table(pd.concat([df.assign(seed=seed) for seed, df in sorted(per_seed.items())], ignore_index=True), path)
 log(f"statistics over seeds {seeds}")
