@@ -122,3 +122,48 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
             table[f"{j}_c_fixed_deg"] = c_run[1][:n_show, k]
     checks["soft_float_ops_per_tick"] = soft_float_ops(controller)
     return checks, table, c_run
+
+
+def report_rows(checks: list[dict], cfg: dict) -> tuple[list[dict], list[dict], list[dict], list[str]]:
+    """(equivalence rows, budget rows, thesis-comparison rows, notes) of the report section."""
+    budget, goal, model = cfg["budget"], cfg["error_targets"], cfg["soft_float_model"]
+    yes = lambda ok: "yes" if ok else "no"  # noqa: E731
+    eq_rows, cost_rows, notes = [], [], []
+    for c in checks:
+        for fmt, e in c["formats"].items():
+            st = e["status"]
+            if st["refused"]:
+                notes.append(f"{c['controller']} {fmt}: refused: {st['refused']}")
+            for target, why in st["not_built"].items():
+                notes.append(f"{c['controller']} {fmt}: {target} not built ({why})")
+            if "agreement" in e:
+                a = e["agreement"]
+                ok = a["max_angle_error_deg"] <= goal["max_deg"] and a["rms_angle_error_deg"] <= goal["rms_deg"] \
+                    and a["frequency_error"] <= goal["frequency"]
+                step = a["first_divergence_step"]
+                eq_rows.append({"controller": c["controller"], "format": fmt, "spikes": a["test_spikes"],
+                                "exact": a["exact"], "within 1": a["within_1"], "within 2": a["within_2"],
+                                "first divergence": "never" if step is None else f"update {step}",
+                                "max error (deg)": a["max_angle_error_deg"], "RMS (deg)": a["rms_angle_error_deg"],
+                                "frequency error": a["frequency_error"], "bit-identical": yes(e["bit_identical"]),
+                                "targets met": yes(ok)})
+            for target, r in e.get("targets", {}).items():
+                limit = budget["cortex_m3_instructions"] if target == "cortex-m3" else \
+                    budget["avr_cycles"] * budget["avr_fraction"]
+                cost_rows.append({"controller": c["controller"], "format": fmt, "target": target, "unit": r["unit"],
+                                  "mean per tick": r["mean_per_tick"], "worst tick": r["max_per_tick"],
+                                  "budget": limit, "within": yes(r["max_per_tick"] <= limit),
+                                  "flash (B)": r["elf"]["flash"], "RAM (B)": r["elf"]["ram"],
+                                  "tick path flash (B)": r["tick_path"]["flash"], "float calls": len(r["float_symbols"])})
+    dspic = budget["dspic_cycles_per_tick"]
+    thesis_rows = [{"quantity": "work per 20 ms tick on the dsPIC30F4011 (float)", "thesis": cfg["thesis"]["tick_work_ms"],
+                    "ours": "", "unit": "ms", "note": "the thesis' human controller ran as a table from the PC"}]
+    for c in checks:
+        pred = soft_float_ms(c["soft_float_ops_per_tick"], model["cycles"], model["mips"])
+        fixed = c["formats"].get("fixed", {}).get("targets", {}).get("cortex-m3")
+        thesis_rows.append({
+            "quantity": f"{c['controller']}: float (soft-float model) / fixed point (M3 instructions at {model['mips']:g} MIPS)",
+            "thesis": f"{pred:.1f} (model)", "unit": "ms",
+            "ours": f"{1e3 * fixed['mean_per_tick'] / (model['mips'] * 1e6):.2f}" if fixed else "not built",
+            "note": f"{100 * fixed['mean_per_tick'] / dspic:.1f} % of {dspic} cycles" if fixed else ""})
+    return eq_rows, cost_rows, thesis_rows, notes
