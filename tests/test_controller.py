@@ -248,3 +248,10 @@ def test_precision_check_reports_float32_against_float64():
     p = precision(hco_controller(warm_ticks=100), 4.0)
     assert p["reference_spikes"] > 0 and p["within_2"] >= p["within_1"] >= p["exact"] > 0.99
     assert 0 < p["max_angle_error_deg"] < 0.1 and p["rms_angle_error_deg"] <= p["max_angle_error_deg"]
+
+
+def test_cpg_simulate_reads_the_network_of_a_controller_file(tmp_path):
+    ctl = hco_controller(warm_ticks=10)
+    save_controller(ctl, tmp_path / "c.yaml")
+    net = load_network(tmp_path / "c.yaml")
+    assert net == ctl.network and net.name == ctl.name

@@ -28,8 +28,16 @@ from cpg.io.yaml import read_yaml
 #: Order of the per-neuron parameter columns in every parameter array.
 PARAM_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset")
 REQUIRED_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau")
+#: Column of each parameter in a parameter array (numba reads these module-level ints as constants).
+COL_VTHRESH, COL_A, COL_B, COL_GINC, COL_D, COL_TAU, COL_C, COL_T_RESET = (PARAM_FIELDS.index(f) for f in (
+    "vthresh", "a", "b", "ginc", "d", "tau", "c", "t_reset"))
 ORDERS = ("gauss-seidel", "jacobi")
 INTEGRATORS = ("split", "joint")
+#: The simulators' integer codes of the named update orders and integrators (derived here only).
+ORDER_CODES = {name: k for k, name in enumerate(ORDERS)}
+INTEGRATOR_CODES = {name: k for k, name in enumerate(INTEGRATORS)}
+GAUSS_SEIDEL, JACOBI = ORDER_CODES["gauss-seidel"], ORDER_CODES["jacobi"]
+SPLIT, JOINT = INTEGRATOR_CODES["split"], INTEGRATOR_CODES["joint"]
 DEFAULT_H = 0.002
 DEFAULT_ORDER = "gauss-seidel"
 #: "split" (v with g frozen, then g) is the thesis' flow chart (Figure 11). It is the
@@ -41,6 +49,14 @@ RK4_LIMIT = 2.785
 
 class NetworkError(ValueError):
     """A network description that cannot be simulated; the message names the culprit."""
+
+
+def t_reset_for(frequency_hz: float) -> float:
+    """The IFA2 reset time the thesis uses for an oscillator at frequency f: 11 / (24 f) s (stages 1, 2, human, Canonical)."""
+    f = float(frequency_hz)
+    if not (math.isfinite(f) and f > 0):
+        raise NetworkError(f"frequency must be a finite number > 0 Hz, got {frequency_hz!r}")
+    return 11.0 / (24.0 * f)
 
 
 @dataclass(frozen=True)
@@ -289,9 +305,12 @@ def network_from_dict(data: Any, source: str = "network") -> Network:
 
 
 def load_network(path: str | Path) -> Network:
-    """Read a network file (YAML, or JSON, which YAML also parses)."""
+    """Read a network file (YAML, or JSON, which YAML also parses), or the network of a controller file."""
     path = Path(path)
     data = read_yaml(path, "network file", NetworkError)
+    if isinstance(data, Mapping) and data.get("format") == "cpg-controller":  # docs/controller.md
+        net = network_from_dict(data.get("network"), source=f"{path}: network")
+        return replace(net, name=str(data.get("name", path.stem)))
     net = network_from_dict(data, source=str(path))
     if "name" not in (data or {}):
         net = replace(net, name=path.stem)
