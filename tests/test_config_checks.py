@@ -144,3 +144,31 @@ def test_snakemake_dry_run_refuses_what_the_run_would_and_names_the_source(tmp_p
     text = out.stdout + out.stderr
     assert "--config: stage1.extra_frequencies_hz.0: 1000.0 Hz is too fast for the 2 ms step" in text
     assert "Traceback" not in text
+
+
+def test_damaged_data_tables_named_by_the_config_stop_the_check(tmp_path, monkeypatch):
+    """Input tables under data/ are read before any job: a UTF-16 table07 is named with its config key."""
+    from cpg.io.config import check_data_files
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "data").mkdir()
+    table = tmp_path / "data" / "t07.csv"
+    table.write_bytes("vthresh,a\n0.4,10\n".encode("utf-16"))
+    config = {"half_centre": {"table07": {"table": "data/t07.csv"}}, "other": "data/missing.csv"}
+    with pytest.raises(UserError, match=r"^data/t07\.csv: .*UTF-16.* \(named by cfg\.yaml: half_centre\.table07\.table\)$"):
+        check_data_files(config, "cfg.yaml")
+    table.write_text("vthresh,a\n0.4,10\n")
+    assert check_data_files(config, "cfg.yaml") == 1
+
+
+def test_the_shipped_data_files_pass():
+    import os
+
+    from cpg.io.config import check_data_files
+
+    here = os.getcwd()
+    try:
+        os.chdir(ROOT)
+        assert check_data_files(yaml.safe_load(CONFIG.read_text())) >= 15
+    finally:
+        os.chdir(here)

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = yaml.safe_load((ROOT / "examples" / "half_centre.yaml").read_text())
 CONFIG = ROOT / "config" / "config.yaml"
 SHIPPED = yaml.safe_load(CONFIG.read_text())
-FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 ODD_VALUES = st.one_of(

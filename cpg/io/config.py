@@ -25,7 +25,7 @@ import jsonschema
 
 from cpg.errors import UserError
 from cpg.io.yaml import FLOAT_PATTERN, read_yaml
-from cpg.model.network import DEFAULT_H
+from cpg.model.network import DEFAULT_H, t_reset_for
 from cpg.record import config_hash  # noqa: F401  (one hash for the pipeline and its recordings)
 
 DEFAULT_SCHEMA = Path(__file__).with_name("config.schema.yaml")
@@ -185,6 +185,7 @@ def check_pipeline_config(default_path: str | Path = DEFAULT_CONFIG, configfiles
     for _, data in layers:
         _merge(merged, data)
     validate_config(merged, schema_path, Sources(layers))
+    check_data_files(merged, Sources(layers))
     return merged
 
 
@@ -245,7 +246,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
         if f < MIN_FREQUENCY_HZ:
             raise fail(path, f"{f!r} Hz is below {MIN_FREQUENCY_HZ} Hz: a 2-period window would be "
                              f"{2 / f:.3g} s long")
-        t_reset = 11.0 / (24.0 * f)
+        t_reset = t_reset_for(f)
         if t_reset < h:
             raise fail(path, f"{f!r} Hz gives the half-centre's t_reset = 11/(24 f) = {t_reset:.3g} s, "
                              f"shorter than one {h:g} s step")
@@ -361,3 +362,40 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
         raise fail(["controller", "servo_tick_s"], f"{tick!r} s is not a whole number of {h:g} s steps")
     fits(["human", "combined", "periods"], _steps(hu["combined"]["periods"] / f, h) * 20 * 17,
          f"{hu['combined']['periods']} periods at {f:g} Hz")
+
+
+def check_data_files(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG, under: str = "data") -> int:
+    """Read every CSV/YAML input under `under` that the config names, before any job uses it.
+
+    Catches what would otherwise fail inside a rule (with a traceback in its log): text that is
+    not UTF-8, a malformed CSV, a header naming a column twice, broken YAML. Column and value
+    checks stay with the readers that know the table. Returns the number of files checked.
+    """
+    checked = 0
+    for path, value in _walk(config, []):
+        if not isinstance(value, str) or not value.startswith(f"{under}/"):
+            continue
+        file = Path(value)
+        if not file.is_file():
+            continue
+        if file.suffix not in (".csv", ".yaml", ".yml", ".json"):
+            continue
+        try:
+            stat = file.stat()
+            _check_file(str(file), stat.st_mtime_ns, stat.st_size)
+        except UserError as exc:
+            origin = source if isinstance(source, str) else source.of(path)
+            raise UserError(f"{exc} (named by {origin}: {'.'.join(map(str, path))})") from None
+        checked += 1
+    return checked
+
+
+@functools.lru_cache(maxsize=256)
+def _check_file(path: str, mtime_ns: int, size: int) -> None:
+    """Read one input file once per version (raises `UserError`)."""
+    from cpg.io.tables import read_rows
+
+    if path.endswith(".csv"):
+        read_rows(path)
+    else:
+        read_yaml(path, "input file")
