@@ -7,12 +7,17 @@ HW_DIR = "results/hardware"
 HW_PLANS = {"table": "results/human/playback_table.csv", "cpg": "results/human/combined.yaml"}
 
 
-def hardware_robot_options():
-    """The `cpg hw` options that pick and shape the robot (the virtual robots' servos and error)."""
-    v = HWC["virtual"]
-    errors = " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}" for j, e in v["calibration_error"].items())
-    return (f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} --servo-lag {v['servo_lag_s']} "
-            f"--supply {v['supply_v']} --core-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} {errors}")
+# The `cpg hw` options that pick and shape the robot (the virtual robots' servos and injected error).
+HW_ROBOT_OPTIONS = (
+    f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} "
+    f"--servo-lag {HWC['virtual']['servo_lag_s']} --supply {HWC['virtual']['supply_v']} "
+    f"--core-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} "
+    + " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}"
+               for j, e in HWC["virtual"]["calibration_error"].items())
+)
+
+# The robot hangs on this machine's serial port (or is emulated here): its rules never go to a cluster.
+localrules: hardware_calibrate, hardware_run
 
 
 rule hardware_calibrate:
@@ -22,14 +27,19 @@ rule hardware_calibrate:
     params:
         settings=settings("hardware"),  # rerun when these config sections change
         python=sys.executable,
-        robot=hardware_robot_options(),
+        robot=HW_ROBOT_OPTIONS,
         sweep="--levels {levels} --hold {hold_s} --settle {settle_s}".format(**HWC["sweep"]),
-        out_dir=f"{HW_DIR}/calibration",
+        out_dir=lambda wc, output: os.path.dirname(output.calibration),
     threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    resources:
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/hardware_calibrate/calibrate.log",
     benchmark:
         "results/benchmarks/hardware_calibrate/calibrate.tsv"
+    conda:
+        "../envs/cpg.yaml"
     shell:
         "{params.python} -m cpg hw calibrate {params.robot} {params.sweep} "
         "--out {params.out_dir} > {log} 2>&1"
@@ -48,17 +58,22 @@ rule hardware_run:
     params:
         settings=settings("hardware"),  # rerun when these config sections change
         python=sys.executable,
-        robot=hardware_robot_options(),
+        robot=HW_ROBOT_OPTIONS,
         calibration=lambda wc, input: f"--calibration {input.calibration}" if input.calibration else "",
         duration=HWC["duration_s"],
-        out_dir=lambda wc: f"{HW_DIR}/{wc.mode}",
+        out_dir=lambda wc, output: os.path.dirname(output.samples),
     wildcard_constraints:
         mode="table|cpg",
     threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes (the export of the on-chip CPG runs the controller for 60 s first)
     log:
         "logs/hardware_run/{mode}.log",
     benchmark:
         "results/benchmarks/hardware_run/{mode}.tsv"
+    conda:
+        "../envs/cpg.yaml"
     shell:
         "{params.python} -m cpg hw run {params.robot} {params.calibration} "
         "--mode {wildcards.mode} {input.plan} --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
@@ -81,6 +96,10 @@ rule hardware_compare:
         "logs/hardware_compare/compare.log",
     benchmark:
         "results/benchmarks/hardware_compare/compare.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,  # minutes
     conda:
         "../envs/cpg.yaml"
     script:
