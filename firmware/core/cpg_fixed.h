@@ -31,9 +31,10 @@ static inline int64_t cpg_mul32x32(int32_t a, int32_t b)
 #define CPG_MUL64(a, b) ((int64_t)(a) * (int64_t)(b))
 #endif
 
-/* round(a*b / 2^s) from four 16x16 -> 32 products and 32-bit words only: for 8- and 16-bit
- * cores whose 64-bit arithmetic is a library loop (AVR: a 64-bit shift costs ~10 cycles per
- * bit). Exact: equals the int64 formula for every a, b and 1 <= s <= 62 (the result's low 32 bits). */
+/* round(a*b / 2^s) from four 16x16 -> 32 products and 32-bit words only, for compilers that
+ * map 16x16 products onto a hardware multiplier (opt in with -DCPG_USE_MULQ_16X16; avr-gcc 5.4
+ * does not, so the AVR keeps the int64 form: docs/firmware.md). Exact: equals the int64 formula
+ * for every a, b and 1 <= s <= 62 (the result's low 32 bits; tests/dspic_hal_host_test.c). */
 #if defined(__GNUC__)
 #define CPG_INLINE static inline __attribute__((always_inline))
 #else
@@ -62,31 +63,7 @@ CPG_INLINE int32_t cpg_mulq_16x16(int32_t a, int32_t b, uint8_t s)
     return (int32_t)(((uint32_t)hi << (32 - s)) | (t >> s));
 }
 
-/* round(a*b / 2^s) from the 64-bit product's two 32-bit words (little-endian targets): the
- * rounding and the shift stay 32-bit operations, which 8-bit cores inline for constant s. */
-CPG_INLINE int32_t cpg_mulq_words(int32_t a, int32_t b, uint8_t s)
-{
-    union {
-        int64_t q;
-        struct {
-            uint32_t lo;
-            int32_t hi;
-        } w;
-    } p;
-    uint32_t t;
-    p.q = CPG_MUL64(a, b);
-    if (s > 32)
-        return (p.w.hi + ((int32_t)1 << (s - 33))) >> (s - 32);
-    t = p.w.lo + ((uint32_t)1 << (s - 1));
-    p.w.hi += (int32_t)(t < p.w.lo);
-    if (s == 32)
-        return p.w.hi;
-    return (int32_t)(((uint32_t)p.w.hi << (32 - s)) | (t >> s));
-}
-
-#if defined(CPG_USE_MULQ_WORDS)
-#define CPG_MULQ(a, b, s) cpg_mulq_words((a), (b), (s))
-#elif defined(CPG_USE_MULQ_16X16)
+#if defined(CPG_USE_MULQ_16X16)
 #define CPG_MULQ(a, b, s) cpg_mulq_16x16((a), (b), (s))
 #else
 /* round(a*b / 2^s): add half an LSB, shift (arithmetic), keep 32 bits. */
