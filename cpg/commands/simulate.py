@@ -140,10 +140,20 @@ def _record(net, kept, rec, args) -> None:
                        capture_steps=np.zeros((1, 0), dtype=np.int64), diverged=np.full((1, 2), -1, dtype=np.int64),
                        v=v, g=g, h=net.h)
     meta = run_metadata(stage=NAME, extra={"network": str(args.network), "duration_s": repr(args.duration)})
+    before = {p: _stamp(p) for p in rec.paths()}
     try:
         record_simulation(result, net, rec.mcap, rec.rrd, stage=NAME, metadata=meta)
     except BaseException:
-        for p in rec.paths():  # a failed or interrupted recording leaves no half file either
-            with contextlib.suppress(OSError):
-                p.unlink()
+        for p, stamp in before.items():  # remove what this run half-wrote; an older file left alone stays
+            if _stamp(p) != stamp:
+                with contextlib.suppress(OSError):
+                    p.unlink()
         raise
+
+
+def _stamp(path):
+    try:
+        st = path.stat()
+        return (st.st_ino, st.st_mtime_ns, st.st_size)
+    except OSError:
+        return None
