@@ -89,12 +89,21 @@ def test_huge_run_with_recordings_is_refused_with_an_estimate(capsys, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_tiny_h_is_refused_for_disk_not_killed_for_memory(capsys, tmp_path):
+def test_tiny_h_is_refused_not_killed_for_memory(capsys, tmp_path, monkeypatch):
     bad = tmp_path / "n.yaml"
     bad.write_text(EXAMPLE.read_text().replace("h: 0.002", "h: 1.0e-12"))
+    code, _, err = run_cli(capsys, "simulate", str(bad), "--duration", "10", "--out", str(tmp_path / "o"), "--no-record")
+    assert code == 2 and "is 10000000000001 steps of h = 1e-12 s" in err and "would run for days" in err
+    bad.write_text(EXAMPLE.read_text().replace("h: 0.002", "h: 1.0e-8"))
+    import collections
+    import cpg.commands.simulate as command
+
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(command.shutil, "disk_usage", lambda p: usage(2**40, 2**40 - 50 * 2**30, 50 * 2**30))
     code, _, err = run_cli(capsys, "simulate", str(bad), "--duration", "10", "--out", str(tmp_path / "o"), "--traces",
                            "--no-record")
-    assert code == 1 and "traces.csv of 10000000000001 steps would take up to" in err and "free" in err
+    assert code == 1 and "traces.csv of 1000000001 steps would take up to" in err and "free" in err
+    assert not (tmp_path / "o").exists()
 
 
 def test_outputs_match_the_kernel_with_one_float_format(capsys, tmp_path):

@@ -32,6 +32,8 @@ NAME = "simulate"
 HELP = "simulate a network file (YAML/JSON) and write its spikes (and traces) as CSV"
 #: A run shorter than this many steps says nothing about the network (and is usually a unit slip).
 MIN_RUN_STEPS = 10
+#: More steps than this would run for days (about 1e7 neuron-steps/s on one core): a unit slip in h or --duration.
+MAX_RUN_STEPS = 10**10
 #: Fraction of the currently available memory a command may plan to use.
 MEMORY_FRACTION = 0.5
 #: Characters per neuron and trace row, for the disk estimate (repr of a float is at most 24).
@@ -73,6 +75,9 @@ def run(args) -> int:
     if n_steps < MIN_RUN_STEPS:
         raise UsageError(f"--duration {args.duration!r} s is {n_steps} step(s) of h = {net.h!r} s "
                          f"({args.network}); a run needs at least {MIN_RUN_STEPS} steps")
+    if n_steps > MAX_RUN_STEPS:
+        raise UsageError(f"--duration {args.duration!r} s is {n_steps} steps of h = {net.h!r} s ({args.network}): "
+                         f"more than {MAX_RUN_STEPS:.0e} steps would run for days; check h and --duration")
     record_bytes = n_steps * net.n * 17 * 2 if rec.any else 0  # arrays, and the recorder's copies
     need = chunk_bytes(net.n, args.traces) * 4 + record_bytes
     budget = MEMORY_FRACTION * available_memory_bytes()
