@@ -44,7 +44,7 @@ def render_frames(sim: Simulator, traj: Trajectory, *, start_s: float, seconds: 
             camera.lookat[:] = [traj.hip_xz[k, 0], 0.0, 0.12]
             renderer.update_scene(d, camera)
             image = Image.fromarray(renderer.render())
-            ImageDraw.Draw(image).text((4, 4), f"{title}  playback {playback:g}x  t = {t:.2f} s", fill=(0, 0, 0))
+            ImageDraw.Draw(image).text((4, 4), f"{title}  playback {playback:g}x  t = {t:.2f} s", fill=(255, 255, 255))
             frames.append(image)
     finally:
         renderer.close()
