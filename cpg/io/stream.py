@@ -21,7 +21,11 @@ from typing import Callable
 import numba as nb
 import numpy as np
 
-from cpg.model.network import INTEGRATORS, ORDERS, Network, NetworkError
+from cpg.model.network import (
+    COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
+    ORDER_CODES, SPLIT,
+    Network, NetworkError,
+)
 
 #: Steps per chunk: 64 Ki steps of a 14-neuron network with traces is about 15 MB.
 CHUNK_STEPS = 1 << 16
@@ -43,18 +47,18 @@ def _advance(params, weights, h, order, integrator, v, g, t_fire, fired_prev, ra
             for j in range(n):
                 w = weights[j, i]
                 if w != 0.0:
-                    if order == 0 and j < i:
+                    if order == GAUSS_SEIDEL and j < i:
                         if fired_now[j]:
                             inp += w
                     elif fired_prev[j]:
                         inp += w
             v0 = v[i]
             g0 = g[i]
-            a = params[i, 1]
-            b = params[i, 2]
-            d = params[i, 4]
-            tau = params[i, 5]
-            if integrator == 0:
+            a = params[i, COL_A]
+            b = params[i, COL_B]
+            d = params[i, COL_D]
+            tau = params[i, COL_TAU]
+            if integrator == SPLIT:
                 k1 = a + inp - b * v0 - g0 * (v0 - d)
                 vv = v0 + half * k1
                 k2 = a + inp - b * vv - g0 * (vv - d)
@@ -86,12 +90,12 @@ def _advance(params, weights, h, order, integrator, v, g, t_fire, fired_prev, ra
             if not (math.isfinite(v1) and math.isfinite(g1)):
                 return k, i
             tf = t_fire[i] + h
-            spk = v1 > params[i, 0]
+            spk = v1 > params[i, COL_VTHRESH]
             if spk:
-                v1 = params[i, 6]
-                g1 = g1 + params[i, 3]
+                v1 = params[i, COL_C]
+                g1 = g1 + params[i, COL_GINC]
                 tf = 0.0
-            if tf > params[i, 7]:
+            if tf > params[i, COL_T_RESET]:
                 g1 = 0.0
             v[i] = v1
             g[i] = g1
@@ -136,8 +140,8 @@ def stream_simulation(
     g = np.zeros(n)
     t_fire = np.zeros(n)
     fired_prev = np.zeros(n, dtype=np.bool_)
-    order = ORDERS.index(net.order)
-    integrator = INTEGRATORS.index(net.integrator)
+    order = ORDER_CODES[net.order]
+    integrator = INTEGRATOR_CODES[net.integrator]
     size = min(int(chunk_steps), int(n_steps))
     raster = np.zeros((size, n), dtype=np.uint8)
     v_out = np.zeros((size, n) if traces else (0, n))

@@ -30,7 +30,8 @@ from typing import Mapping
 from cpg.readout.angles import Joint, JointMapping
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams
-from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.model.builders import half_centre, neuron as _neuron
+from cpg.model.network import Connection, Network, Neuron, t_reset_for
 
 HIP_RANGE_DEG = (-10.0, 35.0)
 KNEE_RANGE_DEG = (120.0, 180.0)
@@ -67,24 +68,11 @@ class Topology:
         return replace(self.network, meta={**self.network.meta, **self.joints.to_dict()})
 
 
-def _neuron(name: str, params: Mapping[str, float]) -> Neuron:
-    unknown = sorted(set(params) - set(PARAM_FIELDS))
-    if unknown:
-        raise UserError(f"neuron {name}: unknown parameter(s) {', '.join(unknown)}")
-    missing = [f for f in ("vthresh", "a", "b", "ginc", "d", "tau") if f not in params]
-    if missing:
-        raise UserError(f"neuron {name}: missing parameter(s) {', '.join(missing)}")
-    return Neuron(name=name, **{k: float(v) for k, v in params.items()})
-
-
 def _oscillators(osc: Mapping[str, float], i_osc: float) -> tuple[list[Neuron], list[Connection]]:
-    neurons = [_neuron(f"CPG{k}", osc) for k in (1, 2, 3, 4)]
-    links = [
-        Connection("CPG1", "CPG2", i_osc),
-        Connection("CPG2", "CPG1", i_osc),
-        Connection("CPG1", "CPG3", i_osc),
-        Connection("CPG3", "CPG4", i_osc),
-    ]
+    """The left half-centre CPG1-CPG2 and the right pair CPG3-CPG4 entrained in antiphase (module docstring)."""
+    neurons, links = half_centre(osc, i_osc)
+    neurons += [_neuron("CPG3", osc), _neuron("CPG4", osc)]
+    links += [Connection("CPG1", "CPG3", i_osc), Connection("CPG3", "CPG4", i_osc)]
     return neurons, links
 
 
@@ -185,8 +173,8 @@ def reduced(osc: Mapping[str, float], motor: Mapping[str, float], i_osc: float, 
     """
     if kind not in ("canonical", "double_bump"):
         raise UserError(f"reduced network: kind must be 'canonical' or 'double_bump', got {kind!r}")
-    neurons = [_neuron(n, osc) for n in ("CPG1", "CPG2")] + [_neuron(n, motor) for n in ("K1", "K2")]
-    links = [Connection("CPG1", "CPG2", i_osc), Connection("CPG2", "CPG1", i_osc)]
+    neurons, links = half_centre(osc, i_osc)
+    neurons += [_neuron(n, motor) for n in ("K1", "K2")]
     links += _delayed("K1", "CPG2", "CPG1", knee) + _delayed("K2", "CPG1", "CPG2", knee)
     net = Network(tuple(neurons), tuple(links), name=name or f"reduced_{kind}")
     if kind == "canonical":
@@ -269,4 +257,4 @@ def stage_oscillator(row: Mapping[str, float], frequency_hz: float) -> dict[str,
     if missing:
         raise UserError(f"stage parameters for {frequency_hz} Hz: missing column(s) {', '.join(missing)}")
     return {f: float(row[f]) for f in ("vthresh", "a", "b", "ginc", "d", "tau")} | {
-        "c": 0.0, "t_reset": 11.0 / (24.0 * frequency_hz)}
+        "c": 0.0, "t_reset": t_reset_for(frequency_hz)}

@@ -29,11 +29,11 @@ import pandas as pd
 from cpg.analysis.bursts import alternation_onsets
 from cpg.errors import UserError
 from cpg.io.tables import read_table
-from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.model.builders import HCO_NAMES, half_centre
+from cpg.model.network import PARAM_FIELDS, Network, Neuron
 from cpg.sim.kernel import SimResult, rk4_solve, rk4_step, simulate, simulate_population, steps_for
 
 NEURON_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c")
-HCO_NAMES = ("CPG1", "CPG2")
 
 
 # --- tables -------------------------------------------------------------------------------
@@ -45,9 +45,9 @@ def _neuron(name: str, row: Mapping[str, float], t_reset: float | None, **overri
 
 def hco_network(row: Mapping[str, float], *, t_reset: float | None, name: str, integrator: str = "split") -> Network:
     """Two identical neurons with mutual inhibition I12 (CPG1 -> CPG2) and I21 (CPG2 -> CPG1)."""
-    neurons = tuple(_neuron(n, row, t_reset) for n in HCO_NAMES)
-    links = (Connection("CPG1", "CPG2", float(row["I12"])), Connection("CPG2", "CPG1", float(row["I21"])))
-    return Network(neurons, links, name=name, integrator=integrator)
+    params = {**{f: float(row[f]) for f in NEURON_FIELDS}, "t_reset": t_reset}
+    neurons, links = half_centre(params, float(row["I12"]), float(row["I21"]), HCO_NAMES)
+    return Network(tuple(neurons), tuple(links), name=name, integrator=integrator)
 
 
 def table04_networks(path: str | Path, integrator: str = "split") -> dict[str, Network]:

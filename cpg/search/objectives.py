@@ -32,7 +32,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from cpg.model.network import Connection, Network, NetworkError, Neuron
+from cpg.model.network import COL_C, COL_T_RESET, PARAM_FIELDS, Connection, Network, NetworkError, Neuron, t_reset_for
 from cpg.sim.kernel import Watch, simulate_population, steps_for
 
 STAGE1_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I12")
@@ -45,11 +45,6 @@ SEQUENCE = (CPG2, CPG1, CPG2)
 CAPTURE = (CPG3, 1, 2)
 NO_OSCILLATION_PENALTY = 10000.0  # s^2, error3 of OSCILLATIONS
 EARLY_PHASE_PENALTY = 100000.0  # deg^2, error2 of PHASES
-
-
-def t_reset_for(frequency_hz: float) -> float:
-    """IFA2 reset time the thesis uses for target frequency f: 11 / (24 f) s."""
-    return 11.0 / (24.0 * _positive_frequency(frequency_hz))
 
 
 def _positive_frequency(frequency_hz: Any) -> float:
@@ -73,10 +68,10 @@ def gene_array(genes: Any, names: Sequence[str], what: str, error: type[Exceptio
 
 def _neuron_rows(genes6: np.ndarray, t_reset: float) -> np.ndarray:
     """(P, 8) parameter rows in PARAM_FIELDS order from (P, 6) neuron genes; c = 0."""
-    rows = np.empty((genes6.shape[0], 8))
-    rows[:, :6] = genes6
-    rows[:, 6] = 0.0
-    rows[:, 7] = t_reset
+    rows = np.empty((genes6.shape[0], len(PARAM_FIELDS)))
+    rows[:, :COL_C] = genes6  # the genes are the fields before c, in PARAM_FIELDS order
+    rows[:, COL_C] = 0.0
+    rows[:, COL_T_RESET] = t_reset
     return rows
 
 
@@ -104,7 +99,7 @@ def stage2_arrays(
         raise NetworkError(f"i23_scale must be finite, got {i23_scale!r}")
     P = cpg3.shape[0]
     t_reset = t_reset_for(frequency_hz)
-    params = np.empty((P, 3, 8))
+    params = np.empty((P, 3, len(PARAM_FIELDS)))
     params[:, CPG1] = params[:, CPG2] = _neuron_rows(osc[:, :6], t_reset)
     params[:, CPG3] = _neuron_rows(cpg3[:, :6], t_reset)
     weights = np.zeros((P, 3, 3))
@@ -116,7 +111,7 @@ def stage2_arrays(
 def _network(params: np.ndarray, weights: np.ndarray, **kw: Any) -> Network:
     n = params.shape[0]
     neurons = tuple(
-        Neuron(NAMES[i], *(float(x) for x in params[i, :7]), t_reset=float(params[i, 7])) for i in range(n)
+        Neuron(NAMES[i], *(float(x) for x in params[i, :COL_T_RESET]), t_reset=float(params[i, COL_T_RESET])) for i in range(n)
     )
     links = tuple(
         Connection(NAMES[j], NAMES[i], float(weights[j, i])) for j in range(n) for i in range(n) if weights[j, i] != 0

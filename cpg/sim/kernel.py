@@ -44,10 +44,11 @@ from typing import Sequence
 import numba as nb
 import numpy as np
 
-from cpg.model.network import INTEGRATORS, ORDERS, PARAM_FIELDS, Network, NetworkError
+from cpg.model.network import (
+    COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
+    INTEGRATORS, ORDER_CODES, ORDERS, PARAM_FIELDS, SPLIT, Network, NetworkError,
+)
 
-ORDER_CODES = {name: k for k, name in enumerate(ORDERS)}
-INTEGRATOR_CODES = {name: k for k, name in enumerate(INTEGRATORS)}
 N_PARAMS = len(PARAM_FIELDS)
 
 
@@ -292,7 +293,7 @@ def _simulate_members(
                 inp[lane] = 0.0
             for s_ in range(n_sources[i]):
                 j = sources[i, s_]
-                this_step = order == 0 and j < i
+                this_step = order == GAUSS_SEIDEL and j < i
                 if forced[j]:
                     lag = 0 if this_step else 1
                     for lane in range(width):
@@ -304,14 +305,14 @@ def _simulate_members(
                     for lane in range(width):
                         if src[j, lane]:
                             inp[lane] += w_in[i, s_, lane]
-            if integrator == 0:
+            if integrator == SPLIT:
                 for lane in range(width):
                     v0 = v[i, lane]
                     g0 = g[i, lane]
-                    a = par[1, i, lane]
-                    b = par[2, i, lane]
-                    d = par[4, i, lane]
-                    tau = par[5, i, lane]
+                    a = par[COL_A, i, lane]
+                    b = par[COL_B, i, lane]
+                    d = par[COL_D, i, lane]
+                    tau = par[COL_TAU, i, lane]
                     x = inp[lane]
                     k1 = _dv(v0, g0, a, b, d, x)
                     k2 = _dv(v0 + half * k1, g0, a, b, d, x)
@@ -327,10 +328,10 @@ def _simulate_members(
                 for lane in range(width):
                     v0 = v[i, lane]
                     g0 = g[i, lane]
-                    a = par[1, i, lane]
-                    b = par[2, i, lane]
-                    d = par[4, i, lane]
-                    tau = par[5, i, lane]
+                    a = par[COL_A, i, lane]
+                    b = par[COL_B, i, lane]
+                    d = par[COL_D, i, lane]
+                    tau = par[COL_TAU, i, lane]
                     x = inp[lane]
                     k1 = _dv(v0, g0, a, b, d, x)
                     l1 = _dg(g0, tau)
@@ -349,12 +350,12 @@ def _simulate_members(
                 g1 = g_new[lane]
                 ok = math.isfinite(v1) and math.isfinite(g1)
                 tf = t_fire[i, lane] + h
-                spk = v1 > par[0, i, lane]
+                spk = v1 > par[COL_VTHRESH, i, lane]
                 if spk:
-                    v1 = par[6, i, lane]
-                    g1 = g1 + par[3, i, lane]
+                    v1 = par[COL_C, i, lane]
+                    g1 = g1 + par[COL_GINC, i, lane]
                     tf = 0.0
-                if tf > par[7, i, lane]:
+                if tf > par[COL_T_RESET, i, lane]:
                     g1 = 0.0
                 v[i, lane] = v1
                 g[i, lane] = g1
@@ -519,16 +520,16 @@ def _check_population(params: np.ndarray, weights: np.ndarray) -> None:
         raise NetworkError(f"weights must have shape {(P, n, n)}, got {weights.shape}")
     if P == 0 or n == 0:
         raise NetworkError("population must have at least one member and one neuron")
-    finite_cols = [k for k, f in enumerate(PARAM_FIELDS) if f != "t_reset"]
+    finite_cols = [k for k in range(len(PARAM_FIELDS)) if k != COL_T_RESET]
     bad = ~np.isfinite(params[:, :, finite_cols])
     if bad.any():
         p, i, c = np.argwhere(bad)[0]
         raise NetworkError(f"member {p}, neuron {i}: field {PARAM_FIELDS[finite_cols[c]]!r} is not finite")
-    if np.isnan(params[:, :, 7]).any():
-        p, i = np.argwhere(np.isnan(params[:, :, 7]))[0]
+    if np.isnan(params[:, :, COL_T_RESET]).any():
+        p, i = np.argwhere(np.isnan(params[:, :, COL_T_RESET]))[0]
         raise NetworkError(f"member {p}, neuron {i}: field 't_reset' is NaN (use +inf for plain IFA)")
-    if (params[:, :, 5] == 0).any():
-        p, i = np.argwhere(params[:, :, 5] == 0)[0]
+    if (params[:, :, COL_TAU] == 0).any():
+        p, i = np.argwhere(params[:, :, COL_TAU] == 0)[0]
         raise NetworkError(f"member {p}, neuron {i}: tau must not be 0")
     if not np.isfinite(weights).all():
         p, j, i = np.argwhere(~np.isfinite(weights))[0]

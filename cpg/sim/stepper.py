@@ -16,7 +16,10 @@ import numba as nb
 import numpy as np
 
 from cpg.model.controller import ControllerState
-from cpg.model.network import INTEGRATORS, ORDERS
+from cpg.model.network import (
+    COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
+    ORDER_CODES, SPLIT,
+)
 from cpg.readout.filter import filter_step, second_stage_alpha
 from cpg.sim.backends import InstanceBase, diverged_error
 from cpg.sim.kernel import _dg, _dv
@@ -41,16 +44,16 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
             x = zero
             for s_ in range(n_sources[i]):
                 j = sources[i, s_]
-                on = out[j] if (order == 0 and j < i) else prev[j]
+                on = out[j] if (order == GAUSS_SEIDEL and j < i) else prev[j]
                 if on:
                     x += w_in[i, s_]
             v0 = v[i]
             g0 = g[i]
-            a = par[i, 1]
-            b = par[i, 2]
-            d = par[i, 4]
-            tau = par[i, 5]
-            if integrator == 0:
+            a = par[i, COL_A]
+            b = par[i, COL_B]
+            d = par[i, COL_D]
+            tau = par[i, COL_TAU]
+            if integrator == SPLIT:
                 k1 = _dv(v0, g0, a, b, d, x)
                 k2 = _dv(v0 + half * k1, g0, a, b, d, x)
                 k3 = _dv(v0 + half * k2, g0, a, b, d, x)
@@ -75,12 +78,12 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
                 diverged[1] = i
                 return k
             tf = t_fire[i] + h
-            spk = v1 > par[i, 0]
+            spk = v1 > par[i, COL_VTHRESH]
             if spk:
-                v1 = par[i, 6]
-                g1 = g1 + par[i, 3]
+                v1 = par[i, COL_C]
+                g1 = g1 + par[i, COL_GINC]
                 tf = zero
-            if tf > par[i, 7]:
+            if tf > par[i, COL_T_RESET]:
                 g1 = zero
             v[i] = v1
             g[i] = g1
@@ -147,8 +150,8 @@ class NumbaInstance(InstanceBase):
         for name in ("par", "w_in", "term_gain", "filt", "scale"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=self.dtype))
         self.filt[:, 4] = [second_stage_alpha(self.h, fc2, T(1.0), self.consts[5]) for fc2 in self.filt[:, 1]]
-        self.order = ORDERS.index(net.order)
-        self.integrator = INTEGRATORS.index(net.integrator)
+        self.order = ORDER_CODES[net.order]
+        self.integrator = INTEGRATOR_CODES[net.integrator]
         super().__init__(controller)
 
     def _advance(self, n_ticks, traces=False):

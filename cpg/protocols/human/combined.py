@@ -10,6 +10,7 @@ import numpy as np
 from cpg.analysis.bursts import burst_onset_steps
 from cpg.errors import UserError
 from cpg.model.controller import Controller
+from cpg.model.builders import half_centre
 from cpg.model.network import Connection, Network, Neuron
 from cpg.protocols.controller_design import Limits, design_controller
 from cpg.readout.angles import Joint, JointMapping
@@ -48,8 +49,7 @@ def combined_network(hco: HalfCentre, controllers: Sequence[JointController], na
     the thesis' update order each sees exactly the inputs it saw when it was evolved:
     the left leg's spikes are identical to the separate networks'.
     """
-    neurons = [Neuron(nm, *hco.row()) for nm in HCO]
-    links = [Connection("CPG1", "CPG2", hco.weight), Connection("CPG2", "CPG1", hco.weight)]
+    neurons, links = half_centre(hco.params(), hco.weight, names=HCO)
     for leg in LEGS:
         for ctl in controllers:
             for m in ctl.survivors:

@@ -15,7 +15,8 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.io.tables import read_records, record_number
-from cpg.model.network import PARAM_FIELDS, Connection, Network, Neuron
+from cpg.model.builders import half_centre
+from cpg.model.network import COL_A, PARAM_FIELDS, Connection, Network, Neuron, t_reset_for
 from cpg.search.objectives import gene_array
 
 
@@ -60,6 +61,10 @@ class HalfCentre:
     weight: float
     frequency_hz: float
 
+    def params(self) -> dict[str, float]:
+        """CPG1's (and CPG2's) parameters by `PARAM_FIELDS` name."""
+        return dict(zip(PARAM_FIELDS, self.row()))
+
     def row(self, a: float | None = None) -> tuple[float, ...]:
         """Parameters in PARAM_FIELDS order (tonic input replaced by `a` for motor neurons)."""
         return (self.vthresh, self.a if a is None else a, self.b, self.ginc, self.d, self.tau, self.c, self.t_reset)
@@ -80,7 +85,7 @@ def load_stage1_row(path: str | Path, frequency_hz: float) -> HalfCentre:
         if abs(record_number(path, r, rec, "frequency_hz") - frequency_hz) < 1e-9:
             v = {c: record_number(path, r, rec, c) for c in ("vthresh", "a", "b", "ginc", "d", "tau", "I12")}
             return HalfCentre(v["vthresh"], v["a"], v["b"], v["ginc"], v["d"], v["tau"], 0.0,
-                              11.0 / (24.0 * frequency_hz), v["I12"], float(frequency_hz))
+                              t_reset_for(frequency_hz), v["I12"], float(frequency_hz))
     found = ", ".join(rec.get("frequency_hz", "?") for _, rec in rows)
     raise UserError(f"{path}: no oscillator for {frequency_hz:g} Hz (rows have frequency_hz {found})")
 
@@ -117,7 +122,7 @@ def population_arrays(hco: HalfCentre, genes: np.ndarray, survivors: Sequence[st
     weights[:, 0, 1] = weights[:, 1, 0] = hco.weight
     for i, m in enumerate(survivors, start=2):
         a_idx, w_idx, _ = motor_gene_indices(m)
-        params[:, i, 1] = genes[:, a_idx]
+        params[:, i, COL_A] = genes[:, a_idx]
         weights[:, HCO.index(INHIBITOR[m]), i] = genes[:, w_idx]
     return params, weights
 
@@ -126,8 +131,7 @@ def build_network(hco: HalfCentre, genes, survivors: Sequence[str] = MOTOR_NEURO
     """One Figure 54 network (survivors only) as a `Network`."""
     genes = gene_array(genes, GENE_NAMES, "genes", UserError)[0]
     survivors = _check_survivors(survivors)
-    neurons = [Neuron(nm, *hco.row()) for nm in HCO]
-    links = [Connection("CPG1", "CPG2", hco.weight), Connection("CPG2", "CPG1", hco.weight)]
+    neurons, links = half_centre(hco.params(), hco.weight, names=HCO)
     for m in survivors:
         a_idx, w_idx, _ = motor_gene_indices(m)
         neurons.append(Neuron(m, *hco.row(a=float(genes[a_idx]))))
