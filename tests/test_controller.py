@@ -199,8 +199,8 @@ def test_bad_joint_and_backend_requests():
         controller_from_dict(_with(data, ("readout", "joints"), [joint]), "c.yaml")
     with pytest.raises(UserError, match="unknown backend"):
         hco_controller().make_instance("gpu")
-    with pytest.raises(UserError, match="unknown dtype"):
-        hco_controller().make_instance("numba", "float16")
+    with pytest.raises(UserError, match="backend 'numba' has no dtype 'fixed'"):
+        hco_controller().make_instance("numba", "fixed")
 
 
 def test_cpg_angles_reproduces_an_instance_run_from_the_file(tmp_path):

@@ -40,7 +40,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,
                         help="network files only: s; the scale is calibrated on t >= this (skip the start-up)")
     parser.add_argument("--backend", choices=sorted(BACKENDS), default="numba", help="controller backend")
-    parser.add_argument("--dtype", choices=DTYPES, default="float64", help="arithmetic (float32: reference backend)")
+    parser.add_argument("--dtype", choices=DTYPES, default="float64", help="arithmetic: float64, float32 (every backend), fixed (the firmware's fixed point, backend c)")
     parser.add_argument("--cold", action="store_true", help="start from rest instead of the file's start-up state")
     add_recording_arguments(parser)
 

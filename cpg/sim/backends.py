@@ -26,19 +26,26 @@ BACKENDS: dict[str, str] = {
     "numba": "cpg.sim.stepper:NumbaInstance",
     "c": "cpg.firmware.ctypes_backend:CInstance",
 }
-DTYPES = ("float64", "float32")
+#: the arithmetic each backend offers; "fixed" is the firmware's fixed point (docs/firmware.md)
+BACKEND_DTYPES: dict[str, tuple[str, ...]] = {
+    "reference": ("float64", "float32"),
+    "numba": ("float64", "float32"),
+    "c": ("float64", "float32", "fixed"),
+}
+DTYPES = ("float64", "float32", "fixed")
 
 
-def register_backend(name: str, factory: str) -> None:
+def register_backend(name: str, factory: str, dtypes: tuple[str, ...] = ("float64",)) -> None:
     """Make ``backend=name`` available; factory is "module:callable(controller, dtype)"."""
     BACKENDS[name] = factory
+    BACKEND_DTYPES[name] = tuple(dtypes)
 
 
 def make_instance(controller, backend: str = "numba", dtype: str = "float64"):
     if backend not in BACKENDS:
         raise UserError(f"unknown backend {backend!r}; choose one of {', '.join(sorted(BACKENDS))}")
-    if dtype not in DTYPES:
-        raise UserError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
+    if dtype not in BACKEND_DTYPES[backend]:
+        raise UserError(f"backend {backend!r} has no dtype {dtype!r}; choose one of {', '.join(BACKEND_DTYPES[backend])}")
     module, attr = BACKENDS[backend].split(":")
     try:
         factory = getattr(importlib.import_module(module), attr)
