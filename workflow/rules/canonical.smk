@@ -26,7 +26,7 @@ rule canonical_filter_design:
     conda:
         "../envs/cpg.yaml"
     script:
-        "../scripts/filter_design.py"
+        "../scripts/canonical_filter_design.py"
 
 
 rule canonical_networks:
@@ -51,7 +51,7 @@ rule canonical_networks:
     conda:
         "../envs/cpg.yaml"
     script:
-        "../scripts/networks_1p5hz.py"
+        "../scripts/canonical_networks.py"
 
 
 rule canonical_application:
@@ -81,7 +81,7 @@ rule canonical_application:
     conda:
         "../envs/cpg.yaml"
     script:
-        "../scripts/canonical.py"
+        "../scripts/canonical_application.py"
 
 
 rule canonical:

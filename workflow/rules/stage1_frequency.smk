@@ -24,7 +24,7 @@ rule stage1_frequency_sweep:
     conda:
         "../envs/cpg.yaml"
     script:
-        "../scripts/stage1_frequency.py"
+        "../scripts/stage1_frequency_sweep.py"
 
 
 rule stage1_frequency_record:

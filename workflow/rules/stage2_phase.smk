@@ -31,7 +31,7 @@ rule stage2_phase_sweep:
     conda:
         "../envs/cpg.yaml"
     script:
-        "../scripts/stage2_phase.py"
+        "../scripts/stage2_phase_sweep.py"
 
 
 rule stage2_phase_seed:

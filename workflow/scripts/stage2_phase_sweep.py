@@ -1,4 +1,4 @@
-"""Rule stage2_phase: one PHASES sweep (wildcard `sweep`) on the stage-1 oscillators."""
+"""Rule stage2_phase_sweep: one PHASES sweep (wildcard `sweep`) on the stage-1 oscillators."""
 
 import pandas as pd
 

@@ -1,4 +1,4 @@
-"""Rule stage1_frequency: OSCILLATIONS sweep (+ extra frequencies) -> tables and GA history."""
+"""Rule stage1_frequency_sweep: OSCILLATIONS sweep (+ extra frequencies) -> tables and GA history."""
 
 from cpg.pipeline import setup
 from cpg.protocols.sweeps import history_table, run_stage1, stage1_table, write_table
