@@ -132,14 +132,11 @@ def test_decoder_resynchronises_on_loop_url():
             stream += b"\x00\x00"  # empty frames are ignored
         stream += frame
         sent.append((p.SAMPLE, k, body))
-    port.write(bytes(stream))
     decoder = p.FrameDecoder()
     got = []
-    while len(got) < len(sent):
-        data = port.read(4096)
-        if not data:
-            break
-        got += decoder.feed(data)
+    for start in range(0, len(stream), 97):  # the loopback holds a few kB: write and read in turns
+        port.write(bytes(stream[start:start + 97]))
+        got += decoder.feed(port.read(port.in_waiting))
     assert got == sent
     assert decoder.bad_frames == 40 + 40  # the 40 garbage bursts and the 40 cut frames
 

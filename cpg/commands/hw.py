@@ -179,7 +179,18 @@ def _virtual(args) -> int:
     return 0
 
 
+def _sigterm_as_ctrl_c() -> None:
+    """SIGTERM (a scheduler, `timeout`, `kill`) ends a run like Ctrl-C: the robot is stopped first."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+
+
 def run(args) -> int:
+    _sigterm_as_ctrl_c()
     if args.hw_command == "finalise":
         from ..hardware.session import finalise
 
