@@ -11,7 +11,8 @@ measurements in the same process, so their ratios hold on a shared machine:
 - `Simulator.run` + `gait_metrics` + the glued-foot torque analysis (one pipeline job
   without the video and the recording).
 
-Best and median of 5 repeats. Writes reports/benchmarks/physics.json and physics.md.
+Best and median of 5 repeats, wall and CPU time (the CPU rate is the one to compare across
+runs on a shared machine). Writes reports/benchmarks/physics.json and physics.md.
 """
 
 from __future__ import annotations
@@ -45,13 +46,15 @@ def sine_gait(duration_s: float) -> Commands:
                               -20 * np.sin(ph), 180 - 40 * np.clip(-np.cos(ph), 0, None)], axis=1), 0.02)
 
 
-def timed(fn) -> list[float]:
-    out = []
+def timed(fn) -> tuple[list[float], list[float]]:
+    """Wall and CPU seconds of each repeat (CPU time is what a shared, overloaded machine does not inflate)."""
+    wall, cpu = [], []
     for _ in range(REPEATS):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
-        out.append(time.perf_counter() - start)
-    return out
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return wall, cpu
 
 
 def main() -> None:
@@ -79,12 +82,13 @@ def main() -> None:
 
     results = {}
     for name, fn in (("mj_step only", raw), ("Simulator.run", driver), ("run + metrics + torque analysis", job)):
-        times = timed(fn)
+        times, cpu = timed(fn)
         results[name] = {"best_s": min(times), "median_s": statistics.median(times),
                          "sim_s_per_wall_s_best": DURATION_S / min(times),
-                         "sim_s_per_wall_s_median": DURATION_S / statistics.median(times)}
+                         "sim_s_per_wall_s_median": DURATION_S / statistics.median(times),
+                         "cpu_best_s": min(cpu), "sim_s_per_cpu_s_best": DURATION_S / min(cpu)}
         print(name, results[name], flush=True)
-    base = results["mj_step only"]["best_s"]
+    base = results["mj_step only"]["cpu_best_s"]
     meta = {"simulated_s": DURATION_S, "timestep_s": float(sim.model.opt.timestep), "repeats": REPEATS,
             "mujoco": mujoco.__version__, "python": platform.python_version(), "cpus": os.cpu_count(),
             "load_average_1min": os.getloadavg()[0]}
@@ -98,12 +102,12 @@ def main() -> None:
         f"MuJoCo {meta['mujoco']}, Python {meta['python']}, {meta['cpus']} CPUs, 1-min load average "
         f"{meta['load_average_1min']:.2f} at the end (the machine is shared). Best / median of {REPEATS}.",
         "",
-        "| workload | simulated s per wall s (best) | (median) | wall time vs mj_step only |",
-        "| --- | --- | --- | --- |",
+        "| workload | simulated s per wall s (best) | (median) | simulated s per CPU s (best) | CPU time vs mj_step only |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for name, r in results.items():
         lines.append(f"| {name} | {r['sim_s_per_wall_s_best']:.1f} | {r['sim_s_per_wall_s_median']:.1f} | "
-                     f"{r['best_s'] / base:.2f}x |")
+                     f"{r['sim_s_per_cpu_s_best']:.1f} | {r['cpu_best_s'] / base:.2f}x |")
     lines += ["", "The driver's overhead over bare `mj_step` is the per-step Python loop: the contact scan, "
               "`mj_contactForce` and the slip Jacobian (`mj_jac`) per foot contact, and copying the state out."]
     (out / "physics.md").write_text("\n".join(lines) + "\n")
