@@ -117,3 +117,26 @@ def what_to_change(summaries: Sequence[Mapping[str, Any]], cfg: Mapping[str, Any
                     f"angle's second difference, which the contact simulation does not need (the boom and the feet "
                     f"share the load, the servo saturates and lags instead).")
     return " ".join(text)
+
+
+def comparison_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Thesis vs this project, for the report's scorecard (SPEC 8: what the thesis says about walking)."""
+    canonical = [s for s in summaries if s["gait"].startswith("canonical_")]
+    walking = [s for s in canonical if s["verdict"]["walks"]]
+    freqs = sorted(s["frequency_hz"] for s in canonical)
+    slips = [s["metrics"]["slip_per_m"] for s in summaries if s["metrics"]["slip_per_m"] is not None]
+    glued = [s["metrics"]["glued_torque_fraction"] for s in canonical]
+    rows = []
+    if canonical:
+        rows.append({"quantity": "gaits that walk, 0.5 - 3 Hz (Canonical application)", "thesis": "0.5 - 3 Hz",
+                     "ours": f"{len(walking)} of {len(canonical)} ({freqs[0]:g} - {freqs[-1]:g} Hz, contact simulation)",
+                     "match": _yes(len(walking) == len(canonical)),
+                     "note": "the thesis' range is the RedBot's; ours: no fall and >= the verdict's fraction of the no-slip speed"})
+    if slips:
+        rows.append({"quantity": "stance-foot slip", "thesis": "", "ours": f"{min(slips):.2f} - {max(slips):.2f}",
+                     "unit": "m per m walked", "note": "the thesis assumed none (100 % friction); the real robot's feet slipped"})
+    if glued:
+        rows.append({"quantity": "peak motor torque / stall torque, glued-foot model", "thesis": "",
+                     "ours": f"{min(glued):.2f} - {max(glued):.1f}", "unit": "1",
+                     "note": "SPEC 8's formulas on our 20 ms commands; the contact simulation's servos stay at the stall torque"})
+    return rows

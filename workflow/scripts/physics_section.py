@@ -6,9 +6,9 @@ from pathlib import Path
 import pandas as pd
 
 from cpg.physics.evaluate import gait_label
-from cpg.physics.report import friction_rows, glued_rows, search_rows, torque_difference_rows, verdict_rows, what_to_change
+from cpg.physics.report import comparison_rows, friction_rows, glued_rows, search_rows, torque_difference_rows, verdict_rows, what_to_change
 from cpg.pipeline import setup
-from cpg.reporting import figure, html_table, paragraph, write_section
+from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
@@ -29,6 +29,7 @@ parts = [
               f"at the no-load speed. 'walks' = no fall and at least {v['min_speed_fraction_of_ideal']:g} of the ideal "
               f"no-slip speed (the glued-foot kinematics' speed); slip within {v['max_slip_per_m']:g} m per metre; "
               f"saturation within {v['max_saturation_pct']:g} % of the time. docs/physics.md has the model and metrics."),
+    comparison_table(comparison_rows(summaries)),
     html_table(verdict, caption="Verdict: does each gait walk in the contact simulation?"),
     paragraph(what_to_change(summaries, cfg)),
     html_table(pd.DataFrame(glued_rows(summaries)),
