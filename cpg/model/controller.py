@@ -19,7 +19,7 @@ import yaml
 
 from cpg.errors import UserError
 from cpg.io.yaml import read_yaml
-from cpg.model.network import Network, NetworkError, network_from_dict
+from cpg.model.network import Network, NetworkError, _plain, network_from_dict
 from cpg.readout.filter import FilterParams
 
 FORMAT = "cpg-controller"
@@ -178,20 +178,6 @@ class Controller:
         if self.provenance:
             data["provenance"] = _plain(self.provenance)
         return data
-
-
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj)
-    return obj
 
 
 def _number(where: str, value: Any) -> float:
