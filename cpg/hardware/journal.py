@@ -24,8 +24,7 @@ SAMPLE_COLUMNS = (["host_time_s", "tick", "run_tick", "state", "reason", "overru
                   + [f"command_cdeg_{j}" for j in JOINTS] + ["spikes"])
 EVENT_COLUMNS = ["host_time_s", "tick", "kind", "count", "detail"]
 #: event kinds; a "gap" row says `count` samples before `tick` never arrived
-EVENT_KINDS = ("start", "gap", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "disconnect",
-               "interrupted", "host_error", "end")
+EVENT_KINDS = ("start", "gap", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end")
 
 
 class Journal:

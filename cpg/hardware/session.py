@@ -50,6 +50,7 @@ class SampleTracker:
         self._last_overruns = 0
         self.received = 0
         self.lost = 0
+        self.gaps = 0
 
     def started(self, ack: p.Ack) -> None:
         """START was acknowledged at `ack.tick`: the first sample of the run is the next tick's."""
@@ -66,6 +67,7 @@ class SampleTracker:
                 if missing - overrun:
                     gaps.append(Gap(s.tick, missing - overrun, CAUSE_LINK))
                 self.lost += missing
+                self.gaps += 1
         self.last = s
         self._last_tick, self._last_overruns = s.tick, s.overruns
         self.received += 1
@@ -77,7 +79,7 @@ class RunOutcome:
     out_dir: Path
     samples: int
     lost: int
-    gaps: int
+    gaps: int  # runs of consecutive missing samples
     ended: str  # why the run ended
     robot_stopped: bool
     error: str | None = None
@@ -205,13 +207,12 @@ def run_session(
         error = error or str(exc)
     finally:
         journal.close()
-    outcome = RunOutcome(out, tracker.received, tracker.lost, 0, ended, robot_stopped, error)
+    outcome = RunOutcome(out, tracker.received, tracker.lost, tracker.gaps, ended, robot_stopped, error)
     if record and not journal.failed:
         try:
             outcome.files = finalise(out, metadata_extra=metadata_extra)
         except UserError as exc:
             outcome.error = outcome.error or str(exc)
-    outcome.gaps = len(read_journal(out).gaps()) if (out / "events.csv").exists() and outcome.files else 0
     return outcome
 
 
