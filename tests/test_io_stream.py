@@ -47,8 +47,9 @@ def test_chunks_reproduce_the_kernel_bit_for_bit(order, integrator):
 
 
 def test_divergence_is_reported_with_the_global_step():
-    # h (b + g) far beyond RK4's 2.79: v blows up; the step counts across chunks
-    net = Network((Neuron("A", vthresh=1e308, a=1.0, b=3000.0, ginc=0.0, d=0.0, tau=1.0),), name="unstable")
+    # h (b + ginc) = 2.002 passes the static RK4 check, but g accumulates over spikes (tau = 100 s)
+    # until h (b + g) is far beyond 2.785 and v blows up; the step counts across chunks
+    net = Network((Neuron("A", vthresh=0.1, a=1e4, b=1.0, ginc=1000.0, d=0.0, tau=100.0),), name="accumulating")
     ref_step = None
     try:
         simulate(net, n_steps=5000)
