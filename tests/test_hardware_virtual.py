@@ -1,6 +1,7 @@
 """The serial link end to end on the virtual RedBot (host build on a pty; one run under QEMU):
 handshake, table playback, the on-chip CPG, the watchdog, every injected fault, calibration."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -187,23 +188,28 @@ def test_disconnect_mid_run_records_what_arrived_and_robot_stops(robot, table, t
     assert 0.7 <= rec.joints.t.max() <= 1.3
 
 
-def test_firmware_reset_mid_run_is_detected(robot, table, tmp_path):
-    fired = []
+@pytest.mark.parametrize("target", ["host", "m3"])
+def test_firmware_reset_mid_run_is_detected(robot, target, table, tmp_path):
+    """Host build: its firmware reboots (SIGUSR1); QEMU: the whole board resets (monitor system_reset)."""
+    with contextlib.ExitStack() as stack:
+        if target == "m3":
+            robot = stack.enter_context(VirtualRobot("m3"))
+        fired = []
 
-    def reset_at_one_second(t):
-        if t > 1.0 and not fired:
-            robot.reset()
-            fired.append(t)
+        def reset_at_one_second(t):
+            if t > 1.0 and not fired:
+                robot.reset()
+                fired.append(t)
 
-    with Link(open_port(robot.port)) as link:
-        outcome = run_session(link, load_table(table), 3.0, tmp_path, on_tick=reset_at_one_second, record=True)
-    assert outcome.ended.startswith("firmware reset mid-run") and outcome.robot_stopped
-    data = read_journal(tmp_path)
-    assert [e["kind"] for e in data.events].count("reset") == 1
-    assert np.all(np.diff(data.samples["tick"]) > 0)  # nothing of the new boot is mixed in
-    assert 0.9 <= data.samples["run_tick"].max() * 0.02 <= 1.5
-    assert _robot_state(robot.port).state == p.STATE_IDLE
-    assert read_mcap(tmp_path / "run.mcap").joints is not None
+        with Link(open_port(robot.port)) as link:
+            outcome = run_session(link, load_table(table), 3.0, tmp_path, on_tick=reset_at_one_second, record=True)
+        assert outcome.ended.startswith("firmware reset mid-run") and outcome.robot_stopped
+        data = read_journal(tmp_path)
+        assert [e["kind"] for e in data.events].count("reset") == 1
+        assert np.all(np.diff(data.samples["tick"]) > 0)  # nothing of the new boot is mixed in
+        assert 0.9 <= data.samples["run_tick"].max() * 0.02 <= 1.5
+        assert _robot_state(robot.port).state == p.STATE_IDLE
+        assert read_mcap(tmp_path / "run.mcap").joints is not None
 
 
 def test_full_disk_stops_the_robot_first(robot, table, tmp_path):

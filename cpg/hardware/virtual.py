@@ -186,8 +186,10 @@ class VirtualRobot:
                 raise UserError("announce_version is a host-build test option")
             if shutil.which(QEMU) is None:
                 raise UserError(f"{QEMU} not found: install qemu-system-arm (tools/system-packages.txt)")
-            cmd = [QEMU, "-M", "mps2-an385", "-display", "none", "-monitor", "none", "-serial", "pty",
-                   "-icount", qemu_icount, "-kernel", str(exe)]
+            self._monitor_dir = tempfile.TemporaryDirectory(prefix="cpg-qemu-")
+            self._monitor = os.path.join(self._monitor_dir.name, "monitor.sock")
+            cmd = [QEMU, "-M", "mps2-an385", "-display", "none", "-monitor", f"unix:{self._monitor},server,nowait",
+                   "-serial", "pty", "-icount", qemu_icount, "-kernel", str(exe)]
         if realtime and _can_realtime():
             cmd = ["chrt", "--rr", "1", *cmd]  # a robot's MCU has its core to itself; so does the virtual one
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -213,10 +215,18 @@ class VirtualRobot:
         raise UserError(f"virtual robot ({self.target}) did not report its port: {' | '.join(seen) or 'no output'}")
 
     def reset(self) -> None:
-        """Reset the firmware as a brown-out would (host build only): it reboots, the servos stay put."""
-        if self.target != "host":
-            raise UserError("firmware reset injection is implemented for the host build")
-        self.proc.send_signal(signal.SIGUSR1)
+        """Reset the firmware mid-run: the host build reboots its firmware as a brown-out would (the
+        servos stay put); under QEMU the whole board resets (QEMU monitor `system_reset`)."""
+        if self.target == "host":
+            self.proc.send_signal(signal.SIGUSR1)
+            return
+        import socket
+
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as mon:
+            mon.settimeout(5.0)
+            mon.connect(self._monitor)
+            mon.sendall(b"system_reset\n")
+            time.sleep(0.1)
 
     def alive(self) -> bool:
         return self.proc.poll() is None
@@ -231,6 +241,8 @@ class VirtualRobot:
                 self.proc.wait()
         if self.proc.stdout:
             self.proc.stdout.close()
+        if getattr(self, "_monitor_dir", None) is not None:
+            self._monitor_dir.cleanup()
 
     def __enter__(self) -> "VirtualRobot":
         return self
