@@ -152,3 +152,17 @@ def plot_statistics(rows: Sequence[Mapping], thesis_mse: Mapping[str, float], pa
     bx.set_ylabel("surviving motor neurons (marker size = seeds)")
     ax.set_title(f"{len(rows) // max(1, len(joints))} seeds per joint")
     _save(fig, path)
+
+
+def plot_joint_results(results: Mapping, targets: Mapping[str, Target], thesis_shares: Mapping,
+                       histories: Mapping[str, Sequence[Mapping]], thresholds: Sequence[float],
+                       paths: Sequence[str | Path]) -> None:
+    """The four per-joint figures of the human section from `cpg.protocols.human.results.JointResult`s:
+    survivors, spikes, trajectories, convergence (paths in that order)."""
+    plot_survivors({j: r.shares for j, r in results.items()}, {j: r.signs for j, r in results.items()},
+                   thesis_shares, paths[0])
+    runs = {j: r.spike_run for j, r in results.items()}
+    plot_spikes(runs, next(iter(runs.values()))[0].result.h, paths[1])
+    plot_trajectories(targets, {j: r.curves for j, r in results.items()}, {j: r.mses for j, r in results.items()},
+                      paths[2])
+    plot_convergence(histories, thresholds, paths[3])

@@ -38,7 +38,7 @@ from cpg.protocols.human.evolve import (
     JointRun, Optimised, Protocol, PruneRound, Stage, drop_weakest, evolve_joint, joint_rng, optimise, protocol_from_config,
     prune, small_summer_weights, summer_shares,
 )
-from cpg.protocols.human.records import JointController, controller_from_record, run_record
+from cpg.protocols.human.records import JointController, controller_from_record, load_run_records, run_record
 from cpg.protocols.human.combined import (
     LegShift, combined_controller, combined_network, joint_controller, joint_mapping, neuron_name, right_leg_shift,
 )
@@ -51,7 +51,7 @@ __all__ = [
     "ControllerFitness", "Evaluation", "Window", "fitness_window_steps", "mse",
     "JointRun", "Optimised", "Protocol", "PruneRound", "Stage", "drop_weakest", "evolve_joint", "joint_rng", "optimise",
     "protocol_from_config", "prune", "small_summer_weights", "summer_shares",
-    "JointController", "controller_from_record", "run_record",
+    "JointController", "controller_from_record", "load_run_records", "run_record",
     "LegShift", "combined_controller", "combined_network", "joint_controller", "joint_mapping", "neuron_name",
     "right_leg_shift",
 ]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
-from typing import Mapping
+from pathlib import Path
+from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -57,3 +59,13 @@ def controller_from_record(record: Mapping, stage: str | None = None) -> JointCo
         raise UserError(f"human run record of {record.get('joint')!r} has no {stage!r} stage")
     genes = np.array([st["genes"][g] for g in GENE_NAMES], dtype=np.float64)
     return JointController(record["joint"], tuple(st["survivors"]), genes, tuple(record["range_deg"]))
+
+
+def load_run_records(paths: Iterable[str | Path]) -> dict[str, dict]:
+    """The `run_record` JSON files of the joints, keyed by their joint."""
+    records = {}
+    for path in paths:
+        with open(path) as fh:
+            rec = json.load(fh)
+        records[rec["joint"]] = rec
+    return records
