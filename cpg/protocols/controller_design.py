@@ -148,6 +148,8 @@ class StartupMeasure:
     cold_outside_range: dict[str, int]  # scaled angles outside range_deg (before the limits)
     cold_settling_s: float  # end of the last tick whose cold-start angle left range_deg by > tol
     cold_peak_deg: dict[str, tuple[float, float]]  # min and max scaled angle from a cold start
+    warm_max_clip_deg: float  # largest amount the limits cut off a command, from the file's start-up
+    cold_max_clip_deg: float
 
 
 def measure_startup(ctl: Controller, n_ticks: int, tol_deg: float = 1.0) -> StartupMeasure:
@@ -167,4 +169,6 @@ def measure_startup(ctl: Controller, n_ticks: int, tol_deg: float = 1.0) -> Star
         cold_settling_s=settling,
         cold_peak_deg={n: (float(cold.angles_deg[:, k].min()), float(cold.angles_deg[:, k].max()))
                        for k, n in enumerate(names)},
+        warm_max_clip_deg=float(np.max(np.abs(warm.angles_deg - warm.commands_deg))),
+        cold_max_clip_deg=float(np.max(np.abs(cold.angles_deg - cold.commands_deg))),
     )

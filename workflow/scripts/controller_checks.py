@@ -38,7 +38,9 @@ for path, c in checks.items():
                  "frequency error": p["frequency_error"]})
     startup_rows.append({"controller": path, "policy": c["startup_policy"],
                          "clamped, file's start-up": sum(s["warm_clamped"].values()),
+                         "largest cut (deg)": s["warm_max_clip_deg"],
                          "clamped, cold start": sum(s["cold_clamped"].values()),
+                         "largest cut, cold (deg)": s["cold_max_clip_deg"],
                          "outside range, cold start": sum(s["cold_outside_range"].values()),
                          "cold start settles after (s)": s["cold_settling_s"]})
     for name, t in c["tables"].items():
