@@ -15,13 +15,18 @@ import pytest
 from mcap.reader import make_reader
 from rerun.chunk import RrdReader
 
+from cpg.model.network import Connection, Network, Neuron
 from cpg.record import SOURCES, Recorder, record_simulation, run_metadata
 from cpg.record.foxglove import SCENE_UPDATE_SCHEMA
-from tests.test_record_files import HCO
-
 from cpg.sim.kernel import simulate
 
 RERUN = Path(sys.executable).with_name("rerun")
+HCO_NEURON = dict(vthresh=0.4, a=10.0, b=20.0, ginc=0.015, d=-25.94, tau=1.63)  # table04's IFA half-centre
+HCO = Network(
+    neurons=(Neuron("CPG1", **HCO_NEURON), Neuron("CPG2", **HCO_NEURON)),
+    connections=(Connection("CPG1", "CPG2", -2000.0), Connection("CPG2", "CPG1", -2000.0)),
+    name="hco_table04",
+)
 EPOCH_S = 1_700_000_000
 # Foxglove's published schema (foxglove.SceneUpdate, JSON): the fields every SceneEntity and LinePrimitive must have
 FOXGLOVE_ENTITY_REQUIRED = {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
