@@ -40,7 +40,7 @@ def load_geometry(path: str | Path) -> Geometry:
     """Read data/thesis/redbot_geometry.csv (mm and g) into SI units."""
     import pandas as pd
 
-    from .tables import read_table
+    from cpg.io.tables import read_table
 
     # "value" is text here: rows without a symbol may hold ranges such as "0.5-3"
     df = read_table(path, ("symbol", "value", "unit"), text=("symbol", "value", "unit"))

@@ -35,7 +35,7 @@ class Servo:
 
 def load_servos(path: str | Path, supply_v: float = 6.0) -> dict[str, Servo]:
     """table01 at `supply_v` (4.8 or 6 V) as joint -> Servo, for the four joints."""
-    from .tables import read_table
+    from cpg.io.tables import read_table
 
     suffix = _SUPPLIES.get(float(supply_v))
     if suffix is None:
