@@ -51,6 +51,7 @@ class SampleTracker:
         self.received = 0
         self.lost = 0
         self.gaps = 0
+        self.reset_seen = False
 
     def started(self, ack: p.Ack) -> None:
         """START was acknowledged at `ack.tick`: the first sample of the run is the next tick's."""
@@ -221,7 +222,9 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
     reason = None
     for now, ev in link.drain_events():
         if isinstance(ev, p.Boot):
-            journal.event(now, 0, "reset", 0, f"firmware rebooted (protocol {ev.version})")
+            if not tracker.reset_seen:
+                journal.event(now, 0, "reset", 0, f"firmware rebooted (protocol {ev.version})")
+            tracker.reset_seen = True
             reason = "firmware reset mid-run (the robot rebooted and is stopped)"
         elif isinstance(ev, p.Error) and ev.code == p.ERR_WATCHDOG:
             journal.event(now, tracker.last.tick if tracker.last else 0, "watchdog", ev.detail, ev.describe())
@@ -230,6 +233,9 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
             journal.event(now, 0, "robot_error", ev.code, ev.describe())
     for now, s in link.drain_samples():
         if start_tick is not None and tracker.last is not None and s.tick <= tracker.last.tick:
+            if not tracker.reset_seen:  # the BOOT frame itself may have been lost in the reset
+                journal.event(now, s.tick, "reset", 0, "tick counter restarted")
+            tracker.reset_seen = True
             reason = reason or "firmware reset mid-run (tick counter restarted)"
             continue  # samples of the new boot belong to no run
         if start_tick is not None and tracker.last is None and s.tick <= start_tick:
