@@ -274,10 +274,10 @@ def test_coupling_ranges_without_connections():
 def test_html_table_keeps_int_columns_ints():
     df = pd.DataFrame({"count": [12345, 2], "ratio": [0.5, 1.25], "label": ["yes", "no"]})
     out = html_table(df)
-    assert "<td>12345</td>" in out and "1.234e+04" not in out
-    assert "<td>0.5</td>" in out and "<td>1.25</td>" in out
+    assert '<td class="num">12345</td>' in out and "1.234e+04" not in out  # numbers are right-aligned cells
+    assert '<td class="num">0.5</td>' in out and '<td class="num">1.25</td>' in out
     assert '<td class="ok">yes</td>' in out
-    assert html_table(pd.DataFrame({"n": [123456789], "x": [0.1]})).count("<td>123456789</td>") == 1
+    assert html_table(pd.DataFrame({"n": [123456789], "x": [0.1]})).count('<td class="num">123456789</td>') == 1
     assert fmt(np.int64(98765)) == "98765" and fmt(12345.0) == "1.234e+04" and fmt(True) == "True"
 
 
