@@ -142,7 +142,7 @@ def physics_gaits():
 
 
 def firmware_controllers():
-    """Firmware export: controller name -> (controller file, the rule output that holds it): the
+    """Firmware export: controller name -> (controller file, the stage output that holds it), i.e. the
     combined human controller and the Canonical application's (one per canonical.frequencies_hz)."""
     found = {}
     if config["firmware"]["controllers"]["human"]:
