@@ -8,15 +8,17 @@ and measures runs of any topology (frequency, onset lags, gait checks).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from typing import Mapping
 
 import numpy as np
 
-from cpg.analysis.bursts import burst_onsets, onset_lag_deg
-from cpg.analysis.gait import gait_checks
+from cpg.analysis.bursts import burst_onsets, burst_shape, onset_lag_deg
+from cpg.analysis.gait import fundamental_phase_deg, gait_checks
 from cpg.errors import UserError
 from cpg.model.topologies import Topology, canonical, stage_oscillator
 from cpg.readout.angles import run_angles
+from cpg.protocols.filter_tuning import Window, design_filters
 from cpg.readout.filter import FilterParams
 
 
@@ -84,3 +86,83 @@ def analyse(top: Topology, frequency_hz: float, settle_periods: int, check_perio
               for leg in ("left", "right")}
     return run, {"frequency_hz": 1 / period, "window_start_s": float(run.t[k0]), "window_steps": [k0, k1],
                  "phases": phases, "checks": checks}
+
+
+# --- the canonical_application rule: table15 vs tuned filters at each frequency ------------------
+
+#: The application's joints, and the joint whose table15 lag each joint's tuned filter copies.
+APPLICATION_JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
+REFERENCE_OF = {"left_hip": "left_hip", "left_knee": "left_hip", "right_hip": "right_hip", "right_knee": "right_hip"}
+
+
+def rows_with_phase(stage2, phase_deg: float, path):
+    """The stage-2 rows of the knee neurons' phase (a table without a phase_deg column is one phase already)."""
+    if "phase_deg" not in stage2.columns:
+        return stage2
+    rows = stage2[np.isclose(stage2["phase_deg"], phase_deg)]
+    if rows.empty:
+        raise UserError(f"{path}: no row with phase_deg {phase_deg:g} (config canonical.phase_deg)")
+    return rows
+
+
+def row_at(table, frequency_hz: float, what: str) -> dict:
+    """The first row of a stage table at `frequency_hz`, as a dict."""
+    match = table[np.isclose(table["frequency_hz"], frequency_hz)]
+    if match.empty:
+        raise UserError(f"{what}: no row for {frequency_hz} Hz")
+    return match.iloc[0].to_dict()
+
+
+def filter_at(filters, frequency_hz: float, joint: str, path) -> FilterParams:
+    """table15's filter of `joint` ("hip" or "knee") at `frequency_hz`."""
+    r = filters[np.isclose(filters["frequency_hz"], frequency_hz) & (filters["joint"] == joint)]
+    if r.empty:
+        raise UserError(f"{path}: no {joint} filter for {frequency_hz} Hz")
+    r = r.iloc[0]
+    return FilterParams(float(r["fc1_hz"]), float(r["fc2_hz"]), float(r["A"]), float(r["B"]))
+
+
+def spike_diagnostics(top: Topology, run, result: Mapping, h: float) -> dict:
+    """Spike-level reasons for the angle-level knee lag (left leg): onset lag, burst shapes, summed-signal lag."""
+    period = 1.0 / result["frequency_hz"]
+    k0, k1 = result["window_steps"]
+    t = run.t[k0:k1] - run.t[k0]
+    steps, neurons = run.result.spikes()
+    shape = {n: burst_shape(steps[neurons == top.network.index(n)] * h, period) for n in ("LHF", "LKE")}
+
+    def lag(knee, hip):
+        return (fundamental_phase_deg(knee[k0:k1], t, 1 / period) - fundamental_phase_deg(hip[k0:k1], t, 1 / period)) % 360
+
+    return {"knee_onset_lag_deg": result["phases"]["LKE"]["measured_deg"],
+            "hip_burst": shape["LHF"], "knee_burst": shape["LKE"],
+            "summed_signal_knee_lag_deg": float(lag(run.signals["left_knee"], run.signals["left_hip"]))}
+
+
+def application_at(stage1_row: Mapping, stage2_row: Mapping, frequency_hz: float, hip15: FilterParams,
+                   knee15: FilterParams, cfg: Mapping, grid, tick_s: float):
+    """The Canonical application at one frequency with table15's filters and with filters tuned on its spikes.
+
+    Returns (runs, summary): runs maps "table15" / "tuned" to (topology, `AngleRun`, `analyse` result)
+    on the same spikes; summary is the frequency's entry of application.json (both sets' checks
+    and filters, the spike diagnostics, each joint's target lag). `cfg` is the config's
+    ``canonical`` section, `grid` a `FilterGrid`.
+    """
+    f = frequency_hz
+    top15 = canonical_application(stage1_row, stage2_row, f, hip15, knee15)
+    run15, res15 = analyse(top15, f, cfg["settle_periods"], cfg["check_periods"])
+    h = top15.network.h
+    k0, k1 = res15["window_steps"]
+    window = Window(int(round(cfg["settle_periods"] / f / h)), k0, k1, h, res15["frequency_hz"], int(round(tick_s / h)))
+    design = design_filters(run15, top15.network.names, top15.joints.joints, REFERENCE_OF,
+                            {"left_hip": hip15, "right_hip": hip15}, grid, window)
+    top_tuned = top15.with_joint_filters({j: d["tuned"].params for j, d in design.items()})
+    run_tuned, res_tuned = analyse(top_tuned, f, cfg["settle_periods"], cfg["check_periods"], result=run15.result)
+    runs = {"table15": (top15, run15, res15), "tuned": (top_tuned, run_tuned, res_tuned)}
+    by_filters = {}
+    for label, (top, run, res) in runs.items():
+        ripple_of = {j: design[j]["current" if label == "table15" else "tuned"] for j in APPLICATION_JOINTS}
+        by_filters[label] = {**res, "checks": {leg: asdict(c) for leg, c in res["checks"].items()},
+                             "filters": {j: ripple_of[j].to_dict() for j in APPLICATION_JOINTS}}
+    summary = {"by_filters": by_filters, "diagnostics": spike_diagnostics(top15, run15, res15, h),
+               "target_lag_deg": {j: d["target_lag_deg"] for j, d in design.items()}}
+    return runs, summary
