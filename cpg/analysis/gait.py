@@ -61,3 +61,32 @@ def gait_checks(t: np.ndarray, hip: np.ndarray, knee: np.ndarray, frequency_hz: 
         knee_at_midswing_deg=float(np.mean(knee[forward])) if forward else nan,
         knee_flexion_peaks_per_period=count_minima(knee, 0.05 * span) / n_periods if span > 0 else 0.0,
     )
+
+
+def cycle_extremum(cycle, column: str, fn, lo: float, hi: float) -> tuple[float, float]:
+    """(value, phase %) of the min (fn = np.argmin) or max (np.argmax) of a gait-cycle column within phase [lo, hi)."""
+    y = cycle.angles[column]
+    sel = np.flatnonzero((cycle.phase >= lo) & (cycle.phase < hi))
+    k = sel[fn(y[sel])]
+    return float(y[k]), float(100 * cycle.phase[k])
+
+
+@dataclass(frozen=True)
+class KneeBumps:
+    """The human knee's double bump over one cycle: (angle deg, phase %) of each feature (knee = 180 - flexion)."""
+
+    stance_bump: tuple[float, float]  # flexion peak (angle minimum) in phase 0 .. 30 %
+    mid_stance: tuple[float, float]  # extension peak (maximum) in 30 .. 60 %
+    swing_bump: tuple[float, float]  # flexion peak (minimum) in 60 .. 90 %
+
+    @property
+    def double_bump(self) -> bool:
+        """Stance flexion more than 5 deg below mid-stance, and the swing flexion deeper than the stance one."""
+        return self.stance_bump[0] < self.mid_stance[0] - 5 and self.swing_bump[0] < self.stance_bump[0]
+
+
+def knee_bumps(cycle, leg: str) -> KneeBumps:
+    """The double-bump features of `leg`'s knee in a gait cycle (thesis 8.1, Figure 12)."""
+    col = f"{leg}_knee_deg"
+    return KneeBumps(cycle_extremum(cycle, col, np.argmin, 0.0, 0.3), cycle_extremum(cycle, col, np.argmax, 0.3, 0.6),
+                     cycle_extremum(cycle, col, np.argmin, 0.6, 0.9))
