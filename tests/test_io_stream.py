@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -35,7 +37,7 @@ def streamed(net: Network, n_steps: int, chunk: int):
 @pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("integrator", ["split", "joint"])
 def test_chunks_reproduce_the_kernel_bit_for_bit(order, integrator):
-    rng = np.random.default_rng(hash((order, integrator)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{order}/{integrator}".encode()))
     for _ in range(6):
         net = random_network(rng, order, integrator)
         ref = simulate(net, n_steps=1500, traces=True)

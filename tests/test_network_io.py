@@ -48,8 +48,9 @@ def test_cpg_angles_writes_csv_and_recordings_for_a_single_joint(tmp_path, capsy
     out = tmp_path / "out"
     assert main(["angles", str(path), "--duration", "2", "--out", str(out), "--scale-from", "0.7"]) == 0
     table = pd.read_csv(out / "angles.csv")
-    assert list(table.columns) == ["time_s", "left_hip_deg"]
-    assert np.allclose(np.diff(table["time_s"]), 0.02)  # one sample per 20 ms servo tick
+    assert list(table.columns) == ["tick", "time_s", "left_hip_deg"]
+    assert np.allclose(np.diff(table["time_s"]), 0.02)  # one command per 20 ms servo tick
+    assert table["tick"].tolist() == list(range(100))
     late = table[table["time_s"] >= 0.7]["left_hip_deg"]
     assert late.min() >= -10.0 - 1e-6 and late.max() <= 35.0 + 1e-6
     rec = read_mcap(out / "angles.mcap")
