@@ -39,7 +39,7 @@ rule canonical_networks:
         summary=f"{CAN}/networks_1p5hz.json",
         directory=directory(f"{CAN}/networks_1p5hz"),
     params:
-        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=2000,
@@ -69,7 +69,7 @@ rule canonical_application:
         ),
         directory=directory(f"{CAN}/application"),
     params:
-        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=2000,
@@ -98,7 +98,7 @@ rule canonical:
     output:
         section=f"{CAN}/section.html",
     params:
-        settings=settings("seed", "canonical", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,

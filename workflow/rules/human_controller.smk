@@ -16,7 +16,7 @@ rule human_controller_evolve:
         run="results/human/{joint}_run.json",
         history="results/human/{joint}_history.csv",
     params:
-        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
         seed=HUMAN["seed"],
     wildcard_constraints:
         joint="hip|knee",
@@ -41,7 +41,7 @@ rule human_controller_seed:
     output:
         run="results/human/statistics/{joint}_seed{seed}.json",
     params:
-        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
         seed=lambda wc: int(wc.seed),
     wildcard_constraints:
         joint="hip|knee",
@@ -71,7 +71,7 @@ rule human_controller_statistics:
         table="results/human/statistics.csv",
         figure=report("results/human/fig_statistics.png", caption="../report/human.rst", category="Human controller"),
     params:
-        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
     localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
@@ -108,7 +108,7 @@ rule human_controller:
             for name in ("survivors", "spikes", "trajectories", "convergence", "combined")
         ],
     params:
-        settings=settings("seed", "gait", "human", "recording"),  # rerun when these config sections change
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=2000,
