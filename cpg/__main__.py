@@ -1,7 +1,5 @@
 """``python -m cpg``: the same command line as the ``cpg`` script."""
 
-import sys
+from cpg.cli import console
 
-from cpg.cli import main
-
-sys.exit(main())
+console()

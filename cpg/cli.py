@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import os
 import sys
 
 from cpg import __version__, commands
@@ -87,5 +88,20 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_RUNTIME
 
 
+def console() -> None:
+    """The `cpg` script and `python -m cpg`: `main`, then the exit code.
+
+    After a handled Ctrl-C the process leaves at once with 130: measured here, about half the
+    time the interpreter's shutdown otherwise turned the clean exit into a kill by SIGINT (-2).
+    Every output file is already closed or removed when `main` returns.
+    """
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

@@ -139,12 +139,16 @@ def test_slurm_profile_matches_local_run(slurm, tmp_path):
     jobs = {job: state for job, state in sacct_jobs(cluster_env).items() if job not in submitted_before}
     # gait_ingest alone; the two statistics aggregations are local rules (run beside Snakemake)
     expected = 1 + math.ceil(STAGE_SEEDS / 10) + math.ceil(2 * len(HUMAN_SEEDS) / 10)
-    assert len(jobs) == expected, f"SLURM jobs {jobs}, expected {expected}"
+    snakemake_jobs = 1 + STAGE_SEEDS + 2 * len(HUMAN_SEEDS)
+    # a group is submitted with the members that are ready together; on a loaded machine one member
+    # can become ready a scheduling round later and travel in a second job (seen once in a CI rehearsal)
+    assert expected <= len(jobs) <= expected + 1 < snakemake_jobs, f"SLURM jobs {jobs}, expected {expected}"
     assert all(state == "COMPLETED" for state in jobs.values()), jobs
 
 
 def sacct_jobs(env: dict[str, str]) -> dict[str, str]:
     """Job id -> state of every job in the cluster's accounting database."""
-    out = subprocess.run(["sacct", "-X", "-n", "-P", "-a", "-S", "2000-01-01", "-o", "JobIDRaw,State"], env=env,
+    out = subprocess.run(["sacct", "-X", "-n", "-P", "-a", "-S", "2000-01-01", "-o", "JobIDRaw,JobName,State"], env=env,
                          capture_output=True, text=True, check=True, timeout=30).stdout
-    return dict(line.split("|", 1) for line in out.splitlines() if line.strip())
+    rows = [line.split("|", 2) for line in out.splitlines() if line.strip()]
+    return {job: state for job, name, state in rows if name != "cpg-smoke"}  # the start script's smoke job
