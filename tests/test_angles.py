@@ -1,3 +1,4 @@
+import math
 from pathlib import Path
 
 import numpy as np
@@ -94,3 +95,22 @@ def test_double_bump_2_gives_the_same_angles_as_double_bump():
     for joint in ("left_hip", "left_knee"):
         rms = np.sqrt(np.mean((run1.angles[joint][window] - run2.angles[joint][window]) ** 2))
         assert rms < 5.0, (joint, rms)
+
+
+def test_summed_signals_equals_a_plain_loop_bit_for_bit():
+    """The compiled summer adds gain * spike term by term from 0.0, as a plain loop does (signed zeros included)."""
+    from cpg.readout.angles import summed_signals
+
+    rng = np.random.default_rng(7)
+    raster = (rng.random((5, 40, 4)) < 0.3).astype(np.uint8)
+    gains = rng.normal(size=(5, 4)) * 10.0 ** rng.integers(-3, 9, size=(5, 4))
+    gains[0, 1] = -0.0
+    got = summed_signals(raster[:, :, :], gains)
+    for p in range(5):
+        for s in range(40):
+            want = 0.0
+            for k in range(4):
+                want = want + float(gains[p, k]) * float(raster[p, s, k])
+            assert got[p, s] == want and math.copysign(1.0, got[p, s]) == math.copysign(1.0, want)
+    with pytest.raises(UserError, match="gains"):
+        summed_signals(raster, gains[:, :3])

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
@@ -168,10 +169,23 @@ def summed_signals(raster: np.ndarray, gains: np.ndarray) -> np.ndarray:
     same terms in the same order, so their sums agree bit for bit.
     """
     raster = np.asarray(raster)
-    gains = np.asarray(gains, dtype=np.float64)
-    out = np.zeros(raster.shape[:2])
-    for k in range(raster.shape[2]):
-        out += gains[:, k, None] * raster[:, :, k]
+    gains = np.ascontiguousarray(gains, dtype=np.float64)
+    if raster.ndim != 3 or gains.shape != (raster.shape[0], raster.shape[2]):
+        raise UserError(f"summed_signals: raster (P, S, K) and gains (P, K) expected, got {raster.shape} and {gains.shape}")
+    return _summed(raster, gains)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _summed(raster, gains):  # pragma: no cover - compiled
+    """out[p, s] = ((0 + g0 r0) + g1 r1) + ...: numpy's term-by-term sum, without its temporaries."""
+    P, S, K = raster.shape
+    out = np.zeros((P, S))
+    for p in range(P):
+        for s in range(S):
+            acc = 0.0
+            for k in range(K):
+                acc += gains[p, k] * np.float64(raster[p, s, k])
+            out[p, s] = acc
     return out
 
 

@@ -38,6 +38,7 @@ bit-identical to tests/oracle.py.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -125,6 +126,26 @@ def _dg(g: float, tau: float) -> float:
     return -g / tau
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired_now, finite):
+    """Store one lane's step after RK4: threshold, reset, IFA2's t_reset rule; True if it fired or diverged."""
+    ok = math.isfinite(v1) and math.isfinite(g1)
+    tf = t_fire[i, lane] + h
+    spk = v1 > par[COL_VTHRESH, i, lane]
+    if spk:
+        v1 = par[COL_C, i, lane]
+        g1 = g1 + par[COL_GINC, i, lane]
+        tf = 0.0
+    if tf > par[COL_T_RESET, i, lane]:
+        g1 = 0.0
+    v[i, lane] = v1
+    g[i, lane] = g1
+    t_fire[i, lane] = tf
+    fired_now[i, lane] = spk
+    finite[lane] = ok
+    return spk or not ok
+
+
 #: Fewest lanes for which LLVM's vectorised lane loop (4 float64 x unroll) kicks in;
 #: below it the loop runs scalar (measured: 13 ns per lane-step at 20 lanes, 4.5 ns at 24).
 MIN_VECTOR_LANES = 24
@@ -206,6 +227,37 @@ def _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, 
             seq_steps[p, j] = k
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _compact_lanes(active, par, w_in, v, g, t_fire, fired_prev, q, caps_left, member, step, lane_end, alive):
+    """Move the occupied lanes (member >= 0) to the front, in order; returns how many there are.
+
+    Without this, a worker whose members have all been handed out keeps computing finished
+    lanes until its longest member ends (stage 2: 1784 steps for a mean of 1383).
+    """
+    dst = 0
+    for src in range(active):
+        if member[src] < 0:
+            continue
+        if src != dst:
+            for i in range(v.shape[0]):
+                for f in range(par.shape[0]):
+                    par[f, i, dst] = par[f, i, src]
+                for s_ in range(w_in.shape[1]):
+                    w_in[i, s_, dst] = w_in[i, s_, src]
+                v[i, dst] = v[i, src]
+                g[i, dst] = g[i, src]
+                t_fire[i, dst] = t_fire[i, src]
+                fired_prev[i, dst] = fired_prev[i, src]
+            q[dst] = q[src]
+            caps_left[dst] = caps_left[src]
+            member[dst] = member[src]
+            step[dst] = step[src]
+            lane_end[dst] = lane_end[src]
+            alive[dst] = alive[src]
+        dst += 1
+    return dst
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _simulate_members(
     width, first, last, params, weights, n_steps, h, order, integrator, record,
@@ -217,9 +269,10 @@ def _simulate_members(
 
     The integration of all lanes is one branch-free loop that LLVM vectorises (the
     operations per lane are exactly the oracle's, so results are bit-identical);
-    spikes, divergence and the watch are handled afterwards, lane by lane. Idle lanes
-    keep computing and are never written out. `width` arrives at run time on purpose:
-    with a constant trip count LLVM unrolls the lane loops instead of vectorising them.
+    spikes, divergence and the watch are handled afterwards, lane by lane. Once no member
+    is left to load, finished lanes are compacted away, so the loops run over occupied
+    lanes only. `width` arrives at run time on purpose: with a constant trip count LLVM
+    unrolls the lane loops instead of vectorising them.
 
     ``shared`` = (shared_q_mode, end_all, k_stop_q, forced_div_step, forced_div_neuron).
     In shared-q mode every sequence neuron is a shared (forced) one, so q at each
@@ -245,11 +298,9 @@ def _simulate_members(
     fired_prev = np.zeros((n, width), dtype=np.bool_)
     finite = np.ones(width, dtype=np.bool_)
     inp = np.empty(width)
-    v_new = np.empty(width)
-    g_new = np.empty(width)
     q = np.zeros(width, dtype=np.int64)
     caps_left = np.zeros(width, dtype=np.int64)
-    member = np.full(width, -1, dtype=np.int64)  # -1 = idle lane
+    member = np.full(width, -1, dtype=np.int64)  # -1 = idle lane (compacted away at the end of the step)
     step = np.zeros(width, dtype=np.int64)
     lane_end = np.full(width, n_steps, dtype=np.int64)  # step count at which the lane's member stops
     alive = np.zeros(width, dtype=np.bool_)  # occupied and not diverged
@@ -262,14 +313,14 @@ def _simulate_members(
             alive[lane] = True
             lane_end[lane] = end_all
             next_member += 1
-    busy = next_member - first
-    while busy > 0:
+    active = next_member - first  # lanes 0 .. active-1 hold a member; idle lanes are compacted away
+    while active > 0:
         for i in range(n):
             if forced[i]:
                 # a shared neuron: its spikes are read from forced_raster where needed
                 if i == forced_div_neuron:
                     # the shared run of this neuron diverged: so does every member reaching that step
-                    for lane in range(width):
+                    for lane in range(active):
                         if alive[lane] and step[lane] == forced_div_step:
                             p = member[lane]
                             diverged[p, 0] = step[lane]
@@ -278,7 +329,7 @@ def _simulate_members(
                             alive[lane] = False
                             done[lane] = True
                 if record or not shared_q_mode:
-                    for lane in range(width):
+                    for lane in range(active):
                         if alive[lane]:
                             p = member[lane]
                             k = step[lane]
@@ -289,24 +340,26 @@ def _simulate_members(
                                 _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
                 continue
             # coupling input, summed in ascending source order from 0.0 (as the oracle does)
-            for lane in range(width):
+            for lane in range(active):
                 inp[lane] = 0.0
             for s_ in range(n_sources[i]):
                 j = sources[i, s_]
                 this_step = order == GAUSS_SEIDEL and j < i
                 if forced[j]:
                     lag = 0 if this_step else 1
-                    for lane in range(width):
+                    for lane in range(active):
                         kj = step[lane] - lag
                         if kj >= 0 and forced_raster[kj, j] != 0:
                             inp[lane] += w_in[i, s_, lane]
                 else:
                     src = fired_now if this_step else fired_prev
-                    for lane in range(width):
+                    for lane in range(active):
                         if src[j, lane]:
                             inp[lane] += w_in[i, s_, lane]
+            # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
+            events = False
             if integrator == SPLIT:
-                for lane in range(width):
+                for lane in range(active):
                     v0 = v[i, lane]
                     g0 = g[i, lane]
                     a = par[COL_A, i, lane]
@@ -322,10 +375,10 @@ def _simulate_members(
                     l2 = _dg(g0 + half * l1, tau)
                     l3 = _dg(g0 + half * l2, tau)
                     l4 = _dg(g0 + h * l3, tau)
-                    v_new[lane] = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                    g_new[lane] = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+                    events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
+                                    g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired_now, finite)
             else:
-                for lane in range(width):
+                for lane in range(active):
                     v0 = v[i, lane]
                     g0 = g[i, lane]
                     a = par[COL_A, i, lane]
@@ -341,35 +394,15 @@ def _simulate_members(
                     l3 = _dg(g0 + half * l2, tau)
                     k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
                     l4 = _dg(g0 + h * l3, tau)
-                    v_new[lane] = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                    g_new[lane] = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
-            # threshold, reset and IFA2's t_reset rule, in the oracle's order
-            events = False
-            for lane in range(width):
-                v1 = v_new[lane]
-                g1 = g_new[lane]
-                ok = math.isfinite(v1) and math.isfinite(g1)
-                tf = t_fire[i, lane] + h
-                spk = v1 > par[COL_VTHRESH, i, lane]
-                if spk:
-                    v1 = par[COL_C, i, lane]
-                    g1 = g1 + par[COL_GINC, i, lane]
-                    tf = 0.0
-                if tf > par[COL_T_RESET, i, lane]:
-                    g1 = 0.0
-                v[i, lane] = v1
-                g[i, lane] = g1
-                t_fire[i, lane] = tf
-                fired_now[i, lane] = spk
-                finite[lane] = ok
-                events |= spk or not ok
+                    events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
+                                    g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired_now, finite)
             if record:
-                for lane in range(width):
+                for lane in range(active):
                     if alive[lane] and finite[lane]:
                         v_out[member[lane], step[lane], i] = v[i, lane]
                         g_out[member[lane], step[lane], i] = g[i, lane]
             if events:
-                for lane in range(width):
+                for lane in range(active):
                     if not alive[lane]:
                         continue
                     p = member[lane]
@@ -389,15 +422,16 @@ def _simulate_members(
                             _record_spike(lane, p, step[lane], i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
         fired_now, fired_prev = fired_prev, fired_now  # every simulated neuron's row is rewritten before it is read
         finished = False
-        for lane in range(width):
+        for lane in range(active):
             k = step[lane] + 1
             step[lane] = k
-            end = done[lane] or k == lane_end[lane]  # idle lanes count steps too, and so stay in range
+            end = done[lane] or k == lane_end[lane]
             done[lane] = end
             finished |= end
         if not finished:
             continue
-        for lane in range(width):
+        emptied = False
+        for lane in range(active):
             if not done[lane]:
                 continue
             done[lane] = False
@@ -406,8 +440,6 @@ def _simulate_members(
                 steps_run[p] = step[lane]
             step[lane] = 0
             lane_end[lane] = n_steps
-            if p < 0:
-                continue
             if shared_q_mode:
                 _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, raster, seq_steps)
             # the lane's member is done: take the next one, or go idle
@@ -420,7 +452,9 @@ def _simulate_members(
             else:
                 member[lane] = -1
                 alive[lane] = False
-                busy -= 1
+                emptied = True
+        if emptied:
+            active = _compact_lanes(active, par, w_in, v, g, t_fire, fired_prev, q, caps_left, member, step, lane_end, alive)
 
 
 @nb.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
@@ -520,23 +554,25 @@ def _check_population(params: np.ndarray, weights: np.ndarray) -> None:
         raise NetworkError(f"weights must have shape {(P, n, n)}, got {weights.shape}")
     if P == 0 or n == 0:
         raise NetworkError("population must have at least one member and one neuron")
-    finite_cols = [k for k in range(len(PARAM_FIELDS)) if k != COL_T_RESET]
-    bad = ~np.isfinite(params[:, :, finite_cols])
+    bad = ~np.isfinite(params)
+    bad[:, :, COL_T_RESET] = np.isnan(params[:, :, COL_T_RESET])  # +inf t_reset is plain IFA
+    tau_zero = params[:, :, COL_TAU] == 0
+    self_links = np.diagonal(weights, axis1=1, axis2=2) != 0
+    if not (bad.any() or tau_zero.any() or self_links.any() or not np.isfinite(weights).all()):
+        return  # the common case, in one pass per check; the messages below find the first culprit
     if bad.any():
         p, i, c = np.argwhere(bad)[0]
-        raise NetworkError(f"member {p}, neuron {i}: field {PARAM_FIELDS[finite_cols[c]]!r} is not finite")
-    if np.isnan(params[:, :, COL_T_RESET]).any():
-        p, i = np.argwhere(np.isnan(params[:, :, COL_T_RESET]))[0]
-        raise NetworkError(f"member {p}, neuron {i}: field 't_reset' is NaN (use +inf for plain IFA)")
-    if (params[:, :, COL_TAU] == 0).any():
-        p, i = np.argwhere(params[:, :, COL_TAU] == 0)[0]
+        if c == COL_T_RESET:
+            raise NetworkError(f"member {p}, neuron {i}: field 't_reset' is NaN (use +inf for plain IFA)")
+        raise NetworkError(f"member {p}, neuron {i}: field {PARAM_FIELDS[c]!r} is not finite")
+    if tau_zero.any():
+        p, i = np.argwhere(tau_zero)[0]
         raise NetworkError(f"member {p}, neuron {i}: tau must not be 0")
     if not np.isfinite(weights).all():
         p, j, i = np.argwhere(~np.isfinite(weights))[0]
         raise NetworkError(f"member {p}: weight {j} -> {i} is not finite")
-    if (np.einsum("pii->pi", weights) != 0).any():
-        p, i = np.argwhere(np.einsum("pii->pi", weights) != 0)[0]
-        raise NetworkError(f"member {p}: neuron {i} is linked to itself")
+    p, i = np.argwhere(self_links)[0]
+    raise NetworkError(f"member {p}: neuron {i} is linked to itself")
 
 
 def simulate_population(
@@ -577,6 +613,27 @@ def simulate_population(
                            share_invariant)
 
 
+#: The shared neurons' runs of the last calls: a GA calls the objective once per generation with
+#: the same fixed neurons (stage 2's half-centre, the human controller's), so their run is reused.
+_SHARED_RUNS: "OrderedDict[tuple, SimResult]" = OrderedDict()
+_SHARED_RUNS_KEPT = 8
+
+
+def _shared_run(params, weights, n_steps, h, order, integrator, traces) -> SimResult:
+    """The one-member run of the shared neurons (read-only: callers copy what they need)."""
+    key = (params.shape, params.tobytes(), weights.tobytes(), n_steps, h, order, integrator, traces)
+    hit = _SHARED_RUNS.get(key)
+    if hit is not None:
+        _SHARED_RUNS.move_to_end(key)
+        return hit
+    no_watch = np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0
+    result = _simulate_valid(params, weights, n_steps, h, order, integrator, traces, *no_watch, False)
+    _SHARED_RUNS[key] = result
+    if len(_SHARED_RUNS) > _SHARED_RUNS_KEPT:
+        _SHARED_RUNS.popitem(last=False)
+    return result
+
+
 def _simulate_valid(params, weights, n_steps, h, order, integrator, traces, seq, caps, stop_q, share_invariant) -> SimResult:
     """`simulate_population` on arguments already checked."""
     P, n, _ = params.shape
@@ -589,11 +646,8 @@ def _simulate_valid(params, weights, n_steps, h, order, integrator, traces, seq,
     forced_div = (-1, -1)
     if forced.any():
         idx = np.flatnonzero(forced)
-        no_watch = np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0
-        sub = _simulate_valid(
-            params[:1, idx], np.ascontiguousarray(weights[:1][:, idx][:, :, idx]), n_steps,
-            h, order, integrator, traces, *no_watch, False,
-        )
+        sub = _shared_run(np.ascontiguousarray(params[:1, idx]), np.ascontiguousarray(weights[:1][:, idx][:, :, idx]),
+                          n_steps, h, order, integrator, traces)
         forced_raster[:, idx] = sub.raster[0]
         if traces:
             forced_v[:, idx] = sub.v[0]

@@ -58,10 +58,16 @@ class Evaluation:
     """Everything one fitness call computed, kept for figures and files."""
 
     mse: np.ndarray  # (P,) deg^2 (+inf for failed members)
-    angle: np.ndarray  # (P, S) scaled joint angle at every 2 ms step
+    filtered: np.ndarray  # (P, S) filtered spike sum at every 2 ms step
     summed: np.ndarray  # (P, S) weighted spike sum before the filter
     sampled: np.ndarray  # (P, n) the angle at the target's instants
     result: SimResult
+    scale: tuple  # (lo, hi, positive (P, 1), negative (P, 1)) of `apply_scale`
+
+    @property
+    def angle(self) -> np.ndarray:
+        """(P, S) scaled joint angle at every 2 ms step (the GA only needs `sampled`: computed on demand)."""
+        return apply_scale(self.filtered, *self.scale)
 
 
 @dataclass(frozen=True)
@@ -92,11 +98,11 @@ class ControllerFitness:
         y = lowpass_members(summed, self.h, genes[:, _gene("fc1_hz")], genes[:, _gene("fc2_hz")])
         lo, hi = self.target.range_deg
         positive, negative = calibrate(y[:, win.ref_start:win.ref_stop])
-        angle = apply_scale(y, lo, hi, positive[:, None], negative[:, None])
-        sampled = angle[:, win.sample_steps]
+        scale = (lo, hi, positive[:, None], negative[:, None])
+        sampled = apply_scale(y[:, win.sample_steps], *scale)
         score = mse(self.target.angle_deg, sampled)
         score[failed | ~np.isfinite(score)] = np.inf
-        return Evaluation(mse=score, angle=angle, summed=summed, sampled=sampled, result=result)
+        return Evaluation(mse=score, filtered=y, summed=summed, sampled=sampled, result=result, scale=scale)
 
     def __call__(self, genes) -> np.ndarray:
         return self.evaluate(genes).mse
