@@ -84,3 +84,13 @@ def setup(smk: Any, console: TextIO | None = None) -> Callable[..., None]:
             console.flush()
 
     return log
+
+
+def job_seconds(benchmark_path: str | Path) -> float:
+    """Wall time of one job from its Snakemake benchmark file (column s).
+
+    Job times live there, not in the results, so that two runs of one config give the same bytes.
+    """
+    with open(benchmark_path) as fh:
+        header, row = fh.readline().rstrip("\n").split("\t"), fh.readline().rstrip("\n").split("\t")
+    return float(row[header.index("s")])

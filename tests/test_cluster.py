@@ -9,7 +9,6 @@ accounting must show one job per group of seeds rather than one per seed.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -17,7 +16,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pandas as pd
 import pytest
 import yaml
 
@@ -41,8 +39,6 @@ TEST_CONFIG = {
               "refine": {"max_generations": 2, "restarts": 1}},
 }
 TARGETS = ["results/statistics/stage1.csv", "results/statistics/stage2.csv", "results/human/statistics.csv"]
-# fields that are measurements of the run, not results (compared everywhere else byte for byte)
-TIMING_FIELDS = {"wall_time_s"}
 
 pytestmark = pytest.mark.skipif(
     os.geteuid() != 0, reason="the test SLURM cluster's daemons (slurmctld, slurmd, slurmdbd, MariaDB) must run as root")
@@ -76,21 +72,9 @@ def finish(proc: subprocess.Popen, timeout: float) -> None:
 
 
 def comparable_outputs(workdir: Path) -> dict[str, bytes]:
-    """Every result file's bytes, with the run's timing fields removed from JSON and CSV files."""
-    files = {}
-    for path in sorted((workdir / "results").rglob("*")):
-        rel = path.relative_to(workdir).as_posix()
-        if not path.is_file() or rel.startswith("results/benchmarks/"):
-            continue
-        data = path.read_bytes()
-        if path.suffix == ".json":
-            record = json.loads(data)
-            data = json.dumps({k: v for k, v in record.items() if k not in TIMING_FIELDS}).encode()
-        elif path.suffix == ".csv":
-            frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-            data = frame.drop(columns=[c for c in frame.columns if c in TIMING_FIELDS]).to_csv(index=False).encode()
-        files[rel] = data
-    return files
+    """Every result file's bytes (job times live only in results/benchmarks/, Snakemake's benchmark files)."""
+    return {path.relative_to(workdir).as_posix(): path.read_bytes() for path in sorted((workdir / "results").rglob("*"))
+            if path.is_file() and not path.relative_to(workdir).as_posix().startswith("results/benchmarks/")}
 
 
 @pytest.fixture(scope="module")

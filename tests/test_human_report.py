@@ -39,7 +39,7 @@ def setting():
 
 def record(joint, target, genes, survivors, mse_pruned=6.0, mse_final=4.0, rounds=()):
     stage = {"genes": dict(zip(GENE_NAMES, map(float, genes))), "survivors": list(survivors), "generations": 3}
-    return {"joint": joint, "range_deg": list(target.range_deg), "final": "refined", "wall_time_s": 1.0,
+    return {"joint": joint, "range_deg": list(target.range_deg), "final": "refined",
             "evolved": {**stage, "mse_deg2": 8.0}, "pruned": {**stage, "mse_deg2": mse_pruned},
             "refined": {**stage, "mse_deg2": mse_final}, "prune_rounds": list(rounds)}
 

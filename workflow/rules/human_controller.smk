@@ -4,6 +4,8 @@
 HUMAN = config["human"]
 HUMAN_JOINTS = ["hip", "knee"]
 HUMAN_SEEDS = HUMAN["statistics_seeds"]
+HUMAN_EVOLVE_BENCHMARK = "results/benchmarks/human_controller_evolve/{joint}.tsv"
+HUMAN_SEED_BENCHMARK = "results/benchmarks/human_controller_seed/{joint}_seed{seed}.tsv"
 
 
 rule human_controller_evolve:
@@ -27,7 +29,7 @@ rule human_controller_evolve:
     log:
         "logs/human_controller_evolve/{joint}.log",
     benchmark:
-        "results/benchmarks/human_controller_evolve/{joint}.tsv"
+        HUMAN_EVOLVE_BENCHMARK
     conda:
         "../envs/cpg.yaml"
     script:
@@ -55,7 +57,7 @@ rule human_controller_seed:
     log:
         "logs/human_controller_seed/{joint}_seed{seed}.log",
     benchmark:
-        "results/benchmarks/human_controller_seed/{joint}_seed{seed}.tsv"
+        HUMAN_SEED_BENCHMARK
     conda:
         "../envs/cpg.yaml"
     script:
@@ -95,6 +97,9 @@ rule human_controller:
         histories=expand("results/human/{joint}_history.csv", joint=HUMAN_JOINTS),
         statistics=["results/human/statistics.csv"] if HUMAN_SEEDS else [],
         thesis=HUMAN["thesis_results"],
+        # job times for the section (kept out of the results, which stay byte-identical between runs)
+        evolve_job_times=expand(HUMAN_EVOLVE_BENCHMARK, joint=HUMAN_JOINTS),
+        seed_job_times=expand(HUMAN_SEED_BENCHMARK, joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
     output:
         network="results/human/combined.yaml",
         combined="results/human/combined.csv",

@@ -4,13 +4,14 @@ The measurements are `cpg.protocols.human.results`, the section `cpg.protocols.h
 """
 
 import json
+from pathlib import Path
 
 import pandas as pd
 
 from cpg.gait import read_cycle
 from cpg.io.csv import write_csv
 from cpg.model.controller import save_controller
-from cpg.pipeline import setup
+from cpg.pipeline import job_seconds, setup
 from cpg.plots import human as plots
 from cpg.protocols.controller_design import Limits, measure_startup, ticks_after, warm_start_ticks
 from cpg.protocols.human import JOINTS, combined_controller, controller_from_record, hco_from_config, load_initial_genes, make_target
@@ -63,8 +64,12 @@ log("recording written")
 with open(out.summary, "w") as fh:
     json.dump(summary(hco, cfg, records, results, combined, ctl.network.n, n_play, startup, ctl.network.h), fh, indent=1)
 stats = pd.read_csv(smk.input.statistics[0]) if smk.input.statistics else None
+evolve_s = {Path(p).stem: job_seconds(p) for p in smk.input.evolve_job_times}  # joint -> s
+if stats is not None:  # seed job times beside the results: <joint>_seed<seed>.tsv
+    seed_s = {Path(p).stem: job_seconds(p) for p in smk.input.seed_job_times}
+    stats["wall_time_s"] = [seed_s[f"{j}_seed{s}"] for j, s in zip(stats["joint"], stats["seed"])]
 write_section(out.section, "human", "Human-like controller (thesis 15.2 and 16.4)", *section_parts(
-    cfg=cfg, thesis=thesis, records=records, targets=targets, results=results, combined=combined,
+    cfg=cfg, thesis=thesis, records=records, evolve_seconds=evolve_s, targets=targets, results=results, combined=combined,
     stride_s=cycle.stride_s, frequency_hz=hco.frequency_hz, n_neurons=ctl.network.n, h=ctl.network.h, tick_s=tick,
     periods=periods, playback_samples=n_play, figures=out.figures, stats=stats if stats is not None and len(stats) else None))
 log("section written")

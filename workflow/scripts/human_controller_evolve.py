@@ -27,10 +27,9 @@ log(f"{joint}: {target.n} target samples over {target.period_s:.4f} s, range {ta
 initial = load_initial_genes(cfg["initial_genes"], cfg["initial_column"])
 start = time.perf_counter()
 run = evolve_joint(hco, target, initial, protocol_from_config(cfg, joint), joint_rng(seed, joint), log)
-record = run_record(run, target, seed)
-record["wall_time_s"] = time.perf_counter() - start
+record = run_record(run, target, seed)  # results only (same config, same bytes); the job's time is its benchmark file
 log(f"{joint}: thesis protocol MSE {run.pruned.mse:.3f} deg^2 with {len(run.pruned.survivors)} neurons; "
-    f"final MSE {run.final.mse:.3f} deg^2 with {', '.join(run.final.survivors)}; {record['wall_time_s']:.1f} s")
+    f"final MSE {run.final.mse:.3f} deg^2 with {', '.join(run.final.survivors)}; {time.perf_counter() - start:.1f} s")
 
 with open(smk.output.run, "w") as fh:
     json.dump(record, fh, indent=1)

@@ -20,7 +20,7 @@ for path in smk.input.runs:
         "thesis_protocol_mse_deg2": rec["pruned"]["mse_deg2"], "thesis_protocol_neurons": len(rec["pruned"]["survivors"]),
         "thesis_protocol_survivors": ";".join(rec["pruned"]["survivors"]),
         "final_mse_deg2": final["mse_deg2"], "final_neurons": len(final["survivors"]),
-        "final_survivors": ";".join(final["survivors"]), "wall_time_s": rec["wall_time_s"],
+        "final_survivors": ";".join(final["survivors"]),
     })
     log(f"{rec['joint']} seed {rec['seed']}: thesis protocol {rec['pruned']['mse_deg2']:.3f}, final {final['mse_deg2']:.3f} deg^2")
 pd.DataFrame(rows).to_csv(smk.output.table, index=False)

@@ -7,7 +7,7 @@ import pandas as pd
 
 from cpg import reporting as rp
 from cpg.search.objectives import STAGE2_GENES
-from cpg.pipeline import setup
+from cpg.pipeline import job_seconds, setup
 from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
 from cpg.protocols.sweeps import (HISTORY_COLUMNS, STAGE1_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table,
                         replay_stage2)
@@ -82,11 +82,6 @@ rows += [
     dict(quantity="table14 rows reproducing (I23 x 1000)", thesis=f"{len(t14)}/{len(t14)}",
          ours=f"{(replay14['reproduces'] == 'yes').sum()}/{len(t14)}"),
 ]
-
-
-def job_seconds(path) -> float:
-    """Wall time of one job from its Snakemake benchmark file (column s)."""
-    return float(pd.read_csv(path, sep="\t")["s"].iloc[0])
 
 
 sweep_seconds = {Path(p).stem.removeprefix("sweep_"): job_seconds(p) for p in smk.input.sweep_job_times}

@@ -95,8 +95,8 @@ def statistics_rows(stats: pd.DataFrame, thesis: pd.DataFrame, refine_goal_deg2:
     return agg
 
 
-def section_parts(*, cfg: Mapping, thesis: pd.DataFrame, records: Mapping[str, Mapping], targets: Mapping[str, Target],
-                  results: Mapping[str, JointResult], combined: CombinedDesign, stride_s: float, frequency_hz: float,
+def section_parts(*, cfg: Mapping, thesis: pd.DataFrame, records: Mapping[str, Mapping], evolve_seconds: Mapping[str, float],
+                  targets: Mapping[str, Target], results: Mapping[str, JointResult], combined: CombinedDesign, stride_s: float, frequency_hz: float,
                   n_neurons: int, h: float, tick_s: float, periods: int, playback_samples: int,
                   figures: Sequence[str], stats: pd.DataFrame | None = None,
                   statistics_figure: str = "results/human/fig_statistics.png") -> list[str]:
@@ -122,7 +122,7 @@ def section_parts(*, cfg: Mapping, thesis: pd.DataFrame, records: Mapping[str, M
             f"restarts of at most {ref['max_generations']} generations, stop below {ref['threshold_deg2']} deg²) "
             f"and, while more neurons survive than the thesis kept (hip {ref['max_neurons']['hip']}, knee "
             f"{ref['max_neurons']['knee']}), the neuron with the smallest summer share is removed. Wall time of "
-            f"evolution: hip {records['hip']['wall_time_s']:.1f} s, knee {records['knee']['wall_time_s']:.1f} s (seed {cfg['seed']})."),
+            f"evolution: hip {evolve_seconds['hip']:.1f} s, knee {evolve_seconds['knee']:.1f} s (seed {cfg['seed']}; Snakemake's job times)."),
         html_table(rounds, caption=f"Pruning rounds (Figure 55): |A_k| < {float(cfg['prune_fraction']):g} max|A| removed, "
                                    f"kept only below {float(cfg['accept_below_deg2']):g} deg²")
         if rounds else paragraph(f"No pruning round: no summer weight was below {float(cfg['prune_fraction']):g} max|A|."),

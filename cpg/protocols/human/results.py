@@ -94,7 +94,7 @@ def summary(hco: HalfCentre, cfg: Mapping, records: Mapping[str, Mapping], resul
                        "summer_shares": results[j].shares, "start_mse_deg2": results[j].mses[START],
                        "generations": {s: records[j][s]["generations"] for s in ("evolved", "pruned", "refined")
                                        if records[j][s]},
-                       "wall_time_s": records[j]["wall_time_s"], "combined_left_mse_deg2": combined.left_mse[j],
+                       "combined_left_mse_deg2": combined.left_mse[j],
                        "right_vs_left_max_dev_deg": legs.deviation_deg[j],
                        "right_vs_left_at_half_T_max_dev_deg": legs.half_period_deviation_deg[j],
                        "right_vs_left_last_period_max_dev_deg": legs.last_period_deviation_deg[j]} for j in joints},
