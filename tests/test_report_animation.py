@@ -58,3 +58,32 @@ def test_gif_plays_at_real_time_and_the_report_shows_the_smaller_mp4(tmp_path):
     assert '<video controls loop muted autoplay playsinline' in html and 'src="' + mp4.as_posix() + '"' in html
     mp4.unlink()  # without an MP4 the GIF is shown
     assert '<img src="' + (tmp_path / "walk.gif").as_posix() + '"' in figure(tmp_path / "walk.gif", "one period")
+
+
+def test_blitted_frames_equal_full_redraws():
+    """Each frame (static figure drawn once, the stick figure and time stamp per frame) is the full figure's pixels."""
+    import matplotlib.pyplot as plt
+
+    from cpg.plots.angles import _render_frames
+
+    t, legs = walk(6)
+    fig, ax = plt.subplots(figsize=(3.2, 3.6))
+    ax.set(xlim=(-0.2, 0.2), ylim=(-0.02, 0.24), aspect="equal")
+    ax.axhline(0, color="0.5", lw=1)
+    line, = ax.plot([], [], "-o", lw=2, ms=3)
+    stamp = ax.text(-0.19, 0.225, "", fontsize=7)
+
+    def draw(k):
+        pts = legs.left.stick()[k]
+        line.set_data(pts[:, 0], pts[:, 1])
+        stamp.set_text(f"t = {t[k]:.2f} s")
+
+    frames = _render_frames(fig, (line, stamp), draw, [0, 3, 5])
+    for artist in (line, stamp):
+        artist.set_animated(False)
+    for k, frame in zip([0, 3, 5], frames):
+        draw(k)
+        fig.canvas.draw()
+        np.testing.assert_array_equal(frame, np.asarray(fig.canvas.buffer_rgba()))
+    assert not np.array_equal(frames[0], frames[1])  # the figure moved
+    plt.close(fig)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
 from pathlib import Path
 
 import matplotlib
@@ -10,7 +11,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 
 def _save(fig, path) -> None:
@@ -119,16 +119,41 @@ def animation_frames(t, max_fps: float | None = None) -> tuple[np.ndarray, float
     return np.arange(0, len(t), step), 1.0 / (dt * step)
 
 
-def _write_animation(anim, path: Path, fps: float) -> None:
-    from matplotlib.animation import FFMpegWriter
+def _render_frames(fig, artists, update, frames) -> list[np.ndarray]:
+    """RGBA frames of `fig`: the static figure is drawn once, then only `artists` per frame (blitting).
+
+    A full redraw per frame (what `Animation.save` does) spent 2/3 of the Canonical stages'
+    time on the same ticks, title and legend.
+    """
+    canvas = fig.canvas
+    for artist in artists:
+        artist.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    out = []
+    for k in frames:
+        canvas.restore_region(background)
+        update(k)
+        for artist in artists:
+            artist.axes.draw_artist(artist)
+        out.append(np.asarray(canvas.buffer_rgba()).copy())
+    return out
+
+
+def _write_frames(frames: list[np.ndarray], path: Path, fps: float) -> None:
+    """A GIF (Pillow) or an H.264 MP4 (ffmpeg) of RGBA frames."""
+    from PIL import Image
 
     if path.suffix.lower() == ".mp4":
+        h, w = frames[0].shape[:2]
         # H.264 in yuv420p: plays in every browser; -movflags +faststart lets it start before it has loaded
-        writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p", "-crf", "28",
-                                                                     "-movflags", "+faststart"])
+        cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", f"{w}x{h}",
+               "-r", f"{fps:g}", "-i", "-", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "28",
+               "-movflags", "+faststart", str(path)]
+        subprocess.run(cmd, input=b"".join(f.tobytes() for f in frames), check=True, capture_output=True)
     else:
-        writer = PillowWriter(fps=fps)
-    anim.save(path, writer=writer)
+        images = [Image.fromarray(f, "RGBA") for f in frames]
+        images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0)
 
 
 def animate_gait(t, pose, path, title="", fps=None) -> Path:
@@ -156,20 +181,19 @@ def animate_gait(t, pose, path, title="", fps=None) -> Path:
             pts = leg.stick()[k]
             line.set_data(pts[:, 0], pts[:, 1])
         stamp.set_text(f"t = {t[k]:.2f} s")
-        return left, right, stamp
 
-    anim = FuncAnimation(fig, draw, frames=frames.tolist(), blit=True)
+    images = _render_frames(fig, (left, right, stamp), draw, frames.tolist())
+    plt.close(fig)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _write_animation(anim, path, frame_rate)
+    _write_frames(images, path, frame_rate)
     kept = path
     if path.suffix.lower() == ".gif" and shutil.which("ffmpeg"):
         mp4 = path.with_suffix(".mp4")
-        _write_animation(anim, mp4, frame_rate)
+        _write_frames(images, mp4, frame_rate)
         if mp4.stat().st_size < path.stat().st_size:
             kept = mp4
         else:
             mp4.unlink()
-    plt.close(fig)
     return kept
 
 
