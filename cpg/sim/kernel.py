@@ -32,7 +32,7 @@ How it is fast (docs/simulator.md): members are the lanes of SIMD vectors (up to
 the next member; neurons identical in every member (stage 2's half-centre) are
 simulated once and read by all lanes. The floating-point operations per neuron and
 step are exactly the oracle's (no fast-math, no FMA contraction), so results are
-bit-identical to tests/oracle.py.
+bit-identical to the plain-Python reference (cpg/sim/reference.py).
 """
 
 from __future__ import annotations
