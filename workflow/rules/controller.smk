@@ -14,6 +14,10 @@ rule controller_checks:
         section="results/controller/section.html",
     params:
         settings=settings("controller", "canonical"),  # rerun when these config sections change
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/controller_checks/checks.log",
     benchmark:

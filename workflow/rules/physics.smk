@@ -29,6 +29,10 @@ rule physics_gait:
         frequency_hz=lambda wc: PHYSICS_GAITS[wc.gait][2],
     wildcard_constraints:
         gait="|".join(re.escape(g) for g in PHYSICS_GAITS) or "no_gait",
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/physics_gait/{gait}.log",
     benchmark:
@@ -52,6 +56,10 @@ rule physics_friction:
     params:
         settings=settings("physics"),  # rerun when these config sections change
         gaits={name: {"path": path, "frequency_hz": f} for name, (_, path, f) in PHYSICS_GAITS.items()},
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
     log:
         "logs/physics_friction/friction_sweep.log",
     benchmark:
@@ -76,6 +84,10 @@ rule physics_search:
         path=lambda wc: PHYSICS_GAITS[f"canonical_{wc.f}hz"][1],
     wildcard_constraints:
         f=r"[0-9.]+",
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
     log:
         "logs/physics_search/{f}hz.log",
     benchmark:
@@ -102,6 +114,10 @@ rule physics:
     params:
         settings=settings("physics"),  # rerun when these config sections change
         gaits=list(PHYSICS_GAITS),
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
     log:
         "logs/physics/section.log",
     benchmark:
