@@ -121,10 +121,15 @@ def host_checksum(commands_q16: np.ndarray) -> int:
     return check
 
 
+def tick_path_objects(target: str) -> tuple[str, ...]:
+    """The object files of the tick path (the AVR adds its multiply in assembly)."""
+    return ("cpg_core.o", "cpg_params.o") + (("cpg_fixed_avr.o",) if target == "avr" else ())
+
+
 def undefined_symbols(out_dir: str | Path, target: str) -> list[str]:
-    """Undefined symbols of the tick path's object files (cpg_core.o, cpg_params.o)."""
+    """Undefined symbols of the tick path's object files (`tick_path_objects`)."""
     nm = {"cortex-m3": "arm-none-eabi-nm", "avr": "avr-nm", "host": "nm"}[target]
-    objs = [str(Path(out_dir) / "build" / target / f) for f in ("cpg_core.o", "cpg_params.o")]
+    objs = [str(Path(out_dir) / "build" / target / f) for f in tick_path_objects(target)]
     proc = subprocess.run([nm, "-u", *objs], capture_output=True, text=True, check=True)
     return sorted({ln.split()[-1] for ln in proc.stdout.splitlines() if ln.strip() and not ln.endswith(":")})
 
@@ -149,5 +154,5 @@ def size(path: str | Path, target: str) -> Size:
 
 
 def tick_path_size(out_dir: str | Path, target: str) -> Size:
-    parts = [size(Path(out_dir) / "build" / target / f, target) for f in ("cpg_core.o", "cpg_params.o")]
+    parts = [size(Path(out_dir) / "build" / target / f, target) for f in tick_path_objects(target)]
     return Size(sum(p.flash for p in parts), sum(p.ram for p in parts))

@@ -77,7 +77,7 @@ def controller_sha256(controller, source: str | Path | None = None) -> str:
 def firmware_sources_sha256() -> str:
     digest = hashlib.sha256()
     for path in sorted(FIRMWARE_DIR.rglob("*")):
-        if path.is_file() and path.suffix in (".c", ".h", ".ld", ".template"):
+        if path.is_file() and path.suffix in (".c", ".h", ".S", ".ld", ".template"):
             digest.update(str(path.relative_to(FIRMWARE_DIR)).encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -115,6 +115,14 @@ class _Emitter:
     def int_array(self, ctype: str, name: str, values: Sequence[int], comment: str = "") -> None:
         self.array(ctype, name, [int(v) for v in values], lambda v: str(v) + ("u" if ctype.startswith("u") else ""),
                    comment)
+
+    def struct_array(self, ctype: str, name: str, rows: Sequence[Mapping[str, int]], comment: str = "") -> None:
+        """An array of structs (designated initializers), e.g. the fixed build's cpg_neuron_q."""
+        if comment:
+            self.h.append(f"/* {comment} */")
+        self.h.append(f"extern const {ctype} {name}[{len(rows)}];")
+        body = ",\n    ".join("{" + ", ".join(f".{k} = {v}" for k, v in r.items()) + "}" for r in rows)
+        self.c.append(f"const {ctype} {name}[{len(rows)}] = {{\n    {body}\n}};")
 
     def matrix(self, ctype: str, name: str, rows: Sequence[Sequence], fmt=str) -> None:
         cols = len(rows[0])
@@ -185,29 +193,14 @@ def _float_constants(e: _Emitter, controller, T) -> None:
     e.real_array("cpg_init_tspike", [T(x) for x in st.tspike])
 
 
-def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
+def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequence[tuple[int, int]]) -> None:
     net = controller.network
     h = net.h
     p, w = net.params(), net.weights()
     F = scales.v_frac
     qv = lambda i, x: fx.q(x, F[i])  # noqa: E731 - v format of neuron i
     n = net.n
-    e.int_array("int32_t", "cpg_q_ha", [qv(i, h * p[i, 1]) for i in range(n)], "h a, v format")
-    hb = [fx.q(h * p[i, 2], fx.FZ) for i in range(n)]
-    e.int_array("int32_t", "cpg_q_hb", hb, "h b, Q28")
-    e.int_array("int32_t", "cpg_q_p0", [fx.rk4_factor_q28(z) for z in hb], "P(h b) as the core computes it, Q28")
-    e.int_array("int32_t", "cpg_q_d", [qv(i, p[i, 4]) for i in range(n)], "d, v format")
-    decay = []
-    for i in range(n):
-        y = h / p[i, 5]
-        decay.append(fx.q(1.0 - y + y**2 / 2 - y**3 / 6 + y**4 / 24, fx.FA))  # RK4 of dg/dt = -g/tau
-    e.int_array("int32_t", "cpg_q_gamma", decay, "RK4 decay factor of g per update, Q30")
     Fg = scales.g_frac
-    e.int_array("int32_t", "cpg_q_ginc", [fx.q(h * p[i, 3], Fg[i]) for i in range(n)], "h ginc, G format")
-    e.int_array("uint8_t", "cpg_q_g_frac", Fg, "fraction bits of G = h g per neuron")
-    e.int_array("uint8_t", "cpg_q_gz_shift", [f - fx.FZ for f in Fg], "G format -> Q28 (>= 1)")
-    e.int_array("int32_t", "cpg_q_vthresh", [qv(i, p[i, 0]) for i in range(n)])
-    e.int_array("int32_t", "cpg_q_c", [qv(i, p[i, 6]) for i in range(n)])
     first, src, weight = [0], [], []
     for i in range(n):
         for j in range(n):
@@ -215,8 +208,22 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales) -> None:
                 src.append(j)
                 weight.append(qv(i, h * w[j, i]))
         first.append(len(src))
-    e.int_array("uint16_t", "cpg_link_first", first, "links into neuron i: [first[i], first[i+1])")
-    e.int_array("uint8_t", "cpg_link_source", src)
+    neurons = []
+    for i in range(n):
+        hb = fx.q(h * p[i, 2], fx.FZ)
+        neurons.append({
+            "ha": qv(i, h * p[i, 1]), "hb": hb, "w0": fx.rk4_w(hb), "d": qv(i, p[i, 4]),
+            "decay": fx.q(fx.g_decay(h, p[i, 5]), fx.FD), "ginc": fx.q(h * p[i, 3], Fg[i]),
+            "vthresh": qv(i, p[i, 0]), "c": qv(i, p[i, 6]), "gz_half": 1 << (Fg[i] - fx.FZ - 1),
+            "reset_steps": f"{resets[i][1]}u", "link_end": f"{first[i + 1]}u", "gz_shift": f"{Fg[i] - fx.FZ}u",
+            "has_reset": f"{resets[i][0]}u"})
+    e.struct_array("cpg_neuron_q_t", "cpg_neuron_q", neurons,
+                   "per neuron (cpg_fixed.h): h a, h b (Q24), P(h b) - 1 as the core computes it (Q24), d, "
+                   "1 - g's decay factor (Q32), h ginc (G format), vthresh, c; the rest in the neuron's v format")
+    e.int_array("int32_t", "cpg_q_w_table", fx.W_TABLE,
+                "W(z) = P(z) - 1 at z = i / 512, Q24 (the same for every controller): the core interpolates")
+    e.int_array("uint8_t", "cpg_q_g_frac", Fg, "fraction bits of G = h g per neuron (host programs only)")
+    e.int_array("uint8_t", "cpg_link_source", src, "links into neuron i: [link_end of i - 1, link_end of i)")
     e.int_array("int32_t", "cpg_link_weight", weight, "h * weight in the target's v format")
     tf, tn, tg = term_arrays(controller)
     jf = scales.filter_frac
@@ -278,17 +285,17 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     e.define("CPG_INTEGRATOR_JOINT", int(net.integrator == "joint"))
     st = controller.initial_state()
     e.define("CPG_INIT_STEP", f"{int(st.step)}u")
+    # IFA2 (1) or plain IFA (0), and for fixed point the updates after a spike at which t_fire > t_reset
+    # (float64 sums of h)
     resets = [_reset_steps(net.h, t) for t in net.params()[:, 7]]
-    e.int_array("uint8_t", "cpg_has_reset", [r[0] for r in resets], "IFA2 (1) or plain IFA (0)")
-    e.int_array("uint32_t", "cpg_reset_steps", [r[1] for r in resets],
-                "updates after a spike at which t_fire > t_reset (float64 sums of h)")
     e.int_array("uint8_t", "cpg_init_out", [int(bool(x)) for x in st.out])
     tf, tn, tg = term_arrays(controller)
     e.int_array("uint16_t", "cpg_term_first", tf, "readout terms of joint j: [first[j], first[j+1])")
     e.int_array("uint8_t", "cpg_term_neuron", tn)
     if fmt == "fixed":
-        _fixed_constants(e, controller, scales)
+        _fixed_constants(e, controller, scales, resets)
     else:
+        e.int_array("uint8_t", "cpg_has_reset", [r[0] for r in resets], "IFA2 (1) or plain IFA (0)")
         _float_constants(e, controller, np.float32 if fmt == "float32" else np.float64)
     cal = calibration or ServoCalibration()
     pts = [cal.points(j) for j in controller.joints]
@@ -309,8 +316,9 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     e.h.append(f"extern const char *const cpg_joint_names[{len(controller.joints)}];")
     e.c.append(f"const char *const cpg_joint_names[{len(controller.joints)}] = {{{names}}};")
     guard = "CPG_PARAMS_H"
+    includes = ["#include <stdint.h>"] + (['#include "cpg_fixed.h"  /* cpg_neuron_q_t */'] if fmt == "fixed" else [])
     header = "\n".join([f"/* Generated by `cpg firmware export` ({fmt}) for controller {controller.name!r}: do not edit. */",
-                        f"#ifndef {guard}", f"#define {guard}", "#include <stdint.h>", "", *e.h, "",
+                        f"#ifndef {guard}", f"#define {guard}", *includes, "", *e.h, "",
                         f"#endif /* {guard} */", ""])
     source = "\n".join([f"/* Generated by `cpg firmware export` ({fmt}): do not edit. */", '#include "cpg_params.h"',
                         "", *e.c, ""])

@@ -4,10 +4,12 @@ The evolved parameters span 1e-3 .. 1e9, so no single Q format fits. Each neuron
 its own format for v (and for everything added to v: h a, the coupling weights times h,
 G d, z v): the most fraction bits that keep the largest magnitude the run reached, times
 the headroom, inside int32. Dimensionless quantities have fixed formats: z = h (b + g),
-G = h g and P(z) in Q28 (|z| < 8; RK4 itself is unstable beyond z = 2.79), the decay
-factor of g and the filter coefficients in Q30 (G = h g itself is stored per neuron in Q28 ..
-Q60, its increments h*ginc can be ~1e-5), the filter's input gain in Q24. Each
-joint's filter (spike sum, x, y) gets its own format the same way. Everything is a
+the G used in products and W = P(z) - 1 in Q24 (|z| < 4; RK4 itself is unstable beyond
+z = 2.79), 1 - (the decay factor of g) in Q32, the filter coefficients in Q30 (G = h g itself
+is stored per neuron in Q25 .. Q55, its increments h*ginc can be ~1e-5), the filter's input
+gain in Q24. The product shifts are 24 and 32 (whole bytes) and z, W and the Horner terms of
+P fit 24 bits while z < 0.5, which is what makes the AVR's multiply cheap (docs/firmware.md).
+Each joint's filter (spike sum, x, y) gets its own format the same way. Everything is a
 constant of the generated header; the shifts in the C code are compile-time constants.
 
 A controller that cannot fit is refused with a `UserError` naming the parameter and the
@@ -25,12 +27,16 @@ from cpg.errors import UserError
 from cpg.firmware.ranges import Ranges
 
 INT32_MAX = 2**31 - 1
-FZ = 28  # z, G, P(z)
-FA = 30  # g decay factor, filter alpha
+FZ = 24  # z, the G of the products, W = P(z) - 1 and P's Horner terms
+FD = 32  # 1 - (g's RK4 decay factor per update)
+FA = 30  # filter alpha
 FG1 = 24  # filter gain1 = alpha1 (1 + B lasttime)
+Z_LIMIT = 4.0  # largest |z| = h (b + g) accepted: RK4 is unstable beyond 2.79; Q24 holds P's Horner terms
+SIXTH_Z = round(2**FZ / 6)  # the core's SIXTH_Z and TWENTYFOURTH_Z
+TWENTYFOURTH_Z = round(2**FZ / 24)
 ANGLE_FRAC = 16  # commands: Q16.16 degrees
 MAX_FRAC = 28  # more fraction bits than this buys nothing for v or the filter
-MAX_G_FRAC = 60
+MAX_G_FRAC = FZ + 31  # the core shifts G by g_frac - FZ <= 31 bits
 
 
 @dataclass(frozen=True)
@@ -65,11 +71,67 @@ def mulq(a: int, b: int, s: int) -> int:
     return ((r + 2**31) % 2**32) - 2**31
 
 
-def rk4_factor_q28(z: int) -> int:
-    """P(z) = 1 - z/2 + z^2/6 - z^3/24 for z in Q28, with the core's exact integer operations."""
-    p = 44739243 - mulq(z, 11184811, FZ)
-    p = mulq(z, p, FZ) - (1 << (FZ - 1))
-    return (1 << FZ) + mulq(z, p, FZ)
+W_TABLE_SHIFT = 15  # W(z) table: z = i * 2^15 + f (Q24), i = 0 .. 256 covers 0 <= z < 0.5
+
+
+def w_table() -> list[int]:
+    """W(z) = P(z) - 1 = -z/2 + z^2/6 - z^3/24 at z = i / 512 (i = 0 .. 256), Q24, rounded half up, exactly."""
+    from fractions import Fraction
+
+    out = []
+    for i in range(2 ** (FZ - 1 - W_TABLE_SHIFT) + 1):
+        z = Fraction(i << W_TABLE_SHIFT, 1 << FZ)
+        out.append(math.floor((-z / 2 + z**2 / 6 - z**3 / 24) * (1 << FZ) + Fraction(1, 2)))
+    return out
+
+
+W_TABLE = w_table()
+
+
+def rk4_w_horner(z: int) -> int:
+    """W = z (z (1/6 - z/24) - 1/2) for z in Q24 with the core's integer operations (outside the table)."""
+    w = SIXTH_Z - mulq(z, TWENTYFOURTH_Z, FZ)
+    w = mulq(z, w, FZ) - (1 << (FZ - 1))
+    return mulq(z, w, FZ)
+
+
+def rk4_w(z: int) -> int:
+    """W = P(z) - 1 for z in Q24 as the core computes it: linear interpolation in `W_TABLE` for
+    0 <= z < 0.5 (at most 1.6e-7 = 2.7 LSB above the polynomial), the Horner form elsewhere."""
+    if 0 <= z < 1 << (FZ - 1):
+        i, f = z >> W_TABLE_SHIFT, z & ((1 << W_TABLE_SHIFT) - 1)
+        t = W_TABLE[i]
+        return t + (((W_TABLE[i + 1] - t) * f + (1 << (W_TABLE_SHIFT - 1))) >> W_TABLE_SHIFT)
+    return rk4_w_horner(z)
+
+
+def neuron_step(k: dict, v: int, g: int, inp: int) -> tuple[int, int]:
+    """(v', G') of one neuron's RK4 step before its threshold, as the core's neuron_step() computes it.
+
+    k: the neuron's cpg_neuron_q_t fields (ha, hb, w0, d, decay, gz_half, gz_shift); v in its v format,
+    g = G in its G format, inp = the summed h * weights. Raises OverflowError where the C would overflow
+    int32 (the formats exclude it for a controller's own range)."""
+    def i32(x: int) -> int:
+        if not -(2**31) <= x < 2**31:
+            raise OverflowError(x)
+        return x
+
+    if g == 0:
+        e = i32(i32(k["ha"] + inp) - mulq(v, k["hb"], FZ))
+        w, gn = k["w0"], 0
+    else:
+        gz = i32(g + k["gz_half"]) >> k["gz_shift"]
+        z = i32(k["hb"] + gz)
+        w = rk4_w(z)
+        e = i32(i32(i32(k["ha"] + inp) + mulq(k["d"], gz, FZ)) - mulq(v, z, FZ))
+        gn = i32(g - mulq(g, k["decay"], FD))
+    return i32(v + i32(e + mulq(e, w, FZ))), gn
+
+
+def g_decay(h: float, tau: float) -> float:
+    """1 - (RK4's factor for dg/dt = -g/tau over one step h): g' = g - g * g_decay."""
+    y = h / tau
+    return y - y**2 / 2 + y**3 / 6 - y**4 / 24
 
 
 @dataclass(frozen=True)
@@ -81,7 +143,7 @@ class Scales:
     joint_bound: list[dict]
 
     def to_dict(self) -> dict:
-        return {"z_frac": FZ, "decay_frac": FA, "filter_gain_frac": FG1, "angle_frac": ANGLE_FRAC,
+        return {"z_frac": FZ, "decay_frac": FD, "filter_alpha_frac": FA, "filter_gain_frac": FG1, "angle_frac": ANGLE_FRAC,
                 "v_frac": self.v_frac, "g_frac": self.g_frac, "filter_frac": self.filter_frac,
                 "neurons": self.neuron_bound, "joints": self.joint_bound}
 
@@ -94,16 +156,15 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
                         f"this network uses {net.integrator!r} (export it as float32 or float64)")
     h = net.h
     params, w = net.params(), net.weights()
-    # z = h (b + g) is bounded by RK4's stability (2.79): Q28 (< 8) keeps a fixed 2x margin over z_limit
-    z_limit = 2.0 ** (31 - FZ) / 2.0
     v_frac, g_frac, bounds = [], [], []
     for i, name in enumerate(net.names):
         vth, a, b, ginc, d, tau, c, t_reset = params[i]
-        if ranges.z[i] > z_limit:
+        if ranges.z[i] > Z_LIMIT:
             raise UserError(f"fixed point: neuron {name}: h*(b + g) reaches {ranges.z[i]:.3g} (b = {b:.6g}), "
-                            f"beyond the {z_limit:.3g} that Q{FZ} holds with a 2x margin")
-        if abs(1.0 - h / tau) > 2.0 ** (31 - FA) / 1.01:
-            raise UserError(f"fixed point: neuron {name}: tau = {tau:.6g} s makes g's decay factor leave Q{FA}")
+                            f"beyond the {Z_LIMIT:g} the fixed-point RK4 step accepts")
+        if not 0.0 <= g_decay(h, tau) < 0.5:
+            raise UserError(f"fixed point: neuron {name}: tau = {tau:.6g} s makes g's decay per step "
+                            f"({g_decay(h, tau):.3g}) leave [0, 0.5) (Q{FD})")
         worst_input = abs(h * a) + float(np.abs(h * w[:, i]).sum())
         candidates = {
             "v": float(ranges.v[i]), "h*(a+I)": float(ranges.h_input[i]), "h*g*d": float(ranges.gd[i]),

@@ -5,19 +5,21 @@
  * coupling inputs summed from 0 in ascending source order. The fixed-point build uses
  * the exact RK4 solution of the split integrator's linear v equation (docs/firmware.md):
  *   z = h (b + g),  P(z) = 1 - z/2 + z^2/6 - z^3/24,  v' = v + (h (a + I + g d) - z v) P(z)
- * (G = h g in the neuron's own G format) and g' = g * gamma with gamma = RK4's decay factor for h/tau (a constant per neuron).
+ * (G = h g in the neuron's own G format) and g' = g - g (1 - gamma) with gamma = RK4's decay
+ * factor for h/tau (a constant per neuron).
  * No libc beyond <stdint.h>/<stddef.h>; no floating point in the fixed build.
  */
 #include "cpg_core.h"
-
-#if defined(CPG_FORMAT_FIXED)
 #include "cpg_fixed.h"
 
-#define FZ 28                      /* z, h*g, P(z): Q28 (|z| < 8) */
-#define ONE_Z ((int32_t)1 << FZ)
+#if defined(CPG_FORMAT_FIXED)
+
+#define FZ 24                      /* z, the G of the products, W = P(z) - 1, P's Horner terms: Q24 */
 #define HALF_Z ((int32_t)1 << (FZ - 1))
-#define SIXTH_Z ((int32_t)44739243)    /* round(2^28 / 6) */
-#define TWENTYFOURTH_Z ((int32_t)11184811) /* round(2^28 / 24) */
+#define SIXTH_Z ((int32_t)2796203)     /* round(2^24 / 6) */
+#define TWENTYFOURTH_Z ((int32_t)699051) /* round(2^24 / 24) */
+#define FD 32                      /* 1 - (g's decay factor): Q32 */
+#define W_SHIFT 15                 /* W(z) table step: 2^15 in Q24 (1/512); 257 entries cover 0 <= z < 1/2 */
 #define FA 30                      /* filter alpha: Q30 */
 #define FG1 24                     /* filter gain1 = alpha1 (1 + B lasttime): Q24 */
 #define ONE_24 ((uint64_t)1 << 24)
@@ -122,11 +124,100 @@ uint16_t cpg_pulse_us(uint8_t joint, int32_t angle_q16)
     while (k + 2 < CPG_CAL_POINTS && angle_q16 >= a[k + 1])
         ++k;
     /* slope in Q16 us per degree; (Q16 deg x Q16 us/deg) >> 32 = us */
-    us = (int32_t)p[k] + (int32_t)(((int64_t)(angle_q16 - a[k]) * cpg_cal_slope_q16[joint][k] + ((int64_t)1 << 31)) >> 32);
+    us = (int32_t)p[k] + CPG_MULQ_N1(angle_q16 - a[k], cpg_cal_slope_q16[joint][k], 32);
     return (uint16_t)us;
 }
 
-/* One network update (all neurons), spikes into row `k` of out->spikes. */
+#if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM)
+/* the AVR runs neuron_step's integer operations in assembly (cpg_fixed_avr.S) */
+void cpg_avr_neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t inp);
+#define NEURON_STEP cpg_avr_neuron_step
+#elif defined(CPG_FORMAT_FIXED)
+/* W = P(z) - 1 for z in Q24: for 0 <= z < 1/2 by linear interpolation in cpg_q_w_table (the
+ * polynomial's values at z = i/512: at most 1.6e-7, 2.7 LSB, above it), else in Horner form. */
+static int32_t rk4_w(int32_t z)
+{
+    if ((uint32_t)z < ((uint32_t)1 << (FZ - 1))) {
+        uint16_t i = (uint16_t)((uint32_t)z >> W_SHIFT);
+        int32_t t = cpg_q_w_table[i], d = cpg_q_w_table[i + 1] - t, f = z & (((int32_t)1 << W_SHIFT) - 1);
+        return t + ((d * f + ((int32_t)1 << (W_SHIFT - 1))) >> W_SHIFT);   /* |d f| < 2^29 */
+    }
+    return CPG_MULQ(z, CPG_MULQ(z, SIXTH_Z - CPG_MULQ(TWENTYFOURTH_Z, z, FZ), FZ) - HALF_Z, FZ);
+}
+
+/* One neuron's RK4 step before the threshold: *pv = v' and *pg = G' from v, G and the summed
+ * input (h times the active weights, v format). The AVR runs the same integer operations in
+ * assembly (cpg_avr_neuron_step in cpg_fixed_avr.S; tests/test_firmware_avr.py). */
+static void neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t inp)
+{
+    int32_t v = *pv, g = *pg, e, w;
+    if (g == 0) {
+        /* no adaptation (IFA2 after t_reset, or never fired): z = h b, W(z) precomputed with
+         * exactly rk4_w's operations, g d = 0 and g stays 0 */
+        e = k->ha + inp - CPG_MULQ_N1(v, k->hb, FZ);
+        w = k->w0;
+    } else {
+        /* G in Q24 for this update's products (G itself keeps its finer format) */
+        int32_t gz = (g + k->gz_half) >> k->gz_shift, z = k->hb + gz;
+        w = rk4_w(z);
+        e = k->ha + inp + CPG_MULQ_N1(k->d, gz, FZ) - CPG_MULQ_N1(v, z, FZ);
+        *pg = g - CPG_MULQ_N1(g, k->decay, FD);
+    }
+    *pv = v + (e + CPG_MULQ_N1(e, w, FZ));   /* v + e P(z), |e P| <= |e| */
+}
+#define NEURON_STEP neuron_step
+#endif
+
+/* One network update (all neurons), spikes into `row` (bit i of byte i / 8: neuron i fired). */
+#if defined(CPG_FORMAT_FIXED)
+static void network_update(cpg_state_t *s, uint8_t *row)
+{
+    const cpg_neuron_q_t *k = cpg_neuron_q;
+    int32_t *pv = s->v, *pg = s->g;
+    uint32_t *pf = s->fire_steps;
+    uint8_t *po = s->out, i, bit = 1;
+    uint16_t l = 0;
+#if CPG_ORDER_JACOBI
+    uint8_t prev[CPG_N_NEURONS];
+    for (i = 0; i < CPG_N_NEURONS; ++i)
+        prev[i] = s->out[i];
+#define SOURCE_ON(j) (prev[(j)])
+#else
+    /* Gauss-Seidel: out[] is updated in place, so lower-numbered sources are this update's */
+#define SOURCE_ON(j) (s->out[(j)])
+#endif
+    for (i = 0; i < CPG_N_NEURONS; ++i, ++k, ++pv, ++pg, ++pf, ++po) {
+        int32_t inp = 0, vn;
+        uint32_t fired_ago;
+        for (; l < k->link_end; ++l)   /* the links are stored neuron after neuron */
+            if (SOURCE_ON(cpg_link_source[l]))
+                inp += cpg_link_weight[l];
+        NEURON_STEP(k, pv, pg, inp);
+        vn = *pv;
+        fired_ago = *pf;
+        if (fired_ago < k->reset_steps)
+            ++fired_ago;
+        if (vn > k->vthresh) {
+            *pv = k->c;
+            *pg += k->ginc;
+            fired_ago = 0;
+            *po = 1;
+            *row |= bit;
+        } else {
+            *po = 0;
+        }
+        if (k->has_reset && fired_ago >= k->reset_steps)
+            *pg = 0;
+        *pf = fired_ago;
+        bit = (uint8_t)(bit << 1);
+        if (bit == 0) {
+            bit = 1;
+            ++row;
+        }
+    }
+#undef SOURCE_ON
+}
+#else
 static void network_update(cpg_state_t *s, uint8_t *row)
 {
     uint8_t i;
@@ -141,44 +232,6 @@ static void network_update(cpg_state_t *s, uint8_t *row)
 #define SOURCE_ON(j) (s->out[(j)])
 #endif
     for (i = 0; i < CPG_N_NEURONS; ++i) {
-#if defined(CPG_FORMAT_FIXED)
-        int32_t inp = 0, z, p, e, vn, gn, v = s->v[i], g = s->g[i];
-        uint32_t fired_ago;
-        uint8_t spk;
-        for (l = cpg_link_first[i]; l < cpg_link_first[i + 1]; ++l)
-            if (SOURCE_ON(cpg_link_source[l]))
-                inp += cpg_link_weight[l];
-        if (g == 0) {
-            /* no adaptation (IFA2 after t_reset, or never fired): z = h b, P(z) precomputed with
-             * exactly the integer operations below, g d = 0 and g stays 0 */
-            z = cpg_q_hb[i];
-            p = cpg_q_p0[i];
-            e = cpg_q_ha[i] + inp - CPG_MULQ(z, v, FZ);
-            gn = 0;
-        } else {
-            /* G in Q28 for this update's products (G itself keeps its finer format) */
-            int32_t g28 = (g + ((int32_t)1 << (cpg_q_gz_shift[i] - 1))) >> cpg_q_gz_shift[i];
-            z = cpg_q_hb[i] + g28;
-            p = SIXTH_Z - CPG_MULQ(z, TWENTYFOURTH_Z, FZ);
-            p = CPG_MULQ(z, p, FZ) - HALF_Z;
-            p = ONE_Z + CPG_MULQ(z, p, FZ);
-            e = cpg_q_ha[i] + inp + CPG_MULQ(g28, cpg_q_d[i], FZ) - CPG_MULQ(z, v, FZ);
-            gn = CPG_MULQ(g, cpg_q_gamma[i], FA);
-        }
-        vn = v + CPG_MULQ(e, p, FZ);
-        fired_ago = s->fire_steps[i];
-        if (fired_ago < cpg_reset_steps[i])
-            ++fired_ago;
-        spk = vn > cpg_q_vthresh[i];
-        if (spk) {
-            vn = cpg_q_c[i];
-            gn = gn + cpg_q_ginc[i];
-            fired_ago = 0;
-        }
-        if (cpg_has_reset[i] && fired_ago >= cpg_reset_steps[i])
-            gn = 0;
-        s->fire_steps[i] = fired_ago;
-#else
         const cpg_real_t h = CPG_H, half = CPG_HALF_H, sixth = CPG_SIXTH_H;
         const cpg_real_t a = cpg_a[i], b = cpg_b[i], d = cpg_d[i], tau = cpg_tau[i];
         cpg_real_t x = 0, v0 = s->v[i], g0 = s->g[i], vn, gn, tf;
@@ -222,7 +275,6 @@ static void network_update(cpg_state_t *s, uint8_t *row)
         if (cpg_has_reset[i] && tf > cpg_t_reset[i])
             gn = 0;
         s->t_fire[i] = tf;
-#endif
         s->v[i] = vn;
         s->g[i] = gn;
         s->out[i] = spk;
@@ -231,36 +283,47 @@ static void network_update(cpg_state_t *s, uint8_t *row)
     }
 #undef SOURCE_ON
 }
+#endif
 
 /* One filter sample per joint from the update's spikes (cpg.readout.filter's recursion). */
+#if defined(CPG_FORMAT_FIXED)
+static void readout_update(cpg_state_t *s)
+{
+    int32_t *px = s->fx, *py = s->fy, *pa = s->alpha1, *pk = s->gain1;
+    uint16_t *pl = s->lasttime_steps, *pt = s->tspike_steps, t = 0;
+    uint8_t j;
+    for (j = 0; j < CPG_N_JOINTS; ++j, ++px, ++py, ++pa, ++pk, ++pl, ++pt) {
+        int32_t sig = 0, x, y;
+        for (; t < cpg_term_first[j + 1]; ++t)   /* the terms are stored joint after joint */
+            if (s->out[cpg_term_neuron[t]])
+                sig += cpg_term_gain[t];
+        if (sig != 0) {
+            uint16_t n = *pt;
+            *pt = 0;
+            if (n != *pl) {
+                *pl = n;
+                if (cpg_q_ah[j] != 0 || cpg_q_bh[j] != 0)   /* else the gains do not depend on lasttime */
+                    filter_gains(s, j);
+            }
+        } else if (*pt != UINT16_MAX) {
+            ++*pt;
+        }
+        /* x += alpha1 (sig (1 + B lasttime) - x);  y += alpha2 (x - y) */
+        x = *px;
+        x = x - CPG_MULQ_N1(x, *pa, FA);
+        if (sig != 0)
+            x += CPG_MULQ_N1(sig, *pk, FG1);
+        *px = x;
+        y = *py;
+        *py = y + CPG_MULQ_N1(x - y, cpg_q_alpha2[j], FA);
+    }
+}
+#else
 static void readout_update(cpg_state_t *s)
 {
     uint8_t j;
     uint16_t t;
     for (j = 0; j < CPG_N_JOINTS; ++j) {
-#if defined(CPG_FORMAT_FIXED)
-        int32_t sig = 0, x = s->fx[j];
-        for (t = cpg_term_first[j]; t < cpg_term_first[j + 1]; ++t)
-            if (s->out[cpg_term_neuron[t]])
-                sig += cpg_term_gain[t];
-        if (sig != 0) {
-            uint16_t n = s->tspike_steps[j];
-            s->tspike_steps[j] = 0;
-            if (n != s->lasttime_steps[j]) {
-                s->lasttime_steps[j] = n;
-                if (cpg_q_ah[j] != 0 || cpg_q_bh[j] != 0)   /* else the gains do not depend on lasttime */
-                    filter_gains(s, j);
-            }
-        } else if (s->tspike_steps[j] != UINT16_MAX) {
-            ++s->tspike_steps[j];
-        }
-        /* x += alpha1 (sig (1 + B lasttime) - x);  y += alpha2 (x - y) */
-        x = x - CPG_MULQ(x, s->alpha1[j], FA);
-        if (sig != 0)
-            x += CPG_MULQ(sig, s->gain1[j], FG1);
-        s->fx[j] = x;
-        s->fy[j] = s->fy[j] + CPG_MULQ(x - s->fy[j], cpg_q_alpha2[j], FA);
-#else
         const cpg_real_t h = CPG_H, one = 1;
         cpg_real_t sig = 0, rc1, alpha1, alpha2 = cpg_alpha2[j];
         for (t = cpg_term_first[j]; t < cpg_term_first[j + 1]; ++t)
@@ -275,9 +338,9 @@ static void readout_update(cpg_state_t *s)
         alpha1 = h / (rc1 + h);
         s->fx[j] = alpha1 * sig * (one + cpg_filter_b[j] * s->lasttime[j]) + (one - alpha1) * s->fx[j];
         s->fy[j] = alpha2 * s->fx[j] + (one - alpha2) * s->fy[j];
-#endif
     }
 }
+#endif
 
 /* Frozen scaling and limits: the tick's command per joint. */
 static void commands(const cpg_state_t *s, cpg_tick_out_t *out)

@@ -1,11 +1,16 @@
 /* Fixed-point helpers of the CPG core: one multiply macro for every target.
  *
  * CPG_MULQ(a, b, s) = round(a * b / 2^s) for int32 a, b and 1 <= s <= 62, with the
- * product formed exactly in 64 bits. Every multiply of the fixed-point tick goes
- * through it, so a port changes one line: under Microchip XC16 (__XC16__) the 32x32
- * product is assembled from the dsPIC's one-cycle 16x16->32 multiplies
- * (__builtin_mulss / __builtin_muluu / __builtin_mulsu) instead of the compiler's
- * 64-bit library multiply; elsewhere plain int64_t arithmetic is used.
+ * product formed exactly in 64 bits (round half up, the low 32 bits kept). Every multiply
+ * of the fixed-point tick goes through it, so a port changes one line: under Microchip
+ * XC16 (__XC16__) the 32x32 product is assembled from the dsPIC's one-cycle 16x16->32
+ * multiplies (__builtin_mulss / __builtin_muluu / __builtin_mulsu) instead of the
+ * compiler's 64-bit library multiply; on the AVR (__AVR__) the shifts 24, 30 and 32 call
+ * the multiply-round-shift in assembly (cpg_fixed_avr.S: the same integer for every
+ * operand, from the 8x8 hardware multiplier); elsewhere plain int64_t arithmetic is used.
+ * CPG_MULQ_N1 (the second operand usually fits int24) and CPG_MULQ_N2 (both usually do)
+ * are the same function, hints that only the AVR uses: its shorter paths for such operands
+ * check the operands themselves, so a wrong hint costs a few cycles, never a wrong result.
  * Right shifts of negative values are arithmetic on every supported compiler
  * (gcc, avr-gcc, arm-none-eabi-gcc, XC16); the C standard leaves it to them.
  */
@@ -13,6 +18,23 @@
 #define CPG_FIXED_H
 
 #include <stdint.h>
+
+/* One neuron's constants in the fixed-point build (the generated cpg_neuron_q[]). */
+typedef struct {
+    int32_t ha;            /* h a, v format */
+    int32_t hb;            /* h b, Q24 */
+    int32_t w0;            /* P(h b) - 1 as the core computes it, Q24 */
+    int32_t d;             /* v format */
+    int32_t decay;         /* 1 - g's RK4 decay factor per update, Q32 */
+    int32_t ginc;          /* h ginc, G format */
+    int32_t vthresh;       /* v format */
+    int32_t c;             /* v format */
+    int32_t gz_half;       /* 2^(gz_shift - 1) */
+    uint32_t reset_steps;  /* IFA2: updates after a spike at which g resets (t_fire > t_reset) */
+    uint16_t link_end;     /* links into this neuron: [link_end of the one before, link_end) */
+    uint8_t gz_shift;      /* G format -> Q24: 1 .. 31 */
+    uint8_t has_reset;     /* IFA2 (1) or plain IFA (0) */
+} cpg_neuron_q_t;
 
 #if defined(__XC16__) || defined(CPG_EMULATE_XC16_MUL)
 /* 32x32 -> 64 from four 16x16 -> 32 partial products (two's complement, exact). */
@@ -33,7 +55,7 @@ static inline int64_t cpg_mul32x32(int32_t a, int32_t b)
 
 /* round(a*b / 2^s) from four 16x16 -> 32 products and 32-bit words only, for compilers that
  * map 16x16 products onto a hardware multiplier (opt in with -DCPG_USE_MULQ_16X16; avr-gcc 5.4
- * does not, so the AVR keeps the int64 form: docs/firmware.md). Exact: equals the int64 formula
+ * does not, hence the AVR's assembly: docs/firmware.md). Exact: equals the int64 formula
  * for every a, b and 1 <= s <= 62 (the result's low 32 bits; tests/dspic_hal_host_test.c). */
 #if defined(__GNUC__)
 #define CPG_INLINE static inline __attribute__((always_inline))
@@ -63,11 +85,44 @@ CPG_INLINE int32_t cpg_mulq_16x16(int32_t a, int32_t b, uint8_t s)
     return (int32_t)(((uint32_t)hi << (32 - s)) | (t >> s));
 }
 
-#if defined(CPG_USE_MULQ_16X16)
+/* round(a*b / 2^s): add half an LSB, shift (arithmetic), keep 32 bits. The definition. */
+#define CPG_MULQ_C(a, b, s) ((int32_t)((CPG_MUL64((a), (b)) + ((int64_t)1 << ((s) - 1))) >> (s)))
+
+#if defined(__AVR__) && !defined(CPG_AVR_NO_ASM)
+/* cpg_fixed_avr.S with its own register convention (a r25:r22, b r21:r18, result r25:r22;
+ * clobbers only r18-r21, r26, r27, r30, r31, r0), so the caller keeps its other registers. */
+#define CPG_AVR_NO_ASMALL(name)                                                                 \
+    CPG_INLINE int32_t name(int32_t a, int32_t b)                                              \
+    {                                                                                           \
+        register int32_t ra __asm__("r22") = a;                                                 \
+        register int32_t rb __asm__("r18") = b;                                                 \
+        __asm__("%~call " #name : "+r"(ra), "+r"(rb) : : "r0", "r26", "r27", "r30", "r31", "cc"); \
+        return ra;                                                                              \
+    }
+CPG_AVR_NO_ASMALL(cpg_avr_mulq24)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq24_n1)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq24_n2)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq30)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq30_n1)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq30_n2)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq32)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq32_n1)
+CPG_AVR_NO_ASMALL(cpg_avr_mulq32_n2)
+/* s is a constant at every call site: the choice folds away; other shifts take the C definition */
+#define CPG_AVR_MULQ(a, b, s, v)                                                          \
+    ((s) == 24 ? cpg_avr_mulq24##v((a), (b)) : (s) == 30 ? cpg_avr_mulq30##v((a), (b))   \
+     : (s) == 32 ? cpg_avr_mulq32##v((a), (b)) : CPG_MULQ_C((a), (b), (s)))
+#define CPG_MULQ(a, b, s) CPG_AVR_MULQ(a, b, s, )
+#define CPG_MULQ_N1(a, b, s) CPG_AVR_MULQ(a, b, s, _n1)
+#define CPG_MULQ_N2(a, b, s) CPG_AVR_MULQ(a, b, s, _n2)
+#elif defined(CPG_USE_MULQ_16X16)
 #define CPG_MULQ(a, b, s) cpg_mulq_16x16((a), (b), (s))
 #else
-/* round(a*b / 2^s): add half an LSB, shift (arithmetic), keep 32 bits. */
-#define CPG_MULQ(a, b, s) ((int32_t)((CPG_MUL64((a), (b)) + ((int64_t)1 << ((s) - 1))) >> (s)))
+#define CPG_MULQ(a, b, s) CPG_MULQ_C(a, b, s)
+#endif
+#ifndef CPG_MULQ_N1
+#define CPG_MULQ_N1(a, b, s) CPG_MULQ(a, b, s)
+#define CPG_MULQ_N2(a, b, s) CPG_MULQ(a, b, s)
 #endif
 
 #endif /* CPG_FIXED_H */
