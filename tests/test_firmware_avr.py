@@ -29,8 +29,6 @@ PROGRAM = ROOT / "firmware" / "tests" / "avr_fixed_test.c"
 SHIFTS = (24, 30, 32)
 ENTRIES = ("full", "n1", "n2")
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-NEURON_FIELDS = ("ha", "hb", "w0", "d", "decay", "ginc", "vthresh", "c", "gz_half", "reset_steps", "link_end",
-                 "gz_shift", "has_reset")
 
 
 def oracle_mulq(a: int, b: int, s: int) -> int:
@@ -75,7 +73,7 @@ def neuron_vectors(rng: random.Random) -> list[tuple[str, dict, int, int, int]]:
     def constants(hb: int, decay: int, shift: int) -> dict:
         return {"ha": rng.randrange(-(2**26), 2**26), "hb": hb, "w0": fx.rk4_w(hb), "d": rng.randrange(-(2**28), 2**28),
                 "decay": decay, "ginc": 0, "vthresh": 0, "c": 0, "gz_half": 1 << (shift - 1), "reset_steps": 0,
-                "link_end": 0, "gz_shift": shift, "has_reset": 0}
+                "link_end": 0, "spike_first": 0, "spike_n": 0, "gz_shift": shift, "has_reset": 0}
 
     def add(name: str, k: dict, v: int, g: int, inp: int) -> bool:
         try:
@@ -117,7 +115,8 @@ def write_vectors(path: Path, muls, neurons, timed: int) -> None:
              "static const int32_t mul_b[MUL_N] PROGMEM = {" + ",".join(c_int(b) for _, b, _ in muls) + "};",
              "static const uint8_t mul_op[MUL_N] PROGMEM = {" + ",".join(str(op) for _, _, op in muls) + "};",
              "static const cpg_neuron_q_t neuron_k[NEURON_N] PROGMEM = {"
-             + ",".join("{" + ",".join(c_int(k[f]) for f in NEURON_FIELDS) + "}" for _, k, _, _, _ in neurons) + "};",
+             + ",".join("{" + ",".join(f".{f} = {c_int(x)}" for f, x in k.items()) + "}" for _, k, _, _, _ in neurons)
+             + "};",
              "static const int32_t neuron_vgi[NEURON_N][3] PROGMEM = {"
              + ",".join(f"{{{c_int(v)},{c_int(g)},{c_int(i)}}}" for _, _, v, g, i in neurons) + "};",
              "static const char *const neuron_timed_name[NEURON_TIMED] = {"
@@ -138,7 +137,7 @@ def run_program(tmp: Path, muls, neurons, timed: int) -> AvrRun:
     write_vectors(tmp / "avr_fixed_vectors.h", muls, neurons, timed)
     elf = tmp / "avr_fixed_test.elf"
     subprocess.run(["avr-gcc", "-mmcu=atmega2560", "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{tmp}",
-                    f"-I{CORE}", str(PROGRAM), str(CORE / "cpg_fixed_avr.S"), "-o", str(elf)], check=True)
+                    f"-I{CORE}", "-Wl,--gc-sections", str(PROGRAM), str(CORE / "cpg_fixed_avr.S"), "-o", str(elf)], check=True)
     proc = subprocess.run(["simavr", "-m", "atmega2560", "-f", "16000000", str(elf)], capture_output=True,
                           text=True, timeout=600)
     text = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr)
@@ -226,3 +225,43 @@ def test_cycles_are_reported(avr_run):
     _, _, run = avr_run
     print("AVR cycles per call:", run.cycles)
     assert {"c_int64_s28", "full_s24", "n1_s24", "n2_s24", "neuron_table", "neuron_g0"} <= set(run.cycles)
+
+
+def _variant_jacobi_ifa_links(ctl):
+    """The human controller in Jacobi order, every third neuron plain IFA, and more links per neuron."""
+    from dataclasses import replace
+
+    from cpg.model.network import Connection
+
+    net = ctl.network
+    neurons = tuple(replace(nr, t_reset=None) if i % 3 == 2 else nr for i, nr in enumerate(net.neurons))
+    extra = tuple(Connection("CPG2", nr.name, -500.0) for nr in net.neurons[3:9])
+    return replace(ctl, network=replace(net, neurons=neurons, connections=net.connections + extra, order="jacobi"))
+
+
+@pytest.mark.parametrize("variant", ["human_variant", "half_centre"])
+def test_avr_network_update_matches_the_host_build(variant, tmp_path):
+    """cpg_avr_network_update (the AVR's loop in assembly) against the portable C on the host: the Q16
+    commands of 12 ticks and the spike count agree, on networks the human controller does not cover:
+    Jacobi order, plain IFA next to IFA2, several links into a neuron; 2 neurons and the adaptive filter
+    (the half-centre stops oscillating in Jacobi order, so it runs as it is)."""
+    import numpy as np
+    import pandas as pd
+
+    from cpg.firmware import build, export
+    from cpg.model.controller import load_controller
+
+    data = ROOT / "tests" / "data" / "firmware"
+    if variant == "human_variant":
+        ctl = _variant_jacobi_ifa_links(load_controller(data / "human_combined_controller.yaml"))
+    else:
+        ctl = load_controller(data / "half_centre_controller.yaml")
+    export(ctl, "fixed", tmp_path, range_duration_s=10.0)
+    build.make(tmp_path, "host")
+    build.make(tmp_path, "avr", BENCH_TICKS=12)
+    build.run_host(tmp_path, 12, tmp_path / "a.csv", tmp_path / "s.csv")
+    angles, spikes = pd.read_csv(tmp_path / "a.csv"), pd.read_csv(tmp_path / "s.csv")
+    q16 = np.round(angles[[c for c in angles.columns if c.endswith("_deg")]].to_numpy() * 65536).astype(np.int64)
+    avr = build.run_avr(tmp_path)
+    assert len(spikes) > 0
+    assert (avr.checksum, avr.spikes) == (build.host_checksum(q16), len(spikes))

@@ -208,6 +208,17 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
                 src.append(j)
                 weight.append(qv(i, h * w[j, i]))
         first.append(len(src))
+    # each neuron's readout terms (joint, gain in the joint's filter format): a spike adds them to the
+    # joints' input sums (integer sums: the same whatever the order)
+    tf, tn, tg = term_arrays(controller)
+    jf = scales.filter_frac
+    spike_terms: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+    for k in range(len(controller.joints)):
+        for t in range(tf[k], tf[k + 1]):
+            spike_terms[int(tn[t])].append((k, fx.q(tg[t], jf[k])))
+    spike_first = np.cumsum([0] + [len(x) for x in spike_terms])
+    if any(len(x) > 255 for x in spike_terms):
+        raise UserError(f"controller {controller.name!r}: a neuron feeds more than 255 readout terms")
     neurons = []
     for i in range(n):
         hb = fx.q(h * p[i, 2], fx.FZ)
@@ -215,7 +226,8 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
             "ha": qv(i, h * p[i, 1]), "hb": hb, "w0": fx.rk4_w(hb), "d": qv(i, p[i, 4]),
             "decay": fx.q(fx.g_decay(h, p[i, 5]), fx.FD), "ginc": fx.q(h * p[i, 3], Fg[i]),
             "vthresh": qv(i, p[i, 0]), "c": qv(i, p[i, 6]), "gz_half": 1 << (Fg[i] - fx.FZ - 1),
-            "reset_steps": f"{resets[i][1]}u", "link_end": f"{first[i + 1]}u", "gz_shift": f"{Fg[i] - fx.FZ}u",
+            "reset_steps": f"{resets[i][1]}u", "link_end": f"{first[i + 1]}u",
+            "spike_first": f"{spike_first[i]}u", "spike_n": f"{len(spike_terms[i])}u", "gz_shift": f"{Fg[i] - fx.FZ}u",
             "has_reset": f"{resets[i][0]}u"})
     e.struct_array("cpg_neuron_q_t", "cpg_neuron_q", neurons,
                    "per neuron (cpg_fixed.h): h a, h b (Q24), P(h b) - 1 as the core computes it (Q24), d, "
@@ -225,12 +237,10 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
     e.int_array("uint8_t", "cpg_q_g_frac", Fg, "fraction bits of G = h g per neuron (host programs only)")
     e.int_array("uint8_t", "cpg_link_source", src, "links into neuron i: [link_end of i - 1, link_end of i)")
     e.int_array("int32_t", "cpg_link_weight", weight, "h * weight in the target's v format")
-    tf, tn, tg = term_arrays(controller)
-    jf = scales.filter_frac
-    gains = []
-    for k in range(len(controller.joints)):
-        gains += [fx.q(tg[t], jf[k]) for t in range(tf[k], tf[k + 1])]
-    e.int_array("int32_t", "cpg_term_gain", gains, "readout gains in the joint's filter format")
+    e.int_array("uint8_t", "cpg_q_spike_joint", [k for x in spike_terms for k, _ in x],
+                "the readout terms neuron after neuron: [spike_first, spike_first + spike_n) of cpg_neuron_q[i]")
+    e.int_array("int32_t", "cpg_q_spike_gain", [g for x in spike_terms for _, g in x],
+                "their gains in the joint's filter format")
     joints = controller.joints
     e.int_array("uint32_t", "cpg_q_k1", [fx.q(2 * math.pi * j.filter.fc1 * h, 24) for j in joints], "2 pi fc1 h, Q24")
     e.int_array("uint32_t", "cpg_q_ah", [fx.q(j.filter.A * h, 24) for j in joints], "A h, Q24")
@@ -289,9 +299,10 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     # (float64 sums of h)
     resets = [_reset_steps(net.h, t) for t in net.params()[:, 7]]
     e.int_array("uint8_t", "cpg_init_out", [int(bool(x)) for x in st.out])
-    tf, tn, tg = term_arrays(controller)
-    e.int_array("uint16_t", "cpg_term_first", tf, "readout terms of joint j: [first[j], first[j+1])")
-    e.int_array("uint8_t", "cpg_term_neuron", tn)
+    if fmt != "fixed":   # fixed point adds each spike's terms (cpg_q_spike_*); float sums them per joint in order
+        tf, tn, tg = term_arrays(controller)
+        e.int_array("uint16_t", "cpg_term_first", tf, "readout terms of joint j: [first[j], first[j+1])")
+        e.int_array("uint8_t", "cpg_term_neuron", tn)
     if fmt == "fixed":
         _fixed_constants(e, controller, scales, resets)
     else:

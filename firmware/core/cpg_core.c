@@ -129,9 +129,29 @@ uint16_t cpg_pulse_us(uint8_t joint, int32_t angle_q16)
 }
 
 #if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM)
-/* the AVR runs neuron_step's integer operations in assembly (cpg_fixed_avr.S) */
-void cpg_avr_neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t inp);
-#define NEURON_STEP cpg_avr_neuron_step
+/* The AVR runs the fixed-point network_update() below in assembly, the same integer operations
+ * (cpg_fixed_avr.S: cpg_avr_network_update; its neuron step is cpg_avr_neuron_step). */
+#define CPG_AVR_NETWORK 1
+void cpg_avr_network_update(const cpg_neuron_q_t *k, int32_t *v, int32_t *g, uint32_t *fire_steps, uint8_t *out,
+                            const uint8_t *source_on, uint8_t *row, uint8_t n, int32_t *sig);
+/* the assembly's offsets of cpg_neuron_q_t (a negative array size fails the build) */
+#define CPG_AVR_OFFSET(field, at) typedef char cpg_avr_offset_##field[offsetof(cpg_neuron_q_t, field) == (at) ? 1 : -1]
+CPG_AVR_OFFSET(ha, 0);
+CPG_AVR_OFFSET(hb, 4);
+CPG_AVR_OFFSET(w0, 8);
+CPG_AVR_OFFSET(d, 12);
+CPG_AVR_OFFSET(decay, 16);
+CPG_AVR_OFFSET(ginc, 20);
+CPG_AVR_OFFSET(vthresh, 24);
+CPG_AVR_OFFSET(c, 28);
+CPG_AVR_OFFSET(gz_half, 32);
+CPG_AVR_OFFSET(reset_steps, 36);
+CPG_AVR_OFFSET(link_end, 40);
+CPG_AVR_OFFSET(spike_first, 42);
+CPG_AVR_OFFSET(spike_n, 44);
+CPG_AVR_OFFSET(gz_shift, 45);
+CPG_AVR_OFFSET(has_reset, 46);
+typedef char cpg_avr_size_neuron_q[sizeof(cpg_neuron_q_t) == 47 ? 1 : -1];
 #elif defined(CPG_FORMAT_FIXED)
 /* W = P(z) - 1 for z in Q24: for 0 <= z < 1/2 by linear interpolation in cpg_q_w_table (the
  * polynomial's values at z = i/512: at most 1.6e-7, 2.7 LSB, above it), else in Horner form. */
@@ -165,20 +185,17 @@ static void neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32
     }
     *pv = v + (e + CPG_MULQ_N1(e, w, FZ));   /* v + e P(z), |e P| <= |e| */
 }
-#define NEURON_STEP neuron_step
 #endif
 
-/* One network update (all neurons), spikes into `row` (bit i of byte i / 8: neuron i fired). */
+/* One network update (all neurons), spikes into `row` (bit i of byte i / 8: neuron i fired); the
+ * fixed build also adds each spike's readout gains to the joints' input sums sig[] (zeroed by
+ * the caller). */
 #if defined(CPG_FORMAT_FIXED)
-static void network_update(cpg_state_t *s, uint8_t *row)
+static void network_update(cpg_state_t *s, uint8_t *row, int32_t *sig)
 {
-    const cpg_neuron_q_t *k = cpg_neuron_q;
-    int32_t *pv = s->v, *pg = s->g;
-    uint32_t *pf = s->fire_steps;
-    uint8_t *po = s->out, i, bit = 1;
-    uint16_t l = 0;
 #if CPG_ORDER_JACOBI
     uint8_t prev[CPG_N_NEURONS];
+    uint8_t i;
     for (i = 0; i < CPG_N_NEURONS; ++i)
         prev[i] = s->out[i];
 #define SOURCE_ON(j) (prev[(j)])
@@ -186,23 +203,33 @@ static void network_update(cpg_state_t *s, uint8_t *row)
     /* Gauss-Seidel: out[] is updated in place, so lower-numbered sources are this update's */
 #define SOURCE_ON(j) (s->out[(j)])
 #endif
-    for (i = 0; i < CPG_N_NEURONS; ++i, ++k, ++pv, ++pg, ++pf, ++po) {
-        int32_t inp = 0, vn;
+#if defined(CPG_AVR_NETWORK)
+    cpg_avr_network_update(cpg_neuron_q, s->v, s->g, s->fire_steps, s->out, &SOURCE_ON(0), row, CPG_N_NEURONS, sig);
+#else
+    const cpg_neuron_q_t *k = cpg_neuron_q;
+    int32_t *pv = s->v, *pg = s->g;
+    uint32_t *pf = s->fire_steps;
+    uint8_t *po = s->out, n, bit = 1;
+    uint16_t l = 0;
+    for (n = 0; n < CPG_N_NEURONS; ++n, ++k, ++pv, ++pg, ++pf, ++po) {
+        int32_t inp = 0;
         uint32_t fired_ago;
         for (; l < k->link_end; ++l)   /* the links are stored neuron after neuron */
             if (SOURCE_ON(cpg_link_source[l]))
                 inp += cpg_link_weight[l];
-        NEURON_STEP(k, pv, pg, inp);
-        vn = *pv;
+        neuron_step(k, pv, pg, inp);
         fired_ago = *pf;
         if (fired_ago < k->reset_steps)
             ++fired_ago;
-        if (vn > k->vthresh) {
+        if (*pv > k->vthresh) {
+            uint16_t u;
             *pv = k->c;
             *pg += k->ginc;
             fired_ago = 0;
             *po = 1;
             *row |= bit;
+            for (u = k->spike_first; u < k->spike_first + k->spike_n; ++u)
+                sig[cpg_q_spike_joint[u]] += cpg_q_spike_gain[u];
         } else {
             *po = 0;
         }
@@ -215,6 +242,7 @@ static void network_update(cpg_state_t *s, uint8_t *row)
             ++row;
         }
     }
+#endif
 #undef SOURCE_ON
 }
 #else
@@ -287,16 +315,13 @@ static void network_update(cpg_state_t *s, uint8_t *row)
 
 /* One filter sample per joint from the update's spikes (cpg.readout.filter's recursion). */
 #if defined(CPG_FORMAT_FIXED)
-static void readout_update(cpg_state_t *s)
+static void readout_update(cpg_state_t *s, const int32_t *sigs)
 {
     int32_t *px = s->fx, *py = s->fy, *pa = s->alpha1, *pk = s->gain1;
-    uint16_t *pl = s->lasttime_steps, *pt = s->tspike_steps, t = 0;
+    uint16_t *pl = s->lasttime_steps, *pt = s->tspike_steps;
     uint8_t j;
     for (j = 0; j < CPG_N_JOINTS; ++j, ++px, ++py, ++pa, ++pk, ++pl, ++pt) {
-        int32_t sig = 0, x, y;
-        for (; t < cpg_term_first[j + 1]; ++t)   /* the terms are stored joint after joint */
-            if (s->out[cpg_term_neuron[t]])
-                sig += cpg_term_gain[t];
+        int32_t sig = sigs[j], x, y;   /* the summed gains of this update's spiking terms */
         if (sig != 0) {
             uint16_t n = *pt;
             *pt = 0;
@@ -404,8 +429,17 @@ void cpg_tick(cpg_state_t *s, cpg_tick_out_t *out)
         return;
     }
     for (k = 0; k < CPG_STEPS_PER_TICK; ++k) {
+#if defined(CPG_FORMAT_FIXED)
+        int32_t sig[CPG_N_JOINTS];
+        uint8_t j;
+        for (j = 0; j < CPG_N_JOINTS; ++j)
+            sig[j] = 0;
+        network_update(s, out->spikes[k], sig);
+        readout_update(s, sig);
+#else
         network_update(s, out->spikes[k]);
         readout_update(s);
+#endif
         ++s->step;
     }
     commands(s, out);

@@ -32,6 +32,8 @@ typedef struct {
     int32_t gz_half;       /* 2^(gz_shift - 1) */
     uint32_t reset_steps;  /* IFA2: updates after a spike at which g resets (t_fire > t_reset) */
     uint16_t link_end;     /* links into this neuron: [link_end of the one before, link_end) */
+    uint16_t spike_first;  /* its readout terms: [spike_first, spike_first + spike_n) of cpg_q_spike_* */
+    uint8_t spike_n;
     uint8_t gz_shift;      /* G format -> Q24: 1 .. 31 */
     uint8_t has_reset;     /* IFA2 (1) or plain IFA (0) */
 } cpg_neuron_q_t;

@@ -35,7 +35,9 @@
  * the intermediate values in registers (avr-gcc's code for the C spends more time moving 32-bit
  * values than multiplying). The fast path needs 0 <= z < 2^23 (z < 1/2) and the constants
  * decay, h b, W(h b) and G in Q24 inside int24; anything else takes the exact entries above.
- * avr-gcc's calling convention.
+ * cpg_avr_network_update(...): the fixed-point network_update() of cpg_core.c, the loop over
+ * the neurons (inputs, this step, threshold, spike, IFA2 reset) with the registers saved once
+ * per update instead of once per neuron. avr-gcc's calling convention.
  *
  * Both are tested against Python integers under simavr (tests/test_firmware_avr.py).
  */
@@ -285,8 +287,17 @@ cpg_avr_mulq\s:
 #define K_W0      8
 #define K_D       12
 #define K_DECAY   16
+#define K_GINC    20
+#define K_VTHRESH 24
+#define K_C       28
 #define K_GZHALF  32
-#define K_GZSHIFT 42
+#define K_RESET   36
+#define K_LINKEND 40
+#define K_SPIKEFIRST 42
+#define K_SPIKEN  44
+#define K_GZSHIFT 45
+#define K_HASRESET 46
+#define K_SIZE    47
 
 .macro LDK4 b0, b1, b2, b3, off
     ldd     \b0, Y + \off
@@ -391,32 +402,9 @@ cpg_avr_mulq\s:
     movw    r20, r24
 .endm
 
-    .section .text.cpg_avr_neuron_step, "ax", @progbits
-    .global cpg_avr_neuron_step
-    .type   cpg_avr_neuron_step, @function
-cpg_avr_neuron_step:
-    push    r2
-    push    r3
-    push    r4
-    push    r5
-    push    r6
-    push    r7
-    push    r8
-    push    r9
-    push    r14
-    push    r15
-    push    r16
-    push    r17
-    push    r28
-    push    r29
-    movw    r28, r24          ; Y = k
-    movw    r14, r22          ; pv
-    LDK4    r2, r3, r4, r5, K_HA
-    add     r2, r16           ; e = h a + inp
-    adc     r3, r17
-    adc     r4, r18
-    adc     r5, r19
-    movw    r16, r20          ; pg
+/* One neuron's RK4 step (neuron_step() of cpg_core.c): Y = k, r15:r14 = pv, r17:r16 = pg and
+ * e = h a + inp in r5:r2 on entry; stores v' (also left in r21:r18) and G'; r1 = 0 on exit. */
+.macro NEURON_BODY
     movw    r30, r16
     ld      r22, Z            ; G
     ldd     r23, Z + 1
@@ -426,34 +414,34 @@ cpg_avr_neuron_step:
     or      r0, r23
     or      r0, r24
     or      r0, r25
-    brne    .Lgz
-    rjmp    .Lg0
-.Lgz:                         ; gz = (G + gz_half) >> gz_shift
+    brne    .Lgz\@
+    rjmp    .Lg0\@
+.Lgz\@:                         ; gz = (G + gz_half) >> gz_shift
     LDK4    r6, r7, r8, r9, K_GZHALF
     add     r6, r22
     adc     r7, r23
     adc     r8, r24
     adc     r9, r25
     ldd     r26, Y + K_GZSHIFT
-.Lgz_bytes:
+.Lgz_bytes\@:
     cpi     r26, 8
-    brlo    .Lgz_bits
+    brlo    .Lgz_bits\@
     mov     r6, r7
     mov     r7, r8
     mov     r8, r9
     lsl     r9
     sbc     r9, r9
     subi    r26, 8
-    rjmp    .Lgz_bytes
-.Lgz_bits:
+    rjmp    .Lgz_bytes\@
+.Lgz_bits\@:
     subi    r26, 1
-    brcs    .Lgz_done
+    brcs    .Lgz_done\@
     asr     r9
     ror     r8
     ror     r7
     ror     r6
-    rjmp    .Lgz_bits
-.Lgz_done:                    ; G' = G - MULQ(G, decay, 32)
+    rjmp    .Lgz_bits\@
+.Lgz_done\@:                    ; G' = G - MULQ(G, decay, 32)
     LDK4    r18, r19, r20, r21, K_DECAY
     MULQ_B24 32
     movw    r30, r16
@@ -479,11 +467,11 @@ cpg_avr_neuron_step:
     adc     r5, r24
     Z_FROM_GZ
     tst     r21               ; the fast path: 0 <= z < 2^23
-    breq    .Lznarrow
-    rjmp    .Lzwide
-.Lznarrow:
+    breq    .Lznarrow\@
+    rjmp    .Lzwide\@
+.Lznarrow\@:
     sbrc    r20, 7
-    rjmp    .Lzwide
+    rjmp    .Lzwide\@
     movw    r30, r14          ; e -= MULQ(v, z, 24)
     ld      r22, Z
     ldd     r23, Z + 1
@@ -501,9 +489,9 @@ cpg_avr_neuron_step:
     movw    r24, r4
     clr     r31
     B3_BODY 24
-    rjmp    .Lvn
+    rjmp    .Lvn\@
 
-.Lzwide:                      ; z outside the table: W in Horner form (z first: its terms fit int24)
+.Lzwide\@:                      ; z outside the table: W in Horner form (z first: its terms fit int24)
     movw    r30, r14          ; e -= MULQ(v, z, 24)
     ld      r22, Z
     ldd     r23, Z + 1
@@ -542,9 +530,9 @@ cpg_avr_neuron_step:
     mov     r19, r26
     mov     r20, r27
     mov     r21, r24
-    rjmp    .Lvn_w
+    rjmp    .Lvn_w\@
 
-.Lg0:                         ; G = 0: e -= MULQ(v, h b, 24), W = W(h b), G stays 0
+.Lg0\@:                         ; G = 0: e -= MULQ(v, h b, 24), W = W(h b), G stays 0
     movw    r30, r14
     ld      r22, Z
     ldd     r23, Z + 1
@@ -557,11 +545,11 @@ cpg_avr_neuron_step:
     sbc     r4, r27
     sbc     r5, r24
     LDK4    r18, r19, r20, r21, K_W0
-.Lvn_w:                       ; W in r21:r18 (any)
+.Lvn_w\@:                       ; W in r21:r18 (any)
     movw    r22, r2
     movw    r24, r4
     MULQ_B24 24
-.Lvn:                         ; v' = v + (e + MULQ(e, W, 24)), the product in r24 r27 r26 r30
+.Lvn\@:                         ; v' = v + (e + MULQ(e, W, 24)), the product in r24 r27 r26 r30
     add     r2, r30
     adc     r3, r26
     adc     r4, r27
@@ -580,6 +568,35 @@ cpg_avr_neuron_step:
     std     Z + 2, r20
     std     Z + 3, r21
     clr     r1
+.endm
+
+    .section .text.cpg_avr_neuron_step, "ax", @progbits
+    .global cpg_avr_neuron_step
+    .type   cpg_avr_neuron_step, @function
+cpg_avr_neuron_step:
+    push    r2
+    push    r3
+    push    r4
+    push    r5
+    push    r6
+    push    r7
+    push    r8
+    push    r9
+    push    r14
+    push    r15
+    push    r16
+    push    r17
+    push    r28
+    push    r29
+    movw    r28, r24          ; Y = k
+    movw    r14, r22          ; pv
+    LDK4    r2, r3, r4, r5, K_HA
+    add     r2, r16           ; e = h a + inp
+    adc     r3, r17
+    adc     r4, r18
+    adc     r5, r19
+    movw    r16, r20          ; pg
+    NEURON_BODY
     pop     r29
     pop     r28
     pop     r17
@@ -596,3 +613,290 @@ cpg_avr_neuron_step:
     pop     r2
     ret
     .size   cpg_avr_neuron_step, . - cpg_avr_neuron_step
+
+/* ---------------------------------------------------------------------------------------------
+ * cpg_avr_network_update
+ *
+ * void cpg_avr_network_update(const cpg_neuron_q_t *k, int32_t *v, int32_t *g, uint32_t *fire_steps,
+ *                             uint8_t *out, const uint8_t *source_on, uint8_t *row, uint8_t n, int32_t *sig)
+ *   k r25:r24, v r23:r22, g r21:r20, fire_steps r19:r18, out r17:r16, source_on r15:r14,
+ *   row r13:r12, n r10, sig r9:r8. For each of the n neurons, as network_update() in cpg_core.c:
+ *   inp = sum of cpg_link_weight[l] over its links l whose cpg_link_source[l] is on in
+ *   source_on (out itself for Gauss-Seidel, a copy of it for Jacobi); the RK4 step; fire_steps
+ *   counts up to reset_steps; v' > vthresh: v = c, G += h ginc, fire_steps = 0, out = 1, the
+ *   neuron's bit in row and its readout gains added to sig[joint], else out = 0; IFA2:
+ *   fire_steps >= reset_steps -> G = 0.
+ * Registers as NEURON_BODY plus r13:r12 = the link pointer into cpg_link_source, r11:r10 = into
+ * cpg_link_weight; the rest in a static frame (not reentrant: one network update at a time).
+ */
+    .lcomm  net_frame, 12
+#define F_PF   (net_frame + 0)
+#define F_PO   (net_frame + 2)
+#define F_SRC  (net_frame + 4)
+#define F_ROW  (net_frame + 6)
+#define F_BIT  (net_frame + 8)
+#define F_N    (net_frame + 9)
+#define F_SIG  (net_frame + 10)
+
+    .section .text.cpg_avr_network_update, "ax", @progbits
+    .global cpg_avr_network_update
+    .type   cpg_avr_network_update, @function
+cpg_avr_network_update:
+    push    r2
+    push    r3
+    push    r4
+    push    r5
+    push    r6
+    push    r7
+    push    r8
+    push    r9
+    push    r10
+    push    r11
+    push    r12
+    push    r13
+    push    r14
+    push    r15
+    push    r16
+    push    r17
+    push    r28
+    push    r29
+    sts     F_PF, r18
+    sts     F_PF + 1, r19
+    sts     F_PO, r16
+    sts     F_PO + 1, r17
+    sts     F_SRC, r14
+    sts     F_SRC + 1, r15
+    sts     F_ROW, r12
+    sts     F_ROW + 1, r13
+    sts     F_N, r10
+    sts     F_SIG, r8
+    sts     F_SIG + 1, r9
+    ldi     r18, 1
+    sts     F_BIT, r18
+    movw    r28, r24          ; Y = k
+    movw    r14, r22          ; pv
+    movw    r16, r20          ; pg
+    ldi     r18, lo8(cpg_link_source)
+    ldi     r19, hi8(cpg_link_source)
+    movw    r12, r18
+    ldi     r18, lo8(cpg_link_weight)
+    ldi     r19, hi8(cpg_link_weight)
+    movw    r10, r18
+.Lnet_neuron:
+    lds     r26, F_SRC        ; inp = sum over the links into this neuron -> r21:r18
+    lds     r27, F_SRC + 1
+    ldd     r24, Y + K_LINKEND
+    ldd     r25, Y + K_LINKEND + 1
+    subi    r24, lo8(-(cpg_link_source))
+    sbci    r25, hi8(-(cpg_link_source))
+    clr     r18
+    clr     r19
+    movw    r20, r18
+.Lnet_link:
+    cp      r12, r24
+    cpc     r13, r25
+    brsh    .Lnet_links_done
+    movw    r30, r12
+    ld      r0, Z+            ; the source
+    movw    r12, r30
+    movw    r30, r26
+    add     r30, r0
+    adc     r31, r1
+    ld      r0, Z             ; on?
+    movw    r30, r10
+    tst     r0
+    breq    .Lnet_link_off
+    ld      r22, Z+
+    add     r18, r22
+    ld      r22, Z+
+    adc     r19, r22
+    ld      r22, Z+
+    adc     r20, r22
+    ld      r22, Z+
+    adc     r21, r22
+    rjmp    .Lnet_link_next
+.Lnet_link_off:
+    adiw    r30, 4
+.Lnet_link_next:
+    movw    r10, r30
+    rjmp    .Lnet_link
+.Lnet_links_done:
+    LDK4    r2, r3, r4, r5, K_HA
+    add     r2, r18           ; e = h a + inp
+    adc     r3, r19
+    adc     r4, r20
+    adc     r5, r21
+    NEURON_BODY               ; v' in r21:r18
+    lds     r30, F_PF         ; fire_steps (+1 below reset_steps) -> r25:r22
+    lds     r31, F_PF + 1
+    ld      r22, Z
+    ldd     r23, Z + 1
+    ldd     r24, Z + 2
+    ldd     r25, Z + 3
+    LDK4    r6, r7, r8, r9, K_RESET
+    cp      r22, r6
+    cpc     r23, r7
+    cpc     r24, r8
+    cpc     r25, r9
+    brsh    .Lnet_counted
+    subi    r22, 0xff
+    sbci    r23, 0xff
+    sbci    r24, 0xff
+    sbci    r25, 0xff
+.Lnet_counted:
+    LDK4    r2, r3, r4, r5, K_VTHRESH
+    lds     r26, F_PO
+    lds     r27, F_PO + 1
+    cp      r2, r18           ; vthresh < v': a spike
+    cpc     r3, r19
+    cpc     r4, r20
+    cpc     r5, r21
+    brlt    .Lnet_spike
+    st      X, r1             ; out = 0
+    rjmp    .Lnet_reset
+.Lnet_spike:
+    LDK4    r2, r3, r4, r5, K_C
+    movw    r30, r14          ; v = c
+    st      Z, r2
+    std     Z + 1, r3
+    std     Z + 2, r4
+    std     Z + 3, r5
+    LDK4    r18, r19, r20, r21, K_GINC
+    movw    r30, r16          ; G += h ginc
+    ld      r2, Z
+    ldd     r3, Z + 1
+    ldd     r4, Z + 2
+    ldd     r5, Z + 3
+    add     r2, r18
+    adc     r3, r19
+    adc     r4, r20
+    adc     r5, r21
+    st      Z, r2
+    std     Z + 1, r3
+    std     Z + 2, r4
+    std     Z + 3, r5
+    clr     r22               ; fire_steps = 0
+    clr     r23
+    movw    r24, r22
+    ldi     r18, 1            ; out = 1, the bit in row
+    st      X, r18
+    lds     r30, F_ROW
+    lds     r31, F_ROW + 1
+    ld      r0, Z
+    lds     r18, F_BIT
+    or      r0, r18
+    st      Z, r0
+    ldd     r0, Y + K_SPIKEN  ; sig[joint] += gain for this neuron's readout terms
+    tst     r0
+    breq    .Lnet_reset
+    ldd     r30, Y + K_SPIKEFIRST
+    ldd     r31, Y + K_SPIKEFIRST + 1
+    movw    r26, r30
+    subi    r26, lo8(-(cpg_q_spike_joint))
+    sbci    r27, hi8(-(cpg_q_spike_joint))
+    lsl     r30
+    rol     r31
+    lsl     r30
+    rol     r31
+    subi    r30, lo8(-(cpg_q_spike_gain))
+    sbci    r31, hi8(-(cpg_q_spike_gain))
+.Lnet_term:
+    ld      r18, X+           ; the joint
+    ld      r2, Z+            ; the gain
+    ld      r3, Z+
+    ld      r4, Z+
+    ld      r5, Z+
+    movw    r20, r30
+    lds     r30, F_SIG
+    lds     r31, F_SIG + 1
+    lsl     r18
+    lsl     r18
+    add     r30, r18
+    adc     r31, r1
+    ld      r18, Z
+    add     r18, r2
+    st      Z, r18
+    ldd     r18, Z + 1
+    adc     r18, r3
+    std     Z + 1, r18
+    ldd     r18, Z + 2
+    adc     r18, r4
+    std     Z + 2, r18
+    ldd     r18, Z + 3
+    adc     r18, r5
+    std     Z + 3, r18
+    movw    r30, r20
+    dec     r0
+    brne    .Lnet_term
+.Lnet_reset:
+    ldd     r0, Y + K_HASRESET
+    tst     r0
+    breq    .Lnet_store_fire
+    cp      r22, r6           ; IFA2: fire_steps >= reset_steps -> G = 0
+    cpc     r23, r7
+    cpc     r24, r8
+    cpc     r25, r9
+    brlo    .Lnet_store_fire
+    movw    r30, r16
+    st      Z, r1
+    std     Z + 1, r1
+    std     Z + 2, r1
+    std     Z + 3, r1
+.Lnet_store_fire:
+    lds     r30, F_PF
+    lds     r31, F_PF + 1
+    st      Z+, r22
+    st      Z+, r23
+    st      Z+, r24
+    st      Z+, r25
+    sts     F_PF, r30         ; the next neuron's
+    sts     F_PF + 1, r31
+    lds     r26, F_PO
+    lds     r27, F_PO + 1
+    adiw    r26, 1
+    sts     F_PO, r26
+    sts     F_PO + 1, r27
+    lds     r18, F_BIT        ; the next bit of row
+    lsl     r18
+    brne    .Lnet_bit
+    lds     r30, F_ROW
+    lds     r31, F_ROW + 1
+    adiw    r30, 1
+    sts     F_ROW, r30
+    sts     F_ROW + 1, r31
+    ldi     r18, 1
+.Lnet_bit:
+    sts     F_BIT, r18
+    adiw    r28, K_SIZE       ; the next neuron
+    movw    r30, r14
+    adiw    r30, 4
+    movw    r14, r30
+    movw    r30, r16
+    adiw    r30, 4
+    movw    r16, r30
+    lds     r18, F_N
+    dec     r18
+    sts     F_N, r18
+    breq    .Lnet_done
+    rjmp    .Lnet_neuron
+.Lnet_done:
+    pop     r29
+    pop     r28
+    pop     r17
+    pop     r16
+    pop     r15
+    pop     r14
+    pop     r13
+    pop     r12
+    pop     r11
+    pop     r10
+    pop     r9
+    pop     r8
+    pop     r7
+    pop     r6
+    pop     r5
+    pop     r4
+    pop     r3
+    pop     r2
+    ret
+    .size   cpg_avr_network_update, . - cpg_avr_network_update
