@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 
 def fundamental_phase_deg(x: np.ndarray, t: np.ndarray, frequency_hz: float) -> float:
@@ -22,6 +21,8 @@ def count_minima(x: np.ndarray, prominence: float) -> int:
     The trace is treated as periodic (padded with copies of itself) so a minimum at the
     window's edge is counted once.
     """
+    from scipy.signal import find_peaks  # here, not at the top: scipy.signal costs ~1 s to import in every job
+
     x = np.asarray(x)
     n = x.size
     peaks, _ = find_peaks(-np.concatenate([x, x, x]), prominence=prominence)
