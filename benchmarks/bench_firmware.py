@@ -2,19 +2,24 @@
 
 Workload: the controller files given on the command line (default: the two test fixtures,
 the evolved 16-neuron two-leg human controller and the table04 half-centre), exported in
-fixed, float32 and float64, built for the Cortex-M3 (QEMU mps2-an385, -icount shift=10:
-instruction counts) and the ATmega2560 (simavr, 16 MHz: cycle counts). Each bench
+fixed, float32 and float64, and those after --fixed-only (e.g. a pipeline run's Canonical
+application controllers) in fixed point alone, built for the Cortex-M3 (QEMU mps2-an385,
+-icount shift=10: instruction counts) and the ATmega2560 (simavr, 16 MHz: cycle counts). Each bench
 firmware times every tick (cpg_tick + servo writes) over BENCH_TICKS ticks; the checksum
 of its commands is compared with the host build. Baseline measured in the same run: the
 float32 (soft-float) build of the same controller on the same target; ratios against it.
 Goals (issue 10): human controller, fixed point, <= 60,000 Cortex-M3 instructions per
 tick (10 % of a 30 MIPS dsPIC30F4011's 600,000 cycles), AVR within 50 % of 320,000 cycles.
 
-Writes reports/benchmarks/firmware.json and firmware.md.
+Writes reports/benchmarks/firmware.json and firmware.md (with each controller file's sha256).
+
+    .venv/bin/python benchmarks/bench_firmware.py [CONTROLLER ...] [--fixed-only CONTROLLER ...]
 """
 
 from __future__ import annotations
 
+import argparse
+import hashlib
 import json
 import platform
 import subprocess
@@ -40,12 +45,14 @@ def tool_version(cmd: str) -> str:
         return "missing"
 
 
-def main(paths: list[Path]) -> int:
-    rows = []
+def main(paths: list[Path], fixed_only: list[Path]) -> int:
+    rows, sources = [], {}
     with tempfile.TemporaryDirectory() as tmp:
-        for path in paths:
+        for path in paths + fixed_only:
             ctl = load_controller(path)
-            for fmt in ("fixed", "float32", "float64"):
+            shown = path.resolve().relative_to(ROOT) if path.resolve().is_relative_to(ROOT) else path
+            sources[ctl.name] = {"path": str(shown), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
+            for fmt in ("fixed",) if path in fixed_only else ("fixed", "float32", "float64"):
                 d = Path(tmp) / f"{ctl.name}_{fmt}"
                 export(ctl, fmt, d, source=path)
                 for target, ticks in TICKS.items():
@@ -58,28 +65,36 @@ def main(paths: list[Path]) -> int:
                                  "float_symbols": len(build.float_symbols(d, target))})
                     print(rows[-1], flush=True)
     for r in rows:
-        base = next(b for b in rows if b["controller"] == r["controller"] and b["target"] == r["target"]
-                    and b["format"] == "float32")
-        r["vs_float32"] = r["mean"] / base["mean"]
+        base = [b for b in rows if b["controller"] == r["controller"] and b["target"] == r["target"]
+                and b["format"] == "float32"]
+        r["vs_float32"] = r["mean"] / base[0]["mean"] if base else None
     out = ROOT / "reports" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
     meta = {"machine": platform.platform(), "qemu": tool_version("qemu-system-arm"), "simavr": "simavr 1.6 (Debian)",
-            "arm_gcc": tool_version("arm-none-eabi-gcc"), "avr_gcc": tool_version("avr-gcc"), "icount_shift": build.ICOUNT_SHIFT}
+            "arm_gcc": tool_version("arm-none-eabi-gcc"), "avr_gcc": tool_version("avr-gcc"), "icount_shift": build.ICOUNT_SHIFT,
+            "controllers": sources}
     (out / "firmware.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
     lines = ["# Firmware budget (bench_firmware.py)", "",
              f"Cortex-M3: QEMU mps2-an385, -icount shift={build.ICOUNT_SHIFT}, instructions per 20 ms tick; "
              "AVR: simavr ATmega2560 at 16 MHz, cycles per tick. Tick work = cpg_tick + servo writes. "
              f"Goals: <= {M3_GOAL:,} M3 instructions (fixed, human); AVR <= {AVR_FRACTION:.0%} of {AVR_CYCLES:,} cycles.", "",
              f"Tools: {meta['arm_gcc']}; {meta['avr_gcc']}; {meta['qemu']}.", "",
+             "Controllers: " + "; ".join(f"{k} = {v['path']} (sha256 {v['sha256'][:12]})" for k, v in sources.items())
+             + ".", "",
              "| controller | neurons | format | target | ticks | mean / tick | worst tick | vs float32 | flash B | RAM B | float calls |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         lines.append(f"| {r['controller']} | {r['neurons']} | {r['format']} | {r['target']} | {r['ticks']} | "
-                     f"{r['mean']:,.0f} {r['unit']} | {r['max']:,.0f} | {r['vs_float32']:.3f} | {r['flash']:,} | "
+                     f"{r['mean']:,.0f} {r['unit']} | {r['max']:,.0f} | "
+                     f"{'' if r['vs_float32'] is None else format(r['vs_float32'], '.3f')} | {r['flash']:,} | "
                      f"{r['ram']:,} | {r['float_symbols']} |")
     (out / "firmware.md").write_text("\n".join(lines) + "\n")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main([Path(p) for p in sys.argv[1:]] or DEFAULT))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("controllers", nargs="*", type=Path, help="fixed, float32 and float64 (default: the fixtures)")
+    parser.add_argument("--fixed-only", nargs="*", type=Path, default=[], help="fixed point only")
+    args = parser.parse_args()
+    sys.exit(main(args.controllers or DEFAULT, args.fixed_only))
