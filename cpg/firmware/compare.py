@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 
@@ -24,16 +25,28 @@ class Agreement:
         return dict(self.__dict__)
 
 
-def _matched(ref: np.ndarray, test: np.ndarray, tol: int) -> int:
-    """Reference spike times (sorted) that have a test spike within tol updates (one-to-one, greedy)."""
-    used = np.zeros(test.size, dtype=bool)
+@nb.njit(cache=True)
+def _matched(ref: np.ndarray, test: np.ndarray, tol: int) -> int:  # pragma: no cover - compiled
+    """Reference spike times (sorted) that have a test spike within tol updates (one-to-one, greedy).
+
+    Each reference spike, in order, takes the nearest unused test spike in reach (the earlier
+    one on a tie).
+    """
+    used = np.zeros(test.size, dtype=np.bool_)
     hits = 0
+    lo = 0
     for t in ref:
-        lo, hi = np.searchsorted(test, t - tol), np.searchsorted(test, t + tol, side="right")
-        free = [k for k in range(lo, hi) if not used[k]]
-        if free:
-            k = min(free, key=lambda k: abs(int(test[k]) - int(t)))
-            used[k] = True
+        while lo < test.size and test[lo] < t - tol:
+            lo += 1
+        best, best_d = -1, tol + 1
+        k = lo
+        while k < test.size and test[k] <= t + tol:
+            d = abs(test[k] - t)
+            if not used[k] and d < best_d:
+                best, best_d = k, d
+            k += 1
+        if best >= 0:
+            used[best] = True
             hits += 1
     return hits
 
@@ -41,9 +54,11 @@ def _matched(ref: np.ndarray, test: np.ndarray, tol: int) -> int:
 def spike_agreement(ref_raster: np.ndarray, test_raster: np.ndarray) -> tuple[float, float, float, int | None]:
     """Fractions of reference spikes matched exactly / within 1 / within 2 updates, first differing update."""
     n_ref = int(ref_raster.sum())
+    if np.array_equal(ref_raster, test_raster):
+        return 1.0, 1.0, 1.0, None
     counts = []
     for tol in (0, 1, 2):
-        hits = sum(_matched(np.flatnonzero(ref_raster[:, i]), np.flatnonzero(test_raster[:, i]), tol)
+        hits = sum(_matched(np.flatnonzero(ref_raster[:, i]), np.flatnonzero(test_raster[:, i]), np.int64(tol))
                    for i in range(ref_raster.shape[1]))
         counts.append(hits / n_ref if n_ref else 1.0)
     diff = np.flatnonzero((ref_raster != test_raster).any(axis=1))
