@@ -182,7 +182,7 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
                 f"{settings.headroom:g}); resolving vthresh - c = {vth - c:.3g} to {settings.min_v_resolution:g} "
                 f"needs {needed}")
         v_frac.append(bits)
-        # G = h g gets its own format (Q28 .. Q60): its increments h*ginc can be ~1e-5
+        # G = h g gets its own format (Q25 .. Q55): its increments h*ginc can be ~1e-5
         g_max = max(float(ranges.G[i]), abs(h * ginc))
         gbits = max(FZ + 1, min(MAX_G_FRAC, math.floor(math.log2(INT32_MAX / (max(g_max, 1e-300) * settings.headroom)))))
         g_frac.append(gbits)
