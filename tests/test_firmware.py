@@ -292,3 +292,27 @@ def test_host_program_output_compares_directly_with_cpg_angles(exported, human, 
     np.testing.assert_array_equal(angles[cols].to_numpy(), py_angles[cols].to_numpy())
     np.testing.assert_array_equal(angles.tick, py_angles.tick)
     pd.testing.assert_frame_equal(spikes, py_spikes[["step", "neuron"]])
+
+
+def test_report_budget_verdict_reads_the_config_budget():
+    """The firmware section's budget rows: worst tick against config firmware.budget (AVR: 50 % of 320,000)."""
+    import yaml
+
+    from cpg.firmware import checks
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["firmware"]
+    limit = cfg["budget"]["avr_cycles"] * cfg["budget"]["avr_fraction"]
+
+    def target(worst: float, unit: str) -> dict:
+        return {"unit": unit, "mean_per_tick": worst, "max_per_tick": worst, "elf": {"flash": 1, "ram": 1},
+                "tick_path": {"flash": 1, "ram": 1}, "float_symbols": []}
+
+    status = {"refused": None, "not_built": {}, "built": ["host", "cortex-m3", "avr"]}
+    checks_ = [{"controller": name, "soft_float_ops_per_tick": {"add": 1, "mul": 1, "div": 1, "cmp": 1},
+                "formats": {"fixed": {"status": status, "targets": {
+                    "cortex-m3": target(cfg["budget"]["cortex_m3_instructions"] + extra, "instructions"),
+                    "avr": target(limit + extra, "cycles")}}}} for name, extra in (("at", 0), ("over", 1))]
+    _, cost, _, _ = checks.report_rows(checks_, cfg)
+    verdict = {(r["controller"], r["target"]): (r["within"], r["budget"]) for r in cost}
+    assert verdict[("at", "avr")] == ("yes", limit) and verdict[("over", "avr")] == ("no", limit)
+    assert verdict[("at", "cortex-m3")][0] == "yes" and verdict[("over", "cortex-m3")][0] == "no"
