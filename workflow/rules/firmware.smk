@@ -9,24 +9,24 @@ FW_CONTROLLERS = firmware_controllers()
 
 
 rule firmware_export:
-    """Generated C, Makefile and manifest of one controller in one format, built for every target whose tools exist."""
+    """Generated C, Makefile and manifest of one controller in every format, built for every target whose tools exist."""
     input:
         controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
     output:
-        directory(f"{FW_DIR}/{{controller}}/{{fmt}}"),
+        # one job per controller, not per format: the job's start-up (imports, numba's cache) was most of its time
+        exports=[directory(f"{FW_DIR}/{{controller}}/{fmt}") for fmt in FW["formats"]],
     params:
         settings=settings("firmware"),  # rerun when these config sections change
         controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
-    wildcard_constraints:
-        fmt="fixed|float32|float64",
+        formats=FW["formats"],
     threads: 1
-    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds
+    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds per format
         mem_mb=1000,
-        runtime=15,  # minutes
+        runtime=30,  # minutes
     log:
-        "logs/firmware_export/{controller}_{fmt}.log",
+        "logs/firmware_export/{controller}.log",
     benchmark:
-        "results/benchmarks/firmware_export/{controller}_{fmt}.tsv"
+        "results/benchmarks/firmware_export/{controller}.tsv"
     conda:
         "../envs/cpg.yaml"
     script:

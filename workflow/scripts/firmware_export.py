@@ -1,4 +1,4 @@
-"""Rule firmware_export: one controller as C in one format, built for every target the machine has tools for."""
+"""Rule firmware_export: one controller as C in every configured format, built for every target the machine has tools for."""
 
 from pathlib import Path
 
@@ -11,6 +11,6 @@ log = setup(smk)
 cfg = smk.config["firmware"]
 path = Path(smk.params.controller_file)
 ctl = load_controller(path)
-status = export_and_build(ctl, smk.wildcards.fmt, smk.output[0], cfg, path)
-log(f"{ctl.name} {smk.wildcards.fmt}: built {status['built']}, not built {status['not_built']}, "
-    f"refused: {status['refused']}")
+for fmt, out in zip(smk.params.formats, smk.output.exports, strict=True):
+    status = export_and_build(ctl, fmt, out, cfg, path)
+    log(f"{ctl.name} {fmt}: built {status['built']}, not built {status['not_built']}, refused: {status['refused']}")
