@@ -6,7 +6,9 @@ Workload (issue 2 item 8): the three-neuron network of SPEC section 6 at 0.5 Hz
 0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.search.objectives.phases`
 (Python set-up included). The plain-Python reference (cpg/sim/reference.py) evaluates a sample of
 the same chromosomes for exactly the steps the kernel simulated for them (its early exit),
-and must give the same fitness. Also measured, each in a fresh process: numba compile time
+and must give the same fitness. The kernel issue 14 measured (commit BASELINE_COMMIT, read
+from git) runs the same workload in the same run, repeats interleaved: their ratio is what
+a shared, noisy machine can still compare with that issue's 128k evaluations/s. Also measured, each in a fresh process: numba compile time
 (first call with an empty NUMBA_CACHE_DIR) and cached-load time (first call, warm cache).
 
 Writes reports/benchmarks/kernel.json and kernel.md. Timings are wall-clock, best and
@@ -56,6 +58,52 @@ def population(trial: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     genes = np.repeat(trial[None], POPULATION, axis=0)
     genes[1:] *= rng.uniform(0.0, 5.0, size=(POPULATION - 1, trial.size))
     return genes
+
+
+#: The kernel as issue 14 measured it (128k evaluations/s): timed in the same run as today's, as the baseline.
+BASELINE_COMMIT = "1dd6b1b"
+ISSUE_BASELINE_EVALS_PER_S, ISSUE_TARGET_EVALS_PER_S = 128000, 200000
+
+
+def baseline_kernel(workdir: str):
+    """cpg/sim/kernel.py at BASELINE_COMMIT, imported as its own module (None without git history)."""
+    import importlib.util
+
+    try:
+        source = subprocess.run(["git", "show", f"{BASELINE_COMMIT}:cpg/sim/kernel.py"], cwd=ROOT, capture_output=True,
+                                text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    path = Path(workdir) / "kernel_baseline.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("kernel_baseline", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["kernel_baseline"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def time_both(oscillator, pops, threads: int, baseline) -> tuple[list[float], list[float]]:
+    """Evaluations/s of today's kernel and of the baseline through the same objective, repeats interleaved."""
+    import cpg.search.objectives as objectives
+
+    kernels = {"current": objectives.simulate_population, "baseline": baseline.simulate_population}
+    numba.set_num_threads(threads)
+    rates = {name: [] for name in kernels}
+    try:
+        for sim in kernels.values():
+            objectives.simulate_population = sim
+            phases(pops[0], oscillator, F, PHASE)  # warm (and compile the baseline)
+        for _ in range(REPEATS):
+            for name, sim in kernels.items():
+                objectives.simulate_population = sim
+                t0 = time.perf_counter()
+                for genes in pops:
+                    phases(genes, oscillator, F, PHASE)
+                rates[name].append(len(pops) * POPULATION / (time.perf_counter() - t0))
+    finally:
+        objectives.simulate_population = kernels["current"]
+    return rates["current"], rates["baseline"]
 
 
 def time_kernel(oscillator, pops, threads: int) -> list[float]:
@@ -150,6 +198,9 @@ def main() -> int:
     threads = min(THREADS, numba.config.NUMBA_NUM_THREADS)
     kernel = time_kernel(oscillator, pops, threads)
     kernel_1 = time_kernel(oscillator, pops, 1)
+    with tempfile.TemporaryDirectory() as scratch:
+        baseline = baseline_kernel(scratch)
+        paired = time_both(oscillator, pops, threads, baseline) if baseline else None
     oracle_rate, mismatches = time_oracle(oscillator, pops[0])
     numba.set_num_threads(threads)
     scores = phases(pops[0], oscillator, F, PHASE)
@@ -166,6 +217,11 @@ def main() -> int:
         "kernel_threads": threads,
         "kernel_evals_per_s": {"best": best, "median": median, "all": kernel},
         "kernel_1_thread_evals_per_s": {"best": max(kernel_1), "median": statistics.median(kernel_1)},
+        "baseline": None if paired is None else {
+            "commit": BASELINE_COMMIT, "kernel_evals_per_s": max(paired[0]), "baseline_evals_per_s": max(paired[1]),
+            "ratio_best": max(paired[0]) / max(paired[1]),
+            "ratio_median": statistics.median(paired[0]) / statistics.median(paired[1]),
+        },
         "oracle_evals_per_s": oracle_rate,
         "oracle_sample": ORACLE_SAMPLE,
         "oracle_fitness_mismatches": mismatches,
@@ -182,6 +238,20 @@ def main() -> int:
     (OUT / "kernel.md").write_text(markdown(result))
     print(markdown(result))
     return 1 if mismatches else 0
+
+
+def baseline_rows(r: dict) -> str:
+    """Today's kernel against the baseline commit, interleaved in this run (a ratio survives a noisy machine)."""
+    b = r["baseline"]
+    if b is None:
+        return "| kernel vs the baseline commit | not measured (no git history) | |\n"
+    need = ISSUE_TARGET_EVALS_PER_S / ISSUE_BASELINE_EVALS_PER_S
+    verdict = "meets" if b["ratio_best"] >= need else "BELOW"
+    return (f"| baseline kernel ({b['commit']}), {r['kernel_threads']} threads, evaluations/s (best), same run | "
+            f"{b['baseline_evals_per_s']:,.0f} | |\n"
+            f"| kernel / baseline, same run (best / median) | {b['ratio_best']:.2f}x / {b['ratio_median']:.2f}x | "
+            f">= {need:.2f}x ({verdict}): issue 14's {ISSUE_TARGET_EVALS_PER_S:,} from the baseline's "
+            f"{ISSUE_BASELINE_EVALS_PER_S:,} |\n")
 
 
 def markdown(r: dict) -> str:
@@ -201,7 +271,7 @@ before {r['load_average_before'][0]:.2f}, after {r['load_average_after'][0]:.2f}
 | --- | --- | --- |
 | kernel, {r['kernel_threads']} threads, evaluations/s (best / median) | {k['best']:,.0f} / {k['median']:,.0f} | >= 100,000 ({ok(k['best'], 100000)}) |
 | kernel, 1 thread, evaluations/s (best / median) | {r['kernel_1_thread_evals_per_s']['best']:,.0f} / {r['kernel_1_thread_evals_per_s']['median']:,.0f} | |
-| plain-Python oracle, evaluations/s ({r['oracle_sample']} members, same steps) | {r['oracle_evals_per_s']:,.2f} | |
+{baseline_rows(r)}| plain-Python oracle, evaluations/s ({r['oracle_sample']} members, same steps) | {r['oracle_evals_per_s']:,.2f} | |
 | speed-up kernel / oracle (best / median) | {s['best']:,.0f}x / {s['median']:,.0f}x | >= 300x ({ok(s['best'], 300)}) |
 | oracle fitness mismatches | {r['oracle_fitness_mismatches']} | 0 |
 | numba compile, first call, empty cache | {r['numba_compile_s']:.2f} s | |
