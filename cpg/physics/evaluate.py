@@ -73,10 +73,11 @@ def json_ready(value: Any) -> Any:
     return value
 
 
-def summary(run: GaitRun, gait: str, frequency_hz: float, wall_s: float) -> dict[str, Any]:
-    """The JSON a physics job writes (metrics, verdict, glued-foot margins)."""
+def summary(run: GaitRun, gait: str, frequency_hz: float) -> dict[str, Any]:
+    """The JSON a physics job writes (metrics, verdict, glued-foot margins): results only, so one config gives
+    the same bytes every run (the job's time is its Snakemake benchmark file; simulation speed: bench_physics)."""
     return json_ready({"gait": gait, "frequency_hz": frequency_hz, "simulated_s": run.commands.duration_s,
-                  "wall_s": wall_s, "metrics": run.metrics, "verdict": run.verdict, "glued": run.glued_margins})
+                       "metrics": run.metrics, "verdict": run.verdict, "glued": run.glued_margins})
 
 
 def gait_label(gait: str) -> str:

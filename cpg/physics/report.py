@@ -29,7 +29,6 @@ def verdict_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]
             "servo torque / limit (sim)": m["torque_fraction"],
             "glued torque / limit": m["glued_torque_fraction"],
             "glued speed margin": v["glued_speed_margin"],
-            "wall s per 10 s": s["wall_s"] * 10.0 / s["simulated_s"],
         })
     return rows
 

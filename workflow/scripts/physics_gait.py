@@ -29,7 +29,7 @@ run = evaluate_commands(sim, commands, f, geo, servos, cfg)
 wall = time.perf_counter() - start
 log(f"{label}: {commands.duration_s:g} s simulated in {wall:.2f} s; {run.metrics['speed_m_s']:.3f} m/s "
     f"(ideal {run.metrics['ideal_speed_m_s']:.3f}), slip {run.metrics['slip_per_m']:.3f} per m, verdict {run.verdict}")
-Path(smk.output.summary).write_text(json.dumps(summary(run, gait, f, wall), indent=1, sort_keys=True))
+Path(smk.output.summary).write_text(json.dumps(summary(run, gait, f), indent=1, sort_keys=True))
 
 plot_torque_period(run.glued, servos, run.period_ticks, label, smk.output.torques, sim_torque=sim_torque_per_tick(run))
 plot_run(run.trajectory, label, smk.output.run)
