@@ -247,8 +247,8 @@ def baseline_rows(r: dict) -> str:
         return "| kernel vs the baseline commit | not measured (no git history) | |\n"
     need = ISSUE_TARGET_EVALS_PER_S / ISSUE_BASELINE_EVALS_PER_S
     verdict = "meets" if b["ratio_best"] >= need else "BELOW"
-    return (f"| baseline kernel ({b['commit']}), {r['kernel_threads']} threads, evaluations/s (best), same run | "
-            f"{b['baseline_evals_per_s']:,.0f} | |\n"
+    return (f"| kernel / baseline kernel ({b['commit']}), {r['kernel_threads']} threads, repeats interleaved, "
+            f"evaluations/s (best) | {b['kernel_evals_per_s']:,.0f} / {b['baseline_evals_per_s']:,.0f} | |\n"
             f"| kernel / baseline, same run (best / median) | {b['ratio_best']:.2f}x / {b['ratio_median']:.2f}x | "
             f">= {need:.2f}x ({verdict}): issue 14's {ISSUE_TARGET_EVALS_PER_S:,} from the baseline's "
             f"{ISSUE_BASELINE_EVALS_PER_S:,} |\n")
