@@ -82,3 +82,24 @@ def test_shared_neurons_and_early_exit_on_wide_lanes_equal_the_oracle():
         for j, nrn in enumerate((0, 1, 0)):
             if res.sequence_steps[p, j] >= 0:
                 assert (res.sequence_steps[p, j], nrn) in spikes
+
+
+@pytest.mark.parametrize("shared", [True, False], ids=["shared-neurons", "all-vary"])
+@pytest.mark.parametrize("lanes", [16, 128], ids=["refilled-lanes", "lockstep-lanes"])
+def test_a_run_without_raster_gives_the_same_watch_answers(shared, lanes, monkeypatch):
+    """``spikes=False`` (what the GA objectives ask for) keeps no raster and changes no answer."""
+    monkeypatch.setattr(cpg.sim.kernel, "MIN_VECTOR_LANES", 8)
+    monkeypatch.setattr(cpg.sim.kernel, "MAX_LANES", lanes)
+    params, weights = population(9, 70, slice(-1, None) if shared else slice(None))
+    last = params.shape[1] - 1
+    if shared:
+        weights[:, last, :] = 0.0
+    watch = Watch((0, 1, 0), ((last, 1, 2),), 2)
+    full = simulate_population(params, weights, N_STEPS, watch=watch)
+    bare = simulate_population(params, weights, N_STEPS, watch=watch, spikes=False)
+    assert bare.raster is None
+    for field in ("steps_run", "sequence_steps", "capture_steps", "diverged"):
+        assert np.array_equal(getattr(bare, field), getattr(full, field)), field
+    assert (full.capture_steps >= 0).sum() >= 10 and (full.steps_run < N_STEPS).sum() >= 10  # the watch did answer
+    with pytest.raises(ValueError, match="kept no spikes"):
+        bare.spikes(0)

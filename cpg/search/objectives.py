@@ -240,7 +240,7 @@ def oscillations(
     f = _positive_frequency(frequency_hz)
     params, weights = stage1_arrays(genes, f)
     res = simulate_population(
-        params, weights, steps_for(2.0 / f, h), h=h, integrator=integrator, watch=Watch(SEQUENCE)
+        params, weights, steps_for(2.0 / f, h), h=h, integrator=integrator, watch=Watch(SEQUENCE), spikes=False
     )
     c2s, c1s, c1e = (_times(res.sequence_steps[:, k], h) for k in range(3))
     diverged = res.diverged[:, 0] >= 0
@@ -269,7 +269,8 @@ def phases(
     f = _positive_frequency(frequency_hz)
     params, weights = stage2_arrays(genes, oscillator_genes, f, i23_scale)
     watch = Watch(SEQUENCE, captures=(CAPTURE,), stop_q=2)
-    res = simulate_population(params, weights, steps_for(2.0 / f, h), h=h, integrator=integrator, watch=watch)
+    res = simulate_population(params, weights, steps_for(2.0 / f, h), h=h, integrator=integrator, watch=watch,
+                              spikes=False)
     c1s = _times(res.sequence_steps[:, 1], h)
     c3s = _times(res.capture_steps[:, 0], h)
     diverged = res.diverged[:, 0] >= 0

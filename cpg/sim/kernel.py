@@ -88,7 +88,7 @@ class Watch:
 class SimResult:
     """Output of `simulate_population`; arrays are indexed [member, step, neuron]."""
 
-    raster: np.ndarray  # uint8 (P, S, n)
+    raster: np.ndarray | None  # uint8 (P, S, n); None if the caller asked for the watch's answers only (spikes=False)
     steps_run: np.ndarray  # int64 (P,): steps actually simulated (S unless stopped early)
     sequence_steps: np.ndarray  # int64 (P, len(sequence)), -1 = not reached
     capture_steps: np.ndarray  # int64 (P, len(captures)), -1 = not seen
@@ -107,11 +107,13 @@ class SimResult:
             raise NetworkError(
                 f"{who} diverged at step {step} (t = {step * self.h:.3f} s): v or g is no longer finite; "
                 f"RK4 is unstable when h*(b + g) exceeds about 2.79: reduce h, b or ginc"
-                + (f" (member {p})" if self.raster.shape[0] > 1 else "")
+                + (f" (member {p})" if self.diverged.shape[0] > 1 else "")
             )
 
     def spikes(self, member: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(step, neuron) index arrays of one member's spikes, in time then neuron order."""
+        if self.raster is None:
+            raise ValueError("this run kept no spikes (simulate_population(..., spikes=False))")
         steps, neurons = np.nonzero(self.raster[member])
         return steps.astype(np.int64), neurons.astype(np.int64)
 
@@ -127,8 +129,11 @@ def _dg(g: float, tau: float) -> float:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired_now, finite):
-    """Store one lane's step after RK4: threshold, reset, IFA2's t_reset rule; True if it fired or diverged."""
+def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event):
+    """Store one lane's step after RK4: threshold, reset, IFA2's t_reset rule; True if it fired or diverged.
+
+    ``event[lane]``: 0 = nothing, 1 = fired, 2 or 3 = v or g is no longer finite.
+    """
     ok = math.isfinite(v1) and math.isfinite(g1)
     tf = t_fire[i, lane] + h
     spk = v1 > par[COL_VTHRESH, i, lane]
@@ -141,8 +146,8 @@ def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired_now, finite):
     v[i, lane] = v1
     g[i, lane] = g1
     t_fire[i, lane] = tf
-    fired_now[i, lane] = spk
-    finite[lane] = ok
+    fired[now, i, lane] = spk
+    event[lane] = spk + 2 * (not ok)
     return spk or not ok
 
 
@@ -158,43 +163,7 @@ MAX_LANES = 128
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done):
-    """Raster entry and `Watch` bookkeeping for one member's spike (captures see q before it moves).
-
-    Marks the lane done once the watch has its answer; the lane still finishes this step.
-    """
-    raster[p, k, i] = 1
-    qb = q[lane]
-    n_caps = caps.shape[0]
-    for c in range(n_caps):
-        if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
-            cap_steps[p, c] = k
-            caps_left[lane] -= 1
-    m = seq.shape[0]
-    if qb < m and seq[qb] == i:
-        seq_steps[p, qb] = k
-        qb += 1
-        q[lane] = qb
-    if (m > 0 and qb >= m) or (n_caps > 0 and caps_left[lane] == 0 and qb >= stop_q):
-        done[lane] = True
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _record_spike_shared_q(lane, p, k, i, raster, caps, shared_q, caps_left, cap_steps, lane_end, end_all, k_stop_q):
-    """`_record_spike` when q is member-independent (read from ``shared_q``): the stop step follows directly."""
-    raster[p, k, i] = 1
-    n_caps = caps.shape[0]
-    qb = shared_q[k, i]
-    for c in range(n_caps):
-        if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
-            cap_steps[p, c] = k
-            caps_left[lane] -= 1
-            if caps_left[lane] == 0 and k_stop_q >= 0:
-                lane_end[lane] = min(end_all, max(k, k_stop_q) + 1)
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _load_lane(lane, p, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps):
+def _load_lane(lane, p, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired, prev, q, caps_left, n_caps):
     """Put member p into a lane: its parameters, incoming weights and a fresh state (all 0)."""
     n = params.shape[1]
     for i in range(n):
@@ -205,17 +174,17 @@ def _load_lane(lane, p, params, weights, sources, n_sources, par, w_in, v, g, t_
         v[i, lane] = 0.0
         g[i, lane] = 0.0
         t_fire[i, lane] = 0.0
-        fired_prev[i, lane] = False
+        fired[prev, i, lane] = False
     q[lane] = 0
     caps_left[lane] = n_caps
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, raster, seq_steps):
-    """Write the shared neurons' spikes and sequence events into member p, up to where it stopped."""
+    """Write the shared neurons' spikes (if a raster is kept) and sequence events into member p, up to where it stopped."""
     last = steps_run[p] - 1
-    upto = diverged[p, 1] if diverged[p, 0] == last else raster.shape[2]  # neurons updated in the last step
-    for s_ in range(forced_spikes.shape[0]):
+    upto = diverged[p, 1] if diverged[p, 0] == last else 1 << 62  # neurons updated in the last step: all unless it diverged
+    for s_ in range(forced_spikes.shape[0] if raster.shape[0] > 0 else 0):
         k = forced_spikes[s_, 0]
         if k > last:
             break
@@ -228,7 +197,7 @@ def _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, 
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _compact_lanes(active, par, w_in, v, g, t_fire, fired_prev, q, caps_left, member, step, lane_end, alive):
+def _compact_lanes(active, par, w_in, v, g, t_fire, fired, prev, q, caps_left, member, step, lane_end, alive):
     """Move the occupied lanes (member >= 0) to the front, in order; returns how many there are.
 
     Without this, a worker whose members have all been handed out keeps computing finished
@@ -247,7 +216,7 @@ def _compact_lanes(active, par, w_in, v, g, t_fire, fired_prev, q, caps_left, me
                 v[i, dst] = v[i, src]
                 g[i, dst] = g[i, src]
                 t_fire[i, dst] = t_fire[i, src]
-                fired_prev[i, dst] = fired_prev[i, src]
+                fired[prev, i, dst] = fired[prev, i, src]
             q[dst] = q[src]
             caps_left[dst] = caps_left[src]
             member[dst] = member[src]
@@ -294,9 +263,12 @@ def _simulate_members(
     v = np.zeros((n, width))
     g = np.zeros((n, width))
     t_fire = np.zeros((n, width))
-    fired_now = np.zeros((n, width), dtype=np.bool_)
-    fired_prev = np.zeros((n, width), dtype=np.bool_)
-    finite = np.ones(width, dtype=np.bool_)
+    # fired[now]: this step's spikes, fired[1 - now]: the previous step's (a parity index, not swapped
+    # arrays: swapping costs two reference-count updates per step)
+    fired = np.zeros((2, n, width), dtype=np.bool_)
+    now = 0
+    event = np.zeros((width + 7) >> 3 << 3, dtype=np.uint8)
+    event_words = event.view(np.uint64)  # the event loop skips eight quiet lanes per test
     inp = np.empty(width)
     q = np.zeros(width, dtype=np.int64)
     caps_left = np.zeros(width, dtype=np.int64)
@@ -308,12 +280,13 @@ def _simulate_members(
     next_member = first
     for lane in range(width):
         if next_member < last:
-            _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps)
+            _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired, 1 - now, q, caps_left, n_caps)
             member[lane] = next_member
             alive[lane] = True
             lane_end[lane] = end_all
             next_member += 1
     active = next_member - first  # lanes 0 .. active-1 hold a member; idle lanes are compacted away
+    lockstep = True  # every lane is at the same step (the usual case: the whole population fits the lanes)
     while active > 0:
         for i in range(n):
             if forced[i]:
@@ -328,99 +301,137 @@ def _simulate_members(
                             steps_run[p] = step[lane] + 1
                             alive[lane] = False
                             done[lane] = True
-                if record or not shared_q_mode:
+                if record:
                     for lane in range(active):
                         if alive[lane]:
-                            p = member[lane]
-                            k = step[lane]
-                            if record:
-                                v_out[p, k, i] = forced_v[k, i]
-                                g_out[p, k, i] = forced_g[k, i]
-                            if not shared_q_mode and forced_raster[k, i] != 0:
-                                _record_spike(lane, p, k, i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
-                continue
-            # coupling input, summed in ascending source order from 0.0 (as the oracle does)
-            for lane in range(active):
-                inp[lane] = 0.0
-            for s_ in range(n_sources[i]):
-                j = sources[i, s_]
-                this_step = order == GAUSS_SEIDEL and j < i
-                if forced[j]:
-                    lag = 0 if this_step else 1
-                    for lane in range(active):
-                        kj = step[lane] - lag
-                        if kj >= 0 and forced_raster[kj, j] != 0:
-                            inp[lane] += w_in[i, s_, lane]
-                else:
-                    src = fired_now if this_step else fired_prev
-                    for lane in range(active):
-                        if src[j, lane]:
-                            inp[lane] += w_in[i, s_, lane]
-            # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
-            events = False
-            if integrator == SPLIT:
+                            v_out[member[lane], step[lane], i] = forced_v[step[lane], i]
+                            g_out[member[lane], step[lane], i] = forced_g[step[lane], i]
+                if shared_q_mode:
+                    continue  # their spikes reach a member's results when it is finished
+                events = False
                 for lane in range(active):
-                    v0 = v[i, lane]
-                    g0 = g[i, lane]
-                    a = par[COL_A, i, lane]
-                    b = par[COL_B, i, lane]
-                    d = par[COL_D, i, lane]
-                    tau = par[COL_TAU, i, lane]
-                    x = inp[lane]
-                    k1 = _dv(v0, g0, a, b, d, x)
-                    k2 = _dv(v0 + half * k1, g0, a, b, d, x)
-                    k3 = _dv(v0 + half * k2, g0, a, b, d, x)
-                    k4 = _dv(v0 + h * k3, g0, a, b, d, x)
-                    l1 = _dg(g0, tau)
-                    l2 = _dg(g0 + half * l1, tau)
-                    l3 = _dg(g0 + half * l2, tau)
-                    l4 = _dg(g0 + h * l3, tau)
-                    events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
-                                    g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired_now, finite)
+                    e = forced_raster[step[lane], i]
+                    event[lane] = e
+                    events |= e != 0
             else:
+                # coupling input, summed in ascending source order from 0.0 (as the oracle does)
                 for lane in range(active):
-                    v0 = v[i, lane]
-                    g0 = g[i, lane]
-                    a = par[COL_A, i, lane]
-                    b = par[COL_B, i, lane]
-                    d = par[COL_D, i, lane]
-                    tau = par[COL_TAU, i, lane]
-                    x = inp[lane]
-                    k1 = _dv(v0, g0, a, b, d, x)
-                    l1 = _dg(g0, tau)
-                    k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
-                    l2 = _dg(g0 + half * l1, tau)
-                    k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
-                    l3 = _dg(g0 + half * l2, tau)
-                    k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
-                    l4 = _dg(g0 + h * l3, tau)
-                    events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
-                                    g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired_now, finite)
-            if record:
-                for lane in range(active):
-                    if alive[lane] and finite[lane]:
-                        v_out[member[lane], step[lane], i] = v[i, lane]
-                        g_out[member[lane], step[lane], i] = g[i, lane]
-            if events:
-                for lane in range(active):
-                    if not alive[lane]:
+                    inp[lane] = 0.0
+                for s_ in range(n_sources[i]):
+                    j = sources[i, s_]
+                    this_step = order == GAUSS_SEIDEL and j < i
+                    if forced[j]:
+                        lag = 0 if this_step else 1
+                        if lockstep:
+                            kj = step[0] - lag
+                            if kj >= 0 and forced_raster[kj, j] != 0:
+                                for lane in range(active):
+                                    inp[lane] += w_in[i, s_, lane]
+                        else:
+                            for lane in range(active):
+                                kj = step[lane] - lag
+                                if kj >= 0 and forced_raster[kj, j] != 0:
+                                    inp[lane] += w_in[i, s_, lane]
+                    else:
+                        src = now if this_step else 1 - now
+                        for lane in range(active):
+                            if fired[src, j, lane]:
+                                inp[lane] += w_in[i, s_, lane]
+                # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
+                events = False
+                if integrator == SPLIT:
+                    for lane in range(active):
+                        v0 = v[i, lane]
+                        g0 = g[i, lane]
+                        a = par[COL_A, i, lane]
+                        b = par[COL_B, i, lane]
+                        d = par[COL_D, i, lane]
+                        tau = par[COL_TAU, i, lane]
+                        x = inp[lane]
+                        k1 = _dv(v0, g0, a, b, d, x)
+                        k2 = _dv(v0 + half * k1, g0, a, b, d, x)
+                        k3 = _dv(v0 + half * k2, g0, a, b, d, x)
+                        k4 = _dv(v0 + h * k3, g0, a, b, d, x)
+                        l1 = _dg(g0, tau)
+                        l2 = _dg(g0 + half * l1, tau)
+                        l3 = _dg(g0 + half * l2, tau)
+                        l4 = _dg(g0 + h * l3, tau)
+                        events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
+                                        g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired, now, event)
+                else:
+                    for lane in range(active):
+                        v0 = v[i, lane]
+                        g0 = g[i, lane]
+                        a = par[COL_A, i, lane]
+                        b = par[COL_B, i, lane]
+                        d = par[COL_D, i, lane]
+                        tau = par[COL_TAU, i, lane]
+                        x = inp[lane]
+                        k1 = _dv(v0, g0, a, b, d, x)
+                        l1 = _dg(g0, tau)
+                        k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
+                        l2 = _dg(g0 + half * l1, tau)
+                        k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
+                        l3 = _dg(g0 + half * l2, tau)
+                        k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
+                        l4 = _dg(g0 + h * l3, tau)
+                        events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
+                                        g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired, now, event)
+                if record:
+                    for lane in range(active):
+                        if alive[lane] and event[lane] < 2:
+                            v_out[member[lane], step[lane], i] = v[i, lane]
+                            g_out[member[lane], step[lane], i] = g[i, lane]
+            if not events:
+                continue
+            # spikes and divergences, lane by lane (written out here: a helper's call would update the reference
+            # counts of every array it takes, at every spike)
+            for word in range((active + 7) >> 3):
+                if event_words[word] == 0:
+                    continue  # eight lanes without a spike or a divergence
+                for lane in range(word << 3, min((word + 1) << 3, active)):
+                    e = event[lane]
+                    if e == 0 or not alive[lane]:
                         continue
                     p = member[lane]
-                    if not finite[lane]:
+                    if e >= 2:
                         # RK4 went unstable (h*(b+g) beyond ~2.79) or overflowed: the member stops here
                         diverged[p, 0] = step[lane]
                         diverged[p, 1] = i
                         steps_run[p] = step[lane] + 1
                         alive[lane] = False
                         done[lane] = True
-                    elif fired_now[i, lane]:
-                        if shared_q_mode:
-                            _record_spike_shared_q(
-                                lane, p, step[lane], i, raster, caps, shared_q, caps_left, cap_steps, lane_end, end_all, k_stop_q
-                            )
-                        else:
-                            _record_spike(lane, p, step[lane], i, raster, seq, caps, stop_q, q, caps_left, seq_steps, cap_steps, done)
-        fired_now, fired_prev = fired_prev, fired_now  # every simulated neuron's row is rewritten before it is read
+                    elif shared_q_mode:
+                        # q is member-independent (read from ``shared_q``): the stop step follows directly
+                        k = step[lane]
+                        if raster.shape[0] > 0:
+                            raster[p, k, i] = 1
+                        if caps_left[lane] > 0:
+                            qb = shared_q[k, i]
+                            for c in range(n_caps):
+                                if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
+                                    cap_steps[p, c] = k
+                                    caps_left[lane] -= 1
+                                    if caps_left[lane] == 0 and k_stop_q >= 0:
+                                        lane_end[lane] = min(end_all, max(k, k_stop_q) + 1)
+                    else:
+                        # raster entry and `Watch` bookkeeping (captures see q before it moves); the lane is done
+                        # once the watch has its answer, and still finishes this step
+                        k = step[lane]
+                        if raster.shape[0] > 0:
+                            raster[p, k, i] = 1
+                        qb = q[lane]
+                        for c in range(n_caps):
+                            if cap_steps[p, c] < 0 and caps[c, 0] == i and caps[c, 1] <= qb and qb <= caps[c, 2]:
+                                cap_steps[p, c] = k
+                                caps_left[lane] -= 1
+                        if qb < m and seq[qb] == i:
+                            seq_steps[p, qb] = k
+                            qb += 1
+                            q[lane] = qb
+                        if (m > 0 and qb >= m) or (n_caps > 0 and caps_left[lane] == 0 and qb >= stop_q):
+                            done[lane] = True
+        now = 1 - now  # every simulated neuron's row is rewritten before it is read
         finished = False
         for lane in range(active):
             k = step[lane] + 1
@@ -444,7 +455,7 @@ def _simulate_members(
                 _copy_shared_events(p, steps_run, diverged, forced_spikes, seq, shared_seq, raster, seq_steps)
             # the lane's member is done: take the next one, or go idle
             if next_member < last:
-                _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired_prev, q, caps_left, n_caps)
+                _load_lane(lane, next_member, params, weights, sources, n_sources, par, w_in, v, g, t_fire, fired, 1 - now, q, caps_left, n_caps)
                 member[lane] = next_member
                 alive[lane] = True
                 lane_end[lane] = end_all
@@ -454,7 +465,9 @@ def _simulate_members(
                 alive[lane] = False
                 emptied = True
         if emptied:
-            active = _compact_lanes(active, par, w_in, v, g, t_fire, fired_prev, q, caps_left, member, step, lane_end, alive)
+            active = _compact_lanes(active, par, w_in, v, g, t_fire, fired, 1 - now, q, caps_left, member, step, lane_end, alive)
+        for lane in range(1, active):
+            lockstep &= step[lane] == step[0]
 
 
 @nb.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
@@ -524,29 +537,59 @@ def _schedule(members: int) -> tuple[int, int]:
     return min(MAX_LANES, -(-members // workers)), workers
 
 
-def _invariant_neurons(params: np.ndarray, weights: np.ndarray) -> np.ndarray:
+@nb.njit(cache=True, error_model="numpy")
+def _scan_population(params, weights):  # pragma: no cover - compiled
+    """One pass over a population: (valid, same, linked).
+
+    valid: every field finite (t_reset may be +inf), tau != 0, every weight finite, no self-link;
+    same[i]: neuron i's parameters and incoming weights are those of member 0 in every member;
+    linked[j, i]: some member has a link j -> i.
+    """
+    P, n, n_fields = params.shape
+    valid = True
+    same = np.ones(n, dtype=np.bool_)
+    linked = np.zeros((n, n), dtype=np.bool_)
+    for p in range(P):
+        for i in range(n):
+            for f in range(n_fields):
+                x = params[p, i, f]
+                if f == COL_T_RESET:
+                    valid &= not math.isnan(x)
+                else:
+                    valid &= math.isfinite(x)
+                same[i] &= x == params[0, i, f]
+            valid &= params[p, i, COL_TAU] != 0.0
+            for j in range(n):
+                w = weights[p, j, i]
+                valid &= math.isfinite(w)
+                if w != 0.0:
+                    linked[j, i] = True
+                    valid &= j != i
+                same[i] &= w == weights[0, j, i]
+    return valid, same, linked
+
+
+def _invariant_neurons(same: np.ndarray, sources: np.ndarray) -> np.ndarray:
     """Neurons whose whole causal past is the same in every member (simulated once, shared).
 
     A neuron qualifies if its parameters and incoming weights are equal across the
-    population and every neuron that can reach it does too. In the GA's stage 2, CPG1
-    and CPG2 are fixed and only CPG3 varies: two thirds of the work disappear.
+    population (``same``) and every neuron that can reach it (``sources[j, i]``: j -> i)
+    does too. In the GA's stage 2, CPG1 and CPG2 are fixed and only CPG3 varies: two
+    thirds of the work disappear.
     """
-    P, n, _ = params.shape
-    if P < 2:
-        return np.zeros(n, dtype=np.bool_)
-    same = (params == params[:1]).all(axis=(0, 2)) & (weights == weights[:1]).all(axis=(0, 1))
-    sources = weights[0] != 0  # [j, i]: j inhibits i (pattern is member-independent where it matters)
+    same = same.copy()
     changed = True
     while changed:
         changed = False
-        for i in range(n):
+        for i in range(len(same)):
             if same[i] and not same[sources[:, i]].all():
                 same[i] = False
                 changed = True
     return same
 
 
-def _check_population(params: np.ndarray, weights: np.ndarray) -> None:
+def _check_population(params: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Raise `NetworkError` naming the first bad member and field; returns (same, linked) of `_scan_population`."""
     if params.ndim != 3 or params.shape[2] != N_PARAMS:
         raise NetworkError(f"params must have shape (members, neurons, {N_PARAMS}), got {params.shape}")
     P, n, _ = params.shape
@@ -554,24 +597,24 @@ def _check_population(params: np.ndarray, weights: np.ndarray) -> None:
         raise NetworkError(f"weights must have shape {(P, n, n)}, got {weights.shape}")
     if P == 0 or n == 0:
         raise NetworkError("population must have at least one member and one neuron")
+    valid, same, linked = _scan_population(params, weights)
+    if valid:
+        return same, linked
     bad = ~np.isfinite(params)
     bad[:, :, COL_T_RESET] = np.isnan(params[:, :, COL_T_RESET])  # +inf t_reset is plain IFA
-    tau_zero = params[:, :, COL_TAU] == 0
-    self_links = np.diagonal(weights, axis1=1, axis2=2) != 0
-    if not (bad.any() or tau_zero.any() or self_links.any() or not np.isfinite(weights).all()):
-        return  # the common case, in one pass per check; the messages below find the first culprit
     if bad.any():
         p, i, c = np.argwhere(bad)[0]
         if c == COL_T_RESET:
             raise NetworkError(f"member {p}, neuron {i}: field 't_reset' is NaN (use +inf for plain IFA)")
         raise NetworkError(f"member {p}, neuron {i}: field {PARAM_FIELDS[c]!r} is not finite")
+    tau_zero = params[:, :, COL_TAU] == 0
     if tau_zero.any():
         p, i = np.argwhere(tau_zero)[0]
         raise NetworkError(f"member {p}, neuron {i}: tau must not be 0")
     if not np.isfinite(weights).all():
         p, j, i = np.argwhere(~np.isfinite(weights))[0]
         raise NetworkError(f"member {p}: weight {j} -> {i} is not finite")
-    p, i = np.argwhere(self_links)[0]
+    p, i = np.argwhere(np.diagonal(weights, axis1=1, axis2=2) != 0)[0]
     raise NetworkError(f"member {p}: neuron {i} is linked to itself")
 
 
@@ -586,6 +629,7 @@ def simulate_population(
     traces: bool = False,
     watch: Watch | None = None,
     share_invariant: bool = True,
+    spikes: bool = True,
 ) -> SimResult:
     """Simulate P parameter sets of one topology in one call, members in parallel.
 
@@ -593,10 +637,12 @@ def simulate_population(
     weights: (P, n, n) with ``weights[p, source, target]``.
     ``share_invariant``: simulate neurons that are identical in every member once
     (results are bit-identical either way; off is for testing that claim).
+    ``spikes=False``: keep no raster (a GA objective reads only the watch's steps; writing a
+    (P, S, n) raster it never reads cost a tenth of its time).
     """
     params = np.ascontiguousarray(params, dtype=np.float64)
     weights = np.ascontiguousarray(weights, dtype=np.float64)
-    _check_population(params, weights)
+    same, linked = _check_population(params, weights)
     if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 1):
         raise NetworkError(f"n_steps must be a positive integer, got {n_steps!r}")
     if not (math.isfinite(h) and h > 0):
@@ -609,68 +655,108 @@ def simulate_population(
     seq, caps, stop_q = (watch or Watch(())).arrays()
     if ((seq < 0) | (seq >= n)).any() or ((caps[:, 0] < 0) | (caps[:, 0] >= n)).any():
         raise NetworkError(f"watch names a neuron index outside 0..{n - 1}")
-    return _simulate_valid(params, weights, int(n_steps), float(h), order, integrator, bool(traces), seq, caps, stop_q,
-                           share_invariant)
+    if share_invariant and params.shape[0] > 1:
+        forced = _invariant_neurons(same, weights[0] != 0)
+    else:
+        forced = np.zeros(n, dtype=np.bool_)
+    if forced.all():
+        forced[:] = False  # nothing varies: simulate everyone (the shared run would be the whole job)
+    run = _SimulationSpec(int(n_steps), float(h), order, integrator, bool(traces))
+    return _simulate_valid(params, weights, linked, run, seq, caps, stop_q, forced, bool(spikes))
+
+
+@dataclass(frozen=True)
+class _SimulationSpec:
+    """What a run is besides its population: steps, step size, update order, integrator, traces kept."""
+
+    n_steps: int
+    h: float
+    order: str
+    integrator: str
+    traces: bool
+
+
+@dataclass
+class _SharedNeurons:
+    """The one run of the neurons every member shares, laid out for the kernel ([step, neuron] of the whole network)."""
+
+    raster: np.ndarray  # uint8 (S, n): their spikes, 0 for the other neurons
+    v: np.ndarray  # (S, n) with traces, else (0, n)
+    g: np.ndarray
+    diverged: tuple[int, int]  # (step, neuron) where their run diverged, else (-1, -1)
+    spikes: np.ndarray  # int64 (k, 2): (step, neuron) of every spike, in time then neuron order
+    watch_tables: dict  # (sequence, stop_q) -> `_shared_q_table` of them
+
+    def watch_table(self, seq: np.ndarray, stop_q: int) -> tuple:
+        key = (seq.tobytes(), stop_q)
+        if key not in self.watch_tables:
+            self.watch_tables[key] = _shared_q_table(self.raster, seq, stop_q)
+        return self.watch_tables[key]
 
 
 #: The shared neurons' runs of the last calls: a GA calls the objective once per generation with
 #: the same fixed neurons (stage 2's half-centre, the human controller's), so their run is reused.
-_SHARED_RUNS: "OrderedDict[tuple, SimResult]" = OrderedDict()
+_SHARED_RUNS: "OrderedDict[tuple, _SharedNeurons]" = OrderedDict()
 _SHARED_RUNS_KEPT = 8
 
 
-def _shared_run(params, weights, n_steps, h, order, integrator, traces) -> SimResult:
-    """The one-member run of the shared neurons (read-only: callers copy what they need)."""
-    key = (params.shape, params.tobytes(), weights.tobytes(), n_steps, h, order, integrator, traces)
+def _shared_neurons(params: np.ndarray, weights: np.ndarray, forced: np.ndarray, run: _SimulationSpec) -> _SharedNeurons:
+    """The run of the ``forced`` neurons of member 0 on their own (read-only: callers copy what they need)."""
+    idx = np.flatnonzero(forced)
+    sub_params = np.ascontiguousarray(params[:1, idx])
+    sub_weights = np.ascontiguousarray(weights[:1][:, idx][:, :, idx])
+    key = (forced.tobytes(), sub_params.tobytes(), sub_weights.tobytes(), run)
     hit = _SHARED_RUNS.get(key)
     if hit is not None:
         _SHARED_RUNS.move_to_end(key)
         return hit
+    n_steps, n = run.n_steps, params.shape[1]
     no_watch = np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0
-    result = _simulate_valid(params, weights, n_steps, h, order, integrator, traces, *no_watch, False)
-    _SHARED_RUNS[key] = result
+    sub = _simulate_valid(sub_params, sub_weights, sub_weights[0] != 0, run, *no_watch, np.zeros(len(idx), dtype=np.bool_),
+                          True)
+    raster = np.zeros((n_steps, n), dtype=np.uint8)
+    raster[:, idx] = sub.raster[0]
+    v = np.zeros((n_steps, n) if run.traces else (0, n))
+    g = np.zeros_like(v)
+    if run.traces:
+        v[:, idx] = sub.v[0]
+        g[:, idx] = sub.g[0]
+    diverged = (int(sub.diverged[0, 0]), int(idx[sub.diverged[0, 1]])) if sub.diverged[0, 0] >= 0 else (-1, -1)
+    shared = _SharedNeurons(raster, v, g, diverged, np.argwhere(raster).astype(np.int64), {})
+    _SHARED_RUNS[key] = shared
     if len(_SHARED_RUNS) > _SHARED_RUNS_KEPT:
         _SHARED_RUNS.popitem(last=False)
-    return result
+    return shared
 
 
-def _simulate_valid(params, weights, n_steps, h, order, integrator, traces, seq, caps, stop_q, share_invariant) -> SimResult:
-    """`simulate_population` on arguments already checked."""
+def _simulate_valid(params, weights, linked, run: _SimulationSpec, seq, caps, stop_q, forced, spikes) -> SimResult:
+    """`simulate_population` on arguments already checked; ``forced``: the neurons to take from a shared run."""
     P, n, _ = params.shape
-    forced = _invariant_neurons(params, weights) if share_invariant else np.zeros(n, dtype=np.bool_)
-    if forced.all():
-        forced[:] = False  # nothing varies: simulate everyone (the shared run would be the whole job)
-    forced_raster = np.zeros((n_steps if forced.any() else 1, n), dtype=np.uint8)
-    forced_v = np.zeros((n_steps, n) if forced.any() and traces else (0, n))
-    forced_g = np.zeros_like(forced_v)
-    forced_div = (-1, -1)
+    n_steps, traces = run.n_steps, run.traces
     if forced.any():
-        idx = np.flatnonzero(forced)
-        sub = _shared_run(np.ascontiguousarray(params[:1, idx]), np.ascontiguousarray(weights[:1][:, idx][:, :, idx]),
-                          n_steps, h, order, integrator, traces)
-        forced_raster[:, idx] = sub.raster[0]
-        if traces:
-            forced_v[:, idx] = sub.v[0]
-            forced_g[:, idx] = sub.g[0]
-        if sub.diverged[0, 0] >= 0:
-            forced_div = (int(sub.diverged[0, 0]), int(idx[sub.diverged[0, 1]]))
+        shared_run = _shared_neurons(params, weights, forced, run)
+        forced_raster, forced_v, forced_g, forced_div = shared_run.raster, shared_run.v, shared_run.g, shared_run.diverged
+    else:
+        shared_run = None
+        forced_raster = np.zeros((1, n), dtype=np.uint8)
+        forced_v = forced_g = np.zeros((0, n))
+        forced_div = (-1, -1)
     # When every sequence neuron is shared (and no capture neuron is), q is member-independent.
-    shared_q_mode = bool(forced.any() and forced[seq].all() and not forced[caps[:, 0]].any())
+    shared_q_mode = bool(shared_run is not None and forced[seq].all() and not forced[caps[:, 0]].any())
     if shared_q_mode:
-        shared_q, shared_seq, end_all, k_stop_q = _shared_q_table(forced_raster, seq, stop_q)
-        forced_spikes = np.argwhere(forced_raster).astype(np.int64)  # (step, neuron), time then neuron order
+        shared_q, shared_seq, end_all, k_stop_q = shared_run.watch_table(seq, stop_q)
+        forced_spikes = shared_run.spikes
     else:
         shared_q, shared_seq = np.zeros((1, n), dtype=np.int64), np.zeros(0, dtype=np.int64)
         end_all, k_stop_q = n_steps, -1
         forced_spikes = np.zeros((0, 2), dtype=np.int64)
     shared = np.array([shared_q_mode, end_all, k_stop_q, *forced_div], dtype=np.int64)
     # incoming links of each neuron in ascending source order (the summation order)
-    linked = (weights != 0).any(axis=0)
     n_sources = linked.sum(axis=0).astype(np.int64)
     sources = np.zeros((n, max(1, int(n_sources.max()))), dtype=np.int64)
     for i in range(n):
         sources[i, : n_sources[i]] = np.flatnonzero(linked[:, i])
-    raster = np.zeros((P, n_steps, n), dtype=np.uint8)
+    raster = np.zeros((P, n_steps, n) if spikes else (0, 0, 0), dtype=np.uint8)  # empty: the kernel writes none
     shape = (P, n_steps, n) if traces else (0, 0, 0)
     v_out = np.zeros(shape)
     g_out = np.zeros(shape)
@@ -682,20 +768,20 @@ def _simulate_valid(params, weights, n_steps, h, order, integrator, traces, seq,
     # a single worker needs no thread pool (waking it costs more than the work when cores are busy)
     kernel = _kernel_serial if workers == 1 else _kernel_parallel
     kernel(
-        params, weights, n_steps, h, ORDER_CODES[order], INTEGRATOR_CODES[integrator], traces,
+        params, weights, n_steps, run.h, ORDER_CODES[run.order], INTEGRATOR_CODES[run.integrator], traces,
         seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
         shared, shared_q, shared_seq, forced_spikes,
         raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, workers,
     )
     return SimResult(
-        raster=raster,
+        raster=raster if spikes else None,
         steps_run=steps_run,
         sequence_steps=seq_steps,
         capture_steps=cap_steps,
         diverged=diverged,
         v=v_out if traces else None,
         g=g_out if traces else None,
-        h=h,
+        h=run.h,
     )
 
 
