@@ -187,22 +187,30 @@ static void neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32
 }
 #endif
 
+/* What a neuron's input reads of its sources. Jacobi: the previous update's outputs, copied to
+ * prev[] before the update; Gauss-Seidel: out[] itself, updated in place, so lower-numbered
+ * sources are this update's. */
+#if CPG_ORDER_JACOBI
+#define SOURCES_SNAPSHOT(s)                           \
+    uint8_t prev[CPG_N_NEURONS];                      \
+    {                                                 \
+        uint8_t j_;                                   \
+        for (j_ = 0; j_ < CPG_N_NEURONS; ++j_)        \
+            prev[j_] = (s)->out[j_];                  \
+    }
+#define SOURCE_ON(j) (prev[(j)])
+#else
+#define SOURCES_SNAPSHOT(s)
+#define SOURCE_ON(j) (s->out[(j)])
+#endif
+
 /* One network update (all neurons), spikes into `row` (bit i of byte i / 8: neuron i fired); the
  * fixed build also adds each spike's readout gains to the joints' input sums sig[] (zeroed by
  * the caller). */
 #if defined(CPG_FORMAT_FIXED)
 static void network_update(cpg_state_t *s, uint8_t *row, int32_t *sig)
 {
-#if CPG_ORDER_JACOBI
-    uint8_t prev[CPG_N_NEURONS];
-    uint8_t i;
-    for (i = 0; i < CPG_N_NEURONS; ++i)
-        prev[i] = s->out[i];
-#define SOURCE_ON(j) (prev[(j)])
-#else
-    /* Gauss-Seidel: out[] is updated in place, so lower-numbered sources are this update's */
-#define SOURCE_ON(j) (s->out[(j)])
-#endif
+    SOURCES_SNAPSHOT(s)
 #if defined(CPG_AVR_NETWORK)
     cpg_avr_network_update(cpg_neuron_q, s->v, s->g, s->fire_steps, s->out, &SOURCE_ON(0), row, CPG_N_NEURONS, sig);
 #else
@@ -243,22 +251,13 @@ static void network_update(cpg_state_t *s, uint8_t *row, int32_t *sig)
         }
     }
 #endif
-#undef SOURCE_ON
 }
 #else
 static void network_update(cpg_state_t *s, uint8_t *row)
 {
     uint8_t i;
     uint16_t l;
-#if CPG_ORDER_JACOBI
-    uint8_t prev[CPG_N_NEURONS];
-    for (i = 0; i < CPG_N_NEURONS; ++i)
-        prev[i] = s->out[i];
-#define SOURCE_ON(j) (prev[(j)])
-#else
-    /* Gauss-Seidel: out[] is updated in place, so lower-numbered sources are this update's */
-#define SOURCE_ON(j) (s->out[(j)])
-#endif
+    SOURCES_SNAPSHOT(s)
     for (i = 0; i < CPG_N_NEURONS; ++i) {
         const cpg_real_t h = CPG_H, half = CPG_HALF_H, sixth = CPG_SIXTH_H;
         const cpg_real_t a = cpg_a[i], b = cpg_b[i], d = cpg_d[i], tau = cpg_tau[i];
@@ -309,7 +308,6 @@ static void network_update(cpg_state_t *s, uint8_t *row)
         if (spk)
             row[i >> 3] |= (uint8_t)(1u << (i & 7u));
     }
-#undef SOURCE_ON
 }
 #endif
 
