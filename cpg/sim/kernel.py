@@ -466,6 +466,7 @@ def _simulate_members(
                 emptied = True
         if emptied:
             active = _compact_lanes(active, par, w_in, v, g, t_fire, fired, 1 - now, q, caps_left, member, step, lane_end, alive)
+        lockstep = True
         for lane in range(1, active):
             lockstep &= step[lane] == step[0]
 
