@@ -1,11 +1,16 @@
 """Pipeline benchmark: the default pipeline from clean on 2 cores, and the time per seed of the
 100-seed statistics preset (config/presets/statistics.yaml).
 
-1. Full pipeline: the workflow is copied into a scratch directory and `snakemake --cores 2` runs
+1. Issue 14's comparison: the pipeline as it was when issue 14 measured 132 s (commit
+   ISSUE_COMMIT, extracted from git with its own library) and today's workflow, both asked for
+   the same outputs (every file the old workflow made, its report aside) from clean, in this
+   run, each with an empty numba cache. Reported: both wall times and their ratio against
+   the issue's goal (75 s from 132 s).
+2. Full pipeline: the workflow is copied into a scratch directory and `snakemake --cores 2` runs
    it from nothing (numba's on-disk cache of the kernel stays warm, as after `make install`).
    Reported: wall time, the sum of every job's own time (Snakemake benchmark files) and their
    ratio (how well the 2 cores are used), and the slowest jobs.
-2. Statistics preset: the preset's per-seed jobs for a sample of its seeds (default 10 stage
+3. Statistics preset: the preset's per-seed jobs for a sample of its seeds (default 10 stage
    seeds and 3 human seeds per joint; all 100 with --all-seeds), timed per job. Reported: time
    per seed (median, max), and the preset's whole seed work extrapolated to 100 seeds on 2 cores.
 
@@ -35,6 +40,9 @@ WORKFLOW_FILES = ["Snakefile", "workflow", "config", "profiles", "data", "report
 CORES = 2
 PRESET = ROOT / "config" / "presets" / "statistics.yaml"
 SEED_RULES = ("stage2_phase_seed", "human_controller_seed")
+#: HEAD when issue 14 measured the default pipeline at 132 s on 2 cores (goal: 75 s).
+ISSUE_COMMIT = "ac51f29"
+ISSUE_BEFORE_S, ISSUE_GOAL_S = 132.0, 75.0
 
 
 def scratch_copy(path: Path) -> Path:
@@ -48,9 +56,11 @@ def scratch_copy(path: Path) -> Path:
     return path
 
 
-def snakemake(workdir: Path, *args: str) -> float:
-    """Run Snakemake in workdir with the library of this checkout; its wall time in seconds."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def snakemake(workdir: Path, *args: str, library: Path = ROOT, numba_cache: Path | None = None) -> float:
+    """Run Snakemake in workdir with the library in `library` (this checkout); its wall time in seconds."""
+    env = dict(os.environ, PYTHONPATH=str(library))
+    if numba_cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(numba_cache)
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", str(CORES), *args], cwd=workdir, env=env,
                           capture_output=True, text=True)
@@ -77,6 +87,49 @@ def job_times(workdir: Path) -> pd.DataFrame:
 
 def load() -> float:
     return round(os.getloadavg()[0], 2)
+
+
+def workflow_outputs(workdir: Path, library: Path) -> list[str]:
+    """Every file the workflow in workdir makes for its default target (`snakemake --summary`), its report aside."""
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "--summary", "--cores", "1"], cwd=workdir, capture_output=True,
+                          text=True, env=dict(os.environ, PYTHONPATH=str(library)))
+    if proc.returncode != 0:
+        sys.exit(f"snakemake --summary failed in {workdir}:\n{proc.stderr[-3000:]}")
+    rows = [line.split("\t") for line in proc.stdout.splitlines()[1:] if line.strip()]
+    return sorted(path for path, _, rule, *_ in rows if not rule.startswith("report"))
+
+
+def issue_comparison(tmp: Path) -> dict:
+    """Issue 14's workflow and today's, the same outputs from clean, one after the other in this run."""
+    before = tmp / "issue"
+    before.mkdir()
+    archive = subprocess.run(["git", "archive", ISSUE_COMMIT], cwd=ROOT, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(before)], input=archive, check=True)
+    targets = workflow_outputs(before, before)
+    now = scratch_copy(tmp / "now")
+    runs = {}
+    for name, work, library in (("issue", before, before), ("now", now, ROOT)):
+        load_before = load()
+        wall = snakemake(work, *targets, library=library, numba_cache=tmp / f"numba-{name}")
+        runs[name] = {"load_before": load_before, "wall_s": round(wall, 1), "jobs": int(len(job_times(work)))}
+    ratio = runs["now"]["wall_s"] / runs["issue"]["wall_s"]
+    return {"commit": ISSUE_COMMIT, "outputs": len(targets), **runs, "ratio": round(ratio, 3),
+            "goal_ratio": round(ISSUE_GOAL_S / ISSUE_BEFORE_S, 3), "meets_goal": ratio <= ISSUE_GOAL_S / ISSUE_BEFORE_S}
+
+
+def issue_comparison_lines(cmp: dict) -> list[str]:
+    verdict = "meets" if cmp["meets_goal"] else "BELOW"
+    return [
+        "## Issue 14's goal: the same outputs, then and now", "",
+        f"Issue 14 measured the default pipeline at {ISSUE_BEFORE_S:.0f} s on 2 cores (commit {cmp['commit']}) and asked "
+        f"for {ISSUE_GOAL_S:.0f} s. Both workflows ran here from clean for the same {cmp['outputs']} files (everything "
+        f"the workflow of {cmp['commit']} makes, its report aside), one after the other, each with an empty numba cache.", "",
+        "| workflow | load before | jobs | wall time |", "| --- | --- | --- | --- |",
+        f"| {cmp['commit']} (issue 14) | {cmp['issue']['load_before']} | {cmp['issue']['jobs']} | {cmp['issue']['wall_s']} s |",
+        f"| today | {cmp['now']['load_before']} | {cmp['now']['jobs']} | {cmp['now']['wall_s']} s |", "",
+        f"Today / issue 14: **{cmp['ratio']}** (goal <= {cmp['goal_ratio']} = {ISSUE_GOAL_S:.0f} / {ISSUE_BEFORE_S:.0f}: "
+        f"{verdict}).", "",
+    ]
 
 
 def full_pipeline(tmp: Path) -> dict:
@@ -143,6 +196,8 @@ def write_markdown(result: dict, path: Path) -> None:
         f"`python benchmarks/bench_pipeline.py` on {result['machine']}, {CORES} cores, {result['date']}.",
         "The machine is shared: the load average before each part is recorded; job times include waiting for a core.", "",
     ]
+    if result.get("issue_comparison"):
+        lines += issue_comparison_lines(result["issue_comparison"])
     if full:
         lines += full_pipeline_lines(full)
     else:
@@ -166,7 +221,9 @@ def main() -> int:
     parser.add_argument("--stage-seeds", type=int, default=10, help="stage seeds of the preset to time (default 10)")
     parser.add_argument("--human-seeds", type=int, default=3, help="human seeds per joint to time (default 3)")
     parser.add_argument("--all-seeds", action="store_true", help="time all 100 seeds of each kind (hours)")
-    parser.add_argument("--skip-full", action="store_true", help="only the statistics preset")
+    parser.add_argument("--skip-full", action="store_true", help="not the full pipeline (the last run's numbers stay)")
+    parser.add_argument("--skip-issue", action="store_true", help="not issue 14's comparison (the last run's numbers stay)")
+    parser.add_argument("--skip-preset", action="store_true", help="not the preset's seeds (the last run's numbers stay)")
     args = parser.parse_args()
     if args.all_seeds:
         args.stage_seeds, args.human_seeds = 100, 100
@@ -175,8 +232,10 @@ def main() -> int:
     result = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs)",
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     with tempfile.TemporaryDirectory(prefix="bench-pipeline-") as tmp:
+        result["issue_comparison"] = previous.get("issue_comparison") if args.skip_issue else issue_comparison(Path(tmp))
         result["full_pipeline"] = previous.get("full_pipeline") if args.skip_full else full_pipeline(Path(tmp))
-        result["statistics_preset"] = preset_seeds(Path(tmp), args.stage_seeds, args.human_seeds)
+        result["statistics_preset"] = (previous.get("statistics_preset") if args.skip_preset
+                                       else preset_seeds(Path(tmp), args.stage_seeds, args.human_seeds))
     (OUT / "pipeline.json").write_text(json.dumps(result, indent=1) + "\n")
     write_markdown(result, OUT / "pipeline.md")
     print((OUT / "pipeline.md").read_text())
