@@ -87,7 +87,10 @@ def time_both(oscillator, pops, threads: int, baseline) -> tuple[list[float], li
     """Evaluations/s of today's kernel and of the baseline through the same objective, repeats interleaved."""
     import cpg.search.objectives as objectives
 
-    kernels = {"current": objectives.simulate_population, "baseline": baseline.simulate_population}
+    def baseline_simulate(*args, spikes=True, **kwargs):
+        return baseline.simulate_population(*args, **kwargs)  # it has no spikes=False: it always writes the raster
+
+    kernels = {"current": objectives.simulate_population, "baseline": baseline_simulate}
     numba.set_num_threads(threads)
     rates = {name: [] for name in kernels}
     try:
