@@ -129,6 +129,33 @@ def _dg(g: float, tau: float) -> float:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _rk4(split, v0, g0, a, b, d, tau, x, h, half, sixth, two):
+    """One RK4 step of (v, g) with the input x held: ``split`` (v's RK4 with g frozen, then g's own) or joint.
+
+    ``two`` is 2 in the caller's float type (the float32 stepper stays float32).
+    """
+    if split:
+        k1 = _dv(v0, g0, a, b, d, x)
+        k2 = _dv(v0 + half * k1, g0, a, b, d, x)
+        k3 = _dv(v0 + half * k2, g0, a, b, d, x)
+        k4 = _dv(v0 + h * k3, g0, a, b, d, x)
+        l1 = _dg(g0, tau)
+        l2 = _dg(g0 + half * l1, tau)
+        l3 = _dg(g0 + half * l2, tau)
+        l4 = _dg(g0 + h * l3, tau)
+    else:
+        k1 = _dv(v0, g0, a, b, d, x)
+        l1 = _dg(g0, tau)
+        k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
+        l2 = _dg(g0 + half * l1, tau)
+        k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
+        l3 = _dg(g0 + half * l2, tau)
+        k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
+        l4 = _dg(g0 + h * l3, tau)
+    return v0 + sixth * (k1 + two * k2 + two * k3 + k4), g0 + sixth * (l1 + two * l2 + two * l3 + l4)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event):
     """Store one lane's step after RK4: threshold, reset, IFA2's t_reset rule; True if it fired or diverged.
 
@@ -258,6 +285,7 @@ def _simulate_members(
     forced_div_neuron = shared[4]
     half = 0.5 * h
     sixth = h / 6.0
+    split = integrator == SPLIT
     par = np.zeros((params.shape[2], n, width))  # [field, neuron, lane]: lane loops read contiguous memory
     w_in = np.zeros((n, sources.shape[1], width))
     v = np.zeros((n, width))
@@ -339,44 +367,10 @@ def _simulate_members(
                                 inp[lane] += w_in[i, s_, lane]
                 # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
                 events = False
-                if integrator == SPLIT:
-                    for lane in range(active):
-                        v0 = v[i, lane]
-                        g0 = g[i, lane]
-                        a = par[COL_A, i, lane]
-                        b = par[COL_B, i, lane]
-                        d = par[COL_D, i, lane]
-                        tau = par[COL_TAU, i, lane]
-                        x = inp[lane]
-                        k1 = _dv(v0, g0, a, b, d, x)
-                        k2 = _dv(v0 + half * k1, g0, a, b, d, x)
-                        k3 = _dv(v0 + half * k2, g0, a, b, d, x)
-                        k4 = _dv(v0 + h * k3, g0, a, b, d, x)
-                        l1 = _dg(g0, tau)
-                        l2 = _dg(g0 + half * l1, tau)
-                        l3 = _dg(g0 + half * l2, tau)
-                        l4 = _dg(g0 + h * l3, tau)
-                        events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
-                                        g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired, now, event)
-                else:
-                    for lane in range(active):
-                        v0 = v[i, lane]
-                        g0 = g[i, lane]
-                        a = par[COL_A, i, lane]
-                        b = par[COL_B, i, lane]
-                        d = par[COL_D, i, lane]
-                        tau = par[COL_TAU, i, lane]
-                        x = inp[lane]
-                        k1 = _dv(v0, g0, a, b, d, x)
-                        l1 = _dg(g0, tau)
-                        k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
-                        l2 = _dg(g0 + half * l1, tau)
-                        k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
-                        l3 = _dg(g0 + half * l2, tau)
-                        k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
-                        l4 = _dg(g0 + h * l3, tau)
-                        events |= _fire(i, lane, v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
-                                        g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4), h, par, v, g, t_fire, fired, now, event)
+                for lane in range(active):
+                    v1, g1 = _rk4(split, v[i, lane], g[i, lane], par[COL_A, i, lane], par[COL_B, i, lane], par[COL_D, i, lane],
+                                  par[COL_TAU, i, lane], inp[lane], h, half, sixth, 2.0)
+                    events |= _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event)
                 if record:
                     for lane in range(active):
                         if alive[lane] and event[lane] < 2:

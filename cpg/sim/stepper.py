@@ -22,7 +22,7 @@ from cpg.model.network import (
 )
 from cpg.readout.filter import filter_step, second_stage_alpha
 from cpg.sim.backends import InstanceBase, diverged_error
-from cpg.sim.kernel import _dg, _dv
+from cpg.sim.kernel import _rk4
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -47,32 +47,8 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
                 on = out[j] if (order == GAUSS_SEIDEL and j < i) else prev[j]
                 if on:
                     x += w_in[i, s_]
-            v0 = v[i]
-            g0 = g[i]
-            a = par[i, COL_A]
-            b = par[i, COL_B]
-            d = par[i, COL_D]
-            tau = par[i, COL_TAU]
-            if integrator == SPLIT:
-                k1 = _dv(v0, g0, a, b, d, x)
-                k2 = _dv(v0 + half * k1, g0, a, b, d, x)
-                k3 = _dv(v0 + half * k2, g0, a, b, d, x)
-                k4 = _dv(v0 + h * k3, g0, a, b, d, x)
-                l1 = _dg(g0, tau)
-                l2 = _dg(g0 + half * l1, tau)
-                l3 = _dg(g0 + half * l2, tau)
-                l4 = _dg(g0 + h * l3, tau)
-            else:
-                k1 = _dv(v0, g0, a, b, d, x)
-                l1 = _dg(g0, tau)
-                k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
-                l2 = _dg(g0 + half * l1, tau)
-                k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
-                l3 = _dg(g0 + half * l2, tau)
-                k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
-                l4 = _dg(g0 + h * l3, tau)
-            v1 = v0 + sixth * (k1 + two * k2 + two * k3 + k4)
-            g1 = g0 + sixth * (l1 + two * l2 + two * l3 + l4)
+            v1, g1 = _rk4(integrator == SPLIT, v[i], g[i], par[i, COL_A], par[i, COL_B], par[i, COL_D], par[i, COL_TAU], x,
+                          h, half, sixth, two)
             if not (math.isfinite(v1) and math.isfinite(g1)):
                 diverged[0] = k
                 diverged[1] = i
