@@ -103,3 +103,21 @@ def test_a_run_without_raster_gives_the_same_watch_answers(shared, lanes, monkey
     assert (full.capture_steps >= 0).sum() >= 10 and (full.steps_run < N_STEPS).sum() >= 10  # the watch did answer
     with pytest.raises(ValueError, match="kept no spikes"):
         bare.spikes(0)
+
+
+def test_every_kind_of_run_uses_one_compiled_kernel():
+    """Shared neurons, a watch, traces, no raster, one member or many: one argument layout, so one
+    compiled kernel (each further layout costs a ~30 s compile in a fresh clone)."""
+    members = 2 * MIN_VECTOR_LANES  # two workers: the parallel kernel
+    params, weights = population(12, members, slice(1, None))
+    weights[:, :, 0] = 0.0  # neuron 0 listens to no one: shared, and its spike list reaches the kernel
+    params[:, 0, 1] = 10.0 * params[:, 0, 2] * params[:, 0, 0]  # a = 10 b vthresh: it fires
+    assert simulate_population(params, weights, 200).raster[:, :, 0].any()
+    shared_only = Watch(sequence=(0, 0, 0))  # q depends on the shared neuron alone: its spike list is used
+    mixed = Watch(sequence=(0, 1, 0), captures=((1, 1, 2),))
+    for size in (1, members):
+        for kw in ({}, {"traces": True}, {"watch": shared_only, "spikes": False}, {"watch": mixed},
+                   {"share_invariant": False}):
+            simulate_population(params[:size], weights[:size], 200, **kw)
+    for kernel in (cpg.sim.kernel._kernel_parallel, cpg.sim.kernel._kernel_serial):  # Python's entry points
+        assert len(kernel.signatures) == 1, kernel.signatures

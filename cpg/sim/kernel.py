@@ -490,8 +490,9 @@ def _kernel_serial(
     shared, shared_q, shared_seq, forced_spikes,
     raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged, width, n_workers,
 ):  # pragma: no cover - compiled
+    first = np.int64(0)  # not the literal 0: that would compile a second _simulate_members (~15 s from clean)
     _simulate_members(
-        width, 0, params.shape[0], params, weights, n_steps, h, order, integrator, record,
+        width, first, params.shape[0], params, weights, n_steps, h, order, integrator, record,
         seq, caps, stop_q, sources, n_sources, forced, forced_raster, forced_v, forced_g,
         shared, shared_q, shared_seq, forced_spikes,
         raster, v_out, g_out, steps_run, seq_steps, cap_steps, diverged,
@@ -717,7 +718,9 @@ def _shared_neurons(params: np.ndarray, weights: np.ndarray, forced: np.ndarray,
         v[:, idx] = sub.v[0]
         g[:, idx] = sub.g[0]
     diverged = (int(sub.diverged[0, 0]), int(idx[sub.diverged[0, 1]])) if sub.diverged[0, 0] >= 0 else (-1, -1)
-    shared = _SharedNeurons(raster, v, g, diverged, np.argwhere(raster).astype(np.int64), {})
+    # C order: np.argwhere's result is Fortran-ordered, and a second layout compiles a second kernel (~30 s from clean)
+    spikes = np.ascontiguousarray(np.argwhere(raster), dtype=np.int64)
+    shared = _SharedNeurons(raster, v, g, diverged, spikes, {})
     _SHARED_RUNS[key] = shared
     if len(_SHARED_RUNS) > _SHARED_RUNS_KEPT:
         _SHARED_RUNS.popitem(last=False)
