@@ -168,7 +168,7 @@ def summed_signals(raster: np.ndarray, gains: np.ndarray) -> np.ndarray:
     The one summer: `joint_signals`, the human fitness and the controller backends add the
     same terms in the same order, so their sums agree bit for bit.
     """
-    raster = np.asarray(raster)
+    raster = np.ascontiguousarray(raster)  # one memory layout, one compiled `_summed`
     gains = np.ascontiguousarray(gains, dtype=np.float64)
     if raster.ndim != 3 or gains.shape != (raster.shape[0], raster.shape[2]):
         raise UserError(f"summed_signals: raster (P, S, K) and gains (P, K) expected, got {raster.shape} and {gains.shape}")
