@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 
 from cpg.errors import UserError
 from cpg.io.text import read_text
@@ -88,11 +87,13 @@ def record_number(path: str | Path, line: int, record: Mapping[str, str], column
     return number(path, line, column, record[column])
 
 
-def read_table(path: str | Path, required: Sequence[str], text: Sequence[str] = ()) -> pd.DataFrame:
+def read_table(path: str | Path, required: Sequence[str], text: Sequence[str] = ()) -> "pd.DataFrame":
     """A CSV table with its `required` columns present and, unless named in `text`, numeric.
 
     Empty numeric cells are allowed (NaN; callers that need every value check finiteness).
     """
+    import pandas as pd  # here, not at the top: jobs that read only plain tables skip its ~0.6 s import
+
     path = Path(path)
     header, rows = read_rows(path, required)
     try:
