@@ -129,6 +129,20 @@ def test_fitness_matches_an_independent_recomputation(hco, initial):
     assert fit(silent[None])[0] == math.inf
 
 
+def test_the_ga_objective_is_evaluate_without_its_arrays_bit_for_bit(hco, initial):
+    """`fit(genes)` reads the raster in one compiled pass; `evaluate` sums, filters and scales in numpy."""
+    tgt = make_target(sine_cycle(), "left", "knee", 1.5, 0.01)
+    rng = np.random.default_rng(4)
+    genes = initial[None] * np.exp(rng.normal(0.0, 0.4, (40, initial.size)))
+    genes[:, 12:18] *= rng.choice([-1.0, 1.0], (40, 6))  # summer gains of both signs
+    genes[3, 12:18] = 0.0  # silent summer: the worst member
+    for survivors in (("CPG3", "CPG4", "CPG5", "CPG6", "CPG7", "CPG8"), ("CPG4", "CPG7")):
+        fit = ControllerFitness(hco, tgt, survivors)
+        fused, full = fit(genes), fit.evaluate(genes).mse
+        assert fused[3] == math.inf and np.isfinite(fused).sum() >= 30
+        np.testing.assert_array_equal(fused, full)
+
+
 def stub(scores):
     """An objective that scores a network by its survivors only (a lookup table)."""
     def evaluate(genes, survivors):

@@ -68,15 +68,24 @@ def filter_step(s, h, fc1, A, B, alpha2, x, y, lasttime, tspike, zero, one, two_
         tspike += h
     rc1 = (one + A * lasttime) / (two_pi * fc1)
     alpha1 = h / (rc1 + h)
-    x = alpha1 * s * (one + B * lasttime) + (one - alpha1) * x
-    y = alpha2 * x + (one - alpha2) * y
+    x, y = rc_stages(s, one + B * lasttime, alpha1, alpha2, x, y, one)
     return x, y, lasttime, tspike
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def second_stage_alpha(h, fc2, one, two_pi):  # pragma: no cover - compiled
-    """The second stage's constant coefficient h / (RC2 + h)."""
-    return h / (one / (two_pi * fc2) + h)
+def rc_stages(s, gain, alpha1, alpha2, x, y, one):  # pragma: no cover - compiled
+    """The two RC stages on one sample: returns (x, y). With A = B = 0 the gain is 1 and alpha1
+    is `constant_alpha(h, fc1)` at every sample, so a caller can hoist both out of its loop."""
+    x = alpha1 * s * gain + (one - alpha1) * x
+    y = alpha2 * x + (one - alpha2) * y
+    return x, y
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def constant_alpha(h, fc, one, two_pi):  # pragma: no cover - compiled
+    """A stage's coefficient h / (RC + h) when its RC is the constant 1 / (2 pi fc): always the
+    second stage's, and the first stage's when A = 0 (then (1 + A lasttime) is exactly 1)."""
+    return h / (one / (two_pi * fc) + h)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -84,7 +93,7 @@ def _filter_members(signal, h, fc1, fc2, A, B):  # pragma: no cover - compiled
     P, S = signal.shape
     out = np.empty((P, S))
     for p in range(P):
-        alpha2 = second_stage_alpha(h, fc2[p], 1.0, TWO_PI)
+        alpha2 = constant_alpha(h, fc2[p], 1.0, TWO_PI)
         x = 0.0
         y = 0.0
         lasttime = 0.0

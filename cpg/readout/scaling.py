@@ -21,8 +21,13 @@ def calibrate(reference: np.ndarray, axis: int = -1) -> tuple[np.ndarray, np.nda
     then only reached by a signal of size 1).
     """
     ref = np.asarray(reference, dtype=np.float64)
-    top = np.max(ref, axis=axis)
-    bottom = -np.min(ref, axis=axis)
+    return divisors(np.max(ref, axis=axis), np.min(ref, axis=axis))
+
+
+def divisors(top, bottom) -> tuple[np.ndarray, np.ndarray]:
+    """`calibrate` from the window's extremes (its maximum, its minimum) found elsewhere."""
+    top = np.asarray(top, dtype=np.float64)
+    bottom = -np.asarray(bottom, dtype=np.float64)
     top = np.where(top > 0, top, 1.0)
     bottom = np.where(bottom > 0, bottom, 1.0)
     if top.ndim == 0:

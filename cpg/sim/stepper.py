@@ -20,7 +20,7 @@ from cpg.model.network import (
     COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
     ORDER_CODES, SPLIT,
 )
-from cpg.readout.filter import filter_step, second_stage_alpha
+from cpg.readout.filter import filter_step, constant_alpha
 from cpg.sim.backends import InstanceBase, diverged_error
 from cpg.sim.kernel import _rk4
 
@@ -125,7 +125,7 @@ class NumbaInstance(InstanceBase):
         self.h = T(net.h)
         for name in ("par", "w_in", "term_gain", "filt", "scale"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=self.dtype))
-        self.filt[:, 4] = [second_stage_alpha(self.h, fc2, T(1.0), self.consts[5]) for fc2 in self.filt[:, 1]]
+        self.filt[:, 4] = [constant_alpha(self.h, fc2, T(1.0), self.consts[5]) for fc2 in self.filt[:, 1]]
         self.order = ORDER_CODES[net.order]
         self.integrator = INTEGRATOR_CODES[net.integrator]
         super().__init__(controller)

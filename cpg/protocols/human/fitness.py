@@ -8,14 +8,16 @@ docstring).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
 from cpg.readout.angles import summed_signals
-from cpg.readout.filter import lowpass_members
-from cpg.readout.scaling import apply_scale, calibrate
+from cpg.readout.filter import TWO_PI, constant_alpha, lowpass_members, rc_stages
+from cpg.readout.scaling import apply_scale, calibrate, divisors
 from cpg.search.objectives import gene_array
 from cpg.sim.kernel import SimResult, simulate_population, steps_for
 from cpg.protocols.human.network import (
@@ -51,6 +53,50 @@ class Window:
         n_steps = stop
         sample = np.rint((T + target.t_s) / h).astype(np.int64)
         return cls(n_steps=n_steps, ref_start=start, ref_stop=stop, sample_steps=np.minimum(sample, n_steps - 1))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _window_readout(raster, first, gains, h, fc1, fc2, ref_start, ref_stop, sample_steps):  # pragma: no cover - compiled
+    """`evaluate`'s summer and filter in one pass, keeping only what the score reads.
+
+    Returns the filtered signal at the sample steps (n, P: its transpose has the layout of
+    ``y[:, steps]``, so numpy's mean adds the squared errors in `evaluate`'s order), its
+    maximum and minimum over [ref_start, ref_stop), whether any summed sample is non-zero,
+    and whether all are finite. The terms are added and filtered in `summed_signals`' and
+    `lowpass_members`' order (A = B = 0: `rc_stages` with gain 1 and a constant alpha1), so
+    the numbers are theirs bit for bit.
+    """
+    P, S, _ = raster.shape
+    K = gains.shape[1]
+    sampled = np.zeros((sample_steps.shape[0], P))
+    top = np.empty(P)
+    bottom = np.empty(P)
+    spiking = np.zeros(P, dtype=np.bool_)
+    finite = np.ones(P, dtype=np.bool_)
+    y_row = np.empty(S)
+    for p in range(P):
+        alpha1 = constant_alpha(h, fc1[p], 1.0, TWO_PI)
+        alpha2 = constant_alpha(h, fc2[p], 1.0, TWO_PI)
+        x = 0.0
+        y = 0.0
+        for s in range(S):
+            acc = 0.0
+            for k in range(K):
+                acc += gains[p, k] * np.float64(raster[p, s, first + k])
+            if acc != 0.0:
+                spiking[p] = True
+                finite[p] &= math.isfinite(acc)
+            x, y = rc_stages(acc, 1.0, alpha1, alpha2, x, y, 1.0)
+            y_row[s] = y
+        hi, lo = -math.inf, math.inf
+        for s in range(ref_start, ref_stop):
+            hi = max(hi, y_row[s])
+            lo = min(lo, y_row[s])
+        top[p] = hi
+        bottom[p] = lo
+        for j in range(sample_steps.shape[0]):
+            sampled[j, p] = y_row[sample_steps[j]]
+    return sampled, top, bottom, spiking, finite
 
 
 @dataclass
@@ -105,4 +151,20 @@ class ControllerFitness:
         return Evaluation(mse=score, filtered=y, summed=summed, sampled=sampled, result=result, scale=scale)
 
     def __call__(self, genes) -> np.ndarray:
-        return self.evaluate(genes).mse
+        """`evaluate(genes).mse` without its (P, S) arrays: the GA's objective."""
+        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
+        win = self.window
+        params, weights = population_arrays(self.hco, genes, self.survivors)
+        result = simulate_population(params, weights, win.n_steps, h=self.h)
+        A = np.ascontiguousarray(genes[:, [motor_gene_indices(m)[2] for m in self.survivors]])
+        fc1, fc2 = (np.ascontiguousarray(genes[:, _gene(g)]) for g in ("fc1_hz", "fc2_hz"))
+        raw, top, bottom, spiking, finite = _window_readout(result.raster, 2, A, self.h, fc1, fc2, win.ref_start,
+                                                            win.ref_stop, win.sample_steps)
+        failed = (result.diverged[:, 0] >= 0) | ~spiking
+        if not finite[~failed].all():
+            raise UserError("filter: the signal contains NaN or infinite samples")
+        positive, negative = divisors(top, bottom)
+        lo, hi = self.target.range_deg
+        score = mse(self.target.angle_deg, apply_scale(raw.T, lo, hi, positive[:, None], negative[:, None]))
+        score[failed | ~np.isfinite(score)] = np.inf
+        return score
