@@ -97,11 +97,19 @@ class Window:
 
 def fit(signal: np.ndarray, wave: np.ndarray, joint: Joint, params: FilterParams, w: Window) -> JointFit:
     """Filter and scale `signal` as `joint` would with `params`; measure lag and ripple in the window."""
+    return _fit(signal, _wave_phase_deg(wave, w), joint, params, w)
+
+
+def _wave_phase_deg(wave: np.ndarray, w: Window) -> float:
+    segment = wave[w.start:w.stop]
+    return fundamental_phase_deg(segment, np.arange(segment.size) * w.h, w.frequency_hz)
+
+
+def _fit(signal: np.ndarray, wave_phase_deg: float, joint: Joint, params: FilterParams, w: Window) -> JointFit:
     y = lowpass(signal, w.h, params)
     angle = scale(y, joint.min_angle, joint.max_angle, reference=y[w.scale_from:])[w.start:w.stop]
     t = np.arange(angle.size) * w.h
-    lag = (fundamental_phase_deg(angle, t, w.frequency_hz)
-           - fundamental_phase_deg(wave[w.start:w.stop], t, w.frequency_hz)) % 360.0
+    lag = (fundamental_phase_deg(angle, t, w.frequency_hz) - wave_phase_deg) % 360.0
     r = ripple(angle[::w.servo_stride], w.servo_stride * w.h, 1.0 / w.frequency_hz)
     return JointFit(params, float(lag), r.extra_reversals_per_period, r.amplitude_deg)
 
@@ -118,8 +126,9 @@ def tune(signal: np.ndarray, wave: np.ndarray, joint: Joint, grid: FilterGrid, t
     to the earlier candidate in grid order, so the choice is deterministic.
     """
     best, best_key = None, None
+    wave_phase = _wave_phase_deg(wave, w)  # the same for every candidate
     for params in grid.candidates(joint.filter.fc1):
-        f = fit(signal, wave, joint, params, w)
+        f = _fit(signal, wave_phase, joint, params, w)
         key = (f.extra_reversals_per_period, lag_error_deg(f.lag_deg, target_lag_deg))
         if best_key is None or key < best_key:
             best, best_key = f, key
