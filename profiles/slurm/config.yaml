@@ -16,9 +16,9 @@ slurm-init-seconds-before-status-checks: 20
 default-resources:
   mem_mb: 2000
   runtime: 30                   # minutes
-# CPUs per job: --cores (2 from profiles/default, which Snakemake applies after this profile).
-# A GA chain (threads: workflow.cores) spreads its populations over that many, and a group of
-# seeds runs that many side by side, the rest in series. On bigger nodes pass e.g. --cores 16.
+# CPUs per job: the rule's threads (1 for every GA job; the hardware runs take --cores). A group
+# of seeds runs --cores of them side by side (2 from profiles/default, which Snakemake applies
+# after this profile), the rest in series. On bigger nodes pass e.g. --cores 16.
 # jobs of one group that SLURM runs as one allocation (one sbatch per bundle, not per seed)
 group-components:
   stage_statistics_seeds: 10    # 10 seeds of stages 1+2 per SLURM job

@@ -40,6 +40,7 @@ rule canonical_networks:
         directory=directory(f"{CAN}/networks_1p5hz"),
     params:
         settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
+    priority: PRIORITY["long"]
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=2000,
@@ -70,6 +71,7 @@ rule canonical_application:
         directory=directory(f"{CAN}/application"),
     params:
         settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
+    priority: PRIORITY["canonical_application"]
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=2000,

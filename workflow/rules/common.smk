@@ -52,6 +52,21 @@ os.environ.setdefault("SOURCE_DATE_EPOCH", _commit_time())
 # so the next run does not overwrite it.
 os.environ.setdefault("CPG_RUN_ID", time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + f"-{os.getpid()}")
 
+# Scheduling (higher runs first among the jobs that are ready). On a few cores the order decides the
+# wall time: the gait cycle gates the human-controller runs, stage 1 gates the stage-2 sweeps, which
+# gate the Canonical application (the longest single job); among the rest, long chains go first so
+# no core is left alone with one at the end. Issue 14: in Snakemake's own order the stage-1 sweep
+# started after 150 s of a 235 s run.
+PRIORITY = {
+    "gait_ingest": 50,
+    "stage1_frequency_sweep": 40,
+    "stage2_phase_sweep": 30,
+    "canonical_application": 20,
+    "human_controller_evolve": 20,
+    "long": 10,  # knee seeds (up to a minute), the 1.5 Hz networks
+    "stage2_phase_seed": 5,  # ten short jobs ahead of the stage-2 section (25 s)
+}
+
 # Final outputs of every stage; each rule file appends its own, `rule all` asks for them.
 STAGE_TARGETS = []
 # Report fragments in report order; each stage file appends its section.html.

@@ -13,6 +13,7 @@ rule gait_ingest:
         section="results/gait/section.html",
     params:
         settings=settings("seed", "gait"),  # rerun when these config sections change
+    priority: PRIORITY["gait_ingest"]
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,

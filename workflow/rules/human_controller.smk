@@ -22,7 +22,8 @@ rule human_controller_evolve:
         seed=HUMAN["seed"],
     wildcard_constraints:
         joint="hip|knee",
-    threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
+    priority: PRIORITY["human_controller_evolve"]
+    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,
         runtime=60,  # minutes
@@ -50,6 +51,7 @@ rule human_controller_seed:
         seed=r"\d+",
     group:
         "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
+    priority: lambda wc: PRIORITY["long"] if wc.joint == "knee" else 0  # knee runs take 3-10x longer
     threads: 1  # seeds run side by side
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,

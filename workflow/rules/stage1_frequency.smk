@@ -13,7 +13,8 @@ rule stage1_frequency_sweep:
         history=f"{S1}/history.csv",
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
-    threads: workflow.cores  # a serial chain of GA generations: the kernel spreads each population over all cores
+    priority: PRIORITY["stage1_frequency_sweep"]
+    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,
         runtime=30,  # minutes

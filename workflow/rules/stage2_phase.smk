@@ -20,6 +20,7 @@ rule stage2_phase_sweep:
         history=f"{S2}/history/{{sweep}}.csv",
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+    priority: PRIORITY["stage2_phase_sweep"]
     threads: 1  # the sweeps run side by side
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,
@@ -45,6 +46,7 @@ rule stage2_phase_seed:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     group:
         "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
+    priority: PRIORITY["stage2_phase_seed"]
     threads: 1  # seeds run side by side
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
         mem_mb=1000,
