@@ -24,6 +24,7 @@ from cpg.hardware.servo_model import simulate_adc
 from cpg.hardware.session import finalise, run_session
 from cpg.hardware.virtual import ServoSettings, VirtualRobot
 from cpg.record import read_mcap
+from child_process import interruptible
 
 REPO = Path(__file__).resolve().parents[1]
 CONTROLLER = REPO / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
@@ -247,7 +248,8 @@ def test_ctrl_c_stops_the_robot_first_then_writes_the_recordings(robot, table, t
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cpg.cli", "hw", "run", "--port", robot.port, "--mode", "table", str(table),
            "--duration", "10", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True,
+                            preexec_fn=interruptible)
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         time.sleep(0.2)

@@ -20,6 +20,7 @@ from cpg.cli import main
 from cpg.commands.common import Progress
 from cpg.model.network import load_network
 from cpg.sim.kernel import simulate
+from child_process import interruptible
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "half_centre.yaml"
@@ -174,7 +175,7 @@ def test_ctrl_c_exits_130_with_one_line_and_no_half_file(tmp_path):
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "cpg", "simulate", str(EXAMPLE), "--duration", "5e4", "--out",
                              str(out), "--traces", "--no-record"], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=interruptible)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (out.exists() and any(out.iterdir())):
         time.sleep(0.05)

@@ -1,0 +1,14 @@
+"""Starting child processes that a test interrupts with SIGINT, as a terminal's Ctrl-C would."""
+
+import signal
+
+
+def interruptible() -> None:
+    """`preexec_fn` for such children: SIGINT at its default disposition and not blocked.
+
+    A child inherits its parent's ignored signals and signal mask. Once, in a fresh-clone CI
+    run, every such child of one pytest worker let SIGINT pass unseen (the runs ended on their
+    own or timed out), so the three Ctrl-C tests failed for a reason outside the program.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
