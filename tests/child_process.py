@@ -1,6 +1,8 @@
-"""Starting child processes that a test interrupts with SIGINT, as a terminal's Ctrl-C would."""
+"""Child processes that a test interrupts with SIGINT, started as a terminal's Ctrl-C would find them."""
 
+import contextlib
 import signal
+import subprocess
 
 
 def interruptible() -> None:
@@ -12,3 +14,15 @@ def interruptible() -> None:
     """
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+@contextlib.contextmanager
+def interruptible_child(cmd, **popen_kwargs):
+    """`subprocess.Popen(cmd)` with `interruptible`, killed if the test ends (or fails) while it still runs."""
+    proc = subprocess.Popen(cmd, preexec_fn=interruptible, **popen_kwargs)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -24,7 +24,7 @@ from cpg.hardware.servo_model import simulate_adc
 from cpg.hardware.session import finalise, run_session
 from cpg.hardware.virtual import ServoSettings, VirtualRobot
 from cpg.record import read_mcap
-from child_process import interruptible
+from child_process import interruptible_child
 
 REPO = Path(__file__).resolve().parents[1]
 CONTROLLER = REPO / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
@@ -248,15 +248,14 @@ def test_ctrl_c_stops_the_robot_first_then_writes_the_recordings(robot, table, t
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cpg.cli", "hw", "run", "--port", robot.port, "--mode", "table", str(table),
            "--duration", "10", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True,
-                            preexec_fn=interruptible)
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        time.sleep(0.2)
-        if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
-            break
-    proc.send_signal(signal.SIGINT)
-    stdout, _ = proc.communicate(timeout=30)
+    with interruptible_child(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True) as proc:
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
+                break
+        proc.send_signal(signal.SIGINT)
+        stdout, _ = proc.communicate(timeout=30)
     assert proc.returncode == 1 and "interrupted (Ctrl-C)" in stdout and "robot stopped;" in stdout
     ack = _robot_state(robot.port)
     assert ack.state == p.STATE_IDLE and ack.reason == p.REASON_HOST_STOP  # told to stop, not left to its watchdog

@@ -20,7 +20,7 @@ from cpg.cli import main
 from cpg.commands.common import Progress
 from cpg.model.network import load_network
 from cpg.sim.kernel import simulate
-from child_process import interruptible
+from child_process import interruptible_child
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "half_centre.yaml"
@@ -173,15 +173,15 @@ def test_progress_bar_appears_on_long_runs_only():
 
 def test_ctrl_c_exits_130_with_one_line_and_no_half_file(tmp_path):
     out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, "-m", "cpg", "simulate", str(EXAMPLE), "--duration", "5e4", "--out",
-                             str(out), "--traces", "--no-record"], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-                            text=True, preexec_fn=interruptible)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (out.exists() and any(out.iterdir())):
-        time.sleep(0.05)
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    with interruptible_child([sys.executable, "-m", "cpg", "simulate", str(EXAMPLE), "--duration", "5e4", "--out",
+                              str(out), "--traces", "--no-record"], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
+                             text=True) as proc:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (out.exists() and any(out.iterdir())):
+            time.sleep(0.05)
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
     assert list(out.iterdir()) == []  # the temporary files are gone, nothing half-written remains

@@ -15,7 +15,7 @@ from cpg.errors import UserError
 from cpg.model.network import Connection, Network, Neuron
 from cpg.record import Recorder, read_mcap, record_simulation, rrd_differences, rrd_equal, run_metadata
 from cpg.sim.kernel import simulate
-from child_process import interruptible
+from child_process import interruptible_child
 
 HCO_NEURON = dict(vthresh=0.4, a=10.0, b=20.0, ginc=0.015, d=-25.94, tau=1.63)
 HCO = Network(
@@ -69,12 +69,12 @@ def test_ctrl_c_during_a_recording_leaves_no_half_file(tmp_path):
                 if k == 2:
                     print("logging", flush=True)
     """)
-    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             preexec_fn=interruptible)
-    assert child.stdout.readline().strip() == "logging"
-    assert any(tmp_path.iterdir())  # the temporaries exist while it writes
-    child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=60)
+    with interruptible_child([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True) as child:
+        assert child.stdout.readline().strip() == "logging"
+        assert any(tmp_path.iterdir())  # the temporaries exist while it writes
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=60)
     assert child.returncode != 0 and "KeyboardInterrupt" in err
     assert list(tmp_path.iterdir()) == []
 
