@@ -223,16 +223,21 @@ def test_full_disk_stops_the_robot_first(robot, table, tmp_path):
     assert _robot_state(robot.port).state == p.STATE_IDLE
 
 
+def wait_for_samples(out: Path, timeout_s: float = 20.0) -> None:
+    """Until the running host has journalled a few samples (or `timeout_s` passed)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        time.sleep(0.2)
+        if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
+            break
+
+
 def test_killed_host_leaves_a_readable_journal_and_a_stopped_robot(robot, table, tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cpg.cli", "hw", "run", "--port", robot.port, "--mode", "table", str(table),
            "--duration", "10", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=REPO)
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        time.sleep(0.2)
-        if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
-            break
+    wait_for_samples(out)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     time.sleep(0.7)
@@ -249,11 +254,7 @@ def test_ctrl_c_stops_the_robot_first_then_writes_the_recordings(robot, table, t
     cmd = [sys.executable, "-m", "cpg.cli", "hw", "run", "--port", robot.port, "--mode", "table", str(table),
            "--duration", "10", "--out", str(out)]
     with interruptible_child(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=REPO, text=True) as proc:
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            time.sleep(0.2)
-            if (out / "samples.csv").exists() and (out / "samples.csv").stat().st_size > 3000:
-                break
+        wait_for_samples(out)
         proc.send_signal(signal.SIGINT)
         stdout, _ = proc.communicate(timeout=30)
     assert proc.returncode == 1 and "interrupted (Ctrl-C)" in stdout and "robot stopped;" in stdout
