@@ -175,17 +175,24 @@ def summed_signals(raster: np.ndarray, gains: np.ndarray) -> np.ndarray:
     return _summed(raster, gains)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def summed_sample(raster, p, s, first, gains):  # pragma: no cover - compiled
+    """((0 + g0 r0) + g1 r1) + ... for member p at step s, the terms in raster columns first, first + 1, ...:
+    the one order of the summer's additions (compiled callers that read a raster in place use it)."""
+    acc = 0.0
+    for k in range(gains.shape[1]):
+        acc += gains[p, k] * np.float64(raster[p, s, first + k])
+    return acc
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _summed(raster, gains):  # pragma: no cover - compiled
-    """out[p, s] = ((0 + g0 r0) + g1 r1) + ...: numpy's term-by-term sum, without its temporaries."""
-    P, S, K = raster.shape
+    """out[p, s] = `summed_sample`: numpy's term-by-term sum, without its temporaries."""
+    P, S, _ = raster.shape
     out = np.zeros((P, S))
     for p in range(P):
         for s in range(S):
-            acc = 0.0
-            for k in range(K):
-                acc += gains[p, k] * np.float64(raster[p, s, k])
-            out[p, s] = acc
+            out[p, s] = summed_sample(raster, p, s, 0, gains)
     return out
 
 

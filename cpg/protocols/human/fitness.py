@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
-from cpg.readout.angles import summed_signals
+from cpg.readout.angles import summed_sample, summed_signals
 from cpg.readout.filter import TWO_PI, constant_alpha, lowpass_members, rc_stages
 from cpg.readout.scaling import apply_scale, calibrate, divisors
 from cpg.search.objectives import gene_array
@@ -67,7 +67,6 @@ def _window_readout(raster, first, gains, h, fc1, fc2, ref_start, ref_stop, samp
     the numbers are theirs bit for bit.
     """
     P, S, _ = raster.shape
-    K = gains.shape[1]
     sampled = np.zeros((sample_steps.shape[0], P))
     top = np.empty(P)
     bottom = np.empty(P)
@@ -80,9 +79,7 @@ def _window_readout(raster, first, gains, h, fc1, fc2, ref_start, ref_stop, samp
         x = 0.0
         y = 0.0
         for s in range(S):
-            acc = 0.0
-            for k in range(K):
-                acc += gains[p, k] * np.float64(raster[p, s, first + k])
+            acc = summed_sample(raster, p, s, first, gains)
             if acc != 0.0:
                 spiking[p] = True
                 finite[p] &= math.isfinite(acc)
@@ -132,39 +129,39 @@ class ControllerFitness:
 
     def evaluate(self, genes, *, n_steps: int | None = None, traces: bool = False) -> Evaluation:
         """Simulate, sum, filter, scale (by the second period) and score a population."""
-        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
         win = self.window
-        steps = win.n_steps if n_steps is None else max(int(n_steps), win.n_steps)
-        params, weights = population_arrays(self.hco, genes, self.survivors)
-        result = simulate_population(params, weights, steps, h=self.h, traces=traces)
-        A = genes[:, [motor_gene_indices(m)[2] for m in self.survivors]]
+        genes, result, A = self._simulate(genes, win.n_steps if n_steps is None else max(int(n_steps), win.n_steps), traces)
         summed = summed_signals(result.raster[:, :, 2:], A)
         failed = (result.diverged[:, 0] >= 0) | ~(summed != 0).any(axis=1)
         summed[failed] = 0.0
         y = lowpass_members(summed, self.h, genes[:, _gene("fc1_hz")], genes[:, _gene("fc2_hz")])
-        lo, hi = self.target.range_deg
-        positive, negative = calibrate(y[:, win.ref_start:win.ref_stop])
-        scale = (lo, hi, positive[:, None], negative[:, None])
-        sampled = apply_scale(y[:, win.sample_steps], *scale)
-        score = mse(self.target.angle_deg, sampled)
-        score[failed | ~np.isfinite(score)] = np.inf
+        score, sampled, scale = self._score(y[:, win.sample_steps], *calibrate(y[:, win.ref_start:win.ref_stop]), failed)
         return Evaluation(mse=score, filtered=y, summed=summed, sampled=sampled, result=result, scale=scale)
 
     def __call__(self, genes) -> np.ndarray:
         """`evaluate(genes).mse` without its (P, S) arrays: the GA's objective."""
-        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
         win = self.window
-        params, weights = population_arrays(self.hco, genes, self.survivors)
-        result = simulate_population(params, weights, win.n_steps, h=self.h)
-        A = np.ascontiguousarray(genes[:, [motor_gene_indices(m)[2] for m in self.survivors]])
+        genes, result, A = self._simulate(genes, win.n_steps, False)
         fc1, fc2 = (np.ascontiguousarray(genes[:, _gene(g)]) for g in ("fc1_hz", "fc2_hz"))
         raw, top, bottom, spiking, finite = _window_readout(result.raster, 2, A, self.h, fc1, fc2, win.ref_start,
                                                             win.ref_stop, win.sample_steps)
         failed = (result.diverged[:, 0] >= 0) | ~spiking
         if not finite[~failed].all():
             raise UserError("filter: the signal contains NaN or infinite samples")
-        positive, negative = divisors(top, bottom)
+        return self._score(raw.T, *divisors(top, bottom), failed)[0]
+
+    def _simulate(self, genes, n_steps: int, traces: bool):
+        """(checked genes, the population's run, summer gains (P, survivors))."""
+        genes = gene_array(genes, GENE_NAMES, "genes", UserError)
+        params, weights = population_arrays(self.hco, genes, self.survivors)
+        result = simulate_population(params, weights, n_steps, h=self.h, traces=traces)
+        return genes, result, np.ascontiguousarray(genes[:, [motor_gene_indices(m)[2] for m in self.survivors]])
+
+    def _score(self, at_samples, positive, negative, failed):
+        """(MSE with +inf for failed members, the scaled samples, the scale) from the filtered signal at the samples."""
         lo, hi = self.target.range_deg
-        score = mse(self.target.angle_deg, apply_scale(raw.T, lo, hi, positive[:, None], negative[:, None]))
+        scale = (lo, hi, positive[:, None], negative[:, None])
+        sampled = apply_scale(at_samples, *scale)
+        score = mse(self.target.angle_deg, sampled)
         score[failed | ~np.isfinite(score)] = np.inf
-        return score
+        return score, sampled, scale
