@@ -1,6 +1,8 @@
 """The human-like controller (SPEC 7): targets, fitness, wiring, pruning rule, combined network."""
 
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -141,6 +143,14 @@ def test_the_ga_objective_is_evaluate_without_its_arrays_bit_for_bit(hco, initia
         fused, full = fit(genes), fit.evaluate(genes).mse
         assert fused[3] == math.inf and np.isfinite(fused).sum() >= 30
         np.testing.assert_array_equal(fused, full)
+
+
+def test_a_human_seed_job_does_not_import_pandas():
+    """The human seed jobs read plain tables only: pandas (0.6 s of each job's start-up) stays out."""
+    code = ("import sys; import cpg.protocols.human, cpg.gait, cpg.pipeline, cpg.model.controller; "
+            "print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
 
 
 def stub(scores):
