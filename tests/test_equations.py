@@ -1,0 +1,216 @@
+"""The model's equations in one module (`cpg.sim.equations`): every engine gives the bits it gave before.
+
+`engine_runs()` runs each engine that integrates the neuron equations (the batched kernel, the
+numba controller backend in float64 and float32, the streaming simulator, the fixed-point range
+analysis, the stepped-input demo, the filter) on fixed inputs and condenses each output to exact
+values (spike lists, float hex strings, SHA-256 digests of whole arrays). The fixture
+tests/data/equations/engine_runs.json holds what the code gave before the equations moved into one
+module (recorded at commit 4a20b63 with ``python tests/test_equations.py --record``); the tests
+compare today's engines against it key by key. The engines' agreement with the plain-Python
+oracle (cpg/sim/reference.py) is tested where it always was (test_kernel_vs_oracle.py,
+test_controller.py, test_io_stream.py).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+FIXTURE = ROOT / "tests" / "data" / "equations" / "engine_runs.json"
+THESIS = ROOT / "data" / "thesis"
+
+
+def digest(a: np.ndarray) -> str:
+    a = np.ascontiguousarray(a)
+    return f"{a.dtype.str}{a.shape}:" + hashlib.sha256(a.tobytes()).hexdigest()
+
+
+def spike_list(raster: np.ndarray) -> list:
+    """[count, digest of the (step, neuron) pairs] of a (steps, neurons) raster."""
+    where = np.argwhere(raster).astype(np.int64)
+    return [len(where), digest(where)]
+
+
+def exact(a) -> list:
+    """Floats as hex strings (exact, -0.0 and inf included)."""
+    return [float(x).hex() for x in np.asarray(a, dtype=np.float64).ravel()]
+
+
+def _kernel_runs(out: dict) -> None:
+    from cpg.sim.kernel import Watch, simulate_population
+    from test_kernel_vs_oracle import as_arrays, random_network
+
+    for order in ("gauss-seidel", "jacobi"):
+        for integrator in ("split", "joint"):
+            rng = np.random.default_rng(zlib.crc32(f"equations/{order}/{integrator}".encode()))
+            for k in range(6):
+                params, weights = as_arrays(*random_network(rng))
+                res = simulate_population(params, weights, 400, order=order, integrator=integrator, traces=True)
+                out[f"kernel/{order}/{integrator}/{k}"] = {
+                    "spikes": spike_list(res.raster[0]), "diverged": res.diverged.tolist(),
+                    "v": digest(res.v), "g": digest(res.g), "v_last": exact(res.v[0, -1]),
+                }
+    # a population on two workers with shared neurons and a watch (the GA's path)
+    rng = np.random.default_rng(7)
+    neurons, links = random_network(rng)
+    while len(neurons) < 4:
+        neurons, links = random_network(rng)
+    params, weights = as_arrays(neurons, links)
+    P = 61
+    params, weights = np.repeat(params, P, axis=0), np.repeat(weights, P, axis=0)
+    last = len(neurons) - 1
+    weights[:, last, :] = 0.0
+    params[1:, last, 1] *= rng.uniform(0.2, 5.0, size=P - 1)
+    for integrator in ("split", "joint"):
+        for traces in (False, True):
+            res = simulate_population(params, weights, 500, integrator=integrator, traces=traces,
+                                      watch=Watch((0, 1, 0), ((last, 0, 2),), 2))
+            out[f"kernel/population/{integrator}/traces={traces}"] = {
+                "raster": digest(res.raster), "steps_run": res.steps_run.tolist(),
+                "sequence_steps": res.sequence_steps.tolist(), "capture_steps": res.capture_steps.tolist(),
+                "diverged": res.diverged.tolist(), "v": digest(res.v) if traces else None,
+                "g": digest(res.g) if traces else None,
+            }
+
+
+def _objective_runs(out: dict) -> None:
+    import pandas as pd
+
+    from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
+
+    t12 = pd.read_csv(THESIS / "table12_stage1_frequency.csv")
+    t13 = pd.read_csv(THESIS / "table13_stage2_phase.csv")
+    osc = t12[t12.frequency_hz == 0.5][list(STAGE1_GENES)].to_numpy(float)[0]
+    trial = t13[(t13.frequency_hz == 0.5) & (t13.phase_deg == 90.0)][list(STAGE2_GENES)].to_numpy(float)[0]
+    rng = np.random.default_rng(2006)
+    genes = np.repeat(trial[None], 60, axis=0)
+    genes[1:] *= rng.uniform(0.0, 5.0, size=(59, trial.size))
+    for integrator in ("split", "joint"):
+        out[f"objective/phases/{integrator}"] = exact(phases(genes, osc, 0.5, 90.0, integrator=integrator).fitness)
+    oscs = np.repeat(osc[None], 60, axis=0) * rng.uniform(0.5, 2.0, size=(60, osc.size))
+    out["objective/oscillations"] = exact(oscillations(oscs, 0.5).fitness)
+
+
+def _stepper_runs(out: dict) -> None:
+    from cpg.errors import UserError
+    from test_controller import hco_controller, random_controller
+
+    controllers = [("hco", hco_controller())] + [(f"random{s}", random_controller(s)) for s in range(8)]
+    for name, ctl in controllers:
+        for dtype in ("float64", "float32"):
+            inst = ctl.make_instance("numba", dtype=dtype)
+            try:
+                run = inst.run(20, traces=True)
+            except UserError as exc:
+                out[f"stepper/{name}/{dtype}"] = {"error": str(exc)}
+                continue
+            st = inst.state()
+            out[f"stepper/{name}/{dtype}"] = {
+                "raster": digest(run.raster), "angles": digest(run.angles_deg), "commands": digest(run.commands_deg),
+                "v": digest(run.v), "g": digest(run.g),
+                "state": [exact(a) for a in (st.v, st.g, st.t_fire, st.x, st.y, st.lasttime, st.tspike)],
+            }
+
+
+def _stream_runs(out: dict) -> None:
+    from cpg.io.stream import stream_simulation
+    from test_io_stream import random_network
+
+    for order in ("gauss-seidel", "jacobi"):
+        for integrator in ("split", "joint"):
+            rng = np.random.default_rng(zlib.crc32(f"equations/stream/{order}/{integrator}".encode()))
+            for k in range(3):
+                net = random_network(rng, order, integrator)
+                parts = []
+                stream_simulation(net, 1500, lambda k0, r, v, g: parts.append((r.copy(), v.copy(), g.copy())),
+                                  traces=True, chunk_steps=97)
+                raster, v, g = (np.concatenate([p[i] for p in parts]) for i in range(3))
+                out[f"stream/{order}/{integrator}/{k}"] = {
+                    "spikes": spike_list(raster), "v": digest(v), "g": digest(g)}
+
+
+def _range_runs(out: dict) -> None:
+    from cpg.errors import UserError
+    from cpg.firmware.ranges import measure_ranges
+    from test_controller import hco_controller, random_controller
+
+    for name, ctl in [("hco", hco_controller())] + [(f"random{s}", random_controller(s)) for s in range(4)]:
+        try:
+            r = measure_ranges(ctl, 3.0)
+        except UserError as exc:
+            out[f"ranges/{name}"] = {"error": str(exc)}
+            continue
+        out[f"ranges/{name}"] = {k: (exact(v) if isinstance(v, np.ndarray) else v) for k, v in r.__dict__.items()}
+
+
+def _half_centre_runs(out: dict) -> None:
+    from cpg.protocols.half_centre import stepped_input_run, table11_neurons
+
+    neuron = table11_neurons(THESIS / "table11_single_neuron_demo.csv")["spike_frequency_adaptation"]
+    for integrator in ("split", "joint"):
+        for a_on, t_on, t_off in ((24.0, 0.5, 2.5), (30.0, 0.0, 1.0)):
+            run = stepped_input_run(neuron, a_on, t_on=t_on, t_off=t_off, duration=3.0, integrator=integrator)
+            out[f"half_centre/stepped/{integrator}/{a_on}"] = {
+                "spikes": np.flatnonzero(run.result.raster[0, :, 0]).tolist(),
+                "v": digest(run.result.v), "g": digest(run.result.g), "v_last": exact(run.result.v[0, -1])}
+
+
+def _filter_runs(out: dict) -> None:
+    from cpg.readout.filter import lowpass_members
+
+    rng = np.random.default_rng(29)
+    signal = (rng.random((4, 3000)) < 0.05) * rng.uniform(-2.0, 2.0, size=(4, 3000))
+    y = lowpass_members(signal, 0.002, [15.0, 5.0, 30.0, 2.0], [2.0, 1.0, 0.5, 4.0], [0.0, 140.0, 30.0, 0.0],
+                        [0.0, 15.0, -3.0, 8.0])
+    out["filter/lowpass_members"] = {"y": digest(y), "y_last": exact(y[:, -1])}
+
+
+def engine_runs() -> dict:
+    out: dict = {}
+    for part in (_kernel_runs, _objective_runs, _stepper_runs, _stream_runs, _range_runs, _half_centre_runs,
+                 _filter_runs):
+        part(out)
+    return json.loads(json.dumps(out))  # the fixture's own types (tuples -> lists)
+
+
+@pytest.fixture(scope="module")
+def today() -> dict:
+    return engine_runs()
+
+
+@pytest.fixture(scope="module")
+def before() -> dict:
+    return json.loads(FIXTURE.read_text())
+
+
+def test_every_engine_gives_the_bits_it_gave_before_the_refactor(today, before):
+    assert sorted(today) == sorted(before)
+    differ = [key for key in before if today[key] != before[key]]
+    assert not differ, f"{len(differ)} of {len(before)} runs changed, first: {differ[:5]}"
+
+
+def test_the_recorded_runs_exercise_the_equations(before):
+    """The fixture is about runs that spike, reset and adapt, in every engine and both integrators."""
+    kernel_spikes = [v["spikes"][0] for k, v in before.items() if k.startswith("kernel/") and "spikes" in v]
+    assert sum(s > 0 for s in kernel_spikes) >= 20 and sum(kernel_spikes) > 3000
+    steppers = [v for k, v in before.items() if k.startswith("stepper/")]
+    assert sum("error" not in v for v in steppers) >= 12
+    assert all(before[f"stream/{o}/{i}/0"]["spikes"][0] > 0 for o in ("gauss-seidel", "jacobi") for i in ("split", "joint"))
+    assert all(len(v["spikes"]) > 10 for k, v in before.items() if k.startswith("half_centre/"))
+    assert sum(float.fromhex(s) for s in before["ranges/hco"]["spikes"]) > 10
+    assert not math.isinf(float.fromhex(before["objective/phases/split"][0]))
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
+    FIXTURE.parent.mkdir(parents=True, exist_ok=True)
+    FIXTURE.write_text(json.dumps(engine_runs(), indent=0, sort_keys=True) + "\n")
+    print(f"wrote {FIXTURE}")
