@@ -14,6 +14,7 @@ from cpg.protocols.human import (
     load_run_records, load_table07, make_target,
 )
 from cpg.protocols.human.report import comparison_rows, gene_rows, prune_rows, statistics_rows, thesis_shares
+from cpg.sim.kernel import simulate
 from cpg.protocols.human.results import FINAL, START, THESIS_PROTOCOL, combined_design, joint_result
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +67,13 @@ def test_combined_left_leg_scores_what_the_fitness_scored(setting):
     for j in ("hip", "knee"):
         fitness = float(ControllerFitness(hco, targets[j])(initial)[0])
         assert design.left_mse[j] == pytest.approx(fitness, rel=1e-9)
-    assert abs(design.legs.shift_steps - design.legs.half_period_steps) <= 20
+    # the right leg is the left leg's network driven by CPG2, so it follows half the oscillator's own
+    # period later (343 steps for table07's, not 2 x 167 = round(T/h)); measured here from CPG1's spikes with a gap rule
+    h = ctl.network.h
+    cpg1 = np.flatnonzero(simulate(ctl.network, 3 / 1.5).raster[0, :, ctl.network.index("CPG1")])
+    onsets = cpg1[np.r_[True, np.diff(cpg1) * h > 0.1]]
+    own_period = int(np.median(np.diff(onsets)))
+    assert design.legs.shift_steps in (own_period // 2, (own_period + 1) // 2)
 
 
 def test_comparison_rows_judge_against_the_thesis(setting):

@@ -10,6 +10,8 @@ import math
 
 import pytest
 
+import cpg.commands.simulate
+import cpg.io.stream
 import cpg.sim.kernel
 from cpg.cli import main
 from cpg.model.network import NetworkError, load_network, network_from_dict
@@ -55,14 +57,34 @@ def write_case(tmp_path, edit):
     return path
 
 
+#: Every way into compiled simulation code: the streamed stepper `cpg simulate` uses and the batched kernel.
+SIMULATOR_ENTRIES = [(cpg.io.stream, "_advance"), (cpg.io.stream, "stream_simulation"),
+                     (cpg.commands.simulate, "stream_simulation"), (cpg.sim.kernel, "simulate_population"),
+                     (cpg.sim.kernel, "simulate")]
+
+
 @pytest.fixture
 def no_kernel(monkeypatch):
-    """Fail loudly if anything reaches the simulator."""
+    """Fail loudly if anything reaches the simulator (the calls are also listed, for the control test)."""
+    calls = []
 
-    def refuse(*args, **kwargs):
-        raise AssertionError("the simulator ran on invalid input")
+    def guard(name):
+        def refuse(*args, **kwargs):
+            calls.append(name)
+            raise AssertionError(f"the simulator ran on invalid input ({name})")
+        return refuse
 
-    monkeypatch.setattr(cpg.sim.kernel, "simulate_population", refuse)
+    for module, name in SIMULATOR_ENTRIES:
+        monkeypatch.setattr(module, name, guard(f"{module.__name__}.{name}"))
+    return calls
+
+
+def test_the_guard_stops_cpg_simulate_on_a_good_file(tmp_path, no_kernel):
+    """Control: the guard sits where `cpg simulate` really goes, so the refusals below are checked."""
+    with pytest.raises(AssertionError, match="the simulator ran"):
+        main(["simulate", str(write_case(tmp_path, ("h: 0.002", "h: 0.002"))), "--duration", "1",
+              "--out", str(tmp_path / "out"), "--no-record"])
+    assert no_kernel and no_kernel[0].endswith("stream_simulation")
 
 
 def test_the_good_file_is_good(tmp_path):
@@ -94,6 +116,7 @@ def test_cpg_simulate_prints_one_line_and_exits_1(tmp_path, capsys, no_kernel, c
     for fragment in fragments:
         assert fragment in lines[0]
     assert not (tmp_path / "out" / "spikes.csv").exists()
+    assert no_kernel == []
 
 
 @pytest.mark.parametrize("duration", ["0", "-1", "nan"])
