@@ -140,3 +140,44 @@ def test_bad_input():
         analyse_torques({j: [0.0] * 3 for j in ("left_hip", "left_knee", "right_hip", "right_knee")}, 0.02)
     with pytest.raises(UserError, match="positive"):
         analyse_torques({j: [0.0] * 9 for j in ("left_hip", "left_knee", "right_hip", "right_knee")}, 0.0)
+
+
+def test_tilted_stance_leg_by_hand():
+    """Stance leg not vertical (left: hip 20 deg, knee 160 deg), swing leg back (right: hip -15, knee 120).
+
+    Positions from trigonometry alone (hip at x = 0): thigh direction at the hip angle, shin at
+    hip - (180 - knee); each leg's point masses l2 along the thigh and l3 along the shin.
+    """
+    s = static_torques(one_pose(20.0, 160.0, -15.0, 120.0), GEO)
+    l1, l2, l3 = 0.100, 0.0175, 0.020
+    m_hip, m_thigh, m_shin = 0.100, 0.055, 0.031
+    sin = lambda deg: np.sin(np.radians(deg))  # noqa: E731
+    cos = lambda deg: np.cos(np.radians(deg))  # noqa: E731
+    # the left foot is lower, so it is the stance foot
+    assert l1 * cos(20) + l1 * cos(20 - 20) > l1 * cos(-15) + l1 * cos(-15 - 60)
+    knee_x, knee_y = l1 * sin(20), -l1 * cos(20)  # the stance knee, from the hip
+    own_thigh_x, own_thigh_y = l2 * sin(20), -l2 * cos(20)
+    other_thigh_x, other_thigh_y = l2 * sin(-15), -l2 * cos(-15)
+    other_shin_x, other_shin_y = l1 * sin(-15) + l3 * sin(-75), -l1 * cos(-15) - l3 * cos(-75)
+    above_knee = [(m_thigh, own_thigh_x, own_thigh_y), (m_hip, 0.0, 0.0),
+                  (m_thigh, other_thigh_x, other_thigh_y), (m_shin, other_shin_x, other_shin_y)]
+    # stance knee: straightening turns everything above it clockwise (s = -1): tau = +g sum m (x - x_knee)
+    knee_by_hand = G * sum(m * (x - knee_x) for m, x, _ in above_knee)
+    knee_inertia = sum(m * ((x - knee_x) ** 2 + (y - knee_y) ** 2) for m, x, y in above_knee)
+    tau, inertia, stance = s["left_knee"]
+    assert stance[0]
+    assert tau[0] == pytest.approx(knee_by_hand, rel=1e-12)
+    assert inertia[0] == pytest.approx(knee_inertia, rel=1e-12)
+    # the stance knee's own thigh mass is 16 % of it: leaving it out cannot hide in the tolerance
+    own_share = G * m_thigh * (own_thigh_x - knee_x)
+    assert abs(own_share) > 0.1 * abs(knee_by_hand)
+    # stance hip: the hip/pole mass (no arm) and the other leg
+    hip_by_hand = G * (m_thigh * other_thigh_x + m_shin * other_shin_x)
+    tau_h, inertia_h, stance_h = s["left_hip"]
+    assert stance_h[0]
+    assert tau_h[0] == pytest.approx(hip_by_hand, rel=1e-12)
+    assert inertia_h[0] == pytest.approx(m_thigh * l2**2 + m_shin * (other_shin_x**2 + other_shin_y**2), rel=1e-12)
+    # held still: no acceleration, so the motor only holds against gravity
+    held = analyse_torques({j: np.full(9, v) for j, v in zip(("left_hip", "left_knee", "right_hip", "right_knee"),
+                                                              (20.0, 160.0, -15.0, 120.0))}, 0.02, GEO)
+    np.testing.assert_allclose(held.joints["left_knee"].motor_nm[2:-2], -knee_by_hand, rtol=1e-12)
