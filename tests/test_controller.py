@@ -136,14 +136,22 @@ def test_file_round_trip_is_exact(tmp_path):
 @pytest.mark.parametrize("seed", range(4))
 def test_float32_numba_equals_the_float32_reference(seed):
     ctl = random_controller(seed)
-    try:
-        ref = ctl.make_instance("reference", "float32").run(20)
-    except UserError:
-        return
+    ref = ctl.make_instance("reference", "float32").run(20)  # these four seeds stay finite in float32
     fast = ctl.make_instance("numba", "float32").run(20)
     assert fast.commands_deg.dtype == np.float32
     np.testing.assert_array_equal(ref.raster, fast.raster)
     np.testing.assert_array_equal(ref.commands_deg, fast.commands_deg)
+
+
+def test_float32_overflow_is_reported_by_both_backends_at_the_same_update():
+    """Constructed: a = 3e38 fits float32, but RK4's k1 + 2 k2 + 2 k3 + k4 = 6a = 1.8e39 does not (float64 is fine)."""
+    net = Network((Neuron("N0", vthresh=1e38, a=3e38, b=0.0, ginc=0.0, d=0.0, tau=1.0),))
+    ctl = Controller(net, (JointReadout("j0_hip", (("N0", 1.0),), FilterParams(15, 2, 0, 0), (-10.0, 35.0), 0.5, 0.5,
+                                        (-20.0, 30.0)),), name="overflow")
+    for backend in ("reference", "numba"):
+        assert np.isfinite(ctl.make_instance(backend, "float64").run(20).commands_deg).all()
+        with np.errstate(over="ignore"), pytest.raises(UserError, match="'overflow': N0 diverged at update 0 "):
+            ctl.make_instance(backend, "float32").run(20)
 
 
 def test_float32_stays_close_to_float64():
