@@ -12,7 +12,7 @@ import pytest
 
 from cpg.model.network import Network, Neuron, load_network
 from cpg.sim.kernel import rk4_solve, simulate
-from cpg.search.objectives import STAGE1_GENES, oscillations
+from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "thesis"
@@ -78,26 +78,53 @@ def cycle_periods(net: Network, duration: float) -> np.ndarray:
     return np.diff(onsets) * net.h
 
 
+#: table04's reported behaviour: IFA2 holds "just below 0.5 Hz"; plain IFA starts "just below 0.5 Hz" and
+#: rises to a steady 0.63 Hz at about 7.6 s. "Just below 0.5" is read as 0.45 - 0.5 Hz (a tenth below 0.5
+#: would have been printed as 0.45); 0.63 as printed, to +-0.005.
+JUST_BELOW_HALF_HZ = (0.45, 0.5)
+IFA_STEADY_HZ = (0.625, 0.635)
+
+
 @pytest.mark.parametrize("integrator", ["split", "joint"])
-def test_ifa2_half_centre_is_periodic_from_its_first_cycle_near_half_a_hertz(integrator):
+def test_ifa2_half_centre_is_periodic_from_its_first_cycle(integrator):
     periods = cycle_periods(half_centre(0.3, integrator=integrator), 10.0)
     assert len(periods) >= 4
     assert np.all(np.abs(np.diff(periods)) / periods[:-1] < 0.01)  # from the first cycle on
-    frequency = 1 / periods.mean()
-    assert frequency == pytest.approx(0.5, rel=0.10)  # thesis: "just below 0.5 Hz"; we get 0.519 (split)
+
+
+@pytest.mark.xfail(strict=True, reason="known miss (docs/simulator.md): the model's IFA2 half-centre runs at "
+                   "0.519 Hz (split) / 0.520 Hz (joint), 4 % above the thesis' 'just below 0.5 Hz'")
+@pytest.mark.parametrize("integrator", ["split", "joint"])
+def test_ifa2_half_centre_runs_just_below_half_a_hertz(integrator):
+    frequency = 1 / cycle_periods(half_centre(0.3, integrator=integrator), 10.0).mean()
+    assert JUST_BELOW_HALF_HZ[0] <= frequency < JUST_BELOW_HALF_HZ[1]
 
 
 @pytest.mark.parametrize("integrator", ["split", "joint"])
 def test_plain_ifa_half_centre_drifts_up_to_a_steady_frequency(integrator):
     periods = cycle_periods(half_centre(None, integrator=integrator), 10.0)
     frequency = 1 / periods
-    # starts near 0.5 Hz, ends faster: the drift and its direction
-    assert frequency[0] == pytest.approx(0.5, rel=0.05)
-    assert frequency[-1] > 1.2 * frequency[0]
+    # the drift and its direction: up, monotonically over the first cycles, then steady within 1 %
     assert np.all(np.diff(frequency[:3]) > 0)
-    # steady at the end: the last cycles agree within 1 %, near the thesis' 0.63 Hz (we get 0.66)
     assert abs(frequency[-1] - frequency[-2]) / frequency[-1] < 0.01
-    assert frequency[-1] == pytest.approx(0.63, rel=0.06)
+    # the thesis' ratio of steady IFA to IFA2 is 0.63 / (0.45 .. 0.5) = 1.26 .. 1.4: a common time-scale
+    # error of the model (its IFA2 runs 4 % fast) cancels in it
+    ifa2 = 1 / cycle_periods(half_centre(0.3, integrator=integrator), 10.0).mean()
+    ratio = frequency[-1] / ifa2
+    assert IFA_STEADY_HZ[0] / JUST_BELOW_HALF_HZ[1] <= ratio <= IFA_STEADY_HZ[1] / JUST_BELOW_HALF_HZ[0]
+    # both start from rest, so IFA's first (slowest) cycle is IFA2's: "starts just below 0.5 Hz" too
+    assert frequency[0] == frequency.min() and frequency[0] == pytest.approx(ifa2, rel=0.02)
+
+
+@pytest.mark.xfail(strict=True, reason="known miss (docs/simulator.md): plain IFA starts at 0.509 Hz and settles "
+                   "at 0.660 Hz (split; 0.661 joint) by about 3.8 s, against the thesis' just below 0.5 Hz, "
+                   "0.63 Hz and about 7.6 s")
+@pytest.mark.parametrize("integrator", ["split", "joint"])
+def test_plain_ifa_half_centre_matches_table04_numbers(integrator):
+    periods = cycle_periods(half_centre(None, integrator=integrator), 10.0)
+    frequency = 1 / periods
+    assert JUST_BELOW_HALF_HZ[0] <= frequency[0] < JUST_BELOW_HALF_HZ[1]
+    assert IFA_STEADY_HZ[0] <= frequency[-1] <= IFA_STEADY_HZ[1]
 
 
 def test_jacobi_update_locks_identical_neurons_in_step():
@@ -148,3 +175,41 @@ def test_population_replay_equals_row_by_row_replay():
     alone = [oscillations(g, 2.0).fitness[0] for g in genes]
     np.testing.assert_array_equal(together.fitness, alone)
     assert together.fitness[TABLE12.frequency_hz == 2.0][0] < 9e-6
+
+
+# ---- tables 13 and 14: stage-2 replay ------------------------------------------------------
+#
+# Each row's CPG3 with table12's oscillator of its frequency must start its burst at the row's
+# published phase after CPG1. Both starts are whole steps, and two-decimal genes can move a spike by
+# a step: the tolerance is two steps, 2 * 360 h f degrees (1.4 deg at 1 Hz, 5 deg at 3.5 Hz).
+
+TABLE13 = pd.read_csv(DATA / "table13_stage2_phase.csv")
+TABLE14 = pd.read_csv(DATA / "table14_stage2_phase_I23x1000.csv")
+#: (table, frequency, phase) -> measured phase: the rows the model does not reproduce (docs/simulator.md:
+#: table12's 0.5 / 0.75 Hz oscillators run at 0.42 / 0.89 Hz as printed; table14's 45 deg rows miss
+#: by 3-24 deg, within two steps only at 3.25 and 3.5 Hz)
+STAGE2_MISSES = {
+    (13, 0.5, 45): 41.4, (13, 0.5, 90): 88.56, (13, 0.75, 45): 43.74, (13, 2.25, 90): 76.14, (13, 2.5, 90): 84.6,
+    (13, 3.5, 90): 98.28,
+    (14, 0.5, 45): 36.0, (14, 0.75, 45): 68.58, (14, 1.0, 45): 59.04, (14, 1.25, 45): 54.9, (14, 1.5, 45): 52.92,
+    (14, 1.75, 45): 68.04, (14, 2.0, 45): 50.4, (14, 2.25, 45): 51.84, (14, 2.5, 45): 50.4, (14, 2.75, 45): 55.44,
+    (14, 3.0, 45): 49.68, (14, 3.5, 90): 45.36,
+}
+STAGE2_ROWS = [(n, float(r.frequency_hz), float(r.phase_deg)) for n, t in ((13, TABLE13), (14, TABLE14))
+               for r in t.itertuples()]
+
+
+def _stage2_case(n, f, p):
+    miss = (n, f, p) in STAGE2_MISSES
+    marks = [pytest.mark.xfail(strict=True, reason=f"known miss: measured {STAGE2_MISSES[(n, f, p)]} deg")] if miss else []
+    return pytest.param(n, f, p, marks=marks, id=f"table{n}-{f:g}Hz-{p:g}deg")
+
+
+@pytest.mark.parametrize("table,f,published_deg", [_stage2_case(*r) for r in STAGE2_ROWS])
+def test_stage2_rows_replay_at_their_published_phase(table, f, published_deg):
+    rows = TABLE13 if table == 13 else TABLE14
+    row = rows[np.isclose(rows.frequency_hz, f) & np.isclose(rows.phase_deg, published_deg)]
+    oscillator = TABLE12[np.isclose(TABLE12.frequency_hz, f)][list(STAGE1_GENES)].to_numpy(float)[0]
+    scores = phases(row[list(STAGE2_GENES)].to_numpy(float), oscillator, f, published_deg,
+                    i23_scale=1.0 if table == 13 else 1000.0)
+    assert abs(scores.measured_phase_deg[0] - published_deg) <= 2 * 360 * H * f + 1e-9  # + rounding of 360 f dt
