@@ -9,11 +9,14 @@ time from a huge inhibition, not a designed constant: the thesis itself only say
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from cpg.readout.angles import joint_signals
 from cpg.sim.kernel import simulate
 from cpg.analysis.bursts import burst_onsets, onset_lag_deg
+from cpg.model.builders import half_centre
+from cpg.model.network import Network
 from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,9 +44,42 @@ def runs():
     return out
 
 
-def test_table08_oscillator_runs_near_1p5_hz(runs):
-    for name, (_, _, period, _) in runs.items():
-        assert 1 / period == pytest.approx(1.5, abs=0.06), name
+def _table07_half_centre(**changes):
+    """table07's 1.5 Hz half-centre on its own (the oscillators of table08 / table09), with printed values changed."""
+    row = pd.read_csv(DATA / "table07_hco_1p5hz.csv").iloc[0]
+    params = {k: float(row[k]) for k in ("vthresh", "c", "b", "a", "ginc", "d", "tau")}
+    params["t_reset"] = float(row["t_reset_s"])
+    params.update(changes)
+    neurons, links = half_centre(params, float(row["I12"]), float(row["I21"]))
+    return Network(tuple(neurons), tuple(links))
+
+
+def _period(net):
+    steps, neurons = simulate(net, DURATION_S).spikes()
+    t = steps[neurons == 0] * net.h
+    onsets = t[np.r_[True, np.diff(t) > 0.1]]  # a plain gap rule, not cpg.analysis.bursts
+    return float(np.median(np.diff(onsets[onsets > SETTLE_S])))
+
+
+def test_every_network_runs_the_table07_half_centre_unchanged(runs):
+    """Nothing feeds back into CPG1-CPG2, so their spikes are those of the half-centre alone, step for step."""
+    alone = simulate(_table07_half_centre(), DURATION_S).raster[0]
+    for name, (top, _, period, r) in runs.items():
+        np.testing.assert_array_equal(r.raster[0][:, :2], alone, err_msg=name)
+        assert period == pytest.approx(_period(_table07_half_centre()), abs=1e-12), name
+
+
+def test_table07_half_centre_misses_1p5_hz_by_less_than_its_printing():
+    """table07 prints a and d as whole numbers; half a unit of either moves the period far more than
+    the 1.5 Hz miss (0.686 s for 0.667 s), so the miss is within what the printed table can say and no
+    tighter frequency check against the thesis is possible (the period itself: the kernel's oracle tests)."""
+    period = _period(_table07_half_centre())
+    miss = abs(period - 1 / 1.5)
+    for field, half_unit in (("a", 0.5), ("d", 0.5)):
+        row = pd.read_csv(DATA / "table07_hco_1p5hz.csv").iloc[0]
+        moved = [abs(_period(_table07_half_centre(**{field: float(row[field]) + s * half_unit})) - period)
+                 for s in (-1, 1)]
+        assert max(moved) > miss, (field, moved, miss)
 
 
 @pytest.mark.parametrize("name", sorted(NETWORKS))
