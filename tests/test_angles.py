@@ -81,20 +81,43 @@ def test_thesis_gait_claims_hold_at_1p5_hz(name):
                 assert angle[s0:s1].min() == pytest.approx(lo, abs=0.5), (leg, joint, s0 * run.t[1])
                 assert angle[s0:s1].max() == pytest.approx(hi, abs=0.5), (leg, joint, s0 * run.t[1])
     for leg, c in checks.items():
-        assert c.knee_lag_deg == pytest.approx(90, abs=20), (leg, c)  # "knee lags hip by about 90 deg"
         assert c.knee_at_midstance_deg > 165, (leg, c)  # stance knee nearly straight
         assert c.knee_at_midswing_deg < 140, (leg, c)  # swing knee bent
         expected_peaks = 2 if "double_bump" in name else 1
         assert c.knee_flexion_peaks_per_period == pytest.approx(expected_peaks, abs=0.01), (leg, c)
 
 
+#: One 20 ms servo tick at 1.5 Hz, in degrees of the cycle: the resolution of every commanded angle.
+TICK_DEG = 360 * 0.02 * 1.5
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
+    strict=True, reason="known miss: Double Bump's knee lags its hip by 76 deg at the angle level (two "
+    "extensors shift the knee's fundamental), 1.3 ticks short of 90")) if n == "double_bump" else n
+    for n in sorted(NETWORKS)])
+def test_knee_lags_hip_by_90_deg_to_a_servo_tick(name):
+    """The thesis: "knee lags hip by about 90 deg"; a command cannot place it finer than one tick (10.8 deg)."""
+    _, checks, _ = steady_checks(name)
+    for leg, c in checks.items():
+        assert abs(c.knee_lag_deg - 90) <= TICK_DEG, (leg, c.knee_lag_deg)
+
+
 def test_double_bump_2_gives_the_same_angles_as_double_bump():
-    run1, _, _ = steady_checks("double_bump")
-    run2, _, _ = steady_checks("double_bump2")
+    """The thesis: network 2 makes the same 90 deg shift with small weights, "same angles as the originals".
+
+    The hips are driven by the same oscillator neurons in both, so they agree exactly; the knees'
+    delay is made differently, so they agree to the controller's resolution: the same range, the
+    same two flexion peaks, and the same lag to within one servo tick."""
+    run1, checks1, _ = steady_checks("double_bump")
+    run2, checks2, _ = steady_checks("double_bump2")
     window = run1.t >= SETTLE_S
-    for joint in ("left_hip", "left_knee"):
-        rms = np.sqrt(np.mean((run1.angles[joint][window] - run2.angles[joint][window]) ** 2))
-        assert rms < 5.0, (joint, rms)
+    for joint in ("left_hip", "right_hip"):
+        np.testing.assert_array_equal(run1.angles[joint][window], run2.angles[joint][window])
+    for leg in ("left", "right"):
+        c1, c2 = checks1[leg], checks2[leg]
+        assert abs(c1.knee_lag_deg - c2.knee_lag_deg) <= TICK_DEG, (leg, c1.knee_lag_deg, c2.knee_lag_deg)
+        assert c1.knee_flexion_peaks_per_period == pytest.approx(2) and c2.knee_flexion_peaks_per_period == pytest.approx(2)
+        assert abs(c1.knee_min_deg - c2.knee_min_deg) < 0.5 and abs(c1.knee_max_deg - c2.knee_max_deg) < 0.5
 
 
 def test_summed_signals_equals_a_plain_loop_bit_for_bit():
