@@ -8,7 +8,7 @@ tests/data/equations/engine_runs.json holds what the code gave before the equati
 module (recorded at commit 4a20b63 with ``python tests/test_equations.py --record``); the tests
 compare today's engines against it key by key. The engines' agreement with the plain-Python
 oracle (cpg/sim/reference.py) is tested where it always was (test_kernel_vs_oracle.py,
-test_controller.py, test_io_stream.py).
+test_controller.py, test_sim_stream.py).
 """
 
 from __future__ import annotations
@@ -122,8 +122,8 @@ def _stepper_runs(out: dict) -> None:
 
 
 def _stream_runs(out: dict) -> None:
-    from cpg.io.stream import stream_simulation
-    from test_io_stream import random_network
+    from cpg.sim.stream import stream_simulation
+    from test_sim_stream import random_network
 
     for order in ("gauss-seidel", "jacobi"):
         for integrator in ("split", "joint"):

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import cpg.io.stream
+import cpg.sim.stream
 from cpg.cli import main
 from cpg.commands.common import Progress
 from cpg.model.network import load_network
@@ -131,7 +131,7 @@ def test_recordings_by_default_inside_out(capsys, tmp_path):
 def test_streaming_keeps_memory_fixed(tmp_path, monkeypatch, capsys):
     """Peak memory does not grow with the run: 6x the steps (30k with traces, 1 MB of arrays if held) add
     less than a tenth of that (chunks of 500 steps are written and dropped)."""
-    monkeypatch.setattr(cpg.io.stream.stream_simulation, "__kwdefaults__", {"traces": False, "chunk_steps": 500,
+    monkeypatch.setattr(cpg.sim.stream.stream_simulation, "__kwdefaults__", {"traces": False, "chunk_steps": 500,
                                                                              "progress": None})
     main(["simulate", str(EXAMPLE), "--duration", "1", "--out", str(tmp_path / "warm"), "--no-record"])  # compile
 

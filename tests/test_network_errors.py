@@ -11,7 +11,7 @@ import math
 import pytest
 
 import cpg.commands.simulate
-import cpg.io.stream
+import cpg.sim.stream
 import cpg.sim.kernel
 from cpg.cli import main
 from cpg.model.network import NetworkError, load_network, network_from_dict
@@ -58,7 +58,7 @@ def write_case(tmp_path, edit):
 
 
 #: Every way into compiled simulation code: the streamed stepper `cpg simulate` uses and the batched kernel.
-SIMULATOR_ENTRIES = [(cpg.io.stream, "_advance"), (cpg.io.stream, "stream_simulation"),
+SIMULATOR_ENTRIES = [(cpg.sim.stream, "_advance"), (cpg.sim.stream, "stream_simulation"),
                      (cpg.commands.simulate, "stream_simulation"), (cpg.sim.kernel, "simulate_population"),
                      (cpg.sim.kernel, "simulate")]
 

@@ -1,4 +1,4 @@
-"""A network streamed in chunks (`cpg.io.stream`) gives the kernel's spikes, v and g bit for bit."""
+"""A network streamed in chunks (`cpg.sim.stream`) gives the kernel's spikes, v and g bit for bit."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import zlib
 import numpy as np
 import pytest
 
-from cpg.io.stream import stream_simulation
+from cpg.sim.stream import stream_simulation
 from cpg.model.network import Connection, Network, NetworkError, Neuron
 from cpg.sim.kernel import simulate
 

@@ -7,7 +7,7 @@ state after each step. Recordings (MCAP and .rrd) as every command writes them
 (`cpg.commands.common`): ``DIR/simulate.mcap`` and ``DIR/simulate.rrd`` unless
 ``--no-record``, or where ``--mcap`` / ``--rrd`` say.
 
-Any duration runs in fixed memory: the simulation advances in chunks (`cpg.io.stream`) and
+Any duration runs in fixed memory: the simulation advances in chunks (`cpg.sim.stream`) and
 every chunk goes to disk before the next. Only the recordings need the whole run in memory;
 their size is estimated before any work, and a run whose recordings would not fit is refused
 with the estimate (``--no-record`` runs it). Outputs appear only when complete.
@@ -24,7 +24,7 @@ from cpg.commands.common import (Progress, add_output_argument, add_recording_ar
                                  output_dir, positive_seconds, recordings)
 from cpg.errors import UsageError, UserError
 from cpg.io.csv import CsvWriter
-from cpg.io.stream import chunk_bytes, stream_simulation
+from cpg.sim.stream import chunk_bytes, stream_simulation
 from cpg.model.network import load_network
 from cpg.sim.kernel import SimResult, steps_for
 

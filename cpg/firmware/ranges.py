@@ -4,19 +4,20 @@ The fixed-point tick (firmware/core/cpg_core.c) computes, per neuron and update,
     z = h (b + g)        G = h g         hA = h (a + I)        gd = G d
     e = hA + gd - z v    v' = v + e P(z)
 and per joint the spike sum s and the filter stages x, y. `measure_ranges` runs the
-controller from its start-up state in float64 (the same equations as the reference
-backend, the split integrator) and records the largest magnitude each of them reaches,
+controller from its start-up state in float64 (`cpg.sim.equations`' neuron and filter
+steps, the split integrator) and records the largest magnitude each of them reaches,
 plus the longest interval between a joint's input spikes (the filter's ``lasttime``).
 Scales are then chosen from these with headroom (`cpg.firmware.fixed`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+
+from cpg.sim.equations import TWO_PI, constant_alpha, filter_step, fire, input_current, rk4_step
 
 
 @dataclass(frozen=True)
@@ -64,8 +65,9 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
             for j in range(n):
                 if w[j, i] != 0.0 and (prev[j] if jacobi else out[j]):
                     inp += w[j, i]
+            current = input_current(inp, 0.0)  # no external current in the range run (open loop)
             vv, gg = v[i], g[i]
-            hin = h * (a + inp)
+            hin = h * (a + current)
             gd = h * gg * d
             z = h * (b + gg)
             zv = z * vv
@@ -75,42 +77,20 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
             rzv[i] = max(rzv[i], abs(zv))
             re[i] = max(re[i], abs(hin + gd), abs(hin + gd - zv))
             rz[i] = max(rz[i], abs(z))
-            k1 = a + inp - b * vv - gg * (vv - d)
-            k2 = a + inp - b * (vv + half * k1) - gg * ((vv + half * k1) - d)
-            k3 = a + inp - b * (vv + half * k2) - gg * ((vv + half * k2) - d)
-            k4 = a + inp - b * (vv + h * k3) - gg * ((vv + h * k3) - d)
-            vn = vv + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            l1 = -gg / tau
-            l2 = -(gg + half * l1) / tau
-            l3 = -(gg + half * l2) / tau
-            l4 = -(gg + h * l3) / tau
-            gn = gg + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            vn, gn = rk4_step(True, vv, gg, a, b, d, tau, current, h, half, sixth, 2.0)
             rv[i] = max(rv[i], abs(vn))
-            t = tf[i] + h
-            spk = vn > vth
+            vn, gn, t, spk = fire(vn, gn, tf[i], h, vth, c, ginc, trs, 0.0)
             if spk:
-                vn = c
-                gn = gn + ginc
-                t = 0.0
                 count[i] += 1
-            if t > trs:
-                gn = 0.0
             rG[i] = max(rG[i], abs(h * gg), abs(h * gn))
             v[i], g[i], tf[i], out[i] = vn, gn, t, spk
         for jt in range(J):
             s = 0.0
             for t_ in range(term_first[jt], term_first[jt + 1]):
                 s = s + term_gain[t_] * (1.0 if out[term_neuron[t_]] else 0.0)
-            if s != 0.0:
-                lt[jt] = ts[jt]
-                ts[jt] = 0.0
-            else:
-                ts[jt] += h
-            rc1 = (1.0 + A[jt] * lt[jt]) / (2.0 * math.pi * fc1[jt])
-            alpha1 = h / (rc1 + h)
-            alpha2 = h / (1.0 / (2.0 * math.pi * fc2[jt]) + h)
-            x[jt] = alpha1 * s * (1.0 + B[jt] * lt[jt]) + (1.0 - alpha1) * x[jt]
-            y[jt] = alpha2 * x[jt] + (1.0 - alpha2) * y[jt]
+            alpha2 = constant_alpha(h, fc2[jt], 1.0, TWO_PI)
+            x[jt], y[jt], lt[jt], ts[jt] = filter_step(s, h, fc1[jt], A[jt], B[jt], alpha2, x[jt], y[jt], lt[jt], ts[jt],
+                                                       0.0, 1.0, TWO_PI)
             rs[jt] = max(rs[jt], abs(s))
             rx[jt] = max(rx[jt], abs(x[jt]))
             ry[jt] = max(ry[jt], abs(y[jt]))

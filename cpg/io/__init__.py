@@ -5,7 +5,6 @@
 - `cpg.io.tables`: CSV tables (thesis tables, stage tables, gait series and events);
 - `cpg.io.config`: the pipeline config: JSON schema (shipped in this package) and cross-field checks;
 - `cpg.io.csv`: the one CSV writer (atomic, one float format);
-- `cpg.io.stream`: a single-network simulation streamed to disk in chunks (bounded memory).
 
 Every problem is a one-line `cpg.errors.UserError` naming the file, line and key.
 """

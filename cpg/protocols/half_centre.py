@@ -31,7 +31,8 @@ from cpg.errors import UserError
 from cpg.io.tables import read_table
 from cpg.model.builders import HCO_NAMES, half_centre
 from cpg.model.network import PARAM_FIELDS, Network, Neuron
-from cpg.sim.kernel import SimResult, rk4_solve, rk4_step, simulate, simulate_population, steps_for
+from cpg.sim import equations
+from cpg.sim.kernel import SimResult, rk4_solve, simulate, simulate_population, steps_for
 
 NEURON_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c")
 
@@ -141,16 +142,12 @@ def stepped_input_run(
         v[k_on:k_off] = seg.v[0, :, 0]
         g[k_on:k_off] = seg.g[0, :, 0]
         raster[k_on:k_off] = seg.raster[0, :, 0]
-    b, d, tau = neuron.b, neuron.d, neuron.tau
+    # the input-free decay: the model's RK4 step with a = 0 and no input current (no threshold: it cannot be reached)
+    split, b, d, tau = integrator == "split", float(neuron.b), float(neuron.d), float(neuron.tau)
+    h = float(h)
+    half, sixth = 0.5 * h, h / 6.0
     for k in range(max(k_off, 1), n):
-        v0, g0 = v[k - 1], g[k - 1]
-        if integrator == "split":
-            v[k] = rk4_step(lambda _t, x: -b * x - g0 * (x - d), 0.0, v0, h)
-            g[k] = rk4_step(lambda _t, x: -x / tau, 0.0, g0, h)
-        else:
-            v[k], g[k] = rk4_step(
-                lambda _t, s: np.array([-b * s[0] - s[1] * (s[0] - d), -s[1] / tau]), 0.0, np.array([v0, g0]), h
-            )
+        v[k], g[k] = equations.rk4_step(split, float(v[k - 1]), float(g[k - 1]), 0.0, b, d, tau, 0.0, h, half, sixth, 2.0)
     a = np.zeros(n)
     a[k_on:k_off] = a_on
     result = SimResult(

@@ -10,6 +10,9 @@ the reconstruction used here). Per sample k of step h:
     x = alpha1 * signal[k] * (1 + B*lasttime) + (1 - alpha1) * x
     y = alpha2 * x + (1 - alpha2) * y
 
+One sample of the filter is `cpg.sim.equations.filter_step` (the model's one copy, which the
+numba controller backend and the range analysis call too); this module runs it over whole signals.
+
 Choices where the figure is illegible (documented in docs/networks.md, tested):
 - a "spike of the input" is any non-zero sample of the summed signal, whatever its
   sign or size, and the interval bookkeeping happens *before* the sample is filtered,
@@ -30,6 +33,7 @@ import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.sim.equations import TWO_PI, constant_alpha, filter_step
 
 
 @dataclass(frozen=True)
@@ -50,42 +54,6 @@ class FilterParams:
             raise UserError(f"filter: cut-off frequencies must be > 0 Hz, got fc1={self.fc1!r}, fc2={self.fc2!r}")
         if self.A < 0:
             raise UserError(f"filter: A must be >= 0 (it lengthens the first stage's RC), got {self.A!r}")
-
-
-#: 2 pi as the filter multiplies it (2.0 * math.pi, exact in binary)
-TWO_PI = 2.0 * math.pi
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def filter_step(s, h, fc1, A, B, alpha2, x, y, lasttime, tspike, zero, one, two_pi):  # pragma: no cover - compiled
-    """One sample of the filter: returns (x, y, lasttime, tspike). The one compiled copy of the
-    equations (batched readout and the numba controller backend both call it); the constants
-    come in as arguments so the same code runs in float64 or float32."""
-    if s != zero:
-        lasttime = tspike
-        tspike = zero
-    else:
-        tspike += h
-    rc1 = (one + A * lasttime) / (two_pi * fc1)
-    alpha1 = h / (rc1 + h)
-    x, y = rc_stages(s, one + B * lasttime, alpha1, alpha2, x, y, one)
-    return x, y, lasttime, tspike
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def rc_stages(s, gain, alpha1, alpha2, x, y, one):  # pragma: no cover - compiled
-    """The two RC stages on one sample: returns (x, y). With A = B = 0 the gain is 1 and alpha1
-    is `constant_alpha(h, fc1)` at every sample, so a caller can hoist both out of its loop."""
-    x = alpha1 * s * gain + (one - alpha1) * x
-    y = alpha2 * x + (one - alpha2) * y
-    return x, y
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def constant_alpha(h, fc, one, two_pi):  # pragma: no cover - compiled
-    """A stage's coefficient h / (RC + h) when its RC is the constant 1 / (2 pi fc): always the
-    second stage's, and the first stage's when A = 0 (then (1 + A lasttime) is exactly 1)."""
-    return h / (one / (two_pi * fc) + h)
 
 
 @nb.njit(cache=True, error_model="numpy")

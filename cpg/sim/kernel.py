@@ -1,6 +1,7 @@
-"""IFA / IFA2 neurons, RK4, and the batched numba kernel the GA runs on.
+"""The batched numba kernel the GA runs on: populations of IFA / IFA2 networks, members in parallel.
 
-The model (SPEC section 2, thesis chapter 7 and 9.2), for neuron i:
+The model (thesis sections 7.3 and 9.2; written once in `cpg.sim.equations`, docs/model.md), for
+neuron i:
 
     dv/dt = a + I(t) - b v - g (v - d)        dg/dt = -g / tau
     v > vthresh  ->  v = c, g += ginc, t_fire = 0, outputs = weights (one step)
@@ -49,6 +50,7 @@ from cpg.model.network import (
     COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
     INTEGRATORS, ORDER_CODES, ORDERS, PARAM_FIELDS, SPLIT, Network, NetworkError,
 )
+from cpg.sim import equations
 
 N_PARAMS = len(PARAM_FIELDS)
 
@@ -119,57 +121,14 @@ class SimResult:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _dv(v: float, g: float, a: float, b: float, d: float, inp: float) -> float:
-    return a + inp - b * v - g * (v - d)
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _dg(g: float, tau: float) -> float:
-    return -g / tau
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _rk4(split, v0, g0, a, b, d, tau, x, h, half, sixth, two):
-    """One RK4 step of (v, g) with the input x held: ``split`` (v's RK4 with g frozen, then g's own) or joint.
-
-    ``two`` is 2 in the caller's float type (the float32 stepper stays float32).
-    """
-    if split:
-        k1 = _dv(v0, g0, a, b, d, x)
-        k2 = _dv(v0 + half * k1, g0, a, b, d, x)
-        k3 = _dv(v0 + half * k2, g0, a, b, d, x)
-        k4 = _dv(v0 + h * k3, g0, a, b, d, x)
-        l1 = _dg(g0, tau)
-        l2 = _dg(g0 + half * l1, tau)
-        l3 = _dg(g0 + half * l2, tau)
-        l4 = _dg(g0 + h * l3, tau)
-    else:
-        k1 = _dv(v0, g0, a, b, d, x)
-        l1 = _dg(g0, tau)
-        k2 = _dv(v0 + half * k1, g0 + half * l1, a, b, d, x)
-        l2 = _dg(g0 + half * l1, tau)
-        k3 = _dv(v0 + half * k2, g0 + half * l2, a, b, d, x)
-        l3 = _dg(g0 + half * l2, tau)
-        k4 = _dv(v0 + h * k3, g0 + h * l3, a, b, d, x)
-        l4 = _dg(g0 + h * l3, tau)
-    return v0 + sixth * (k1 + two * k2 + two * k3 + k4), g0 + sixth * (l1 + two * l2 + two * l3 + l4)
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event):
+def _fire_and_store(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event):
     """Store one lane's step after RK4: threshold, reset, IFA2's t_reset rule; True if it fired or diverged.
 
     ``event[lane]``: 0 = nothing, 1 = fired, 2 or 3 = v or g is no longer finite.
     """
     ok = math.isfinite(v1) and math.isfinite(g1)
-    tf = t_fire[i, lane] + h
-    spk = v1 > par[COL_VTHRESH, i, lane]
-    if spk:
-        v1 = par[COL_C, i, lane]
-        g1 = g1 + par[COL_GINC, i, lane]
-        tf = 0.0
-    if tf > par[COL_T_RESET, i, lane]:
-        g1 = 0.0
+    v1, g1, tf, spk = equations.fire(v1, g1, t_fire[i, lane], h, par[COL_VTHRESH, i, lane], par[COL_C, i, lane],
+                                     par[COL_GINC, i, lane], par[COL_T_RESET, i, lane], 0.0)
     v[i, lane] = v1
     g[i, lane] = g1
     t_fire[i, lane] = tf
@@ -368,9 +327,10 @@ def _simulate_members(
                 # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
                 events = False
                 for lane in range(active):
-                    v1, g1 = _rk4(split, v[i, lane], g[i, lane], par[COL_A, i, lane], par[COL_B, i, lane], par[COL_D, i, lane],
-                                  par[COL_TAU, i, lane], inp[lane], h, half, sixth, 2.0)
-                    events |= _fire(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event)
+                    x = equations.input_current(inp[lane], 0.0)  # no external current in the GA's open-loop runs
+                    v1, g1 = equations.rk4_step(split, v[i, lane], g[i, lane], par[COL_A, i, lane], par[COL_B, i, lane],
+                                                par[COL_D, i, lane], par[COL_TAU, i, lane], x, h, half, sixth, 2.0)
+                    events |= _fire_and_store(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event)
                 if record:
                     for lane in range(active):
                         if alive[lane] and event[lane] < 2:
@@ -819,7 +779,7 @@ def population_arrays(net: Network, members: int) -> tuple[np.ndarray, np.ndarra
 
 
 def rk4_step(f, t: float, x: float, h: float) -> float:
-    """One classical RK4 step of dx/dt = f(t, x) (the scheme the kernel applies to v and g)."""
+    """One classical RK4 step of dx/dt = f(t, x) (the scheme `equations.rk4_step` applies to v and g)."""
     k1 = f(t, x)
     k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
     k3 = f(t + 0.5 * h, x + 0.5 * h * k2)

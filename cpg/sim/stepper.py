@@ -1,11 +1,12 @@
 """The numba controller backend: one network advanced update by update, with its readout.
 
-The neuron arithmetic is the reference's (`cpg.sim.reference`) operation for operation,
-the filter is `cpg.readout.filter.filter_step` itself, and the scaling is
-`cpg.readout.scaling`'s expression, so in float64 this backend, the reference and the
+The neuron step and the filter step are `cpg.sim.equations`' (the model's one copy), and the
+scaling is `cpg.readout.scaling`'s expression, so in float64 this backend, the reference and the
 batched GA kernel give identical bits (tests/test_controller.py). In float32 every operation
-stays float32 (the constants come in typed), and it equals the float32 reference bit for bit. It keeps its state in
-arrays between calls, so a run can stop after any tick and go on later.
+stays float32 (the constants come in typed), and it equals the float32 reference bit for bit. It
+keeps its state in arrays between calls, so a run can stop after any tick and go on later.
+`NumbaInstance.i_ext` is each neuron's external current (`equations.input_current`), 0 unless a
+caller sets it: the seam through which sensor inputs enter the neuron equation.
 """
 
 from __future__ import annotations
@@ -20,13 +21,12 @@ from cpg.model.network import (
     COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
     ORDER_CODES, SPLIT,
 )
-from cpg.readout.filter import filter_step, constant_alpha
 from cpg.sim.backends import InstanceBase, diverged_error
-from cpg.sim.kernel import _rk4
+from cpg.sim.equations import constant_alpha, filter_step, fire, input_current, rk4_step
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
+def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in, i_ext,
              term_idx, term_gain, n_terms, filt, scale,
              v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands, diverged, v_tr, g_tr,
              consts):  # pragma: no cover
@@ -47,20 +47,14 @@ def _advance(n_ticks, S, h, order, integrator, par, sources, n_sources, w_in,
                 on = out[j] if (order == GAUSS_SEIDEL and j < i) else prev[j]
                 if on:
                     x += w_in[i, s_]
-            v1, g1 = _rk4(integrator == SPLIT, v[i], g[i], par[i, COL_A], par[i, COL_B], par[i, COL_D], par[i, COL_TAU], x,
-                          h, half, sixth, two)
+            v1, g1 = rk4_step(integrator == SPLIT, v[i], g[i], par[i, COL_A], par[i, COL_B], par[i, COL_D], par[i, COL_TAU],
+                              input_current(x, i_ext[i]), h, half, sixth, two)
             if not (math.isfinite(v1) and math.isfinite(g1)):
                 diverged[0] = k
                 diverged[1] = i
                 return k
-            tf = t_fire[i] + h
-            spk = v1 > par[i, COL_VTHRESH]
-            if spk:
-                v1 = par[i, COL_C]
-                g1 = g1 + par[i, COL_GINC]
-                tf = zero
-            if tf > par[i, COL_T_RESET]:
-                g1 = zero
+            v1, g1, tf, spk = fire(v1, g1, t_fire[i], h, par[i, COL_VTHRESH], par[i, COL_C], par[i, COL_GINC],
+                                   par[i, COL_T_RESET], zero)
             v[i] = v1
             g[i] = g1
             t_fire[i] = tf
@@ -126,6 +120,7 @@ class NumbaInstance(InstanceBase):
         for name in ("par", "w_in", "term_gain", "filt", "scale"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=self.dtype))
         self.filt[:, 4] = [constant_alpha(self.h, fc2, T(1.0), self.consts[5]) for fc2 in self.filt[:, 1]]
+        self.i_ext = np.zeros(self.n, dtype=self.dtype)  # external current per neuron (equations.input_current)
         self.order = ORDER_CODES[net.order]
         self.integrator = INTEGRATOR_CODES[net.integrator]
         super().__init__(controller)
@@ -139,7 +134,7 @@ class NumbaInstance(InstanceBase):
         commands = np.zeros((n_ticks, self.J), dtype=self.dtype)
         diverged = np.full(2, -1, dtype=np.int64)
         stopped = _advance(n_ticks, S, self.h, self.order, self.integrator, self.par, self.sources,
-                           self.n_sources, self.w_in, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
+                           self.n_sources, self.w_in, self.i_ext, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
                            self.v, self.g, self.t_fire, self.out, self.fx, self.fy, self.flast, self.fspike,
                            raster, angles, commands, diverged, v_tr, g_tr, self.consts)
         if stopped >= 0:

@@ -4,13 +4,13 @@
 bytes of raster and 16 bytes per neuron-step of traces, 18 TiB for ``h: 1e-12``. For one
 network on the command line this module keeps only a chunk: the state (v, g, t_fire, last
 step's spikes) carries over from chunk to chunk, so the spikes and traces are bit-identical
-to the kernel's whatever the chunk size (``tests/test_io_stream.py`` checks both integrators,
+to the kernel's whatever the chunk size (``tests/test_sim_stream.py`` checks both integrators,
 both update orders and several chunk sizes), and any duration runs in fixed memory.
 
 The per-step operations are the kernel's (and the oracle's), in the same order: inputs
-summed from 0.0 in ascending source order, RK4 (split or joint), then threshold, reset and
-IFA2's t_reset rule. A step whose v or g is no longer finite stops the run with the
-kernel's divergence message.
+summed from 0.0 in ascending source order, then `cpg.sim.equations`' RK4 step (split or joint)
+and its threshold, reset and IFA2's t_reset rule. A step whose v or g is no longer finite stops
+the run with the kernel's divergence message.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from cpg.model.network import (
     ORDER_CODES, SPLIT,
     Network, NetworkError,
 )
+from cpg.sim.equations import fire, input_current, rk4_step
 
 #: Steps per chunk: 64 Ki steps of a 14-neuron network with traces is about 15 MB.
 CHUNK_STEPS = 1 << 16
@@ -52,51 +53,12 @@ def _advance(params, weights, h, order, integrator, v, g, t_fire, fired_prev, ra
                             inp += w
                     elif fired_prev[j]:
                         inp += w
-            v0 = v[i]
-            g0 = g[i]
-            a = params[i, COL_A]
-            b = params[i, COL_B]
-            d = params[i, COL_D]
-            tau = params[i, COL_TAU]
-            if integrator == SPLIT:
-                k1 = a + inp - b * v0 - g0 * (v0 - d)
-                vv = v0 + half * k1
-                k2 = a + inp - b * vv - g0 * (vv - d)
-                vv = v0 + half * k2
-                k3 = a + inp - b * vv - g0 * (vv - d)
-                vv = v0 + h * k3
-                k4 = a + inp - b * vv - g0 * (vv - d)
-                l1 = -g0 / tau
-                l2 = -(g0 + half * l1) / tau
-                l3 = -(g0 + half * l2) / tau
-                l4 = -(g0 + h * l3) / tau
-            else:
-                k1 = a + inp - b * v0 - g0 * (v0 - d)
-                l1 = -g0 / tau
-                vv = v0 + half * k1
-                gg = g0 + half * l1
-                k2 = a + inp - b * vv - gg * (vv - d)
-                l2 = -gg / tau
-                vv = v0 + half * k2
-                gg = g0 + half * l2
-                k3 = a + inp - b * vv - gg * (vv - d)
-                l3 = -gg / tau
-                vv = v0 + h * k3
-                gg = g0 + h * l3
-                k4 = a + inp - b * vv - gg * (vv - d)
-                l4 = -gg / tau
-            v1 = v0 + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            g1 = g0 + sixth * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            v1, g1 = rk4_step(integrator == SPLIT, v[i], g[i], params[i, COL_A], params[i, COL_B], params[i, COL_D],
+                              params[i, COL_TAU], input_current(inp, 0.0), h, half, sixth, 2.0)
             if not (math.isfinite(v1) and math.isfinite(g1)):
                 return k, i
-            tf = t_fire[i] + h
-            spk = v1 > params[i, COL_VTHRESH]
-            if spk:
-                v1 = params[i, COL_C]
-                g1 = g1 + params[i, COL_GINC]
-                tf = 0.0
-            if tf > params[i, COL_T_RESET]:
-                g1 = 0.0
+            v1, g1, tf, spk = fire(v1, g1, t_fire[i], h, params[i, COL_VTHRESH], params[i, COL_C], params[i, COL_GINC],
+                                   params[i, COL_T_RESET], 0.0)
             v[i] = v1
             g[i] = g1
             t_fire[i] = tf

@@ -16,9 +16,10 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.readout.angles import summed_sample, summed_signals
-from cpg.readout.filter import TWO_PI, constant_alpha, lowpass_members, rc_stages
+from cpg.readout.filter import lowpass_members
 from cpg.readout.scaling import apply_scale, calibrate, divisors
 from cpg.search.objectives import gene_array
+from cpg.sim.equations import TWO_PI, constant_alpha, rc_stages
 from cpg.sim.kernel import SimResult, simulate_population, steps_for
 from cpg.protocols.human.network import (
     GENE_NAMES, MOTOR_NEURONS, HalfCentre, _check_survivors, _gene, motor_gene_indices, population_arrays,
