@@ -26,6 +26,10 @@ FORMAT = "cpg-controller"
 FORMAT_VERSION = 1
 #: The servo PWM period of the RedBot's servos: one command per joint per tick.
 SERVO_TICK_S = 0.020
+#: Longest servo tick a controller file may give (s): a hobby servo holds its position only while
+#: pulses keep coming (every 20 ms nominally); a tick of seconds is a unit typo (ms for s), and
+#: `servo_tick_s: 1e6` used to be exported to C as 5e8 network updates per tick.
+MAX_SERVO_TICK_S = 1.0
 STARTUP_POLICIES = ("warm", "cold")
 
 
@@ -230,6 +234,33 @@ def _joint_from_dict(raw: Any, where: str) -> JointReadout:
     )
 
 
+def _check_joints_against_network(joints: Sequence[JointReadout], net: Network, source: str) -> None:
+    """What a joint's numbers must satisfy given the network (docs/input_checks.md, controller files):
+    filter cut-offs below the step's Nyquist frequency (the filter is sampled once per step), the
+    interval gains as a joint mapping takes them, and limits that overlap the range the readout
+    maps onto (disjoint ones pin every command to one limit)."""
+    from cpg.readout.angles import MAX_FILTER_GAIN
+
+    nyquist = 1.0 / (2.0 * net.h)
+    for j in joints:
+        where = f"{source}: joint {j.name!r}"
+        for key in ("fc1", "fc2"):
+            fc = getattr(j.filter, key)
+            if fc >= nyquist:
+                raise UserError(f"{where}: filter {key} = {fc!r} Hz is not below the Nyquist frequency {nyquist:g} Hz "
+                                f"of the network's step h = {net.h!r} s")
+        if j.filter.B < 0:
+            raise UserError(f"{where}: filter B must be >= 0 1/s (a negative B inverts the spike sum once the "
+                            f"spike interval exceeds 1/|B| s), got {j.filter.B!r}")
+        for key in ("A", "B"):
+            if getattr(j.filter, key) > MAX_FILTER_GAIN:
+                raise UserError(f"{where}: filter {key} = {getattr(j.filter, key)!r} 1/s is above {MAX_FILTER_GAIN:g} 1/s")
+        (lo, hi), (llo, lhi) = j.range_deg, j.limits_deg
+        if llo >= hi or lhi <= lo:
+            raise UserError(f"{where}: limits_deg [{llo:g}, {lhi:g}] do not overlap range_deg [{lo:g}, {hi:g}]: "
+                            f"every command would be pinned to a limit")
+
+
 def is_controller_file(data: Any) -> bool:
     return isinstance(data, Mapping) and data.get("format") == FORMAT
 
@@ -259,6 +290,11 @@ def controller_from_dict(data: Any, source: str = "controller") -> Controller:
     if not isinstance(readout, Mapping) or not isinstance(readout.get("joints"), list) or not readout["joints"]:
         raise UserError(f"{source}: 'readout' needs a non-empty list 'joints'")
     joints = tuple(_joint_from_dict(raw, f"{source}: readout joint {k}") for k, raw in enumerate(readout["joints"]))
+    _check_joints_against_network(joints, net, source)
+    tick = _number(f"{source}: servo_tick_s", data["servo_tick_s"])
+    if not 0 < tick <= MAX_SERVO_TICK_S:
+        raise UserError(f"{source}: servo_tick_s = {tick!r} s is outside (0, {MAX_SERVO_TICK_S:g}] s "
+                        f"(one servo command per tick; the RedBot's servos take one every {SERVO_TICK_S:g} s)")
     startup = data.get("startup") or {"policy": "cold"}
     if not isinstance(startup, Mapping):
         raise UserError(f"{source}: 'startup' must be a mapping")
@@ -269,7 +305,7 @@ def controller_from_dict(data: Any, source: str = "controller") -> Controller:
     for key in ("calibration", "provenance"):
         if data.get(key) is not None and not isinstance(data[key], Mapping):
             raise UserError(f"{source}: {key!r} must be a mapping")
-    return Controller(net, joints, _number(f"{source}: servo_tick_s", data["servo_tick_s"]), policy, state, name,
+    return Controller(net, joints, tick, policy, state, name,
                       dict(data.get("calibration") or {}), dict(data.get("provenance") or {}))
 
 
