@@ -36,8 +36,10 @@ def export_and_build(controller, fmt: str, out_dir: str | Path, cfg: dict, sourc
     status = {"format": fmt, "built": [], "not_built": {}, "refused": None}
     out = Path(out_dir)
     try:
+        # check_controller measures every built format against float64 over equivalence_s and the
+        # report states the targets met or missed, so the export itself neither measures nor refuses
         export(controller, fmt, out, source=source, range_duration_s=cfg["range_run_s"], fixed_settings=fixed,
-               calibration=cal, servo_channels=pins_from_table03(cfg["pins"]))
+               calibration=cal, servo_channels=pins_from_table03(cfg["pins"]), tolerance_deg=None, measure=False)
     except UserError as exc:  # a controller that cannot fit: reported, not fatal for the pipeline
         out.mkdir(parents=True, exist_ok=True)
         status["refused"] = str(exc)

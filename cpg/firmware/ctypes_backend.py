@@ -40,7 +40,9 @@ def build_library(controller, fmt: str) -> Path:
     out = cache_dir() / f"{controller.name}-{fmt}-{key}"
     lib = out / "build" / "host" / "libcpg.so"
     if not lib.exists():
-        export(controller, fmt, out)
+        # the backend is itself the measurement of a format against float64: it runs what the
+        # format computes, however far off that is (`cpg firmware export` measures and refuses)
+        export(controller, fmt, out, tolerance_deg=None, measure=False)
         make(out, "host-lib")
     return lib
 
@@ -52,9 +54,10 @@ def _p(arr: np.ndarray, ptype):
 class CInstance(InstanceBase):
     """A controller instance whose ticks run in the generated C core."""
 
-    def __init__(self, controller, dtype: str = "float64"):
+    def __init__(self, controller, dtype: str = "float64", library: str | Path | None = None):
+        """`library`: an already built ``libcpg.so`` of this controller (else built and cached)."""
         self.fmt = dtype if dtype in FORMATS else "float64"
-        self.lib = ctypes.CDLL(str(build_library(controller, self.fmt)))
+        self.lib = ctypes.CDLL(str(library or build_library(controller, self.fmt)))
         self.lib.cpg_lib_state_size.restype = ctypes.c_size_t
         self.lib.cpg_lib_run.argtypes = [ctypes.c_void_p, ctypes.c_uint32, _DOUBLE_P, _DOUBLE_P, _U8_P]
         self.lib.cpg_lib_get_state.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint32)] + [_DOUBLE_P] * 3 + \

@@ -17,6 +17,7 @@ import hashlib
 import json
 import math
 import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -29,7 +30,22 @@ from cpg.firmware.ranges import measure_ranges, term_arrays
 
 FORMATS = ("fixed", "float32", "float64")
 FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware"
-MAX_JOINTS = 16
+MAX_JOINTS = 16  # uint16_t clamped bits
+#: the C core's counters (cpg_core.c): uint8_t neuron indices and per-tick update loop, uint16_t
+#: link and readout-term indices, uint8_t readout terms per neuron
+MAX_NEURONS = 255
+MAX_STEPS_PER_TICK = 255
+MAX_LINKS = 65535
+MAX_SPIKE_TERMS = 255
+#: every format sends commands as Q16.16 degrees (int32): |angle| < 2^15 deg
+MAX_ANGLE_DEG = 32767.0
+#: neuron updates of a range run: about a second of the compiled loop on a 2-core VM (3e7 updates
+#: in ~1 s), which Ctrl-C cannot interrupt; 60 s of the 16-neuron human controller is 4.8e5
+MAX_RANGE_RUN_UPDATES = 3e7
+#: worst angle error (deg) of an export against float64 before it is refused (--tolerance)
+DEFAULT_TOLERANCE_DEG = 1.0
+#: ticks per call when an export is run against float64 (bounded memory, Ctrl-C between calls)
+MEASURE_CHUNK_TICKS = 5000
 
 
 @dataclass(frozen=True)
@@ -54,9 +70,18 @@ class ServoCalibration:
         if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
             raise UserError(f"servo calibration of {joint.name}: need >= 2 points with increasing angles")
         for a, p in pts:
-            if not self.min_us <= p <= self.max_us:
+            if not self.min_us <= p <= self.max_us or not 0 <= p <= 65535:
                 raise UserError(f"servo calibration of {joint.name}: pulse {p} us at {a} deg is outside "
-                                f"{self.min_us}..{self.max_us} us")
+                                f"{self.min_us}..{self.max_us} us (and 0..65535, the core's uint16_t)")
+            if not abs(a) <= MAX_ANGLE_DEG:
+                raise UserError(f"servo calibration of {joint.name}: angle {a:g} deg is beyond +-{MAX_ANGLE_DEG:g} deg "
+                                "(Q16.16 degrees)")
+        # cpg_pulse_us: (angle - a) in Q16 deg (int32) times the slope in Q16 us/deg (int32)
+        for (a0, p0), (a1, p1) in zip(pts, pts[1:]):
+            if a1 - a0 > MAX_ANGLE_DEG or abs(p1 - p0) / (a1 - a0) > MAX_ANGLE_DEG:
+                raise UserError(f"servo calibration of {joint.name}: the segment {a0:g} .. {a1:g} deg "
+                                f"({p0} .. {p1} us) does not fit Q16.16: at most {MAX_ANGLE_DEG:g} deg long and "
+                                f"{MAX_ANGLE_DEG:g} us/deg steep")
         return pts
 
 
@@ -65,6 +90,7 @@ class Export:
     out_dir: Path
     fmt: str
     manifest: dict[str, Any]
+    measured: "Measured | None" = None
 
 
 def controller_sha256(controller, source: str | Path | None = None) -> str:
@@ -193,39 +219,69 @@ def _float_constants(e: _Emitter, controller, T) -> None:
     e.real_array("cpg_init_tspike", [T(x) for x in st.tspike])
 
 
+def _checked_q(value: float, frac: int, what: str) -> int:
+    """fx.q, or a one-line UserError naming the quantity that does not fit int32 at Q`frac`."""
+    try:
+        return fx.q(value, frac)
+    except (OverflowError, ValueError):
+        raise UserError(f"fixed point cannot hold {what} = {value:.6g}: beyond int32 in its format Q{frac} "
+                        f"(+-{fx.INT32_MAX / 2.0**frac:.3g})") from None
+
+
+def _readout_gain(half: float, divisor: float, frac: int, what: str) -> tuple[int, int]:
+    """(K, shift) with K / 2^shift = Q16 degrees per LSB of y (the joint's filter format), K in int32.
+
+    The core computes mid + (y K + 2^(shift-1)) >> shift in 64 bits and clamps that to the limits
+    (saturating the angle before the limits to int32), so any y is safe; only K must be representable."""
+    gain = half / divisor * 2.0 ** (fx.ANGLE_FRAC - frac)
+    if not (math.isfinite(gain) and gain * 2.0 <= fx.INT32_MAX):
+        raise UserError(f"fixed point cannot hold {what}: one step of the filter output (2^-{frac}) moves the "
+                        f"angle by {gain / 2.0**fx.ANGLE_FRAC:.3g} deg (half range {half:.6g} deg / divisor "
+                        f"{divisor:.6g}); at most {fx.INT32_MAX / 2.0 ** (fx.ANGLE_FRAC + 1):.6g} deg fit")
+    if gain == 0.0:
+        return 0, 1
+    shift = min(62, max(1, 29 - math.floor(math.log2(gain))))
+    return fx.q(gain * 2.0**shift, 0), shift
+
+
 def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequence[tuple[int, int]]) -> None:
     net = controller.network
     h = net.h
     p, w = net.params(), net.weights()
     F = scales.v_frac
-    qv = lambda i, x: fx.q(x, F[i])  # noqa: E731 - v format of neuron i
+    names = net.names
     n = net.n
     Fg = scales.g_frac
+
+    def qv(i: int, x: float, what: str) -> int:  # v format of neuron i
+        return _checked_q(x, F[i], f"neuron {names[i]}'s {what}")
+
     first, src, weight = [0], [], []
     for i in range(n):
         for j in range(n):
             if w[j, i] != 0:
                 src.append(j)
-                weight.append(qv(i, h * w[j, i]))
+                weight.append(qv(i, h * w[j, i], f"h * weight from {names[j]}"))
         first.append(len(src))
     # each neuron's readout terms (joint, gain in the joint's filter format): a spike adds them to the
     # joints' input sums (integer sums: the same whatever the order)
     tf, tn, tg = term_arrays(controller)
     jf = scales.filter_frac
+    joints = controller.joints
     spike_terms: list[list[tuple[int, int]]] = [[] for _ in range(n)]
-    for k in range(len(controller.joints)):
+    for k in range(len(joints)):
         for t in range(tf[k], tf[k + 1]):
-            spike_terms[int(tn[t])].append((k, fx.q(tg[t], jf[k])))
+            spike_terms[int(tn[t])].append(
+                (k, _checked_q(tg[t], jf[k], f"joint {joints[k].name}'s gain of {names[int(tn[t])]}")))
     spike_first = np.cumsum([0] + [len(x) for x in spike_terms])
-    if any(len(x) > 255 for x in spike_terms):
-        raise UserError(f"controller {controller.name!r}: a neuron feeds more than 255 readout terms")
     neurons = []
     for i in range(n):
-        hb = fx.q(h * p[i, 2], fx.FZ)
+        hb = _checked_q(h * p[i, 2], fx.FZ, f"neuron {names[i]}'s h * b")
         neurons.append({
-            "ha": qv(i, h * p[i, 1]), "hb": hb, "w0": fx.rk4_w(hb), "d": qv(i, p[i, 4]),
-            "decay": fx.q(fx.g_decay(h, p[i, 5]), fx.FD), "ginc": fx.q(h * p[i, 3], Fg[i]),
-            "vthresh": qv(i, p[i, 0]), "c": qv(i, p[i, 6]), "gz_half": 1 << (Fg[i] - fx.FZ - 1),
+            "ha": qv(i, h * p[i, 1], "h * a"), "hb": hb, "w0": fx.rk4_w(hb), "d": qv(i, p[i, 4], "d"),
+            "decay": _checked_q(fx.g_decay(h, p[i, 5]), fx.FD, f"neuron {names[i]}'s g decay"),
+            "ginc": _checked_q(h * p[i, 3], Fg[i], f"neuron {names[i]}'s h * ginc"),
+            "vthresh": qv(i, p[i, 0], "vthresh"), "c": qv(i, p[i, 6], "c"), "gz_half": 1 << (Fg[i] - fx.FZ - 1),
             "reset_steps": f"{resets[i][1]}u", "link_end": f"{first[i + 1]}u",
             "spike_first": f"{spike_first[i]}u", "spike_n": f"{len(spike_terms[i])}u", "gz_shift": f"{Fg[i] - fx.FZ}u",
             "has_reset": f"{resets[i][0]}u"})
@@ -241,7 +297,6 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
                 "the readout terms neuron after neuron: [spike_first, spike_first + spike_n) of cpg_neuron_q[i]")
     e.int_array("int32_t", "cpg_q_spike_gain", [g for x in spike_terms for _, g in x],
                 "their gains in the joint's filter format")
-    joints = controller.joints
     e.int_array("uint32_t", "cpg_q_k1", [fx.q(2 * math.pi * j.filter.fc1 * h, 24) for j in joints], "2 pi fc1 h, Q24")
     e.int_array("uint32_t", "cpg_q_ah", [fx.q(j.filter.A * h, 24) for j in joints], "A h, Q24")
     e.int_array("uint32_t", "cpg_q_bh", [fx.q(j.filter.B * h, 24) for j in joints], "B h, Q24")
@@ -251,11 +306,10 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
     for k, j in enumerate(joints):
         lo, hi = j.range_deg
         half = (hi - lo) / 2
-        mids.append(fx.q(lo + half, fx.ANGLE_FRAC))
-        for divisor, K, S in ((j.positive, kp, kps), (j.negative, kn, kns)):
-            gain = half / divisor * 2.0 ** (fx.ANGLE_FRAC - jf[k])  # Q16 degrees per filter LSB
-            shift = min(62, max(1, 29 - math.floor(math.log2(gain))))
-            K.append(fx.q(gain * 2.0**shift, 0))
+        mids.append(_checked_q(lo + half, fx.ANGLE_FRAC, f"joint {j.name}'s middle of range_deg"))
+        for side, divisor, K, S in (("positive", j.positive, kp, kps), ("negative", j.negative, kn, kns)):
+            gain, shift = _readout_gain(half, divisor, jf[k], f"joint {j.name}'s scale {side} = {divisor:.6g}")
+            K.append(gain)
             S.append(shift)
     e.int_array("int32_t", "cpg_q_mid", mids, "lo + half of range_deg, Q16 deg")
     e.int_array("int32_t", "cpg_q_kpos", kp, "half / positive, Q16 deg per filter LSB << shift")
@@ -267,23 +321,155 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
     st = controller.initial_state()
     e.int_array("uint8_t", "cpg_q_v_frac", F, "fraction bits of each neuron's v format (host programs only)")
     e.int_array("uint8_t", "cpg_q_filter_frac", jf, "fraction bits of each joint's filter format (host programs only)")
-    e.int_array("int32_t", "cpg_init_v", [qv(i, st.v[i]) for i in range(n)])
-    e.int_array("int32_t", "cpg_init_g", [fx.q(h * st.g[i], Fg[i]) for i in range(n)], "h g, G format")
-    e.int_array("uint32_t", "cpg_init_fire_steps", [int(round(t / h)) for t in st.t_fire])
-    e.int_array("int32_t", "cpg_init_fx", [fx.q(st.x[k], jf[k]) for k in range(len(joints))])
-    e.int_array("int32_t", "cpg_init_fy", [fx.q(st.y[k], jf[k]) for k in range(len(joints))])
-    e.int_array("uint16_t", "cpg_init_lasttime_steps", [min(65535, int(round(t / h))) for t in st.lasttime])
-    e.int_array("uint16_t", "cpg_init_tspike_steps", [min(65535, int(round(t / h))) for t in st.tspike])
+    e.int_array("int32_t", "cpg_init_v", [qv(i, st.v[i], "start-up v") for i in range(n)])
+    e.int_array("int32_t", "cpg_init_g", [_checked_q(h * st.g[i], Fg[i], f"neuron {names[i]}'s start-up h * g")
+                                          for i in range(n)], "h g, G format")
+    e.int_array("uint32_t", "cpg_init_fire_steps", [max(0, min(2**32 - 1, int(round(t / h)))) for t in st.t_fire])
+    e.int_array("int32_t", "cpg_init_fx", [_checked_q(st.x[k], jf[k], f"joint {joints[k].name}'s start-up filter x")
+                                           for k in range(len(joints))])
+    e.int_array("int32_t", "cpg_init_fy", [_checked_q(st.y[k], jf[k], f"joint {joints[k].name}'s start-up filter y")
+                                           for k in range(len(joints))])
+    e.int_array("uint16_t", "cpg_init_lasttime_steps", [max(0, min(65535, int(round(t / h)))) for t in st.lasttime])
+    e.int_array("uint16_t", "cpg_init_tspike_steps", [max(0, min(65535, int(round(t / h)))) for t in st.tspike])
+
+
+def check_exportable(controller, fmt: str) -> None:
+    """What the C core cannot represent, refused in one line before any work (the range run, a file):
+    the counters of cpg_core.c (neurons, updates per tick, links, readout terms) and the Q16.16
+    commands of every format."""
+    name = controller.name
+    net = controller.network
+    if fmt not in FORMATS:
+        raise UserError(f"unknown firmware format {fmt!r}; choose one of {', '.join(FORMATS)}")
+    if len(controller.joints) > MAX_JOINTS:
+        raise UserError(f"controller {name!r}: the C core handles at most {MAX_JOINTS} joints, "
+                        f"got {len(controller.joints)}")
+    if net.n > MAX_NEURONS:
+        raise UserError(f"controller {name!r}: the C core handles at most {MAX_NEURONS} neurons, got {net.n}")
+    spt = controller.steps_per_tick
+    if spt > MAX_STEPS_PER_TICK:
+        raise UserError(f"controller {name!r}: servo_tick_s = {controller.servo_tick_s!r} s is {spt} network updates "
+                        f"of h = {net.h!r} s per tick; the C core runs at most {MAX_STEPS_PER_TICK} per tick")
+    links = int(np.count_nonzero(net.weights()))
+    terms = sum(len(j.terms) for j in controller.joints)
+    if links > MAX_LINKS or terms > MAX_LINKS:
+        raise UserError(f"controller {name!r}: {links} links and {terms} readout terms; the C core indexes at most "
+                        f"{MAX_LINKS} of each")
+    per_neuron: dict[str, int] = {}
+    for j in controller.joints:
+        for neuron, _ in j.terms:
+            per_neuron[neuron] = per_neuron.get(neuron, 0) + 1
+    crowded = [nm for nm, c in per_neuron.items() if c > MAX_SPIKE_TERMS]
+    if crowded:
+        raise UserError(f"controller {name!r}: neuron {crowded[0]} feeds {per_neuron[crowded[0]]} readout terms; "
+                        f"the C core takes at most {MAX_SPIKE_TERMS}")
+    if controller.initial_state().step >= 2**32:
+        raise UserError(f"controller {name!r}: startup.state step {controller.initial_state().step} does not fit "
+                        "the core's 32-bit update counter")
+    for j in controller.joints:
+        lo, hi = j.limits_deg
+        if not max(abs(lo), abs(hi)) <= MAX_ANGLE_DEG:
+            raise UserError(f"controller {name!r}: joint {j.name}: limits_deg [{lo:g}, {hi:g}] reach beyond "
+                            f"+-{MAX_ANGLE_DEG:g} deg, the range of the core's Q16.16 commands")
+    if fmt == "fixed" and net.integrator != "split":
+        raise UserError(f"controller {name!r}: fixed point implements the split integrator only; "
+                        f"this network uses {net.integrator!r} (export it as float32 or float64)")
+
+
+def check_range_run(controller, fmt: str, range_duration_s: float, measure: bool) -> None:
+    """A range run of at least one servo tick and at most `MAX_RANGE_RUN_UPDATES` neuron updates."""
+    net = controller.network
+    if not (math.isfinite(range_duration_s) and range_duration_s > 0):
+        raise UserError(f"range run: must be a finite number of seconds > 0, got {range_duration_s!r}")
+    updates = range_duration_s / net.h * net.n
+    if updates > MAX_RANGE_RUN_UPDATES:
+        longest = MAX_RANGE_RUN_UPDATES / net.n * net.h
+        raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: {updates:.3g} neuron updates for {net.n} neurons, "
+                        f"more than the {MAX_RANGE_RUN_UPDATES:.0e} a range run may take (at most {longest:.4g} s "
+                        "for this controller)")
+    if (fmt == "fixed" or measure) and range_duration_s < controller.servo_tick_s:
+        raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s is shorter than one servo tick "
+                        f"({controller.servo_tick_s:g} s)")
+
+
+def _float64_commands(controller, n_ticks: int) -> np.ndarray:
+    """(n_ticks, joints) commands of the numba float64 backend from the start-up state, run in chunks."""
+    inst = controller.make_instance(backend="numba")
+    return np.concatenate([inst.run(min(MEASURE_CHUNK_TICKS, n_ticks - done)).commands_deg
+                           for done in range(0, n_ticks, MEASURE_CHUNK_TICKS)])
+
+
+def check_range_run_covers_a_period(controller, commands: np.ndarray, range_duration_s: float) -> None:
+    """Every joint's float64 command must complete a full period (two upward crossings of its mean)
+    within the range run: the fixed-point formats are chosen from what that run reaches, and a run
+    of one tick (`--range-run 0.02`) saw a sliver of the cycle and gave firmware 68 deg off."""
+    for k, j in enumerate(controller.joints):
+        x = commands[:, k] - commands[:, k].mean()
+        ups = int(np.count_nonzero((x[:-1] < 0) & (x[1:] >= 0)))
+        if ups < 2:
+            raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: joint {j.name}'s command completes no full period "
+                            f"in it ({ups} upward crossing(s) of its mean, 2 needed); fixed-point formats chosen "
+                            "from part of a cycle can overflow later: give a longer range run")
+
+
+@dataclass(frozen=True)
+class Measured:
+    """An export's host build against the numba float64 backend over the range run's ticks."""
+
+    ticks: int
+    max_angle_error_deg: float
+    joint: str
+    tick: int
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+    def describe(self, fmt: str) -> str:
+        return (f"worst angle error of {fmt} against float64 over {self.ticks} ticks: "
+                f"{self.max_angle_error_deg:.3g} deg ({self.joint}, tick {self.tick})")
+
+
+def measure_against_float64(controller, fmt: str, header: str, source: str, reference: np.ndarray) -> Measured:
+    """Build the generated files as a host library in a temporary directory, run it for the
+    reference's ticks and return the largest command difference (deg) from float64."""
+    from cpg.firmware.build import make
+    from cpg.firmware.ctypes_backend import CInstance
+
+    n_ticks = reference.shape[0]
+    with tempfile.TemporaryDirectory(prefix="cpg-firmware-measure-") as tmp:
+        _write_tree(Path(tmp), header, source)
+        make(tmp, "host-lib")
+        inst = CInstance(controller, fmt, library=Path(tmp) / "build" / "host" / "libcpg.so")
+        worst, where = -1.0, (0, 0)
+        for done in range(0, n_ticks, MEASURE_CHUNK_TICKS):
+            cmd = inst.run(min(MEASURE_CHUNK_TICKS, n_ticks - done)).commands_deg
+            err = np.abs(cmd - reference[done:done + cmd.shape[0]])
+            err = np.where(np.isfinite(err), err, np.inf)
+            t, k = np.unravel_index(int(np.argmax(err)), err.shape)
+            if err[t, k] > worst:
+                worst, where = float(err[t, k]), (done + int(t), int(k))
+    return Measured(n_ticks, worst, controller.joints[where[1]].name, where[0])
+
+
+def _write_tree(out: Path, header: str, source: str) -> None:
+    """The generated files, a copy of firmware/ and the Makefile: a directory that builds on its own."""
+    try:
+        (out / "generated").mkdir(parents=True, exist_ok=True)
+        if (out / "src").exists():
+            shutil.rmtree(out / "src")
+        shutil.copytree(FIRMWARE_DIR, out / "src", ignore=shutil.ignore_patterns("*.md", "Makefile.template"))
+        shutil.copy(FIRMWARE_DIR / "Makefile.template", out / "Makefile")
+        (out / "generated" / "cpg_params.h").write_text(header)
+        (out / "generated" / "cpg_params.c").write_text(source)
+    except OSError as exc:
+        raise UserError(f"firmware export: cannot write {out}: {exc.strerror}") from None
 
 
 def generate(controller, fmt: str, *, calibration: ServoCalibration | None = None,
              servo_channels: Mapping[str, int] | None = None, scales: fx.Scales | None = None) -> tuple[str, str]:
     """(cpg_params.h, cpg_params.c) text for `controller` in `fmt`."""
     net = controller.network
-    if len(controller.joints) > MAX_JOINTS:
-        raise UserError(f"controller {controller.name!r}: the C core handles at most {MAX_JOINTS} joints")
-    if net.n > 255:
-        raise UserError(f"controller {controller.name!r}: the C core handles at most 255 neurons, got {net.n}")
+    check_exportable(controller, fmt)
     e = _Emitter(fmt)
     e.define({"fixed": "CPG_FORMAT_FIXED", "float32": "CPG_FORMAT_FLOAT32", "float64": "CPG_FORMAT_FLOAT64"}[fmt], 1)
     e.define("CPG_N_NEURONS", net.n)
@@ -338,24 +524,32 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
 
 def export(controller, fmt: str, out_dir: str | Path, *, source: str | Path | None = None,
            range_duration_s: float = 60.0, fixed_settings: fx.FixedSettings | None = None,
-           calibration: ServoCalibration | None = None, servo_channels: Mapping[str, int] | None = None) -> Export:
-    """Write the generated header, sources, Makefile and manifest for `controller` into `out_dir`."""
-    if fmt not in FORMATS:
-        raise UserError(f"unknown firmware format {fmt!r}; choose one of {', '.join(FORMATS)}")
+           calibration: ServoCalibration | None = None, servo_channels: Mapping[str, int] | None = None,
+           tolerance_deg: float | None = DEFAULT_TOLERANCE_DEG, measure: bool = True) -> Export:
+    """Write the generated header, sources, Makefile and manifest for `controller` into `out_dir`.
+
+    Checks first (`check_exportable`), then the range run; a fixed-point export needs a range run
+    that covers a period of every joint. With `measure`, the generated code is built for the host
+    and run against float64 over the range run's ticks (manifest ``float64_agreement``); a worst
+    angle error above `tolerance_deg` is refused (None: recorded, not refused). Nothing is written
+    to `out_dir` before every check passed."""
+    settings = fixed_settings or fx.FixedSettings()
+    check_exportable(controller, fmt)
+    check_range_run(controller, fmt, range_duration_s, measure)
     ranges = measure_ranges(controller, range_duration_s)
-    scales = fx.choose_scales(controller, ranges, fixed_settings or fx.FixedSettings()) if fmt == "fixed" else None
+    n_ticks = int(range_duration_s / controller.servo_tick_s + 1e-9)
+    reference = _float64_commands(controller, n_ticks) if (measure or fmt == "fixed") else None
+    if fmt == "fixed":
+        check_range_run_covers_a_period(controller, reference, range_duration_s)
+    scales = fx.choose_scales(controller, ranges, settings) if fmt == "fixed" else None
     header, csrc = generate(controller, fmt, calibration=calibration, servo_channels=servo_channels, scales=scales)
+    measured = measure_against_float64(controller, fmt, header, csrc, reference) if measure else None
+    if measured is not None and tolerance_deg is not None and not measured.max_angle_error_deg <= tolerance_deg:
+        raise UserError(f"{fmt} firmware of {controller.name!r} is {measured.max_angle_error_deg:.3g} deg off float64 "
+                        f"({measured.joint} at tick {measured.tick}, over the {range_duration_s:g} s range run), "
+                        f"beyond the tolerance of {tolerance_deg:g} deg (--tolerance; --accept-error exports it anyway)")
     out = Path(out_dir)
-    try:
-        (out / "generated").mkdir(parents=True, exist_ok=True)
-        if (out / "src").exists():
-            shutil.rmtree(out / "src")
-        shutil.copytree(FIRMWARE_DIR, out / "src", ignore=shutil.ignore_patterns("*.md", "Makefile.template"))
-        shutil.copy(FIRMWARE_DIR / "Makefile.template", out / "Makefile")
-        (out / "generated" / "cpg_params.h").write_text(header)
-        (out / "generated" / "cpg_params.c").write_text(csrc)
-    except OSError as exc:
-        raise UserError(f"firmware export: cannot write {out}: {exc.strerror}") from None
+    _write_tree(out, header, csrc)
     manifest = {
         "controller": controller.name,
         "controller_sha256": controller_sha256(controller, source),
@@ -369,7 +563,9 @@ def export(controller, fmt: str, out_dir: str | Path, *, source: str | Path | No
         "range_run_s": range_duration_s,
         "measured_ranges": ranges.to_dict(),
         "scales": scales.to_dict() if scales else None,
-        "headroom": (fixed_settings or fx.FixedSettings()).headroom if scales else None,
+        "headroom": settings.headroom if scales else None,
     }
+    if measured is not None:
+        manifest["float64_agreement"] = {**measured.to_dict(), "tolerance_deg": tolerance_deg}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
-    return Export(out, fmt, manifest)
+    return Export(out, fmt, manifest, measured)

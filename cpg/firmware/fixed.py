@@ -37,6 +37,7 @@ TWENTYFOURTH_Z = round(2**FZ / 24)
 ANGLE_FRAC = 16  # commands: Q16.16 degrees
 MAX_FRAC = 28  # more fraction bits than this buys nothing for v or the filter
 MAX_G_FRAC = FZ + 31  # the core shifts G by g_frac - FZ <= 31 bits
+LASTTIME_MAX_STEPS = 65535  # the core's spike-interval counters are uint16_t, saturating
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,16 @@ class FixedSettings:
     headroom: float = 4.0
     min_v_resolution: float = 1e-3
     min_filter_bits: int = 12
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.headroom, (int, float)) and math.isfinite(self.headroom) and self.headroom >= 1):
+            raise UserError(f"fixed point: headroom must be a finite number >= 1, got {self.headroom!r}")
+        if not (isinstance(self.min_v_resolution, (int, float)) and 0 < self.min_v_resolution < 1):
+            raise UserError(f"fixed point: min_v_resolution must lie in (0, 1), got {self.min_v_resolution!r}")
+        if isinstance(self.min_filter_bits, bool) or not isinstance(self.min_filter_bits, int) \
+                or not 0 <= self.min_filter_bits <= MAX_FRAC:
+            raise UserError(f"fixed point: min_filter_bits must be an integer in 0..{MAX_FRAC}, "
+                            f"got {self.min_filter_bits!r}")
 
 
 def _frac_bits(magnitude: float, headroom: float) -> int:
@@ -196,6 +207,14 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
         if boost >= 2.0 ** (31 - FG1) / settings.headroom:
             raise UserError(f"fixed point: joint {jt.name}: filter gain (1 + B*lasttime) reaches {boost:.3g} "
                             f"(B = {jt.filter.B:g}, longest spike interval {lt_max:.3g} s): beyond Q{FG1}")
+        # the core's gain1 = alpha1 (1 + B h n) in Q24 for every spike interval n it can count
+        # (uint16_t, saturating): K (1 + B h n) / (1 + K + A h n) is monotonic in n, so its ends bound it
+        k1 = 2 * math.pi * jt.filter.fc1 * h
+        gain1 = max(k1 * (1 + jt.filter.B * h * n) / (1 + k1 + jt.filter.A * h * n) for n in (0, LASTTIME_MAX_STEPS))
+        if gain1 >= 2.0 ** (31 - FG1):
+            raise UserError(f"fixed point: joint {jt.name}: filter gain alpha1 (1 + B*lasttime) reaches {gain1:.3g} "
+                            f"at the longest spike interval the core counts ({LASTTIME_MAX_STEPS} updates; "
+                            f"A = {jt.filter.A:g}, B = {jt.filter.B:g}): beyond Q{FG1} (< {2 ** (31 - FG1)})")
         gain_sum = sum(abs(g) for _, g in jt.terms)
         candidates = {"spike sum": max(gain_sum, float(ranges.s[k])), "x": float(ranges.x[k]),
                       "y": float(ranges.y[k]), "gain * (1 + B*lasttime)": gain_sum * boost}

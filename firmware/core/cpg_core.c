@@ -374,11 +374,16 @@ static void commands(const cpg_state_t *s, cpg_tick_out_t *out)
         cpg_angle_t angle, cmd;
         int32_t q16;
 #if defined(CPG_FORMAT_FIXED)
+        /* in 64 bits: |y K| < 2^62, so mid + (y K) >> shift cannot wrap whatever the divisor; the
+         * angle before the limits saturates at the int32 ends (+-32768 deg), which the limits
+         * (inside +-32767 deg, checked by the exporter) then clamp exactly as float64 does */
         int32_t y = s->fy[j];
+        int64_t a64;
         if (y >= 0)
-            angle = cpg_q_mid[j] + (int32_t)((CPG_MUL64(y, cpg_q_kpos[j]) + ((int64_t)1 << (cpg_q_kpos_shift[j] - 1))) >> cpg_q_kpos_shift[j]);
+            a64 = (int64_t)cpg_q_mid[j] + ((CPG_MUL64(y, cpg_q_kpos[j]) + ((int64_t)1 << (cpg_q_kpos_shift[j] - 1))) >> cpg_q_kpos_shift[j]);
         else
-            angle = cpg_q_mid[j] + (int32_t)((CPG_MUL64(y, cpg_q_kneg[j]) + ((int64_t)1 << (cpg_q_kneg_shift[j] - 1))) >> cpg_q_kneg_shift[j]);
+            a64 = (int64_t)cpg_q_mid[j] + ((CPG_MUL64(y, cpg_q_kneg[j]) + ((int64_t)1 << (cpg_q_kneg_shift[j] - 1))) >> cpg_q_kneg_shift[j]);
+        angle = a64 > INT32_MAX ? INT32_MAX : a64 < INT32_MIN ? INT32_MIN : (int32_t)a64;
 #else
         cpg_real_t y = s->fy[j];
         if (y >= 0)
@@ -413,13 +418,26 @@ void cpg_tick(cpg_state_t *s, cpg_tick_out_t *out)
         uint8_t j;
         out->clamped = 0;
         for (j = 0; j < CPG_N_JOINTS; ++j) {
+            /* the table's angles are clamped to the joint's limits like the network's commands:
+             * a row outside the mechanical range never reaches the servo */
             int32_t q16 = (int32_t)row[j] * 65536 / 100;
 #if defined(CPG_FORMAT_FIXED)
-            out->command[j] = q16;
+            cpg_angle_t angle = q16;
 #else
-            out->command[j] = (cpg_angle_t)row[j] / (cpg_angle_t)100;
+            cpg_angle_t angle = (cpg_angle_t)row[j] / (cpg_angle_t)100;
 #endif
-            out->angle[j] = out->command[j];
+            cpg_angle_t cmd = angle < cpg_limit_lo[j] ? cpg_limit_lo[j] : angle;
+            cmd = cmd > cpg_limit_hi[j] ? cpg_limit_hi[j] : cmd;
+            if (cmd != angle) {
+                out->clamped |= (uint16_t)(1u << j);
+#if defined(CPG_FORMAT_FIXED)
+                q16 = cmd;
+#else
+                q16 = (int32_t)(cmd * (cpg_angle_t)65536.0 + (cmd >= 0 ? (cpg_angle_t)0.5 : (cpg_angle_t)-0.5));
+#endif
+            }
+            out->angle[j] = angle;
+            out->command[j] = cmd;
             out->command_q16[j] = q16;
             out->pulse_us[j] = cpg_pulse_us(j, q16);
         }
