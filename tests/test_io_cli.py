@@ -81,12 +81,15 @@ def test_unstable_step_is_refused_before_running(capsys, tmp_path):
     assert "neuron 'CPG1': h*(b + ginc) = 10.01 is not below RK4's stability limit 2.785" in err
 
 
-def test_huge_run_with_recordings_is_refused_with_an_estimate(capsys, tmp_path):
-    t0 = time.monotonic()
+def test_huge_run_with_recordings_is_refused_with_an_estimate(capsys, tmp_path, monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("the simulation started before the estimate refused it")
+
+    monkeypatch.setattr("cpg.commands.simulate.stream_simulation", refuse)  # refused before any step, not "fast"
     code, _, err = run_cli(capsys, "simulate", str(EXAMPLE), "--duration", "1e6", "--out", str(tmp_path / "o"), "--traces")
     assert code == 2 and err.count("\n") == 1
     assert "500000001 steps of 2 neurons: the recordings would need about" in err and "GiB" in err
-    assert "--no-record" in err and time.monotonic() - t0 < 10
+    assert "--no-record" in err
     assert not (tmp_path / "o").exists()
 
 
