@@ -1,18 +1,25 @@
 # Two entry points (see README): `make pipeline` and `make test`.
-# Both create the virtual environment .venv on first use, from pinned versions
-# (direct dependencies in pyproject.toml, everything below them in constraints.txt).
+# Both create the virtual environment .venv on first use, from the exact versions
+# in constraints.txt (pyproject.toml holds the compatible ranges).
 PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-SYSTEM_STAMP := $(VENV)/.system-packages
+# Debian packages by group (tools/system-packages.txt): the pipeline needs rendering and the
+# firmware tools; the tests also the browser and the one-node SLURM cluster.
+SYSTEM_PIPELINE := $(VENV)/.system-pipeline
+SYSTEM_TEST := $(VENV)/.system-test
 
-$(SYSTEM_STAMP): tools/system-packages.txt tools/install_system_packages.sh
-	bash tools/install_system_packages.sh
-	mkdir -p $(VENV) && touch $(SYSTEM_STAMP)
+$(SYSTEM_PIPELINE): tools/system-packages.txt tools/install_system_packages.sh
+	bash tools/install_system_packages.sh pipeline firmware
+	mkdir -p $(VENV) && touch $@
 
-$(STAMP): pyproject.toml constraints.txt $(SYSTEM_STAMP)
+$(SYSTEM_TEST): tools/system-packages.txt tools/install_system_packages.sh
+	bash tools/install_system_packages.sh pipeline firmware test cluster
+	mkdir -p $(VENV) && touch $@
+
+$(STAMP): pyproject.toml constraints.txt $(SYSTEM_PIPELINE)
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[test,pipeline,cluster]'
 	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
@@ -24,7 +31,7 @@ install: $(STAMP)
 pipeline: $(STAMP)
 	$(VENV)/bin/snakemake --cores $(CORES)
 
-test: $(STAMP)
+test: $(STAMP) $(SYSTEM_TEST)
 	$(VENV)/bin/python -m pytest -n $(CORES) tests
 
 benchmark: $(STAMP)
