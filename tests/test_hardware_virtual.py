@@ -128,8 +128,23 @@ def test_robot_refuses_bad_commands(robot):
             link.command(p.START, p.start_body(p.MODE_CPG))
 
 
+def _heartbeat_ticks(link: Link) -> list[int]:
+    """The robot tick of every acknowledged HEARTBEAT on `link` (filled as the session runs)."""
+    ticks, command = [], link.command
+
+    def spy(msg_type, body=b"", **kwargs):
+        ack = command(msg_type, body, **kwargs)
+        if msg_type == p.HEARTBEAT:
+            ticks.append(ack.tick)
+        return ack
+
+    link.command = spy
+    return ticks
+
+
 def test_watchdog_stops_a_robot_whose_host_stalls(robot, table, tmp_path):
     with Link(open_port(robot.port)) as link:
+        beats = _heartbeat_ticks(link)
         outcome = run_session(link, load_table(table), 3.0, tmp_path, stall=(0.6, 1.5), record=True)
     assert outcome.ended.startswith("robot stopped itself") and "watchdog" in outcome.ended
     data = read_journal(tmp_path)
@@ -138,8 +153,9 @@ def test_watchdog_stops_a_robot_whose_host_stalls(robot, table, tmp_path):
     s = data.samples
     stopped = np.flatnonzero(s["state"] == p.STATE_IDLE)
     assert len(stopped) and s["reason"][stopped[0]] == p.REASON_WATCHDOG
-    # the last heartbeat came at 0.4 - 0.6 s; 0.5 s later it straightened its legs (hips 0, knees 180) at once
-    assert 0.86 <= s["run_tick"][stopped[0]] * 0.02 <= 1.16
+    # WATCHDOG_TICKS (0.5 s) of robot ticks after the last heartbeat it acknowledged, it straightened its legs
+    # (hips 0, knees 180) at once: counted in the robot's own ticks, whatever the host's clock did meanwhile
+    assert beats and s["tick"][stopped[0]] - beats[-1] in (p.WATCHDOG_TICKS, p.WATCHDOG_TICKS + 1)
     cmd = np.array([s[f"command_cdeg_{j}"][stopped[0]] for j in p.JOINTS])
     assert np.array_equal(cmd, np.array(p.HOME_DEG) * 100)
     assert read_mcap(tmp_path / "run.mcap").joints is not None
@@ -178,15 +194,21 @@ def test_byte_faults_every_lost_sample_is_detected(robot, table, tmp_path):
 
 
 def test_disconnect_mid_run_records_what_arrived_and_robot_stops(robot, table, tmp_path):
-    with Link(FaultyPort(open_port(robot.port), disconnect_after_s=1.0)) as link:
+    with Link(faulty := FaultyPort(open_port(robot.port), disconnect_after_s=1.0)) as link:
         outcome = run_session(link, load_table(table), 3.0, tmp_path, record=True)
     assert outcome.ended == "link lost" and not outcome.robot_stopped
     assert "serial port lost" in outcome.error and "disconnected" in outcome.error
     time.sleep(0.7)  # the robot's watchdog: 0.5 s
     ack = _robot_state(robot.port)
     assert ack.state == p.STATE_IDLE and ack.reason == p.REASON_WATCHDOG
+    # the recording holds exactly the run's samples the robot sent before the cable was pulled (the
+    # port's own decoding of the clean stream), whenever that was on the host's clock
+    data = read_journal(tmp_path)
+    start = int(next(e for e in data.events if e["kind"] == "start")["tick"])
+    sent = [t for t in faulty.counts.sent_sample_ticks if t > start]
+    assert len(sent) > 0 and data.samples["tick"].tolist() == sent
     rec = read_mcap(tmp_path / "run.mcap")
-    assert 0.7 <= rec.joints.t.max() <= 1.3
+    np.testing.assert_allclose(rec.joints.t, data.samples["run_tick"] * 0.02)
 
 
 @pytest.mark.parametrize("target", ["host", "m3"])
@@ -199,8 +221,9 @@ def test_firmware_reset_mid_run_is_detected(robot, target, table, tmp_path):
 
         def reset_at_one_second(t):
             if t > 1.0 and not fired:
+                journalled = pd.read_csv(tmp_path / "samples.csv")["run_tick"]  # flushed before on_tick
                 robot.reset()
-                fired.append(t)
+                fired.append(int(journalled.max()))
 
         with Link(open_port(robot.port)) as link:
             outcome = run_session(link, load_table(table), 3.0, tmp_path, on_tick=reset_at_one_second, record=True)
@@ -208,8 +231,9 @@ def test_firmware_reset_mid_run_is_detected(robot, target, table, tmp_path):
         data = read_journal(tmp_path)
         assert [e["kind"] for e in data.events].count("reset") == 1
         assert np.all(np.diff(data.samples["tick"]) > 0)  # nothing of the new boot is mixed in
-        # the run's samples end at the reset, 1 s in (emulated time may trail the host's clock a little at start)
-        assert 0.7 <= data.samples["run_tick"].max() * 0.02 <= 1.5
+        # the run's samples end at the reset: all that arrived before it are kept, and the run stopped there,
+        # long before its 3 s (150 ticks)
+        assert fired and fired[0] <= data.samples["run_tick"].max() < 150
         assert _robot_state(robot.port).state == p.STATE_IDLE
         assert read_mcap(tmp_path / "run.mcap").joints is not None
 

@@ -407,9 +407,10 @@ def check_range_run_covers_a_period(controller, commands: np.ndarray, range_dura
         x = commands[:, k] - commands[:, k].mean()
         ups = int(np.count_nonzero((x[:-1] < 0) & (x[1:] >= 0)))
         if ups < 2:
-            raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: joint {j.name}'s command completes no full period "
-                            f"in it ({ups} upward crossing(s) of its mean, 2 needed); fixed-point formats chosen "
-                            "from part of a cycle can overflow later: give a longer range run")
+            raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: joint {j.name}'s "
+                            f"command completes no full period in it ({ups} upward crossing(s) of its mean, 2 needed): "
+                            "fixed-point formats chosen from part of a cycle can overflow later; give a range run of "
+                            "at least one period (a joint that does not oscillate cannot be checked)")
 
 
 @dataclass(frozen=True)

@@ -79,6 +79,19 @@ static void send_hello_reply(void)
     send(MSG_HELLO_REPLY, b, n);
 }
 
+static const int16_t mech_min_cdeg[LINK_JOINTS] = LINK_MECH_MIN_CDEG;
+static const int16_t mech_max_cdeg[LINK_JOINTS] = LINK_MECH_MAX_CDEG;
+
+/* A command clamped to the joint's mechanical stops (protocol.h). */
+static int16_t in_mechanical_range(uint8_t j, int16_t centideg)
+{
+    if (centideg < mech_min_cdeg[j])
+        return mech_min_cdeg[j];
+    if (centideg > mech_max_cdeg[j])
+        return mech_max_cdeg[j];
+    return centideg;
+}
+
 /* Pulse width for a joint angle: the calibration inverts actual = gain * commanded + offset. */
 static uint16_t pulse_for(uint8_t j, int16_t centideg)
 {
@@ -97,8 +110,8 @@ static void stop(uint8_t reason)
     r.state = STATE_IDLE;
     r.reason = reason;
     for (uint8_t j = 0; j < LINK_JOINTS; j++) {  /* straighten the legs at once, not at the next tick */
-        r.cmd[j] = r.home[j];
-        r.pulse[j] = pulse_for(j, r.home[j]);
+        r.cmd[j] = in_mechanical_range(j, r.home[j]);
+        r.pulse[j] = pulse_for(j, r.cmd[j]);
         hal_servo_write_us(j, r.pulse[j]);
     }
 }
@@ -368,6 +381,7 @@ void link_tick(uint16_t late_us, uint16_t skipped)
     }
     if (r.state != STATE_IDLE) {
         for (uint8_t j = 0; j < LINK_JOINTS; j++) {
+            r.cmd[j] = in_mechanical_range(j, r.cmd[j]);
             r.pulse[j] = pulse_for(j, r.cmd[j]);
             hal_servo_write_us(j, r.pulse[j]);
         }

@@ -62,6 +62,11 @@ enum link_error {
 #define PARAM_NEUTRAL(j) (0x40 + (j))     /* joint angle at a 1500 us pulse, centidegrees */
 
 /* Servo pulse and potentiometer conventions (docs/protocol.md, "Angles"). */
+/* The joints' mechanical stops in centidegrees (left_hip, left_knee, right_hip, right_knee; thesis
+   angles: hips +-90 deg about vertical, knees 60 .. 180 deg): the link clamps every command to
+   them before it becomes a pulse, whatever the host sent or the on-chip CPG computed. */
+#define LINK_MECH_MIN_CDEG {-9000, 6000, -9000, 6000}
+#define LINK_MECH_MAX_CDEG {9000, 18000, 9000, 18000}
 #define LINK_PULSE_CENTRE_US 1500
 #define LINK_PULSE_US_PER_DEG 10
 #define LINK_PULSE_MIN_US 600

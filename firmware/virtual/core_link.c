@@ -18,7 +18,9 @@ void link_core_tick(int16_t cmd_centideg[LINK_JOINTS], uint64_t *spike_bits)
     cpg_tick(&state, &out);
     for (uint8_t j = 0; j < LINK_JOINTS; j++) {
         int64_t q16 = out.command_q16[joint_index[j]];  /* Q16.16 degrees -> centidegrees, rounded */
-        cmd_centideg[j] = (int16_t)((q16 * 100 + (q16 >= 0 ? 32768 : -32768)) / 65536);
+        int64_t cdeg = (q16 * 100 + (q16 >= 0 ? 32768 : -32768)) / 65536;
+        /* saturated to int16 (+-327.67 deg; the link then clamps to the mechanical stops) */
+        cmd_centideg[j] = (int16_t)(cdeg > INT16_MAX ? INT16_MAX : cdeg < INT16_MIN ? INT16_MIN : cdeg);
     }
     uint64_t bits = 0;
     for (uint16_t k = 0; k < CPG_STEPS_PER_TICK; k++)
