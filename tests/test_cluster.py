@@ -40,8 +40,35 @@ TEST_CONFIG = {
 }
 TARGETS = ["results/statistics/stage1.csv", "results/statistics/stage2.csv", "results/human/statistics.csv"]
 
-pytestmark = pytest.mark.skipif(
-    os.geteuid() != 0, reason="the test SLURM cluster's daemons (slurmctld, slurmd, slurmdbd, MariaDB) must run as root")
+
+
+def as_root(euid: int | None = None, sudo_ok=None) -> list[str]:
+    """How to run tests/cluster/*.sh as root here: directly (root) or through passwordless sudo.
+
+    The daemons (munged, MariaDB, slurmdbd, slurmctld, slurmd) must run as root; like
+    tools/install_system_packages.sh, a non-root user gets them through sudo. Where neither works
+    the test fails, loudly, with the command that would make it run: a cluster test that silently
+    skips on every developer machine tests nothing.
+    """
+    euid = os.geteuid() if euid is None else euid
+    if euid == 0:
+        return []
+    if sudo_ok is None:
+        sudo_ok = lambda: shutil.which("sudo") is not None and subprocess.run(  # noqa: E731
+            ["sudo", "-n", "true"], capture_output=True, timeout=30).returncode == 0
+    if sudo_ok():
+        return ["sudo", "-n", "--preserve-env=CPG_SLURM_DIR"]
+    pytest.fail("the test SLURM cluster needs root: run the tests as root, allow passwordless sudo for "
+                f"tests/cluster/start_slurm.sh, or start it yourself (sudo bash {CLUSTER_SCRIPTS}/start_slurm.sh DIR) "
+                "and deselect this test (pytest --deselect tests/test_cluster.py::test_slurm_profile_matches_local_run)",
+                pytrace=False)
+
+
+def test_as_root_picks_root_sudo_or_fails_loudly():
+    assert as_root(0) == []
+    assert as_root(1000, lambda: True)[:2] == ["sudo", "-n"]
+    with pytest.raises(pytest.fail.Exception, match="needs root: run the tests as root, allow passwordless sudo"):
+        as_root(1000, lambda: False)
 
 
 def scratch_workflow(path: Path) -> Path:
@@ -82,13 +109,14 @@ def slurm(tmp_path_factory):
     """A running one-node cluster; its environment (SLURM_CONF) for the commands that use it."""
     state = tmp_path_factory.mktemp("slurm")
     env = dict(os.environ, CPG_SLURM_DIR=str(state))
-    started = subprocess.run(["bash", str(CLUSTER_SCRIPTS / "start_slurm.sh"), str(state)], env=env,
+    root = as_root()
+    started = subprocess.run([*root, "bash", str(CLUSTER_SCRIPTS / "start_slurm.sh"), str(state)], env=env,
                              capture_output=True, text=True, timeout=300)
     try:
         assert started.returncode == 0, f"start_slurm.sh failed:\n{started.stdout[-3000:]}\n{started.stderr[-3000:]}"
         yield dict(env, SLURM_CONF=str(state / "slurm.conf"))
     finally:
-        subprocess.run(["bash", str(CLUSTER_SCRIPTS / "stop_slurm.sh"), str(state)], env=env,
+        subprocess.run([*root, "bash", str(CLUSTER_SCRIPTS / "stop_slurm.sh"), str(state)], env=env,
                        capture_output=True, text=True, timeout=120)
 
 

@@ -4,6 +4,7 @@
 # sacct), slurmctld and slurmd, all as root, all state under one directory, none on a default port.
 #
 #   sudo tests/cluster/start_slurm.sh [DIR]      # DIR defaults to $CPG_SLURM_DIR or /tmp/cpg-slurm
+#                                               # (through sudo, $SUDO_USER may submit jobs too)
 #   source DIR/env                              # SLURM_CONF for sbatch, sacct, snakemake --profile profiles/slurm
 #   tests/cluster/stop_slurm.sh [DIR]
 #
@@ -138,6 +139,9 @@ wait_for 60 slurmdbd sacctmgr -n list cluster
 sacctmgr -i add cluster "$CLUSTER" >/dev/null
 sacctmgr -i add account cpg Description="cpg test jobs" Organization=cpg >/dev/null
 sacctmgr -i add user root account=cpg DefaultAccount=cpg >/dev/null
+if [ -n "${SUDO_USER:-}" ] && [ "$SUDO_USER" != root ]; then  # started through sudo: its user submits the jobs
+    sacctmgr -i add user "$SUDO_USER" account=cpg DefaultAccount=cpg >/dev/null
+fi
 slurmctld -c
 wait_for 60 slurmctld scontrol ping
 slurmd -N "$HOST"

@@ -10,6 +10,9 @@ export SLURM_CONF="$DIR/slurm.conf"
 
 if [ -f "$DIR/slurmctld.pid" ] && command -v scancel >/dev/null; then
     timeout 10 scancel --full --quiet --user=root >/dev/null 2>&1 || true
+    if [ -n "${SUDO_USER:-}" ] && [ "$SUDO_USER" != root ]; then
+        timeout 10 scancel --full --quiet --user="$SUDO_USER" >/dev/null 2>&1 || true
+    fi
 fi
 
 stop_pid_file() {  # stop_pid_file FILE: TERM the process named in FILE, KILL it after 20 s
