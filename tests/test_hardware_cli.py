@@ -1,6 +1,7 @@
 """`cpg hw` bad input: one line on stderr, no traceback; exit 2 for bad arguments, 1 for bad files
 and ports (cpg.cli's convention). No robot is needed."""
 
+import numpy as np
 import pytest
 
 from cpg.cli import main
@@ -10,7 +11,7 @@ from cpg.cli import main
     (["hw", "run", "--port", "virtual", "--mode", "table", "nothere.csv", "--duration", "1", "--out", "OUT"],
      "cannot read the playback table", 1),
     (["hw", "run", "--port", "virtual", "--mode", "table", "TABLE", "--duration", "0", "--out", "OUT"],
-     "--duration must be > 0", 2),
+     "argument --duration: must be a finite number > 0 s, got '0'", 2),
     (["hw", "run", "--port", "/dev/nonexistent-tty", "--mode", "table", "TABLE", "--duration", "1", "--out", "OUT"],
      "--port /dev/nonexistent-tty: cannot open", 1),
     (["hw", "calibrate", "--port", "virtual", "--cal-error", "left_elbow:1:2", "--out", "OUT"],
@@ -26,3 +27,78 @@ def test_bad_input_is_one_line(argv, message, status, tmp_path, capsys):
     assert main(argv) == status
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+CAL_HEADER = "format: cpg-hardware-calibration\nformat_version: 1\njoints:\n"
+CAL_OK = "".join(f"  {j}: {{gain: 1.0, offset_deg: 0.0}}\n" for j in ("left_hip", "left_knee", "right_hip", "right_knee"))
+
+
+@pytest.mark.parametrize("case,argv,message,status", [
+    ("inf duration", ["--duration", "inf"], "argument --duration: must be a finite number > 0 s, got 'inf'", 2),
+    ("nan duration", ["--duration", "nan"], "argument --duration: must be a finite number > 0 s, got 'nan'", 2),
+    ("ms for s", ["--duration", "1e6"], "argument --duration: '1e6' s is longer than a day", 2),
+    ("baud 0", ["--baud", "0"], "argument --baud: the baud rate must lie within 1200 .. 4000000, got '0'", 2),
+    ("heartbeat inf", ["--heartbeat", "inf"], "argument --heartbeat: must be a finite number > 0 s", 2),
+    ("binary calibration", ["--calibration", "BIN"], "calibration file is not UTF-8 text (byte 0x89", 1),
+    ("gain abc", ["--calibration", "CAL:left_knee: {gain: abc, offset_deg: 0}"],
+     "joints.left_knee.gain: 'abc' is not a finite number", 1),
+    ("gain -0.0", ["--calibration", "CAL:left_knee: {gain: -0.0, offset_deg: 0}"],
+     "joints.left_knee.gain: -0.0 is outside 0.5 .. 2", 1),
+    ("duplicate joint", ["--calibration", "CAL:left_hip: {gain: 1.5, offset_deg: 0}"],
+     "duplicate key 'left_hip' (first given at line 4)", 1),
+    ("hip 200 / knee 0", ["TABLE:200,0,0,180"],
+     "row 2, left_hip: 200 deg is outside the joint's mechanical range -90 .. 90 deg", 1),
+    ("knee past straight", ["TABLE:0,180,0,181"],
+     "row 2, right_knee: 181 deg is outside the joint's mechanical range 60 .. 180 deg", 1),
+])
+def test_run_refuses_bad_input_before_any_work(case, argv, message, status, tmp_path, capsys):
+    table = tmp_path / "table.csv"
+    table.write_text("left_hip_deg,left_knee_deg,right_hip_deg,right_knee_deg\n0,180,0,180\n")
+    extra = []
+    for a in argv:
+        if a == "BIN":
+            (tmp_path / "cal.yaml").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)))
+            a = str(tmp_path / "cal.yaml")
+        elif a.startswith("CAL:"):
+            (tmp_path / "cal.yaml").write_text(CAL_HEADER + CAL_OK.replace("  left_knee: {gain: 1.0, offset_deg: 0.0}\n", "")
+                                               + "  " + a[4:] + "\n")
+            a = str(tmp_path / "cal.yaml")
+        elif a.startswith("TABLE:"):
+            table.write_text("left_hip_deg,left_knee_deg,right_hip_deg,right_knee_deg\n" + a[6:] + "\n0,180,0,180\n")
+            continue
+        extra.append(a)
+    if "--duration" not in extra:
+        extra += ["--duration", "1"]
+    out = tmp_path / "out"
+    assert main(["hw", "run", "--port", "virtual", "--mode", "table", str(table), "--out", str(out), *extra]) == status
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert not out.exists()  # refused before any output (and before any robot was started)
+
+
+def test_compare_out_naming_a_file_is_refused_before_reading_anything(tmp_path, capsys):
+    (tmp_path / "taken").write_text("x")
+    assert main(["hw", "compare", str(tmp_path / "nothere.mcap"), str(tmp_path), "--out", str(tmp_path / "taken")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--out" in err and "exists and is not a directory" in err and len(err.splitlines()) == 1
+
+
+def test_a_fit_that_would_make_a_joint_unusable_is_not_written(tmp_path):
+    """A dead knee: the sweep moved every joint but one, whose potentiometer stayed put (gain -0.0)."""
+    from cpg.errors import UserError
+    from cpg.hardware.calibrate import SweepSettings, fit, load_calibration, write_calibration
+
+    commanded = np.tile(np.linspace(110, 175, 6)[:, None], (1, 4))
+    measured = commanded * 1.02 + 1.0
+    measured[:, 1] = 135.0  # left knee never moved
+    joints = fit(commanded, measured)
+    assert abs(joints["left_knee"]["gain"]) < 1e-9 and joints["left_hip"]["gain"] == pytest.approx(1.02)
+    with pytest.raises(UserError, match=r"joints.left_knee.gain: -?0.0 is outside 0.5 .. 2.*unusable"):
+        write_calibration(tmp_path / "calibration.yaml", joints, {}, None, SweepSettings())
+    assert not (tmp_path / "calibration.yaml").exists() and not (tmp_path / "calibration.h").exists()
+    measured[:, 1] = commanded[:, 1] * 0.98 - 2.0  # a working knee: written, and read back to the same numbers
+    joints = fit(commanded, measured)
+    write_calibration(tmp_path / "calibration.yaml", joints, {}, None, SweepSettings())
+    back = load_calibration(tmp_path / "calibration.yaml")
+    assert back["left_knee"]["gain"] == pytest.approx(0.98, abs=1e-6)
+    assert back["left_knee"]["offset_deg"] == pytest.approx(-2.0, abs=1e-4)

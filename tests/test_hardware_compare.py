@@ -42,9 +42,10 @@ def test_comparison_recovers_shift_offset_and_losses(tmp_path):
     missing = [40, 41, 100, 211]
     sim, hw = _write(tmp_path, shift_ticks=2, missing=missing, offset_deg=1.5)
     c = compare_runs(sim, hw)
-    # by construction: ticks 2..299 ran (298), four of them never arrived, in four separate gaps
+    # by construction: ticks 2..299 ran (298), four of them never arrived, in three gaps (40-41, 100, 211),
+    # each marked by a gap event
     assert c.expected == 298 and c.samples == 298 - len(missing)
-    assert c.lost == c.expected - c.samples and c.gaps == len(missing)
+    assert c.lost == c.expected - c.samples == len(missing) and c.gaps == 3 and c.lost_unmarked == 0
     for j, v in c.joints.items():
         assert v.lag_ms == pytest.approx(40.0, abs=1.0)
         assert v.rms_after_lag_deg == pytest.approx(1.5, abs=1e-6)  # the offset is all that is left

@@ -16,14 +16,47 @@ import time
 from pathlib import Path
 
 from ..errors import UsageError, UserError
+from .common import make_output_dir, nonnegative_seconds, output_dir, positive_seconds
 
 NAME = "hw"
 HELP = "run controllers on the RedBot or a virtual one over the serial link, record and compare the runs"
+#: Longest run (s): a day of 20 ms ticks; anything longer is a unit slip (ms for s).
+MAX_RUN_S = 86400.0
+#: Serial speeds a UART (and pyserial) can be set to; 0 or 1e9 is a typo.
+BAUD_RANGE = (1200, 4_000_000)
+
+
+def _number(text: str, lo: float, hi: float, what: str, integer: bool = False):
+    """argparse type: a finite number in [lo, hi] (an integer if asked)."""
+    import argparse
+    import math
+
+    try:
+        value = int(text) if integer else float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if integer else 'a number'}") from None
+    if not (math.isfinite(value) and lo <= value <= hi):
+        shown = (str(int(lo)), str(int(hi))) if integer else (f"{lo:g}", f"{hi:g}")
+        raise argparse.ArgumentTypeError(f"{what} must lie within {shown[0]} .. {shown[1]}, got {text!r}")
+    return value
+
+
+def _baud(text: str) -> int:
+    return _number(text, *BAUD_RANGE, "the baud rate", integer=True)
+
+
+def _run_seconds(text: str) -> float:
+    value = positive_seconds(text)
+    if value > MAX_RUN_S:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} s is longer than a day ({MAX_RUN_S:g} s); is it in ms?")
+    return value
 
 
 def _virtual_options(p) -> None:
-    p.add_argument("--servo-lag", type=float, default=0.03, help="virtual servos' first-order lag, s (default 0.03)")
-    p.add_argument("--supply", type=float, default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
+    p.add_argument("--servo-lag", type=lambda t: _number(t, 1e-3, 1.0, "--servo-lag"), default=0.03, help="virtual servos' first-order lag, s (default 0.03)")
+    p.add_argument("--supply", type=float, choices=(4.8, 6.0), default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
     p.add_argument("--cal-error", action="append", default=[], metavar="JOINT:GAIN:OFFSET_DEG",
                    help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")
     p.add_argument("--core-format", default="fixed", choices=("fixed", "float32", "float64"),
@@ -33,9 +66,9 @@ def _virtual_options(p) -> None:
 
 def _port_options(p) -> None:
     p.add_argument("--port", required=True, help="serial device (/dev/ttyUSB0), pyserial URL, or virtual | qemu")
-    p.add_argument("--baud", type=int, default=115200)
+    p.add_argument("--baud", type=_baud, default=115200, help="serial speed (default 115200)")
     p.add_argument("--calibration", help="calibration.yaml from `cpg hw calibrate` (sent to the robot before START)")
-    p.add_argument("--heartbeat", type=float, default=0.2, help="s between heartbeats (watchdog: 0.5 s)")
+    p.add_argument("--heartbeat", type=positive_seconds, default=0.2, help="s between heartbeats (watchdog: 0.5 s)")
     _virtual_options(p)
 
 
@@ -50,14 +83,14 @@ def add_arguments(parser) -> None:
     _port_options(r)
     r.add_argument("--mode", required=True, choices=("table", "cpg"))
     r.add_argument("plan", help="table mode: playback table CSV; cpg mode: controller file")
-    r.add_argument("--duration", type=float, required=True, help="s")
+    r.add_argument("--duration", type=_run_seconds, required=True, help=f"s (at most {MAX_RUN_S:g})")
     r.add_argument("--out", required=True, help="run directory")
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)
     c.add_argument("--out", required=True)
-    c.add_argument("--levels", type=int, default=6)
-    c.add_argument("--hold", type=float, default=0.5, help="s per level")
-    c.add_argument("--settle", type=float, default=0.3, help="s of each hold ignored")
+    c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6)
+    c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5, help="s per level")
+    c.add_argument("--settle", type=nonnegative_seconds, default=0.3, help="s of each hold ignored")
     c.add_argument("--no-verify", action="store_true", help="skip the second sweep with the fit applied")
     m = sub.add_parser("compare", help="plan vs measured: per joint RMS/max deviation, lag, jitter, lost samples")
     m.add_argument("sim", help="plan or simulation recording (.mcap with joint angles)")
@@ -80,6 +113,8 @@ def _settings(args):
             gains[parts[0]], offsets[parts[0]] = float(parts[1]), float(parts[2])
         except ValueError:
             raise UsageError(f"--cal-error {spec!r}: gain and offset must be numbers") from None
+        if not (0.5 <= gains[parts[0]] <= 2.0 and abs(offsets[parts[0]]) <= 45.0):
+            raise UsageError(f"--cal-error {spec!r}: gain must lie within 0.5 .. 2 and the offset within +-45 deg")
     return ServoSettings(lag_s=args.servo_lag, supply_v=args.supply, calibration_gain=gains, calibration_offset_deg=offsets)
 
 
@@ -117,12 +152,12 @@ def _run(args) -> int:
     from ..hardware.plan import load_plan
     from ..hardware.session import run_session
 
-    if not args.duration > 0:
-        raise UsageError(f"--duration must be > 0 s, got {args.duration!r}")
+    out = output_dir(args.out)
     if not 0 < args.heartbeat < 0.5:
         raise UsageError(f"--heartbeat must lie between 0 and the robot's 0.5 s watchdog, got {args.heartbeat!r}")
-    plan = load_plan(args.plan, args.mode, args.duration)
     calibration = load_calibration(args.calibration) if args.calibration else None
+    plan = load_plan(args.plan, args.mode, args.duration)
+    make_output_dir(out)
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
@@ -139,8 +174,10 @@ def _calibrate(args) -> int:
     from ..hardware.calibrate import SweepSettings, calibrate
     from ..hardware.link import Link, open_port
 
+    output_dir(args.out)
+    if not args.settle < args.hold:
+        raise UsageError(f"--settle ({args.settle:g} s) must be shorter than --hold ({args.hold:g} s)")
     sweep = SweepSettings(levels=args.levels, hold_s=args.hold, settle_s=args.settle)
-    SweepSettings.from_config({"levels": sweep.levels, "hold_s": sweep.hold_s, "settle_s": sweep.settle_s})
     with _robot_port(args) as port:
         result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify)
     for joint, fit in result["joints"].items():
@@ -154,11 +191,11 @@ def _calibrate(args) -> int:
 def _compare(args) -> int:
     from ..hardware.compare import compare_runs, format_comparison, plot_comparison
 
+    out = output_dir(args.out) if args.out else None
     result = compare_runs(args.sim, args.hw)
     print(format_comparison(result))
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
+        make_output_dir(out)
         (out / "compare.json").write_text(json.dumps(result.to_dict(), indent=1))
         plot_comparison(args.sim, args.hw, out / "fig_compare.png")
         print(f"wrote {out / 'compare.json'}, {out / 'fig_compare.png'}")

@@ -86,7 +86,14 @@ def errors_deg(desired: np.ndarray, measured: np.ndarray) -> dict[str, float]:
     return {j: float(np.abs(measured[:, k] - desired[:, k]).max()) for k, j in enumerate(p.JOINTS)}
 
 
+def _check_fit(joints: dict, path: Path) -> None:
+    check_calibration({j: {"gain": round(v["gain"], 6), "offset_deg": round(v["offset_deg"], 4)}
+                       for j, v in joints.items()}, f"{path}: the fitted calibration (not written)")
+
+
 def write_calibration(path: Path, joints: dict, before: dict, after: dict | None, sweep: SweepSettings) -> None:
+    """calibration.yaml and calibration.h; a fit the firmware would refuse is refused here, nothing written."""
+    _check_fit(joints, path)
     doc = {"format": FORMAT, "format_version": 1, "joints": {
         j: {"gain": round(v["gain"], 6), "offset_deg": round(v["offset_deg"], 4)} for j, v in joints.items()},
         "sweep": {"hip_deg": list(sweep.hip_deg), "knee_deg": list(sweep.knee_deg), "levels": sweep.levels,
@@ -103,21 +110,55 @@ def write_calibration(path: Path, joints: dict, before: dict, after: dict | None
         raise UserError(f"{path}: cannot write the calibration ({exc.strerror})") from None
 
 
-def load_calibration(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise UserError(f"{path}: cannot read the calibration ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise UserError(f"{path}: not a calibration file (format: {FORMAT})")
-    joints = doc.get("joints") or {}
+#: What the firmware accepts (SET_PARAM 0x10 + j, 0x20 + j; docs/protocol.md). A fit outside it
+#: is a joint that did not follow the sweep (a dead servo, an unplugged potentiometer, a horn
+#: on the wrong spline): such a calibration would make the joint unusable, so it is never written.
+GAIN_RANGE = (0.5, 2.0)
+MAX_OFFSET_DEG = 90.0
+
+
+def check_calibration(joints, source: str) -> dict[str, dict[str, float]]:
+    """The per-joint gains and offsets of a calibration, checked; `source` names it in errors."""
+    import math
+
+    if not isinstance(joints, dict):
+        raise UserError(f"{source}: joints: expected a mapping of {', '.join(p.JOINTS)}, got {joints!r}")
+    unknown = [str(j) for j in joints if j not in p.JOINTS]
+    if unknown:
+        raise UserError(f"{source}: joints: unknown joint(s) {', '.join(unknown)}; the robot has {', '.join(p.JOINTS)}")
+    out = {}
     for j in p.JOINTS:
         entry = joints.get(j)
-        if not isinstance(entry, dict) or not 0.5 <= float(entry.get("gain", 0)) <= 2.0 \
-                or abs(float(entry.get("offset_deg", 1e9))) > 90:
-            raise UserError(f"{path}: joint {j} needs gain in 0.5..2 and offset_deg within +-90")
-    return joints
+        if not isinstance(entry, dict):
+            raise UserError(f"{source}: joints.{j}: missing (every joint needs gain and offset_deg)")
+        extra = sorted(set(map(str, entry)) - {"gain", "offset_deg"})
+        if extra:
+            raise UserError(f"{source}: joints.{j}: unknown key(s) {', '.join(extra)}; allowed: gain, offset_deg")
+        values = {}
+        for key in ("gain", "offset_deg"):
+            v = entry.get(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise UserError(f"{source}: joints.{j}.{key}: {v!r} is not a finite number")
+            values[key] = float(v)
+        if not GAIN_RANGE[0] <= values["gain"] <= GAIN_RANGE[1]:
+            raise UserError(f"{source}: joints.{j}.gain: {values['gain']!r} is outside {GAIN_RANGE[0]:g} .. "
+                            f"{GAIN_RANGE[1]:g} (the firmware's range); a joint with this gain is unusable "
+                            "(a dead servo or potentiometer?)")
+        if abs(values["offset_deg"]) > MAX_OFFSET_DEG:
+            raise UserError(f"{source}: joints.{j}.offset_deg: {values['offset_deg']!r} is outside "
+                            f"+-{MAX_OFFSET_DEG:g} deg (the firmware's range)")
+        out[j] = values
+    return out
+
+
+def load_calibration(path: str | Path) -> dict:
+    """A calibration.yaml from `cpg hw calibrate`, read strictly (`cpg.io.yaml`) and checked."""
+    from cpg.io.yaml import read_yaml
+
+    doc = read_yaml(path, "calibration file")
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise UserError(f"{path}: not a calibration file (format: {FORMAT})")
+    return check_calibration(doc.get("joints"), str(path))
 
 
 def calibrate(link_factory, out_dir: Path, settings: SweepSettings, *, verify: bool = True, progress=None) -> dict:
@@ -132,6 +173,7 @@ def calibrate(link_factory, out_dir: Path, settings: SweepSettings, *, verify: b
         raise UserError(f"calibration sweep: {outcome.error}")
     desired, measured = steady_readings(out_dir / "sweep", settings, plan)
     joints = fit(desired, measured)
+    _check_fit(joints, out_dir / "calibration.yaml")  # before the verify sweep sends it to the robot
     before = errors_deg(desired, measured)
     after = None
     if verify:

@@ -45,6 +45,11 @@ class Comparison:
     firmware_late_us_max: float
     arrival_jitter_ms: float | None
     overruns: int
+    complete: bool = True  # the run ran its planned duration (the recording's metadata says so)
+    ended: str = "duration"  # why it ended
+    planned: int | None = None  # ticks the run was planned for
+    lost_unmarked: int = 0  # missing ticks that no gap event accounts for
+    duplicates: int = 0  # samples received twice (dropped by the host)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -59,7 +64,7 @@ def _by_tick(t: np.ndarray) -> np.ndarray:
 def lag_ticks(plan: np.ndarray, measured: np.ndarray, max_lag: int = MAX_LAG_TICKS) -> float:
     """Shift of `measured` behind `plan` (both on one tick grid, NaN = missing) by cross-correlation."""
     scores = np.full(max_lag + 1, -np.inf)
-    for lag in range(max_lag + 1):
+    for lag in range(min(max_lag, len(plan) - 1) + 1):  # a run shorter than max_lag has fewer shifts
         a, b = plan[: len(plan) - lag], measured[lag:]
         ok = np.isfinite(a) & np.isfinite(b)
         if ok.sum() < 3:
@@ -86,6 +91,7 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
     sim = read_mcap(sim_path)
     if hw.source != "hardware":
         raise UserError(f"{hw.path}: source {hw.source!r}, not a hardware run")
+    _same_plan(sim, hw)
     if sim.joints is None or hw.joints is None:
         raise UserError(f"{sim.path if sim.joints is None else hw.path}: no joint angles recorded")
     link = hw.scalars.get("/hardware/link")
@@ -127,7 +133,12 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
     gaps = hw.scalars.get("/hardware/gaps")
     late_us = link.values["late_us"] if link is not None else np.zeros(1)
     overruns = int(link.values["overruns"].max() - link.values["overruns"].min()) if link is not None else 0
-    lost = int(gaps.values["lost_samples"].sum()) if gaps is not None else 0
+    # lost samples are counted from the ticks themselves; the gap events only say why
+    span = int(hw_ticks_all.max() - hw_ticks_all.min() + 1)
+    received = np.unique(hw_ticks_all)
+    lost = span - len(received)
+    n_gaps = int(np.count_nonzero(np.diff(received) > 1))
+    marked = int(gaps.values["lost_samples"].sum()) if gaps is not None else 0
     late = rate = jitter = None
     samples_csv = run_dir / "samples.csv"
     if samples_csv.exists():
@@ -139,9 +150,26 @@ def compare_runs(sim_path: str | Path, hw_path: str | Path) -> Comparison:
             late = int(np.sum(arrival - arrival.min() > LATE_AFTER_TICKS * TICK_S))
             rate = float((len(s["tick"]) + lost - 1) / (s["host_time_s"][-1] - s["host_time_s"][0]))
             jitter = float(np.std(np.diff(s["host_time_s"])[np.diff(s["tick"]) == 1]) * 1e3)
-    return Comparison(joints, len(hw_ticks_all), int(hw_ticks_all.max() - hw_ticks_all.min() + 1), lost,
-                      len(gaps.t) if gaps is not None else 0, late, rate, float(np.mean(late_us)),
-                      float(np.max(late_us)), jitter, overruns)
+    meta = hw.metadata
+    planned_s = meta.get("planned_duration_s")
+    try:
+        planned = int(round(float(planned_s) / TICK_S)) if planned_s not in (None, "None") else None
+    except ValueError:
+        planned = None
+    return Comparison(joints, len(hw_ticks_all), span, lost, n_gaps, late, rate, float(np.mean(late_us)),
+                      float(np.max(late_us)), jitter, overruns, complete=meta.get("complete", "true") != "false",
+                      ended=meta.get("ended", "duration"), planned=planned, lost_unmarked=max(0, lost - marked),
+                      duplicates=int(meta.get("duplicates", 0) or 0))
+
+
+def _same_plan(sim, hw) -> None:
+    """Refuse a plan and a run of different controllers (or tables): their files' sha256 differ."""
+    ran = hw.metadata.get("plan_sha256", "none")
+    planned = sim.metadata.get("plan_sha256", sim.metadata.get("controller_sha256", "none"))
+    if "none" not in (ran, planned) and ran != planned:
+        raise UserError(f"{sim.path} and {hw.path}: a plan and a run of different controllers "
+                        f"(sha256 {planned[:12]} vs {ran[:12]} of {hw.metadata.get('plan', 'the run plan')!r}); "
+                        "compare a run with its own plan.mcap or a recording of the same controller file")
 
 
 def plot_comparison(sim_path, hw_path, png: str | Path, title: str = "") -> None:
@@ -192,4 +220,11 @@ def format_comparison(c: Comparison) -> str:
                  f"firmware tick lateness mean {c.firmware_late_us_mean:.0f} us max {c.firmware_late_us_max:.0f} us, "
                  f"arrival jitter {c.arrival_jitter_ms if c.arrival_jitter_ms is None else round(c.arrival_jitter_ms, 2)} ms, "
                  f"overruns {c.overruns}")
+    if c.lost_unmarked:
+        lines.append(f"WARNING: {c.lost_unmarked} missing sample(s) carry no gap event (the recording did not mark them)")
+    if c.duplicates:
+        lines.append(f"duplicates {c.duplicates} (received twice, kept once)")
+    if not c.complete:
+        planned = f" of the {c.planned} planned" if c.planned is not None else ""
+        lines.append(f"INCOMPLETE run: {c.expected} ticks{planned}; it ended: {c.ended}")
     return "\n".join(lines)

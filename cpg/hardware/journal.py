@@ -2,7 +2,8 @@
 
 The journal is what survives an abrupt end (a killed host, a pulled cable): `read_journal`
 reads whatever reached the file, and `cpg.hardware.session.finalise` turns it into the MCAP
-and .rrd recordings. A half-written last line is dropped, never guessed.
+and .rrd recordings. A half-written last line (no line end) is dropped, never guessed; an
+unreadable line anywhere else is refused: the journal is damaged, not torn.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ SAMPLE_COLUMNS = (["host_time_s", "tick", "run_tick", "state", "reason", "overru
                   + [f"command_cdeg_{j}" for j in JOINTS] + ["spikes"])
 EVENT_COLUMNS = ["host_time_s", "tick", "kind", "count", "detail"]
 #: event kinds; a "gap" row says `count` samples before `tick` never arrived
-EVENT_KINDS = ("start", "gap", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end")
+EVENT_KINDS = ("start", "gap", "duplicate", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end")
 
 
 class Journal:
@@ -85,26 +86,55 @@ class JournalData:
         return [e for e in self.events if e["kind"] == "gap"]
 
 
+def _journal_rows(path: Path, header: list[str]):
+    """(line number, cells or None if unreadable, is it a torn last line) of each data row.
+
+    A torn last line has no line end: the write that the run's end cut short."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise UserError(f"{path.parent}: cannot read the run journal ({exc.strerror})") from None
+    lines = raw.splitlines(keepends=True)
+
+    def cells(line: bytes):
+        try:
+            return next(csv.reader([line.decode("utf-8")]), [])
+        except (UnicodeDecodeError, csv.Error):
+            return None
+
+    if not lines or cells(lines[0]) != header:
+        raise UserError(f"{path}: not a hardware run journal (header differs)")
+    return [(n, cells(line), n == len(lines) and not line.endswith(b"\n")) for n, line in enumerate(lines[1:], start=2)]
+
+
+def _bad_line(path: Path, n: int, why: str) -> UserError:
+    return UserError(f"{path}: line {n}: {why}; only a torn last line (the write an abrupt end cut short) "
+                     "is dropped, so the journal is damaged (nothing recorded)")
+
+
 def read_journal(out_dir: Path) -> JournalData:
+    """The journal's samples and events; a torn last line of either file is dropped (`truncated_lines`)."""
     out_dir = Path(out_dir)
     rows, bad = [], 0
-    try:
-        with open(out_dir / SAMPLES_CSV, newline="") as f:
-            reader = csv.reader(f)
-            header = next(reader, None)
-            if header != SAMPLE_COLUMNS:
-                raise UserError(f"{out_dir / SAMPLES_CSV}: not a hardware run journal (header differs)")
-            for line in reader:
-                try:
-                    if len(line) != len(SAMPLE_COLUMNS):
-                        raise ValueError
-                    rows.append((float(line[0]), *(int(v) for v in line[1:])))
-                except ValueError:
-                    bad += 1  # the line being written when the run ended
-        with open(out_dir / EVENTS_CSV, newline="") as f:
-            events = [e for e in csv.DictReader(f) if e.get("kind") in EVENT_KINDS and e.get("detail") is not None]
-    except OSError as exc:
-        raise UserError(f"{out_dir}: cannot read the run journal ({exc.strerror})") from None
+    samples_path, events_path = out_dir / SAMPLES_CSV, out_dir / EVENTS_CSV
+    for n, line, last in _journal_rows(samples_path, SAMPLE_COLUMNS):
+        if last:  # torn: even if it parses, its last number may be cut short
+            bad += 1
+            continue
+        try:
+            if line is None or len(line) != len(SAMPLE_COLUMNS):
+                raise ValueError("not UTF-8 CSV" if line is None else f"{len(line)} cells for {len(SAMPLE_COLUMNS)} columns")
+            rows.append((float(line[0]), *(int(v) for v in line[1:])))
+        except ValueError as exc:
+            raise _bad_line(samples_path, n, f"unreadable sample ({exc})") from None
+    events = []
+    for n, line, last in _journal_rows(events_path, EVENT_COLUMNS):
+        if last:
+            bad += 1
+        elif line is not None and len(line) == len(EVENT_COLUMNS) and line[2] in EVENT_KINDS:
+            events.append(dict(zip(EVENT_COLUMNS, line)))
+        else:
+            raise _bad_line(events_path, n, f"unreadable event {','.join(line or [])[:60]!r}")
     columns = list(zip(*rows)) if rows else [()] * len(SAMPLE_COLUMNS)
     samples = {}
     for name, values in zip(SAMPLE_COLUMNS, columns):

@@ -18,6 +18,27 @@ from cpg.errors import UserError
 from .protocol import JOINTS, TICK_US
 
 TICK_S = TICK_US * 1e-6
+#: The joints' mechanical stops (thesis angles, deg): the hips swing +-90 deg about vertical (the
+#: servo pulse range 600..2400 us), the knee flexes to 60 deg and cannot bend past straight (180).
+#: The same stops as the physics model's (config `physics.model.hip_range_deg`, `knee_range_deg`).
+#: The host refuses any command outside them before anything is sent to the robot.
+MECHANICAL_RANGE_DEG = {"hip": (-90.0, 90.0), "knee": (60.0, 180.0)}
+
+
+def joint_range_deg(joint: str) -> tuple[float, float]:
+    """The mechanical stops of `joint` (``left_knee`` -> the knee's)."""
+    return MECHANICAL_RANGE_DEG[joint.rsplit("_", 1)[-1]]
+
+
+def check_mechanical_range(angles_deg: np.ndarray, source: str, what: str) -> None:
+    """Refuse commands outside a joint's mechanical range, naming the first one (`what` names its row)."""
+    for k, joint in enumerate(JOINTS):
+        lo, hi = joint_range_deg(joint)
+        bad = np.flatnonzero((angles_deg[:, k] < lo) | (angles_deg[:, k] > hi))
+        if len(bad):
+            i = int(bad[0])
+            raise UserError(f"{source}: {what(i)}, {joint}: {angles_deg[i, k]:g} deg is outside the joint's mechanical "
+                            f"range {lo:g} .. {hi:g} deg ({len(bad)} command(s) outside); nothing was sent to the robot")
 
 
 @dataclass
@@ -61,6 +82,7 @@ def load_table(path: str | Path) -> Plan:
         raise UserError(f"{path}: playback table has no rows")
     if not np.all(np.isfinite(angles)):
         raise UserError(f"{path}: playback table has non-finite angles")
+    check_mechanical_range(angles, str(path), lambda i: f"row {i + 2}")
     return Plan("table", str(path), angles, cyclic=True)
 
 
@@ -78,6 +100,7 @@ def load_controller_plan(path: str | Path, duration_s: float) -> Plan:
         raise UserError(f"{path}: {ctl.network.n} neurons; a SAMPLE carries spike bits for at most 64")
     run = ctl.make_instance(backend="reference").run(int(np.ceil(duration_s / TICK_S)) + 50)
     commands = np.asarray(run.commands_deg, dtype=np.float64)[:, [ctl.joint_names.index(j) for j in JOINTS]]
+    check_mechanical_range(commands, str(path), lambda i: f"tick {i} ({i * TICK_S:g} s)")
     return Plan("cpg", str(path), commands, cyclic=False, neuron_names=list(ctl.network.names))
 
 

@@ -40,8 +40,17 @@ class Gap:
     cause: str
 
 
+#: the SAMPLE's tick counter (u32) and overrun counter (u16) wrap around
+TICK_MODULUS, OVERRUN_MODULUS = 1 << 32, 1 << 16
+
+
 class SampleTracker:
-    """Finds every missing sample from the tick counter (and tells link losses from firmware overruns)."""
+    """Accounts for every sample from the tick counter: missing ones (link losses told from firmware
+    overruns by the overrun counter), duplicates, and a counter that went backwards (a reset).
+
+    Both counters are compared modulo their width, so a wrap of the u32 tick counter (after
+    2.7 years of 20 ms ticks) or of the u16 overrun counter is a step forward, not a reset.
+    """
 
     def __init__(self, decimation: int = 1) -> None:
         self.decimation = decimation
@@ -49,25 +58,55 @@ class SampleTracker:
         self._last_tick: int | None = None
         self._last_overruns = 0
         self.received = 0
-        self.lost = 0
+        self.lost = 0  # samples that never arrived (link + overrun)
+        self.lost_overrun = 0  # of which the firmware skipped (its overrun counter says so)
+        self.overruns = 0  # every overrun the firmware counted during the run
         self.gaps = 0
+        self.duplicates = 0
+        self.wraps = 0
         self.reset_seen = False
 
     def started(self, ack: p.Ack) -> None:
         """START was acknowledged at `ack.tick`: the first sample of the run is the next tick's."""
         self._last_tick, self._last_overruns = ack.tick, ack.overruns
 
+    def step(self, s: p.Sample) -> int | None:
+        """Ticks from the last sample (or START) to `s`, modulo the counter; None before START."""
+        if self._last_tick is None:
+            return None
+        return (s.tick - self._last_tick) % TICK_MODULUS
+
+    def goes_back(self, s: p.Sample) -> bool:
+        """True if `s` lies before the last sample: the tick counter restarted (a firmware reset)."""
+        d = self.step(s)
+        return d is not None and d >= TICK_MODULUS // 2
+
+    def is_duplicate(self, s: p.Sample) -> bool:
+        return self.last is not None and self.step(s) == 0
+
     def add(self, s: p.Sample) -> list[Gap]:
+        """Account for one sample after START; returns the gaps before it. A duplicate is counted, not kept."""
+        d = self.step(s)
+        if d == 0 and self.last is not None:
+            self.duplicates += 1
+            return []
+        if d is not None and d >= TICK_MODULUS // 2:
+            raise ValueError("a sample from before the last one: check goes_back() first")
         gaps = []
-        if self._last_tick is not None and s.tick > self._last_tick:
-            missing = (s.tick - self._last_tick) // self.decimation - 1
+        if d is not None:
+            if s.tick < self._last_tick:
+                self.wraps += 1
+            new_overruns = (s.overruns - self._last_overruns) % OVERRUN_MODULUS
+            self.overruns += new_overruns
+            missing = d // self.decimation - 1
             if missing > 0:
-                overrun = max(0, min(missing, (s.overruns - self._last_overruns) & 0xFFFF))
+                overrun = min(missing, new_overruns)
                 if overrun:
                     gaps.append(Gap(s.tick, overrun, CAUSE_OVERRUN))
                 if missing - overrun:
                     gaps.append(Gap(s.tick, missing - overrun, CAUSE_LINK))
                 self.lost += missing
+                self.lost_overrun += overrun
                 self.gaps += 1
         self.last = s
         self._last_tick, self._last_overruns = s.tick, s.overruns
@@ -92,6 +131,26 @@ def _write_plan(plan: Plan, out_dir: Path, n_ticks: int) -> None:
     planned = plan.planned_deg(ticks)
     pd.DataFrame({"run_tick": ticks, **{f"{j}_deg": planned[:, k] for k, j in enumerate(p.JOINTS)}}).to_csv(
         out_dir / PLAN_CSV, index=False, float_format="%.6f")
+
+
+def plan_sha256(source: str) -> str:
+    """sha256 of the plan's file (table CSV or controller file): what `hw compare` matches runs by."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(source).read_bytes()).hexdigest()
+    except OSError:
+        return "none"  # a plan made in code (the calibration sweep)
+
+
+def run_status(events: list[dict[str, str]]) -> tuple[bool, str]:
+    """(complete, why the run ended) from the journal's events: complete only if it ran its duration."""
+    stops = [e for e in events if e["kind"] in ("stop", "stop_unconfirmed")]
+    ended = stops[-1]["detail"] if stops else "the journal ends without a stop (the host ended abruptly)"
+    errors = [e["detail"] for e in events if e["kind"] == "end" and e["detail"]]
+    if errors:
+        ended += f" ({errors[-1]})"
+    return ended == "duration", ended
 
 
 def upload(link: Link, plan: Plan, calibration: dict | None) -> p.HelloReply:
@@ -149,7 +208,8 @@ def run_session(
         n_ticks = int(round(duration_s / TICK_S))
         _write_plan(plan, out, n_ticks + 50)
         (out / RUN_JSON).write_text(json.dumps({
-            "mode": plan.mode, "plan": plan.source, "port": port_name, "duration_s": duration_s,
+            "mode": plan.mode, "plan": plan.source, "plan_sha256": plan_sha256(plan.source), "port": port_name,
+            "duration_s": duration_s,
             "firmware": hello.name, "protocol_version": hello.version, "tick_s": TICK_S,
             "neurons": plan.neuron_names, "calibration": calibration, **(metadata_extra or {}),
         }, indent=1))
@@ -209,7 +269,9 @@ def run_session(
     finally:
         journal.close()
     outcome = RunOutcome(out, tracker.received, tracker.lost, tracker.gaps, ended, robot_stopped, error)
-    if record and not journal.failed:
+    if start_tick is None:  # refused before START: whatever the robot streamed was no part of this run
+        outcome.error = outcome.error or "the run never started"
+    elif record and not journal.failed:
         try:
             outcome.files = finalise(out, metadata_extra=metadata_extra)
         except UserError as exc:
@@ -232,14 +294,20 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
         elif isinstance(ev, p.Error):
             journal.event(now, 0, "robot_error", ev.code, ev.describe())
     for now, s in link.drain_samples():
-        if start_tick is not None and tracker.last is not None and s.tick <= tracker.last.tick:
+        if start_tick is None:
+            continue  # the run never started: samples streamed from an earlier run belong to none
+        if tracker.last is None and (tracker.step(s) == 0 or tracker.goes_back(s)):
+            continue  # sent before START was executed
+        if tracker.goes_back(s):
             if not tracker.reset_seen:  # the BOOT frame itself may have been lost in the reset
                 journal.event(now, s.tick, "reset", 0, "tick counter restarted")
             tracker.reset_seen = True
             reason = reason or "firmware reset mid-run (tick counter restarted)"
             continue  # samples of the new boot belong to no run
-        if start_tick is not None and tracker.last is None and s.tick <= start_tick:
-            continue  # sent before START was executed
+        if tracker.is_duplicate(s):
+            tracker.add(s)
+            journal.event(now, s.tick, "duplicate", 1, "sample of this tick received again (not kept)")
+            continue
         for gap in tracker.add(s):
             journal.event(now, gap.tick, "gap", gap.lost, gap.cause)
         journal.sample(now, s)
@@ -271,16 +339,23 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
     data = read_journal(out)
     info = json.loads((out / RUN_JSON).read_text()) if (out / RUN_JSON).exists() else {}
     s = data.samples
+    start = [e for e in data.events if e["kind"] == "start"]
+    if not start:
+        raise UserError(f"{out}: the run never started (no start event in the journal); nothing to record")
     if len(data) == 0:
         raise UserError(f"{out}: the journal holds no samples; nothing to record")
-    start = [e for e in data.events if e["kind"] == "start"]
-    start_tick = int(start[0]["tick"]) if start else int(s["tick"][0] - s["run_tick"][0] - 1)
+    start_tick = int(start[0]["tick"])
+    complete, ended = run_status(data.events)
     t = (s["tick"] - start_tick - 1) * TICK_S
     measured = {j: p.adc_to_deg(s[f"adc_{j}"].astype(float), k) for k, j in enumerate(p.JOINTS)}
     commanded = {j: s[f"command_cdeg_{j}"] / 100.0 for j in p.JOINTS}
     meta = run_metadata("hardware", source="hardware", extra={
         "mode": str(info.get("mode", "unknown")), "plan": str(info.get("plan", "")), "port": str(info.get("port", "")),
-        "firmware": str(info.get("firmware", "")), "samples": str(len(data)), **(metadata_extra or {})})
+        "firmware": str(info.get("firmware", "")), "samples": str(len(data)),
+        "plan_sha256": str(info.get("plan_sha256", "none")), "planned_duration_s": repr(info.get("duration_s")),
+        "complete": "true" if complete else "false", "ended": ended,
+        "duplicates": str(sum(int(e["count"]) for e in data.events if e["kind"] == "duplicate")),
+        **(metadata_extra or {})})
     files = []
     with Recorder(out / "run.mcap", out / "run.rrd", source="hardware", metadata=meta) as rec:
         rec.log_joint_angles(t, measured)
@@ -314,7 +389,8 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
         planned = {j: plan[f"{j}_deg"].to_numpy()[keep] for j in p.JOINTS}
         ok = np.all([np.isfinite(v) for v in planned.values()], axis=0)
         with Recorder(out / "plan.mcap", out / "plan.rrd", source="sim",
-                      metadata=run_metadata("hardware_plan", source="sim", extra={"plan": str(info.get("plan", ""))})) as rec:
+                      metadata=run_metadata("hardware_plan", source="sim", extra={
+                          "plan": str(info.get("plan", "")), "plan_sha256": str(info.get("plan_sha256", "none"))})) as rec:
             rec.log_joint_angles(tp[ok], {j: v[ok] for j, v in planned.items()})
             _log_stick_figure(rec, tp[ok], {j: v[ok] for j, v in planned.items()})
         files += [str(out / "plan.mcap"), str(out / "plan.rrd")]
