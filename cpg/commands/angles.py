@@ -21,7 +21,7 @@ from cpg.commands.common import (
     positive_seconds, recordings,
 )
 from cpg.errors import UsageError, UserError
-from cpg.io.csv import write_csv
+from cpg.io.csv import CsvWriter
 from cpg.io.yaml import read_yaml
 from cpg.model.controller import controller_from_dict, is_controller_file
 from cpg.sim.backends import BACKENDS, DTYPES
@@ -69,11 +69,28 @@ def _controller(args):
         raise UserError(f"{args.controller}: no meta.joints section; give a joint mapping with --joints FILE")
     if args.scale_from >= args.duration:
         raise UsageError(f"--scale-from ({args.scale_from} s) must be shorter than --duration ({args.duration} s)")
+    # the scale is calibrated on a simulation of the whole run, held in memory
+    _check_size(args, steps_for(args.duration, net.h), net.n, str(args.controller), "calibrating the scale on it")
     # a bare network knows no joint limits: nothing is clamped
     wide = Limits({kind: (-math.inf, math.inf) for kind in {j.name.rsplit("_", 1)[-1] for j in mapping.joints}})
     k0 = int(round(args.scale_from / net.h))
     return design_controller(net, mapping, wide, (k0, steps_for(args.duration, net.h)), None,
                              name=net.name, provenance={"source": str(args.controller)})
+
+
+def _check_size(args, n_steps: int, neurons: int, source: str, what: str) -> None:
+    """`cpg simulate`'s work limits: at most MAX_RUN_STEPS updates, and what is held in memory must fit."""
+    from cpg.commands.simulate import MAX_RUN_STEPS, MEMORY_FRACTION, available_memory_bytes
+
+    if n_steps > MAX_RUN_STEPS:
+        raise UsageError(f"--duration {args.duration!r} s is {n_steps} updates of {source}: more than "
+                         f"{MAX_RUN_STEPS:.0e} would run for days; check --duration")
+    need = n_steps * neurons * 17 * 2  # raster, traces and the recorder's copies, as `cpg simulate` counts
+    budget = MEMORY_FRACTION * available_memory_bytes()
+    if need > budget:
+        raise UsageError(f"--duration {args.duration!r} s is {n_steps} updates of {neurons} neurons: {what} needs "
+                         f"about {need / 2**30:.3g} GiB of memory, more than the {budget / 2**30:.3g} GiB this machine "
+                         "can spare; shorten --duration" + (" or add --no-record" if "record" in what else ""))
 
 
 def run(args) -> int:
@@ -86,32 +103,54 @@ def run(args) -> int:
     if n_ticks < 1:
         raise UserError(f"--duration {args.duration} s is shorter than one servo tick ({ctl.servo_tick_s} s): "
                         "there would be no commands")
+    n_steps = n_ticks * ctl.steps_per_tick
+    _check_size(args, n_steps, ctl.network.n if recs.any else 0, str(args.controller), "recording the run")
     inst = ctl.make_instance(args.backend, args.dtype)
-    runs = []
-    with Progress(n_ticks, f"{ctl.name}: ticks") as progress:
+    make_output_dir(out)
+    kept = []  # the chunks, only when the run is recorded; without recordings memory stays fixed
+    clamped_total = np.zeros(len(ctl.joint_names), dtype=np.int64)
+    names = np.array(ctl.network.names, dtype=object)
+    tick_s = ctl.steps_per_tick * ctl.network.h
+    columns = ["tick", "time_s"] + [f"{name}_deg" for name in ctl.joint_names]
+    with CsvWriter(out / "angles.csv", columns, "angles CSV") as angles, \
+            CsvWriter(out / "spikes.csv", ["step", "neuron"], "spikes CSV") as spikes, \
+            Progress(n_ticks, f"{ctl.name}: ticks") as progress:
         done = 0
         while done < n_ticks:
             chunk = min(CHUNK_TICKS, n_ticks - done)
-            runs.append(inst.run(chunk))
+            r = inst.run(chunk)
+            ticks = done + np.arange(chunk)
+            angles.write_columns({"tick": ticks, "time_s": (ticks + 1) * tick_s,
+                                  **{f"{name}_deg": r.commands_deg[:, k] for k, name in enumerate(ctl.joint_names)}})
+            steps, neurons = r.spikes()
+            spikes.write_columns({"step": steps + done * ctl.steps_per_tick, "neuron": names[neurons]})
+            clamped_total += r.clamped.sum(axis=0)
+            if recs.any:
+                kept.append(r)
             done += chunk
             progress(done)
-    result = _concatenate(runs)
-    make_output_dir(out)
-    write_csv(result.table(ctl.joint_names), out / "angles.csv")
-    steps, neurons = result.spikes()
-    write_csv({"step": steps, "neuron": np.array(ctl.network.names, dtype=object)[neurons]}, out / "spikes.csv")
-    if recs.any:
-        from cpg.readout.angles import record_controller_run
-        from cpg.record import run_metadata
+        progress.close()
+        if recs.any:  # written before the CSVs are renamed into place: a failing recording leaves no CSV
+            from cpg.readout.angles import record_controller_run
+            from cpg.record import run_metadata
 
-        record_controller_run(result, ctl, recs.mcap, recs.rrd,
-                              run_metadata(stage="angles", extra={"controller": str(args.controller),
-                                                                  "backend": args.backend, "dtype": args.dtype}))
-    clamped = {name: int(c) for name, c in zip(ctl.joint_names, result.clamped.sum(axis=0)) if c}
+            result = _concatenate(kept)
+            kept.clear()
+            record_controller_run(result, ctl, recs.mcap, recs.rrd, run_metadata(stage="angles", extra={
+                "controller": str(args.controller), "controller_sha256": _sha256(args.controller),
+                "backend": args.backend, "dtype": args.dtype}))
+    clamped = {name: int(c) for name, c in zip(ctl.joint_names, clamped_total) if c}
     written = ["angles.csv", "spikes.csv"] + [p.name for p in recs.paths()]
     print(f"wrote {', '.join(str(out / w) for w in written)} ({n_ticks} ticks of {ctl.servo_tick_s * 1000:g} ms, "
           f"joints: {', '.join(ctl.joint_names)}; clamped commands: {clamped or 'none'})")
     return 0
+
+
+def _sha256(path) -> str:
+    """The controller file's sha256: `cpg hw compare` matches a recording to a run by it."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _concatenate(runs):
