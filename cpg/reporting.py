@@ -46,10 +46,25 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
+def _yes_no_class(value: str, good: str | None) -> str:
+    """Colour a yes/no cell by what it means in its column: `good` is the answer that is good news
+    ("yes" or "no"), or None for a column whose answer is neither (e.g. expected either way)."""
+    if good is None:
+        return "neutral"
+    return "ok" if value == good else "bad"
+
+
 def html_table(data: pd.DataFrame | Sequence[Mapping[str, Any]], *, caption: str | None = None,
-               digits: int = 4, classes: str = "") -> str:
-    """A table in a horizontal scroll box (wide tables never widen the page); numbers right-aligned, text left."""
+               digits: int = 4, classes: str = "", good: Mapping[str, str | None] | None = None) -> str:
+    """A table in a horizontal scroll box (wide tables never widen the page); numbers right-aligned, text left.
+
+    yes/no cells are coloured by meaning, column by column: green where the answer is good news. A
+    column's good answer is "yes" unless `good` names it ({"fell": "no"}, or None: not coloured)."""
     df = data if isinstance(data, pd.DataFrame) else pd.DataFrame(list(data))
+    good = dict(good or {})
+    unknown = [c for c in good if c not in df.columns]
+    if unknown and len(df):
+        raise ValueError(f"html_table: good names columns the table does not have: {unknown}")
     # column by column, so every column keeps its dtype (iterrows would upcast an int column
     # to float in a row that also holds floats); tolist() gives Python ints, floats, str
     columns = [df.iloc[:, k].tolist() for k in range(df.shape[1])]
@@ -59,12 +74,12 @@ def html_table(data: pd.DataFrame | Sequence[Mapping[str, Any]], *, caption: str
     rows = []
     for i in range(len(df)):
         cells = []
-        for value in (col[i] for col in columns):
+        for name, value in zip(df.columns, (col[i] for col in columns)):
             css = []
             if _is_number(value):
                 css.append("num")
             if isinstance(value, str) and value in ("yes", "no"):
-                css.append("ok" if value == "yes" else "bad")
+                css.append(_yes_no_class(value, good.get(name, "yes")))
             if isinstance(value, str) and value in VERDICTS:
                 css.append("verdict-" + value.replace(" ", "-"))
             attr = f' class="{" ".join(css)}"' if css else ""

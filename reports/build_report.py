@@ -20,11 +20,12 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+from markupsafe import Markup
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))  # run as a script from anywhere: the cpg package of this checkout
-from cpg.reporting import VERDICTS  # noqa: E402
+from cpg.reporting import VERDICTS, fmt  # noqa: E402
 
 MEDIA_TAGS = {"img", "source", "video"}
 
@@ -106,15 +107,17 @@ def scorecard(fragments: list[Fragment]) -> dict:
     rows = [{**row, "section_id": f.id, "section": f.title} for f in fragments for row in f.scorecard]
     per_section = [{"id": f.id, "title": f.title, **{v: sum(r["verdict"] == v for r in f.scorecard) for v in VERDICTS}}
                    for f in fragments if f.scorecard]
-    return {"verdicts": list(VERDICTS), "counts": {v: sum(r["verdict"] == v for r in rows) for v in VERDICTS},
-            "total": len(rows), "sections": per_section, "rows": rows}
+    counts = {v: sum(r["verdict"] == v for r in rows) for v in VERDICTS}
+    return {"verdicts": list(VERDICTS), "counts": counts, "total": len(rows),
+            "compared": len(rows) - counts["not comparable"], "sections": per_section, "rows": rows,
+            "notable": [r for r in rows if r["verdict"] in ("missed", "beaten")]}
 
 
 def environment() -> Environment:
     env = Environment(loader=FileSystemLoader(HERE / "templates"), autoescape=select_autoescape(["html", "j2"]),
                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters["slug"] = lambda text: str(text).replace(" ", "-")
-    env.filters["cell"] = lambda value: "–" if value is None else value
+    env.filters["cell"] = lambda value: "–" if value is None else Markup(fmt(value))  # 4 significant digits
     return env
 
 
@@ -139,7 +142,7 @@ def main(argv: list[str]) -> int:
         return 2
     out, prov, *fragments = argv
     card = build(Path(out), json.loads(Path(prov).read_text()), [Path(f) for f in fragments], Path.cwd())
-    print(f"report: {out}: {card['total']} thesis results: "
+    print(f"report: {out}: {card['total']} thesis results ({card['compared']} compared): "
           + ", ".join(f"{card['counts'][v]} {v}" for v in VERDICTS))
     return 0
 

@@ -1,5 +1,6 @@
 """The report in a real headless browser (Debian's chromium): screenshots at two widths, no sideways
-scrolling at 1280 px, every image decoded, nothing loaded from outside the one file."""
+scrolling from 800 to 1600 px, no word broken across lines in a table, every image decoded, nothing
+loaded from outside the one file."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ sys.modules["build_report"] = build_report
 spec.loader.exec_module(build_report)
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-WIDTHS = (1280, 800)
+WIDTHS = (1600, 1280, 800)
 # A host page showing the report in one iframe per width; after load it measures each
 # and writes the result into the page, which --dump-dom prints (one browser run for all widths).
 HOST = """<!DOCTYPE html><html><body>
@@ -43,7 +44,26 @@ function measure(win) {{
   const wraps = [...document.querySelectorAll(".table-wrap")].map(w => ({{inner: w.scrollWidth, box: w.clientWidth}}));
   const images = [...document.images].map(i => ({{ok: i.complete && i.naturalWidth > 0, w: i.getBoundingClientRect().width}}));
   const cells = [...document.querySelectorAll("td")].map(td => [td.className, win.getComputedStyle(td).textAlign]);
-  return {{view, scroll: doc.scrollWidth, poking, wraps, images, cells}};
+  // a word laid out on more than one line has client rects at more than one height (a hyphen is a
+  // legitimate break, so the parts of "left-aligned" count as words of their own)
+  const broken = [];
+  for (const cell of document.querySelectorAll("td, th")) {{
+    const walker = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+    for (let node = walker.nextNode(); node; node = walker.nextNode()) {{
+      for (const m of node.data.matchAll(/[^\s\-]+/g)) {{
+        const range = document.createRange();
+        range.setStart(node, m.index); range.setEnd(node, m.index + m[0].length);
+        const tops = new Set([...range.getClientRects()].map(r => Math.round(r.top)));
+        if (tops.size > 1) broken.push(m[0]);
+      }}
+    }}
+  }}
+  const overflowing = [...document.querySelectorAll("table")].filter(t => {{
+    const box = t.closest(".table-wrap");
+    return box ? win.getComputedStyle(box).overflowX !== "auto" && t.scrollWidth > box.clientWidth
+               : t.getBoundingClientRect().right > view + 0.5;
+  }}).map(t => t.className);
+  return {{view, scroll: doc.scrollWidth, poking, wraps, images, cells, broken: broken.slice(0, 20), overflowing}};
 }}
 window.addEventListener("load", () => {{
   const out = document.createElement("pre");
@@ -80,12 +100,19 @@ def report(tmp_path_factory) -> Path:
     rows = [{"quantity": "max generations per feasible thesis-grid target", "thesis": 4, "ours": 3, "match": "yes",
              "better": "lower", "note": "infeasible at h = 2 ms (run to max generations): " + ", ".join(
                  f"sweep_{k} {k / 2:g} Hz/{15 * k} deg" for k in range(1, 12))},
-            {"quantity": "table13 rows reproducing", "thesis": "20/20", "ours": "3/20", "match": "no"}]
+            {"quantity": "table13 rows reproducing", "thesis": "20/20", "ours": "3/20", "match": "no"},
+            {"quantity": "stride time", "thesis": "not stated", "ours": 1.2160000001, "unit": "s"}]
+    # the physics table's shape: many narrow columns of words, which used to break mid-letter at 800 px
+    gaits = [{"gait": f"Canonical {f} Hz", "pole": "locked", "walks": "yes", "fell": "no", "strides": 20,
+              "alternating": "yes", "flight %": 3.2, "kinematic need %": 1.0, "hops": "no", "scuffs": 4,
+              "speed / ideal": 0.93, "cost of transport": 2.25, "tracking RMS hip (deg)": 3.1,
+              "tracking RMS knee (deg)": 7.7} for f in (0.5, 1, 1.5, 2, 2.5, 3)]
     frag = root / "results" / "stage2" / "section.html"
     frag.write_text(section("stage2", "Stage 2: evolving the hip-to-knee phase",
                             paragraph("results/stage2/a_very_long_file_name_without_any_break_" * 4),
                             comparison_table(rows), figure("results/stage2/wide.png", "a figure wider than the page"),
-                            html_table(wide, caption="sweep (results/stage2/sweep.csv)")))
+                            html_table(wide, caption="sweep (results/stage2/sweep.csv)"),
+                            html_table(gaits, caption="verdict", good={"fell": "no", "hops": "no"})))
     out = root / "report" / "index.html"
     build_report.build(out, {"git_commit": "f" * 40, "config_sha256": "0123456789abcdef" * 4}, [frag], root)
     return out
@@ -123,6 +150,8 @@ def test_no_sideways_scrolling_and_every_image_shows(measured, width):
     assert m["images"] and all(i["ok"] and i["w"] <= width for i in m["images"])
     aligned = {cls: align for cls, align in m["cells"]}
     assert aligned.get("num") == "right" and aligned.get("") == "left"  # numbers right, text (notes) left
+    assert m["broken"] == [], f"words broken across lines at {width} px: {m['broken']}"
+    assert m["overflowing"] == [], f"tables wider than their box and not scrolling at {width} px: {m['overflowing']}"
 
 
 @pytest.mark.parametrize("width", WIDTHS)

@@ -87,9 +87,13 @@ def test_scorecard_counts_every_comparison_row_and_links_to_its_section(tmp_path
     page = out.read_text()
     # the scorecard comes before the first section, its rows link to their sections
     assert page.index('id="scorecard"') < page.index('<section id="stage_a">')
-    assert page.count('<a href="#stage_a">Stage stage_a</a>') == 1 + 3 + 1  # per-section counts, 3 rows, contents
+    # per-section counts, the miss and the beat among "misses and beats", 3 rows in the full list, contents
+    assert page.count('<a href="#stage_a">Stage stage_a</a>') == 1 + 2 + 3 + 1
     assert "lag &lt;/script&gt; &lt;b&gt;" in page and "<b>\"" not in page
-    assert "<strong>2</strong> beaten" in page and "of 5 compared results" in page
+    # the not-comparable row is not counted as compared; the full list is collapsed, misses and beats shown
+    assert card["compared"] == 4 and "<strong>2</strong> beaten" in page and "of 4 results compared" in page
+    assert [r["quantity"] for r in card["notable"]] == ["max generations", "reproducing rows", "MSE"]
+    assert "<details>" in page and "<details open" not in page and "Misses and beats (3)" in page
     assert set(VERDICTS) == set(card["counts"])
 
 
@@ -100,3 +104,30 @@ def test_wide_tables_scroll_inside_the_page_and_text_is_left_aligned():
     assert '<td>a long text</td><td class="num">1.5</td><td class="num">3</td><td class="ok">yes</td>' in html
     css = (ROOT / "reports" / "style.css").read_text()
     assert ".table-wrap { max-width: 100%; overflow-x: auto;" in css
+
+
+def test_scorecard_rounds_numbers_to_four_significant_digits(tmp_path):
+    a = write_fragment(tmp_path, "stage_a", comparison_table([
+        {"quantity": "first cycle", "thesis": 0.5, "ours": 0.5091649694501018, "unit": "Hz", "match": "no"}]))
+    out = tmp_path / "report" / "index.html"
+    card = build_report.build(out, {}, [a], tmp_path)
+    page = out.read_text()
+    assert card["rows"][0]["ours"] == 0.5091649694501018  # the JSON keeps every digit
+    assert "<td>0.5092</td>" in page and "0.50916" not in page
+
+
+@pytest.mark.parametrize("good, expected", [
+    (None, ["ok", "bad"]),  # yes is good news unless the column says otherwise
+    ({"fell": "no"}, ["bad", "ok"]),
+    ({"fell": None}, ["neutral", "neutral"]),  # expected either way: not coloured
+])
+def test_yes_no_cells_are_coloured_by_their_column_meaning(good, expected):
+    html = html_table([{"fell": "yes"}, {"fell": "no"}], good=good)
+    assert [c for c in ("ok", "bad", "neutral") for _ in range(html.count(f'<td class="{c}">'))] == sorted(
+        expected, key=("ok", "bad", "neutral").index)
+    assert html.index(f'<td class="{expected[0]}">yes') < html.index(f'<td class="{expected[1]}">no')
+
+
+def test_a_meaning_for_a_missing_column_is_refused():
+    with pytest.raises(ValueError, match="falls"):
+        html_table([{"fell": "no"}], good={"falls": "no"})
