@@ -210,6 +210,80 @@ def test_the_recorded_runs_exercise_the_equations(before):
     assert not math.isinf(float.fromhex(before["objective/phases/split"][0]))
 
 
+def _driven_pair(a0: float) -> "Controller":  # noqa: F821
+    """N0 (no incoming link, tonic input a0) inhibits N1; one joint reads both."""
+    from cpg.model.controller import Controller, JointReadout
+    from cpg.model.network import Connection, Network, Neuron
+    from cpg.readout.filter import FilterParams
+
+    net = Network((Neuron("N0", vthresh=0.4, a=a0, b=50.0, ginc=0.03, d=-25.94, tau=1.6251),
+                   Neuron("N1", vthresh=0.4, a=30.0, b=50.0, ginc=0.03, d=-25.94, tau=1.6251, t_reset=0.3)),
+                  (Connection("N0", "N1", -3000.0),), name="driven_pair")
+    joint = JointReadout("left_hip", (("N0", 1.0), ("N1", -1.0)), FilterParams(15.0, 2.0, 140.0, 15.0),
+                         (-10.0, 35.0), 0.5, 0.5, (-20.0, 40.0))
+    return Controller(net, (joint,), name="driven_pair")
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_external_current_enters_the_neuron_equation_as_input(dtype):
+    """The seam: an external current i_ext on a neuron without incoming links is a tonic input.
+
+    dv/dt = a + (sum + i_ext) - ...: with no incoming link the sum is +0.0, so a + (0.0 + c) and
+    (a + c) + (0.0 + 0.0) are the same number: the run with i_ext = c must equal, bit for bit, the
+    run of the controller whose a is a + c (computed in the backend's float type), and differ from
+    the run without it.
+    """
+    T = np.dtype(dtype).type
+    a0, c = 24.0, 9.5
+    fed = _driven_pair(a0).make_instance("numba", dtype=dtype)
+    fed.i_ext[0] = c
+    with_input = fed.run(40)
+    shifted = _driven_pair(float(T(a0) + T(c))).make_instance("numba", dtype=dtype).run(40)
+    plain = _driven_pair(a0).make_instance("numba", dtype=dtype).run(40)
+    np.testing.assert_array_equal(with_input.raster, shifted.raster)
+    np.testing.assert_array_equal(with_input.angles_deg, shifted.angles_deg)
+    assert not np.array_equal(with_input.raster, plain.raster)  # the current did reach the equation
+
+
+def test_a_zero_external_current_leaves_every_synaptic_sum_unchanged():
+    """x + 0.0 is x for every x but -0.0; a synaptic sum starts at +0.0 and adds non-zero weights, so
+    it is never -0.0 (also when the weights cancel exactly) and `input_current(sum, 0.0)` keeps its bits."""
+    from cpg.sim.equations import input_current
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        weights = -(10.0 ** rng.uniform(-3, 9, size=int(rng.integers(1, 6))))
+        weights = np.concatenate([weights, -weights[: int(rng.integers(0, len(weights) + 1))]])  # some cancel
+        total = 0.0
+        for w in rng.permutation(weights):
+            total += w
+            assert np.signbit(total) == (total < 0)  # never -0.0
+            assert float(input_current(total, 0.0)).hex() == total.hex()
+    assert float(input_current(-0.0, 0.0)).hex() == "0x0.0p+0"  # the one value it would change
+
+
+def test_each_engine_compiles_one_specialisation_per_float_type():
+    """The equations are inlined into each engine: running several controllers and networks adds no
+    second compiled version of an engine (each costs seconds in a fresh clone)."""
+    import cpg.sim.stepper
+    import cpg.sim.stream
+    from cpg.sim.stream import stream_simulation
+    from test_controller import random_controller
+    from test_sim_stream import random_network
+
+    for seed in (0, 1, 2, 3):
+        for dtype in ("float64", "float32"):
+            try:
+                random_controller(seed).make_instance("numba", dtype=dtype).run(3, traces=seed % 2 == 0)
+            except Exception:  # a random network may diverge; the compiled code ran all the same
+                pass
+    assert len(cpg.sim.stepper._advance.signatures) == 2, cpg.sim.stepper._advance.signatures
+    rng = np.random.default_rng(5)
+    for order, integrator, traces in (("gauss-seidel", "split", True), ("jacobi", "joint", False)):
+        stream_simulation(random_network(rng, order, integrator), 300, lambda *a: None, traces=traces, chunk_steps=97)
+    assert len(cpg.sim.stream._advance.signatures) == 1, cpg.sim.stream._advance.signatures
+
+
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
     FIXTURE.parent.mkdir(parents=True, exist_ok=True)
     FIXTURE.write_text(json.dumps(engine_runs(), indent=0, sort_keys=True) + "\n")
