@@ -52,6 +52,16 @@ CASES = [
     (("human", "sample_spacing_s"), 0.001, "human.sample_spacing_s: 0.001 s is shorter than the 0.002 s step"),
     (("stage1", "h_s"), 0.2, "stage1.frequencies_hz.0: 0.5 Hz is too fast for the 200 ms step"),
     (("stage1", "frequencies_hz"), [0.001], "stage1.frequencies_hz.0: 0.001 Hz is below 0.01 Hz"),
+    # issue 27: what the firmware and physics jobs refused only once they ran
+    (("firmware", "range_run_s"), 1e12, "firmware.range_run_s: 1000000000000.0 s is 1e+16 neuron updates of a 20-neuron"),
+    (("firmware", "equivalence_s"), 1e9, "firmware.equivalence_s: 1000000000.0 s is 1e+13 neuron updates"),
+    (("firmware", "range_run_s"), 1.0, "firmware.range_run_s: 1.0 s is shorter than one period of the slowest exported "
+                                       "controller (0.5 Hz: 2 s)"),
+    (("firmware", "plot_s"), 100.0, "firmware.plot_s: 100.0 s is longer than the equivalence run it plots"),
+    (("physics", "model", "knee_range_deg"), [180, 60], "physics.model.knee_range_deg: must be [low, high] with low < high"),
+    (("physics", "model", "knee_range_deg"), [60, 200], "physics.model.knee_range_deg: may not pass 180 (straight)"),
+    (("physics", "settle_s"), 100.0, "physics.settle_s: 100.0 s is not shorter than the run it settles "
+                                     "(physics.validation.duration_s = 60.0 s)"),
 ]
 
 

@@ -362,7 +362,61 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
         raise fail(["controller", "servo_tick_s"], f"{tick!r} s is not a whole number of {h:g} s steps")
     fits(["human", "combined", "periods"], _steps(hu["combined"]["periods"] / f, h) * 20 * 17,
          f"{hu['combined']['periods']} periods at {f:g} Hz")
+    _check_firmware(config, fail, h)
+    _check_physics(config, fail)
 
+
+#: A firmware range or equivalence run may take at most this many neuron updates (the export's own
+#: limit, `cpg.firmware.export.MAX_RANGE_RUN_UPDATES`), counted for the largest controller exported:
+#: the combined human controller (about 20 neurons) or a Canonical application one (14).
+FIRMWARE_MAX_UPDATES = 3e7
+
+
+def _check_firmware(config: Mapping[str, Any], fail, h: float) -> None:
+    """The export's range run and the C-vs-Python equivalence run: long enough for a period, short enough to run."""
+    fw = config["firmware"]
+    exported = ([config["human"]["frequency_hz"]] if fw["controllers"]["human"] else []) + \
+        (list(config["canonical"]["frequencies_hz"]) if fw["controllers"]["canonical"] else [])
+    neurons = 20 if fw["controllers"]["human"] else 14
+    for key in ("range_run_s", "equivalence_s"):
+        seconds = fw[key]
+        updates = seconds / h * neurons
+        if updates > FIRMWARE_MAX_UPDATES:
+            raise fail(["firmware", key], f"{seconds!r} s is {updates:.3g} neuron updates of a {neurons}-neuron "
+                       f"controller, more than the {FIRMWARE_MAX_UPDATES:.0e} the export allows (at most "
+                       f"{FIRMWARE_MAX_UPDATES / neurons * h:g} s)")
+        if exported and seconds < 1.0 / min(exported):
+            raise fail(["firmware", key], f"{seconds!r} s is shorter than one period of the slowest exported "
+                       f"controller ({min(exported):g} Hz: {1.0 / min(exported):g} s); the ranges would miss "
+                       "part of its cycle")
+    if fw["plot_s"] > fw["equivalence_s"]:
+        raise fail(["firmware", "plot_s"], f"{fw['plot_s']!r} s is longer than the equivalence run it plots "
+                   f"(equivalence_s = {fw['equivalence_s']!r} s)")
+
+
+def _check_physics(config: Mapping[str, Any], fail) -> None:
+    """The physics settings' own validation (`PhysicsSettings`), and a steady window after the settling."""
+    from cpg.physics.model import PhysicsSettings
+
+    ph = config["physics"]
+    try:
+        PhysicsSettings.from_config({**ph["model"], "supply_v": ph["supply_v"]})
+    except UserError as exc:
+        text = str(exc)
+        for prefix in ("physics.model.", "physics: "):
+            text = text.removeprefix(prefix)
+        key = next((k for k in ph["model"] if text.startswith(f"{k} ")), None)
+        raise fail(["physics", "model"] + ([key] if key else []), text[len(key) + 1:] if key else text) from None
+    # every physics run measures after the settling: it must leave something to measure
+    runs = [["physics", "duration_s"], ["physics", "validation", "duration_s"],
+            ["physics", "validation", "knee_fault", "duration_s"]]
+    for path in runs:
+        node: Any = config
+        for part in path:
+            node = node.get(part) if isinstance(node, Mapping) else None
+        if isinstance(node, (int, float)) and not ph["settle_s"] < node:
+            raise fail(["physics", "settle_s"], f"{ph['settle_s']!r} s is not shorter than the run it settles "
+                       f"({'.'.join(path)} = {node!r} s): nothing would be left to measure")
 
 def check_data_files(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG, under: str = "data") -> int:
     """Read every CSV/YAML input under `under` that the config names, before any job uses it.
