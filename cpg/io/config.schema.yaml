@@ -506,7 +506,7 @@ properties:
         required: [hip_deg, knee_deg, levels, hold_s, settle_s]
         properties:
           hip_deg: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: -90, maximum: 90}}
-          knee_deg: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 45, maximum: 225}}
+          knee_deg: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 60, maximum: 180}, description: "inside the knees' mechanical stops (cpg.hardware.plan.MECHANICAL_RANGE_DEG)"}
           levels: {type: integer, minimum: 2, maximum: 50}
           hold_s: {type: number, exclusiveMinimum: 0, maximum: 10}
           settle_s: {type: number, minimum: 0, maximum: 10}
