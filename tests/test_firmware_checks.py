@@ -274,3 +274,18 @@ def test_the_link_stops_in_the_protocol_header_are_the_thesis_stops():
     hi = text.split("#define LINK_MECH_MAX_CDEG")[1].split("\n")[0]
     assert yaml.safe_load(lo.replace("{", "[").replace("}", "]")) == [-9000, 6000, -9000, 6000]
     assert yaml.safe_load(hi.replace("{", "[").replace("}", "]")) == [9000, 18000, 9000, 18000]
+
+
+def test_angles_dtype_fixed_runs_the_c_build_without_naming_the_backend(tmp_path, monkeypatch):
+    monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
+    common = ["angles", str(HUMAN), "--duration", "2", "--no-record"]
+    assert main(common + ["--dtype", "fixed", "--out", str(tmp_path / "a")]) == 0  # was: numba has no dtype fixed
+    assert main(common + ["--backend", "c", "--dtype", "fixed", "--out", str(tmp_path / "b")]) == 0
+    assert main(common + ["--out", str(tmp_path / "f64")]) == 0
+    a, b = ((tmp_path / d / "angles.csv").read_text() for d in ("a", "b"))
+    assert a == b
+    import pandas as pd
+
+    fixed, ref = (pd.read_csv(tmp_path / d / "angles.csv") for d in ("a", "f64"))
+    cols = [c for c in ref.columns if c.endswith("_deg")]
+    assert 0 < np.abs(fixed[cols].to_numpy() - ref[cols].to_numpy()).max() < 1e-3  # fixed point, not float64

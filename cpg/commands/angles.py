@@ -39,7 +39,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--joints", help="joint mapping YAML for a network file (overrides its meta.joints)")
     parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,
                         help="network files only: s; the scale is calibrated on t >= this (skip the start-up)")
-    parser.add_argument("--backend", choices=sorted(BACKENDS), default="numba", help="controller backend")
+    parser.add_argument("--backend", choices=sorted(BACKENDS), default=None,
+                        help="controller backend (default numba; c for --dtype fixed)")
     parser.add_argument("--dtype", choices=DTYPES, default="float64", help="arithmetic: float64, float32 (every backend), fixed (the firmware's fixed point, backend c)")
     parser.add_argument("--cold", action="store_true", help="start from rest instead of the file's start-up state")
     add_recording_arguments(parser)
@@ -105,6 +106,8 @@ def run(args) -> int:
                         "there would be no commands")
     n_steps = n_ticks * ctl.steps_per_tick
     _check_size(args, n_steps, ctl.network.n if recs.any else 0, str(args.controller), "recording the run")
+    if args.backend is None:  # the firmware's fixed point exists only as the C build
+        args.backend = "c" if args.dtype == "fixed" else "numba"
     inst = ctl.make_instance(args.backend, args.dtype)
     make_output_dir(out)
     kept = []  # the chunks, only when the run is recorded; without recordings memory stays fixed
