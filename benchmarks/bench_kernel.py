@@ -11,12 +11,14 @@ from git) runs the same workload in the same run, repeats interleaved: their rat
 a shared, noisy machine can still compare with that issue's 128k evaluations/s. Also measured, each in a fresh process: numba compile time
 (first call with an empty NUMBA_CACHE_DIR) and cached-load time (first call, warm cache).
 
-Writes reports/benchmarks/kernel.json and kernel.md. Timings are wall-clock, best and
+Writes reports/benchmarks/kernel.json and kernel.md. Timings are wall-clock (``--cpu-time``: CPU time), best and
 median of several repeats; the load average is recorded because the machine may be shared.
 """
 
 from __future__ import annotations
 
+import argparse
+import inspect
 import json
 import os
 import platform
@@ -44,6 +46,9 @@ OUT = ROOT / "reports" / "benchmarks"
 F, PHASE, POPULATION, SEED = 0.5, 90.0, 200, 2006
 REPEATS, POPULATIONS_PER_REPEAT, ORACLE_SAMPLE = 7, 25, 12
 THREADS = 2
+#: The clock of the kernel timings: wall-clock by default; ``--cpu-time`` takes the process' CPU time
+#: (with one thread it barely moves when other jobs share the cores, so same-run ratios stay readable)
+CLOCK = time.perf_counter
 
 
 def workload(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -65,12 +70,12 @@ BASELINE_COMMIT = "1dd6b1b"
 ISSUE_BASELINE_EVALS_PER_S, ISSUE_TARGET_EVALS_PER_S = 128000, 200000
 
 
-def baseline_kernel(workdir: str):
-    """cpg/sim/kernel.py at BASELINE_COMMIT, imported as its own module (None without git history)."""
+def baseline_kernel(workdir: str, commit: str = BASELINE_COMMIT):
+    """cpg/sim/kernel.py at `commit`, imported as its own module (None without git history)."""
     import importlib.util
 
     try:
-        source = subprocess.run(["git", "show", f"{BASELINE_COMMIT}:cpg/sim/kernel.py"], cwd=ROOT, capture_output=True,
+        source = subprocess.run(["git", "show", f"{commit}:cpg/sim/kernel.py"], cwd=ROOT, capture_output=True,
                                 text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
@@ -83,12 +88,16 @@ def baseline_kernel(workdir: str):
     return module
 
 
-def time_both(oscillator, pops, threads: int, baseline) -> tuple[list[float], list[float]]:
+def time_both(oscillator, pops, threads: int, baseline, repeats: int = REPEATS) -> tuple[list[float], list[float]]:
     """Evaluations/s of today's kernel and of the baseline through the same objective, repeats interleaved."""
     import cpg.search.objectives as objectives
 
+    takes_spikes = "spikes" in inspect.signature(baseline.simulate_population).parameters
+
     def baseline_simulate(*args, spikes=True, **kwargs):
-        return baseline.simulate_population(*args, **kwargs)  # it has no spikes=False: it always writes the raster
+        if takes_spikes:
+            return baseline.simulate_population(*args, spikes=spikes, **kwargs)
+        return baseline.simulate_population(*args, **kwargs)  # 1dd6b1b has no spikes=False: it always writes the raster
 
     kernels = {"current": objectives.simulate_population, "baseline": baseline_simulate}
     numba.set_num_threads(threads)
@@ -97,27 +106,27 @@ def time_both(oscillator, pops, threads: int, baseline) -> tuple[list[float], li
         for sim in kernels.values():
             objectives.simulate_population = sim
             phases(pops[0], oscillator, F, PHASE)  # warm (and compile the baseline)
-        for _ in range(REPEATS):
+        for _ in range(repeats):
             for name, sim in kernels.items():
                 objectives.simulate_population = sim
-                t0 = time.perf_counter()
+                t0 = CLOCK()
                 for genes in pops:
                     phases(genes, oscillator, F, PHASE)
-                rates[name].append(len(pops) * POPULATION / (time.perf_counter() - t0))
+                rates[name].append(len(pops) * POPULATION / (CLOCK() - t0))
     finally:
         objectives.simulate_population = kernels["current"]
     return rates["current"], rates["baseline"]
 
 
-def time_kernel(oscillator, pops, threads: int) -> list[float]:
+def time_kernel(oscillator, pops, threads: int, repeats: int = REPEATS) -> list[float]:
     numba.set_num_threads(threads)
     phases(pops[0], oscillator, F, PHASE)  # warm
     rates = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
+    for _ in range(repeats):
+        t0 = CLOCK()
         for genes in pops:
             phases(genes, oscillator, F, PHASE)
-        rates.append(len(pops) * POPULATION / (time.perf_counter() - t0))
+        rates.append(len(pops) * POPULATION / (CLOCK() - t0))
     return rates
 
 
@@ -139,12 +148,12 @@ def time_oracle(oscillator, genes) -> tuple[float, int]:
     params, weights = stage2_arrays(sample, oscillator, F)
     res = simulate_population(params, weights, steps_for(2 / F, 0.002), watch=Watch(SEQUENCE, (CAPTURE,), 2))
     kernel = phases(sample, oscillator, F, PHASE).fitness
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     mismatches = 0
     for p in range(len(sample)):
         value = oracle_fitness(params[p], weights[p], int(res.steps_run[p]))
         mismatches += not (value == kernel[p] or (np.isinf(kernel[p]) and res.diverged[p, 0] >= 0))
-    return len(sample) / (time.perf_counter() - t0), mismatches
+    return len(sample) / (CLOCK() - t0), mismatches
 
 
 FIRST_CALL = """
@@ -191,6 +200,18 @@ def machine() -> dict:
 
 
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--baseline", default=BASELINE_COMMIT,
+                        help=f"commit whose kernel runs interleaved with today's (default {BASELINE_COMMIT}, issue 14's); "
+                             "another commit writes kernel_vs_<commit>.json/.md instead of kernel.json/.md")
+    parser.add_argument("--threads", type=int, default=THREADS, help=f"numba threads (default {THREADS})")
+    parser.add_argument("--repeats", type=int, default=REPEATS, help=f"timed repeats (default {REPEATS})")
+    parser.add_argument("--cpu-time", action="store_true",
+                        help="time the kernel runs by process CPU time instead of wall-clock (for a loaded machine)")
+    args = parser.parse_args()
+    commit, repeats = args.baseline, max(1, args.repeats)
+    global CLOCK
+    CLOCK = time.process_time if args.cpu_time else time.perf_counter
     rng = np.random.default_rng(SEED)
     oscillator, trial = workload(rng)
     pops = [population(trial, rng) for _ in range(POPULATIONS_PER_REPEAT)]
@@ -198,12 +219,12 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call(cache)
         warm = first_call(cache)
-    threads = min(THREADS, numba.config.NUMBA_NUM_THREADS)
-    kernel = time_kernel(oscillator, pops, threads)
-    kernel_1 = time_kernel(oscillator, pops, 1)
+    threads = max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    kernel = time_kernel(oscillator, pops, threads, repeats)
+    kernel_1 = time_kernel(oscillator, pops, 1, repeats)
     with tempfile.TemporaryDirectory() as scratch:
-        baseline = baseline_kernel(scratch)
-        paired = time_both(oscillator, pops, threads, baseline) if baseline else None
+        baseline = baseline_kernel(scratch, commit)
+        paired = time_both(oscillator, pops, threads, baseline, repeats) if baseline else None
     oracle_rate, mismatches = time_oracle(oscillator, pops[0])
     numba.set_num_threads(threads)
     scores = phases(pops[0], oscillator, F, PHASE)
@@ -215,13 +236,14 @@ def main() -> int:
             "objective": "stage-2 PHASES", "frequency_hz": F, "phase_deg": PHASE, "population": POPULATION,
             "window_steps": steps_for(2 / F, 0.002), "mean_steps_simulated": float(steps.mean()),
             "members_meeting_1deg2": int((scores.fitness < 1).sum()), "seed": SEED,
-            "evaluations_per_repeat": POPULATIONS_PER_REPEAT * POPULATION, "repeats": REPEATS,
+            "evaluations_per_repeat": POPULATIONS_PER_REPEAT * POPULATION, "repeats": repeats,
         },
         "kernel_threads": threads,
+        "clock": "process CPU time" if CLOCK is time.process_time else "wall-clock",
         "kernel_evals_per_s": {"best": best, "median": median, "all": kernel},
         "kernel_1_thread_evals_per_s": {"best": max(kernel_1), "median": statistics.median(kernel_1)},
         "baseline": None if paired is None else {
-            "commit": BASELINE_COMMIT, "kernel_evals_per_s": max(paired[0]), "baseline_evals_per_s": max(paired[1]),
+            "commit": commit, "kernel_evals_per_s": max(paired[0]), "baseline_evals_per_s": max(paired[1]),
             "ratio_best": max(paired[0]) / max(paired[1]),
             "ratio_median": statistics.median(paired[0]) / statistics.median(paired[1]),
         },
@@ -237,8 +259,9 @@ def main() -> int:
         "measured_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "kernel.json").write_text(json.dumps(result, indent=2) + "\n")
-    (OUT / "kernel.md").write_text(markdown(result))
+    name = "kernel" if commit == BASELINE_COMMIT else f"kernel_vs_{commit}"
+    (OUT / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n")
+    (OUT / f"{name}.md").write_text(markdown(result))
     print(markdown(result))
     return 1 if mismatches else 0
 
@@ -248,13 +271,15 @@ def baseline_rows(r: dict) -> str:
     b = r["baseline"]
     if b is None:
         return "| kernel vs the baseline commit | not measured (no git history) | |\n"
+    rows = (f"| kernel / baseline kernel ({b['commit']}), {r['kernel_threads']} threads, repeats interleaved, "
+            f"evaluations/s (best) | {b['kernel_evals_per_s']:,.0f} / {b['baseline_evals_per_s']:,.0f} | |\n"
+            f"| kernel / baseline, same run (best / median) | {b['ratio_best']:.2f}x / {b['ratio_median']:.2f}x | ")
+    if b["commit"] != BASELINE_COMMIT:
+        return rows + "1.00x = the same speed as that commit's kernel |\n"
     need = ISSUE_TARGET_EVALS_PER_S / ISSUE_BASELINE_EVALS_PER_S
     verdict = "meets" if b["ratio_best"] >= need else "BELOW"
-    return (f"| kernel / baseline kernel ({b['commit']}), {r['kernel_threads']} threads, repeats interleaved, "
-            f"evaluations/s (best) | {b['kernel_evals_per_s']:,.0f} / {b['baseline_evals_per_s']:,.0f} | |\n"
-            f"| kernel / baseline, same run (best / median) | {b['ratio_best']:.2f}x / {b['ratio_median']:.2f}x | "
-            f">= {need:.2f}x ({verdict}): issue 14's {ISSUE_TARGET_EVALS_PER_S:,} from the baseline's "
-            f"{ISSUE_BASELINE_EVALS_PER_S:,} |\n")
+    return rows + (f">= {need:.2f}x ({verdict}): issue 14's {ISSUE_TARGET_EVALS_PER_S:,} from the baseline's "
+                   f"{ISSUE_BASELINE_EVALS_PER_S:,} |\n")
 
 
 def markdown(r: dict) -> str:
@@ -265,7 +290,8 @@ def markdown(r: dict) -> str:
 
 Stage-2 PHASES workload: population {w['population']} of the three-neuron network at {w['frequency_hz']} Hz,
 target {w['phase_deg']} deg, window {w['window_steps']} steps (members stop early once their score is fixed:
-{w['mean_steps_simulated']:.0f} steps on average). {w['evaluations_per_repeat']} evaluations per repeat, {w['repeats']} repeats.
+{w['mean_steps_simulated']:.0f} steps on average). {w['evaluations_per_repeat']} evaluations per repeat, {w['repeats']} repeats,
+timed by {r.get('clock', 'wall-clock')}.
 Measured {r['measured_at']} on {r['machine']['cpu']} ({r['machine']['logical_cpus']} logical CPUs,
 numba {r['machine']['numba']}, threading layer {r['machine']['numba_threading_layer']}); load average
 before {r['load_average_before'][0]:.2f}, after {r['load_average_after'][0]:.2f} (the machine may be shared).
