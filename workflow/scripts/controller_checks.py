@@ -8,7 +8,7 @@ import pandas as pd
 from cpg.analysis.controller import check_controller
 from cpg.model.controller import load_controller
 from cpg.pipeline import setup
-from cpg.reporting import html_table, paragraph, write_section
+from cpg.reporting import comparison_table, html_table, paragraph, write_section
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
@@ -46,8 +46,18 @@ for path, c in checks.items():
     for name, t in c["tables"].items():
         table_rows.append({"table": name, "controller": path, "rows": t["rows"], "outside limits": t["outside_limits"],
                            "max |table - instance| (deg)": t["max_deviation_deg"]})
+# the thesis has no numbers for these (its controllers ran in one program each): this project's own checks
+comparison = comparison_table([
+    {"quantity": "float32 against float64, worst angle error of any controller", "thesis": "–",
+     "ours": max(r["max error (deg)"] for r in rows), "unit": "deg"},
+    {"quantity": "written tables against a fresh instance of their controller file, worst difference",
+     "thesis": "–", "ours": max(r["max |table - instance| (deg)"] for r in table_rows), "unit": "deg"},
+    {"quantity": "commands outside the joint limits in the written tables", "thesis": "–",
+     "ours": sum(r["outside limits"] for r in table_rows)},
+], caption="Thesis vs this project (the thesis gives no numbers: this project's own checks)")
 write_section(
     smk.output.section, "controller", "Controllers: one description, every backend (docs/controller.md)",
+    comparison,
     paragraph(f"Every controller file the pipeline writes runs tick by tick ({1000 * cfg['servo_tick_s']:g} ms) "
               f"with frozen calibration. Float32 (every operation in single precision, as a firmware would) "
               f"against float64 over {cfg['precision_check_s']:g} s from the file's start-up state:"),

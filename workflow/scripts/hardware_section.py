@@ -7,7 +7,7 @@ import yaml
 
 from cpg.hardware.compare import compare_runs, plot_comparison
 from cpg.pipeline import setup
-from cpg.reporting import figure, html_table, paragraph, write_section
+from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
@@ -47,6 +47,22 @@ if smk.input.calibration:
                               "max error before (deg)": cal["error_before_deg"][j],
                               "max error after (deg)": (cal["error_after_deg"] or {}).get(j)}
                              for j, f in cal["joints"].items()], caption="Calibration sweep"))
+# the thesis' robot (section 14.3): 21 ms of network per 20 ms tick, so the PWM was updated every 40 ms
+# and the knee reached 140 deg when 120 was commanded (20 deg off, not corrected)
+cpg_mode = summary["modes"].get("cpg")
+comparison = []
+if cpg_mode:
+    comparison.append({"quantity": "servo update period, network on the chip", "thesis": 40,
+                       "ours": 1000.0 / cpg_mode["rate_hz"], "unit": "ms", "match": "yes", "better": "lower",
+                       "note": f"{cpg_mode['samples']} of {cpg_mode['expected']} ticks reported, "
+                               f"{cpg_mode['overruns']} firmware overruns"})
+if smk.input.calibration:
+    comparison.append({"quantity": "worst joint error after calibration (the mis-scaled knee)", "thesis": 20,
+                       "ours": max(cal["error_after_deg"].values()) if cal["error_after_deg"] else None,
+                       "unit": "deg", "match": "yes" if cal["error_after_deg"] else "no", "better": "lower",
+                       "note": "the virtual robot carries the thesis' error; `cpg hw calibrate` fits and inverts it"})
+if comparison:
+    parts.append(comparison_table(comparison))
 parts.append(html_table(joint_rows, caption="Plan vs measured angle per joint"))
 parts.append(html_table(link_rows, caption="Link: samples, losses and timing"))
 for mode, png in zip(modes, smk.output.figures):
