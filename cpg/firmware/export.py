@@ -5,10 +5,15 @@
     OUT/generated/cpg_params.h, cpg_params.c   the controller's numbers in the chosen format
     OUT/src/...                                a copy of firmware/ (core, HAL, targets)
     OUT/Makefile                               make -C OUT host | host-lib | cortex-m3 | avr
-    OUT/manifest.json                          source hash, format, scales, measured ranges
+    OUT/manifest.json                          source hash, format, scales, measured ranges, error vs float64
 
 so the directory builds on its own. Float formats repeat the Python arithmetic (float64:
 bit for bit); ``fixed`` picks its scales from a simulated run (`cpg.firmware.fixed`).
+
+Before any work, `check_exportable` and `check_range_run` refuse what the core cannot count or
+represent; every fixed-point constant is converted with a check naming it; and unless told
+otherwise the generated code is built for the host and run against float64 over the range
+run, refused past a tolerance (docs/firmware.md, "What an export checks").
 """
 
 from __future__ import annotations
@@ -44,6 +49,8 @@ MAX_ANGLE_DEG = 32767.0
 MAX_RANGE_RUN_UPDATES = 3e7
 #: worst angle error (deg) of an export against float64 before it is refused (--tolerance)
 DEFAULT_TOLERANCE_DEG = 1.0
+#: how messages name the range run's length (the command's option, the pipeline's config key)
+RANGE_RUN = "range run (--range-run, firmware.range_run_s)"
 #: ticks per call when an export is run against float64 (bounded memory, Ctrl-C between calls)
 MEASURE_CHUNK_TICKS = 5000
 
@@ -380,15 +387,15 @@ def check_range_run(controller, fmt: str, range_duration_s: float, measure: bool
     """A range run of at least one servo tick and at most `MAX_RANGE_RUN_UPDATES` neuron updates."""
     net = controller.network
     if not (math.isfinite(range_duration_s) and range_duration_s > 0):
-        raise UserError(f"range run: must be a finite number of seconds > 0, got {range_duration_s!r}")
+        raise UserError(f"{RANGE_RUN} must be a finite number of seconds > 0, got {range_duration_s!r}")
     updates = range_duration_s / net.h * net.n
     if updates > MAX_RANGE_RUN_UPDATES:
         longest = MAX_RANGE_RUN_UPDATES / net.n * net.h
-        raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: {updates:.3g} neuron updates for {net.n} neurons, "
+        raise UserError(f"{RANGE_RUN} of {range_duration_s:g} s: {updates:.3g} neuron updates for {net.n} neurons, "
                         f"more than the {MAX_RANGE_RUN_UPDATES:.0e} a range run may take (at most {longest:.4g} s "
                         "for this controller)")
     if (fmt == "fixed" or measure) and range_duration_s < controller.servo_tick_s:
-        raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s is shorter than one servo tick "
+        raise UserError(f"{RANGE_RUN} of {range_duration_s:g} s is shorter than one servo tick "
                         f"({controller.servo_tick_s:g} s)")
 
 
@@ -407,7 +414,7 @@ def check_range_run_covers_a_period(controller, commands: np.ndarray, range_dura
         x = commands[:, k] - commands[:, k].mean()
         ups = int(np.count_nonzero((x[:-1] < 0) & (x[1:] >= 0)))
         if ups < 2:
-            raise UserError(f"range run (--range-run, firmware.range_run_s) of {range_duration_s:g} s: joint {j.name}'s "
+            raise UserError(f"{RANGE_RUN} of {range_duration_s:g} s: joint {j.name}'s "
                             f"command completes no full period in it ({ups} upward crossing(s) of its mean, 2 needed): "
                             "fixed-point formats chosen from part of a cycle can overflow later; give a range run of "
                             "at least one period (a joint that does not oscillate cannot be checked)")
