@@ -289,3 +289,18 @@ def test_angles_dtype_fixed_runs_the_c_build_without_naming_the_backend(tmp_path
     fixed, ref = (pd.read_csv(tmp_path / d / "angles.csv") for d in ("a", "f64"))
     cols = [c for c in ref.columns if c.endswith("_deg")]
     assert 0 < np.abs(fixed[cols].to_numpy() - ref[cols].to_numpy()).max() < 1e-3  # fixed point, not float64
+
+
+def test_pipeline_run_lengths_beyond_the_work_limit_fail_the_job_in_one_line(tmp_path):
+    """`firmware.range_run_s: 1e12` used to be reported as every format "refused" (or run for days),
+    `firmware.equivalence_s: 1e9` to allocate a 1e12-update raster; both now stop the job at once."""
+    from cpg.firmware.checks import check_controller, export_and_build
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["firmware"]
+    cfg["pins"] = str(ROOT / cfg["pins"])
+    ctl = load_controller(HALF_CENTRE)
+    with pytest.raises(UserError, match=r"firmware.range_run_s\) of 1e\+12 s"):
+        export_and_build(ctl, "fixed", tmp_path / "x", {**cfg, "range_run_s": 1e12}, HALF_CENTRE)
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(UserError, match=r"firmware.equivalence_s = 1000000000.0 s"):
+        check_controller(ctl, {}, {**cfg, "equivalence_s": 1e9})

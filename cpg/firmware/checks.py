@@ -9,6 +9,7 @@ format's host build with the Python float64 backend and runs the emulated budget
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import pandas as pd
 from cpg.errors import UserError
 from cpg.firmware import build
 from cpg.firmware.compare import agreement
-from cpg.firmware.export import ServoCalibration, export
+from cpg.firmware.export import MAX_RANGE_RUN_UPDATES, ServoCalibration, check_range_run, export
 from cpg.firmware.fixed import FixedSettings
 
 
@@ -35,6 +36,7 @@ def export_and_build(controller, fmt: str, out_dir: str | Path, cfg: dict, sourc
     cal = ServoCalibration(servo["centre_us"], servo["us_per_deg"], servo["min_us"], servo["max_us"])
     status = {"format": fmt, "built": [], "not_built": {}, "refused": None}
     out = Path(out_dir)
+    check_range_run(controller, fmt, cfg["range_run_s"], measure=False)  # a bad config fails the job
     try:
         # check_controller measures every built format against float64 over equivalence_s and the
         # report states the targets met or missed, so the export itself neither measures nor refuses
@@ -83,6 +85,10 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
     """Equivalence of every built format against the numba float64 backend, budgets and sizes.
 
     Returns (checks, angles table of the first seconds: Python float64 and C fixed, the fixed C run)."""
+    updates = cfg["equivalence_s"] / controller.network.h * controller.network.n
+    if not (math.isfinite(updates) and 0 < updates <= MAX_RANGE_RUN_UPDATES):
+        raise UserError(f"firmware.equivalence_s = {cfg['equivalence_s']!r} s: {updates:.3g} neuron updates of "
+                        f"{controller.name!r} per format, outside (0, {MAX_RANGE_RUN_UPDATES:.0e}] (the range run's limit)")
     ticks = int(round(cfg["equivalence_s"] / controller.servo_tick_s))
     ref = controller.make_instance(backend="numba").run(ticks)
     checks = {"controller": controller.name, "neurons": controller.network.n, "joints": controller.joint_names,
