@@ -284,6 +284,39 @@ def test_each_engine_compiles_one_specialisation_per_float_type():
     assert len(cpg.sim.stream._advance.signatures) == 1, cpg.sim.stream._advance.signatures
 
 
+ENGINES = ("cpg.sim.kernel", "cpg.sim.stepper", "cpg.sim.stream", "cpg.firmware.ranges", "cpg.readout.filter",
+           "cpg.protocols.human.fitness")
+
+
+def test_no_engine_runs_from_a_numba_cache_older_than_the_equations(today):
+    """Numba's cache checks only the caller's own source file, not the equations it inlined: an engine
+    compiled before cpg/sim/equations.py last changed would go on running the old equations. Each
+    engine's cache index that numba would load must be younger than the equations (else: delete
+    cpg's __pycache__ folders). Reads numba's cache objects (private, numba pinned in constraints.txt)."""
+    import importlib
+
+    from numba.core.registry import CPUDispatcher
+
+    import cpg.sim.equations
+
+    equations_mtime = Path(cpg.sim.equations.__file__).stat().st_mtime
+    checked, stale = 0, []
+    for name in ENGINES:
+        module = importlib.import_module(name)
+        for attr, obj in vars(module).items():
+            if not isinstance(obj, CPUDispatcher) or obj._cache is None or getattr(obj, "__module__", name) != name:
+                continue
+            cache_file = getattr(obj._cache, "_cache_file", None)  # None: a function compiled without cache=True
+            index = Path(cache_file._index_path) if cache_file is not None else None
+            # an index numba would load: it exists and was written for the caller's source as it is now
+            if index is not None and index.exists() and cache_file._load_index():
+                checked += 1
+                if index.stat().st_mtime < equations_mtime:
+                    stale.append(f"{name}.{attr} ({index})")
+    assert checked >= 5, "`today` compiled the engines, so their caches exist"
+    assert not stale, "numba caches older than cpg/sim/equations.py (delete them): " + ", ".join(stale)
+
+
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
     FIXTURE.parent.mkdir(parents=True, exist_ok=True)
     FIXTURE.write_text(json.dumps(engine_runs(), indent=0, sort_keys=True) + "\n")
