@@ -1,6 +1,6 @@
 """Kernel benchmark: chromosome evaluations per second of the stage-2 (PHASES) workload.
 
-Workload (issue 2 item 8): the three-neuron network of SPEC section 6 at 0.5 Hz
+Workload (issue 2 item 8): the three-neuron network of thesis Figure 46 (docs/model.md#parameter-search) at 0.5 Hz
 (window 0 .. 4 s, 2001 steps), population 200 = table13's 0.5 Hz / 90 deg CPG3 row and
 199 copies with every gene times U(0, 5), as the GA makes them; CPG1/CPG2 are table12's
 0.5 Hz row. One evaluation = one chromosome's PHASES fitness through `cpg.search.objectives.phases`

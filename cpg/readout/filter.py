@@ -1,6 +1,6 @@
 """Spike sums -> smooth joint angles: the thesis' two-stage low-pass and its scaling.
 
-Filter (thesis Figure 29; its layout was lost in extraction, SPEC section 4 restates
+Filter (thesis Figure 29; its layout was lost in extraction, docs/model.md#the-filter states
 the reconstruction used here). Per sample k of step h:
 
     if signal[k] != 0:  lasttime = tspike; tspike = 0     (a spike of the input)
@@ -20,7 +20,7 @@ Choices where the figure is illegible (documented in docs/networks.md, tested):
 - x, y, lasttime and tspike all start at 0.
 With A = B = 0 this is exactly two cascaded first-order RC low-passes.
 
-Scaling (SPEC section 4) is asymmetric: positive and negative half-waves are scaled by
+Scaling (docs/model.md#scaling) is asymmetric: positive and negative half-waves are scaled by
 their own extreme so both ends of the joint range are reached.
 """
 

@@ -1,6 +1,6 @@
 """The readable specification: IFA/IFA2 networks and the readout in plain Python.
 
-Written from the model's description (SPEC section 2, thesis Figures 11 and 17), apart
+Written from the model's description (docs/model.md#the-neuron, thesis Figures 11 and 17), apart
 from the numba kernel: one Python object per neuron, no batching, no shared-neuron
 shortcut, no early exit. The kernel, the numba controller backend and the generated C
 must produce exactly what this produces in float64 (tests compare them). A `dtype`
