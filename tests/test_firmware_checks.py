@@ -304,3 +304,28 @@ def test_pipeline_run_lengths_beyond_the_work_limit_fail_the_job_in_one_line(tmp
     assert not (tmp_path / "x").exists()
     with pytest.raises(UserError, match=r"firmware.equivalence_s = 1000000000.0 s"):
         check_controller(ctl, {}, {**cfg, "equivalence_s": 1e9})
+
+
+def test_the_saturating_readout_gives_the_same_commands_on_every_target(tmp_path):
+    """The 64-bit readout on the Cortex-M3 (QEMU) and the AVR (simavr, avr-gcc's 64-bit helpers) equals
+    the host's, over ticks whose float64 pre-limit angle is beyond int32 in Q16 (a 1e-3 divisor)."""
+    from cpg.firmware import build
+
+    ticks = 40
+    ctl = load_controller(_human_with(tmp_path, "divisor", lambda d: _hip(d)["scale"].update(positive=1e-3,
+                                                                                           negative=1e-3)))
+    ref = ctl.make_instance(backend="reference").run(ticks)
+    assert _wraps_in_int32(ref) and {-45.0, 45.0} <= set(ref.commands_deg[:, 0])  # both limits, both signs of y
+    d = tmp_path / "fw"
+    export(ctl, "fixed", d, range_duration_s=20.0)
+    for target in ("host", "cortex-m3", "avr"):
+        build.make(d, target, BENCH_TICKS=ticks)
+    build.run_host(d, ticks, tmp_path / "angles.csv", tmp_path / "spikes.csv")
+    import pandas as pd
+
+    angles = pd.read_csv(tmp_path / "angles.csv")
+    cmd = angles[[f"{j}_deg" for j in ctl.joint_names]].to_numpy()
+    assert np.abs(cmd - ref.commands_deg).max() < 0.01
+    expected = build.host_checksum(np.round(cmd * 65536).astype(np.int64))
+    for result in (build.run_cortex_m3(d), build.run_avr(d)):
+        assert result.ticks == ticks and result.checksum == expected, result.target
