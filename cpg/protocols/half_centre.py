@@ -32,7 +32,7 @@ from cpg.io.tables import read_table
 from cpg.model.builders import HCO_NAMES, half_centre
 from cpg.model.network import PARAM_FIELDS, Network, Neuron
 from cpg.sim import equations
-from cpg.sim.kernel import SimResult, rk4_solve, simulate, simulate_population, steps_for
+from cpg.sim.kernel import SimResult, simulate, simulate_population, steps_for
 
 NEURON_FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau", "c")
 
@@ -95,8 +95,19 @@ class RK4Check:
 
 
 def rk4_check(t_end: float = 1.0, h: float = 0.002) -> RK4Check:
-    """dx/dt = x, x(0) = 1 by the simulator's RK4, against e^t."""
-    t, x = rk4_solve(lambda _t, x: x, 1.0, t_end, h)
+    """dx/dt = x, x(0) = 1 by the simulator's own RK4 step, against e^t.
+
+    The step is `equations.rk4_step` on dv/dt = a + I - b v - g (v - d) with a = I = g = d = 0 and
+    b = -1, which is exactly dv/dt = v (0 - (-1 v) - 0 is v in floating point too).
+    """
+    n = steps_for(t_end, h)
+    t = np.arange(n) * h
+    x = np.empty(n)
+    x[0] = 1.0
+    h = float(h)
+    half, sixth = 0.5 * h, h / 6.0
+    for k in range(1, n):
+        x[k], _ = equations.rk4_step(True, float(x[k - 1]), 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, h, half, sixth, 2.0)
     return RK4Check(t=t, x=x, exact=np.exp(t))
 
 
