@@ -25,7 +25,7 @@ $(STAMP): pyproject.toml constraints.txt $(SYSTEM_PIPELINE)
 	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
 
-.PHONY: install pipeline test benchmark clean
+.PHONY: install pipeline test benchmark mutation clean
 install: $(STAMP)
 
 pipeline: $(STAMP)
@@ -36,6 +36,11 @@ test: $(STAMP) $(SYSTEM_TEST)
 
 benchmark: $(STAMP)
 	$(VENV)/bin/python benchmarks/run_all.py
+
+# mutation testing (benchmarks/mutation.py): a seeded sample of mutants per package, tens of minutes
+mutation: $(STAMP)
+	$(VENV)/bin/pip install --quiet -c constraints.txt -e '.[mutation]'
+	$(VENV)/bin/python benchmarks/mutation.py
 
 clean:
 	rm -rf results logs .snakemake
