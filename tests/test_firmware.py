@@ -244,7 +244,8 @@ def test_cli_export_writes_a_buildable_directory_and_manifest(tmp_path, capsys):
     assert manifest["format"] == "fixed" and manifest["range_run_s"] == 5.0
     assert len(manifest["scales"]["v_frac"]) == 2 and manifest["measured_ranges"]["steps"] == 2500
     assert (out / "build" / "host" / "cpg_host").exists()
-    subprocess.run(["make", "-s", "-C", str(out), "host"], check=True)  # a second make has nothing to redo
+    # a second make has nothing to redo: `make -q` exits 0 only then (tests/test_firmware_targets.py: and not after a change)
+    subprocess.run(["make", "-q", "-C", str(out), "host"], check=True)
 
 
 def test_a_controller_that_cannot_fit_is_refused_in_one_line(tmp_path, capsys):
