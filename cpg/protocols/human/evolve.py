@@ -24,11 +24,29 @@ class Optimised:
     ga: GAResult
 
 
+def gene_bounds(h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) per gene of `GENE_NAMES`: the region where every member is a buildable controller.
+
+    The filter's cut-offs must lie in (0, Nyquist) of the network's step (`JointMapping.check_against`
+    refuses fc >= 1/(2h), `FilterParams` fc <= 0): bounded to [smallest positive float, the float just
+    below 1/(2h)]; the GA clips its members into them (a repair). Every other gene is valid at any
+    finite value of its (fixed) sign: tonic inputs and summer weights of either sign, inhibitions
+    negative (the GA never changes a sign).
+    """
+    lower = np.full(len(GENE_NAMES), -np.inf)
+    upper = np.full(len(GENE_NAMES), np.inf)
+    for g in FILTER_GENES:
+        lower[_gene(g)] = np.finfo(float).tiny
+        upper[_gene(g)] = np.nextafter(1.0 / (2.0 * h), 0.0)
+    return lower, upper
+
+
 def optimise(fitness: ControllerFitness, start: np.ndarray, ga: Search, rng: np.random.Generator) -> Optimised:
-    """Run the GA over the live genes (a, I, A of the survivors; fc1, fc2) from `start`.
+    """Run the GA over the live genes (a, I, A of the survivors; fc1, fc2) from `start`, inside `gene_bounds`.
 
     Genes of pruned neurons are held fixed; the GA's elitism keeps the start's fitness
-    as an upper bound, since the start is member 0 of generation 1.
+    as an upper bound, since the start is member 0 of generation 1. Every member is a
+    buildable controller (the bounds), so the best one is too.
     """
     start = gene_array(start, GENE_NAMES, "start genes", UserError)[0]
     live = [i for m in fitness.survivors for i in motor_gene_indices(m)] + [_gene(g) for g in FILTER_GENES]
@@ -39,7 +57,9 @@ def optimise(fitness: ControllerFitness, start: np.ndarray, ga: Search, rng: np.
         full[:, live] = sub
         return fitness(full)
 
-    problem = Problem(objective=objective, gene_names=tuple(GENE_NAMES[i] for i in live))
+    lower, upper = gene_bounds(fitness.h)
+    problem = Problem(objective=objective, gene_names=tuple(GENE_NAMES[i] for i in live), lower=lower[live],
+                      upper=upper[live])
     res = ga.minimise(problem, start[live], rng)
     genes = start.copy()
     genes[live] = res.best_genes
