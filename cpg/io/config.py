@@ -364,6 +364,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
          f"{hu['combined']['periods']} periods at {f:g} Hz")
     _check_firmware(config, fail, h)
     _check_physics(config, fail)
+    _check_canonical_frequencies(config, fail)
 
 
 #: A firmware range or equivalence run may take at most this many neuron updates (the export's own
@@ -417,6 +418,44 @@ def _check_physics(config: Mapping[str, Any], fail) -> None:
         if isinstance(node, (int, float)) and not ph["settle_s"] < node:
             raise fail(["physics", "settle_s"], f"{ph['settle_s']!r} s is not shorter than the run it settles "
                        f"({'.'.join(path)} = {node!r} s): nothing would be left to measure")
+
+def _csv_frequencies(path: str) -> set[float] | None:
+    """The `frequency_hz` values of a data table (None if the file is not there yet)."""
+    import csv
+
+    if not Path(path).is_file():
+        return None
+    with open(path, newline="", encoding="utf-8") as fh:
+        return {round(float(row["frequency_hz"]), 9) for row in csv.DictReader(fh) if row.get("frequency_hz")}
+
+
+def _check_canonical_frequencies(config: Mapping[str, Any], fail) -> None:
+    """Every Canonical frequency has its stage-1 row, its stage-2 row and table15's filters.
+
+    Otherwise the application job would fail after the GA stages ("no row for 1.3 Hz")."""
+    ca = config["canonical"]
+    needs: list[tuple[str, set[float] | None]] = [("the filters table canonical.filters_table",
+                                                   _csv_frequencies(ca["filters_table"]))]
+    if ca["source"] == "thesis":
+        needs += [("canonical.thesis_stage1_table", _csv_frequencies(ca["thesis_stage1_table"])),
+                  ("canonical.thesis_stage2_table", _csv_frequencies(ca["thesis_stage2_table"]))]
+    else:
+        grid = {round(float(f), 9) for f in config["stage1"]["frequencies_hz"]}
+        needs.append(("the stage-1 grid stage1.frequencies_hz (results/stage1/frequency_table.csv)", grid))
+        sweep = config["stage2"]["sweeps"].get(Path(ca["stage2_table"]).stem)
+        if sweep is not None:
+            freqs = sweep["frequencies_hz"]
+            needs.append((f"stage-2 sweep stage2.sweeps.{Path(ca['stage2_table']).stem}",
+                          grid if freqs == "stage1" else {round(float(f), 9) for f in freqs}))
+    for where, available in needs:
+        if available is None:
+            continue
+        missing = [f for f in ca["frequencies_hz"] if round(float(f), 9) not in available]
+        if missing:
+            raise fail(["canonical", "frequencies_hz"],
+                       f"{', '.join(f'{f:g}' for f in missing)} Hz not in {where} "
+                       f"(it has {', '.join(f'{f:g}' for f in sorted(available))} Hz)")
+
 
 def check_data_files(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG, under: str = "data") -> int:
     """Read every CSV/YAML input under `under` that the config names, before any job uses it.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 from cpg.errors import UserError
@@ -9,16 +10,23 @@ from cpg.errors import UserError
 from .rrd import rrd_differences
 
 
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m cpg.record.compare",
+                                description="Do two rerun recordings hold the same data? Exit 0 if equal, "
+                                            "1 if not (the differences are printed), 2 for bad arguments.")
+    p.add_argument("a", metavar="A.rrd", help="first recording")
+    p.add_argument("b", metavar="B.rrd", help="second recording")
+    return p
+
+
 def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print("usage: python -m cpg.record.compare A.rrd B.rrd", file=sys.stderr)
-        return 2
+    args = parser().parse_args(argv)
     try:
-        diffs = rrd_differences(*argv)
+        diffs = rrd_differences(args.a, args.b)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    print("\n".join(diffs) if diffs else f"equal: {argv[0]} and {argv[1]} hold the same data")
+    print("\n".join(diffs) if diffs else f"equal: {args.a} and {args.b} hold the same data")
     return 1 if diffs else 0
 
 
