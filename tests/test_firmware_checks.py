@@ -329,3 +329,18 @@ def test_the_saturating_readout_gives_the_same_commands_on_every_target(tmp_path
     expected = build.host_checksum(np.round(cmd * 65536).astype(np.int64))
     for result in (build.run_cortex_m3(d), build.run_avr(d)):
         assert result.ticks == ticks and result.checksum == expected, result.target
+
+
+def test_float32_refuses_constants_it_cannot_hold(tmp_path):
+    """A divisor below float32's smallest normal becomes 0 (y / 0: inf, or nan at y = 0) and a range of
+    +-1e39 deg an inf half-width: refused by name; float64 takes both."""
+    ctl = load_controller(HALF_CENTRE)
+    j = ctl.joints[0]
+    for joint, expect in ((replace(j, positive=1e-46), "scale positive = 1e-46 is below float32's smallest"),
+                          (replace(j, range_deg=(-1e39, 1e39)), r"range_deg \[-1e\+39, 1e\+39\] is beyond float32"),
+                          (replace(j, terms=tuple((n, 1e39) for n, _ in j.terms)), r"float32 cannot hold cpg_term_gain")):
+        c = replace(ctl, joints=(joint,))
+        with pytest.raises(UserError, match=expect):
+            export(c, "float32", tmp_path / "f32", range_duration_s=5.0, measure=False)
+        assert not (tmp_path / "f32").exists()
+        export(c, "float64", tmp_path / "f64", range_duration_s=5.0, measure=False)

@@ -5,6 +5,7 @@ export firmware further than the tolerance from float64 (issue 27).
 Each example is the half-centre fixture with one to three numbers scaled (x1e-3 .. x1e6, sign
 flipped), replaced by edge values (tiny and huge magnitudes, zero, inf, nan, non-numbers) or deleted. Per file:
 
+- the float32 and float64 exports' generated code is written or refused in one line;
 - `cpg firmware export --format fixed` exits 0, 1 or 2; on an error stderr holds one or two
   lines without "Traceback" and the output directory was not created; on success the manifest's
   measured worst angle error against float64 is within the 1 deg default tolerance;
@@ -33,6 +34,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cpg.cli import main
+from cpg.errors import UserError
+from cpg.firmware.export import export
+from cpg.model.controller import load_controller
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = yaml.safe_load((ROOT / "tests" / "data" / "firmware" / "half_centre_controller.yaml").read_text())
@@ -73,7 +77,8 @@ def controller_files(draw) -> str:
         if action == "delete" and isinstance(parent, dict):
             parent.pop(path[-1], None)
             numbers = list(_number_paths(data))
-        elif action == "scale":  # mostly still a valid controller: the backends and the export get to run
+        elif action == "scale" and isinstance(parent[path[-1]], (int, float)) and not isinstance(parent[path[-1]], bool):
+            # mostly still a valid controller: the backends and the export get to run
             parent[path[-1]] = parent[path[-1]] * draw(st.sampled_from([1e-3, 0.1, 0.5, 2.0, 10.0, 1e3, 1e6, -1.0]))
         else:
             parent[path[-1]] = draw(ODD_VALUES)
@@ -91,6 +96,22 @@ def _refusal_is_clean(code: int, message: str, out: Path) -> None:
     assert code in (1, 2), (code, message)
     assert "Traceback" not in message and 1 <= message.count("\n") <= 2, message
     assert not out.exists(), message
+
+
+def _float_exports(path: Path, tmp: Path) -> None:
+    """The float formats' generated code (not built: the C compiler would double the test's time):
+    written, or refused in one line."""
+    try:
+        ctl = load_controller(path)
+    except UserError:
+        return
+    for fmt in ("float32", "float64"):
+        try:
+            export(ctl, fmt, tmp / fmt, range_duration_s=RANGE_RUN_S, measure=False)
+        except UserError as exc:
+            assert "\n" not in str(exc) and not (tmp / fmt).exists(), str(exc)
+        else:
+            assert (tmp / fmt / "generated" / "cpg_params.c").exists()
 
 
 @FUZZ
@@ -111,6 +132,7 @@ def test_controller_files_through_both_backends_and_the_export(text):
             else:
                 agreement = json.loads((fw / "manifest.json").read_text())["float64_agreement"]
                 assert agreement["max_angle_error_deg"] <= 1.0
+            _float_exports(path, tmp)
             ref_out = tmp / "f64"
             ref_code, ref_message = _cli(["angles", str(path), "--duration", str(ANGLES_S), "--out", str(ref_out),
                                           "--no-record"])

@@ -143,6 +143,9 @@ class _Emitter:
         self.c.append(f"const {ctype} {name}[{size}] = {{{body}}};")
 
     def real_array(self, name: str, values: Sequence[float], comment: str = "") -> None:
+        for k, v in enumerate(values):  # e.g. a range_deg of 1e39 is inf in float32
+            if not np.isfinite(v):
+                raise UserError(f"{self.fmt} cannot hold {name}[{k}] ({comment or 'a controller constant'}): {v}")
         self.array(self.real, name, values, self.lit, comment)
 
     def int_array(self, ctype: str, name: str, values: Sequence[int], comment: str = "") -> None:
@@ -197,6 +200,9 @@ def _float_constants(e: _Emitter, controller, T) -> None:
     e.real_array("cpg_filter_b", [T(j.filter.B) for j in controller.joints])
     lo = [T(j.range_deg[0]) for j in controller.joints]
     half = [(T(j.range_deg[1]) - T(j.range_deg[0])) / T(2.0) for j in controller.joints]
+    for j, hv in zip(controller.joints, half):
+        if not hv > 0:  # the readout's slope would be 0 (0 * inf: nan)
+            raise UserError(f"{e.fmt} cannot tell joint {j.name}'s range_deg {list(j.range_deg)} ends apart")
     e.real_array("cpg_mid", [a + b for a, b in zip(lo, half)], "lo + half of range_deg")
     e.real_array("cpg_half", half, "(hi - lo) / 2 of range_deg")
     e.real_array("cpg_scale_pos", [T(j.positive) for j in controller.joints])
@@ -378,6 +384,16 @@ def check_exportable(controller, fmt: str) -> None:
         if not max(abs(lo), abs(hi)) <= MAX_ANGLE_DEG:
             raise UserError(f"controller {name!r}: joint {j.name}: limits_deg [{lo:g}, {hi:g}] reach beyond "
                             f"+-{MAX_ANGLE_DEG:g} deg, the range of the core's Q16.16 commands")
+    if fmt == "float32":  # a divisor below float32's smallest normal number becomes 0 (y / 0: inf or nan)
+        tiny = float(np.finfo(np.float32).tiny)
+        for j in controller.joints:
+            for side in ("positive", "negative"):
+                if getattr(j, side) < tiny:
+                    raise UserError(f"controller {name!r}: joint {j.name}: scale {side} = {getattr(j, side):.6g} is below "
+                                    f"float32's smallest normal number ({tiny:.3g}): export it as float64 or fixed")
+            if not max(abs(v) for v in j.range_deg) < float(np.finfo(np.float32).max) / 2:
+                raise UserError(f"controller {name!r}: joint {j.name}: range_deg {list(j.range_deg)} is beyond float32 "
+                                "(its half-width would be inf): export it as float64 or fixed")
     if fmt == "fixed" and net.integrator != "split":
         raise UserError(f"controller {name!r}: fixed point implements the split integrator only; "
                         f"this network uses {net.integrator!r} (export it as float32 or float64)")
@@ -501,7 +517,8 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
         _fixed_constants(e, controller, scales, resets)
     else:
         e.int_array("uint8_t", "cpg_has_reset", [r[0] for r in resets], "IFA2 (1) or plain IFA (0)")
-        _float_constants(e, controller, np.float32 if fmt == "float32" else np.float64)
+        with np.errstate(over="ignore", invalid="ignore"):  # a constant float32 cannot hold is refused by name
+            _float_constants(e, controller, np.float32 if fmt == "float32" else np.float64)
     cal = calibration or ServoCalibration()
     pts = [cal.points(j) for j in controller.joints]
     P = max(len(p) for p in pts)
