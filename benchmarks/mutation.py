@@ -36,7 +36,6 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 REASONS = Path(__file__).with_name("mutation_reasons.yaml")
-OUT_JSON = ROOT / "reports" / "benchmarks" / "mutation.json"
 OUT_MD = ROOT / "reports" / "benchmarks" / "mutation.md"
 PYTEST = f"{sys.executable} -m pytest -x -q -p no:randomly -p no:cacheprovider -n 0"
 
@@ -54,11 +53,11 @@ PACKAGES = {
 }
 
 
-def scratch_copy(ref: str, where: Path) -> str:
-    """The tracked files of commit `ref` in `where`; returns the commit id."""
+def scratch_copy(ref: str, where: Path, *paths: str) -> str:
+    """The tracked files of commit `ref` (or only `paths` of it) in `where`; returns the commit id."""
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", ref], capture_output=True, text=True,
                             check=True).stdout.strip()
-    archive = subprocess.Popen(["git", "-C", str(ROOT), "archive", commit], stdout=subprocess.PIPE)
+    archive = subprocess.Popen(["git", "-C", str(ROOT), "archive", commit, *paths], stdout=subprocess.PIPE)
     subprocess.run(["tar", "-x", "-C", str(where)], stdin=archive.stdout, check=True)
     if archive.wait() != 0:
         raise SystemExit(f"git archive {commit} failed")
@@ -104,7 +103,10 @@ def run_package(name: str, tree: Path, sample: int | None, seed: int, timeout_s:
     from cosmic_ray.work_item import WorkerOutcome, WorkResult
 
     with use_db(str(session), WorkDB.Mode.open) as db:
-        ids = sorted(item.job_id for item in db.work_items)
+        # job ids are random: sample by what a mutant is, so one seed picks the same mutants of the same code
+        items = sorted(db.work_items, key=lambda w: (str(w.mutations[0].module_path), w.mutations[0].operator_name,
+                                                     w.mutations[0].occurrence))
+        ids = [w.job_id for w in items]
         chosen = set(ids) if sample <= 0 or sample >= len(ids) else set(random.Random(f"{seed}:{name}").sample(ids, sample))
         skipped = [i for i in ids if i not in chosen]
         if skipped:
@@ -163,7 +165,8 @@ def reason_for(survivor: dict, reasons: list[dict]) -> str | None:
 def report(rows: dict, meta: dict) -> str:
     reasons = yaml.safe_load(REASONS.read_text()) if REASONS.exists() else []
     lines = ["# Mutation testing (benchmarks/mutation.py)", "",
-             f"cosmic-ray {meta['cosmic_ray']} on commit {meta['commit'][:10]}, {meta['date']}; a seeded sample of "
+             f"cosmic-ray {meta['cosmic_ray']} on commit {meta['commit'][:10]} (tests of {meta['tests_commit'][:10]}), "
+             f"{meta['date']}; a seeded sample of "
              f"{meta['sample'] if meta['sample'] is not None else 'the listed number of'} mutants per package (seed {meta['seed']}), one run of the package's fast tests "
              f"each, 2 shared cores (load average at the start {meta['load']}). Score = killed / (killed + survived) "
              "over the sampled mutants; timeouts and crashes are listed apart.", "",
@@ -201,13 +204,16 @@ def main() -> int:
                     help="mutants per package (0: all; default per package, see PACKAGES)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ref", default="HEAD", help="the commit to mutate (a scratch copy of it)")
+    ap.add_argument("--tests-ref", help="take tests/ from this commit instead (the score before a test change)")
+    ap.add_argument("--out", type=Path, default=OUT_MD.with_suffix(""), help="report path without suffix")
     ap.add_argument("--packages", default=",".join(PACKAGES), help=f"comma-separated, of {', '.join(PACKAGES)}")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant's test run (at least 5x the baseline)")
     ap.add_argument("--report-only", type=Path, help="rewrite the report from a mutation.json (new reasons)")
     args = ap.parse_args()
+    out_md, out_json = args.out.with_suffix(".md"), args.out.with_suffix(".json")
     if args.report_only:
         data = json.loads(args.report_only.read_text())
-        OUT_MD.write_text(report(data["packages"], data["meta"]))
+        out_md.write_text(report(data["packages"], data["meta"]))
         return 0
     names = [n.strip() for n in args.packages.split(",") if n.strip()]
     unknown = sorted(set(names) - set(PACKAGES))
@@ -219,17 +225,20 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="cpg-mutation-") as tmp:
         tree = Path(tmp)
         commit = scratch_copy(args.ref, tree)
+        if args.tests_ref:  # the same code against the tests of another commit (a "before" score)
+            shutil.rmtree(tree / "tests")
+            tests_commit = scratch_copy(args.tests_ref, tree, "tests")
         env = dict(os.environ, PYTHONPATH=str(tree), NUMBA_CACHE_DIR=str(tree / ".numba_cache"))
-        meta = {"commit": commit, "cosmic_ray": version("cosmic-ray"), "sample": args.sample, "seed": args.seed,
+        meta = {"commit": commit, "tests_commit": tests_commit if args.tests_ref else commit, "cosmic_ray": version("cosmic-ray"), "sample": args.sample, "seed": args.seed,
                 "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load": round(os.getloadavg()[0], 2)}
         rows = {}
         for name in names:
             rows[name] = run_package(name, tree, args.sample, args.seed, args.timeout, env)
-            OUT_JSON.parent.mkdir(parents=True, exist_ok=True)
-            OUT_JSON.write_text(json.dumps({"meta": meta, "packages": rows}, indent=1))  # nothing lost on a crash
-            OUT_MD.write_text(report(rows, meta))
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            out_json.write_text(json.dumps({"meta": meta, "packages": rows}, indent=1))  # nothing lost on a crash
+            out_md.write_text(report(rows, meta))
         shutil.rmtree(tree, ignore_errors=True)
-    print(f"wrote {OUT_MD} and {OUT_JSON}")
+    print(f"wrote {out_md} and {out_json}")
     return 0
 
 
