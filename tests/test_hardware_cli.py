@@ -102,3 +102,20 @@ def test_a_fit_that_would_make_a_joint_unusable_is_not_written(tmp_path):
     back = load_calibration(tmp_path / "calibration.yaml")
     assert back["left_knee"]["gain"] == pytest.approx(0.98, abs=1e-6)
     assert back["left_knee"]["offset_deg"] == pytest.approx(-2.0, abs=1e-4)
+
+
+def test_the_hosts_mechanical_stops_are_the_firmwares():
+    """The host refuses what the firmware would clamp: one set of stops, written twice (Python and C)."""
+    import re
+    from pathlib import Path
+
+    from cpg.hardware.plan import joint_range_deg
+    from cpg.hardware.protocol import JOINTS
+
+    text = (Path(__file__).resolve().parents[1] / "firmware" / "link" / "protocol.h").read_text()
+
+    def cdeg(name):
+        return [int(v) for v in re.search(rf"#define {name}\s*\{{([^}}]*)\}}", text).group(1).split(",")]
+
+    assert cdeg("LINK_MECH_MIN_CDEG") == [round(joint_range_deg(j)[0] * 100) for j in JOINTS]
+    assert cdeg("LINK_MECH_MAX_CDEG") == [round(joint_range_deg(j)[1] * 100) for j in JOINTS]

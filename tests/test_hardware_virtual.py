@@ -325,7 +325,7 @@ def test_on_chip_cpg_on_cortex_m3_under_qemu_matches_the_host_simulation(tmp_pat
 def test_bad_plans_are_one_line_errors(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("tick,left_hip_deg\n0,1\n")
-    with pytest.raises(UserError, match="lacks column"):
+    with pytest.raises(UserError, match="missing column .left_knee_deg."):
         load_table(bad)
     with pytest.raises(UserError, match="table mode replays a playback table CSV"):
         load_plan(CONTROLLER, "table", 1.0)

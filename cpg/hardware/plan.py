@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from cpg.errors import UserError
 
@@ -69,14 +68,12 @@ class Plan:
 
 def load_table(path: str | Path) -> Plan:
     """A playback table CSV with one column per joint, ``<joint>_deg`` (e.g. results/human/playback_table.csv)."""
+    from cpg.io.tables import read_table
+
     path = Path(path)
-    try:
-        df = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise UserError(f"{path}: cannot read the playback table ({exc})") from None
-    missing = [f"{j}_deg" for j in JOINTS if f"{j}_deg" not in df.columns]
-    if missing:
-        raise UserError(f"{path}: playback table lacks column(s) {', '.join(missing)}")
+    if not path.is_file():
+        raise UserError(f"{path}: cannot read the playback table (no such file)")
+    df = read_table(path, [f"{j}_deg" for j in JOINTS])  # the input layer: UTF-8, CSV, header, numbers
     angles = df[[f"{j}_deg" for j in JOINTS]].to_numpy(dtype=np.float64)
     if len(angles) == 0:
         raise UserError(f"{path}: playback table has no rows")

@@ -199,6 +199,8 @@ def run_session(
     if not duration_s > 0:
         raise UserError(f"--duration must be > 0 s, got {duration_s!r}")
     out = Path(out_dir)
+    for name in ("run.mcap", "run.rrd", "plan.mcap", "plan.rrd", RUN_JSON, PLAN_CSV):
+        (out / name).unlink(missing_ok=True)  # an earlier run's, in this directory: they would outlive its journal
     journal = Journal(out)
     tracker = SampleTracker()
     ended, error, robot_stopped = "duration", None, False
