@@ -60,6 +60,10 @@ CASES = [
     (("firmware", "plot_s"), 100.0, "firmware.plot_s: 100.0 s is longer than the equivalence run it plots"),
     (("physics", "model", "knee_range_deg"), [180, 60], "physics.model.knee_range_deg: must be [low, high] with low < high"),
     (("physics", "model", "knee_range_deg"), [60, 200], "physics.model.knee_range_deg: may not pass 180 (straight)"),
+    (("hardware", "sweep", "settle_s"), 0.6, "hardware.sweep.settle_s: 0.6 s is not shorter than each hold"),
+    (("hardware", "sweep", "hip_deg"), [30.0, -30.0], "hardware.sweep.hip_deg: [30.0, -30.0]: the lower end must be below"),
+    (("hardware", "sweep", "knee_deg"), [110.0, 200.0], "hardware.sweep.knee_deg.1: 200.0 is not valid: greater than the maximum of 180"),
+    (("hardware", "baud"), 10**9, "hardware.baud: 1000000000 is not valid: greater than the maximum of 4000000"),
     (("physics", "settle_s"), 100.0, "physics.settle_s: 100.0 s is not shorter than the run it settles "
                                      "(physics.validation.duration_s = 60.0 s)"),
 ]

@@ -76,6 +76,20 @@ def test_run_refuses_bad_input_before_any_work(case, argv, message, status, tmp_
     assert not out.exists()  # refused before any output (and before any robot was started)
 
 
+@pytest.mark.parametrize("argv,message", [
+    (["--knee-deg", "110", "200"], "--knee-deg 110 200: needs LO < HI inside the knees' mechanical range 60 .. 180 deg"),
+    (["--hip-deg", "30", "-30"], "--hip-deg 30 -30: needs LO < HI inside the hips' mechanical range -90 .. 90 deg"),
+    (["--hip-deg", "-30", "30", "--levels", "1"], "argument --levels: --levels must lie within 2 .. 50, got '1'"),
+    (["--settle", "0.5", "--hold", "0.5"], "--settle (0.5 s) must be shorter than --hold (0.5 s)"),
+])
+def test_calibrate_refuses_a_sweep_it_cannot_do_before_starting_a_robot(argv, message, tmp_path, capsys):
+    out = tmp_path / "cal"
+    assert main(["hw", "calibrate", "--port", "virtual", "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_compare_out_naming_a_file_is_refused_before_reading_anything(tmp_path, capsys):
     (tmp_path / "taken").write_text("x")
     assert main(["hw", "compare", str(tmp_path / "nothere.mcap"), str(tmp_path), "--out", str(tmp_path / "taken")]) == 2

@@ -91,6 +91,10 @@ def add_arguments(parser) -> None:
     c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6)
     c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5, help="s per level")
     c.add_argument("--settle", type=nonnegative_seconds, default=0.3, help="s of each hold ignored")
+    c.add_argument("--hip-deg", type=float, nargs=2, metavar=("LO", "HI"), default=(-30.0, 30.0),
+                   help="hips' sweep range, deg (default -30 30)")
+    c.add_argument("--knee-deg", type=float, nargs=2, metavar=("LO", "HI"), default=(110.0, 175.0),
+                   help="knees' sweep range, deg (default 110 175)")
     c.add_argument("--no-verify", action="store_true", help="skip the second sweep with the fit applied")
     m = sub.add_parser("compare", help="plan vs measured: per joint RMS/max deviation, lag, jitter, lost samples")
     m.add_argument("sim", help="plan or simulation recording (.mcap with joint angles)")
@@ -177,7 +181,15 @@ def _calibrate(args) -> int:
     output_dir(args.out)
     if not args.settle < args.hold:
         raise UsageError(f"--settle ({args.settle:g} s) must be shorter than --hold ({args.hold:g} s)")
-    sweep = SweepSettings(levels=args.levels, hold_s=args.hold, settle_s=args.settle)
+    from ..hardware.plan import MECHANICAL_RANGE_DEG
+
+    for option, kind, (lo, hi) in (("--hip-deg", "hip", args.hip_deg), ("--knee-deg", "knee", args.knee_deg)):
+        stop_lo, stop_hi = MECHANICAL_RANGE_DEG[kind]
+        if not stop_lo <= lo < hi <= stop_hi:
+            raise UsageError(f"{option} {lo:g} {hi:g}: needs LO < HI inside the {kind}s' mechanical range "
+                             f"{stop_lo:g} .. {stop_hi:g} deg")
+    sweep = SweepSettings(hip_deg=tuple(args.hip_deg), knee_deg=tuple(args.knee_deg), levels=args.levels,
+                          hold_s=args.hold, settle_s=args.settle)
     with _robot_port(args) as port:
         result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify)
     for joint, fit in result["joints"].items():

@@ -364,6 +364,21 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
          f"{hu['combined']['periods']} periods at {f:g} Hz")
     _check_firmware(config, fail, h)
     _check_physics(config, fail)
+    _check_hardware(config, fail)
+
+
+def _check_hardware(config: Mapping[str, Any], fail) -> None:
+    """What `cpg hw calibrate` refuses of the sweep: ordered ranges, a settling shorter than a hold of a tick or more."""
+    sweep = config["hardware"]["sweep"]
+    for key in ("hip_deg", "knee_deg"):
+        lo, hi = sweep[key]
+        if not lo < hi:
+            raise fail(["hardware", "sweep", key], f"[{lo!r}, {hi!r}]: the lower end must be below the upper")
+    if sweep["hold_s"] < 0.02:
+        raise fail(["hardware", "sweep", "hold_s"], f"{sweep['hold_s']!r} s is shorter than one 20 ms servo tick")
+    if not sweep["settle_s"] < sweep["hold_s"]:
+        raise fail(["hardware", "sweep", "settle_s"], f"{sweep['settle_s']!r} s is not shorter than each hold "
+                   f"(hold_s = {sweep['hold_s']!r} s): no reading would count")
     _check_canonical_frequencies(config, fail)
 
 

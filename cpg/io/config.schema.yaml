@@ -478,7 +478,7 @@ properties:
     required: [port, baud, modes, duration_s, heartbeat_s, calibrate, core_format, qemu_icount, virtual, sweep]
     properties:
       port: {type: string, minLength: 1, description: "virtual | qemu | a serial device or pyserial URL"}
-      baud: {type: integer, minimum: 1200}
+      baud: {type: integer, minimum: 1200, maximum: 4000000}
       modes: {type: array, minItems: 1, uniqueItems: true, items: {enum: [table, cpg]}}
       duration_s: {type: number, exclusiveMinimum: 0, maximum: 3600}
       heartbeat_s: {type: number, exclusiveMinimum: 0, maximum: 0.4, description: must stay below the 0.5 s watchdog}
@@ -490,7 +490,7 @@ properties:
         additionalProperties: false
         required: [servo_lag_s, supply_v, calibration_error]
         properties:
-          servo_lag_s: {type: number, exclusiveMinimum: 0, maximum: 1}
+          servo_lag_s: {type: number, minimum: 0.001, maximum: 1}
           supply_v: {enum: [4.8, 6.0]}
           calibration_error:
             type: object

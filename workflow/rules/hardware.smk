@@ -28,7 +28,8 @@ rule hardware_calibrate:
         settings=settings("hardware"),  # rerun when these config sections change
         python=sys.executable,
         robot=HW_ROBOT_OPTIONS,
-        sweep="--levels {levels} --hold {hold_s} --settle {settle_s}".format(**HWC["sweep"]),
+        sweep="--levels {levels} --hold {hold_s} --settle {settle_s} --hip-deg {h[0]} {h[1]} --knee-deg {k[0]} {k[1]}".format(
+            h=HWC["sweep"]["hip_deg"], k=HWC["sweep"]["knee_deg"], **HWC["sweep"]),
         out_dir=lambda wc, output: os.path.dirname(output.calibration),
     threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
     resources:
