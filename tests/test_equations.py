@@ -245,6 +245,65 @@ def test_external_current_enters_the_neuron_equation_as_input(dtype):
     assert not np.array_equal(with_input.raster, plain.raster)  # the current did reach the equation
 
 
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_reference_and_numba_add_the_external_current_the_same_way(seed, dtype):
+    """The input term's order (synaptic sum, then + i_ext, then a + I) is the same in the oracle, written
+    apart, and in the compiled equations: with currents on linked neurons the two backends agree bit for bit."""
+    from cpg.errors import UserError
+    from test_controller import random_controller
+
+    ctl = random_controller(seed)
+    currents = np.random.default_rng(seed).uniform(-5.0, 5.0, ctl.network.n) * np.abs(
+        np.array([nrn.a for nrn in ctl.network.neurons]))  # up to 5x each neuron's tonic input, either sign
+    runs, states = [], []
+    for backend in ("reference", "numba"):
+        inst = ctl.make_instance(backend, dtype=dtype)
+        inst.i_ext[:] = currents
+        try:
+            runs.append(inst.run(20))
+        except UserError as exc:
+            runs.append(str(exc))
+        states.append(inst.state())
+    ref, fast = runs
+    if isinstance(ref, str) or isinstance(fast, str):
+        assert ref == fast  # both diverge, at the same step and neuron
+        return
+    np.testing.assert_array_equal(ref.raster, fast.raster)
+    np.testing.assert_array_equal(ref.angles_deg, fast.angles_deg)
+    for field in ("v", "g", "t_fire", "x", "y"):  # the last bits too: another order of the additions moves them
+        np.testing.assert_array_equal(getattr(states[0], field), getattr(states[1], field), err_msg=field)
+    unfed = ctl.make_instance("numba", dtype=dtype).run(20)
+    assert not (np.array_equal(unfed.raster, fast.raster) and np.array_equal(unfed.angles_deg, fast.angles_deg))
+
+
+def test_the_input_term_adds_in_the_same_order_in_the_oracle_and_the_compiled_equations():
+    """I = (sum of the active weights, in source order) + i_ext, then a + I: constructed so that every other
+    order of these additions gives another number, with two drivers that fire in every step."""
+    from cpg.model.controller import Controller, JointReadout
+    from cpg.model.network import Connection, Network, Neuron
+    from cpg.readout.filter import FilterParams
+
+    w0, w1, i_ext, a = -2.76, -2.57, 1.84, 0.1
+    orders = {a + ((w0 + w1) + i_ext), a + ((i_ext + w0) + w1), (a + i_ext) + (w0 + w1), (a + (w0 + w1)) + i_ext}
+    assert len(orders) == 4  # the test can tell the orders apart
+    driver = dict(vthresh=0.001, a=1000.0, b=1.0, ginc=0.0, d=0.0, tau=1.0)  # v = 2 after every step: fires each step
+    net = Network((Neuron("D0", **driver), Neuron("D1", **driver),
+                   Neuron("T", vthresh=1e6, a=a, b=50.0, ginc=0.0, d=0.0, tau=1.0)),
+                  (Connection("D0", "T", w0), Connection("D1", "T", w1)), name="input_order")
+    joint = JointReadout("left_hip", (("D0", 1.0),), FilterParams(15.0, 2.0), (-10.0, 35.0), 1.0, 1.0, (-20.0, 40.0))
+    ctl = Controller(net, (joint,), name="input_order")
+    states = []
+    for backend in ("reference", "numba"):
+        inst = ctl.make_instance(backend)
+        inst.i_ext[2] = i_ext
+        run = inst.run(2)
+        assert run.raster[:, :2].all() and not run.raster[:, 2].any()  # the drivers fire in every step
+        states.append(inst.state())
+    assert states[0].v[2] != 0.0
+    assert states[0].v[2] == states[1].v[2] and states[0].g[2] == states[1].g[2]
+
+
 def test_a_zero_external_current_leaves_every_synaptic_sum_unchanged():
     """x + 0.0 is x for every x but -0.0; a synaptic sum starts at +0.0 and adds non-zero weights, so
     it is never -0.0 (also when the weights cancel exactly) and `input_current(sum, 0.0)` keeps its bits."""

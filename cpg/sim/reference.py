@@ -8,7 +8,8 @@ parameter runs the same equations in float32, the precision a firmware would use
 
 Per update (step h) of neuron i, in update order:
     I = sum of the weights of the linked sources whose output is on
-        (gauss-seidel: sources before i already updated in this step; jacobi: all from the last step)
+        (gauss-seidel: sources before i already updated in this step; jacobi: all from the last step),
+        then + the neuron's external current (0 unless set: the closed loop's sensor input)
     split:  v' = RK4(dv/dt with g frozen), g' = RK4(dg/dt)     joint: RK4 on (v, g) together
     t_fire += h;  v' > vthresh -> v' = c, g' += ginc, t_fire = 0, output on for this step
     t_fire > t_reset -> g' = 0                                   (IFA2; plain IFA has t_reset = inf)
@@ -91,6 +92,7 @@ class PlainNetwork:
         for source, target, weight in links:
             summed[target][source] = summed[target].get(source, 0.0) + weight
         self.incoming = [[(j, self.T(summed[i][j])) for j in sorted(summed[i])] for i in range(len(self.cells))]
+        self.external = [self.T(0.0)] * len(self.cells)  # external current per neuron, added to the coupling sum
         self.h, self.order, self.integrator = self.T(h), order, integrator
 
     def update(self) -> list[bool]:
@@ -103,6 +105,7 @@ class PlainNetwork:
                 on = self.cells[j].output_on if self.order == "gauss-seidel" else previous[j]
                 if on:
                     current += weight
+            current = current + self.T(self.external[i])
             fired.append(cell.step(current, self.h, self.integrator))
         return fired
 
@@ -159,6 +162,8 @@ class ReferenceInstance(InstanceBase):
                    for nrn in net.neurons]
         links = [(index[c.source], index[c.target], c.weight) for c in net.connections]
         self.net = PlainNetwork(neurons, links, net.h, net.order, net.integrator, dtype)
+        self.i_ext = np.zeros(net.n, dtype=self.dtype)  # external current per neuron (as NumbaInstance.i_ext)
+        self.net.external = self.i_ext
         T = self.T
         self.joints = []
         for j in controller.joints:
