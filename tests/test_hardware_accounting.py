@@ -203,3 +203,20 @@ def test_compare_refuses_a_plan_and_a_run_of_different_controllers(tmp_path):
     assert compare_runs(tmp_path / "plan.mcap", tmp_path).samples == 19  # its own plan: same sha256
     with pytest.raises(UserError, match="a plan and a run of different controllers"):
         compare_runs(tmp_path / "other.mcap", tmp_path)
+
+
+def test_late_samples_are_counted_by_their_arrival_against_the_tick_clock(tmp_path):
+    """Samples 5, 6 and 12 arrive 100 ms (5 ticks) behind their schedule; the others on time."""
+    _journalled_run(tmp_path, [sample(k) for k in range(1, 30)])
+    path = tmp_path / "samples.csv"
+    lines = path.read_text().splitlines(True)
+    late_ticks = {5, 6, 12}
+    out = [lines[0]]
+    for line in lines[1:]:
+        cells = line.split(",")
+        if int(cells[1]) in late_ticks:
+            cells[0] = f"{float(cells[0]) + 0.1:.6f}"
+        out.append(",".join(cells))
+    path.write_text("".join(out))
+    c = compare_runs(tmp_path / "plan.mcap", tmp_path)
+    assert c.late == len(late_ticks) and c.lost == 0
