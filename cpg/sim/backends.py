@@ -5,6 +5,8 @@
     run(n_ticks) -> Run       many ticks at once (the same arithmetic, fewer Python calls)
     reset()                   back to the controller's start-up state
     state() / restore(state)  a `ControllerState` to read, save and put back
+    i_ext                     (reference, numba) each neuron's external current, 0 unless set: the
+                              input term of dv/dt (`cpg.sim.equations.input_current`), held over the ticks
 Backends: ``reference`` (plain Python, float64 or float32: the readable specification),
 ``numba`` (compiled, float64 or float32: what long runs use) and ``c`` (the generated firmware built
 for the host, loaded with ctypes; registered by `cpg.firmware`). Every float64 backend
