@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 
 import pytest
+import yaml
+from numba.core.registry import CPUDispatcher
 
 import cpg.commands.simulate
 import cpg.sim.stream
@@ -57,15 +59,18 @@ def write_case(tmp_path, edit):
     return path
 
 
-#: Every way into compiled simulation code: the streamed stepper `cpg simulate` uses and the batched kernel.
-SIMULATOR_ENTRIES = [(cpg.sim.stream, "_advance"), (cpg.sim.stream, "stream_simulation"),
-                     (cpg.commands.simulate, "stream_simulation"), (cpg.sim.kernel, "simulate_population"),
-                     (cpg.sim.kernel, "simulate")]
+#: The Python entries of the simulators `cpg simulate` and the GA use (named in the guard's message).
+SIMULATOR_ENTRIES = [(cpg.sim.stream, "stream_simulation"), (cpg.commands.simulate, "stream_simulation"),
+                     (cpg.sim.kernel, "simulate_population"), (cpg.sim.kernel, "simulate")]
 
 
 @pytest.fixture
 def no_kernel(monkeypatch):
-    """Fail loudly if anything reaches the simulator (the calls are also listed, for the control test)."""
+    """Fail loudly if anything reaches the simulator or any other compiled (numba) function.
+
+    Every call from Python into numba code goes through a `CPUDispatcher`'s __call__, so refusing
+    it there refuses every compiled function, whichever module calls it. The calls are listed too.
+    """
     calls = []
 
     def guard(name):
@@ -74,8 +79,13 @@ def no_kernel(monkeypatch):
             raise AssertionError(f"the simulator ran on invalid input ({name})")
         return refuse
 
+    def refuse_compiled(dispatcher, *args, **kwargs):
+        calls.append(dispatcher.py_func.__qualname__)
+        raise AssertionError(f"numba code ran on invalid input ({dispatcher.py_func.__qualname__})")
+
     for module, name in SIMULATOR_ENTRIES:
         monkeypatch.setattr(module, name, guard(f"{module.__name__}.{name}"))
+    monkeypatch.setattr(CPUDispatcher, "__call__", refuse_compiled)
     return calls
 
 
@@ -85,6 +95,20 @@ def test_the_guard_stops_cpg_simulate_on_a_good_file(tmp_path, no_kernel):
         main(["simulate", str(write_case(tmp_path, ("h: 0.002", "h: 0.002"))), "--duration", "1",
               "--out", str(tmp_path / "out"), "--no-record"])
     assert no_kernel and no_kernel[0].endswith("stream_simulation")
+
+
+def test_the_compiled_code_guard_trips_on_any_numba_function(monkeypatch):
+    """Control of the dispatcher guard alone: the streamed stepper's compiled step is refused."""
+    calls = []
+
+    def refuse_compiled(dispatcher, *args, **kwargs):
+        calls.append(dispatcher.py_func.__qualname__)
+        raise AssertionError("numba code ran")
+
+    monkeypatch.setattr(CPUDispatcher, "__call__", refuse_compiled)
+    with pytest.raises(AssertionError, match="numba code ran"):
+        cpg.sim.stream.stream_simulation(network_from_dict(yaml.safe_load(GOOD)), 20, lambda *a: None)
+    assert calls == ["_advance"]
 
 
 def test_the_good_file_is_good(tmp_path):
