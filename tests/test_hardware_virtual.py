@@ -16,6 +16,7 @@ import pytest
 from cpg.errors import UserError
 from cpg.hardware import protocol as p
 from cpg.hardware.calibrate import SweepSettings, calibrate
+from cpg.hardware.compare import compare_runs, format_comparison
 from cpg.hardware.faults import FaultyPort
 from cpg.hardware.journal import read_journal
 from cpg.hardware.link import Link, LinkError, open_port
@@ -65,6 +66,8 @@ def test_table_playback_commands_the_table_and_ends_stopped(robot, table, tmp_pa
     with Link(open_port(robot.port)) as link:
         outcome = run_session(link, plan, 2.0, tmp_path, record=True)
     assert outcome.ended == "duration" and outcome.robot_stopped and outcome.error is None
+    meta = read_mcap(tmp_path / "run.mcap").metadata
+    assert (meta["complete"], meta["ended"], meta["planned_duration_s"]) == ("true", "duration", "2.0")
     s = read_journal(tmp_path).samples
     n_samples = len(s["tick"])
     assert outcome.lost == 0 and np.sum(s["state"] == p.STATE_TABLE) == pytest.approx(100, abs=3)  # 2 s at 50 Hz
@@ -209,6 +212,11 @@ def test_disconnect_mid_run_records_what_arrived_and_robot_stops(robot, table, t
     assert len(sent) > 0 and data.samples["tick"].tolist() == sent
     rec = read_mcap(tmp_path / "run.mcap")
     np.testing.assert_allclose(rec.joints.t, data.samples["run_tick"] * 0.02)
+    # the recording says the run was cut short, and why; the comparison reports it
+    assert rec.metadata["complete"] == "false" and rec.metadata["ended"].startswith("link lost")
+    c = compare_runs(tmp_path / "plan.mcap", tmp_path)
+    assert not c.complete and c.planned == 150 and c.expected < 150
+    assert f"INCOMPLETE run: {c.expected} ticks of the 150 planned; it ended: link lost" in format_comparison(c)
 
 
 @pytest.mark.parametrize("target", ["host", "m3"])
