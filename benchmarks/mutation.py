@@ -162,22 +162,29 @@ def reason_for(survivor: dict, reasons: list[dict]) -> str | None:
     return None
 
 
-def report(rows: dict, meta: dict) -> str:
+def report(rows: dict, meta: dict, before: dict | None = None) -> str:
     reasons = yaml.safe_load(REASONS.read_text()) if REASONS.exists() else []
     lines = ["# Mutation testing (benchmarks/mutation.py)", "",
              f"cosmic-ray {meta['cosmic_ray']} on commit {meta['commit'][:10]} (tests of {meta['tests_commit'][:10]}), "
              f"{meta['date']}; a seeded sample of "
-             f"{meta['sample'] if meta['sample'] is not None else 'the listed number of'} mutants per package (seed {meta['seed']}), one run of the package's fast tests "
+             f"{meta['sample'] or 'the default number of'} mutants per package (seed {meta['seed']}), one run of the package's fast tests "
              f"each, 2 shared cores (load average at the start {meta['load']}). Score = killed / (killed + survived) "
              "over the sampled mutants; timeouts and crashes are listed apart.", "",
-             "| package | mutants | sampled | killed | survived | other | score | tests (s per run) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| package | mutants | sampled | killed | survived | other | score | score before | tests (s per run) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    old = (before or {}).get("packages", {})
     for name, r in rows.items():
+        b = old.get(name, {})
+        was = f"{b['score']} ({b['killed']}/{b['killed'] + b['survived']})" if b.get("score") is not None else "-"
         if "error" in r:
-            lines.append(f"| {name} | {r.get('mutants', '-')} | {r.get('sampled', '-')} | - | - | - | - | {r['error']} |")
+            lines.append(f"| {name} | {r.get('mutants', '-')} | {r.get('sampled', '-')} | - | - | - | - | {was} | "
+                         f"{r['error']} |")
             continue
         lines.append(f"| {name} | {r['mutants']} | {r['sampled']} | {r['killed']} | {r['survived']} | "
-                     f"{len(r['other'])} | {r['score']} | {r['baseline_s']} |")
+                     f"{len(r['other'])} | {r['score']} | {was} | {r['baseline_s']} |")
+    if before:
+        lines += ["", f"Score before: the same procedure on commit {before['meta']['commit'][:10]} (code and tests of then; "
+                  "its own sample of the same size, drawn by the same rule)."]
     lines += ["", "Tests per package: " + "; ".join(f"{n}: {', '.join(r['tests'])}" for n, r in rows.items()), ""]
     unexplained = 0
     for name, r in rows.items():
@@ -200,8 +207,8 @@ def report(rows: dict, meta: dict) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sample", type=int, default=None,
-                    help="mutants per package (0: all; default per package, see PACKAGES)")
+    ap.add_argument("--sample", default=None,
+                    help="mutants per package: N for every package, or name=N,... (0: all; default: PACKAGES)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ref", default="HEAD", help="the commit to mutate (a scratch copy of it)")
     ap.add_argument("--tests-ref", help="take tests/ from this commit instead (the score before a test change)")
@@ -209,16 +216,24 @@ def main() -> int:
     ap.add_argument("--packages", default=",".join(PACKAGES), help=f"comma-separated, of {', '.join(PACKAGES)}")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant's test run (at least 5x the baseline)")
     ap.add_argument("--report-only", type=Path, help="rewrite the report from a mutation.json (new reasons)")
+    ap.add_argument("--before", type=Path, help="a mutation.json of an earlier commit: its scores beside these")
     args = ap.parse_args()
     out_md, out_json = args.out.with_suffix(".md"), args.out.with_suffix(".json")
+    before = json.loads(args.before.read_text()) if args.before else None
     if args.report_only:
         data = json.loads(args.report_only.read_text())
-        out_md.write_text(report(data["packages"], data["meta"]))
+        out_md.write_text(report(data["packages"], data["meta"], before))
         return 0
     names = [n.strip() for n in args.packages.split(",") if n.strip()]
     unknown = sorted(set(names) - set(PACKAGES))
     if unknown:
         ap.error(f"--packages: unknown {', '.join(unknown)}; choose from {', '.join(PACKAGES)}")
+    samples = {}
+    for part in (args.sample or "").split(","):
+        if part.strip():
+            key, _, value = part.rpartition("=")
+            for name in ([key.strip()] if key else names):
+                samples[name] = int(value)
     import cosmic_ray  # noqa: F401  (pip install -c constraints.txt -e '.[mutation]')
     from importlib.metadata import version
 
@@ -233,10 +248,10 @@ def main() -> int:
                 "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load": round(os.getloadavg()[0], 2)}
         rows = {}
         for name in names:
-            rows[name] = run_package(name, tree, args.sample, args.seed, args.timeout, env)
+            rows[name] = run_package(name, tree, samples.get(name), args.seed, args.timeout, env)
             args.out.parent.mkdir(parents=True, exist_ok=True)
             out_json.write_text(json.dumps({"meta": meta, "packages": rows}, indent=1))  # nothing lost on a crash
-            out_md.write_text(report(rows, meta))
+            out_md.write_text(report(rows, meta, before))
         shutil.rmtree(tree, ignore_errors=True)
     print(f"wrote {out_md} and {out_json}")
     return 0
