@@ -572,7 +572,7 @@ def export(controller, fmt: str, out_dir: str | Path, *, source: str | Path | No
     if measured is not None and tolerance_deg is not None and not measured.max_angle_error_deg <= tolerance_deg:
         raise UserError(f"{fmt} firmware of {controller.name!r} is {measured.max_angle_error_deg:.3g} deg off float64 "
                         f"({measured.joint} at tick {measured.tick}, over the {range_duration_s:g} s range run), "
-                        f"beyond the tolerance of {tolerance_deg:g} deg (--tolerance; --accept-error exports it anyway)")
+                        f"beyond the tolerance of {tolerance_deg:g} deg (cpg firmware export --tolerance; --accept-error exports it anyway)")
     out = Path(out_dir)
     _write_tree(out, header, csrc)
     manifest = {
