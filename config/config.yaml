@@ -249,8 +249,10 @@ human:
   statistics_seeds: [1, 2, 3, 4, 5, 6]
 
 physics:
-  # Does it walk? (issue 12, docs/physics.md): every gait through the thesis' glued-foot torque
-  # analysis (SPEC 8) and a MuJoCo contact simulation of the RedBot built from these two tables.
+  # Does it walk? (issues 12 and 21, docs/physics.md): every gait through the thesis' glued-foot
+  # torque analysis (chapter 6) and a MuJoCo model of the RedBot on its pole, in both readings
+  # of the pole's attachment; the validation against the thesis' hardware observations, the
+  # disturbance baseline and the sensitivity of every assumed number.
   geometry: data/thesis/redbot_geometry.csv
   servos: data/thesis/table01_servos.csv
   supply_v: 6.0              # table01 column set: 4.8 or 6 V (the thesis ran the servos at 6 V)
@@ -260,38 +262,79 @@ physics:
   # controller: run each controller file tick by tick (results/canonical/application/<f>hz.yaml,
   # results/human/combined.yaml); csv: repeat the last period of its 20 ms table (<f>hz.csv, combined.csv)
   commands: controller
-  duration_s: 10.0           # simulated per gait (the gait CSV's last period repeated)
-  settle_s: 0.5              # not measured: the robot lands on its feet first
-  fall_hip_height_m: 0.1     # a fall: the hips below half the leg length
+  # both readings of the pole's attachment (chapter 5): locked = the pole holds the hips' pitch,
+  # free = the robot turns about the pole's long axis ("allowing it to fall over in the sagittal plane")
+  readings: [locked, free]
+  settle_s: 0.5              # not measured: the robot lands on its feet first; a run lasts settle + verdict.min_strides periods
+  fall_hip_height_m: 0.1     # a fall: the hips below half the leg length ...
+  fall_pitch_deg: 57.0       # ... or the torso pitched more than 1 rad about the pole
   model:
-    friction: 0.8            # feet and floor (MuJoCo's sliding friction)
-    pitch: locked            # locked: the boom holds the hips' pitch; free: a hinge (it falls without a balance controller)
+    friction: 0.5            # sliding friction, stumps on the floor: hard plastic / aluminium on a hard floor is 0.3-0.6
     timestep_s: 0.001
     integrator: implicitfast
-    foot_radius_m: 0.01      # sphere feet inside the shin's end (a straight leg stays 200 mm long)
-    kp_hip_nm_per_rad: 9.0   # servo position gain: the stall torque at ~5 deg of error
-    kp_knee_nm_per_rad: 3.0
-    kv_hip_nm_s_per_rad: 0.1
-    kv_knee_nm_s_per_rad: 0.02
-    armature_kg_m2: 1.0e-4   # reflected rotor inertia per servo; without it the straight stance leg chatters
-    # contact softness: MuJoCo's default time constant, damping ratio 3 (1 made the feet bounce
-    # 10-17 times per second at 1-3 Hz instead of landing once per step; docs/physics.md)
-    contact_timeconst_s: 0.02
-    contact_dampratio: 3.0
-    slew_limit: true         # setpoints ramp at most at the servo's no-load speed (table01)
+    contact_timeconst_s: 0.02  # MuJoCo's default contact softness (solref) ...
+    contact_dampratio: 1.0     # ... critically damped
+    pole_length_m: 1.0       # assumed (the thesis gives none): the robot walks on a circle of this radius
+    pole_mass_kg: 0.2        # a uniform rod whose weight on the hips is the geometry table's 100 g (m1)
+    torso_mass_kg: 0.04      # the hip section (80 mm tall, geometry table): an assumed 40 g aluminium bracket
+    torso_depth_m: 0.04      # assumed
+    torso_width_m: 0.06      # assumed: spans the two legs 60 mm apart
+    servo_case_m: [0.035, 0.02, 0.04]  # servo case along the limb, sagittal, lateral (a standard servo's 40 x 20 x 37 mm)
+    foot_length_m: 0.03      # stump feet ("for feet the RedBot has stumps"): an assumed 30 x 20 mm sole, 10 mm thick
+    foot_width_m: 0.02
+    foot_height_m: 0.01
+    full_drive_error_deg: 5.0  # the servo's drive saturates at 5 deg of error (the old kp: stall torque at ~5 deg)
+    deadband_deg: 0.1        # Futaba's ~2 us dead band (~0.2 deg wide at ~10 us per deg)
+    gear_play_deg: 0.5       # output backlash of a hobby servo's spur gear train (~0.5 deg)
+    motor_time_constant_s: 0.01  # DC micro motor mechanical time constant (5-20 ms): the reflected rotor inertia
+    pwm_period_s: 0.02       # the servo's setpoint is refreshed every PWM frame (geometry table: 20 ms)
     hip_range_deg: [-90.0, 90.0]   # mechanical stops (without the knee's, a stance knee buckled to 210 deg)
     knee_range_deg: [60.0, 180.0]
   verdict:
-    min_speed_fraction_of_ideal: 0.3
-    max_slip_per_m: 0.3
-    max_saturation_pct: 5.0
+    min_strides: 20          # walks = over at least 20 strides ...
+    max_flight_excess_pp: 2.0  # ... flight at most the commands' glued-kinematics need + 2 percentage points ...
+    speed_fraction: [0.5, 1.2]  # ... speed within this fraction of the no-slip speed ...
+    min_alternating_share: 0.9  # ... at least 90 % of consecutive landings by opposite feet ...
+    landings_per_period: [0.9, 1.1]  # ... and each foot landing once per period; no fall
+    debounce_s: 0.03         # a lift-off shorter than this is contact chatter, not a step
+    swing_clearance_m: 0.005  # a foot the commands hold this far above the other is in swing (scuffing)
+    max_slip_per_m: 0.3      # reported, not part of "walks" (the real robot's feet slipped)
+    max_saturation_pct: 5.0  # reported
   video: {seconds: 2.0, fps: 10, playback: 0.5, width: 240, height: 180}
-  friction_sweep: [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+  # the thesis' hardware observations (chapter 14, Figure 45, the human controller's playback)
+  validation:
+    duration_s: 60.0         # "walked" for 60 s
+    dspic: {controller: results/canonical/networks_1p5hz/reduced_double_bump.yaml, frame_s: 0.04, frequency_hz: 0.75}
+    playback: {table: results/human/playback_table.csv}
+    knee_fault: {joint: right_knee, commanded_deg: 120.0, reached_deg: 140.0, duration_s: 20.0}
+  # the disturbance scenario set (cpg/physics/disturbance.py), run open loop on every gait as the baseline.
+  # A scenario lasts push_after_s + (push_strides + 1) periods + after_push_s. Default (short, ~45 s of
+  # CPU for all gaits): 3 push magnitudes in the first stride; config/presets/physics_full.yaml sweeps
+  # magnitudes up to where every gait falls, in a seeded one of 3 strides.
+  disturbance:
+    seed: 21
+    push_after_s: 1.0        # pushes start after this much of the run ...
+    push_strides: 1          # ... in one of this many strides (seeded) ...
+    push_phases: 8           # ... at this many phases of the period
+    push_duration_s: 0.02
+    push_n_s: [0.02, 0.1, -0.1]
+    after_push_s: 1.0
+    slopes_deg: [5.0, -5.0]
+    frictions: [0.3, 1.0]
+    payload_fractions: [0.5, 1.0]
+    step_down_m: 0.01
+    step_at_m: 0.1
+  # every assumed parameter at 0.5x and 2x on one gait, short runs (cpg/physics/sensitivity.py)
+  sensitivity:
+    gait: human_combined
+    pitch: locked
+    duration_s: 5.0
+    factors: [0.5, 2.0]
   # beyond the thesis: the contact simulation as the GA objective for the Canonical readout
-  # (hip scaling, knee scaling, knee lag; cpg/physics/search.py). Off by default: ~1 min per
-  # frequency on 2 cores; docs/physics.md has the last run's numbers.
+  # (hip scaling, knee scaling, knee lag; cpg/physics/search.py). Off by default.
   search:
     enabled: false
+    pitch: locked
     frequencies_hz: [1.0, 1.5]
     seed: 12
     duration_s: 6.0

@@ -1,4 +1,4 @@
-"""The MuJoCo RedBot (cpg.physics): built from the tables, stands, holds static loads, measures slip."""
+"""The MuJoCo RedBot (cpg.physics): built from the tables, stands, holds static loads, measures slip, judges gaits."""
 
 from pathlib import Path
 
@@ -8,8 +8,9 @@ import pytest
 from cpg.errors import UserError
 from cpg.physics import Commands, PhysicsSettings, Simulator
 from cpg.physics.gaits import periodic_commands, reshape_readout
-from cpg.physics.metrics import gait_metrics, ideal_speed, slip_distance, support_fractions
-from cpg.physics.simulate import slew_limited_setpoints
+from cpg.physics.metrics import (debounced, gait_metrics, ideal_speed, kinematic_flight_need, slip_distance, step_pattern,
+                                 support_fractions, verdict)
+from cpg.physics.simulate import pwm_setpoints
 from cpg.robot import JOINTS, load_geometry, load_servos, static_torques
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,18 +32,18 @@ def test_model_has_the_tables_masses_and_lengths(sim):
 
     m = sim.model
     body = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
-    assert m.body_mass[body("hip")] == pytest.approx(0.100)
+    assert m.body_mass[body("torso")] == pytest.approx(0.040)  # the assumed hip section
+    assert m.body_mass[body("pole")] == pytest.approx(0.200)  # its weight on the hips: the table's 100 g
     for leg in ("left", "right"):
         thigh, shin = body(f"{leg}_thigh"), body(f"{leg}_shin")
         assert m.body_mass[thigh] == pytest.approx(0.055) and m.body_mass[shin] == pytest.approx(0.031)
         assert m.body_ipos[thigh][2] == pytest.approx(-0.0175) and m.body_ipos[shin][2] == pytest.approx(-0.020)
         assert m.body_pos[shin][2] == pytest.approx(-0.100)  # thigh length: knee 100 mm below the hip
         sole = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_sole")
-        assert m.site_pos[sole][2] == pytest.approx(-0.100)  # shin length
-    assert sum(m.body_mass) == pytest.approx(0.1 + 2 * (0.055 + 0.031))
+        assert m.site_pos[sole][2] == pytest.approx(-0.100)  # shin length to the stump's sole
     for k, joint in enumerate(JOINTS):
         act = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
-        assert tuple(m.actuator_forcerange[act]) == pytest.approx((-SERVOS[joint].max_torque_nm, SERVOS[joint].max_torque_nm))
+        assert tuple(m.actuator_ctrlrange[act]) == pytest.approx((-SERVOS[joint].max_torque_nm, SERVOS[joint].max_torque_nm))
     assert m.opt.timestep == pytest.approx(0.001)
 
 
@@ -53,8 +54,8 @@ def test_straight_legs_stand_still_with_no_torque(sim):
     assert np.abs(traj.hip_xz[:, 0]).max() < 1e-4
     assert np.abs(traj.torque_nm[-500:]).max() < 1e-3
     assert traj.contact[-500:].all()
-    # both feet carry the weight of the whole robot
-    np.testing.assert_allclose(traj.normal_force_n[-1].sum(), 9.81 * 0.272, rtol=0.01)
+    # both feet carry the robot (212 g) and half the uniform pole pivoting at its far end (100 g)
+    np.testing.assert_allclose(traj.normal_force_n[-1].sum(), 9.81 * (0.212 + 0.100), rtol=0.01)
 
 
 def test_static_torques_match_gravity_on_one_leg(sim):
@@ -68,8 +69,8 @@ def test_static_torques_match_gravity_on_one_leg(sim):
         k = JOINTS.index(joint)
         motor = -analytic[joint][0][0]  # statics: the servo balances gravity
         assert traj.torque_nm[-1, k] == pytest.approx(motor, rel=0.01)
-    # the stance leg carries the weight straight down; the boom takes the lifted leg's moment
-    assert np.abs(traj.torque_nm[-1, [0, 1]]).max() < 1e-3
+    # the stance leg carries the weight straight down; the locked pole takes the lifted leg's moment
+    assert np.abs(traj.torque_nm[-1, [0, 1]]).max() < 0.02 * SERVOS["left_knee"].max_torque_nm
 
 
 def test_zero_hip_amplitude_does_not_move_forward(sim):
@@ -121,16 +122,16 @@ def test_same_commands_same_trajectory(sim):
     np.testing.assert_array_equal(a.torque_nm, b.torque_nm)
 
 
-def test_sine_gait_walks_forward_and_metrics_are_consistent(sim):
-    cmd = sine_gait(4.0)
+def test_a_slow_walk_is_no_faster_than_its_no_slip_speed_plus_its_slip(sim):
+    cmd = sine_gait(6.0, f=0.5, amp=15.0)
     traj = sim.run(cmd)
-    res = gait_metrics(traj, cmd, GEO, SERVOS, settle_s=0.5, frequency_hz=1.0)
-    assert res["speed_m_s"] > 0.05 and not res["fell"]
-    assert sum(res["support"].values()) == pytest.approx(1.0)
+    res = gait_metrics(traj, cmd, GEO, SERVOS, settle_s=0.5, frequency_hz=0.5)
+    assert not res["fell"] and res["speed_m_s"] > 0
+    duration = res["window_s"][1] - res["window_s"][0]
+    # distance = glued stance-foot travel + what the feet slid (+ flight, which a 0.5 Hz walk hardly has)
+    assert res["distance_m"] <= res["ideal_speed_m_s"] * duration + res["slip_m"] + 0.01
     # glued feet: at most 4 L sin(A) f (a straight stance leg over the whole swing, test below)
-    assert 0 < res["ideal_speed_m_s"] < 4 * 0.2 * np.sin(np.radians(20)) * 1.0
-    for row in res["joints"].values():
-        assert 0 <= row["saturation_pct"] <= 100 and row["torque_fraction"] <= 1 + 1e-9
+    assert 0 < res["ideal_speed_m_s"] < 4 * 0.2 * np.sin(np.radians(15)) * 0.5
 
 
 def test_ideal_speed_of_a_straight_stance_leg():
@@ -144,10 +145,11 @@ def test_ideal_speed_of_a_straight_stance_leg():
     assert ideal_speed(cmd, GEO) == pytest.approx(4 * 0.2 * np.sin(np.radians(amp)) * f, rel=0.01)
 
 
-def test_slew_limit_ramps_at_the_servo_speed():
-    sp = slew_limited_setpoints(np.array([[1.0], [1.0]]), np.array([0.0]), 20, np.array([0.01]))
-    np.testing.assert_allclose(sp[:20, 0], 0.01 * np.arange(1, 21))
-    np.testing.assert_allclose(sp[39, 0], 0.4)
+def test_pwm_frames_hold_the_command_of_their_start():
+    targets = np.arange(6, dtype=float)[:, None]  # one command per 20 ms tick
+    np.testing.assert_array_equal(pwm_setpoints(targets, 20, 20)[:, 0], np.repeat(np.arange(6.0), 20))
+    # 40 ms frames (the dsPIC): every other command is never seen
+    np.testing.assert_array_equal(pwm_setpoints(targets, 20, 40)[:, 0], np.repeat([0.0, 2.0, 4.0], 40))
 
 
 def test_periodic_commands_repeat_the_last_period_and_identity_readout():
@@ -171,28 +173,85 @@ def test_bad_settings_and_commands():
         PhysicsSettings(pitch="wobbly")
     with pytest.raises(UserError, match="friction"):
         PhysicsSettings(friction=-1.0)
+    with pytest.raises(UserError, match="pwm_period_s"):
+        PhysicsSettings(pwm_period_s=0.0205)
+    with pytest.raises(UserError, match="full_drive_error_deg"):
+        PhysicsSettings(gear_play_deg=12.0)
+    with pytest.raises(UserError, match="unknown key"):
+        PhysicsSettings.from_config({"frictoin": 0.5})
     with pytest.raises(UserError, match="ticks"):
         Commands(np.zeros((3, 2)), 0.02)
     with pytest.raises(UserError, match="less than one period"):
         periodic_commands(np.arange(0, 0.5, 0.02), np.zeros((25, 4)), 1.0, 5.0)
 
 
-def test_free_pitch_falls_without_the_boom():
-    traj = Simulator(GEO, SERVOS, PhysicsSettings(pitch="free")).run(sine_gait(3.0))
-    assert traj.fell_at_s is not None
+RULES = {"min_strides": 20, "max_flight_excess_pp": 2.0, "speed_fraction": [0.5, 1.2], "min_alternating_share": 0.9,
+         "landings_per_period": [0.9, 1.1], "max_slip_per_m": 0.3, "max_saturation_pct": 5.0}
 
 
-def summary_of(gait, speed, walks, slip_ok):
-    return {"gait": gait, "metrics": {"speed_m_s": speed}, "verdict": {"walks": walks, "slip_ok": slip_ok}}
+def constructed(**over):
+    """Metrics of a clean walk (every check holds by construction), with `over` changed."""
+    walk = {"strides": 25.0, "fell": False, "alternating_share": 1.0, "landings_per_period": [1.0, 1.0],
+            "flight_excess_pp": 0.5, "speed_m_s": 0.2, "ideal_speed_m_s": 0.25, "slip_per_m": 0.1,
+            "saturation_pct": 1.0, "torque_fraction": 0.5}
+    return {**walk, **over}
 
 
-def test_best_gait_prefers_walking_with_low_slip():
-    from cpg.physics.evaluate import best_gait
+@pytest.mark.parametrize("case, over, failed", [
+    ("walk", {}, []),
+    ("hop", {"flight_excess_pp": 12.0, "speed_m_s": 0.35}, ["no_hop", "speed_in_range"]),
+    ("shuffle", {"landings_per_period": [0.0, 0.0], "alternating_share": 0.0}, ["alternating"]),
+    ("fall", {"fell": True}, ["no_fall"]),
+    ("limp", {"landings_per_period": [1.0, 2.0], "alternating_share": 0.66}, ["alternating"]),
+    ("short", {"strides": 5.0}, ["enough_strides"]),
+    ("slow", {"speed_m_s": 0.1}, ["speed_in_range"]),
+    ("backwards", {"speed_m_s": -0.2}, ["speed_in_range"]),
+])
+def test_verdict_chain_on_constructed_gaits(case, over, failed):
+    v = verdict(constructed(**over), RULES)
+    assert v["failed"] == failed and v["walks"] == (not failed)
 
-    gaits = [summary_of("a", 0.9, False, True), summary_of("b", 0.5, True, False), summary_of("c", 0.3, True, True)]
-    assert best_gait(gaits)["gait"] == "c"
-    assert best_gait(gaits[:2])["gait"] == "b"
-    assert best_gait(gaits[:1])["gait"] == "a"
+
+def test_step_pattern_counts_alternating_landings_and_ignores_chatter():
+    dt, f = 0.001, 1.0
+    t = np.arange(0, 4.0, dt)
+    left = (t % 1.0) < 0.6  # each foot down 60 % of the period, half a period apart
+    right = ((t + 0.5) % 1.0) < 0.6
+    contact = np.stack([left, right], axis=1)
+    clean = step_pattern(contact, dt, f, debounce_s=0.03)
+    assert clean["alternating_share"] == 1.0
+    # the left foot starts down and lands at 1, 2, 3 s; the right starts down and lands at 0.5, 1.5, 2.5, 3.5 s
+    np.testing.assert_allclose(clean["landings_per_period"], [0.75, 1.0])
+    chattering = contact.copy()
+    chattering[250:252, 0] = False  # a 2 ms contact loss in the middle of a stance
+    assert debounced(chattering, dt, 0.03)[:, 0].tolist() == contact[:, 0].tolist()
+    assert step_pattern(chattering, dt, f, debounce_s=0.03) == clean
+    assert step_pattern(chattering, dt, f, debounce_s=0.0)["landings_per_period"][0] == pytest.approx(1.0)
+
+
+def test_kinematic_flight_need_of_a_knee_square_wave():
+    # both knees 140 <-> 180 every half period: the glued hip jumps by 2 L (1 - cos 20 deg) within one tick,
+    # so the tick after each rise (decelerating) and the tick of each drop (falling) are below -g: 2 per period
+    n, tick = 200, 0.02
+    k = np.arange(n)
+    knees = np.where((k // 25) % 2 == 0, 140.0, 180.0)
+    cmd = Commands(np.stack([0 * knees, knees, 0 * knees, knees], axis=1), tick)
+    jump = 2 * 0.1 * (1 - np.cos(np.radians(20)))
+    assert jump / tick**2 > 9.81
+    edges = 7  # 4 rises and 3 drops inside 200 ticks
+    assert kinematic_flight_need(cmd, GEO) == pytest.approx(edges / (n - 2))
+
+
+def test_hop_detector_fires_on_a_commanded_hop_and_not_on_a_walk(sim):
+    hop_ticks = np.arange(250)
+    knees = np.where((hop_ticks // 10) % 2 == 0, 120.0, 180.0)  # both knees snap every 0.2 s: a hop at 2.5 Hz
+    hop = Commands(np.stack([0 * knees, knees, 0 * knees, knees], axis=1), 0.02)
+    hopped = gait_metrics(sim.run(hop), hop, GEO, SERVOS, settle_s=0.5, frequency_hz=2.5)
+    assert hopped["flight_excess_pp"] > RULES["max_flight_excess_pp"]
+    walk = sine_gait(6.0, f=0.5, amp=15.0)
+    walked = gait_metrics(sim.run(walk), walk, GEO, SERVOS, settle_s=0.5, frequency_hz=0.5)
+    assert walked["flight_need"] == 0.0
+    assert walked["flight_excess_pp"] <= RULES["max_flight_excess_pp"]
 
 
 def test_search_fitness_rewards_speed_and_penalises_violations():

@@ -393,46 +393,67 @@ properties:
   physics:
     type: object
     additionalProperties: false
-    description: servo torques and the MuJoCo contact simulation of every gait (docs/physics.md)
-    required: [geometry, servos, supply_v, canonical, human, commands, duration_s, settle_s, fall_hip_height_m, model, verdict, video, friction_sweep, search]
+    description: servo torques and the MuJoCo model of the RedBot on its pole, every gait in both readings (docs/physics.md)
+    required: [geometry, servos, supply_v, canonical, human, commands, readings, settle_s, fall_hip_height_m, fall_pitch_deg,
+               model, verdict, video, validation, disturbance, sensitivity, search]
     properties:
-      geometry: {type: string, description: redbot_geometry.csv (lengths, point masses)}
+      geometry: {type: string, description: redbot_geometry.csv (lengths, point masses, hip section)}
       servos: {type: string, description: table01 (stall torque and speed per joint)}
       supply_v: {enum: [4.8, 6.0, 6]}
       canonical: {type: boolean, description: simulate the Canonical application's gaits}
       human: {type: boolean, description: simulate the combined human controller}
       commands: {enum: [controller, csv], description: "controller files run tick by tick, or the 20 ms CSVs' last period repeated"}
-      duration_s: {type: number, minimum: 2, description: simulated seconds per gait (the issue asks for >= 10)}
+      readings:
+        type: array
+        items: {enum: [locked, free]}
+        minItems: 1
+        uniqueItems: true
+        description: "the pole's attachment: locked (it holds the hips' pitch) and/or free (pitch about the pole)"
       settle_s: {type: number, minimum: 0}
       fall_hip_height_m: {type: number, exclusiveMinimum: 0}
+      fall_pitch_deg: {type: number, exclusiveMinimum: 0, maximum: 180}
       model:
         type: object
         additionalProperties: false
-        required: [friction, pitch, timestep_s, integrator, foot_radius_m, kp_hip_nm_per_rad, kp_knee_nm_per_rad,
-                   kv_hip_nm_s_per_rad, kv_knee_nm_s_per_rad, armature_kg_m2, contact_timeconst_s, contact_dampratio, slew_limit,
+        required: [friction, timestep_s, integrator, contact_timeconst_s, contact_dampratio, pole_length_m, pole_mass_kg,
+                   torso_mass_kg, torso_depth_m, torso_width_m, servo_case_m, foot_length_m, foot_width_m, foot_height_m,
+                   full_drive_error_deg, deadband_deg, gear_play_deg, motor_time_constant_s, pwm_period_s,
                    hip_range_deg, knee_range_deg]
         properties:
           friction: {type: number, exclusiveMinimum: 0}
-          pitch: {enum: [locked, free]}
           timestep_s: {type: number, exclusiveMinimum: 0, maximum: 0.02, description: must divide the 20 ms servo tick}
           integrator: {enum: [Euler, RK4, implicit, implicitfast]}
-          foot_radius_m: {type: number, exclusiveMinimum: 0, maximum: 0.05}
-          kp_hip_nm_per_rad: {type: number, exclusiveMinimum: 0}
-          kp_knee_nm_per_rad: {type: number, exclusiveMinimum: 0}
-          kv_hip_nm_s_per_rad: {type: number, minimum: 0}
-          kv_knee_nm_s_per_rad: {type: number, minimum: 0}
-          armature_kg_m2: {type: number, minimum: 0}
           contact_timeconst_s: {type: number, exclusiveMinimum: 0}
           contact_dampratio: {type: number, exclusiveMinimum: 0}
-          slew_limit: {type: boolean}
+          pole_length_m: {type: number, exclusiveMinimum: 0}
+          pole_mass_kg: {type: number, exclusiveMinimum: 0}
+          torso_mass_kg: {type: number, exclusiveMinimum: 0}
+          torso_depth_m: {type: number, exclusiveMinimum: 0}
+          torso_width_m: {type: number, exclusiveMinimum: 0}
+          servo_case_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
+          foot_length_m: {type: number, exclusiveMinimum: 0}
+          foot_width_m: {type: number, exclusiveMinimum: 0}
+          foot_height_m: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.05}
+          full_drive_error_deg: {type: number, exclusiveMinimum: 0}
+          deadband_deg: {type: number, minimum: 0}
+          gear_play_deg: {type: number, minimum: 0}
+          motor_time_constant_s: {type: number, exclusiveMinimum: 0}
+          pwm_period_s: {type: number, exclusiveMinimum: 0}
           hip_range_deg: {$ref: "#/$defs/ordered_pair", description: mechanical stops of the hips (thesis angle)}
           knee_range_deg: {$ref: "#/$defs/ordered_pair", description: "mechanical stops of the knees (180 = straight, the upper stop may not pass it)"}
       verdict:
         type: object
         additionalProperties: false
-        required: [min_speed_fraction_of_ideal, max_slip_per_m, max_saturation_pct]
+        required: [min_strides, max_flight_excess_pp, speed_fraction, min_alternating_share, landings_per_period, debounce_s,
+                   swing_clearance_m, max_slip_per_m, max_saturation_pct]
         properties:
-          min_speed_fraction_of_ideal: {type: number, minimum: 0}
+          min_strides: {type: number, exclusiveMinimum: 0}
+          max_flight_excess_pp: {type: number, minimum: 0}
+          speed_fraction: {$ref: "#/$defs/ordered_pair"}
+          min_alternating_share: {type: number, minimum: 0, maximum: 1}
+          landings_per_period: {$ref: "#/$defs/ordered_pair"}
+          debounce_s: {type: number, minimum: 0}
+          swing_clearance_m: {type: number, minimum: 0}
           max_slip_per_m: {type: number, exclusiveMinimum: 0}
           max_saturation_pct: {type: number, minimum: 0, maximum: 100}
       video:
@@ -445,16 +466,69 @@ properties:
           playback: {type: number, exclusiveMinimum: 0, description: video speed as a multiple of real time}
           width: {type: integer, minimum: 64, maximum: 1920}
           height: {type: integer, minimum: 64, maximum: 1080}
-      friction_sweep:
-        type: array
-        items: {type: number, exclusiveMinimum: 0}
-        minItems: 1
+      validation:
+        type: object
+        additionalProperties: false
+        required: [duration_s, dspic, playback, knee_fault]
+        properties:
+          duration_s: {type: number, exclusiveMinimum: 0}
+          dspic:
+            type: object
+            additionalProperties: false
+            required: [controller, frame_s, frequency_hz]
+            properties:
+              controller: {type: string, description: the reduced Double Bump Network 2 controller file}
+              frame_s: {type: number, exclusiveMinimum: 0, description: wall time per 20 ms network tick on the dsPIC (40 ms)}
+              frequency_hz: {type: number, exclusiveMinimum: 0}
+          playback:
+            type: object
+            additionalProperties: false
+            required: [table]
+            properties:
+              table: {type: string, description: the human controller's playback table (20 ms rows)}
+          knee_fault:
+            type: object
+            additionalProperties: false
+            required: [joint, commanded_deg, reached_deg, duration_s]
+            properties:
+              joint: {enum: [left_hip, left_knee, right_hip, right_knee]}
+              commanded_deg: {type: number, exclusiveMaximum: 180}
+              reached_deg: {type: number, maximum: 180}
+              duration_s: {type: number, exclusiveMinimum: 0}
+      disturbance:
+        type: object
+        additionalProperties: false
+        required: [seed, push_after_s, push_strides, push_phases, push_duration_s, push_n_s, after_push_s,
+                   slopes_deg, frictions, payload_fractions, step_down_m, step_at_m]
+        properties:
+          seed: {type: integer, minimum: 0}
+          push_after_s: {type: number, minimum: 0}
+          push_strides: {type: integer, minimum: 1}
+          push_phases: {type: integer, minimum: 1}
+          push_duration_s: {type: number, exclusiveMinimum: 0}
+          push_n_s: {type: array, items: {type: number}}
+          after_push_s: {type: number, minimum: 0}
+          slopes_deg: {type: array, items: {type: number, minimum: -30, maximum: 30}}
+          frictions: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          payload_fractions: {type: array, items: {type: number, minimum: 0}}
+          step_down_m: {type: number, minimum: 0, maximum: 0.05}
+          step_at_m: {type: number, exclusiveMinimum: 0}
+      sensitivity:
+        type: object
+        additionalProperties: false
+        required: [gait, pitch, duration_s, factors]
+        properties:
+          gait: {type: string, description: "a physics gait name (canonical_<f>hz or human_combined)"}
+          pitch: {enum: [locked, free]}
+          duration_s: {type: number, exclusiveMinimum: 0}
+          factors: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
       search:
         type: object
         additionalProperties: false
-        required: [enabled, frequencies_hz, seed, duration_s, max_slip_per_m, max_saturation_pct, penalty_m_s, max_generations, bounds, ga]
+        required: [enabled, pitch, frequencies_hz, seed, duration_s, max_slip_per_m, max_saturation_pct, penalty_m_s, max_generations, bounds, ga]
         properties:
           enabled: {type: boolean}
+          pitch: {enum: [locked, free]}
           frequencies_hz: {$ref: "#/$defs/frequency_list", description: Canonical frequencies to tune (each must be in canonical.frequencies_hz)}
           seed: {type: integer, minimum: 0}
           duration_s: {type: number, minimum: 1}

@@ -1,18 +1,22 @@
-"""What a physics run says about a gait: speed, slip, support phases, falls, servo limits.
+"""What a physics run says about a gait, and the walking verdict (issue 21's honest "walks").
 
 Measured over the steady window (after `settle_s`):
-- speed: hip displacement in x over the window's time;
-- ideal no-slip speed: the speed the glued-foot kinematics promise, i.e. the mean backward
-  speed of the stance foot relative to the hips in the commanded poses (`cpg.robot.pose`);
-- slip: the integral of |v_x| of each foot's material point at its contact while it
-  touches the floor (`Trajectory.slip_speed_m_s`), summed over the feet; slip per metre is
-  that divided by the distance walked (inf when the robot does not move);
-- support: the fraction of time with no foot (flight), one foot or both feet down, and the
-  landings per second and foot (the gait frequency when every foot lands once per stride;
-  more is a foot bouncing on the floor);
-- saturation: the fraction of time a servo's torque sits at its stall torque;
-- glued vs contact: the thesis' motor torque (`cpg.robot.analyse_torques` on the commands)
-  against the simulated servo torque averaged over each 20 ms tick.
+- speed: distance along the path / time; ideal no-slip speed: what the glued-foot kinematics
+  of the commands promise (the stance foot's backward speed relative to the hips, `cpg.robot.pose`);
+- flight: the fraction of time no foot touches the floor, each foot's contact debounced (a
+  contact loss shorter than `debounce_s` is solver chatter at an edge or an impact bounce: in
+  30 ms of free fall the hips drop 1.1 mm); the raw fraction is reported too. Its kinematic
+  need: the fraction of command ticks whose glued-foot hip height has a vertical acceleration
+  below -g (the commands themselves ask for a hop there); the hop detector fires when the
+  model flies more than the need plus `max_flight_excess_pp` percentage points;
+- landings: debounced touch-downs (a lift-off shorter than `debounce_s` is contact chatter, not
+  a step), per foot and period, and whether left and right landings alternate;
+- scuffing: contact of a foot the commands hold in swing (at least `swing_clearance_m` above the
+  other foot in the glued kinematics): % of swing time in contact and scuffs (contact onsets in
+  swing) per stride;
+- slip: the integral of |v| along the path of each foot's material point at its contacts;
+- cost of transport: the servos' absolute mechanical work sum |tau omega| dt over (weight x distance);
+- tracking: RMS of achieved - commanded angle per joint; saturation: % of time a servo's drive is full.
 """
 
 from __future__ import annotations
@@ -21,13 +25,13 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from cpg.robot import JOINTS, Geometry, Servo, analyse_torques, pose
+from cpg.robot import GRAVITY_M_S2, JOINTS, Geometry, Servo, analyse_torques, pose
 
 from .simulate import Commands, Trajectory
 
 
 def slip_distance(slip_speed_m_s: np.ndarray, contact: np.ndarray, dt_s: float) -> np.ndarray:
-    """Per foot, metres the contact point travelled horizontally while touching the floor."""
+    """Per foot, metres the contact point travelled along the path while touching the floor."""
     return np.sum(np.abs(slip_speed_m_s) * contact, axis=0) * dt_s
 
 
@@ -36,10 +40,63 @@ def support_fractions(contact: np.ndarray) -> dict[str, float]:
     return {name: float(np.mean(feet == k)) for k, name in enumerate(("flight", "single", "double"))}
 
 
-def touchdowns_per_s(contact: np.ndarray, duration_s: float) -> np.ndarray:
-    """Per foot, landings per second: one per step in a clean gait, many when a foot chatters."""
-    landings = np.sum(np.diff(np.asarray(contact, dtype=np.int8), axis=0) == 1, axis=0)
-    return landings / duration_s
+def debounced(contact: np.ndarray, dt_s: float, debounce_s: float) -> np.ndarray:
+    """Per foot, the contact with every lift-off shorter than `debounce_s` filled in (chatter is not a step)."""
+    c = np.asarray(contact, dtype=bool).copy()
+    gap = int(round(debounce_s / dt_s))
+    for foot in range(c.shape[1]):
+        col = c[:, foot]
+        on = np.flatnonzero(col)
+        if len(on) < 2:
+            continue
+        holes = np.flatnonzero(np.diff(on) > 1)
+        for h in holes:
+            a, b = on[h], on[h + 1]
+            if b - a - 1 < gap:
+                col[a + 1:b] = True
+    return c
+
+
+def landings(contact: np.ndarray) -> list[tuple[int, int]]:
+    """(step, foot) of every touch-down (contact onset after a lift-off), in time order."""
+    c = np.asarray(contact, dtype=np.int8)
+    out = []
+    for foot in range(c.shape[1]):
+        out += [(int(k) + 1, foot) for k in np.flatnonzero(np.diff(c[:, foot]) == 1)]
+    return sorted(out)
+
+
+def step_pattern(contact: np.ndarray, dt_s: float, frequency_hz: float, debounce_s: float) -> dict[str, Any]:
+    """Landings per foot and period, and the share of consecutive landings by opposite feet."""
+    c = debounced(contact, dt_s, debounce_s)
+    periods = len(c) * dt_s * frequency_hz
+    events = landings(c)
+    per_foot = [sum(1 for _, f in events if f == foot) / periods for foot in (0, 1)]
+    alternating = (float(np.mean([a[1] != b[1] for a, b in zip(events, events[1:])])) if len(events) > 1 else 0.0)
+    return {"landings_per_period": per_foot, "alternating_share": alternating, "periods": periods}
+
+
+def glued_hip_height(commands: Commands, geo: Geometry) -> np.ndarray:
+    """Hip height per command tick with the lower foot on the ground (the thesis' kinematics)."""
+    a = commands.angles_deg
+    return pose(*(a[:, JOINTS.index(j)] for j in JOINTS), geo).hip_height
+
+
+def kinematic_flight_need(commands: Commands, geo: Geometry, first_tick: int = 0) -> float:
+    """Fraction of ticks whose glued-foot hip vertical acceleration is below -g (the commands ask for a hop)."""
+    z = glued_hip_height(commands, geo)[first_tick:]
+    if len(z) < 3:
+        return 0.0
+    acc = (z[2:] - 2 * z[1:-1] + z[:-2]) / commands.tick_s**2
+    return float(np.mean(acc < -GRAVITY_M_S2))
+
+
+def commanded_swing(commands: Commands, geo: Geometry, clearance_m: float) -> np.ndarray:
+    """(ticks, 2) bool: the commands hold this foot at least `clearance_m` above the other (it should be in the air)."""
+    a = commands.angles_deg
+    p = pose(*(a[:, JOINTS.index(j)] for j in JOINTS), geo)
+    left, right = p.left.foot[:, 1], p.right.foot[:, 1]
+    return np.stack([left - right >= clearance_m, right - left >= clearance_m], axis=1)
 
 
 def ideal_speed(commands: Commands, geo: Geometry, first_tick: int = 0) -> float:
@@ -69,7 +126,8 @@ def tick_means(values: np.ndarray, steps_per_tick: int) -> np.ndarray:
 
 
 def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Mapping[str, Servo], *,
-                 settle_s: float, frequency_hz: float | None = None) -> dict[str, Any]:
+                 settle_s: float, frequency_hz: float, debounce_s: float = 0.03,
+                 swing_clearance_m: float = 0.005) -> dict[str, Any]:
     """The per-gait numbers of the verdict table (see the module docstring)."""
     t0 = commands.t0_s + settle_s
     window = traj.t_s > t0
@@ -82,10 +140,28 @@ def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Ma
     speed = distance / duration
     slip = slip_distance(traj.slip_speed_m_s[window], traj.contact[window], traj.dt_s)
     first_tick = int(np.ceil(settle_s / commands.tick_s))
-    ideal = ideal_speed(commands, geo, first_tick)
+    n_ticks = len(traj.t_s) // traj.steps_per_tick
+    run_commands = Commands(commands.angles_deg[:n_ticks], commands.tick_s, commands.t0_s)
+    ideal = ideal_speed(run_commands, geo, first_tick)
+    need = kinematic_flight_need(run_commands, geo, first_tick)
     fell = traj.fell_at_s is not None
+    support = support_fractions(traj.contact[window])
+    flight = support_fractions(debounced(traj.contact[window], traj.dt_s, debounce_s))["flight"]
+    pattern = step_pattern(traj.contact[window], traj.dt_s, frequency_hz, debounce_s)
 
-    analysis = analyse_torques({j: commands.joint(j) for j in JOINTS}, commands.tick_s, geo)
+    swing = np.repeat(commanded_swing(run_commands, geo, swing_clearance_m), traj.steps_per_tick, axis=0)[window]
+    contact_w = debounced(traj.contact[window], traj.dt_s, debounce_s)
+    in_swing = swing.sum()
+    scuff_time = float((contact_w & swing).sum() / in_swing) if in_swing else 0.0
+    onset = np.zeros_like(contact_w)
+    onset[1:] = contact_w[1:] & ~contact_w[:-1]
+    scuffs = int((onset & swing).sum())
+
+    power = np.abs(traj.torque_nm[window] * traj.joint_speed_rad_s[window]).sum(axis=1)
+    work = float(power.sum() * traj.dt_s)
+    cot = work / (traj.weight_n * abs(distance)) if abs(distance) > 1e-6 else float("inf")
+
+    analysis = analyse_torques({j: run_commands.joint(j) for j in JOINTS}, commands.tick_s, geo)
     sim_tick = tick_means(traj.torque_nm, traj.steps_per_tick)
     glued = np.stack([analysis.joints[j].motor_nm for j in JOINTS], axis=1)
     steady = slice(first_tick, len(sim_tick))
@@ -96,49 +172,75 @@ def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Ma
     for k, joint in enumerate(JOINTS):
         limit = servos[joint].max_torque_nm
         peak_sim = float(np.abs(traj.torque_nm[window, k]).max())
-        peak_glued = float(np.nanmax(np.abs(glued[steady, k])))
+        glued_k = glued[steady, k]
+        peak_glued = float(np.nanmax(np.abs(glued_k))) if np.isfinite(glued_k).any() else float("nan")
         joints[joint] = {
             "saturation_pct": float(100 * traj.saturated[window, k].mean()),
             "peak_torque_nm": peak_sim,
             "torque_fraction": peak_sim / limit,
             "peak_glued_torque_nm": peak_glued,
             "glued_torque_fraction": peak_glued / limit,
-            "rms_glued_minus_sim_nm": float(np.sqrt(np.mean(diff[finite, k] ** 2))),
+            "rms_glued_minus_sim_nm": float(np.sqrt(np.mean(diff[finite, k] ** 2))) if finite.any() else float("nan"),
             "tracking_rms_deg": float(np.sqrt(np.mean((traj.joint_deg[window, k] - traj.command_deg[window, k]) ** 2))),
         }
-    out = {
+    return {
         "speed_m_s": speed,
         "ideal_speed_m_s": ideal,
         "speed_fraction_of_ideal": speed / ideal if abs(ideal) > 1e-9 else float("nan"),
         "distance_m": distance,
+        "strides": duration * frequency_hz,
         "slip_m": float(slip.sum()),
         "slip_per_m": float(slip.sum() / abs(distance)) if abs(distance) > 1e-6 else float("inf"),
-        "support": support_fractions(traj.contact[window]),
-        "touchdowns_per_s": float(touchdowns_per_s(traj.contact[window], duration).mean()),
+        "support": support,
+        "flight": flight,
+        "flight_need": need,
+        "flight_excess_pp": 100 * (flight - need),
+        "landings_per_period": pattern["landings_per_period"],
+        "alternating_share": pattern["alternating_share"],
+        "scuff_swing_pct": 100 * scuff_time,
+        "scuffs_per_stride": scuffs / max(duration * frequency_hz, 1e-9),
+        "cost_of_transport": cot,
         "fell": fell,
         "fell_at_s": traj.fell_at_s,
         "hip_height_min_m": float(traj.hip_xz[window, 1].min()),
         "hip_height_max_m": float(traj.hip_xz[window, 1].max()),
+        "pitch_max_deg": float(np.degrees(np.abs(traj.pitch_rad[window]).max())),
         "saturation_pct": max(j["saturation_pct"] for j in joints.values()),
         "torque_fraction": max(j["torque_fraction"] for j in joints.values()),
         "glued_torque_fraction": max(j["glued_torque_fraction"] for j in joints.values()),
+        "tracking_rms_deg": max(j["tracking_rms_deg"] for j in joints.values()),
         "peak_normal_force_n": float(traj.normal_force_n[window].max()),
         "window_s": [float(traj.t_s[k0]), float(traj.t_s[-1])],
         "joints": joints,
+        "stride_length_m": speed / frequency_hz,
     }
-    if frequency_hz:
-        out["stride_length_m"] = speed / frequency_hz
-    return out
 
 
-def verdict(metrics: Mapping[str, Any], *, min_speed_fraction: float, max_slip_per_m: float,
-            max_saturation_pct: float) -> dict[str, Any]:
-    """walks = no fall, forward at >= min_speed_fraction of the ideal speed; plus the two soft checks."""
+def verdict(metrics: Mapping[str, Any], rules: Mapping[str, Any]) -> dict[str, Any]:
+    """walks = every check below holds; each check is reported on its own so a failure says which.
+
+    `rules` is the config section ``physics.verdict``: min_strides, max_flight_excess_pp,
+    speed_fraction ([low, high] of the no-slip speed), min_alternating_share,
+    landings_per_period ([low, high] per foot), max_slip_per_m, max_saturation_pct.
+    """
+    lo, hi = rules["speed_fraction"]
+    land_lo, land_hi = rules["landings_per_period"]
     ideal = metrics["ideal_speed_m_s"]
-    moves = ideal > 0 and metrics["speed_m_s"] >= min_speed_fraction * ideal
+    fraction = metrics["speed_m_s"] / ideal if ideal > 1e-9 else float("nan")
+    checks = {
+        "enough_strides": bool(metrics["strides"] >= rules["min_strides"]),
+        "no_fall": bool(not metrics["fell"]),
+        "alternating": bool(metrics["alternating_share"] >= rules["min_alternating_share"]
+                            and all(land_lo <= n <= land_hi for n in metrics["landings_per_period"])),
+        "no_hop": bool(metrics["flight_excess_pp"] <= rules["max_flight_excess_pp"]),
+        "speed_in_range": bool(ideal > 1e-9 and lo <= fraction <= hi),
+    }
+    failed = [k for k, ok in checks.items() if not ok]
     return {
-        "walks": bool(not metrics["fell"] and moves),
-        "slip_ok": bool(metrics["slip_per_m"] <= max_slip_per_m),
-        "saturation_ok": bool(metrics["saturation_pct"] <= max_saturation_pct),
+        "walks": not failed,
+        "failed": failed,
+        **checks,
+        "slip_ok": bool(metrics["slip_per_m"] <= rules["max_slip_per_m"]),
+        "saturation_ok": bool(metrics["saturation_pct"] <= rules["max_saturation_pct"]),
         "torque_margin": 1.0 - metrics["torque_fraction"],
     }

@@ -7,7 +7,9 @@ of the run that made the commands. Topics (below /physics/):
 - joints: achieved joint angles, RedBot conventions (deg); commands: commanded angles (deg);
 - torques: servo torques (N m, + = towards a larger joint angle);
 - contacts: per foot normal and tangential force (N) and contact flag (0/1);
-- body: hip x, hip height (m) and pitch (rad).
+- switches: the foot switches the RedBot has (table03, pins 27/28): 1 while the foot's normal
+  force exceeds `SWITCH_THRESHOLD_N`;
+- body: distance along the path, hip height (m), torso pitch about the pole (rad and deg).
 """
 
 from __future__ import annotations
@@ -20,6 +22,9 @@ import numpy as np
 from cpg.robot import JOINTS
 
 from .simulate import LEGS, Trajectory
+
+#: a foot switch closes above this normal force (an assumed microswitch actuation force)
+SWITCH_THRESHOLD_N = 0.1
 
 
 def tick_samples(traj: Trajectory) -> slice:
@@ -45,5 +50,8 @@ def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str
             contacts[f"{leg}_tangential_N"] = traj.tangential_force_n[at, k]
             contacts[f"{leg}_contact"] = traj.contact[at, k].astype(np.float64)
         rec.log_scalars(t, "contacts", contacts, units="N (flags 0/1)")
+        rec.log_scalars(t, "switches", {f"{leg}_foot": (traj.normal_force_n[at, k] > SWITCH_THRESHOLD_N).astype(np.float64)
+                                        for k, leg in enumerate(LEGS)}, units="0/1")
         rec.log_scalars(t, "body", {"hip_x_m": traj.hip_xz[at, 0], "hip_height_m": traj.hip_xz[at, 1],
-                                    "pitch_rad": traj.pitch_rad[at]}, units="m, rad")
+                                    "pitch_rad": traj.pitch_rad[at], "pitch_deg": np.degrees(traj.pitch_rad[at])},
+                        units="m, rad, deg")

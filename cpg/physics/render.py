@@ -41,7 +41,8 @@ def render_frames(sim: Simulator, traj: Trajectory, *, start_s: float, seconds: 
         for t, k in zip(times, rows):
             d.qpos[:] = traj.qpos[k]
             mujoco.mj_forward(m, d)
-            camera.lookat[:] = [traj.hip_xz[k, 0], 0.0, 0.12]
+            camera.lookat[:] = [traj.hip_world[k, 0], traj.hip_world[k, 1], 0.12]
+            camera.azimuth = 90.0 + float(np.degrees(traj.heading_rad[k]))  # side view, turning with the pole
             renderer.update_scene(d, camera)
             image = Image.fromarray(renderer.render())
             ImageDraw.Draw(image).text((4, 4), f"{title}  playback {playback:g}x  t = {t:.2f} s", fill=(255, 255, 255))

@@ -14,22 +14,52 @@ def _yes(ok: bool) -> str:
 
 
 def verdict_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The verdict table: one row per gait and reading of the pole."""
     rows = []
     for s in summaries:
         m, v = s["metrics"], s["verdict"]
         rows.append({
-            "gait": gait_label(s["gait"]), "walks": _yes(v["walks"]),
+            "gait": gait_label(s["gait"]), "pitch": s["pitch"], "walks": _yes(v["walks"]),
+            "failed checks": ", ".join(v["failed"]) or "-", "strides": m["strides"],
+            "fell at (s)": m["fell_at_s"] if m["fell"] else None,
             "speed (m/s)": m["speed_m_s"], "ideal no-slip (m/s)": m["ideal_speed_m_s"],
             "speed / ideal": m["speed_fraction_of_ideal"],
-            "slip (m per m)": m["slip_per_m"], "slip ok": _yes(v["slip_ok"]),
-            "flight %": 100 * m["support"]["flight"], "single %": 100 * m["support"]["single"],
-            "double %": 100 * m["support"]["double"], "landings per s and foot": m["touchdowns_per_s"],
-            "fell": _yes(m["fell"]),
-            "saturation % (worst joint)": m["saturation_pct"], "saturation ok": _yes(v["saturation_ok"]),
-            "servo torque / limit (sim)": m["torque_fraction"],
-            "glued torque / limit": m["glued_torque_fraction"],
-            "glued speed margin": v["glued_speed_margin"],
+            "flight %": 100 * m["flight"], "raw flight %": 100 * m["support"]["flight"],
+            "flight need %": 100 * m["flight_need"],
+            "flight - need (pp)": m["flight_excess_pp"],
+            "landings per period L / R": "/".join(f"{x:.2f}" for x in m["landings_per_period"]),
+            "alternating share": m["alternating_share"],
+            "scuffs per stride": m["scuffs_per_stride"], "swing time in contact %": m["scuff_swing_pct"],
+            "slip (m per m)": m["slip_per_m"], "cost of transport": m["cost_of_transport"],
+            "saturation % (worst joint)": m["saturation_pct"],
+            **{f"tracking rms {j} (deg)": m["joints"][j]["tracking_rms_deg"] for j in JOINTS},
+            "pitch max (deg)": m["pitch_max_deg"],
         })
+    return rows
+
+
+def disturbance_rows(disturbances: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The open-loop baseline: per gait and reading, survival % per kind of scenario and the nominal distance."""
+    rows = []
+    for d in disturbances:
+        by_kind: dict[str, list] = {}
+        for r in d["rows"]:
+            by_kind.setdefault(r["kind"], []).append(r)
+        nominal = by_kind.get("nominal", [{}])[0]
+        row = {"gait": gait_label(d["gait"]), "pitch": d["pitch"],
+               "nominal": "falls" if nominal.get("fell_at_s") is not None else "stands",
+               "nominal distance (m)": nominal.get("distance_m")}
+        for kind, group in by_kind.items():
+            if kind == "nominal":
+                continue
+            row[f"{kind} survival %"] = 100.0 * sum(r["survived"] for r in group) / len(group)
+        pushes = by_kind.get("push", [])
+        for magnitude in sorted({r["value"] for r in pushes}):
+            group = [r for r in pushes if r["value"] == magnitude]
+            row[f"push {magnitude:+g} N s survival %"] = 100.0 * sum(r["survived"] for r in group) / len(group)
+        disturbed = [r["survived"] for r in d["rows"] if r["kind"] != "nominal"]
+        row["all disturbed survival %"] = 100.0 * sum(disturbed) / max(len(disturbed), 1)
+        rows.append(row)
     return rows
 
 
@@ -55,19 +85,12 @@ def torque_difference_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[
         for joint in JOINTS:
             j = s["metrics"]["joints"][joint]
             rows.append({
-                "gait": gait_label(s["gait"]), "joint": joint,
+                "gait": gait_label(s["gait"]), "pitch": s["pitch"], "joint": joint,
                 "peak glued (N m)": j["peak_glued_torque_nm"], "peak contact sim (N m)": j["peak_torque_nm"],
                 "rms glued - sim (N m)": j["rms_glued_minus_sim_nm"], "saturation %": j["saturation_pct"],
                 "tracking rms (deg)": j["tracking_rms_deg"],
             })
     return rows
-
-
-def friction_rows(sweep: Mapping[str, Any]) -> list[dict[str, Any]]:
-    return [{"friction": r["friction"], "walks": _yes(r["walks"]), "speed (m/s)": r["speed_m_s"],
-             "ideal (m/s)": r["ideal_speed_m_s"], "slip (m per m)": r["slip_per_m"], "slip ok": _yes(r["slip_ok"]),
-             "flight %": 100 * r["flight"], "saturation %": r["saturation_pct"], "fell": _yes(r["fell"])}
-            for r in sweep["rows"]]
 
 
 def search_rows(searches: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -86,56 +109,38 @@ def search_rows(searches: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def what_to_change(summaries: Sequence[Mapping[str, Any]], cfg: Mapping[str, Any]) -> str:
-    """One paragraph from the numbers: which gaits fail which check, and the lever for each."""
-    failing = {"walk": [], "slip": [], "saturation": [], "glued": []}
-    for s in summaries:
-        label, v, m = gait_label(s["gait"]), s["verdict"], s["metrics"]
-        if not v["walks"]:
-            failing["walk"].append(label)
-        if not v["slip_ok"]:
-            failing["slip"].append(f"{label} ({m['slip_per_m']:.2f})")
-        if not v["saturation_ok"]:
-            worst = max(m["joints"], key=lambda j: m["joints"][j]["saturation_pct"])
-            failing["saturation"].append(f"{label} ({worst} {m['joints'][worst]['saturation_pct']:.0f} %)")
-        if m["glued_torque_fraction"] > 1:
-            failing["glued"].append(f"{label} ({m['glued_torque_fraction']:.1f}x)")
-    text = [f"{len(summaries) - len(failing['walk'])} of {len(summaries)} gaits walk."]
-    if failing["walk"]:
-        text.append(f"Not walking: {', '.join(failing['walk'])}.")
-    if failing["saturation"]:
-        text.append(f"Servos at their stall torque beyond {cfg['verdict']['max_saturation_pct']:g} % of the time: "
-                    f"{', '.join(failing['saturation'])}; the knee commands step faster than a knee servo can follow "
-                    f"(smoother knee filters, a smaller knee range, or stronger knee servos would change that).")
-    if failing["slip"]:
-        text.append(f"Slip above {cfg['verdict']['max_slip_per_m']:g} m per metre: {', '.join(failing['slip'])} "
-                    f"(more friction, see the sweep, or a knee that lifts the swing foot earlier).")
-    if failing["glued"]:
-        text.append(f"The thesis' glued-foot analysis puts the motor torque over the stall torque for "
-                    f"{', '.join(failing['glued'])}: it makes the stance knee accelerate the whole robot with the "
-                    f"angle's second difference, which the contact simulation does not need (the boom and the feet "
-                    f"share the load, the servo saturates and lags instead).")
+def what_to_change(summaries: Sequence[Mapping[str, Any]]) -> str:
+    """One paragraph from the numbers: per reading, which gaits walk and which check fails the others."""
+    text = []
+    for pitch in sorted({s["pitch"] for s in summaries}):
+        mine = [s for s in summaries if s["pitch"] == pitch]
+        walking = [gait_label(s["gait"]) for s in mine if s["verdict"]["walks"]]
+        counts: dict[str, int] = {}
+        for s in mine:
+            for check in s["verdict"]["failed"]:
+                counts[check] = counts.get(check, 0) + 1
+        failing = ", ".join(f"{k} ({n})" for k, n in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
+        text.append(f"Pitch {pitch}: {len(walking)} of {len(mine)} gaits walk ({', '.join(walking) or 'none'}); "
+                    f"failed checks (gaits): {failing}.")
     return " ".join(text)
 
 
 def comparison_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Thesis vs this project, for the report's scorecard (SPEC 8: what the thesis says about walking)."""
-    canonical = [s for s in summaries if s["gait"].startswith("canonical_")]
-    walking = [s for s in canonical if s["verdict"]["walks"]]
-    freqs = sorted(s["frequency_hz"] for s in canonical)
-    slips = [s["metrics"]["slip_per_m"] for s in summaries if s["metrics"]["slip_per_m"] is not None]
-    glued = [s["metrics"]["glued_torque_fraction"] for s in canonical]
+    """Thesis vs this project, for the report's scorecard (chapter 6: what the thesis says about walking)."""
     rows = []
-    if canonical:
-        rows.append({"quantity": "gaits that walk, 0.5 - 3 Hz (Canonical application)", "thesis": "0.5 - 3 Hz",
-                     "ours": f"{len(walking)} of {len(canonical)} ({freqs[0]:g} - {freqs[-1]:g} Hz, contact simulation)",
+    for pitch in sorted({s["pitch"] for s in summaries}):
+        canonical = [s for s in summaries if s["gait"].startswith("canonical_") and s["pitch"] == pitch]
+        if not canonical:
+            continue
+        walking = [s for s in canonical if s["verdict"]["walks"]]
+        freqs = sorted(s["frequency_hz"] for s in canonical)
+        rows.append({"quantity": f"gaits that walk, 0.5 - 3 Hz (Canonical application), pitch {pitch}", "thesis": "0.5 - 3 Hz",
+                     "ours": f"{len(walking)} of {len(canonical)} ({freqs[0]:g} - {freqs[-1]:g} Hz)",
                      "match": _yes(len(walking) == len(canonical)),
-                     "note": "the thesis' range is the RedBot's; ours: no fall and >= the verdict's fraction of the no-slip speed"})
+                     "note": "the thesis' range is the RedBot's; ours: the verdict of docs/physics.md (20 strides, no fall, "
+                             "alternating steps, no hop, speed within the bounds of the no-slip speed)"})
+    slips = [s["metrics"]["slip_per_m"] for s in summaries if s["metrics"]["slip_per_m"] is not None]
     if slips:
         rows.append({"quantity": "stance-foot slip", "thesis": "", "ours": f"{min(slips):.2f} - {max(slips):.2f}",
                      "unit": "m per m walked", "note": "the thesis assumed none (100 % friction); the real robot's feet slipped"})
-    if glued:
-        rows.append({"quantity": "peak motor torque / stall torque, glued-foot model", "thesis": "",
-                     "ours": f"{min(glued):.2f} - {max(glued):.1f}", "unit": "1",
-                     "note": "SPEC 8's formulas on our 20 ms commands; the contact simulation's servos stay at the stall torque"})
     return rows

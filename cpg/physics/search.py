@@ -11,9 +11,8 @@ speed in the contact simulation, at bounded slip and without servo saturation:
 
 Fitness (minimised): -speed + penalty * (fell + not walking + relative slip excess +
 relative saturation excess), with speed in m/s, so a member that breaks a bound loses
-``penalty`` m/s per unit of violation; "not walking" is the verdict's (forward at less than
-``verdict.min_speed_fraction_of_ideal`` of the ideal no-slip speed), so walking backwards at
-low slip does not win. The GA's first member is the kinematic design (all genes 1), so the best is
+``penalty`` m/s per unit of violation; "not walking" is forward at less than the lower end of
+``verdict.speed_fraction`` of the ideal no-slip speed, so walking backwards at low slip does not win. The GA's first member is the kinematic design (all genes 1), so the best is
 never worse than it in the search's own (shorter) runs; the result re-runs both at the
 full duration for the comparison.
 """
@@ -57,7 +56,7 @@ def search_readout(sim: Simulator, base: Commands, frequency_hz: float, geo: Geo
     n_short = int(round(search["duration_s"] / base.tick_s))
     short = Commands(base.angles_deg[:n_short], base.tick_s, base.t0_s)
     evaluations: list[dict[str, Any]] = []
-    min_speed = cfg["verdict"]["min_speed_fraction_of_ideal"]
+    min_speed = cfg["verdict"]["speed_fraction"][0]
 
     def objective(population: np.ndarray) -> np.ndarray:
         out = np.empty(len(population))

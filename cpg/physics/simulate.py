@@ -1,25 +1,34 @@
-"""Drive the MuJoCo RedBot with 20 ms joint commands and record what happens.
+"""Drive the MuJoCo RedBot with joint commands through hobby servos, and record what happens.
 
-The servo model: each tick's command is the target; the position actuator's setpoint moves
-towards it at most at the servo's no-load speed (table01: 60 deg in 0.10 s for the hips,
-0.09 s for the knees), updated every physics step (`PhysicsSettings.slew_limit`), and the
-actuator's force is clipped at the stall torque. Everything is recorded per physics step:
-achieved vs commanded angles, actuator torques and whether they sit at the limit, which feet
-touch the floor with what force, and the slip speed: the horizontal velocity of the foot's
-material point at the contact (from the contact Jacobian), so a rolling foot does not slip.
+The servo (`servo_torques`), per 1 ms physics step: the position loop compares the setpoint
+with the output shaft's angle (the potentiometer sits on it); errors within the deadband plus
+half the gear play give no drive; beyond, the drive grows linearly and saturates at
+`full_drive_error_deg`; the motor gives tau = tau_stall (u - omega / omega_no_load) (a DC motor
+at drive fraction u: table01's stall torque at standstill, no torque at the no-load speed), and
+|tau| <= tau_stall. The setpoint is the command in effect at the start of each PWM frame
+(`pwm_period_s`, 20 ms) and holds for the frame. Per step the driver records achieved vs
+commanded angles, servo torques and drive saturation, which feet touch the floor with what
+force, and the slip speed: the horizontal velocity, along the path, of the foot's material
+point at the centroid of its contacts (contact Jacobian), so a foot rocking on its edge does
+not count as slip.
+
+Coordinates of a run: ``hip_xz`` is (distance along the path, hip height); the path is the
+circle of the pole's length, so distance = L x yaw. Pushes and slopes (`Disturbance`) act as
+forces along the path's tangent.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
 
 from cpg.errors import UserError
-from cpg.robot import JOINTS, Geometry, Servo
+from cpg.robot import GRAVITY_M_S2, JOINTS, Geometry, Servo
 
-from .model import PhysicsSettings, build_model
+from .model import STAND_HEIGHT_M, PhysicsSettings, build_model
 
 LEGS = ("left", "right")
 #: the thesis' knee angle is 180 deg + the MuJoCo knee angle (0 = straight)
@@ -60,6 +69,23 @@ class Commands:
         return cls(np.tile([float(angles[j]) for j in JOINTS], (n, 1)), tick_s)
 
 
+@dataclass(frozen=True)
+class Disturbance:
+    """External actions during a run: a horizontal push at the hip, a slope along the path.
+
+    - push: `push_n_s` newton-seconds along the path's tangent (+ = forward) applied as a
+      constant force on the torso for `push_duration_s` from `push_at_s` (the run's time axis);
+    - slope: the floor rises by `slope_deg` along the path: the weight's component along the
+      path (- m g sin) acts on every robot body and the normal part is m g cos (the floor's
+      geometry stays level: the foot clearance change of a 5 deg slope is not modelled).
+    """
+
+    push_n_s: float = 0.0
+    push_at_s: float = 0.0
+    push_duration_s: float = 0.02
+    slope_deg: float = 0.0
+
+
 @dataclass
 class Trajectory:
     """Per physics step k (state after the step, t_s = t0 + (k + 1) dt); legs in LEGS order."""
@@ -67,20 +93,25 @@ class Trajectory:
     t_s: np.ndarray
     dt_s: float
     qpos: np.ndarray  # (S, nq)
-    hip_xz: np.ndarray  # (S, 2)
-    pitch_rad: np.ndarray  # (S,)
+    hip_xz: np.ndarray  # (S, 2): distance along the path, hip height
+    hip_world: np.ndarray  # (S, 3)
+    heading_rad: np.ndarray  # (S,) the path's tangent direction (the pole's yaw)
+    pitch_rad: np.ndarray  # (S,) torso pitch about the pole (0 when locked)
     joint_deg: np.ndarray  # (S, 4) achieved, RedBot conventions
-    setpoint_deg: np.ndarray  # (S, 4) slew-limited setpoint
+    joint_speed_rad_s: np.ndarray  # (S, 4)
+    setpoint_deg: np.ndarray  # (S, 4) the servo's setpoint (the command sampled at each PWM frame)
     command_deg: np.ndarray  # (S, 4) the tick's command
-    torque_nm: np.ndarray  # (S, 4) actuator torque, + = towards a larger joint angle
-    saturated: np.ndarray  # (S, 4) bool: the torque is at the servo's stall torque
+    torque_nm: np.ndarray  # (S, 4) servo torque, + = towards a larger joint angle
+    saturated: np.ndarray  # (S, 4) bool: the drive is at full (the torque is on the torque-speed line)
     contact: np.ndarray  # (S, 2) bool
     normal_force_n: np.ndarray  # (S, 2)
     tangential_force_n: np.ndarray  # (S, 2)
-    slip_speed_m_s: np.ndarray  # (S, 2) |v_x| of the foot's material point at its contact (0 off the ground)
-    points_xz: np.ndarray  # (N, 2, 3, 2): per leg hip, knee, sole (x, z) at the end of every tick
+    slip_speed_m_s: np.ndarray  # (S, 2) |v| along the path of the foot's material point at its contacts (0 off the ground)
+    points_xz: np.ndarray  # (N, 2, 3, 2): per leg hip, knee, sole (path distance, height) at the end of every tick
     fell_at_s: float | None
     steps_per_tick: int
+    weight_n: float = 0.0  # what the feet carry standing still: the robot's weight plus the pole's share
+    extra: dict = field(default_factory=dict)
 
 
 def _mujoco_angles(angles_deg: np.ndarray) -> np.ndarray:
@@ -98,35 +129,41 @@ def _redbot_angles(q_rad: np.ndarray) -> np.ndarray:
     return out
 
 
-def slew_limited_setpoints(targets: np.ndarray, start: np.ndarray, steps_per_tick: int,
-                           max_step: np.ndarray | None) -> np.ndarray:
-    """Per physics step, the servo setpoint: it moves towards the tick's target by at most `max_step` a step.
+def pwm_setpoints(targets: np.ndarray, steps_per_tick: int, steps_per_frame: int) -> np.ndarray:
+    """Per physics step, the servo setpoint: the command in effect when the step's PWM frame began.
 
-    The setpoint depends on the commands alone (a servo does not look at its load), so the
-    whole series is computed before the simulation, one tick at a time.
+    A frame of the period the commands tick (or a divisor of it) passes every command on; a
+    longer frame (the dsPIC's 40 ms) drops the commands that fall inside a frame.
     """
-    n_ticks, n = targets.shape
-    out = np.empty((n_ticks * steps_per_tick, n))
-    if max_step is None:
-        return np.repeat(targets, steps_per_tick, axis=0)
-    ramp = np.arange(1, steps_per_tick + 1)[:, None] * max_step[None, :]
-    current = np.asarray(start, dtype=np.float64).copy()
-    for i in range(n_ticks):
-        block = current + np.clip(targets[i] - current, -ramp, ramp)
-        out[i * steps_per_tick:(i + 1) * steps_per_tick] = block
-        current = block[-1]
-    return out
+    n_steps = len(targets) * steps_per_tick
+    frame_start = (np.arange(n_steps) // steps_per_frame) * steps_per_frame
+    return targets[frame_start // steps_per_tick]
 
 
-def standing_height(angles_deg: np.ndarray, geo: Geometry, foot_radius_m: float) -> float:
-    """Hip height at which the lower foot sphere just touches the floor for these joint angles."""
+def servo_torques(error_rad: np.ndarray, speed_rad_s: np.ndarray, stall_nm: np.ndarray, no_load_rad_s: np.ndarray,
+                  dead_zone_rad: float, full_drive_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hobby servo's output torque and its drive fraction u in [-1, 1] (see the module docstring)."""
+    u = np.abs(error_rad) - dead_zone_rad
+    np.maximum(u, 0.0, out=u)
+    u *= np.sign(error_rad) / (full_drive_rad - dead_zone_rad)
+    np.minimum(u, 1.0, out=u)
+    np.maximum(u, -1.0, out=u)
+    tau = u - speed_rad_s / no_load_rad_s
+    tau *= stall_nm
+    np.minimum(tau, stall_nm, out=tau)
+    np.maximum(tau, -stall_nm, out=tau)
+    return tau, u
+
+
+def standing_height(angles_deg: np.ndarray, geo: Geometry, foot_length_m: float) -> float:
+    """Hip height at which the lowest corner of the lower stump just touches the floor for these joint angles."""
     lowest = []
     for leg in LEGS:
         hip = np.radians(angles_deg[JOINTS.index(f"{leg}_hip")])
         knee = angles_deg[JOINTS.index(f"{leg}_knee")]
         shin = hip - np.radians(180.0 - knee)
-        centre_z = -geo.thigh_m * np.cos(hip) - (geo.shin_m - foot_radius_m) * np.cos(shin)
-        lowest.append(centre_z - foot_radius_m)
+        sole_z = -geo.thigh_m * np.cos(hip) - geo.shin_m * np.cos(shin)
+        lowest.append(sole_z - 0.5 * foot_length_m * abs(np.sin(shin)))
     return float(-min(lowest))
 
 
@@ -141,60 +178,97 @@ class Simulator:
         self.geo, self.servos, self.settings = geo, dict(servos), settings
         self.model = build_model(geo, servos, settings, render_size=render_size)
         m = self.model
-        name = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
-        self.joint_qpos = np.array([m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS])
-        self.joint_dof = np.array([m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS])
-        self.boom = [m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("boom_x", "boom_z")]
-        pitch = name(mujoco.mjtObj.mjOBJ_JOINT, "pitch")
+        self._id = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
+        jid = lambda n: self._id(mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        self.joint_qpos = np.array([m.jnt_qposadr[jid(j)] for j in JOINTS])
+        self.joint_dof = np.array([m.jnt_dofadr[jid(j)] for j in JOINTS])
+        # the four joints are consecutive in the generated model: slices are views (the step loop's hot path)
+        for name in ("joint_qpos", "joint_dof"):
+            adr = getattr(self, name)
+            if np.array_equal(adr, np.arange(adr[0], adr[0] + len(JOINTS))):
+                setattr(self, name + "_slice", slice(int(adr[0]), int(adr[0]) + len(JOINTS)))
+            else:
+                setattr(self, name + "_slice", adr)
+        self.on_pole = settings.mount == "pole"
+        self.yaw = m.jnt_qposadr[jid("pole_yaw")] if self.on_pole else None
+        self.elevation = m.jnt_qposadr[jid("pole_elevation")] if self.on_pole else None
+        pitch = jid("pitch")
         self.pitch = None if pitch < 0 else m.jnt_qposadr[pitch]
-        self.foot_geoms = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot") for leg in LEGS])
-        self.foot_bodies = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{leg}_shin") for leg in LEGS])
-        self.hip_body = name(mujoco.mjtObj.mjOBJ_BODY, "hip")
-        self.shin_bodies = self.foot_bodies
-        self.soles = np.array([name(mujoco.mjtObj.mjOBJ_SITE, f"{leg}_sole") for leg in LEGS])
-        self.thighs = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{leg}_thigh") for leg in LEGS])
-        self.limits = np.array([servos[j].max_torque_nm for j in JOINTS])
-        self.speeds = np.array([servos[j].max_speed_rad_s for j in JOINTS])
-        self.start_height = float(m.body_pos[self.hip_body][2])
+        self.foot_geoms = np.array([self._id(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot") for leg in LEGS])
+        self.shin_bodies = np.array([self._id(mujoco.mjtObj.mjOBJ_BODY, f"{leg}_shin") for leg in LEGS])
+        self.thighs = np.array([self._id(mujoco.mjtObj.mjOBJ_BODY, f"{leg}_thigh") for leg in LEGS])
+        self.soles = np.array([self._id(mujoco.mjtObj.mjOBJ_SITE, f"{leg}_sole") for leg in LEGS])
+        self.torso = self._id(mujoco.mjtObj.mjOBJ_BODY, "torso")
+        self.hip_site = self._id(mujoco.mjtObj.mjOBJ_SITE, "hip")
+        self.stall = np.array([servos[j].max_torque_nm for j in JOINTS])
+        self.no_load = np.array([servos[j].max_speed_rad_s for j in JOINTS])
+        self.dead_zone = np.radians(settings.deadband_deg + settings.gear_play_deg / 2)
+        self.full_drive = np.radians(settings.full_drive_error_deg)
+        self.robot_bodies = np.array([b for b in range(m.nbody) if self._descends_from(b, self.torso)])
+        robot_mass = float(m.body_mass[self.robot_bodies].sum())
+        self.weight_n = GRAVITY_M_S2 * (robot_mass + (settings.pole_mass_kg / 2 if self.on_pole else 0.0))
+
+    def _descends_from(self, body: int, root: int) -> bool:
+        while body > 0:
+            if body == root:
+                return True
+            body = int(self.model.body_parentid[body])
+        return False
 
     def initial_state(self, angles_deg: np.ndarray):
-        """A fresh MjData with the joints at `angles_deg` and the lower foot touching the floor."""
+        """A fresh MjData with the joints at `angles_deg` and the lower stump's lowest corner 0.2 mm above the floor."""
         mujoco = self.mujoco
         d = mujoco.MjData(self.model)
         d.qpos[self.joint_qpos] = _mujoco_angles(angles_deg)
-        d.qpos[self.boom[1]] = standing_height(angles_deg, self.geo, self.settings.foot_radius_m) + 2e-4 - self.start_height
-        d.ctrl[:] = d.qpos[self.joint_qpos]
+        if self.on_pole:
+            pivot_z = self.geo.thigh_m + self.geo.shin_m
+            target = standing_height(angles_deg, self.geo, self.settings.foot_length_m) + 2e-4
+            d.qpos[self.elevation] = np.arcsin(np.clip((target - pivot_z) / self.settings.pole_length_m, -1, 1))
         mujoco.mj_forward(self.model, d)
         return d
 
+    def hip_state(self, d) -> tuple[float, float]:
+        """(distance along the path, hip height) of a state."""
+        if not self.on_pole:
+            return 0.0, STAND_HEIGHT_M
+        return float(self.settings.pole_length_m * d.qpos[self.yaw]), float(d.site_xpos[self.hip_site][2])
+
     def points(self, qpos: np.ndarray) -> np.ndarray:
-        """(N, 2, 3, 2): per leg hip, knee and sole (x, z) for each row of `qpos` (forward kinematics)."""
+        """(N, 2, 3, 2): per leg hip, knee and sole (path distance, height) for each row of `qpos`."""
         mujoco, m = self.mujoco, self.model
         d = mujoco.MjData(m)
         out = np.empty((len(qpos), 2, 3, 2))
         for k, q in enumerate(qpos):
             d.qpos[:] = q
             mujoco.mj_kinematics(m, d)
+            s, _ = self.hip_state(d)
+            hip = d.site_xpos[self.hip_site]
+            yaw = q[self.yaw] if self.on_pole else 0.0
+            tangent = np.array([np.cos(yaw), np.sin(yaw), 0.0])
             for leg in range(2):
-                out[k, leg, 0] = d.xpos[self.thighs[leg]][[0, 2]]
-                out[k, leg, 1] = d.xpos[self.shin_bodies[leg]][[0, 2]]
-                out[k, leg, 2] = d.site_xpos[self.soles[leg]][[0, 2]]
+                for p, pos in enumerate((d.xpos[self.thighs[leg]], d.xpos[self.shin_bodies[leg]], d.site_xpos[self.soles[leg]])):
+                    out[k, leg, p] = (s + float((pos - hip) @ tangent), pos[2])
         return out
 
-    def run(self, commands: Commands, *, fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0) -> Trajectory:
+    def run(self, commands: Commands, *, fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0,
+            disturbance: Disturbance | None = None, stop_after_fall_s: float | None = None) -> Trajectory:
+        """Simulate the commands; `stop_after_fall_s` ends the run that long after a fall (the disturbance scenarios)."""
         mujoco, m = self.mujoco, self.model
         dt = float(m.opt.timestep)
         spt = commands.tick_s / dt
         if abs(spt - round(spt)) > 1e-9 or round(spt) < 1:
             raise UserError(f"physics: the servo tick {commands.tick_s!r} s is not a whole number of {dt!r} s steps")
         spt = int(round(spt))
+        spf = int(round(self.settings.pwm_period_s / dt))
         n_steps = len(commands.angles_deg) * spt
         d = self.initial_state(commands.angles_deg[0])
-        max_step = self.speeds * dt if self.settings.slew_limit else None
-        setpoints = slew_limited_setpoints(_mujoco_angles(commands.angles_deg), d.qpos[self.joint_qpos], spt, max_step)
+        setpoints = pwm_setpoints(_mujoco_angles(commands.angles_deg), spt, spf)
 
         qpos = np.empty((n_steps, m.nq))
+        qvel = np.empty((n_steps, len(JOINTS)))
         torque = np.empty((n_steps, len(JOINTS)))
+        drive = np.empty((n_steps, len(JOINTS)))
+        hip_world = np.empty((n_steps, 3))
         contact = np.zeros((n_steps, 2), dtype=bool)
         normal = np.zeros((n_steps, 2))
         tangential = np.zeros((n_steps, 2))
@@ -203,44 +277,116 @@ class Simulator:
         jacp = np.zeros((3, m.nv))
         fell_at = None
         foot_of_geom = {int(g): k for k, g in enumerate(self.foot_geoms)}
-        hip_z, pitch = self.boom[1], self.pitch
-        low = fall_hip_height_m - self.start_height  # the boom_z coordinate of a fall
+        jq, jd = self.joint_qpos_slice, self.joint_dof_slice
+        stall, no_load, dz, full = self.stall, self.no_load, self.dead_zone, self.full_drive
+        shins = [int(b) for b in self.shin_bodies]
+        zeros3 = np.zeros(3)
+        push = self._push_schedule(disturbance, commands.t0_s, dt, n_steps)
+        slope = self._slope_forces(disturbance)
+        yaw_adr, pitch, hip_site = self.yaw, self.pitch, self.hip_site
+        end = n_steps
         for k in range(n_steps):
-            d.ctrl[:] = setpoints[k]
+            tau, u = servo_torques(setpoints[k] - d.qpos[jq], d.qvel[jd], stall, no_load, dz, full)
+            d.ctrl[:] = tau
+            if slope is not None or push is not None:
+                self._apply_external(d, slope, push[k] if push is not None else 0.0)
             mujoco.mj_step(m, d)
             qpos[k] = d.qpos
-            torque[k] = d.actuator_force
-            if d.ncon:
-                geoms = d.contact.geom
-                for c in range(d.ncon):
+            qvel[k] = d.qvel[jd]
+            torque[k] = tau
+            drive[k] = u
+            hip = d.site_xpos[hip_site]
+            hip_world[k] = hip
+            ncon = d.ncon
+            if ncon:
+                cons = d.contact
+                geoms, positions = cons.geom, cons.pos
+                centroid = [zeros3, zeros3]
+                count = [0, 0]
+                for c in range(ncon):
                     foot = foot_of_geom.get(int(geoms[c, 0]), foot_of_geom.get(int(geoms[c, 1])))
                     if foot is None:
                         continue
                     mujoco.mj_contactForce(m, d, c, force6)
                     contact[k, foot] = True
                     normal[k, foot] += force6[0]
-                    tangential[k, foot] += float(np.hypot(force6[1], force6[2]))
-                    mujoco.mj_jac(m, d, jacp, None, d.contact.pos[c], int(self.foot_bodies[foot]))
-                    slip[k, foot] = abs(float(jacp[0] @ d.qvel))
-            if fell_at is None and (d.qpos[hip_z] < low or (pitch is not None and abs(d.qpos[pitch]) > fall_pitch_rad)):
+                    tangential[k, foot] += math.hypot(force6[1], force6[2])
+                    centroid[foot] = centroid[foot] + positions[c]
+                    count[foot] += 1
+                if count[0] or count[1]:
+                    yaw = d.qpos[yaw_adr] if yaw_adr is not None else 0.0
+                    tx, ty = math.cos(yaw), math.sin(yaw)
+                    for foot in (0, 1):
+                        if count[foot]:
+                            mujoco.mj_jac(m, d, jacp, None, centroid[foot] / count[foot], shins[foot])
+                            v = jacp[:2] @ d.qvel
+                            slip[k, foot] = abs(v[0] * tx + v[1] * ty)
+            if fell_at is None and (hip[2] < fall_hip_height_m
+                                    or (pitch is not None and abs(d.qpos[pitch]) > fall_pitch_rad)):
                 fell_at = commands.t0_s + (k + 1) * dt
-        joint = _redbot_angles(qpos[:, self.joint_qpos])
+                if stop_after_fall_s is not None:
+                    end = min(n_steps, k + 1 + int(round(stop_after_fall_s / dt)))
+            if k + 1 >= end:
+                break
+        n = n_steps if end >= n_steps else max(spt, (end // spt) * spt)  # whole ticks
+        sl = slice(0, n)
+        joint = _redbot_angles(qpos[sl][:, jq])
+        L = self.settings.pole_length_m
+        heading = qpos[sl, yaw_adr] if yaw_adr is not None else np.zeros(n)
+        hip_xz = np.stack([L * heading if yaw_adr is not None else np.zeros(n), hip_world[sl, 2]], axis=1)
         return Trajectory(
-            t_s=commands.t0_s + dt * np.arange(1, n_steps + 1),
+            t_s=commands.t0_s + dt * np.arange(1, n + 1),
             dt_s=dt,
-            qpos=qpos,
-            hip_xz=np.stack([qpos[:, self.boom[0]], qpos[:, self.boom[1]] + self.start_height], axis=1),
-            pitch_rad=qpos[:, self.pitch] if self.pitch is not None else np.zeros(n_steps),
+            qpos=qpos[sl],
+            hip_xz=hip_xz,
+            hip_world=hip_world[sl],
+            heading_rad=heading,
+            pitch_rad=qpos[sl, pitch] if pitch is not None else np.zeros(n),
             joint_deg=joint,
-            setpoint_deg=_redbot_angles(setpoints),
-            command_deg=np.repeat(commands.angles_deg, spt, axis=0),
-            torque_nm=torque,
-            saturated=np.abs(torque) >= self.limits * (1 - 1e-9),
-            contact=contact,
-            normal_force_n=normal,
-            tangential_force_n=tangential,
-            slip_speed_m_s=slip * contact,
-            points_xz=self.points(qpos[spt - 1 :: spt]),
+            joint_speed_rad_s=qvel[sl],
+            setpoint_deg=_redbot_angles(setpoints[sl]),
+            command_deg=np.repeat(commands.angles_deg, spt, axis=0)[sl],
+            torque_nm=torque[sl],
+            saturated=np.abs(drive[sl]) >= 1.0,
+            contact=contact[sl],
+            normal_force_n=normal[sl],
+            tangential_force_n=tangential[sl],
+            slip_speed_m_s=slip[sl] * contact[sl],
+            points_xz=self.points(qpos[spt - 1 : n : spt]),
             fell_at_s=fell_at,
             steps_per_tick=spt,
+            weight_n=self.weight_n,
         )
+
+    # external actions ---------------------------------------------------------------------------------------------
+    def _push_schedule(self, dist: Disturbance | None, t0: float, dt: float, n_steps: int) -> np.ndarray | None:
+        if dist is None or dist.push_n_s == 0.0:
+            return None
+        if dist.push_duration_s <= 0:
+            raise UserError(f"physics disturbance: push_duration_s must be > 0, got {dist.push_duration_s!r}")
+        t = t0 + dt * np.arange(n_steps)  # the step's start time
+        on = (t >= dist.push_at_s - 1e-12) & (t < dist.push_at_s + dist.push_duration_s - 1e-12)
+        steps = int(on.sum())
+        return np.where(on, dist.push_n_s / (steps * dt) if steps else 0.0, 0.0)
+
+    def _slope_forces(self, dist: Disturbance | None) -> np.ndarray | None:
+        """Per robot body, the weight's component along the path (N) for the slope; gravity's normal part is set on the model."""
+        if dist is None or dist.slope_deg == 0.0:
+            self.model.opt.gravity[:] = (0.0, 0.0, -GRAVITY_M_S2)
+            return None
+        if not self.on_pole:
+            raise UserError("physics disturbance: a slope needs the robot on its pole (mount: pole)")
+        a = np.radians(dist.slope_deg)
+        self.model.opt.gravity[:] = (0.0, 0.0, -GRAVITY_M_S2 * np.cos(a))
+        return -GRAVITY_M_S2 * np.sin(a) * self.model.body_mass[self.robot_bodies]
+
+    def _apply_external(self, d, slope: np.ndarray | None, push_n: float) -> None:
+        yaw = d.qpos[self.yaw] if self.on_pole else 0.0
+        tangent = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        d.xfrc_applied[:] = 0.0
+        if slope is not None:
+            d.xfrc_applied[self.robot_bodies, :3] = slope[:, None] * tangent[None, :]  # MuJoCo applies it at each centre of mass
+        if push_n:  # at the hip axis: the force at the torso's centre of mass plus its moment about the hip
+            force = push_n * tangent
+            d.xfrc_applied[self.torso, :3] += force
+            d.xfrc_applied[self.torso, 3:] += np.cross(d.site_xpos[self.hip_site] - d.xipos[self.torso], force)

@@ -1,4 +1,4 @@
-"""Figures of the physics stage: the thesis GUI's torque plots, a contact run, the friction sweep."""
+"""Figures of the physics stage: the thesis GUI's torque plots, a contact run, the knee fault, the physics GA."""
 
 from __future__ import annotations
 
@@ -59,9 +59,10 @@ def plot_run(traj, title: str, path, seconds: float = 3.0) -> None:
     """A contact run: hip path, support, commanded vs achieved angles, servo torques vs limits."""
     t = traj.t_s
     sel = t <= t[0] + seconds
-    fig, ax = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
-    ax[0].plot(t[sel], traj.hip_xz[sel, 0], label="hip x (m)")
+    fig, ax = plt.subplots(5, 1, figsize=(10, 11), sharex=True)
+    ax[0].plot(t[sel], traj.hip_xz[sel, 0], label="distance along the path (m)")
     ax[0].plot(t[sel], traj.hip_xz[sel, 1], label="hip height (m)")
+    ax[0].plot(t[sel], traj.pitch_rad[sel], label="torso pitch (rad)")
     ax[0].legend(fontsize=8)
     ax[0].set(title=f"{title}: contact simulation, first {seconds:g} s")
     for k, leg in enumerate(("left", "right")):
@@ -74,20 +75,34 @@ def plot_run(traj, title: str, path, seconds: float = 3.0) -> None:
         ax[3].plot(t[sel], traj.torque_nm[sel, k], color=line.get_color(), label=joint)
     ax[2].set(ylabel="deg (dotted = command)")
     ax[2].legend(fontsize=7, ncol=4)
-    ax[3].set(ylabel="servo torque (N m)", xlabel="time (s)")
+    ax[3].set(ylabel="servo torque (N m)")
+    for k, leg in enumerate(("left", "right")):
+        ax[4].plot(t[sel], traj.contact[sel, k] + 1.5 * k, label=f"{leg} foot contact")
+    ax[4].set(ylabel="contact (offset)", xlabel="time (s)", yticks=[0, 1, 1.5, 2.5], yticklabels=["L off", "L on", "R off", "R on"])
     fig.tight_layout()
     _save(fig, path)
 
 
-def plot_friction_sweep(rows: Sequence[Mapping], gait: str, path) -> None:
-    mu = [r["friction"] for r in rows]
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
-    ax[0].plot(mu, [r["speed_m_s"] for r in rows], "o-", label="speed")
-    ax[0].plot(mu, [r["ideal_speed_m_s"] for r in rows], "k--", label="ideal no-slip speed")
-    ax[0].set(xlabel="friction coefficient", ylabel="m/s", title=f"{gait}: speed vs friction")
-    ax[0].legend(fontsize=8)
-    ax[1].plot(mu, [r["slip_per_m"] for r in rows], "o-", color="C3")
-    ax[1].set(xlabel="friction coefficient", ylabel="slip per metre walked", title="slip")
+def plot_knee_fault(runs: Mapping, fault: Mapping, path, *, start_s: float, seconds: float) -> None:
+    """Figure 45's effect per reading: the faulty knee's foot height and contact, the opposite hip's error, faulty vs correct."""
+    fig, ax = plt.subplots(3, len(runs), figsize=(6 * len(runs), 7.5), sharex="col", squeeze=False)
+    joint = fault["joint"]
+    leg = 1 if joint.startswith("right") else 0
+    other = 0 if leg == 1 else 2  # the opposite hip's column in JOINT_ORDER
+    for c, (pitch, (faulty, correct)) in enumerate(runs.items()):
+        for traj, name, style in ((correct, "correct", ":"), (faulty, f"{joint} {fault['commanded_deg']:g} -> "
+                                                                 f"{fault['reached_deg']:g} deg", "-")):
+            sel = (traj.t_s >= start_s) & (traj.t_s <= start_s + seconds)
+            ticks = traj.t_s[traj.steps_per_tick - 1::traj.steps_per_tick][: len(traj.points_xz)]
+            tsel = (ticks >= start_s) & (ticks <= start_s + seconds)
+            ax[0, c].plot(ticks[tsel], 1000 * traj.points_xz[tsel, leg, 2, 1], style, label=name)
+            ax[1, c].plot(traj.t_s[sel], traj.contact[sel, leg] + (0.05 if style == "-" else 0), style, label=name)
+            ax[2, c].plot(traj.t_s[sel], traj.joint_deg[sel, other] - traj.setpoint_deg[sel, other], style, label=name)
+        ax[0, c].set(title=f"pitch {pitch}", ylabel=f"{JOINT_ORDER[leg * 2].split('_')[0]} sole height (mm)")
+        ax[1, c].set(ylabel="foot contact (0/1)")
+        ax[2, c].set(ylabel=f"{JOINT_ORDER[other]} achieved - setpoint (deg)", xlabel="time (s)")
+        ax[0, c].legend(fontsize=7)
+    fig.suptitle("The knee transfer fault (thesis Figure 45): swing foot skims the floor, the opposite hip bumps")
     fig.tight_layout()
     _save(fig, path)
 

@@ -30,6 +30,7 @@ class Geometry:
     hip_mass_kg: float = 0.100
     thigh_mass_kg: float = 0.055
     shin_mass_kg: float = 0.031
+    hip_section_m: float = 0.080  # the supporting hip section's height above the hip axis (the physics torso)
 
 
 _LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
@@ -43,12 +44,14 @@ def load_geometry(path: str | Path) -> Geometry:
     from cpg.io.tables import read_table
 
     # "value" is text here: rows without a symbol may hold ranges such as "0.5-3"
-    df = read_table(path, ("symbol", "value", "unit"), text=("symbol", "value", "unit"))
+    df = read_table(path, ("quantity", "symbol", "value", "unit"), text=("quantity", "symbol", "value", "unit"))
     needed = ("l1", "l2", "l3", "m1", "m2", "m3")
     values = {}
     for k, row in enumerate(df.itertuples(index=False)):
         key = row.symbol.strip() if isinstance(row.symbol, str) else ""
-        if key not in needed:
+        if not key and isinstance(row.quantity, str) and row.quantity.strip() == "hip section height":
+            key = "hip_section"
+        if key not in needed + ("hip_section",):
             continue
         where = f"{path}: row {k + 2} (symbol {key})"
         if key in values:
@@ -56,14 +59,15 @@ def load_geometry(path: str | Path) -> Geometry:
         value = pd.to_numeric(pd.Series([row.value]), errors="coerce").iloc[0]
         if pd.isna(value) or not np.isfinite(value):
             raise UserError(f"{where}, column 'value': {row.value!r} is not a finite number")
-        units = _LENGTH_UNITS if key.startswith("l") else _MASS_UNITS
+        units = _LENGTH_UNITS if key.startswith(("l", "hip")) else _MASS_UNITS
         if row.unit not in units:
             raise UserError(f"{where}, column 'unit': {row.unit!r} is not one of {', '.join(units)}")
         values[key] = float(value) * units[row.unit]
     missing = [k for k in needed if k not in values]
     if missing:
         raise UserError(f"{path}: missing geometry symbol(s) {', '.join(missing)}")
-    return Geometry(values["l1"], values["l1"], values["l2"], values["l3"], values["m1"], values["m2"], values["m3"])
+    return Geometry(values["l1"], values["l1"], values["l2"], values["l3"], values["m1"], values["m2"], values["m3"],
+                    values.get("hip_section", Geometry.hip_section_m))  # optional row: older tables lack it
 
 
 @dataclass

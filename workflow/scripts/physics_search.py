@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 
 from cpg.physics import Simulator
-from cpg.physics.evaluate import json_ready, settings_from_config
+from cpg.physics.evaluate import json_ready, run_duration_s, settings_from_config
 from cpg.physics.gaits import load_gait
 from cpg.physics.search import search_readout
 from cpg.pipeline import setup
@@ -17,8 +17,8 @@ cfg = smk.config["physics"]
 f = float(smk.wildcards.f)
 geo = load_geometry(smk.input.geometry)
 servos = load_servos(smk.input.servos, cfg["supply_v"])
-sim = Simulator(geo, servos, settings_from_config(cfg))
-base = load_gait(cfg["commands"], smk.params.path, f, cfg["duration_s"])
+sim = Simulator(geo, servos, settings_from_config(cfg, pitch=cfg["search"]["pitch"]))
+base = load_gait(cfg["commands"], smk.params.path, f, run_duration_s(cfg, f))
 seed = int(cfg["search"]["seed"]) + int(round(1000 * f))  # one stream per frequency
 result = search_readout(sim, base, f, geo, servos, cfg, seed)
 for name, d in result["designs"].items():
