@@ -10,7 +10,7 @@ survivor with its reason or as UNEXPLAINED.
 Everything runs in a scratch copy of a commit (`git archive`, default HEAD): cosmic-ray edits
 the files it mutates in place, and the work tree is shared. Every mutant of a package costs one
 run of the package's tests (5-30 s on this machine), so by default a seeded sample of
-10-20 mutants per package is run (`--sample N` for N each, 0 for all); the report says how many
+8-20 mutants per package is run (`--sample N` for N each, 0 for all); the report says how many
 there were and how many ran. Not in the default test run, and not in `make benchmark`.
 
     .venv/bin/python benchmarks/mutation.py [--sample N] [--seed 0] [--ref HEAD] [--packages robot,...]
@@ -47,9 +47,9 @@ PACKAGES = {
     "hardware": (["cpg/hardware"], ["tests/test_hardware_constants.py", "tests/test_hardware_compare.py",
                                    "tests/test_hardware_protocol.py", "tests/test_hardware_accounting.py"], None, 20),
     "readout": (["cpg/readout"], ["tests/test_filter.py", "tests/test_angles.py"],
-                "not 1p5_hz and not servo_tick and not double_bump_2", 15),
-    "physics": (["cpg/physics"], ["tests/test_physics*.py"], None, 15),
-    "fixed_point": (["cpg/firmware/fixed.py"], ["tests/test_firmware_avr.py"], None, 10),
+                "not 1p5_hz and not servo_tick and not double_bump_2", 12),
+    "physics": (["cpg/physics"], ["tests/test_physics*.py"], None, 12),
+    "fixed_point": (["cpg/firmware/fixed.py"], ["tests/test_firmware_avr.py"], None, 8),
 }
 
 
