@@ -21,8 +21,9 @@ The readout's two-stage low-pass (thesis chapter 11, Figure 29; docs/model.md#th
 
 Who calls them: the batched GA kernel (`cpg.sim.kernel`), the numba controller backend
 (`cpg.sim.stepper`), the streaming simulator (`cpg.sim.stream`), the fixed-point range analysis
-(`cpg.firmware.ranges`), the stepped-input demo (`cpg.protocols.half_centre`) and the batched
-filter (`cpg.readout.filter`). The plain-Python oracle (`cpg.sim.reference`) is written apart on
+(`cpg.firmware.ranges`), the RK4 check and the stepped-input demo (`cpg.protocols.half_centre`),
+the batched filter (`cpg.readout.filter`) and the human fitness' fused readout
+(`cpg.protocols.human.fitness`: `rc_stages`, `constant_alpha`). The plain-Python oracle (`cpg.sim.reference`) is written apart on
 purpose: the tests compare every engine with it bit for bit in float64.
 
 Floating point. Each function is the oracle's expression, operation for operation and in the same
