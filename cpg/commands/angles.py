@@ -115,8 +115,9 @@ def run(args) -> int:
     names = np.array(ctl.network.names, dtype=object)
     tick_s = ctl.steps_per_tick * ctl.network.h
     columns = ["tick", "time_s"] + [f"{name}_deg" for name in ctl.joint_names]
-    with CsvWriter(out / "angles.csv", columns, "angles CSV") as angles, \
-            CsvWriter(out / "spikes.csv", ["step", "neuron"], "spikes CSV") as spikes, \
+    # angles.csv is renamed into place first: if that fails, spikes.csv (still a temporary file) goes too
+    with CsvWriter(out / "spikes.csv", ["step", "neuron"], "spikes CSV") as spikes, \
+            CsvWriter(out / "angles.csv", columns, "angles CSV") as angles, \
             Progress(n_ticks, f"{ctl.name}: ticks") as progress:
         done = 0
         while done < n_ticks:
