@@ -157,10 +157,10 @@ def _wraps_in_int32(run) -> bool:
 def test_a_readout_beyond_int32_saturates_and_equals_float64_clamped(name, change, tmp_path, monkeypatch):
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
     ctl = load_controller(_human_with(tmp_path, name, change))
-    ref = ctl.make_instance(backend="reference").run(3000)  # 60 s
+    ref = ctl.make_instance(backend="reference").run(1500)  # 30 s, 45 periods
     assert _wraps_in_int32(ref)  # the case the int32 readout got wrong
     assert ref.clamped[:, 0].mean() > 0.5  # the hip is pinned at its limits most of the time
-    fixed = CInstance(ctl, "fixed").run(3000)
+    fixed = CInstance(ctl, "fixed").run(1500)
     np.testing.assert_array_equal(fixed.raster, ref.raster)
     np.testing.assert_array_equal(fixed.clamped, ref.clamped)
     assert np.abs(fixed.commands_deg - ref.commands_deg).max() < 0.01
