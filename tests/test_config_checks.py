@@ -186,3 +186,15 @@ def test_the_shipped_data_files_pass():
         assert check_data_files(yaml.safe_load(CONFIG.read_text())) >= 15
     finally:
         os.chdir(here)
+
+
+def test_a_human_start_filter_outside_the_gas_search_space_is_refused_by_the_dry_run(tmp_path):
+    """The GA's gene bounds keep fc below Nyquist (tests/test_gene_bounds.py); a start outside them would
+    make the human job refuse it only after reading the gait cycle."""
+    table = (ROOT / "data" / "thesis" / "table16_human_controller.csv").read_text().splitlines(True)
+    bad = tmp_path / "table16.csv"
+    bad.write_text("".join(line.replace("fc1_hz,15,", "fc1_hz,300,") for line in table))
+    assert bad.read_text() != "".join(table)
+    with pytest.raises(UserError, match=r"table16.csv: row \d+, column 'initial_hip_and_knee': fc1_hz = 300.0 Hz is "
+                                         r"outside the GA's search space \(0, 250\) Hz"):
+        check_pipeline_config(CONFIG, overrides={"human": {"initial_genes": str(bad)}})

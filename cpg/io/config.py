@@ -186,6 +186,7 @@ def check_pipeline_config(default_path: str | Path = DEFAULT_CONFIG, configfiles
         _merge(merged, data)
     validate_config(merged, schema_path, Sources(layers))
     check_data_files(merged, Sources(layers))
+    check_human_start(merged, Sources(layers))
     return merged
 
 
@@ -470,6 +471,27 @@ def _check_canonical_frequencies(config: Mapping[str, Any], fail) -> None:
             raise fail(["canonical", "frequencies_hz"],
                        f"{', '.join(f'{f:g}' for f in missing)} Hz not in {where} "
                        f"(it has {', '.join(f'{f:g}' for f in sorted(available))} Hz)")
+
+
+def check_human_start(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG) -> None:
+    """The human GA's start filter (`human.initial_genes`) must lie in its search space, 0 < fc < 1/(2h)
+    (`cpg.protocols.human.evolve.gene_bounds`): the job would refuse it after reading the gait cycle.
+    Read with the plain table reader: the human modules' import (numba) would cost every dry run 0.9 s."""
+    from cpg.io.tables import read_records, record_number
+
+    hu = config["human"]
+    path = Path(hu["initial_genes"])
+    if not path.is_file():
+        return  # made by an earlier job, or missing: Snakemake says so
+    nyquist = 1.0 / (2.0 * DEFAULT_H)
+    for line, rec in read_records(path, ["parameter"]):
+        if rec.get("parameter") in ("fc1_hz", "fc2_hz") and hu["initial_column"] in rec:
+            fc = record_number(path, line, rec, hu["initial_column"])
+            if not 0 < fc < nyquist:
+                origin = source if isinstance(source, str) else source.of(["human", "initial_genes"])
+                raise UserError(f"{path}: row {line}, column {hu['initial_column']!r}: {rec['parameter']} = {fc!r} Hz is "
+                                f"outside the GA's search space (0, {nyquist:g}) Hz, below the {DEFAULT_H:g} s step's "
+                                f"Nyquist frequency (named by {origin}: human.initial_genes)")
 
 
 def check_data_files(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFIG, under: str = "data") -> int:
