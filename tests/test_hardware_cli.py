@@ -133,3 +133,43 @@ def test_the_hosts_mechanical_stops_are_the_firmwares():
 
     assert cdeg("LINK_MECH_MIN_CDEG") == [round(joint_range_deg(j)[0] * 100) for j in JOINTS]
     assert cdeg("LINK_MECH_MAX_CDEG") == [round(joint_range_deg(j)[1] * 100) for j in JOINTS]
+
+
+from hypothesis import example, given, settings, strategies as st  # noqa: E402
+
+_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30), st.booleans(),
+                    st.none(), st.text(max_size=8), st.lists(st.integers(), max_size=2),
+                    st.sampled_from(["-0.0", "1e400", ".nan", "0x10", "!!python/none", "{a: 1}", "[1, 2]"]))
+_JOINT_KEYS = st.sampled_from(["left_hip", "left_knee", "right_hip", "right_knee", "left_elbow", "left_hip"])
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(entries=st.lists(st.tuples(_JOINT_KEYS, st.dictionaries(st.sampled_from(["gain", "offset_deg", "bias"]), _VALUES,
+                                                                max_size=3)), max_size=6),
+       noise=st.one_of(st.none(), st.binary(min_size=1, max_size=40)))
+@example(entries=[(j, {"gain": 1.25, "offset_deg": -20.0}) for j in ("left_hip", "left_knee", "right_hip", "right_knee")],
+         noise=None)
+def test_any_damaged_calibration_is_read_or_refused_in_one_user_error(tmp_path_factory, entries, noise):
+    """A calibration file as a user might damage it: read into four joints within the firmware's ranges,
+    or refused with a UserError naming the file (never another exception)."""
+    import yaml as pyyaml
+
+    from cpg.errors import UserError
+    from cpg.hardware.calibrate import GAIN_RANGE, MAX_OFFSET_DEG, load_calibration
+
+    lines = [CAL_HEADER.rstrip("\n")]
+    for joint, values in entries:
+        body = ", ".join(f"{k}: {v if isinstance(v, str) else pyyaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}"
+                         for k, v in values.items())
+        lines.append(f"  {joint}: {{{body}}}")
+    path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
+    data = ("\n".join(lines) + "\n").encode()
+    path.write_bytes(data if noise is None else data[: len(data) // 2] + noise + data[len(data) // 2:])
+    try:
+        joints = load_calibration(path)
+    except UserError as exc:
+        assert str(path) in str(exc) and "\n" not in str(exc)
+        return
+    assert sorted(joints) == sorted(["left_hip", "left_knee", "right_hip", "right_knee"])
+    for v in joints.values():
+        assert GAIN_RANGE[0] <= v["gain"] <= GAIN_RANGE[1] and abs(v["offset_deg"]) <= MAX_OFFSET_DEG
