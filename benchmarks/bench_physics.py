@@ -114,7 +114,7 @@ def main() -> None:
         f"{meta['load_average_1min']:.2f} at the end (the machine is shared). Best / median of {REPEATS}.",
         "",
         "| workload | simulated s | simulated s per wall s (best) | (median) | simulated s per CPU s (best) | CPU per simulated s vs mj_step + servo |",
-        "| --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results.items():
         lines.append(f"| {name} | {r['simulated_s']:.2f} | {r['sim_s_per_wall_s_best']:.1f} | {r['sim_s_per_wall_s_median']:.1f} | "

@@ -23,6 +23,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.robot import JOINTS
 
+from .metrics import debounced
 from .simulate import Commands, Trajectory
 
 
@@ -59,11 +60,13 @@ def miscaled(commands: Commands, joint: str, commanded_deg: float, reached_deg: 
 
 
 def knee_fault_effect(faulty: Trajectory, correct: Trajectory, swing: np.ndarray, *, period_s: float, swing_leg: int = 1,
-                      other_hip: int = 0, after_s: float = 0.1, settle_s: float = 0.5) -> dict[str, float]:
+                      other_hip: int = 0, after_s: float = 0.1, settle_s: float = 0.5,
+                      debounce_s: float = 0.03) -> dict[str, float]:
     """Scuffs of the swing leg, and the other hip's bump after each, faulty vs correct run on one time axis.
 
     `swing` (steps, 2): the commands hold the foot in swing (the intended gait: the correct commands).
-    A scuff is a contact onset of the swing leg's foot while it is commanded in swing. The other hip gets
+    A scuff is a contact onset (debounced as the verdict's landings) of the swing leg's foot while it is
+    commanded in swing. The other hip gets
     the same commands in both runs, so its angle difference (faulty - correct) is what the fault did to it;
     the bump is that difference's rise within `after_s` after each faulty-run scuff, averaged over the
     scuffs, against the same statistic half a period later (no scuff there: the control).
@@ -72,7 +75,7 @@ def knee_fault_effect(faulty: Trajectory, correct: Trajectory, swing: np.ndarray
     start = int(round(settle_s / faulty.dt_s))
 
     def onsets(traj):
-        c = traj.contact[:n, swing_leg]
+        c = debounced(traj.contact[:n], traj.dt_s, debounce_s)[:, swing_leg]
         on = np.zeros(n, dtype=bool)
         on[1:] = c[1:] & ~c[:-1]
         on[:start] = False
@@ -142,16 +145,20 @@ def validation_rows(summaries: Sequence[Mapping[str, Any]], runs: Mapping[str, M
         k = runs.get(f"knee_fault_{pitch}")
         if k is not None:
             e = k["effect"]
-            ok = (e["scuffs_per_s_faulty"] > e["scuffs_per_s_correct"] and e["other_hip_bump_deg"] > 0.5
-                  and e["other_hip_bump_deg"] > 2 * e["other_hip_bump_control_deg"])
+            fell = k["metrics"]["fell"]
+            when = f" (the faulty run fell at {k['metrics']['fell_at_s']:.1f} s)" if fell else ""
             rows.append({"reading": f"pitch {pitch}",
-                         "observation": "Knee commanded 120 deg reaching 140 (Figure 45): the swing foot skims the floor, "
-                                        "the opposite hip bumps at each trip",
-                         "model": f"swing-foot scuffs {e['scuffs_per_s_faulty']:.2f}/s (correct {e['scuffs_per_s_correct']:.2f}/s); "
-                                  f"lowest swing sole {e['swing_clearance_min_mm_faulty']:.1f} mm (correct "
-                                  f"{e['swing_clearance_min_mm_correct']:.1f}); opposite hip rises {e['other_hip_bump_deg']:.2f} deg "
-                                  f"within 0.1 s of a scuff (half a period later: {e['other_hip_bump_control_deg']:.2f})",
-                         "agrees": _yes(ok)})
+                         "observation": "Knee commanded 120 deg reaching 140 (Figure 45): the swing foot skims the floor",
+                         "model": f"swing-foot scuffs {e['scuffs_per_s_faulty']:.2f}/s (correct knee {e['scuffs_per_s_correct']:.2f}/s); "
+                                  f"median lowest swing sole {e['swing_clearance_min_mm_faulty']:.1f} mm (correct "
+                                  f"{e['swing_clearance_min_mm_correct']:.1f} mm){when}",
+                         "agrees": _yes(not fell and e["scuffs_per_s_faulty"] > 2 * e["scuffs_per_s_correct"]
+                                        and e["swing_clearance_min_mm_faulty"] < e["swing_clearance_min_mm_correct"])})
+            rows.append({"reading": f"pitch {pitch}",
+                         "observation": "... and each time it trips the opposite (left) hip angle rises briefly (Figure 45)",
+                         "model": f"left hip (faulty - correct run) rises {e['other_hip_bump_deg']:.2f} deg within 0.1 s of a "
+                                  f"scuff; half a period later {e['other_hip_bump_control_deg']:.2f} deg{when}",
+                         "agrees": _yes(not fell and e["other_hip_bump_deg"] > 2 * e["other_hip_bump_control_deg"])})
         p = pushes.get(pitch)
         if p is not None:
             ok = p["smallest_survival_pct"] <= 50.0

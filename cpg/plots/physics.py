@@ -84,25 +84,32 @@ def plot_run(traj, title: str, path, seconds: float = 3.0) -> None:
 
 
 def plot_knee_fault(runs: Mapping, fault: Mapping, path, *, start_s: float, seconds: float) -> None:
-    """Figure 45's effect per reading: the faulty knee's foot height and contact, the opposite hip's error, faulty vs correct."""
+    """Figure 45's effect per reading: the faulty knee's foot height and contact, the opposite hip's deviation.
+
+    `runs`: reading -> (faulty, correct) trajectories on one time axis; a run that fell early is shown from its start.
+    """
     fig, ax = plt.subplots(3, len(runs), figsize=(6 * len(runs), 7.5), sharex="col", squeeze=False)
     joint = fault["joint"]
     leg = 1 if joint.startswith("right") else 0
     other = 0 if leg == 1 else 2  # the opposite hip's column in JOINT_ORDER
     for c, (pitch, (faulty, correct)) in enumerate(runs.items()):
-        for traj, name, style in ((correct, "correct", ":"), (faulty, f"{joint} {fault['commanded_deg']:g} -> "
-                                                                 f"{fault['reached_deg']:g} deg", "-")):
-            sel = (traj.t_s >= start_s) & (traj.t_s <= start_s + seconds)
+        end = min(faulty.t_s[-1], correct.t_s[-1])
+        t0 = max(faulty.t_s[0], min(start_s, end - seconds))
+        n = min(len(faulty.t_s), len(correct.t_s))
+        sel = (faulty.t_s[:n] >= t0) & (faulty.t_s[:n] <= t0 + seconds)
+        for traj, name, style in ((correct, "correct knee", ":"),
+                                  (faulty, f"{joint} {fault['commanded_deg']:g} -> {fault['reached_deg']:g} deg", "-")):
             ticks = traj.t_s[traj.steps_per_tick - 1::traj.steps_per_tick][: len(traj.points_xz)]
-            tsel = (ticks >= start_s) & (ticks <= start_s + seconds)
-            ax[0, c].plot(ticks[tsel], 1000 * traj.points_xz[tsel, leg, 2, 1], style, label=name)
-            ax[1, c].plot(traj.t_s[sel], traj.contact[sel, leg] + (0.05 if style == "-" else 0), style, label=name)
-            ax[2, c].plot(traj.t_s[sel], traj.joint_deg[sel, other] - traj.setpoint_deg[sel, other], style, label=name)
-        ax[0, c].set(title=f"pitch {pitch}", ylabel=f"{JOINT_ORDER[leg * 2].split('_')[0]} sole height (mm)")
+            tsel = (ticks >= t0) & (ticks <= t0 + seconds)
+            ax[0, c].plot(ticks[tsel], 1000 * traj.points_xz[: len(ticks)][tsel, leg, 2, 1], style, label=name)
+            ax[1, c].plot(traj.t_s[:n][sel], traj.contact[:n][sel, leg] + (0.05 if style == "-" else 0), style, label=name)
+        ax[2, c].plot(faulty.t_s[:n][sel], faulty.joint_deg[:n][sel, other] - correct.joint_deg[:n][sel, other], color="C1")
+        fell = f", faulty run fell at {faulty.fell_at_s:.2f} s" if faulty.fell_at_s is not None else ""
+        ax[0, c].set(title=f"pitch {pitch}{fell}", ylabel=f"{'right' if leg else 'left'} sole height (mm)")
         ax[1, c].set(ylabel="foot contact (0/1)")
-        ax[2, c].set(ylabel=f"{JOINT_ORDER[other]} achieved - setpoint (deg)", xlabel="time (s)")
+        ax[2, c].set(ylabel=f"{JOINT_ORDER[other]}: faulty - correct run (deg)", xlabel="time (s)")
         ax[0, c].legend(fontsize=7)
-    fig.suptitle("The knee transfer fault (thesis Figure 45): swing foot skims the floor, the opposite hip bumps")
+    fig.suptitle("The knee transfer fault (thesis Figure 45): the swing foot skims the floor, the opposite hip bumps")
     fig.tight_layout()
     _save(fig, path)
 

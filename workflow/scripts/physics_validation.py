@@ -55,7 +55,8 @@ for pitch in smk.params.readings:
     steps = fault_run.trajectory.steps_per_tick
     swing = np.repeat(commanded_swing(Commands(dspic.angles_deg[:n_fault], dspic.tick_s), geo,
                                       cfg["verdict"]["swing_clearance_m"]), steps, axis=0)
-    effect = knee_fault_effect(fault_run.trajectory, correct, swing, period_s=1.0 / f_dspic, settle_s=cfg["settle_s"])
+    effect = knee_fault_effect(fault_run.trajectory, correct, swing, period_s=1.0 / f_dspic, settle_s=cfg["settle_s"],
+                               debounce_s=cfg["verdict"]["debounce_s"])
     runs[f"knee_fault_{pitch}"] = {**summary(fault_run, "knee_fault", f_dspic, pitch), "effect": effect}
     log(f"knee fault {pitch}: {effect}")
     meta = run_metadata("physics", smk.config, None, {"gait": "knee_fault", "frequency_hz": f_dspic, "pitch": pitch},
