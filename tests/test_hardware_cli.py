@@ -173,3 +173,35 @@ def test_any_damaged_calibration_is_read_or_refused_in_one_user_error(tmp_path_f
     assert sorted(joints) == sorted(["left_hip", "left_knee", "right_hip", "right_knee"])
     for v in joints.values():
         assert GAIN_RANGE[0] <= v["gain"] <= GAIN_RANGE[1] and abs(v["offset_deg"]) <= MAX_OFFSET_DEG
+
+
+_CELLS = st.one_of(st.floats(min_value=-400, max_value=400), st.sampled_from(["", "x", "nan", "inf", "1e400", '"1,2"', "-0"]))
+
+
+@settings(max_examples=120, deadline=None, derandomize=True)
+@given(header=st.lists(st.sampled_from(["left_hip_deg", "left_knee_deg", "right_hip_deg", "right_knee_deg", "tick"]),
+                       min_size=0, max_size=6),
+       rows=st.lists(st.lists(_CELLS, min_size=0, max_size=6), max_size=5),
+       noise=st.one_of(st.none(), st.binary(min_size=1, max_size=20)))
+@example(header=["left_hip_deg", "left_knee_deg", "right_hip_deg", "right_knee_deg"], rows=[[10.0, 150.0, -10.0, 170.0]],
+         noise=None)
+def test_any_damaged_playback_table_is_read_or_refused_in_one_user_error(tmp_path_factory, header, rows, noise):
+    """What the robot is sent: a table inside the mechanical stops, or one UserError naming the file."""
+    from cpg.errors import UserError
+    from cpg.hardware.plan import joint_range_deg, load_table
+    from cpg.hardware.protocol import JOINTS
+
+    text = ",".join(header) + "\n" + "".join(",".join(map(str, r)) + "\n" for r in rows)
+    data = text.encode() if noise is None else text.encode()[: len(text) // 2] + noise + text.encode()[len(text) // 2:]
+    path = tmp_path_factory.mktemp("table") / "table.csv"
+    path.write_bytes(data)
+    try:
+        plan = load_table(path)
+    except UserError as exc:
+        assert str(path) in str(exc) and "\n" not in str(exc)
+        return
+    assert len(plan.angles_deg) > 0 and np.all(np.isfinite(plan.angles_deg))
+    for k, j in enumerate(JOINTS):
+        lo, hi = joint_range_deg(j)
+        assert np.all((plan.angles_deg[:, k] >= lo) & (plan.angles_deg[:, k] <= hi))
+    plan.table_cdeg()
