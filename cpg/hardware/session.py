@@ -272,7 +272,7 @@ def run_session(
         journal.close()
     outcome = RunOutcome(out, tracker.received, tracker.lost, tracker.gaps, ended, robot_stopped, error)
     if start_tick is None:  # refused before START: whatever the robot streamed was no part of this run
-        outcome.error = outcome.error or "the run never started"
+        outcome.error = outcome.error or f"the run never started ({ended})"
     elif record and not journal.failed:
         try:
             outcome.files = finalise(out, metadata_extra=metadata_extra)
