@@ -305,3 +305,7 @@ def test_physics_recording_round_trip(sim, tmp_path):
         np.testing.assert_array_equal(rec.scalars["/physics/commands"].values[joint], traj.command_deg[ticks, k])
     np.testing.assert_array_equal(rec.scalars["/physics/contacts"].values["left_normal_N"], traj.normal_force_n[ticks, 0])
     np.testing.assert_array_equal(rec.legs["left"][:, 2], traj.points_xz[:, 0, 2])  # sole positions
+    switches = rec.scalars["/physics/switches"].values
+    np.testing.assert_array_equal(switches["left_foot"], (traj.normal_force_n[ticks, 0] > 0.1).astype(float))
+    assert set(np.unique(switches["right_foot"])) <= {0.0, 1.0}
+    np.testing.assert_allclose(rec.scalars["/physics/body"].values["pitch_deg"], np.degrees(traj.pitch_rad[ticks]))

@@ -1,0 +1,109 @@
+"""Disturbance scenarios and validation helpers (cpg.physics.disturbance, cpg.physics.validation)."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cpg.errors import UserError
+from cpg.physics import Commands, PhysicsSettings, Simulator
+from cpg.physics.disturbance import run_scenarios, scenario_duration_s, scenario_set, survival_table
+from cpg.physics.simulate import Disturbance
+from cpg.physics.validation import dspic_commands, miscaled
+from cpg.robot import JOINTS, load_geometry, load_servos
+
+ROOT = Path(__file__).resolve().parents[1]
+GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
+SERVOS = load_servos(ROOT / "data" / "thesis" / "table01_servos.csv")
+STRAIGHT = {"left_hip": 0.0, "left_knee": 180.0, "right_hip": 0.0, "right_knee": 180.0}
+CFG = {"seed": 21, "push_after_s": 1.0, "push_strides": 3, "push_phases": 8, "push_duration_s": 0.02,
+       "push_n_s": [0.02, -0.1], "after_push_s": 1.0, "slopes_deg": [5.0, -5.0], "frictions": [0.3, 1.0],
+       "payload_fractions": [0.5, 1.0], "step_down_m": 0.01, "step_at_m": 0.1}
+
+
+def test_scenario_set_is_complete_seeded_and_deterministic():
+    a = scenario_set(CFG, 1.5, 0.02, 0.212)
+    kinds = [s.kind for s in a]
+    assert kinds.count("nominal") == 1 and kinds.count("push") == 16 and kinds.count("slope") == 2
+    assert kinds.count("friction") == 2 and kinds.count("payload") == 2 and kinds.count("step") == 1
+    again = scenario_set(CFG, 1.5, 0.02, 0.212)
+    assert [s.disturbance for s in a] == [s.disturbance for s in again]
+    pushes = [s for s in a if s.kind == "push"]
+    period = 1 / 1.5
+    for s in pushes:  # in one of the 3 strides after 1 s, at its phase
+        stride = (s.disturbance.push_at_s - 0.02 - 1.0) / period - s.phase
+        assert stride == pytest.approx(round(stride), abs=1e-9) and 0 <= round(stride) < 3
+    other = scenario_set({**CFG, "seed": 22}, 1.5, 0.02, 0.212)
+    assert [s.disturbance for s in other] != [s.disturbance for s in a]  # the seed picks the strides
+    payload = [s for s in a if s.kind == "payload"]
+    assert [s.settings["payload_kg"] for s in payload] == pytest.approx([0.106, 0.212])
+    assert scenario_duration_s(CFG, 0.5) == pytest.approx(1.0 + 4 * 2.0 + 1.0)
+    with pytest.raises(UserError, match="frequency"):
+        scenario_set(CFG, 0.0, 0.0, 0.2)
+
+
+def test_a_push_gives_the_pole_and_robot_its_angular_momentum():
+    # lifted clear of the floor, no gravity, the servos holding the legs straight: an impulse J along the path at
+    # the hip (radius r = L cos e from the yaw axis) spins pole and robot about the vertical through the pivot,
+    # I omega = J r with I = m_pole r^2 / 3 + m_robot r^2 (the robot about a point at r: its own extent is
+    # 30 mm laterally, a 0.1 % correction)
+    import mujoco
+
+    from cpg.physics.simulate import _mujoco_angles, servo_torques
+
+    sim = Simulator(GEO, SERVOS, PhysicsSettings())
+    m = sim.model
+    m.opt.gravity[:] = 0.0
+    cmd = Commands.constant(STRAIGHT, 0.2)
+    d = sim.initial_state(cmd.angles_deg[0])
+    e = 0.1
+    d.qpos[sim.elevation] = e  # 10 cm up
+    mujoco.mj_forward(m, d)
+    push = Disturbance(push_n_s=0.05, push_at_s=0.05, push_duration_s=0.02)
+    dt = m.opt.timestep
+    schedule = sim._push_schedule(push, cmd.t0_s, dt, 200)
+    assert schedule.sum() * dt == pytest.approx(0.05)  # the impulse is J exactly
+    hold = _mujoco_angles(cmd.angles_deg[0])
+    for k in range(200):
+        d.ctrl[:] = servo_torques(hold - d.qpos[sim.joint_qpos], d.qvel[sim.joint_dof], sim.stall, sim.no_load,
+                                  sim.dead_zone, sim.full_drive)[0]
+        sim._apply_external(d, None, schedule[k])
+        mujoco.mj_step(m, d)
+    r = 1.0 * math.cos(e)
+    omega = d.qvel[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "pole_yaw")]]
+    assert omega == pytest.approx(0.05 * r / (0.2 * r**2 / 3 + 0.212 * r**2), rel=0.01)
+
+
+def test_scenarios_judge_survival_on_a_standing_robot():
+    # pitch free, standing: 0.01 N s is below the stumps' tipping limit (0.03 N s, test_physics_model), 0.1 above
+    cfg = {**CFG, "push_n_s": [0.01, 0.1], "push_phases": 1, "push_strides": 1, "push_after_s": 0.3,
+           "after_push_s": 0.7, "slopes_deg": [], "frictions": [], "payload_fractions": [], "step_down_m": 0.0}
+    cmd = Commands.constant(STRAIGHT, scenario_duration_s(cfg, 1.0))
+    scenarios = scenario_set(cfg, 1.0, cmd.t0_s, 0.212)
+    rows = run_scenarios(GEO, SERVOS, PhysicsSettings(pitch="free"), cmd, scenarios, settle_s=0.1,
+                         fall_hip_height_m=0.1, fall_pitch_rad=1.0)
+    assert [r["survived"] for r in rows] == [True, True, False]
+    table = {(r["kind"], r["value"]): r["survival_pct"] for r in survival_table(rows)}
+    assert table == {("nominal", 0.0): 100.0, ("push", 0.01): 100.0, ("push", 0.1): 0.0}
+
+
+def test_miscaled_knee_reaches_140_when_commanded_120():
+    cmd = Commands(np.array([[0, 120.0, 0, 120.0], [0, 180.0, 0, 150.0]]), 0.02)
+    out = miscaled(cmd, "right_knee", 120.0, 140.0)
+    np.testing.assert_allclose(out.angles_deg[:, JOINTS.index("right_knee")], [140.0, 160.0])  # 30 deg of flexion -> 20
+    np.testing.assert_array_equal(out.angles_deg[:, JOINTS.index("left_knee")], [120.0, 180.0])
+    with pytest.raises(UserError, match="knee_fault"):
+        miscaled(cmd, "right_knee", 180.0, 140.0)
+
+
+def test_dspic_commands_play_the_controller_ticks_at_40_ms():
+    from cpg.model.controller import load_controller
+
+    path = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+    slow = dspic_commands(path, 0.8, 0.04, backend="reference")
+    ctl = load_controller(path)
+    ticks = ctl.make_instance(backend="reference").run(20).commands_deg
+    order = [ctl.joint_names.index(j) for j in JOINTS]
+    assert slow.tick_s == 0.04 and len(slow.angles_deg) == 20
+    np.testing.assert_array_equal(slow.angles_deg, ticks[:, order])  # the same sequence, twice as slow
