@@ -8,7 +8,8 @@ tests/data/equations/engine_runs.json holds what the code gave before the equati
 module (recorded at commit 4a20b63 with ``python tests/test_equations.py --record``); the tests
 compare today's engines against it key by key. The engines' agreement with the plain-Python
 oracle (cpg/sim/reference.py) is tested where it always was (test_kernel_vs_oracle.py,
-test_controller.py, test_sim_stream.py).
+test_controller.py, test_sim_stream.py). The inputs do not depend on those files: the random networks'
+generators are frozen copies, and the controllers are data (tests/data/equations/controllers.json).
 """
 
 from __future__ import annotations
@@ -26,7 +27,77 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 FIXTURE = ROOT / "tests" / "data" / "equations" / "engine_runs.json"
+#: the controllers the stepper and range runs use, as data (drawn once by test_controller's generators; kept
+#: as data so that a change of a generator or of a file check elsewhere cannot move the inputs)
+CONTROLLERS = ROOT / "tests" / "data" / "equations" / "controllers.json"
 THESIS = ROOT / "data" / "thesis"
+FIELDS = ("vthresh", "a", "b", "ginc", "d", "tau")
+
+
+def fixture_controllers() -> list:
+    """(name, Controller) of CONTROLLERS, built directly (no file checks: some draws have a negative filter B,
+    which controller files now refuse, but the equations take)."""
+    from cpg.model.controller import Controller, JointReadout
+    from cpg.model.network import network_from_dict
+    from cpg.readout.filter import FilterParams
+
+    out = []
+    for name, d in json.loads(CONTROLLERS.read_text()).items():
+        net = network_from_dict(d["network"], f"{CONTROLLERS}: {name}")
+        joints = tuple(
+            JointReadout(j["name"], tuple((n, float(g)) for n, g in j["terms"].items()), FilterParams(**j["filter"]),
+                         tuple(j["range_deg"]), j["scale"]["positive"], j["scale"]["negative"], tuple(j["limits_deg"]))
+            for j in d["readout"]["joints"])
+        assert d["startup"] == {"policy": "cold"}
+        out.append((name, Controller(net, joints, d["servo_tick_s"], "cold", None, d["name"])))
+    return out
+
+
+def random_population_network(rng: np.random.Generator):
+    """2-12 neurons over the magnitudes of tables 12-14 (test_kernel_vs_oracle's generator, frozen here)."""
+    import pandas as pd
+
+    rows = np.vstack([pd.read_csv(THESIS / name)[list(FIELDS)].to_numpy(float) for name in (
+        "table12_stage1_frequency.csv", "table13_stage2_phase.csv", "table14_stage2_phase_I23x1000.csv")])
+    n = int(rng.integers(2, 13))
+    neurons = []
+    for _ in range(n):
+        base = rows[rng.integers(len(rows))] * rng.uniform(0.2, 5.0, size=6)
+        p = {f: float(x) for f, x in zip(FIELDS, base)}
+        p["tau"] = abs(p["tau"]) * (1 if rng.random() < 0.9 else -1)
+        p["c"] = 0.0 if rng.random() < 0.7 else float(rng.uniform(-1.0, 0.5)) * p["vthresh"]
+        p["t_reset"] = None if rng.random() < 0.3 else float(11 / (24 * rng.uniform(0.5, 3.5)))
+        neurons.append(p)
+    links = []
+    for i in range(n):
+        for j in range(n):
+            if i != j and rng.random() < 0.4:
+                links.append((i, j, -float(10 ** rng.uniform(2, 9))))
+    params = np.zeros((1, n, 8))
+    for i, p in enumerate(neurons):
+        params[0, i] = [p["vthresh"], p["a"], p["b"], p["ginc"], p["d"], p["tau"], p["c"],
+                        math.inf if p["t_reset"] is None else p["t_reset"]]
+    weights = np.zeros((1, n, n))
+    for src, dst, w in links:
+        weights[0, src, dst] += w
+    return params, weights
+
+
+def random_stream_network(rng: np.random.Generator, order: str, integrator: str):
+    """2-5 spiking neurons with inhibitory links (test_sim_stream's generator, frozen here)."""
+    from cpg.model.network import Connection, Network, Neuron
+
+    n = int(rng.integers(2, 6))
+    neurons = []
+    for k in range(n):
+        t_reset = None if rng.random() < 0.3 else float(rng.uniform(0.05, 0.5))
+        neurons.append(Neuron(f"N{k}", vthresh=float(rng.uniform(0.1, 1.0)), a=float(rng.uniform(5, 60)),
+                              b=float(rng.uniform(1, 50)), ginc=float(rng.uniform(0, 5)),
+                              d=float(rng.uniform(-60, 0)), tau=float(rng.uniform(0.05, 3)),
+                              c=float(rng.uniform(-0.2, 0.1)), t_reset=t_reset))
+    links = [Connection(f"N{i}", f"N{j}", float(-rng.uniform(10, 5000)))
+             for i in range(n) for j in range(n) if i != j and rng.random() < 0.5]
+    return Network(tuple(neurons), tuple(links), order=order, integrator=integrator, name="random")
 
 
 def digest(a: np.ndarray) -> str:
@@ -47,13 +118,12 @@ def exact(a) -> list:
 
 def _kernel_runs(out: dict) -> None:
     from cpg.sim.kernel import Watch, simulate_population
-    from test_kernel_vs_oracle import as_arrays, random_network
 
     for order in ("gauss-seidel", "jacobi"):
         for integrator in ("split", "joint"):
             rng = np.random.default_rng(zlib.crc32(f"equations/{order}/{integrator}".encode()))
             for k in range(6):
-                params, weights = as_arrays(*random_network(rng))
+                params, weights = random_population_network(rng)
                 res = simulate_population(params, weights, 400, order=order, integrator=integrator, traces=True)
                 out[f"kernel/{order}/{integrator}/{k}"] = {
                     "spikes": spike_list(res.raster[0]), "diverged": res.diverged.tolist(),
@@ -61,13 +131,12 @@ def _kernel_runs(out: dict) -> None:
                 }
     # a population on two workers with shared neurons and a watch (the GA's path)
     rng = np.random.default_rng(7)
-    neurons, links = random_network(rng)
-    while len(neurons) < 4:
-        neurons, links = random_network(rng)
-    params, weights = as_arrays(neurons, links)
+    params, weights = random_population_network(rng)
+    while params.shape[1] < 4:
+        params, weights = random_population_network(rng)
     P = 61
     params, weights = np.repeat(params, P, axis=0), np.repeat(weights, P, axis=0)
-    last = len(neurons) - 1
+    last = params.shape[1] - 1
     weights[:, last, :] = 0.0
     params[1:, last, 1] *= rng.uniform(0.2, 5.0, size=P - 1)
     for integrator in ("split", "joint"):
@@ -102,10 +171,8 @@ def _objective_runs(out: dict) -> None:
 
 def _stepper_runs(out: dict) -> None:
     from cpg.errors import UserError
-    from test_controller import hco_controller, random_controller
 
-    controllers = [("hco", hco_controller())] + [(f"random{s}", random_controller(s)) for s in range(8)]
-    for name, ctl in controllers:
+    for name, ctl in fixture_controllers():
         for dtype in ("float64", "float32"):
             inst = ctl.make_instance("numba", dtype=dtype)
             try:
@@ -123,13 +190,12 @@ def _stepper_runs(out: dict) -> None:
 
 def _stream_runs(out: dict) -> None:
     from cpg.sim.stream import stream_simulation
-    from test_sim_stream import random_network
 
     for order in ("gauss-seidel", "jacobi"):
         for integrator in ("split", "joint"):
             rng = np.random.default_rng(zlib.crc32(f"equations/stream/{order}/{integrator}".encode()))
             for k in range(3):
-                net = random_network(rng, order, integrator)
+                net = random_stream_network(rng, order, integrator)
                 parts = []
                 stream_simulation(net, 1500, lambda k0, r, v, g: parts.append((r.copy(), v.copy(), g.copy())),
                                   traces=True, chunk_steps=97)
@@ -141,9 +207,8 @@ def _stream_runs(out: dict) -> None:
 def _range_runs(out: dict) -> None:
     from cpg.errors import UserError
     from cpg.firmware.ranges import measure_ranges
-    from test_controller import hco_controller, random_controller
 
-    for name, ctl in [("hco", hco_controller())] + [(f"random{s}", random_controller(s)) for s in range(4)]:
+    for name, ctl in fixture_controllers()[:5]:
         try:
             r = measure_ranges(ctl, 3.0)
         except UserError as exc:
@@ -251,9 +316,8 @@ def test_reference_and_numba_add_the_external_current_the_same_way(seed, dtype):
     """The input term's order (synaptic sum, then + i_ext, then a + I) is the same in the oracle, written
     apart, and in the compiled equations: with currents on linked neurons the two backends agree bit for bit."""
     from cpg.errors import UserError
-    from test_controller import random_controller
 
-    ctl = random_controller(seed)
+    ctl = dict(fixture_controllers())[f"random{seed}"]
     currents = np.random.default_rng(seed).uniform(-5.0, 5.0, ctl.network.n) * np.abs(
         np.array([nrn.a for nrn in ctl.network.neurons]))  # up to 5x each neuron's tonic input, either sign
     runs, states = [], []
@@ -326,20 +390,19 @@ def test_each_engine_compiles_one_specialisation_per_float_type():
     second compiled version of an engine (each costs seconds in a fresh clone)."""
     import cpg.sim.stepper
     import cpg.sim.stream
+    from cpg.errors import UserError
     from cpg.sim.stream import stream_simulation
-    from test_controller import random_controller
-    from test_sim_stream import random_network
 
-    for seed in (0, 1, 2, 3):
+    for k, (_, ctl) in enumerate(fixture_controllers()[:5]):
         for dtype in ("float64", "float32"):
             try:
-                random_controller(seed).make_instance("numba", dtype=dtype).run(3, traces=seed % 2 == 0)
-            except Exception:  # a random network may diverge; the compiled code ran all the same
+                ctl.make_instance("numba", dtype=dtype).run(3, traces=k % 2 == 0)
+            except UserError:  # a random network may diverge; the compiled code ran all the same
                 pass
     assert len(cpg.sim.stepper._advance.signatures) == 2, cpg.sim.stepper._advance.signatures
     rng = np.random.default_rng(5)
     for order, integrator, traces in (("gauss-seidel", "split", True), ("jacobi", "joint", False)):
-        stream_simulation(random_network(rng, order, integrator), 300, lambda *a: None, traces=traces, chunk_steps=97)
+        stream_simulation(random_stream_network(rng, order, integrator), 300, lambda *a: None, traces=traces, chunk_steps=97)
     assert len(cpg.sim.stream._advance.signatures) == 1, cpg.sim.stream._advance.signatures
 
 
