@@ -123,8 +123,9 @@ class PhysicsSettings:
         if self.foot_height_m >= 0.05:
             raise UserError(f"physics.model.foot_height_m must be below 0.05 m (the stump sits in the shin), got {self.foot_height_m!r}")
         if self.deadband_deg + self.gear_play_deg / 2 >= self.full_drive_error_deg:
-            raise UserError("physics.model: deadband_deg + gear_play_deg / 2 must be below full_drive_error_deg "
-                            f"({self.deadband_deg!r} + {self.gear_play_deg!r} / 2 >= {self.full_drive_error_deg!r})")
+            raise UserError("physics.model.gear_play_deg must keep deadband_deg + gear_play_deg / 2 below "
+                            f"full_drive_error_deg ({self.deadband_deg!r} + {self.gear_play_deg!r} / 2 >= "
+                            f"{self.full_drive_error_deg!r})")
         steps = self.pwm_period_s / self.timestep_s
         if abs(steps - round(steps)) > 1e-9:
             raise UserError(f"physics.model.pwm_period_s {self.pwm_period_s!r} is not a whole number of "
