@@ -37,6 +37,7 @@ TEST_CONFIG = {
                           for name in yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["stage2"]["sweeps"]}},
     "human": {"max_generations": 2, "ga": dict(SMALL_GA), "statistics_seeds": HUMAN_SEEDS,
               "refine": {"max_generations": 2, "restarts": 1}},
+    "canonical": {"frequencies_hz": [1.0]},  # the dry run wants every stage's frequencies on the grid
 }
 TARGETS = ["results/statistics/stage1.csv", "results/statistics/stage2.csv", "results/human/statistics.csv"]
 

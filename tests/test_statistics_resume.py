@@ -21,11 +21,13 @@ WORKFLOW_FILES = ["Snakefile", "workflow", "config", "profiles", "data"]
 SMALL = {"stage1": {"frequencies_hz": [1.0], "extra_frequencies_hz": [], "max_generations": 2, "ga": {"population": 16}},
          "stage2": {"max_generations": 2, "ga": {"population": 16},
                     "sweeps": {name: {"frequencies_hz": [1.0], "phases_deg": [90]} for name in
-                               yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["stage2"]["sweeps"]}}}
+                               yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["stage2"]["sweeps"]}},
+         "canonical": {"frequencies_hz": [1.0]}}  # the dry run wants every stage's frequencies on the grid
 
 
 def snakemake(workdir: Path, seeds: int, *args: str) -> str:
-    config = {"stage1": {**SMALL["stage1"], "statistics_seeds": seeds}, "stage2": SMALL["stage2"]}
+    config = {"stage1": {**SMALL["stage1"], "statistics_seeds": seeds}, "stage2": SMALL["stage2"],
+              "canonical": SMALL["canonical"]}
     (workdir / f"seeds{seeds}.yaml").write_text(yaml.safe_dump(config))
     proc = subprocess.run([sys.executable, "-m", "snakemake", *args, "--cores", "2", "--configfile", f"seeds{seeds}.yaml"],
                           cwd=workdir, env=dict(os.environ, PYTHONPATH=str(ROOT)), capture_output=True, text=True,
