@@ -194,3 +194,21 @@ def test_pitch_free_push_on_a_standing_robot_matches_the_support_limit():
     tipped = sim.run(cmd, disturbance=Disturbance(push_n_s=1.2 * limit, push_at_s=0.3, push_duration_s=0.01))
     assert calm.fell_at_s is None and np.abs(calm.pitch_rad).max() < 0.2
     assert tipped.fell_at_s is not None
+
+
+def test_clamp_friction_holds_the_pitch_against_a_smaller_torque():
+    # pitch free with dry friction T in the clamp: the torso does not turn under a steady torque below T, it does above
+    import mujoco
+
+    for torque, turns in ((0.05, False), (0.2, True)):
+        sim = Simulator(GEO, SERVOS, PhysicsSettings(pitch="free", pitch_friction_nm=0.1, mount="pole"))
+        m = sim.model
+        m.opt.gravity[:] = 0.0
+        d = sim.initial_state(np.array([STRAIGHT[j] for j in JOINTS]))
+        d.qpos[sim.elevation] = 0.1  # in the air
+        pitch = dof(m, "pitch")
+        for _ in range(300):
+            d.qfrc_applied[:] = 0.0
+            d.qfrc_applied[pitch] = torque
+            mujoco.mj_step(m, d)
+        assert (abs(d.qpos[sim.pitch]) > 0.05) == turns

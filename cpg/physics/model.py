@@ -55,6 +55,7 @@ class PhysicsSettings:
 
     friction: float = 0.5
     pitch: str = "locked"  # "locked" (the pole holds it) or "free" (a hinge about the pole's long axis)
+    pitch_friction_nm: float = 0.0  # pitch free: dry friction of the pole's clamp (0 = a frictionless hinge)
     mount: str = "pole"  # "pole" (the robot on its boom) or "stand" (torso welded in the air: tests)
     timestep_s: float = 0.001
     integrator: str = "implicitfast"
@@ -236,7 +237,8 @@ def build_mjcf(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsSett
     actuators = "\n    ".join(
         f'<motor name="{j}" joint="{j}" ctrllimited="true" ctrlrange="{-servos[j].max_torque_nm:.6g} {servos[j].max_torque_nm:.6g}"/>'
         for j in JOINTS)
-    pitch = '<joint name="pitch" type="hinge" axis="0 -1 0"/>' if s.pitch == "free" else ""
+    pitch = (f'<joint name="pitch" type="hinge" axis="0 -1 0" frictionloss="{s.pitch_friction_nm:.6g}"/>'
+             if s.pitch == "free" else "")
     L, mp = s.pole_length_m, s.pole_mass_kg
     if s.mount == "stand":
         body = _robot(geo, servos, s, f"0 0 {STAND_HEIGHT_M:.6g}", "")
