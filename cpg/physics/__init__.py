@@ -1,8 +1,10 @@
-"""A contact simulation of the RedBot on MuJoCo (issue 12, SPEC 8 and 10: ground contact, impact, slip).
+"""The RedBot on its pole in MuJoCo (issues 12 and 21; thesis chapters 5, 6, 14: contact, impact, slip).
 
-`model` generates the planar model from the robot tables, `simulate` drives it with 20 ms
-joint commands, `metrics` turns a run into the verdict numbers, `gaits` reads the
-pipeline's gait CSVs, `render` makes offscreen GIFs, `recording` writes the run through
+`model` generates the model (torso, servo cases, pole, stumps) from the robot tables and the
+stated assumptions, `simulate` drives it with joint commands through hobby servos, `metrics`
+turns a run into the verdict, `validation` sets it against the thesis' hardware observations,
+`disturbance` is the reusable scenario set, `sensitivity` varies every assumed number, `gaits`
+reads the pipeline's gaits, `render` makes offscreen GIFs, `recording` writes runs through
 `cpg.record`, `search` makes the physics a GA objective for the readout. docs/physics.md.
 """
 
@@ -12,6 +14,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .model import PhysicsSettings, build_mjcf, build_model  # noqa: E402
-from .simulate import Commands, Simulator, Trajectory  # noqa: E402
+from .simulate import Commands, Disturbance, Simulator, Trajectory  # noqa: E402
 
-__all__ = ["PhysicsSettings", "build_mjcf", "build_model", "Commands", "Simulator", "Trajectory"]
+__all__ = ["PhysicsSettings", "build_mjcf", "build_model", "Commands", "Disturbance", "Simulator", "Trajectory"]
