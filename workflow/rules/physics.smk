@@ -12,6 +12,10 @@ PHYSICS_GAITS = physics_gaits()
 PHYSICS_READINGS = list(PHYS_CFG["readings"])
 PHYSICS_SEARCH = [f"{f:g}" for f in PHYS_CFG["search"]["frequencies_hz"]] if PHYS_CFG["search"]["enabled"] else []
 PHYSICS_RUNS = [f"{g}_{p}" for g in PHYSICS_GAITS for p in PHYSICS_READINGS]
+_DSPIC = PHYS_CFG["validation"]["dspic"]["controller"]
+# the 1.5 Hz network controllers are files inside canonical_networks' directory output: wait for the directory
+_NETWORKS = "results/canonical/networks_1p5hz"
+PHYSICS_DSPIC_INPUT = _NETWORKS if os.path.dirname(os.path.normpath(_DSPIC)) == _NETWORKS else _DSPIC
 
 
 def _check_physics():
@@ -67,7 +71,7 @@ rule physics_validation:
     input:
         summaries=expand(f"{PHYS}/{{run}}.json", run=PHYSICS_RUNS),
         disturbances=expand(f"{PHYS}/disturbance_{{run}}.json", run=PHYSICS_RUNS),
-        dspic=PHYS_CFG["validation"]["dspic"]["controller"],
+        dspic=PHYSICS_DSPIC_INPUT,
         playback=PHYS_CFG["validation"]["playback"]["table"],
         geometry=PHYS_CFG["geometry"],
         servos=PHYS_CFG["servos"],
@@ -79,6 +83,7 @@ rule physics_validation:
     params:
         settings=settings("physics", "recording"),  # rerun when these config sections change
         readings=PHYSICS_READINGS,
+        dspic=_DSPIC,
     threads: 1
     resources:  # requests on a cluster (profiles/slurm); measured peak memory < 800 MB
         mem_mb=2000,

@@ -29,7 +29,7 @@ out_dir.mkdir(parents=True, exist_ok=True)
 summaries = [json.loads(Path(p).read_text()) for p in smk.input.summaries]
 disturbances = {(d["gait"], d["pitch"]): d for d in (json.loads(Path(p).read_text()) for p in smk.input.disturbances)}
 
-dspic = dspic_commands(smk.input.dspic, val["duration_s"], val["dspic"]["frame_s"])
+dspic = dspic_commands(smk.params.dspic, val["duration_s"], val["dspic"]["frame_s"])
 f_dspic = float(val["dspic"]["frequency_hz"])
 playback, f_human = playback_commands(smk.input.playback, val["duration_s"])
 n_fault = int(round(val["knee_fault"]["duration_s"] / dspic.tick_s))
