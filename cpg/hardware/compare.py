@@ -172,8 +172,11 @@ def _same_plan(sim, hw) -> None:
                         "compare a run with its own plan.mcap or a recording of the same controller file")
 
 
-def plot_comparison(sim_path, hw_path, png: str | Path, title: str = "") -> None:
-    """Plan, commanded and measured angle per joint (the thesis' plan-vs-ADC plots); gaps marked."""
+def plot_comparison(sim_path, hw_path, png: str | Path, title: str = "", zoom_s: float = 1.0) -> None:
+    """Plan, commanded and measured angle per joint (the thesis' plan-vs-ADC plots); gaps marked.
+
+    One row per joint: the whole run on the left, `zoom_s` from the middle of the run on the
+    right, where the servos' tens of milliseconds of lag behind the command can be seen."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -186,21 +189,29 @@ def plot_comparison(sim_path, hw_path, png: str | Path, title: str = "") -> None
     sim = read_mcap(sim_path)
     commanded = hw.scalars.get("/hardware/commanded")
     gaps = hw.scalars.get("/hardware/gaps")
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
-    for ax, j in zip(axes.T.ravel(), p.JOINTS):
-        ax.plot(sim.joints.t, sim.joints.values[j], color="0.6", lw=2.5, label="plan")
-        if commanded is not None:
-            ax.plot(commanded.t, commanded.values[j], color="tab:blue", lw=1, label="commanded")
-        ax.plot(hw.joints.t, hw.joints.values[j], ".", color="tab:red", ms=2.5, label="measured (ADC)")
-        if gaps is not None:
-            for tg, nl in zip(gaps.t, gaps.values["lost_samples"]):
-                ax.axvspan(tg - nl * TICK_S, tg, color="orange", alpha=0.3, lw=0)
-        ax.set_title(j.replace("_", " "))
-        ax.set_ylabel("deg")
-        ax.set_xlim(0, hw.joints.t.max())
-    axes[1, 0].set_xlabel("time since start (s)")
-    axes[1, 1].set_xlabel("time since start (s)")
-    axes[0, 0].legend(loc="best", fontsize=8)
+    end = float(hw.joints.t.max())
+    z0 = max(0.0, end / 2 - zoom_s / 2)
+    z1 = min(end, z0 + zoom_s)
+    fig, axes = plt.subplots(len(p.JOINTS), 2, figsize=(12, 2.3 * len(p.JOINTS)), sharex="col",
+                             gridspec_kw={"width_ratios": [2, 1]})
+    for row, j in zip(axes, p.JOINTS):
+        for ax, (x0, x1) in zip(row, ((0.0, end), (z0, z1))):
+            ax.plot(sim.joints.t, sim.joints.values[j], color="0.6", lw=2.5, label="plan")
+            if commanded is not None:
+                ax.plot(commanded.t, commanded.values[j], color="tab:blue", lw=1, label="commanded")
+            ax.plot(hw.joints.t, hw.joints.values[j], ".", color="tab:red", ms=2.5 if x1 - x0 > 2 else 4,
+                    label="measured (ADC)")
+            if gaps is not None:
+                for tg, nl in zip(gaps.t, gaps.values["lost_samples"]):
+                    ax.axvspan(tg - nl * TICK_S, tg, color="orange", alpha=0.3, lw=0)
+            ax.set_xlim(x0, x1)
+        row[0].axvspan(z0, z1, color="0.9", zorder=0, lw=0)
+        row[0].set_ylabel(f"{j.replace('_', ' ')}\n(deg)")
+    axes[0, 0].set_title("whole run (the grey band is enlarged on the right)", fontsize=10)
+    axes[0, 1].set_title(f"{z1 - z0:g} s enlarged: the measured angle lags the command", fontsize=10)
+    axes[-1, 0].set_xlabel("time since start (s)")
+    axes[-1, 1].set_xlabel("time since start (s)")
+    axes[0, 0].legend(loc="upper right", fontsize=8, ncol=3)
     if title:
         fig.suptitle(title)
     fig.tight_layout()

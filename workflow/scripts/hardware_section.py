@@ -66,6 +66,8 @@ if comparison:
 parts.append(html_table(joint_rows, caption="Plan vs measured angle per joint"))
 parts.append(html_table(link_rows, caption="Link: samples, losses and timing"))
 for mode, png in zip(modes, smk.output.figures):
-    parts.append(figure(png, f"{mode} mode: plan, command and ADC angle per joint; orange: missing samples"))
+    parts.append(figure(png, f"{mode} mode, per joint: plan (grey), command sent (blue) and the angle measured "
+                             "by the ADC (red dots); orange bands mark missing samples. Right: one second "
+                             "enlarged, where the servo's lag behind the command shows"))
 write_section(smk.output.section, "hardware", "Hardware runs: plan against the robot's potentiometers", *parts)
 Path(smk.output.summary).write_text(json.dumps(summary, indent=1, default=float))
