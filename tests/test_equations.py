@@ -368,6 +368,24 @@ def test_the_input_term_adds_in_the_same_order_in_the_oracle_and_the_compiled_eq
     assert states[0].v[2] == states[1].v[2] and states[0].g[2] == states[1].g[2]
 
 
+@pytest.mark.parametrize("backend", ["reference", "numba"])
+def test_an_assigned_external_current_is_taken_in_the_instance_type_and_checked(backend):
+    """A caller may assign any sequence to i_ext: it runs in the instance's float type (a float64 list into a
+    float32 instance gives the float32 run), and one of the wrong length is refused in one line."""
+    from cpg.errors import UserError
+
+    fed = _driven_pair(24.0).make_instance(backend, dtype="float32")
+    fed.i_ext = [9.5, 0.0]  # a plain list of Python floats
+    in_place = _driven_pair(24.0).make_instance(backend, dtype="float32")
+    in_place.i_ext[0] = 9.5
+    a, b = fed.run(10), in_place.run(10)
+    np.testing.assert_array_equal(a.raster, b.raster)
+    assert a.angles_deg.dtype == np.float32 and np.array_equal(a.angles_deg, b.angles_deg)
+    fed.i_ext = np.zeros(3)
+    with pytest.raises(UserError, match=r"i_ext: one external current per neuron \(2\), got shape \(3,\)"):
+        fed.run(1)
+
+
 def test_a_zero_external_current_leaves_every_synaptic_sum_unchanged():
     """x + 0.0 is x for every x but -0.0; a synaptic sum starts at +0.0 and adds non-zero weights, so
     it is never -0.0 (also when the weights cancel exactly) and `input_current(sum, 0.0)` keeps its bits."""

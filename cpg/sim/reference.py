@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from cpg.errors import UserError
 from cpg.model.controller import ControllerState
 from cpg.sim.backends import InstanceBase, diverged_error
 
@@ -163,7 +164,6 @@ class ReferenceInstance(InstanceBase):
         links = [(index[c.source], index[c.target], c.weight) for c in net.connections]
         self.net = PlainNetwork(neurons, links, net.h, net.order, net.integrator, dtype)
         self.i_ext = np.zeros(net.n, dtype=self.dtype)  # external current per neuron (as NumbaInstance.i_ext)
-        self.net.external = self.i_ext
         T = self.T
         self.joints = []
         for j in controller.joints:
@@ -180,6 +180,9 @@ class ReferenceInstance(InstanceBase):
 
     def _advance(self, n_ticks):
         S, n, J = self.steps_per_tick, len(self.net.cells), len(self.joints)
+        if np.shape(self.i_ext) != (n,):
+            raise UserError(f"i_ext: one external current per neuron ({n}), got shape {np.shape(self.i_ext)}")
+        self.net.external = [self.T(x) for x in self.i_ext]
         raster = np.zeros((n_ticks * S, n), dtype=np.uint8)
         angles = np.zeros((n_ticks, J), dtype=self.dtype)
         commands = np.zeros((n_ticks, J), dtype=self.dtype)

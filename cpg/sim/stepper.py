@@ -16,6 +16,7 @@ import math
 import numba as nb
 import numpy as np
 
+from cpg.errors import UserError
 from cpg.model.controller import ControllerState
 from cpg.model.network import (
     COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
@@ -133,8 +134,11 @@ class NumbaInstance(InstanceBase):
         angles = np.zeros((n_ticks, self.J), dtype=self.dtype)
         commands = np.zeros((n_ticks, self.J), dtype=self.dtype)
         diverged = np.full(2, -1, dtype=np.int64)
+        i_ext = np.ascontiguousarray(self.i_ext, dtype=self.dtype)  # a caller may assign any array: one layout compiled
+        if i_ext.shape != (self.n,):
+            raise UserError(f"i_ext: one external current per neuron ({self.n}), got shape {i_ext.shape}")
         stopped = _advance(n_ticks, S, self.h, self.order, self.integrator, self.par, self.sources,
-                           self.n_sources, self.w_in, self.i_ext, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
+                           self.n_sources, self.w_in, i_ext, self.term_idx, self.term_gain, self.n_terms, self.filt, self.scale,
                            self.v, self.g, self.t_fire, self.out, self.fx, self.fy, self.flast, self.fspike,
                            raster, angles, commands, diverged, v_tr, g_tr, self.consts)
         if stopped >= 0:
