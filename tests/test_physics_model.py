@@ -212,3 +212,30 @@ def test_clamp_friction_holds_the_pitch_against_a_smaller_torque():
             d.qfrc_applied[pitch] = torque
             mujoco.mj_step(m, d)
         assert (abs(d.qpos[sim.pitch]) > 0.05) == turns
+
+
+def test_energy_is_conserved_in_the_fall_and_lost_at_the_impact():
+    # servos unpowered (no torque, no back-EMF): pole and robot fall 3 cm; MuJoCo's energy (potential + kinetic)
+    # stays constant until the stumps hit the floor, the soft inelastic contact then only takes energy out
+    import mujoco
+
+    sim = Simulator(GEO, SERVOS, PhysicsSettings())
+    m = sim.model
+    m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    d = sim.initial_state(np.array([STRAIGHT[j] for j in JOINTS]))
+    d.qpos[sim.elevation] = math.asin(0.03 / 1.0)
+    mujoco.mj_forward(m, d)
+    energy, touching = [], []
+    for _ in range(400):
+        mujoco.mj_step(m, d)
+        energy.append(d.energy.sum())
+        touching.append(d.ncon > 0)
+    energy, touching = np.array(energy), np.array(touching)
+    first = int(np.argmax(touching))
+    assert 40 < first < 120  # the drop of 3 cm at ~11 m/s^2 takes ~74 ms
+    drop = energy[0] - energy.min()  # the energy scale of the fall: the potential energy it can lose
+    # the semi-implicit integrator loses about M g^2 dt^2 / 2 per step in free fall: ~1 % of the drop by the impact
+    per_step = (m.body_mass[sim.robot_bodies].sum() + 0.1) * G**2 * m.opt.timestep**2 / 2
+    assert np.abs(energy[:first] - energy[0]).max() < 1.5 * per_step * first
+    assert energy.max() <= energy[0] + 1e-9
+    assert energy[-1] < energy[0] - 0.5 * (m.body_mass[sim.robot_bodies].sum() + 0.1) * G * 0.03
