@@ -105,11 +105,17 @@ def test_every_message_validates_against_its_channel_schema(tmp_path, pinned_tim
         validators = {}
         for cid, channel in summary.channels.items():
             schema = summary.schemas[channel.schema_id]
+            if channel.message_encoding == "protobuf":  # Foxglove's own schemas, read in test_record_foxglove
+                assert schema.encoding == "protobuf" and schema.name in ("foxglove.JointStates", "foxglove.FrameTransforms")
+                continue
             assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
             doc = json.loads(schema.data)
             jsonschema.Draft202012Validator.check_schema(doc)
             validators[cid] = jsonschema.Draft202012Validator(doc)
         for _, channel, message in reader.iter_messages():
+            if channel.id not in validators:
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+                continue
             data = json.loads(message.data)
             validators[channel.id].validate(data)
             if channel.topic.endswith("/scene"):  # foxglove.SceneUpdate primitives (checked in test_record_looks)
@@ -121,6 +127,7 @@ def test_every_message_validates_against_its_channel_schema(tmp_path, pinned_tim
     assert counts == {
         "/sim/spikes": 5, "/sim/neurons/v": 300, "/sim/neurons/g": 300,
         "/sim/joints": 300, "/sim/robot/legs": 300, "/sim/robot/scene": 300, "/sim/filter": 300,
+        "/joints/commanded": 300, "/transforms": 300,
     }
 
 
@@ -137,7 +144,8 @@ def test_every_source_uses_the_same_topics_under_its_name(tmp_path, pinned_time,
     rec = read_mcap(tmp_path / "run.mcap")
     assert rec.source == source and rec.metadata["source"] == source
     groups = ("spikes", "neurons/v", "neurons/g", "joints", "robot/legs", "robot/scene", "filter")
-    assert set(rec.log_times) == {f"/{source}/{group}" for group in groups}
+    role = "commanded" if source == "firmware" else "measured"  # a plan commands, a body is measured
+    assert set(rec.log_times) == {f"/{source}/{group}" for group in groups} | {f"/joints/{role}", "/transforms"}
 
 
 def test_record_simulation_round_trip(tmp_path, pinned_time):
@@ -204,7 +212,8 @@ def test_rrd_has_the_expected_entities_and_loads(tmp_path, pinned_time):
             rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
     assert rows == {
         "/sim/spikes": 4,  # one raster row per step with spikes (two neurons fired at step 3)
-        "/sim/neurons/v": 300, "/sim/neurons/g": 300, "/sim/joints": 300,
+        "/sim/neurons/v": 300, "/sim/neurons/g": 300,
+        "/sim/joints/commanded/left_hip": 300, "/sim/joints/commanded/left_knee": 300,  # one entity per joint
         "/sim/robot/left": 300, "/sim/robot/right": 300, "/sim/filter": 300,
     }
     properties = [c for c in reader.stream().to_chunks() if c.entity_path == "/__properties/run"]
@@ -215,7 +224,8 @@ def test_rrd_has_the_expected_entities_and_loads(tmp_path, pinned_time):
     for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
         for row in chunk.to_record_batch().to_pydict().get("ViewBlueprint:space_origin", []):
             origins.update(row or [])
-    assert origins == {"/sim/spikes", "/sim/neurons/v", "/sim/neurons/g", "/sim/joints", "/sim/filter", "/sim/robot"}
+    # the joint views start at the root: each overlays its joint from every source and role
+    assert origins == {"/sim/spikes", "/sim/neurons/v", "/sim/neurons/g", "/", "/sim/filter", "/sim/robot"}
     verify = subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "run.rrd")], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
 

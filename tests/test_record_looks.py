@@ -99,14 +99,16 @@ def test_every_recording_opens_with_the_official_readers(tmp_path, source):
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic for c in summary.channels.values()}
-        decoded = sum(1 for _, _, m in reader.iter_messages() if json.loads(m.data) is not None)
-        assert summary.statistics.message_count == decoded == 3 + 400 * 2 + 100 * 4
-    assert topics == {f"/{source}/{g}" for g in ("spikes", "neurons/v", "neurons/g", "joints", "robot/legs", "robot/scene", "adc")}
+        decoded = sum(1 for _, c, m in reader.iter_messages() if c.message_encoding == "json" and json.loads(m.data) is not None)
+        assert summary.statistics.message_count == decoded + 100 * 2 == 3 + 400 * 2 + 100 * 4 + 100 * 2
+    role = "commanded" if source in ("sim", "firmware") else "measured"
+    assert topics == {f"/{source}/{g}" for g in ("spikes", "neurons/v", "neurons/g", "joints", "robot/legs", "robot/scene", "adc")
+                      } | {f"/joints/{role}", "/transforms"}  # the foxglove.JointStates and FrameTransforms (protobuf)
     rec = RrdReader(str(rrd))
     assert [s.application_id for s in rec.recordings()] == ["cpg"] and len(rec.blueprints()) == 1
     entities = {c.entity_path for c in rec.stream().to_chunks()}
-    assert {f"/{source}/{g}" for g in ("spikes", "neurons/v", "neurons/g", "joints", "robot/left", "robot/right",
-                                         "robot/ground", "adc")} <= entities
+    assert {f"/{source}/{g}" for g in ("spikes", "neurons/v", "neurons/g", f"joints/{role}/left_hip", "robot/left",
+                                         "robot/right", "robot/ground", "adc")} <= entities
     verify = subprocess.run([str(RERUN), "rrd", "verify", str(rrd)], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
 

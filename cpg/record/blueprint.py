@@ -10,8 +10,23 @@ from __future__ import annotations
 
 from typing import Mapping
 
+from .joint_states import ROLES
+from .metadata import SOURCES
+
 TITLES = {"spikes": "Spike raster (neuron index)", "neurons/v": "Membrane potential v",
-          "neurons/g": "Adaptation g", "joints": "Joint angles (deg)"}
+          "neurons/g": "Adaptation g"}
+
+
+def joint_view(joint: str):
+    """One joint's angle from every source and role: a plan's commands over a run's measurements.
+
+    The contents name every source, so two recordings with one recording id (plan.rrd and
+    run.rrd of a robot run) draw into the same view, whichever file the viewer reads first.
+    """
+    import rerun.blueprint as rrb
+
+    contents = [f"/{source}/joints/{role}/{joint}" for role in ROLES for source in SOURCES]
+    return rrb.TimeSeriesView(origin="/", contents=contents, name=f"{joint} (deg): commanded and measured")
 
 
 def default_blueprint(source: str, entities: Mapping[str, str], ranges: Mapping, bounds):
@@ -19,10 +34,17 @@ def default_blueprint(source: str, entities: Mapping[str, str], ranges: Mapping,
 
     series = []
     robot = False
+    joints: list[str] = []
     for entity, kind in entities.items():
         group = entity.split("/", 1)[1]
         if kind == "robot":
             robot = True
+            continue
+        if kind == "joint":
+            joint = entity.rsplit("/", 1)[1]
+            if joint not in joints:
+                joints.append(joint)
+                series.append(joint_view(joint))
             continue
         name = TITLES.get(group, group)
         axis = None

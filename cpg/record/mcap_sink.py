@@ -68,6 +68,7 @@ class McapSink:
         self._writer.start(profile="", library=f"cpg {version('cpg')} (mcap {version('mcap')})")
         self._writer.add_metadata("run", dict(metadata))
         self._channels: dict[str, _Channel] = {}
+        self._schema_ids: dict[str, int] = {}  # Foxglove well-known schemas, registered once per file
 
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
         self._writer.add_metadata(name, dict(values))
@@ -92,6 +93,56 @@ class McapSink:
         )
         self._channels[topic] = _Channel(channel_id, fields)
         return self._channels[topic]
+
+    def foxglove_channel(self, topic: str, kind: str, message_cls, fields: tuple[str, ...],
+                         meta: Mapping[str, str]) -> _Channel:
+        """A channel of a Foxglove well-known schema, protobuf-encoded, the schema as foxglove-sdk ships it."""
+        known = self._channels.get(topic)
+        if known is not None:
+            if known.fields != fields:
+                raise UserError(
+                    f"{topic}: series {list(fields)} differ from the ones first logged on this topic {list(known.fields)}"
+                )
+            return known
+        from .joint_states import schema
+
+        name, encoding, data = schema(message_cls)
+        schema_id = self._schema_ids.get(name)
+        if schema_id is None:
+            schema_id = self._schema_ids[name] = self._writer.register_schema(name=name, encoding=encoding, data=data)
+        channel_meta = {"kind": kind, "names": json.dumps(list(fields)), **meta}
+        channel_id = self._writer.register_channel(topic=topic, message_encoding=encoding, schema_id=schema_id,
+                                                   metadata=channel_meta)
+        self._channels[topic] = _Channel(channel_id, fields)
+        return self._channels[topic]
+
+    def write_encoded(self, channel: _Channel, rel_ns: np.ndarray, messages: list[bytes]) -> None:
+        for ns, data in zip((rel_ns + self.start_ns).tolist(), messages):
+            self._writer.add_message(channel_id=channel.id, log_time=ns, publish_time=ns, sequence=channel.sequence,
+                                     data=data)
+            channel.sequence += 1
+
+    def joint_states(self, topic: str, role: str, rel_ns: np.ndarray, names: Sequence[str], position_rad: np.ndarray,
+                     velocity_rad_s: np.ndarray | None, effort_nm: np.ndarray | None) -> None:
+        """foxglove.JointStates, one message per sample, one JointState per joint."""
+        from foxglove.messages import JointStates
+
+        from .joint_states import joint_states_messages
+
+        units = "position rad, velocity rad/s, effort N m (RedBot conventions: hip + forward, knee pi = straight)"
+        channel = self.foxglove_channel(topic, "joint_states", JointStates, tuple(names), {"units": units, "role": role})
+        self.write_encoded(channel, rel_ns, joint_states_messages(rel_ns + self.start_ns, names, position_rad,
+                                                                  velocity_rad_s, effort_nm))
+
+    def frame_transforms(self, topic: str, rel_ns: np.ndarray, frames) -> None:
+        """foxglove.FrameTransforms, one message per sample with every link frame."""
+        from foxglove.messages import FrameTransforms
+
+        from .joint_states import frame_transforms_messages
+
+        children = tuple(child for _, child, _, _ in frames)
+        channel = self.foxglove_channel(topic, "frame_transforms", FrameTransforms, children, {"units": "m, quaternion"})
+        self.write_encoded(channel, rel_ns, frame_transforms_messages(rel_ns + self.start_ns, frames))
 
     def check_fields(self, topic: str, fields: tuple[str, ...]) -> None:
         """Refuse new series names on a known topic before anything of the call is written."""

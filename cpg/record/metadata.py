@@ -17,7 +17,7 @@ from cpg.errors import UserError
 #: Where a recording's data came from; each is the first segment of its topics (/sim/..., /hardware/...).
 SOURCES = ("sim", "firmware", "physics", "hardware")
 #: Versions recorded with every run (distribution names as pip knows them).
-VERSIONED_PACKAGES = ("cpg", "numpy", "numba", "mcap", "rerun-sdk")
+VERSIONED_PACKAGES = ("cpg", "numpy", "numba", "mcap", "foxglove-sdk", "rerun-sdk")
 
 
 def canonical_json(value: Any, what: str) -> str:
@@ -37,10 +37,17 @@ def config_hash(config: Any) -> str:
     return hashlib.sha256(canonical_json(config, "config").encode()).hexdigest()
 
 
-def start_time() -> datetime:
-    """The run's start: ``SOURCE_DATE_EPOCH`` (integer s since 1970, reproducible builds) if set, else now."""
+#: Sources whose runs happen in the world: their start is the wall clock's, never SOURCE_DATE_EPOCH.
+WALL_CLOCK_SOURCES = ("hardware",)
+
+
+def start_time(source: str = "sim") -> datetime:
+    """The run's start: ``SOURCE_DATE_EPOCH`` (integer s since 1970, reproducible builds) if set, else now.
+
+    A robot run (`WALL_CLOCK_SOURCES`) always gets now: when it happened is part of its record.
+    """
     pinned = os.environ.get("SOURCE_DATE_EPOCH")
-    if pinned is None:
+    if pinned is None or source in WALL_CLOCK_SOURCES:
         return datetime.now(timezone.utc)
     try:
         return datetime.fromtimestamp(int(pinned), timezone.utc)
@@ -95,15 +102,19 @@ def run_metadata(
     extra: Mapping[str, Any] | None = None,
     *,
     source: str = "sim",
+    start: datetime | None = None,
 ) -> dict[str, str]:
     """Provenance of one run as flat str -> str (MCAP metadata records allow nothing else).
 
     Keys: stage, source, config_sha256 ("none" without a config), seed ("none"), git_commit
     and git_dirty ("unknown" outside a checkout), python, version_<package> for
     `VERSIONED_PACKAGES` (dashes become underscores), start_time (ISO 8601, UTC), then
-    `extra`, whose keys may not shadow these.
+    `extra`, whose keys may not shadow these. ``start`` (timezone-aware) is the run's
+    start when it is known (a robot run finalised from its journal); otherwise `start_time`.
     """
     check_source(source)
+    if start is not None and (not isinstance(start, datetime) or start.tzinfo is None):
+        raise UserError(f"run metadata: start must be a timezone-aware datetime, got {start!r}")
     commit = _git("rev-parse", "HEAD")
     status = _git("status", "--porcelain", "--untracked-files=no") if commit else None
     meta = {
@@ -115,7 +126,8 @@ def run_metadata(
         "git_dirty": "unknown" if status is None else ("true" if status else "false"),
         "python": platform.python_version(),
         **{f"version_{p.replace('-', '_')}": version(p) for p in VERSIONED_PACKAGES},
-        "start_time": start_time().isoformat(timespec="milliseconds"),
+        "start_time": (start_time(source) if start is None else start.astimezone(timezone.utc)).isoformat(
+            timespec="milliseconds"),
     }
     for key, value in (extra or {}).items():
         if not isinstance(key, str) or not key:

@@ -121,7 +121,8 @@ def read_mcap(path: str | Path) -> Recording:
                 records[rec.name] = dict(rec.metadata)
             for _, channel, message in reader.iter_messages(log_time_order=False):
                 channels.setdefault(channel.topic, channel)
-                messages.setdefault(channel.topic, []).append(json.loads(message.data))
+                if channel.message_encoding == "json":  # the foxglove protobuf channels: Foxglove's or rerun's reader
+                    messages.setdefault(channel.topic, []).append(json.loads(message.data))
                 log_times.setdefault(channel.topic, []).append(message.log_time)
             summary = reader.get_summary()
         except (McapError, ValueError, OSError, EOFError, KeyError, AssertionError) as exc:
@@ -141,6 +142,8 @@ def read_mcap(path: str | Path) -> Recording:
         rows = messages.get(topic, [])
         if kind == "scene":
             out.scenes[topic] = rows
+            continue
+        if channel.message_encoding != "json":
             continue
         t = np.array([row["t"] for row in rows], dtype=np.float64)
         if kind == "spikes":

@@ -16,7 +16,7 @@ import numpy as np
 from .blueprint import default_blueprint
 from .files import AtomicFile
 from .metadata import canonical_json
-from .style import GROUND_COLOR, LEG_COLORS, BoundsTracker, RangeTracker, series_colors
+from .style import GROUND_COLOR, JOINT_COLORS, LEG_COLORS, BoundsTracker, RangeTracker, series_colors
 
 TIMELINE = "sim_time"
 
@@ -76,6 +76,19 @@ class RrdSink:
             indexes=self._time(ns),
             columns=rr.Scalars.columns(scalars=values.ravel()).partition(lengths=np.full(len(ns), values.shape[1])),
         )
+
+    def joint_series(self, role: str, names: Sequence[str], ns: np.ndarray, values_deg: np.ndarray) -> None:
+        """One entity per joint, ``<src>/joints/<role>/<joint>`` (deg), so a view per joint can overlay sources and roles."""
+        import rerun as rr
+
+        for k, name in enumerate(names):
+            entity = f"{self.source}/joints/{role}/{name}"
+            if entity not in self.entities:
+                self._rr.log(entity, rr.SeriesLines(names=[f"{self.source} {role}"], colors=[JOINT_COLORS[self.source, role]],
+                                                    widths=[2.5 if role == "commanded" else 1.5]), static=True)
+                self.entities[entity] = "joint"
+            if len(ns):
+                self._rr.send_columns(entity, indexes=self._time(ns), columns=rr.Scalars.columns(scalars=values_deg[:, k]))
 
     def stick_figure(self, ns: np.ndarray, poses: Mapping[str, np.ndarray]) -> None:
         import rerun as rr

@@ -11,6 +11,11 @@ _TAB10 = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 10
           (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 LEG_COLORS = {"left": (31, 119, 180), "right": (214, 39, 40)}
 GROUND_COLOR = (110, 110, 110)
+#: (source, role) -> colour of a joint's series: plans in greys and blues, bodies in warm colours.
+JOINT_COLORS = {("sim", "commanded"): (127, 127, 127), ("firmware", "commanded"): (31, 119, 180),
+                ("physics", "commanded"): (44, 160, 44), ("hardware", "commanded"): (255, 127, 14),
+                ("sim", "measured"): (148, 103, 189), ("firmware", "measured"): (23, 190, 207),
+                ("physics", "measured"): (140, 86, 75), ("hardware", "measured"): (214, 39, 40)}
 #: The v axis reaches down to -V_DEPTH times the largest |v| (about the threshold); deeper is clipped and noted.
 V_DEPTH = 20.0
 

@@ -19,6 +19,7 @@ import numpy as np
 from cpg.errors import UserError
 
 from . import checks
+from .joint_states import DEFAULT_ROLE, ROLES, TRANSFORMS_TOPIC, joint_states_topic, link_frames
 from .mcap_sink import McapSink
 from .metadata import SOURCES, check_source, run_metadata, start_ns
 from .rrd_sink import RrdSink
@@ -38,7 +39,9 @@ class Recorder:
     `SOURCES`). Every log_* call may be repeated (e.g. per hardware tick batch); later
     calls on the same topic must use the same series names. ``recording_id`` defaults to
     a UUID derived from the metadata and the .rrd file name, so re-running a stage reuses
-    the id while two recordings of one stage stay distinct in the viewer.
+    the id while two recordings of one stage stay distinct in the viewer; give two
+    recorders the same ``recording_id`` (a plan and its robot run) to overlay them in one
+    rerun recording. ``geometry`` (`cpg.robot.Geometry`) sets the link frames' lengths.
     """
 
     def __init__(
@@ -50,6 +53,7 @@ class Recorder:
         metadata: Mapping[str, str] | None = None,
         app_id: str = "cpg",
         recording_id: str | None = None,
+        geometry: Any = None,
     ) -> None:
         check_source(source, "recorder: source")
         if mcap_path is None and rrd_path is None:
@@ -61,6 +65,7 @@ class Recorder:
         if meta.setdefault("source", source) != source:
             raise UserError(f"recorder: metadata says source {meta['source']!r} but the recorder writes {source!r}")
         self.source = source
+        self.geometry = geometry  # cpg.robot.Geometry of the link frames (None: the RedBot's)
         self.metadata = meta
         self.start_ns = start_ns(meta)
         self._fields: dict[str, tuple[str, ...]] = {}
@@ -158,9 +163,55 @@ class Recorder:
             if self._rrd is not None:
                 self._rrd.series(topic[1:], names, ns, values, track_range=var == "v")
 
-    def log_joint_angles(self, t_s: Any, angles: Mapping[str, Any]) -> None:
-        """Joint angles in degrees, RedBot conventions (hip + forward, knee 180 = straight)."""
-        self._log_named_series("joints", "joints", "cpg.JointAngles", "deg", t_s, angles)
+    def log_joint_angles(self, t_s: Any, angles: Mapping[str, Any], *, velocity_deg_s: Mapping[str, Any] | None = None,
+                         effort_nm: Mapping[str, Any] | None = None) -> None:
+        """The source's own joint angles in degrees, RedBot conventions (hip + forward, knee 180 = straight).
+
+        A plan (sim, firmware) commands them, a body (physics, hardware) measures them
+        (`DEFAULT_ROLE`). Written three ways: the human-readable ``/<src>/joints`` (deg),
+        ``/joints/<role>`` as foxglove.JointStates (rad, rad/s, N m) and, with a leg's hip
+        and knee, the link frames on ``/transforms`` (foxglove.FrameTransforms).
+        """
+        self.log_joint_states(t_s, DEFAULT_ROLE[self.source], angles, velocity_deg_s=velocity_deg_s, effort_nm=effort_nm)
+
+    def log_joint_states(self, t_s: Any, role: str, angles: Mapping[str, Any], *,
+                         velocity_deg_s: Mapping[str, Any] | None = None, effort_nm: Mapping[str, Any] | None = None) -> None:
+        """Joint angles (deg) of one role, "commanded" or "measured", as foxglove.JointStates on ``/joints/<role>``.
+
+        Velocities (deg/s) and efforts (N m), when given, must name the same joints. The
+        role the source owns (`DEFAULT_ROLE`) also writes ``/<src>/joints`` and the link
+        frames; the other role only its JointStates (and its rerun series).
+        """
+        self._check_open()
+        if role not in ROLES:
+            raise UserError(f"log_joint_states: role must be one of {', '.join(ROLES)}, got {role!r}")
+        topic = joint_states_topic(role)
+        t, ns = checks.times(t_s, topic)
+        names, position = self._series_table(topic, t, angles)
+        extra = {}
+        for what, given in (("velocity_deg_s", velocity_deg_s), ("effort_nm", effort_nm)):
+            if given is None:
+                continue
+            if not isinstance(given, Mapping) or list(given.keys()) != names:
+                got = list(given.keys()) if isinstance(given, Mapping) else type(given).__name__
+                raise UserError(f"{topic}: {what} must name the joints of the angles {names} in order, got {got}")
+            extra[what] = self._series_table(f"{topic} {what}", t, given)[1]
+        primary = role == DEFAULT_ROLE[self.source]
+        if primary:
+            self._claim(self._topic("joints"), names)
+        self._claim(topic, names)
+        if self._mcap is not None:
+            if primary:
+                self._mcap.table(self._topic("joints"), "joints", "cpg.JointAngles", "deg", t, ns, names, position)
+            velocity = extra.get("velocity_deg_s")
+            self._mcap.joint_states(topic, role, ns, names, np.radians(position),
+                                    None if velocity is None else np.radians(velocity), extra.get("effort_nm"))
+            if primary:
+                frames = link_frames(dict(zip(names, position.T)), self.geometry)
+                if frames:
+                    self._mcap.frame_transforms(TRANSFORMS_TOPIC, ns, frames)
+        if self._rrd is not None:
+            self._rrd.joint_series(role, names, ns, position)
 
     def log_scalars(self, t_s: Any, topic: str, series: Mapping[str, Any], *, units: str = "") -> None:
         """Any other named series, e.g. ``log_scalars(t, "/sim/filter", {"left_hip_raw": x})``.
@@ -170,7 +221,8 @@ class Recorder:
         the channel metadata.
         """
         group = self._scalar_group(topic)
-        self._log_named_series(group, "scalars", "cpg.Scalars", str(units), t_s, series)
+        # one schema name per message body: the topic's own (cpg.scalars.adc, cpg.scalars.physics_body, ...)
+        self._log_named_series(group, "scalars", f"cpg.scalars.{group.replace('/', '.')}", str(units), t_s, series)
 
     def _scalar_group(self, topic: str) -> str:
         if not isinstance(topic, str):
@@ -186,10 +238,9 @@ class Recorder:
             raise UserError(f"log_scalars: /{self.source}/{parts[0]} is written by log_{parts[0]}-style methods; pick another topic")
         return "/".join(parts)
 
-    def _log_named_series(self, group: str, kind: str, title: str, units: str, t_s: Any, series: Mapping[str, Any]) -> None:
-        self._check_open()
-        topic = self._topic(group)
-        t, ns = checks.times(t_s, topic)
+    @staticmethod
+    def _series_table(topic: str, t: np.ndarray, series: Mapping[str, Any]) -> tuple[list[str], np.ndarray]:
+        """(names, values (S, len(names))) of a mapping of series name -> array, checked against the times."""
         if not isinstance(series, Mapping):
             raise UserError(f"{topic}: expected a mapping of series name -> array, got {type(series).__name__}")
         names = checks.series_names(series.keys(), topic)
@@ -199,7 +250,13 @@ class Recorder:
             if col.shape != t.shape:
                 raise UserError(f"{topic}: series {name!r} has shape {col.shape}, times have {t.shape}")
             columns.append(col)
-        values = checks.finite_array(np.stack(columns, axis=1), (len(t), len(names)), topic)
+        return names, checks.finite_array(np.stack(columns, axis=1), (len(t), len(names)), topic)
+
+    def _log_named_series(self, group: str, kind: str, title: str, units: str, t_s: Any, series: Mapping[str, Any]) -> None:
+        self._check_open()
+        topic = self._topic(group)
+        t, ns = checks.times(t_s, topic)
+        names, values = self._series_table(topic, t, series)
         self._claim(topic, names)
         if self._mcap is not None:
             self._mcap.table(topic, kind, title, units, t, ns, names, values)
