@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import json
 import time
+import uuid
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
@@ -209,12 +211,13 @@ def run_session(
         hello = upload(link, plan, calibration)
         n_ticks = int(round(duration_s / TICK_S))
         _write_plan(plan, out, n_ticks + 50)
-        (out / RUN_JSON).write_text(json.dumps({
+        info = {
             "mode": plan.mode, "plan": plan.source, "plan_sha256": plan_sha256(plan.source), "port": port_name,
             "duration_s": duration_s,
             "firmware": hello.name, "protocol_version": hello.version, "tick_s": TICK_S,
             "neurons": plan.neuron_names, "calibration": calibration, **(metadata_extra or {}),
-        }, indent=1))
+        }
+        (out / RUN_JSON).write_text(json.dumps(info, indent=1))
         link.command(p.STREAM, p.stream_body(True, 1))
         link.drain_samples()
         link.drain_events()
@@ -222,7 +225,9 @@ def run_session(
         start_tick = ack.tick
         tracker.started(ack)
         t0 = time.monotonic()
+        info["start_time"] = datetime.now(timezone.utc).isoformat(timespec="milliseconds")  # the robot run's true time
         journal.event(t0, ack.tick, "start", 0, plan.mode)
+        (out / RUN_JSON).write_text(json.dumps(info, indent=1))
         next_beat = t0
         while True:
             now = time.monotonic()
@@ -347,6 +352,7 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
     if len(data) == 0:
         raise UserError(f"{out}: the journal holds no samples; nothing to record")
     start_tick = int(start[0]["tick"])
+    started = _start_time(out, info)
     complete, ended = run_status(data.events)
     t = (s["tick"] - start_tick - 1) * TICK_S
     measured = {j: p.adc_to_deg(s[f"adc_{j}"].astype(float), k) for k, j in enumerate(p.JOINTS)}
@@ -357,10 +363,13 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
         "plan_sha256": str(info.get("plan_sha256", "none")), "planned_duration_s": repr(info.get("duration_s")),
         "complete": "true" if complete else "false", "ended": ended,
         "duplicates": str(sum(int(e["count"]) for e in data.events if e["kind"] == "duplicate")),
-        **(metadata_extra or {})})
+        **(metadata_extra or {})}, start=started)
+    # plan.rrd and run.rrd share one rerun recording: opened together, the plan overlays the run
+    recording_id = str(uuid.uuid5(uuid.NAMESPACE_URL, f"cpg hardware run {meta['start_time']} {meta['plan_sha256']}"))
     files = []
-    with Recorder(out / "run.mcap", out / "run.rrd", source="hardware", metadata=meta) as rec:
-        rec.log_joint_angles(t, measured)
+    with Recorder(out / "run.mcap", out / "run.rrd", source="hardware", metadata=meta, recording_id=recording_id) as rec:
+        rec.log_joint_angles(t, measured)  # /hardware/joints (deg) and /joints/measured (foxglove.JointStates, rad)
+        rec.log_joint_states(t, "commanded", commanded)  # /joints/commanded, the same topic as the plan's
         rec.log_scalars(t, "commanded", commanded, units="deg")
         rec.log_scalars(t, "adc", {j: s[f"adc_{j}"] for j in p.JOINTS}, units="counts (10 bit)")
         rec.log_scalars(t, "pulse", {j: s[f"pulse_us_{j}"] for j in p.JOINTS}, units="us")
@@ -390,13 +399,29 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
         tp = ticks[keep] * TICK_S
         planned = {j: plan[f"{j}_deg"].to_numpy()[keep] for j in p.JOINTS}
         ok = np.all([np.isfinite(v) for v in planned.values()], axis=0)
-        with Recorder(out / "plan.mcap", out / "plan.rrd", source="sim",
-                      metadata=run_metadata("hardware_plan", source="sim", extra={
+        with Recorder(out / "plan.mcap", out / "plan.rrd", source="sim", recording_id=recording_id,
+                      metadata=run_metadata("hardware_plan", source="sim", start=started, extra={
                           "plan": str(info.get("plan", "")), "plan_sha256": str(info.get("plan_sha256", "none"))})) as rec:
             rec.log_joint_angles(tp[ok], {j: v[ok] for j, v in planned.items()})
             _log_stick_figure(rec, tp[ok], {j: v[ok] for j, v in planned.items()})
         files += [str(out / "plan.mcap"), str(out / "plan.rrd")]
     return files
+
+
+def _start_time(out: Path, info: dict) -> datetime:
+    """When the robot started: run.json's start_time, written at START (a journal from before it had
+    one: run.json's own modification time, written just before START)."""
+    iso = info.get("start_time")
+    if iso is not None:
+        try:
+            when = datetime.fromisoformat(str(iso))
+        except ValueError:
+            raise UserError(f"{out / RUN_JSON}: start_time {iso!r} is not an ISO 8601 time") from None
+        if when.tzinfo is None:
+            raise UserError(f"{out / RUN_JSON}: start_time {iso!r} has no time zone")
+        return when
+    stamp = (out / RUN_JSON).stat().st_mtime if (out / RUN_JSON).exists() else time.time()
+    return datetime.fromtimestamp(stamp, timezone.utc)
 
 
 def _log_stick_figure(rec, t, angles) -> None:
