@@ -425,8 +425,8 @@ def _check_physics(config: Mapping[str, Any], fail) -> None:
         key = next((k for k in ph["model"] if text.startswith(f"{k} ")), None)
         raise fail(["physics", "model"] + ([key] if key else []), text[len(key) + 1:] if key else text) from None
     # every physics run measures after the settling: it must leave something to measure
-    runs = [["physics", "duration_s"], ["physics", "validation", "duration_s"],
-            ["physics", "validation", "knee_fault", "duration_s"]]
+    runs = [["physics", "validation", "duration_s"], ["physics", "validation", "knee_fault", "duration_s"],
+            ["physics", "sensitivity", "duration_s"], ["physics", "search", "duration_s"]]
     for path in runs:
         node: Any = config
         for part in path:

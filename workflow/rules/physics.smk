@@ -18,15 +18,11 @@ _NETWORKS = "results/canonical/networks_1p5hz"
 PHYSICS_DSPIC_INPUT = _NETWORKS if os.path.dirname(os.path.normpath(_DSPIC)) == _NETWORKS else _DSPIC
 
 
-def _check_physics():
-    """The model's settings objects check the section before any job is planned (`snakemake -n` included)."""
+# the model's settings objects check the section before any job is planned (`snakemake -n` included)
+try:
     from cpg.physics.evaluate import check_physics_config
 
     check_physics_config(PHYS_CFG, list(PHYSICS_GAITS))
-
-
-try:
-    _check_physics()
 except UserError as exc:
     raise WorkflowError(str(exc)) from None
 
