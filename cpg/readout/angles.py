@@ -303,7 +303,8 @@ def record_controller_run(run, ctl, mcap_path, rrd_path, metadata: Mapping[str, 
     steps, neurons = run.spikes()
     commands = {name: run.commands_deg[:, k] for k, name in enumerate(ctl.joint_names)}
     t = run.time_s
-    with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source=source, metadata=dict(metadata)) as rec:
+    with Recorder(mcap_path=mcap_path, rrd_path=rrd_path, source=source, metadata=dict(metadata),
+                  geometry=geometry) as rec:
         rec.log_spikes(steps * h, neurons, names)
         if run.v is not None:
             rec.log_traces(np.arange(run.raster.shape[0]) * h, run.v, run.g, names)
