@@ -23,7 +23,9 @@ write_section(
     smk.output.section, "firmware", "Firmware: the controller on the microcontroller",
     paragraph(f"Every controller the pipeline writes, exported as C (docs/firmware.md) and run for {cfg['equivalence_s']} s "
               "against the Python float64 backend; budgets from QEMU instruction counts (Cortex-M3) and simavr cycles (AVR)."),
-    html_table(eq_rows, caption="Equivalence with the Python float64 backend (spike agreement: fraction of its spikes)"),
+    # bit identity is expected of float64 only: a float32 or fixed-point build that differs is no failure
+    html_table(eq_rows, caption="Equivalence with the Python float64 backend (spike agreement: fraction of its spikes)",
+               good={"bit-identical": None}),
     html_table(cost_rows, caption=f"Budgets per tick (Cortex-M3: instructions, goal {budget['cortex_m3_instructions']}; "
                f"AVR: cycles, goal {budget['avr_fraction']:.0%} of {budget['avr_cycles']}) and sizes"),
     comparison_table(thesis_rows, caption="Thesis (21 ms per 20 ms tick) and the soft-float model of why it missed"),
