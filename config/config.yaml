@@ -24,7 +24,7 @@ gait:
   samples_per_cycle: 100
 
 half_centre:
-  # integrators to run the half-centres with (SPEC 2); the first is the one the figures show
+  # integrators to run the half-centres with (docs/model.md#the-neuron); the first is the one the figures show
   integrators: [split, joint]
   rk4:                      # thesis 7.2: dx/dt = x, x(0) = 1 against e^t
     t_end_s: 1.0
@@ -63,7 +63,7 @@ half_centre:
     steady_tolerance: 0.01
 
 stage1:
-  # OSCILLATIONS sweep (SPEC 6): frequencies in order, behavioural memory from table10
+  # OSCILLATIONS sweep (docs/model.md#parameter-search): frequencies in order, behavioural memory from table10
   trial_solution: data/thesis/table10_stage1_trial_solution.csv
   thesis_table: data/thesis/table12_stage1_frequency.csv
   frequencies_hz: [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0, 3.25, 3.5]
@@ -99,7 +99,7 @@ stage1:
     I12: [-2147483648.0, 0.0]
 
 stage2:
-  # PHASES sweeps (SPEC 6); each: targets = frequencies x phases in order, first trial =
+  # PHASES sweeps (docs/model.md#parameter-search); each: targets = frequencies x phases in order, first trial =
   # the stage-1 oscillator of the first frequency, then the previous target's best.
   # frequencies_hz "stage1" = the stage-1 grid; I23 is multiplied by i23_scale inside PHASES;
   # thesis_grid: counted in the thesis-vs-ours comparison.
@@ -141,7 +141,7 @@ stage2:
     I23: [-2147483648.0, 0.0]
 
 canonical:
-  # Spikes -> joint angles (SPEC 4, 5, 6 "Canonical application"); docs/networks.md.
+  # Spikes -> joint angles (docs/model.md#the-filter, docs/model.md#walking-networks, docs/model.md#canonical-application); docs/networks.md.
   # stage-1/2 parameters of the application: "pipeline" (this project's GA results) or
   # "thesis" (printed tables 12/13; their slow rows do not reproduce their frequency)
   source: pipeline
@@ -186,7 +186,7 @@ canonical:
 
 # One controller format for every backend (docs/controller.md): the servo tick, the joints'
 # mechanical limits and how a controller starts. The knee's 120..180 deg is the RedBot's
-# (SPEC 4); the hip's +-45 deg keeps the stance leg's hip at least 0.71 of the leg's length
+# (docs/model.md#scaling); the hip's +-45 deg keeps the stance leg's hip at least 0.71 of the leg's length
 # above the ground (the boom holds the hips). Limits widen to a design range that needs more.
 controller:
   servo_tick_s: 0.02
@@ -197,7 +197,7 @@ controller:
   startup_check_s: 10      # length of the cold-start vs warm-start comparison
 
 human:
-  # Human-like controller (SPEC 7): Figure 54 network evolved per joint, pruned, combined.
+  # Human-like controller (docs/model.md#human-like-controller): Figure 54 network evolved per joint, pruned, combined.
   # gait source: a cycle table in RedBot conventions (gait_ingest writes this one; any file
   # with columns phase,time_s,<leg>_<joint>_deg works), which leg, and the walking frequency
   cycle: results/gait/cycle.csv

@@ -1,4 +1,4 @@
-"""Human gait data -> one closed gait cycle in RedBot conventions (SPEC section 1).
+"""Human gait data -> one closed gait cycle in RedBot conventions (docs/model.md#conventions).
 
 Input: a joint-angle time series (``data/gait/*_timeseries.csv``: hip and knee flexion
 per leg, degrees) and its foot-strike events. A stride is one foot strike of the

@@ -1,4 +1,4 @@
-"""The human-like controller (SPEC 7): targets, fitness, wiring, pruning rule, combined network."""
+"""The human-like controller (docs/model.md#human-like-controller): targets, fitness, wiring, pruning rule, combined network."""
 
 import math
 import subprocess

@@ -40,3 +40,16 @@ def test_every_reference_to_a_section_of_the_model_document_resolves():
     assert refs, "the code refers to the model document's sections (cpg/sim/equations.py does)"
     broken = [(str(p), a) for p, a in refs if a not in known]
     assert not broken, f"references to sections docs/model.md does not have: {broken[:10]}"
+
+
+def test_no_reference_to_a_document_the_repository_does_not_hold():
+    """The code once cited "SPEC section N" of a restatement that is not in the repository."""
+    spec = re.compile(r"\bSPEC(?: sections?)? ?\d")
+    found = []
+    for top in SEARCHED:
+        for path in (ROOT / top).rglob("*"):
+            if path.suffix not in {".py", ".md", ".smk", ".yaml", ".rst", ".txt"} or "__pycache__" in path.parts:
+                continue
+            found += [f"{path.relative_to(ROOT)}: {m.group(0)}"
+                      for m in spec.finditer(path.read_text(encoding="utf-8", errors="replace"))]
+    assert not found, f"references to SPEC, which the repository does not hold: {found[:10]}"

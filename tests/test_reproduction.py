@@ -160,7 +160,7 @@ def test_table12_rows_from_1p5_to_3p5_hz_meet_the_stage1_criterion(integrator):
 
 
 def test_table12_slow_rows_miss_their_frequency_as_printed():
-    """SPEC 6: two decimals are too coarse for 0.5 and 0.75 Hz; replaying them misses the target."""
+    """docs/model.md#stage-1-oscillations: two decimals are too coarse for 0.5 and 0.75 Hz; replaying them misses the target."""
     for f in (0.5, 0.75):
         chromosome = TABLE12[TABLE12.frequency_hz == f][list(STAGE1_GENES)].to_numpy(float)[0]
         scores = oscillations(chromosome, f)

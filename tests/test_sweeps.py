@@ -110,7 +110,7 @@ def test_best_phase_fitness_is_the_step_quantisation_limit():
 
 
 def test_replay_of_table12_slow_rows_fail_fast_rows_reproduce():
-    """SPEC 6: the two-decimal table12 cannot reproduce 0.5 and 0.75 Hz; the fast rows do."""
+    """docs/model.md#stage-1-oscillations: the two-decimal table12 cannot reproduce 0.5 and 0.75 Hz; the fast rows do."""
     t12 = pd.read_csv(DATA / "table12_stage1_frequency.csv")
     rep = sweeps.replay_stage1(t12, threshold=9e-6)
     by_f = dict(zip(rep["frequency_hz"], rep["reproduces"]))

@@ -1,4 +1,4 @@
-"""Per-joint filter design on a network's own spike trains (SPEC 4's method made explicit).
+"""Per-joint filter design on a network's own spike trains (the thesis' method, docs/model.md#the-filter, made explicit).
 
 The thesis read fc1 off the power spectrum and then tuned fc2, A and B by hand for a
 smooth output (table15, for ITS stage-1/2 neurons). With other neurons the same filters

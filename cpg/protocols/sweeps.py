@@ -1,4 +1,4 @@
-"""Stage-1 (frequency) and stage-2 (phase) sweeps with behavioural memory (SPEC section 6).
+"""Stage-1 (frequency) and stage-2 (phase) sweeps with behavioural memory (docs/model.md#parameter-search).
 
 A sweep is an ordered list of targets solved one after another by the breeder GA;
 each target's trial solution is the previous target's best (de Garis' behavioural

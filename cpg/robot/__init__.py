@@ -1,4 +1,4 @@
-"""The RedBot: geometry and kinematics, its servos, and the thesis' torque analysis (SPEC 8).
+"""The RedBot: geometry and kinematics, its servos, and the thesis' torque analysis (docs/model.md#the-redbot).
 
 `cpg.robot.kinematics` turns joint angles into positions (the treadmill view);
 `cpg.robot.servos` reads table01; `cpg.robot.torques` is the glued-foot torque model.

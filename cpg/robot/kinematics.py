@@ -1,6 +1,6 @@
 """RedBot kinematics in the sagittal plane: joint angles -> hip, knee, foot positions.
 
-Conventions (SPEC sections 1 and 8): x forward, y up, metres. Hip angle from the
+Conventions (docs/model.md#conventions, docs/model.md#the-redbot): x forward, y up, metres. Hip angle from the
 downward vertical to the thigh, positive forward. Knee angle on the back of the leg,
 180 deg = straight; bending swings the shin backwards, so the shin's angle from the
 vertical is hip - (180 - knee). Treadmill view: both hips sit at x = 0 and move only

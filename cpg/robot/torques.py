@@ -1,4 +1,4 @@
-"""The thesis' kinematic torque analysis (SPEC section 8): gravity, net and motor torque per joint.
+"""The thesis' kinematic torque analysis (docs/model.md#the-redbot): gravity, net and motor torque per joint.
 
 Each joint is looked at on its own, with every other joint rigid and the stance chain below
 it fixed to the ground (the stance foot is glued: 100 % friction, no slip, no impact):
@@ -128,7 +128,7 @@ def _angle_series(angles_deg: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]
 
 def analyse_torques(angles_deg: Mapping[str, np.ndarray], dt_s: float, geo: Geometry = Geometry(), *,
                     periodic: bool = False, g: float = GRAVITY_M_S2, t0_s: float = 0.0) -> TorqueAnalysis:
-    """SPEC 8's torque analysis of joint-angle samples `dt_s` apart (degrees; hip + forward, knee 180 straight).
+    """The thesis' torque analysis (docs/model.md#the-redbot) of joint-angle samples `dt_s` apart (degrees; hip + forward, knee 180 straight).
 
     The derivatives are NaN where the stencils run off the ends (2 samples for omega, 1 for
     alpha) unless `periodic` says the samples are exactly whole periods.

@@ -1,4 +1,4 @@
-"""FBGAMIN-style adaptive-mutation breeder GA (thesis 4.3.2 and 15.1, SPEC section 6).
+"""FBGAMIN-style adaptive-mutation breeder GA (thesis 4.3.2 and 15.1, docs/model.md#parameter-search).
 
 A single-objective minimiser that knows nothing about neurons: a `Problem` is a
 batched objective ``f(population (P, G)) -> fitness (P,)`` plus optional per-gene

@@ -1,4 +1,4 @@
-"""The thesis' stage objectives OSCILLATIONS (frequency) and PHASES (phase), SPEC section 6.
+"""The thesis' stage objectives OSCILLATIONS (frequency) and PHASES (phase), docs/model.md#parameter-search.
 
 Both run the Figure 46 network: a half-centre CPG1 <-> CPG2 (neurons 0 and 1, sharing
 one gene set, I12 = I21) and, for PHASES, CPG3 (neuron 2) inhibited by CPG2 (I23).

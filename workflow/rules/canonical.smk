@@ -1,4 +1,4 @@
-# Spikes -> joint angles (SPEC 4, 5, 6 "Canonical application"): filter design, the 1.5 Hz
+# Spikes -> joint angles (docs/model.md#the-filter, docs/model.md#walking-networks, docs/model.md#canonical-application): filter design, the 1.5 Hz
 # networks of chapter 13, and the GA's oscillators in the Canonical network (16.3).
 CAN = "results/canonical"
 

@@ -1,4 +1,4 @@
-# Human gait data -> one closed gait cycle in RedBot conventions (SPEC 1; docs/gait.md).
+# Human gait data -> one closed gait cycle in RedBot conventions (docs/model.md#conventions; docs/gait.md).
 
 
 rule gait_ingest:

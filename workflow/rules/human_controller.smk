@@ -1,4 +1,4 @@
-# Human-like controller (SPEC 7; docs/human_controller.md): evolve and prune the Figure 54
+# Human-like controller (docs/model.md#human-like-controller; docs/human_controller.md): evolve and prune the Figure 54
 # network per joint, merge hip and knee into one two-leg controller, statistics over seeds.
 
 HUMAN = config["human"]

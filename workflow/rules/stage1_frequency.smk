@@ -1,4 +1,4 @@
-# Stage 1 (SPEC 6, thesis 15.1.1): OSCILLATIONS sweep over frequencies with behavioural memory.
+# Stage 1 (docs/model.md#stage-1-oscillations, thesis 15.1.1): OSCILLATIONS sweep over frequencies with behavioural memory.
 S1 = "results/stage1"
 STAGE1_SWEEP_BENCHMARK = "results/benchmarks/stage1_frequency/sweep.tsv"
 

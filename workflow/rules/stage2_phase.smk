@@ -1,4 +1,4 @@
-# Stage 2 (SPEC 6, thesis 15.1.2): PHASES sweeps on the stage-1 oscillators; statistics over seeds.
+# Stage 2 (docs/model.md#stage-2-phases, thesis 15.1.2): PHASES sweeps on the stage-1 oscillators; statistics over seeds.
 S2 = "results/stage2"
 STAGE2_SWEEPS = list(config["stage2"]["sweeps"])
 STAGE2_SWEEP_BENCHMARK = "results/benchmarks/stage2_phase/sweep_{sweep}.tsv"

@@ -1,4 +1,4 @@
-"""A spiking controller whose filtered output follows a human joint (SPEC 7, thesis 15.2, 16.4).
+"""A spiking controller whose filtered output follows a human joint (docs/model.md#human-like-controller, thesis 15.2, 16.4).
 
 Network (thesis Figure 54): a half-centre CPG1 <-> CPG2 and six "motor" neurons with
 CPG1's parameters except their tonic input: CPG3..CPG5 inhibited by CPG1, CPG6..CPG8 by

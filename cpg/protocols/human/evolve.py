@@ -188,7 +188,7 @@ class JointRun:
 
 def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol: Protocol,
                  rng: np.random.Generator, log: Callable[[str], None] = lambda s: None) -> JointRun:
-    """SPEC 7 for one joint: evolve the full network, prune (Figure 55), then refine.
+    """The human-like controller (docs/model.md#human-like-controller) for one joint: evolve the full network, prune (Figure 55), then refine.
 
     Refinement (beyond the thesis): while more than ``max_neurons`` survive, remove the
     neuron with the smallest summer share; at every size run the GA ``refine_restarts``

@@ -1,4 +1,4 @@
-"""The SPEC 7 fitness of one joint (batched): simulate two periods, sum, filter, scale, score.
+"""The human-like controller's fitness (docs/model.md#human-like-controller) of one joint (batched): simulate two periods, sum, filter, scale, score.
 
 Simulate 0 .. 2T (T = 1/f), scale the filtered signal by the extremes of its second period,
 sample that period at the n instants of one human period and return the mean squared error
@@ -116,7 +116,7 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class ControllerFitness:
-    """The SPEC 7 fitness of one joint for networks with the given survivors (batched)."""
+    """The human-like controller's fitness (docs/model.md#human-like-controller) of one joint for networks with the given survivors (batched)."""
 
     hco: HalfCentre
     target: Target

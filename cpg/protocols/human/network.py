@@ -71,7 +71,7 @@ class HalfCentre:
 
 
 def load_table07(path: str | Path, t_reset: float, frequency_hz: float = 1.5) -> HalfCentre:
-    """The thesis' 1.5 Hz half-centre (table07) with the IFA2 reset time SPEC 7 gives (0.3 s)."""
+    """The thesis' 1.5 Hz half-centre (table07) with the IFA2 reset time of docs/model.md#human-like-controller (0.3 s)."""
     line, rec = read_records(path)[0]
     v = {c: record_number(path, line, rec, c) for c in ("vthresh", "c", "b", "a", "ginc", "d", "tau", "I12")}
     return HalfCentre(v["vthresh"], v["a"], v["b"], v["ginc"], v["d"], v["tau"], v["c"], float(t_reset), v["I12"],
