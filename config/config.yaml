@@ -1,4 +1,4 @@
-# The one configuration of the pipeline, validated against workflow/schemas/config.schema.yaml.
+# The one configuration of the pipeline, validated against cpg/io/config.schema.yaml.
 # Every seed, target, threshold and filter setting the stages use lives here.
 
 # Master seed; stages derive their own streams from it unless they set their own.
