@@ -4,7 +4,8 @@ Every CPG_MULQ entry (shifts 24, 30, 32; the full path and the _n1/_n2 entries w
 paths for operands that fit int24) and the neuron step run on a few thousand random and edge-case
 operands in firmware/tests/avr_fixed_test.c; the expected values come from exact Python integer
 arithmetic written here (round(a b / 2^s) as floor(a b / 2^s + 1/2), the low 32 bits) and from
-`cpg.firmware.fixed.neuron_step` (the core's neuron_step in Python). The tools (gcc-avr,
+`cpg.firmware.fixed.neuron_step` (the core's saturating neuron step in Python, with its count of
+saturations: issue 27). The tools (gcc-avr,
 avr-libc, simavr) are required: a missing one fails the test, it does not skip it.
 """
 
@@ -75,20 +76,29 @@ def neuron_vectors(rng: random.Random) -> list[tuple[str, dict, int, int, int]]:
                 "decay": decay, "ginc": 0, "vthresh": 0, "c": 0, "gz_half": 1 << (shift - 1), "reset_steps": 0,
                 "link_end": 0, "spike_first": 0, "spike_n": 0, "gz_shift": shift, "has_reset": 0}
 
-    def add(name: str, k: dict, v: int, g: int, inp: int) -> bool:
-        try:
-            fx.neuron_step(k, v, g, inp)
-        except OverflowError:   # the C would overflow int32: not a valid input
-            return False
-        out.append((name, k, v, g, inp))
-        return True
+    def add(name: str, k: dict, v: int, g: int, inp: int) -> None:
+        if all(INT32_MIN <= x <= INT32_MAX for x in (v, g, inp, *k.values())):   # int32 state and constants
+            out.append((name, k, v, g, inp))
+
+    def extreme(x: int) -> int:
+        return rng.choice([x, INT32_MAX - rng.randrange(2**20), INT32_MIN + rng.randrange(2**20)])
 
     # the human controller's first neuron (z in the table), a Canonical one (z > 1/2), G = 0
     add("neuron_table", {**constants(1677722, 5282537, 12), "ha": 157286, "d": -18350080}, 160608, 516158485, 0)
     add("neuron_z_wide", {**constants(14610271, 107306, 4), "ha": 1230000, "d": -9446000}, -52000, 420000000, -3000)
     add("neuron_g0", {**constants(1677722, 5282537, 12), "ha": 157286}, -4808153, 0, -133358944)
+    # each saturation point of the step on the fast path (0 <= z < 1/2) and the slow one (C)
+    base = {**constants(1677722, 5282537, 12), "ha": 157286, "d": -18350080}
+    add("sat_v_low", base, INT32_MIN + 1000, 0, -(2**30))                 # v + e P below INT32_MIN, G = 0
+    add("sat_v_high", base, INT32_MAX - 1000, 0, 2**30)                   # and above INT32_MAX
+    add("sat_e0", {**base, "ha": 2**30 + 5}, 0, 0, 2**30)                 # h a + inp
+    add("sat_gz", {**base, "gz_shift": 31, "gz_half": 2**30}, 7, INT32_MAX - 3, 0)   # G + gz_half, fast path
+    add("sat_gz_slow", base, 0, INT32_MAX, 0)                             # z = 64: the C step
+    add("sat_gd", {**base, "ha": 2**30, "d": INT32_MAX, "gz_shift": 8, "gz_half": 128}, 0, 2**30, 2**30 - 1)
+    add("sat_zv", {**base, "ha": -(2**30)}, INT32_MAX - 5, 2**30, -(2**30))   # e - z v, fast path
+    add("sat_zv_slow", {**base, "hb": 2**25}, INT32_MAX - 5, 0, -(2**29))    # h b = 2: the C step, G = 0
     while len(out) < 450:   # the vectors stay in the low 64 KB of flash (LPM)
-        case = rng.randrange(6)
+        case = rng.randrange(8)
         shift = rng.randrange(1, 32)
         hb = rng.randrange(0, 2**23) if case != 5 else rng.randrange(-(2**24), 2**26)
         decay = rng.randrange(0, 2**23) if case != 4 else rng.randrange(0, 2**31)
@@ -100,7 +110,12 @@ def neuron_vectors(rng: random.Random) -> list[tuple[str, dict, int, int, int]]:
             target = rng.choice([0, 1, 2**23 - 1, 2**23, -1, 2**22])
             g = max(1, (target - hb) << shift) if target > hb else g
         v = rng.randrange(-(2**28), 2**28) >> rng.randrange(0, 20)
-        add(f"n{len(out)}", k, v, g, rng.randrange(-(2**26), 2**26))
+        inp = rng.randrange(-(2**26), 2**26)
+        if case >= 6:   # the int32 ends: saturating somewhere, or not
+            k["ha"], k["d"] = extreme(k["ha"]), extreme(k["d"])
+            v, inp = extreme(v), extreme(inp)
+            g = extreme(g) if case == 7 else g
+        add(f"n{len(out)}", k, v, g, inp)
     return out
 
 
@@ -142,7 +157,7 @@ def run_program(tmp: Path, muls, neurons, timed: int) -> AvrRun:
                           text=True, timeout=600)
     text = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr)
     assert "done" in text, text[-500:]
-    results = [(m.group(1), int(m.group(2), 16)) for m in re.finditer(r"^([mvg]) ([0-9a-f]{8})", text, re.M)]
+    results = [(m.group(1), int(m.group(2), 16)) for m in re.finditer(r"^([mvgs]) ([0-9a-f]{8})", text, re.M)]
     cycles = {m.group(1): int(m.group(2)) for m in re.finditer(r"^cycles (\w+) (\d+)", text, re.M)}
     return AvrRun(results, cycles)
 
@@ -173,6 +188,14 @@ def test_the_vectors_cover_every_path(avr_run):
     assert sum(g == 0 for _, _, _, g, _ in neurons) > 50
     assert sum(not fits24(k["decay"]) for _, k, _, g, _ in neurons if g) > 30
     assert sum(not fits24(k["w0"]) for _, k, _, g, _ in neurons if g == 0) > 10
+    events = [_python_step(k, v, g, inp)[2] for _, k, v, g, inp in neurons]
+    assert sum(e > 0 for e in events) > 60 and sum(e == 0 for e in events) > 300 and max(events) >= 2
+
+
+def _python_step(k: dict, v: int, g: int, inp: int) -> tuple[int, int, int]:
+    ops = fx.Saturating()
+    vn, gn = fx.neuron_step(k, v, g, inp, ops)
+    return vn, gn, ops.events
 
 
 def test_avr_mulq_equals_exact_integer_rounding(avr_run):
@@ -195,13 +218,13 @@ def test_the_oracle_is_the_c_definition():
 
 def test_avr_neuron_step_equals_the_python_neuron_step(avr_run):
     _, neurons, run = avr_run
-    got = [x for tag, x in run.results if tag in "vg"]
-    assert len(got) == 2 * len(neurons)
+    got = [x for tag, x in run.results if tag in "vgs"]
+    assert len(got) == 3 * len(neurons)
     bad = []
-    for (name, k, v, g, inp), vn, gn in zip(neurons, got[0::2], got[1::2]):
-        want = fx.neuron_step(k, v, g, inp)
-        if (vn, gn) != (u32(want[0]), u32(want[1])):
-            bad.append((name, k, v, g, inp, hex(vn), hex(gn), want))
+    for (name, k, v, g, inp), vn, gn, sat in zip(neurons, got[0::3], got[1::3], got[2::3]):
+        want = _python_step(k, v, g, inp)
+        if (vn, gn, sat) != (u32(want[0]), u32(want[1]), want[2]):
+            bad.append((name, k, v, g, inp, hex(vn), hex(gn), sat, want))
     assert not bad, f"{len(bad)} of {len(neurons)} differ, first: {bad[:3]}"
 
 

@@ -59,6 +59,8 @@ class CInstance(InstanceBase):
         self.fmt = dtype if dtype in FORMATS else "float64"
         self.lib = ctypes.CDLL(str(library or build_library(controller, self.fmt)))
         self.lib.cpg_lib_state_size.restype = ctypes.c_size_t
+        self.lib.cpg_lib_saturations.restype = ctypes.c_uint32
+        self.lib.cpg_lib_saturations.argtypes = [ctypes.c_void_p]
         self.lib.cpg_lib_run.argtypes = [ctypes.c_void_p, ctypes.c_uint32, _DOUBLE_P, _DOUBLE_P, _U8_P]
         self.lib.cpg_lib_get_state.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint32)] + [_DOUBLE_P] * 3 + \
             [_U8_P] + [_DOUBLE_P] * 4
@@ -77,6 +79,11 @@ class CInstance(InstanceBase):
         raster = np.zeros((n_ticks * self.steps_per_tick, self.n), dtype=np.uint8)
         self.lib.cpg_lib_run(self.buf, n_ticks, _p(angles, _DOUBLE_P), _p(commands, _DOUBLE_P), _p(raster, _U8_P))
         return raster, angles, commands
+
+    def saturations(self) -> int:
+        """Additions/products of v, G or the filter the fixed build saturated at int32 since start-up
+        (firmware/core/cpg_fixed.h); 0 for the float builds. Restoring a state does not reset it."""
+        return int(self.lib.cpg_lib_saturations(self.buf))
 
     def state(self) -> ControllerState:
         n, J = self.n, self.n_joints

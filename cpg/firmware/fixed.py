@@ -99,44 +99,66 @@ def w_table() -> list[int]:
 W_TABLE = w_table()
 
 
-def rk4_w_horner(z: int) -> int:
+INT32_MIN = -(2**31)
+
+
+class Saturating:
+    """The core's saturating int32 operations (firmware/core/cpg_fixed.h), counting how often they clamp."""
+
+    def __init__(self) -> None:
+        self.events = 0
+
+    def sat(self, x: int) -> int:
+        if x > INT32_MAX:
+            self.events += 1
+            return INT32_MAX
+        if x < INT32_MIN:
+            self.events += 1
+            return INT32_MIN
+        return x
+
+    def mulq(self, a: int, b: int, s: int) -> int:
+        """CPG_MULQ_SAT: round(a*b / 2^s) clamped to int32 (CPG_MULQ would keep the low 32 bits)."""
+        return self.sat((a * b + (1 << (s - 1))) >> s)
+
+
+def rk4_w_horner(z: int, ops: Saturating | None = None) -> int:
     """W = z (z (1/6 - z/24) - 1/2) for z in Q24 with the core's integer operations (outside the table)."""
-    w = SIXTH_Z - mulq(z, TWENTYFOURTH_Z, FZ)
-    w = mulq(z, w, FZ) - (1 << (FZ - 1))
-    return mulq(z, w, FZ)
+    ops = ops or Saturating()
+    w = SIXTH_Z - ops.mulq(TWENTYFOURTH_Z, z, FZ)
+    w = ops.sat(ops.mulq(z, w, FZ) - (1 << (FZ - 1)))
+    return ops.mulq(z, w, FZ)
 
 
-def rk4_w(z: int) -> int:
+def rk4_w(z: int, ops: Saturating | None = None) -> int:
     """W = P(z) - 1 for z in Q24 as the core computes it: linear interpolation in `W_TABLE` for
     0 <= z < 0.5 (at most 1.6e-7 = 2.7 LSB above the polynomial), the Horner form elsewhere."""
     if 0 <= z < 1 << (FZ - 1):
         i, f = z >> W_TABLE_SHIFT, z & ((1 << W_TABLE_SHIFT) - 1)
         t = W_TABLE[i]
         return t + (((W_TABLE[i + 1] - t) * f + (1 << (W_TABLE_SHIFT - 1))) >> W_TABLE_SHIFT)
-    return rk4_w_horner(z)
+    return rk4_w_horner(z, ops)
 
 
-def neuron_step(k: dict, v: int, g: int, inp: int) -> tuple[int, int]:
-    """(v', G') of one neuron's RK4 step before its threshold, as the core's neuron_step() computes it.
+def neuron_step(k: dict, v: int, g: int, inp: int, ops: Saturating | None = None) -> tuple[int, int]:
+    """(v', G') of one neuron's RK4 step before its threshold, as the core's cpg_neuron_step_sat computes it.
 
     k: the neuron's cpg_neuron_q_t fields (ha, hb, w0, d, decay, gz_half, gz_shift); v in its v format,
-    g = G in its G format, inp = the summed h * weights. Raises OverflowError where the C would overflow
-    int32 (the formats exclude it for a controller's own range)."""
-    def i32(x: int) -> int:
-        if not -(2**31) <= x < 2**31:
-            raise OverflowError(x)
-        return x
-
+    g = G in its G format, inp = the summed h * weights. Every add and product that could leave int32
+    saturates at its ends (counted in `ops.events`), as in the core; the decay of G cannot leave it."""
+    ops = ops or Saturating()
+    e = ops.sat(k["ha"] + inp)
     if g == 0:
-        e = i32(i32(k["ha"] + inp) - mulq(v, k["hb"], FZ))
+        e = ops.sat(e - ops.mulq(v, k["hb"], FZ))
         w, gn = k["w0"], 0
     else:
-        gz = i32(g + k["gz_half"]) >> k["gz_shift"]
-        z = i32(k["hb"] + gz)
-        w = rk4_w(z)
-        e = i32(i32(i32(k["ha"] + inp) + mulq(k["d"], gz, FZ)) - mulq(v, z, FZ))
-        gn = i32(g - mulq(g, k["decay"], FD))
-    return i32(v + i32(e + mulq(e, w, FZ))), gn
+        gz = ops.sat(g + k["gz_half"]) >> k["gz_shift"]
+        z = k["hb"] + gz
+        w = rk4_w(z, ops)
+        e = ops.sat(e + ops.mulq(k["d"], gz, FZ))
+        e = ops.sat(e - ops.mulq(v, z, FZ))
+        gn = g - mulq(g, k["decay"], FD)
+    return ops.sat(v + ops.sat(e + ops.mulq(e, w, FZ))), gn
 
 
 def g_decay(h: float, tau: float) -> float:

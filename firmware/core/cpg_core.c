@@ -15,11 +15,7 @@
 #if defined(CPG_FORMAT_FIXED)
 
 #define FZ 24                      /* z, the G of the products, W = P(z) - 1, P's Horner terms: Q24 */
-#define HALF_Z ((int32_t)1 << (FZ - 1))
-#define SIXTH_Z ((int32_t)2796203)     /* round(2^24 / 6) */
-#define TWENTYFOURTH_Z ((int32_t)699051) /* round(2^24 / 24) */
 #define FD 32                      /* 1 - (g's decay factor): Q32 */
-#define W_SHIFT 15                 /* W(z) table step: 2^15 in Q24 (1/512); 257 entries cover 0 <= z < 1/2 */
 #define FA 30                      /* filter alpha: Q30 */
 #define FG1 24                     /* filter gain1 = alpha1 (1 + B lasttime): Q24 */
 #define ONE_24 ((uint64_t)1 << 24)
@@ -74,6 +70,10 @@ void cpg_init(cpg_state_t *s)
 #endif
     }
     s->step = CPG_INIT_STEP;
+#if defined(CPG_FORMAT_FIXED)
+    s->saturations = 0;
+    cpg_sat_events = 0;
+#endif
     s->mode = CPG_MODE_NETWORK;
     s->playback_row = 0;
     s->playback_rows = 0;
@@ -152,39 +152,24 @@ CPG_AVR_OFFSET(spike_n, 44);
 CPG_AVR_OFFSET(gz_shift, 45);
 CPG_AVR_OFFSET(has_reset, 46);
 typedef char cpg_avr_size_neuron_q[sizeof(cpg_neuron_q_t) == 47 ? 1 : -1];
-#elif defined(CPG_FORMAT_FIXED)
-/* W = P(z) - 1 for z in Q24: for 0 <= z < 1/2 by linear interpolation in cpg_q_w_table (the
- * polynomial's values at z = i/512: at most 1.6e-7, 2.7 LSB, above it), else in Horner form. */
-static int32_t rk4_w(int32_t z)
-{
-    if ((uint32_t)z < ((uint32_t)1 << (FZ - 1))) {
-        uint16_t i = (uint16_t)((uint32_t)z >> W_SHIFT);
-        int32_t t = cpg_q_w_table[i], d = cpg_q_w_table[i + 1] - t, f = z & (((int32_t)1 << W_SHIFT) - 1);
-        return t + ((d * f + ((int32_t)1 << (W_SHIFT - 1))) >> W_SHIFT);   /* |d f| < 2^29 */
-    }
-    return CPG_MULQ(z, CPG_MULQ(z, SIXTH_Z - CPG_MULQ(TWENTYFOURTH_Z, z, FZ), FZ) - HALF_Z, FZ);
-}
+#endif
+#if defined(CPG_FORMAT_FIXED)
+uint16_t cpg_sat_events;
 
-/* One neuron's RK4 step before the threshold: *pv = v' and *pg = G' from v, G and the summed
- * input (h times the active weights, v format). The AVR runs the same integer operations in
- * assembly (cpg_avr_neuron_step in cpg_fixed_avr.S; tests/test_firmware_avr.py). */
+#if defined(CPG_AVR_NETWORK)
+void cpg_neuron_step_e(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t e)
+{
+    cpg_neuron_step_sat(k, pv, pg, e);
+}
+#else
+/* One neuron's RK4 step before the threshold (cpg_neuron_step_sat in cpg_fixed.h, saturating); the
+ * AVR runs the same integer operations in assembly (cpg_avr_neuron_step in cpg_fixed_avr.S;
+ * tests/test_firmware_avr.py). */
 static void neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t inp)
 {
-    int32_t v = *pv, g = *pg, e, w;
-    if (g == 0) {
-        /* no adaptation (IFA2 after t_reset, or never fired): z = h b, W(z) precomputed with
-         * exactly rk4_w's operations, g d = 0 and g stays 0 */
-        e = k->ha + inp - CPG_MULQ_N1(v, k->hb, FZ);
-        w = k->w0;
-    } else {
-        /* G in Q24 for this update's products (G itself keeps its finer format) */
-        int32_t gz = (g + k->gz_half) >> k->gz_shift, z = k->hb + gz;
-        w = rk4_w(z);
-        e = k->ha + inp + CPG_MULQ_N1(k->d, gz, FZ) - CPG_MULQ_N1(v, z, FZ);
-        *pg = g - CPG_MULQ_N1(g, k->decay, FD);
-    }
-    *pv = v + (e + CPG_MULQ_N1(e, w, FZ));   /* v + e P(z), |e P| <= |e| */
+    cpg_neuron_step_sat(k, pv, pg, CPG_SAT_ADD(k->ha, inp));
 }
+#endif
 #endif
 
 /* What a neuron's input reads of its sources. Jacobi: the previous update's outputs, copied to
@@ -232,7 +217,7 @@ static void network_update(cpg_state_t *s, uint8_t *row, int32_t *sig)
         if (*pv > k->vthresh) {
             uint16_t u;
             *pv = k->c;
-            *pg += k->ginc;
+            *pg = CPG_SAT_ADD(*pg, k->ginc);
             fired_ago = 0;
             *po = 1;
             *row |= bit;
@@ -335,10 +320,10 @@ static void readout_update(cpg_state_t *s, const int32_t *sigs)
         x = *px;
         x = x - CPG_MULQ_N1(x, *pa, FA);
         if (sig != 0)
-            x += CPG_MULQ_N1(sig, *pk, FG1);
+            x = CPG_SAT_ADD(x, CPG_MULQ_SAT(sig, *pk, FG1));   /* B > 0: the gain grows with the interval */
         *px = x;
-        y = *py;
-        *py = y + CPG_MULQ_N1(x - y, cpg_q_alpha2[j], FA);
+        y = *py;   /* y + alpha2 (x - y) lies between y and x (0 < alpha2 < 1) */
+        *py = y + CPG_MULQ_N1(CPG_SAT_SUB(x, y), cpg_q_alpha2[j], FA);
     }
 }
 #else
@@ -452,6 +437,11 @@ void cpg_tick(cpg_state_t *s, cpg_tick_out_t *out)
             sig[j] = 0;
         network_update(s, out->spikes[k], sig);
         readout_update(s, sig);
+        if (cpg_sat_events != 0) {
+            uint32_t n = s->saturations + cpg_sat_events;
+            s->saturations = n < s->saturations ? UINT32_MAX : n;   /* itself saturating */
+            cpg_sat_events = 0;
+        }
 #else
         network_update(s, out->spikes[k]);
         readout_update(s);

@@ -62,6 +62,9 @@ typedef struct {
     cpg_real_t tspike[CPG_N_JOINTS];
 #endif
     uint32_t step;                        /* updates done */
+#if defined(CPG_FORMAT_FIXED)
+    uint32_t saturations;                 /* additions/products of v, G or the filter saturated at int32 (cpg_fixed.h) */
+#endif
     uint8_t mode;                         /* CPG_MODE_NETWORK or CPG_MODE_PLAYBACK */
     uint16_t playback_row;
     uint16_t playback_rows;

@@ -127,4 +127,76 @@ CPG_AVR_NO_ASMALL(cpg_avr_mulq32_n2)
 #define CPG_MULQ_N2(a, b, s) CPG_MULQ(a, b, s)
 #endif
 
+/* Saturation (issue 27): the neuron state v, the adaptation G and the filter state are int32 in
+ * their own Q formats, chosen from a range run with headroom. Wherever an add or a product of
+ * their update could leave int32 for a state the range run never saw, the fixed build saturates
+ * at the int32 ends (the format's ends) instead of wrapping, and counts it in cpg_sat_events
+ * (cpg_tick moves the count into the state's `saturations`). The operations that provably stay
+ * inside int32 (the decay of G and the filter's x - alpha x and y + alpha2 (x - y): contractions;
+ * h a + the summed weights: bounded by the exporter) are plain. The AVR assembly saturates the same
+ * adds on its fast path (where no product can leave int32) and calls cpg_neuron_step_e for the rest.
+ * The Python model of these operations is cpg.firmware.fixed.neuron_step. */
+extern uint16_t cpg_sat_events;
+extern const int32_t cpg_q_w_table[];
+
+static inline int32_t cpg_sat32(int64_t x)
+{
+    if (x > INT32_MAX) {
+        ++cpg_sat_events;
+        return INT32_MAX;
+    }
+    if (x < INT32_MIN) {
+        ++cpg_sat_events;
+        return INT32_MIN;
+    }
+    return (int32_t)x;
+}
+#define CPG_SAT_ADD(a, b) cpg_sat32((int64_t)(a) + (int64_t)(b))
+#define CPG_SAT_SUB(a, b) cpg_sat32((int64_t)(a) - (int64_t)(b))
+/* round(a b / 2^s) saturated at the int32 ends (CPG_MULQ keeps the low 32 bits) */
+#define CPG_MULQ_SAT(a, b, s) cpg_sat32((CPG_MUL64((a), (b)) + ((int64_t)1 << ((s) - 1))) >> (s))
+
+#define CPG_FZ 24                           /* z, the G of the products, W = P(z) - 1: Q24 */
+#define CPG_W_SHIFT 15                      /* W(z) table step: 2^15 in Q24; 257 entries cover 0 <= z < 1/2 */
+
+/* W = P(z) - 1 for z in Q24: for 0 <= z < 1/2 by linear interpolation in cpg_q_w_table (the
+ * polynomial's values at z = i/512: at most 1.6e-7, 2.7 LSB, above it), else in Horner form
+ * (saturating: only a z far beyond the exporter's limit of 4 can make its terms leave int32). */
+static inline int32_t cpg_rk4_w(int32_t z)
+{
+    if ((uint32_t)z < ((uint32_t)1 << (CPG_FZ - 1))) {
+        uint16_t i = (uint16_t)((uint32_t)z >> CPG_W_SHIFT);
+        int32_t t = cpg_q_w_table[i], d = cpg_q_w_table[i + 1] - t, f = z & (((int32_t)1 << CPG_W_SHIFT) - 1);
+        return t + ((d * f + ((int32_t)1 << (CPG_W_SHIFT - 1))) >> CPG_W_SHIFT);   /* |d f| < 2^29 */
+    }
+    return CPG_MULQ_SAT(z, CPG_SAT_SUB(CPG_MULQ_SAT(z, (int32_t)2796203 - CPG_MULQ_SAT((int32_t)699051, z, CPG_FZ), CPG_FZ),
+                                       (int32_t)1 << (CPG_FZ - 1)), CPG_FZ);   /* 2796203 = 2^24/6, 699051 = 2^24/24 */
+}
+
+/* One neuron's RK4 step before the threshold: *pv = v' and *pg = G' from v, G and e0 = h a + the
+ * summed input (v format, already saturated). */
+static inline void cpg_neuron_step_sat(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t e)
+{
+    int32_t v = *pv, g = *pg, w;
+    if (g == 0) {
+        /* no adaptation (IFA2 after t_reset, or never fired): z = h b, W(z) precomputed with
+         * exactly cpg_rk4_w's operations, g d = 0 and g stays 0 */
+        e = CPG_SAT_SUB(e, CPG_MULQ_SAT(v, k->hb, CPG_FZ));
+        w = k->w0;
+    } else {
+        /* G in Q24 for this update's products (G itself keeps its finer format); |gz| <= 2^30 and
+         * |h b| <= 2^26 (the exporter's z limit), so z fits */
+        int32_t gz = CPG_SAT_ADD(g, k->gz_half) >> k->gz_shift, z = k->hb + gz;
+        w = cpg_rk4_w(z);
+        e = CPG_SAT_ADD(e, CPG_MULQ_SAT(k->d, gz, CPG_FZ));
+        e = CPG_SAT_SUB(e, CPG_MULQ_SAT(v, z, CPG_FZ));
+        *pg = g - CPG_MULQ_N1(g, k->decay, 32);   /* 0 <= decay < 1/2 (exporter): |G'| <= |G| */
+    }
+    *pv = CPG_SAT_ADD(v, CPG_SAT_ADD(e, CPG_MULQ_SAT(e, w, CPG_FZ)));   /* v + e P(z) */
+}
+#if defined(__AVR__)
+/* the AVR assembly's path for what its fast path does not take (cpg_core.c defines it) */
+void cpg_neuron_step_e(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t e);
+#endif
+
 #endif /* CPG_FIXED_H */

@@ -335,14 +335,6 @@ cpg_avr_mulq\s:
     adc     r21, r9
 .endm
 
-/* z = h b + gz -> r25:r22 */
-.macro Z_FROM_GZ_A
-    LDK4    r22, r23, r24, r25, K_HB
-    add     r22, r6
-    adc     r23, r7
-    adc     r24, r8
-    adc     r25, r9
-.endm
 
 /* W = P(z) - 1 for 0 <= z < 2^23 (r21 = 0) from cpg_q_w_table, exactly rk4_w():
  * t + ((d f + 2^14) >> 15), i = z >> 15, f = z & 0x7fff, t = T[i], d = T[i + 1] - t (|d| < 2^15).
@@ -402,7 +394,44 @@ cpg_avr_mulq\s:
     movw    r20, r24
 .endm
 
-/* One neuron's RK4 step (neuron_step() of cpg_core.c): Y = k, r15:r14 = pv, r17:r16 = pg and
+/* After a 4-byte add or subtract whose V flag says it left int32: the result saturated at the
+ * int32 end of the true sign (the wrapped result's sign inverted), counted in cpg_sat_events
+ * (cpg_fixed.h's CPG_SAT_ADD / CPG_SAT_SUB). 2 cycles when it did not overflow. */
+.macro SATFIX b0, b1, b2, b3
+    brvc    .Lsatok\@
+    lsl     \b3               ; C = the wrapped sign; the true one is the other
+    sbc     \b0, \b0
+    mov     \b1, \b0
+    mov     \b2, \b0
+    mov     \b3, \b0
+    com     \b3
+    bst     \b3, 7
+    mov     \b3, \b0
+    bld     \b3, 7            ; 0x7fffffff (wrapped negative) or 0x80000000
+    push    r24
+    push    r25
+    lds     r24, cpg_sat_events
+    lds     r25, cpg_sat_events + 1
+    adiw    r24, 1
+    sts     cpg_sat_events, r24
+    sts     cpg_sat_events + 1, r25
+    pop     r25
+    pop     r24
+.Lsatok\@:
+.endm
+
+/* jump to `target` unless the 4-byte value with bytes 2, 3 = b2, b3 lies in 0 .. 2^23 - 1 */
+.macro UNLESS_U23 b2, b3, target
+    tst     \b3
+    brne    .Lfar\@
+    sbrs    \b2, 7
+    rjmp    .Lnear\@
+.Lfar\@:
+    rjmp    \target
+.Lnear\@:
+.endm
+
+/* One neuron's RK4 step (cpg_neuron_step_sat of cpg_fixed.h): Y = k, r15:r14 = pv, r17:r16 = pg and
  * e = h a + inp in r5:r2 on entry; stores v' (also left in r21:r18) and G'; r1 = 0 on exit. */
 .macro NEURON_BODY
     movw    r30, r16
@@ -422,6 +451,7 @@ cpg_avr_mulq\s:
     adc     r7, r23
     adc     r8, r24
     adc     r9, r25
+    SATFIX  r6, r7, r8, r9
     ldd     r26, Y + K_GZSHIFT
 .Lgz_bytes\@:
     cpi     r26, 8
@@ -441,8 +471,11 @@ cpg_avr_mulq\s:
     ror     r7
     ror     r6
     rjmp    .Lgz_bits\@
-.Lgz_done\@:                    ; G' = G - MULQ(G, decay, 32)
-    LDK4    r18, r19, r20, r21, K_DECAY
+.Lgz_done\@:                    ; the fast path needs 0 <= gz, z < 2^23: no product can leave int32
+    UNLESS_U23 r8, r9, .Lslow\@
+    Z_FROM_GZ
+    UNLESS_U23 r20, r21, .Lslow\@
+    LDK4    r18, r19, r20, r21, K_DECAY   ; G' = G - MULQ(G, decay, 32)
     MULQ_B24 32
     movw    r30, r16
     ld      r18, Z
@@ -465,13 +498,8 @@ cpg_avr_mulq\s:
     adc     r3, r26
     adc     r4, r27
     adc     r5, r24
+    SATFIX  r2, r3, r4, r5
     Z_FROM_GZ
-    tst     r21               ; the fast path: 0 <= z < 2^23
-    breq    .Lznarrow\@
-    rjmp    .Lzwide\@
-.Lznarrow\@:
-    sbrc    r20, 7
-    rjmp    .Lzwide\@
     movw    r30, r14          ; e -= MULQ(v, z, 24)
     ld      r22, Z
     ldd     r23, Z + 1
@@ -483,6 +511,7 @@ cpg_avr_mulq\s:
     sbc     r3, r26
     sbc     r4, r27
     sbc     r5, r24
+    SATFIX  r2, r3, r4, r5
     Z_FROM_GZ
     W_FROM_TABLE              ; W in (-2^22, 0]: fits int24
     movw    r22, r2
@@ -491,48 +520,11 @@ cpg_avr_mulq\s:
     B3_BODY 24
     rjmp    .Lvn\@
 
-.Lzwide\@:                      ; z outside the table: W in Horner form (z first: its terms fit int24)
-    movw    r30, r14          ; e -= MULQ(v, z, 24)
-    ld      r22, Z
-    ldd     r23, Z + 1
-    ldd     r24, Z + 2
-    ldd     r25, Z + 3
-    MULQ_B24 24
-    sub     r2, r30
-    sbc     r3, r26
-    sbc     r4, r27
-    sbc     r5, r24
-    Z_FROM_GZ_A
-    ldi     r18, 0xab         ; TWENTYFOURTH_Z = 699051 = 0x000aaaab
-    ldi     r19, 0xaa
-    ldi     r20, 0x0a
-    ldi     r21, 0x00
-    MULQ_B24 24               ; z/24
-    ldi     r18, 0xab         ; SIXTH_Z = 2796203 = 0x002aaaab
-    ldi     r19, 0xaa
-    ldi     r20, 0x2a
-    ldi     r21, 0x00
-    sub     r18, r30
-    sbc     r19, r26
-    sbc     r20, r27
-    sbc     r21, r24
-    Z_FROM_GZ_A
-    MULQ_B24 24               ; z (1/6 - z/24)
-    mov     r18, r30
-    mov     r19, r26
-    mov     r20, r27
-    mov     r21, r24
-    subi    r20, 0x80         ; - HALF_Z = 2^23
-    sbci    r21, 0
-    Z_FROM_GZ_A
-    MULQ_B24 24               ; W
-    mov     r18, r30
-    mov     r19, r26
-    mov     r20, r27
-    mov     r21, r24
-    rjmp    .Lvn_w\@
-
 .Lg0\@:                         ; G = 0: e -= MULQ(v, h b, 24), W = W(h b), G stays 0
+    LDK4    r18, r19, r20, r21, K_HB   ; the fast path needs 0 <= h b < 2^23 and W(h b) in int24
+    UNLESS_U23 r20, r21, .Lslow\@
+    LDK4    r18, r19, r20, r21, K_W0
+    NARROW_CHECK r20, r21, .Lslow\@
     movw    r30, r14
     ld      r22, Z
     ldd     r23, Z + 1
@@ -544,8 +536,8 @@ cpg_avr_mulq\s:
     sbc     r3, r26
     sbc     r4, r27
     sbc     r5, r24
+    SATFIX  r2, r3, r4, r5
     LDK4    r18, r19, r20, r21, K_W0
-.Lvn_w\@:                       ; W in r21:r18 (any)
     movw    r22, r2
     movw    r24, r4
     MULQ_B24 24
@@ -554,6 +546,7 @@ cpg_avr_mulq\s:
     adc     r3, r26
     adc     r4, r27
     adc     r5, r24
+    SATFIX  r2, r3, r4, r5
     movw    r30, r14
     ld      r18, Z
     ldd     r19, Z + 1
@@ -563,10 +556,30 @@ cpg_avr_mulq\s:
     adc     r19, r3
     adc     r20, r4
     adc     r21, r5
+    SATFIX  r18, r19, r20, r21
     st      Z, r18
     std     Z + 1, r19
     std     Z + 2, r20
     std     Z + 3, r21
+    rjmp    .Lbody_end\@
+.Lslow\@:                       ; anything else: the C step (cpg_core.c), from the saturated e0 = h a + inp
+    clr     r1
+    push    r16
+    push    r17
+    movw    r20, r16          ; pg
+    movw    r22, r14          ; pv
+    movw    r24, r28          ; k
+    movw    r16, r2           ; e0
+    movw    r18, r4
+    XCALL   cpg_neuron_step_e
+    pop     r17
+    pop     r16
+    movw    r30, r14          ; v' -> r21:r18
+    ld      r18, Z
+    ldd     r19, Z + 1
+    ldd     r20, Z + 2
+    ldd     r21, Z + 3
+.Lbody_end\@:
     clr     r1
 .endm
 
@@ -595,6 +608,7 @@ cpg_avr_neuron_step:
     adc     r3, r17
     adc     r4, r18
     adc     r5, r19
+    SATFIX  r2, r3, r4, r5
     movw    r16, r20          ; pg
     NEURON_BODY
     pop     r29
@@ -726,6 +740,7 @@ cpg_avr_network_update:
     adc     r3, r19
     adc     r4, r20
     adc     r5, r21
+    SATFIX  r2, r3, r4, r5
     NEURON_BODY               ; v' in r21:r18
     lds     r30, F_PF         ; fire_steps (+1 below reset_steps) -> r25:r22
     lds     r31, F_PF + 1
@@ -771,6 +786,7 @@ cpg_avr_network_update:
     adc     r3, r19
     adc     r4, r20
     adc     r5, r21
+    SATFIX  r2, r3, r4, r5
     st      Z, r2
     std     Z + 1, r3
     std     Z + 2, r4

@@ -3,7 +3,7 @@
  * Runs every multiply entry (shifts 24, 30, 32; all 16 byte products, _n1, _n2) and the
  * neuron step on the vectors of avr_fixed_vectors.h, which the test writes (the expected
  * values stay on the Python side), and prints one result per line as 8 hex digits ("m" for
- * a product, "v"/"g" for a neuron step's v' and G'), then "cycles <what> <n>" lines: Timer1 at
+ * a product, "v"/"g"/"s" for a neuron step's v', G' and saturation count), then "cycles <what> <n>" lines: Timer1 at
  * clk/1 around single calls, the C definition's int64 form among them for comparison.
  * Build (the test does): avr-gcc -mmcu=atmega2560 -O2 -std=c99 -I<vectors> -I../core
  *     avr_fixed_test.c ../core/cpg_fixed_avr.S
@@ -20,6 +20,13 @@
 #include "avr_fixed_vectors.h"
 
 void cpg_avr_neuron_step(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t inp);
+
+/* what cpg_core.c defines for the assembly: its saturation count and the C step of its slow path */
+uint16_t cpg_sat_events;
+void cpg_neuron_step_e(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t e)
+{
+    cpg_neuron_step_sat(k, pv, pg, e);
+}
 
 static void put_char(char c)
 {
@@ -113,9 +120,11 @@ int main(void)
                                    (int32_t)pgm_read_dword(&mul_b[i])));
     for (i = 0; i < NEURON_N; ++i) {
         load_neuron(i);
+        cpg_sat_events = 0;
         cpg_avr_neuron_step(&k_ram, &v_ram, &g_ram, (int32_t)pgm_read_dword(&neuron_vgi[i][2]));
         put_hex('v', (uint32_t)v_ram);
         put_hex('g', (uint32_t)g_ram);
+        put_hex('s', cpg_sat_events);
     }
     /* cycles of single calls: the same statement with an XOR (4 cycles) instead is the baseline */
     {

@@ -10,6 +10,16 @@ int cpg_lib_n_neurons(void) { return CPG_N_NEURONS; }
 int cpg_lib_n_joints(void) { return CPG_N_JOINTS; }
 int cpg_lib_steps_per_tick(void) { return CPG_STEPS_PER_TICK; }
 void cpg_lib_init(void *state) { cpg_init((cpg_state_t *)state); }
+/* how many additions/products of v, G or the filter saturated since cpg_init (fixed build; 0 otherwise) */
+uint32_t cpg_lib_saturations(const void *state)
+{
+#if defined(CPG_FORMAT_FIXED)
+    return ((const cpg_state_t *)state)->saturations;
+#else
+    (void)state;
+    return 0;
+#endif
+}
 
 /* n ticks: angles before and commands after the limits (n x joints, degrees), raster (n*steps x neurons, 0/1). */
 void cpg_lib_run(void *state, uint32_t n, double *angles, double *commands, uint8_t *raster)
