@@ -54,7 +54,7 @@ def main(paths: list[Path], fixed_only: list[Path]) -> int:
             sources[ctl.name] = {"path": str(shown), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
             for fmt in ("fixed",) if path in fixed_only else ("fixed", "float32", "float64"):
                 d = Path(tmp) / f"{ctl.name}_{fmt}"
-                export(ctl, fmt, d, source=path)
+                export(ctl, fmt, d, source=path, tolerance_deg=None)   # the benchmark times every format, however far off
                 for target, ticks in TICKS.items():
                     build.make(d, target, BENCH_TICKS=ticks)
                     res = (build.run_cortex_m3 if target == "cortex-m3" else build.run_avr)(d)
