@@ -1,7 +1,10 @@
 """`Recorder`: one run, simulated or on hardware, fanned out to an MCAP file and a rerun .rrd.
 
 Every series goes to both files under the same name: MCAP topic ``/<source>/<group>``
-and rerun entity ``<source>/<group>``. Times are seconds since the run start (MCAP log
+and rerun entity ``<source>/<group>``; joint angles also go to the standard
+``/joints/<role>`` (foxglove.JointStates) and ``/transforms`` (foxglove.FrameTransforms)
+topics, the same in every recording, and to one rerun entity per joint,
+``<source>/joints/<role>/<joint>``. Times are seconds since the run start (MCAP log
 times add the start time, see `mcap_sink`). Arguments are checked before anything is
 written, so a bad call leaves both files as they were. Both files are written under
 temporary names and renamed on `close`; an exception (Ctrl-C included) inside the
