@@ -95,31 +95,39 @@ def test_v_beyond_its_format_saturates_and_equals_float64_clamped(tmp_path, monk
     assert sat[-1] == sum(m == -(2**31) for m in model)
 
 
-def _inhibited_burster(data):
-    """CPG2 inhibits CPG1 by -3000 (h w = -6 per spike: two in a row pass CPG1's Q28 end), CPG1 recovers
-    and fires; d small enough for Q28."""
-    for c in data["network"]["connections"]:
-        if c["target"] == "CPG1":
-            c["weight"] = -3000.0
-    data["network"]["neurons"][0].update(d=-2.0)
+def _force_g_formats_finer(monkeypatch, bits: int):
+    """choose_scales as the export calls it, with every neuron's G format `bits` finer than its range allows."""
+    real = fx.choose_scales
+
+    def choose(controller, ranges, settings):
+        scales = real(controller, ranges, settings)
+        return replace(scales, g_frac=[f + bits for f in scales.g_frac])
+
+    monkeypatch.setattr(fw_export.fx, "choose_scales", choose)
 
 
 def test_saturated_state_gives_the_same_commands_on_every_target(tmp_path, monkeypatch):
-    """Host, Cortex-M3 and AVR (its network update in assembly, with the C step for its slow path)
-    compute the same commands while CPG1's v saturates again and again and its spikes drive the hip."""
+    """Host, Cortex-M3 and AVR (its network update in assembly) compute the same commands while the
+    half-centre's G saturates at spike after spike (its G format 8x too fine: G ends at 1.2e-4, the
+    range run reaches 1.6e-4), which changes when the neurons switch and so the hip's command."""
     import pandas as pd
 
     from cpg.firmware import build
 
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
-    _force_cpg1_v_format(monkeypatch)
-    ctl = _controller(tmp_path, "burster", _inhibited_burster)
-    ticks = 60
+    _force_g_formats_finer(monkeypatch, 3)
+    ctl = load_controller(HALF_CENTRE)
+    ticks = 400  # 8 s
     host = CInstance(ctl, "fixed")
     run = host.run(ticks)
-    assert host.saturations() > 10 and run.raster[:, 0].sum() > 3 and run.raster[:, 1].sum() > 3
+    ref = ctl.make_instance(backend="reference").run(ticks)
+    assert host.saturations() > 10 and run.raster.sum() > 20
+    assert not np.array_equal(run.raster, ref.raster)  # saturation changed the run (a wrapped G would too)
     d = tmp_path / "fw"
-    fw_export.export(ctl, "fixed", d, range_duration_s=20.0, tolerance_deg=None)
+    exported = fw_export.export(ctl, "fixed", d, range_duration_s=20.0, tolerance_deg=None)
+    # the export's measurement reports it (manifest and the printed line)
+    assert exported.manifest["float64_agreement"]["saturations"] > 100
+    assert "saturations of v, G or the filter state" in exported.measured.describe("fixed")
     for target in ("host", "cortex-m3", "avr"):
         build.make(d, target, BENCH_TICKS=ticks)
     build.run_host(d, ticks, tmp_path / "angles.csv", tmp_path / "spikes.csv")
@@ -142,3 +150,13 @@ def test_the_python_model_saturates_where_int32_would_wrap(v, e, want):
         assert (vn, ops.events) == (v + e, 0)
     else:
         assert (vn, ops.events) == (want, 1)
+
+
+def test_the_stock_human_controller_never_saturates(tmp_path, monkeypatch):
+    """Saturation is for states the range run never saw: the evolved human controller's fixed build runs
+    60 s without one (its commands and spikes are those of the wrapping core: docs/firmware.md)."""
+    monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
+    ctl = load_controller(ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml")
+    inst = CInstance(ctl, "fixed")
+    run = inst.run(3000)
+    assert run.raster.sum() > 10000 and inst.saturations() == 0

@@ -444,13 +444,15 @@ class Measured:
     max_angle_error_deg: float
     joint: str
     tick: int
+    saturations: int = 0  # fixed: additions/products of v, G or the filter that saturated at int32 (cpg_fixed.h)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
 
     def describe(self, fmt: str) -> str:
+        sat = f"; {self.saturations} saturations of v, G or the filter state" if fmt == "fixed" else ""
         return (f"worst angle error of {fmt} against float64 over {self.ticks} ticks: "
-                f"{self.max_angle_error_deg:.3g} deg ({self.joint}, tick {self.tick})")
+                f"{self.max_angle_error_deg:.3g} deg ({self.joint}, tick {self.tick}){sat}")
 
 
 def measure_against_float64(controller, fmt: str, header: str, source: str, reference: np.ndarray) -> Measured:
@@ -472,7 +474,8 @@ def measure_against_float64(controller, fmt: str, header: str, source: str, refe
             t, k = np.unravel_index(int(np.argmax(err)), err.shape)
             if err[t, k] > worst:
                 worst, where = float(err[t, k]), (done + int(t), int(k))
-    return Measured(n_ticks, worst, controller.joints[where[1]].name, where[0])
+        saturations = inst.saturations()
+    return Measured(n_ticks, worst, controller.joints[where[1]].name, where[0], saturations)
 
 
 def _write_tree(out: Path, header: str, source: str) -> None:
