@@ -106,7 +106,8 @@ def test_every_message_validates_against_its_channel_schema(tmp_path, pinned_tim
         for cid, channel in summary.channels.items():
             schema = summary.schemas[channel.schema_id]
             if channel.message_encoding == "protobuf":  # Foxglove's own schemas, read in test_record_foxglove
-                assert schema.encoding == "protobuf" and schema.name in ("foxglove.JointStates", "foxglove.FrameTransforms")
+                assert schema.encoding == "protobuf" and schema.name in (
+                    "foxglove.JointStates", "foxglove.FrameTransforms", "foxglove.SceneUpdate")
                 continue
             assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
             doc = json.loads(schema.data)
@@ -118,9 +119,6 @@ def test_every_message_validates_against_its_channel_schema(tmp_path, pinned_tim
                 continue
             data = json.loads(message.data)
             validators[channel.id].validate(data)
-            if channel.topic.endswith("/scene"):  # foxglove.SceneUpdate primitives (checked in test_record_looks)
-                counts[channel.topic] = counts.get(channel.topic, 0) + 1
-                continue
             # flat: every field but the spike label is a plain number, so Foxglove can plot it
             assert all(isinstance(v, (int, float)) for k, v in data.items() if k != "label")
             counts[channel.topic] = counts.get(channel.topic, 0) + 1

@@ -9,15 +9,13 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-import jsonschema
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from rerun.chunk import RrdReader
+from rerun.chunk import McapReader, RrdReader
 
 from cpg.model.network import Connection, Network, Neuron
 from cpg.record import SOURCES, Recorder, record_simulation, run_metadata
-from cpg.record.foxglove import SCENE_UPDATE_SCHEMA
 from cpg.sim.kernel import simulate
 
 RERUN = Path(sys.executable).with_name("rerun")
@@ -28,7 +26,7 @@ HCO = Network(
     name="hco_table04",
 )
 EPOCH_S = 1_700_000_000
-# Foxglove's published schema (foxglove.SceneUpdate, JSON): the fields every SceneEntity and LinePrimitive must have
+# Foxglove's published schema (foxglove.SceneUpdate): the fields of every SceneEntity and LinePrimitive
 FOXGLOVE_ENTITY_REQUIRED = {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
                             "spheres", "cylinders", "lines", "triangles", "texts", "models"}
 FOXGLOVE_LINE_REQUIRED = {"type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"}
@@ -100,7 +98,8 @@ def test_every_recording_opens_with_the_official_readers(tmp_path, source):
         summary = reader.get_summary()
         topics = {c.topic for c in summary.channels.values()}
         decoded = sum(1 for _, c, m in reader.iter_messages() if c.message_encoding == "json" and json.loads(m.data) is not None)
-        assert summary.statistics.message_count == decoded + 100 * 2 == 3 + 400 * 2 + 100 * 4 + 100 * 2
+        # the JSON channels decode as JSON; the scene, joint states and frames are protobuf (read by rerun below)
+        assert summary.statistics.message_count == decoded + 100 * 3 == 3 + 400 * 2 + 100 * 4 + 100 * 2
     role = "commanded" if source in ("sim", "firmware") else "measured"
     assert topics == {f"/{source}/{g}" for g in ("spikes", "neurons/v", "neurons/g", "joints", "robot/legs", "robot/scene", "adc")
                       } | {f"/joints/{role}", "/transforms"}  # the foxglove.JointStates and FrameTransforms (protobuf)
@@ -171,17 +170,21 @@ def test_stick_figure_as_foxglove_scene_update(tmp_path):
     with open(mcap, "rb") as f:
         reader = make_reader(f)
         scene = [(s, m) for s, c, m in reader.iter_messages() if c.topic == "/sim/robot/scene"]
-    assert {s.name for s, _ in scene} == {"foxglove.SceneUpdate"} and {s.encoding for s, _ in scene} == {"jsonschema"}
-    jsonschema.Draft202012Validator.check_schema(SCENE_UPDATE_SCHEMA)
-    validator = jsonschema.Draft202012Validator(json.loads(scene[0][0].data))
-    for k, (_, message) in enumerate(scene):
-        update = json.loads(message.data)
-        validator.validate(update)
+    # Foxglove's own schema as foxglove-sdk ships it (protobuf), decoded here by rerun's MCAP importer
+    assert {s.name for s, _ in scene} == {"foxglove.SceneUpdate"} and {s.encoding for s, _ in scene} == {"protobuf"}
+    rows = sorted((row for chunk in McapReader(str(mcap)).stream().to_chunks()
+                   if chunk.entity_path == "/sim/robot/scene" and "message_log_time" in chunk.timeline_names
+                   for row in chunk.to_record_batch().to_pylist()), key=lambda r: r["message_log_time"])
+    assert len(rows) == len(scene) == 100
+    for k, ((_, message), row) in enumerate(zip(scene, rows)):
+        (update,) = row["foxglove.SceneUpdate:message"]
         by_id = {e["id"]: e for e in update["entities"]}
         for entity in by_id.values():
-            assert FOXGLOVE_ENTITY_REQUIRED <= set(entity)
+            assert FOXGLOVE_ENTITY_REQUIRED <= set(entity) and entity["frame_id"] == "sagittal"
             assert all(FOXGLOVE_LINE_REQUIRED <= set(line) for line in entity["lines"])
-            assert entity["timestamp"]["sec"] * 10**9 + entity["timestamp"]["nsec"] == message.log_time
+            assert all(line["type"]["name"] == "LINE_STRIP" for line in entity["lines"])
+            assert entity["timestamp"]["seconds"] * 10**9 + entity["timestamp"]["nanos"] == message.log_time
+            assert entity["lifetime"] == {"seconds": 0, "nanos": 0}
         for leg in ("left", "right"):
             points = by_id[f"{leg}_leg"]["lines"][0]["points"]
             # the sagittal plane upright in Foxglove's z-up world: (x, y) -> (x, 0, y)

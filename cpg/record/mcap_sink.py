@@ -16,7 +16,7 @@ import numpy as np
 from cpg.errors import UserError
 
 from .files import AtomicFile
-from .foxglove import SCENE_SCHEMA_NAME, SCENE_UPDATE_SCHEMA, stick_figure_scene
+from .foxglove import FRAME_ID, SCENE_SCHEMA_NAME, stick_figure_scene
 from .metadata import version
 
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
@@ -171,14 +171,16 @@ class McapSink:
         self.write(channel, rel_ns, [{"t": tk, "neuron": i, "label": names[i]} for tk, i in zip(t.tolist(), idx.tolist())])
 
     def scene(self, topic: str, rel_ns: np.ndarray, poses: Mapping[str, np.ndarray], colors, ground_x) -> None:
-        """The stick figure as foxglove.SceneUpdate messages (one per sample), for Foxglove's 3D panel."""
-        channel = self.channel(topic, "scene", SCENE_UPDATE_SCHEMA, tuple(poses), {"units": "m", "frame_id": "sagittal"})
+        """The stick figure as foxglove.SceneUpdate messages (one per sample, protobuf), for Foxglove's 3D panel."""
+        from foxglove.messages import SceneUpdate
+
+        channel = self.foxglove_channel(topic, "scene", SceneUpdate, tuple(poses), {"units": "m", "frame_id": FRAME_ID})
         first = channel.sequence == 0
         messages = []
         for k, ns in enumerate((rel_ns + self.start_ns).tolist()):
             legs = {leg: pts[k] for leg, pts in poses.items()}
             messages.append(stick_figure_scene(ns, legs, colors, ground_x if first and k == 0 else None))
-        self.write(channel, rel_ns, messages)
+        self.write_encoded(channel, rel_ns, messages)
 
     def finish(self) -> None:
         self._writer.finish()

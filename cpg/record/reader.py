@@ -59,7 +59,6 @@ class Recording:
     legs: dict[str, np.ndarray] | None = None  # leg -> (S, 3, 2) hip, knee, foot xy, m
     legs_t: np.ndarray | None = None
     scalars: dict[str, Series] = field(default_factory=dict)  # topic -> series
-    scenes: dict[str, list[dict[str, Any]]] = field(default_factory=dict)  # topic -> foxglove.SceneUpdate messages
     log_times: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> int64 ns since 1970
 
 
@@ -140,10 +139,7 @@ def read_mcap(path: str | Path) -> Recording:
         kind = channel.metadata.get("kind")
         names = json.loads(channel.metadata.get("names", "[]"))
         rows = messages.get(topic, [])
-        if kind == "scene":
-            out.scenes[topic] = rows
-            continue
-        if channel.message_encoding != "json":
+        if channel.message_encoding != "json":  # foxglove.SceneUpdate, JointStates, FrameTransforms
             continue
         t = np.array([row["t"] for row in rows], dtype=np.float64)
         if kind == "spikes":
