@@ -4,9 +4,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cpg.readout.angles import (
-    joint_mapping_from_dict, joint_signals, run_angles,
-)
+from cpg.model.readout import joint_mapping_from_dict
+from cpg.readout.angles import joint_signals, run_angles
 from cpg.errors import UserError
 from cpg.analysis.bursts import burst_onsets
 from cpg.analysis.gait import gait_checks

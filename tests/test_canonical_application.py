@@ -11,7 +11,7 @@ from cpg.protocols.canonical import (
     APPLICATION_JOINTS, analyse, application_at, canonical_application, filter_at, row_at, rows_with_phase,
 )
 from cpg.protocols.filter_tuning import FilterGrid
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "thesis"
 S1, S2, T15 = (DATA / n for n in ("table12_stage1_frequency.csv", "table13_stage2_phase.csv",

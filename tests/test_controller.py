@@ -15,8 +15,8 @@ from cpg.errors import UserError
 from cpg.model.controller import Controller, JointReadout, controller_from_dict, load_controller, save_controller
 from cpg.model.network import Connection, Network, NetworkError, Neuron, load_network
 from cpg.protocols.controller_design import Limits, batch_run, design_controller, measure_startup
-from cpg.readout.angles import joint_mapping_from_dict
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import joint_mapping_from_dict
+from cpg.model.readout import FilterParams
 from test_kernel_vs_oracle import random_network
 
 ROOT = Path(__file__).resolve().parents[1]

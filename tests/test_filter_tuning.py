@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cpg.readout.angles import Joint
+from cpg.model.readout import Joint
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 from cpg.protocols.filter_tuning import FilterGrid, Window, command_wave, design_filters, fit, tune
 from cpg.protocols.canonical import analyse, canonical_application
 

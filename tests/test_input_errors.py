@@ -15,10 +15,11 @@ import pytest
 import cpg.io.config
 import cpg.sim.kernel
 import cpg.record
-from cpg.readout.angles import JointMapping, joint_mapping_from_dict, run_angles
+from cpg.model.readout import JointMapping, joint_mapping_from_dict
+from cpg.readout.angles import run_angles
 from cpg.cli import main
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 from cpg.gait import ingest_gait, source_columns
 from cpg.protocols.half_centre import hco_cycles, stepped_input_run, table04_networks, table11_neurons
 from cpg.io.tables import read_table

@@ -49,7 +49,7 @@ def add_arguments(parser) -> None:
 def _controller(args):
     from cpg.model.network import network_from_dict
     from cpg.protocols.controller_design import Limits, design_controller
-    from cpg.readout.angles import joint_mapping_from_dict, load_joint_mapping
+    from cpg.model.readout import joint_mapping_from_dict, load_joint_mapping
     from cpg.sim.kernel import steps_for
 
     data = read_yaml(args.controller, "controller or network file")

@@ -20,7 +20,7 @@ import yaml
 from cpg.errors import UserError
 from cpg.io.yaml import read_yaml
 from cpg.model.network import Network, NetworkError, _plain, network_from_dict
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 
 FORMAT = "cpg-controller"
 FORMAT_VERSION = 1
@@ -239,7 +239,7 @@ def _check_joints_against_network(joints: Sequence[JointReadout], net: Network, 
     filter cut-offs below the step's Nyquist frequency (the filter is sampled once per step), the
     interval gains as a joint mapping takes them, and limits that overlap the range the readout
     maps onto (disjoint ones pin every command to one limit)."""
-    from cpg.readout.angles import MAX_FILTER_GAIN
+    from cpg.model.readout import MAX_FILTER_GAIN
 
     nyquist = 1.0 / (2.0 * net.h)
     for j in joints:

@@ -27,9 +27,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from cpg.readout.angles import Joint, JointMapping
+from cpg.model.readout import Joint, JointMapping
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 from cpg.model.builders import half_centre, neuron as _neuron
 from cpg.model.network import Connection, Network, Neuron, t_reset_for
 

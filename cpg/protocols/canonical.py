@@ -19,7 +19,7 @@ from cpg.errors import UserError
 from cpg.model.topologies import Topology, canonical, stage_oscillator
 from cpg.readout.angles import run_angles
 from cpg.protocols.filter_tuning import Window, design_filters
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 
 
 def canonical_application(stage1_row: Mapping[str, float], stage2_row: Mapping[str, float], frequency_hz: float,

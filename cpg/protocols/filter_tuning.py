@@ -27,7 +27,7 @@ import numpy as np
 
 from cpg.analysis.bursts import burst_onsets
 from cpg.analysis.gait import fundamental_phase_deg
-from cpg.readout.angles import Joint
+from cpg.model.readout import Joint
 from cpg.errors import UserError
 from cpg.readout.filter import FilterParams, lowpass, ripple, scale
 

@@ -33,27 +33,8 @@ import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.model.readout import FilterParams
 from cpg.sim.equations import TWO_PI, constant_alpha, filter_step
-
-
-@dataclass(frozen=True)
-class FilterParams:
-    """One joint's filter: stage cut-offs (Hz) and the interval-adaptive gains A, B (1/s)."""
-
-    fc1: float
-    fc2: float
-    A: float = 0.0
-    B: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("fc1", "fc2", "A", "B"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise UserError(f"filter: {name} must be a finite number, got {value!r}")
-        if self.fc1 <= 0 or self.fc2 <= 0:
-            raise UserError(f"filter: cut-off frequencies must be > 0 Hz, got fc1={self.fc1!r}, fc2={self.fc2!r}")
-        if self.A < 0:
-            raise UserError(f"filter: A must be >= 0 (it lengthens the first stage's RC), got {self.A!r}")
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -12,7 +12,7 @@ from pathlib import Path
 from cpg.model.controller import save_controller
 from cpg.protocols.controller_design import Limits, design_controller, ticks_after
 from cpg.readout.angles import record_controller_run
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import FilterParams
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
 from cpg.record import run_metadata

@@ -13,8 +13,8 @@ from cpg.model.controller import Controller
 from cpg.model.builders import half_centre
 from cpg.model.network import Connection, Network, Neuron
 from cpg.protocols.controller_design import Limits, design_controller
-from cpg.readout.angles import Joint, JointMapping
-from cpg.readout.filter import FilterParams
+from cpg.model.readout import Joint, JointMapping
+from cpg.model.readout import FilterParams
 from cpg.protocols.human.fitness import fitness_window_steps
 from cpg.protocols.human.network import HCO, INHIBITOR, JOINTS, LEGS, OTHER_HCO, HalfCentre, build_network, motor_gene_indices
 from cpg.protocols.human.records import JointController
