@@ -5,7 +5,10 @@ robot run's wall-clock start, and the plan and robot run as one rerun recording.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +19,7 @@ from cpg.errors import UserError
 from cpg.record import Recorder, read_mcap, run_metadata
 from cpg.robot import Geometry, pose
 
+RERUN = Path(sys.executable).with_name("rerun")
 EPOCH_S = 1_700_000_000
 JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
 
@@ -189,6 +193,14 @@ def test_plan_and_robot_run_are_one_rerun_recording_with_joint_overlays(tmp_path
                    for row in c.to_record_batch().to_pydict().get("ViewContents:query", [])]
         hip = next(q for q in queries if any(e.endswith("/left_hip") for e in q))
         assert {"/sim/joints/commanded/left_hip", "/hardware/joints/measured/left_hip"} <= set(hip)
+    # rerun itself merges the two files into one recording holding plan and robot
+    merged = subprocess.run([str(RERUN), "rrd", "merge", str(tmp_path / "plan.rrd"), str(tmp_path / "run.rrd"),
+                             "-o", str(tmp_path / "both.rrd")], capture_output=True, text=True)
+    assert merged.returncode == 0, merged.stderr
+    both = RrdReader(str(tmp_path / "both.rrd"))
+    assert [s.recording_id for s in both.recordings()] == [r.recording_id]
+    merged_entities = {c.entity_path for c in both.stream().to_chunks()}
+    assert {"/sim/joints/commanded/left_hip", "/hardware/joints/measured/left_hip"} <= merged_entities
     # both MCAPs: the robot run's true start, the same topics for commanded angles
     for name in ("plan", "run"):
         rec = read_mcap(tmp_path / f"{name}.mcap")
