@@ -200,6 +200,7 @@ def test_plan_and_robot_run_are_one_rerun_recording_with_joint_overlays(tmp_path
     both = RrdReader(str(tmp_path / "both.rrd"))
     assert [s.recording_id for s in both.recordings()] == [r.recording_id]
     merged_entities = {c.entity_path for c in both.stream().to_chunks()}
+    assert {"/__properties/run_sim", "/__properties/run_hardware"} <= merged_entities  # both files' provenance kept
     assert {"/sim/joints/commanded/left_hip", "/hardware/joints/measured/left_hip"} <= merged_entities
     # both MCAPs: the robot run's true start, the same topics for commanded angles
     for name in ("plan", "run"):
@@ -207,3 +208,36 @@ def test_plan_and_robot_run_are_one_rerun_recording_with_joint_overlays(tmp_path
         assert rec.metadata["start_time"] == "2026-05-04T03:02:01.500+00:00"
         assert schemas_by_topic(tmp_path / f"{name}.mcap")["/joints/commanded"][0] == "foxglove.JointStates"
     assert schemas_by_topic(tmp_path / "run.mcap")["/joints/measured"][0] == "foxglove.JointStates"
+
+
+def test_a_robot_run_is_stamped_with_the_moment_it_started(tmp_path, pinned_time):
+    """`run_session` (a constructed link, no robot): run.json records START's wall-clock time and
+    both recordings carry it, though SOURCE_DATE_EPOCH pins every simulation to 2023."""
+    from cpg.hardware import protocol as p
+    from cpg.hardware.plan import Plan
+    from cpg.hardware.session import run_session
+    from tests.test_hardware_accounting import ANGLES, FakeLink, sample
+
+    class Robot(FakeLink):
+        started = False
+
+        def handshake(self):
+            return p.HelloReply(p.PROTOCOL_VERSION, 4, 1000, 20_000, 0, 0, "constructed")
+
+        def command(self, kind, body=b""):
+            self.started = self.started or kind == p.START
+            return super().command(kind, body)
+
+        def drain_samples(self):  # the samples stream once the robot has started
+            return super().drain_samples() if self.started else []
+
+    before = datetime.now(timezone.utc)
+    outcome = run_session(Robot([sample(k) for k in range(6, 20)]), Plan("table", "constructed", np.tile(ANGLES, (30, 1)),
+                                                                          cyclic=True), 0.1, tmp_path)
+    after = datetime.now(timezone.utc)
+    assert outcome.error is None, outcome.error
+    started = datetime.fromisoformat(json.loads((tmp_path / "run.json").read_text())["start_time"])
+    assert before.replace(microsecond=before.microsecond // 1000 * 1000) <= started <= after
+    for name in ("run", "plan"):
+        assert datetime.fromisoformat(read_mcap(tmp_path / f"{name}.mcap").metadata["start_time"]) == started
+    assert read_mcap(tmp_path / "run.mcap").start_ns == round(started.timestamp() * 1e3) * 10**6

@@ -28,6 +28,9 @@ class RrdSink:
         self.source = source
         self._target = AtomicFile(path, ".rrd recording")
         self._target.touch()  # a clear error before rerun tries
+        # a recording shared with other files (an explicit id): each file's properties under its own
+        # name (run_hardware, run_sim), so merging them keeps both
+        self._property_suffix = "" if recording_id is None else f"_{source}"
         if recording_id is None:
             seed = canonical_json(dict(metadata), "metadata") + "\n" + self._target.path.name
             recording_id = str(uuid.uuid5(uuid.NAMESPACE_URL, seed))
@@ -39,7 +42,7 @@ class RrdSink:
         if iso:
             when = datetime.fromisoformat(iso)
             self._rr.send_recording_start_time_nanos(round(when.timestamp() * 1e6) * 1000)
-        self._rr.send_property("run", rr.AnyValues(**metadata))
+        self._rr.send_property(f"run{self._property_suffix}", rr.AnyValues(**metadata))
         self.entities: dict[str, str] = {}  # entity path -> view kind ("series" | "raster" | "robot")
         self.ranges: dict[str, RangeTracker] = {}  # entity path -> values seen (v plots get a useful axis)
         self.bounds = BoundsTracker()
@@ -47,7 +50,7 @@ class RrdSink:
     def property(self, name: str, values: Mapping[str, str]) -> None:
         import rerun as rr
 
-        self._rr.send_property(name, rr.AnyValues(**dict(values)))
+        self._rr.send_property(f"{name}{self._property_suffix}", rr.AnyValues(**dict(values)))
 
     def _time(self, ns: np.ndarray):
         import rerun as rr
