@@ -62,6 +62,9 @@ def _virtual_options(p) -> None:
     p.add_argument("--core-format", default="fixed", choices=("fixed", "float32", "float64"),
                    help="number format of the virtual robot's on-chip CPG (cpg firmware export)")
     p.add_argument("--qemu-icount", default="shift=5,align=on,sleep=on", help="QEMU -icount option of the qemu robot")
+    p.add_argument("--accept-error", action="store_true",
+                   help="build the on-chip CPG even when its --core-format is further than the export's tolerance "
+                        "(1 deg) from float64 (cpg firmware export --accept-error; the error is printed)")
 
 
 def _port_options(p) -> None:
@@ -129,7 +132,7 @@ def _robot_port(args, controller=None):
         from ..hardware.virtual import VirtualRobot
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
-                          core_format=args.core_format, qemu_icount=args.qemu_icount) as robot:
+                          core_format=args.core_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
             yield robot.port
     else:
         yield args.port
@@ -218,7 +221,7 @@ def _virtual(args) -> int:
     from ..hardware.virtual import VirtualRobot
 
     with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
-                      core_format=args.core_format, qemu_icount=args.qemu_icount) as robot:
+                      core_format=args.core_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
         print(f"port {robot.port}", flush=True)
         try:
             while robot.alive():

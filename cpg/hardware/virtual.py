@@ -97,9 +97,10 @@ def config_header(settings: ServoSettings) -> str:
             f"#define VIRT_STEP_US {int(settings.step_us)}u\n")
 
 
-def _export_core(controller_path: Path, fmt: str, out: Path) -> tuple[str, str]:
-    """Export the controller's C core into `out`/core (cpg.firmware.export); (CORE_SRC, CORE_CFLAGS) for make."""
-    from cpg.firmware.export import export
+def _export_core(controller_path: Path, fmt: str, out: Path, accept_error: bool = False) -> tuple[str, str]:
+    """Export the controller's C core into `out`/core (cpg.firmware.export); (CORE_SRC, CORE_CFLAGS) for make.
+    A format further from float64 than the export's tolerance is refused unless `accept_error`."""
+    from cpg.firmware.export import DEFAULT_TOLERANCE_DEG, export
     from cpg.model.controller import load_controller
 
     ctl = load_controller(controller_path)
@@ -107,7 +108,7 @@ def _export_core(controller_path: Path, fmt: str, out: Path) -> tuple[str, str]:
     if missing:
         raise UserError(f"{controller_path}: the robot needs joint(s) {', '.join(missing)}; the controller has {', '.join(ctl.joint_names)}")
     core = out / "core"
-    export(ctl, fmt, core, source=controller_path)
+    export(ctl, fmt, core, source=controller_path, tolerance_deg=None if accept_error else DEFAULT_TOLERANCE_DEG)
     index = ", ".join(str(ctl.joint_names.index(j)) for j in JOINTS)
     (out / "core_map.h").write_text(f"/* generated: the controller's joint index for {', '.join(JOINTS)} */\n"
                                     f"#define LINK_CORE_JOINT_INDEX {{{index}}}\n")
@@ -117,11 +118,12 @@ def _export_core(controller_path: Path, fmt: str, out: Path) -> tuple[str, str]:
 
 
 def build_virtual(target: str, settings: ServoSettings, build_root: Path | None = None, *,
-                  controller: str | Path | None = None, core_format: str = "fixed") -> Path:
+                  controller: str | Path | None = None, core_format: str = "fixed", accept_error: bool = False) -> Path:
     """Build the virtual robot for `target` ("host" or "m3"); returns the executable / ELF.
 
     With `controller`, the firmware carries that controller's on-chip CPG (exported in
-    `core_format`); without, START in CPG mode is refused.
+    `core_format`, refused beyond the export's tolerance from float64 unless `accept_error`);
+    without, START in CPG mode is refused.
     """
     if target not in ("host", "m3"):
         raise UserError(f"virtual robot target must be host or m3, got {target!r}")
@@ -129,7 +131,7 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
     if shutil.which(tool) is None:
         raise UserError(f"{tool} not found: install the packages in tools/system-packages.txt (make install)")
     header = config_header(settings)
-    digest = hashlib.sha256(header.encode() + core_format.encode())
+    digest = hashlib.sha256(header.encode() + core_format.encode() + (b" accept-error" if accept_error else b""))
     for src in sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "cpg" / "firmware").rglob("*.py")):
         digest.update(src.read_bytes())
     if controller is not None:
@@ -145,7 +147,7 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
         return exe
     out.mkdir(parents=True, exist_ok=True)
     (out / "virtual_config.h").write_text(header)
-    core_src, core_flags = _export_core(controller, core_format, out) if controller is not None else ("no_core.c", "")
+    core_src, core_flags = _export_core(controller, core_format, out, accept_error) if controller is not None else ("no_core.c", "")
     cmd = ["make", "-s", "-C", str(FIRMWARE_DIR), f"OUT={out}", f"CORE_SRC={core_src}", f"CORE_CFLAGS={core_flags}", target]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
@@ -175,10 +177,11 @@ class VirtualRobot:
     def __init__(self, target: str = "host", settings: ServoSettings | None = None, *,
                  announce_version: int | None = None, build_root: Path | None = None,
                  controller: str | Path | None = None, core_format: str = "fixed", realtime: bool = True,
-                 qemu_icount: str = QEMU_ICOUNT) -> None:
+                 qemu_icount: str = QEMU_ICOUNT, accept_error: bool = False) -> None:
         self.target = target
         self.settings = settings or ServoSettings()
-        exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format)
+        exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format,
+                            accept_error=accept_error)
         if target == "host":
             cmd = [str(exe)] + (["--announce-version", str(announce_version)] if announce_version is not None else [])
         else:
