@@ -25,6 +25,7 @@ from cpg.io.csv import CsvWriter
 from cpg.io.yaml import read_yaml
 from cpg.model.controller import controller_from_dict, is_controller_file
 from cpg.sim.backends import BACKENDS, DTYPES
+import cpg.firmware  # noqa: F401  (registers the controller backend c)
 
 NAME = "angles"
 HELP = "run a controller (or a network with a joint mapping) tick by tick into joint commands"

@@ -15,45 +15,38 @@ gives the same bits.
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
 from cpg.errors import UserError
 
-#: backend name -> "module:factory"; a factory takes (controller, dtype).
-BACKENDS: dict[str, str] = {
-    "reference": "cpg.sim.reference:ReferenceInstance",
-    "numba": "cpg.sim.stepper:NumbaInstance",
-    "c": "cpg.firmware.ctypes_backend:CInstance",
-}
+#: backend name -> factory(controller, dtype) -> instance. An engine adds its own with
+#: `register_backend` when it is imported (this module: reference and numba, at its end;
+#: `cpg.firmware`: c), so every backend is a real import that the layer contract sees.
+BACKENDS: dict[str, Callable[[Any, str], Any]] = {}
 #: the arithmetic each backend offers; "fixed" is the firmware's fixed point (docs/firmware.md)
-BACKEND_DTYPES: dict[str, tuple[str, ...]] = {
-    "reference": ("float64", "float32"),
-    "numba": ("float64", "float32"),
-    "c": ("float64", "float32", "fixed"),
-}
+BACKEND_DTYPES: dict[str, tuple[str, ...]] = {}
 DTYPES = ("float64", "float32", "fixed")
 
 
-def register_backend(name: str, factory: str, dtypes: tuple[str, ...] = ("float64",)) -> None:
-    """Make ``backend=name`` available; factory is "module:callable(controller, dtype)"."""
+def register_backend(name: str, factory: Callable[[Any, str], Any], dtypes: tuple[str, ...] = ("float64",)) -> None:
+    """Make ``backend=name`` available; `factory(controller, dtype)` returns the instance."""
+    unknown = [d for d in dtypes if d not in DTYPES]
+    if unknown:
+        raise ValueError(f"backend {name!r}: unknown dtype(s) {unknown}; choose from {DTYPES}")
     BACKENDS[name] = factory
     BACKEND_DTYPES[name] = tuple(dtypes)
 
 
 def make_instance(controller, backend: str = "numba", dtype: str = "float64"):
     if backend not in BACKENDS:
-        raise UserError(f"unknown backend {backend!r}; choose one of {', '.join(sorted(BACKENDS))}")
+        raise UserError(f"unknown backend {backend!r}; choose one of {', '.join(sorted(BACKENDS))}"
+                        + ("" if "c" in BACKENDS else " (c, the generated firmware, once cpg.firmware is imported)"))
     if dtype not in BACKEND_DTYPES[backend]:
         raise UserError(f"backend {backend!r} has no dtype {dtype!r}; choose one of {', '.join(BACKEND_DTYPES[backend])}")
-    module, attr = BACKENDS[backend].split(":")
-    try:
-        factory = getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as exc:
-        raise UserError(f"backend {backend!r} is not available here ({exc})") from None
-    return factory(controller, dtype)
+    return BACKENDS[backend](controller, dtype)
 
 
 @dataclass
@@ -135,3 +128,19 @@ class InstanceBase:
     def tick(self) -> TickOutput:
         r = self.run(1)
         return TickOutput(self.ticks - 1, r.commands_deg[0], r.angles_deg[0], r.clamped[0], r.raster)
+
+
+def _reference_instance(controller, dtype: str):
+    from cpg.sim.reference import ReferenceInstance
+
+    return ReferenceInstance(controller, dtype)
+
+
+def _numba_instance(controller, dtype: str):
+    from cpg.sim.stepper import NumbaInstance
+
+    return NumbaInstance(controller, dtype)
+
+
+register_backend("reference", _reference_instance, ("float64", "float32"))
+register_backend("numba", _numba_instance, ("float64", "float32"))
