@@ -320,7 +320,7 @@ static void readout_update(cpg_state_t *s, const int32_t *sigs)
         x = *px;
         x = x - CPG_MULQ_N1(x, *pa, FA);
         if (sig != 0)
-            x = CPG_SAT_ADD(x, CPG_MULQ_SAT(sig, *pk, FG1));   /* B > 0: the gain grows with the interval */
+            x = CPG_SAT_ADD(x, CPG_MULQ24_SAT(sig, *pk));   /* B > 0: the gain grows with the interval */
         *px = x;
         y = *py;   /* y + alpha2 (x - y) lies between y and x (0 < alpha2 < 1) */
         *py = y + CPG_MULQ_N1(CPG_SAT_SUB(x, y), cpg_q_alpha2[j], FA);

@@ -151,10 +151,39 @@ static inline int32_t cpg_sat32(int64_t x)
     }
     return (int32_t)x;
 }
+#if defined(__GNUC__) && __GNUC__ >= 5
+/* a + b and a - b saturated: the overflow flag instead of 64-bit sums (2 instructions on the
+ * Cortex-M3, none of avr-gcc's 64-bit helpers) */
+static inline int32_t cpg_sat_add(int32_t a, int32_t b)
+{
+    int32_t r;
+    if (__builtin_add_overflow(a, b, &r)) {
+        ++cpg_sat_events;
+        return b > 0 ? INT32_MAX : INT32_MIN;
+    }
+    return r;
+}
+static inline int32_t cpg_sat_sub(int32_t a, int32_t b)
+{
+    int32_t r;
+    if (__builtin_sub_overflow(a, b, &r)) {
+        ++cpg_sat_events;
+        return b < 0 ? INT32_MAX : INT32_MIN;
+    }
+    return r;
+}
+#define CPG_SAT_ADD(a, b) cpg_sat_add((a), (b))
+#define CPG_SAT_SUB(a, b) cpg_sat_sub((a), (b))
+#else
 #define CPG_SAT_ADD(a, b) cpg_sat32((int64_t)(a) + (int64_t)(b))
 #define CPG_SAT_SUB(a, b) cpg_sat32((int64_t)(a) - (int64_t)(b))
+#endif
 /* round(a b / 2^s) saturated at the int32 ends (CPG_MULQ keeps the low 32 bits) */
 #define CPG_MULQ_SAT(a, b, s) cpg_sat32((CPG_MUL64((a), (b)) + ((int64_t)1 << ((s) - 1))) >> (s))
+/* the same for s = 24: a b of |b| < 2^24 (below 1 in Q24) cannot leave int32, so such a b (the common
+ * case: z < 1, W(z), the filter's gain without B) takes the plain CPG_MULQ_N1; the value is the same */
+#define CPG_MULQ24_SAT(a, b) \
+    ((uint32_t)(b) + 0xFFFFFFu < 0x1FFFFFFu ? CPG_MULQ_N1((a), (b), 24) : CPG_MULQ_SAT((a), (b), 24))
 
 #define CPG_FZ 24                           /* z, the G of the products, W = P(z) - 1: Q24 */
 #define CPG_W_SHIFT 15                      /* W(z) table step: 2^15 in Q24; 257 entries cover 0 <= z < 1/2 */
@@ -181,18 +210,18 @@ static inline void cpg_neuron_step_sat(const cpg_neuron_q_t *k, int32_t *pv, int
     if (g == 0) {
         /* no adaptation (IFA2 after t_reset, or never fired): z = h b, W(z) precomputed with
          * exactly cpg_rk4_w's operations, g d = 0 and g stays 0 */
-        e = CPG_SAT_SUB(e, CPG_MULQ_SAT(v, k->hb, CPG_FZ));
+        e = CPG_SAT_SUB(e, CPG_MULQ24_SAT(v, k->hb));
         w = k->w0;
     } else {
         /* G in Q24 for this update's products (G itself keeps its finer format); |gz| <= 2^30 and
          * |h b| <= 2^26 (the exporter's z limit), so z fits */
         int32_t gz = CPG_SAT_ADD(g, k->gz_half) >> k->gz_shift, z = k->hb + gz;
         w = cpg_rk4_w(z);
-        e = CPG_SAT_ADD(e, CPG_MULQ_SAT(k->d, gz, CPG_FZ));
-        e = CPG_SAT_SUB(e, CPG_MULQ_SAT(v, z, CPG_FZ));
+        e = CPG_SAT_ADD(e, CPG_MULQ24_SAT(k->d, gz));
+        e = CPG_SAT_SUB(e, CPG_MULQ24_SAT(v, z));
         *pg = g - CPG_MULQ_N1(g, k->decay, 32);   /* 0 <= decay < 1/2 (exporter): |G'| <= |G| */
     }
-    *pv = CPG_SAT_ADD(v, CPG_SAT_ADD(e, CPG_MULQ_SAT(e, w, CPG_FZ)));   /* v + e P(z) */
+    *pv = CPG_SAT_ADD(v, CPG_SAT_ADD(e, CPG_MULQ24_SAT(e, w)));   /* v + e P(z) */
 }
 #if defined(__AVR__)
 /* the AVR assembly's path for what its fast path does not take (cpg_core.c defines it) */
