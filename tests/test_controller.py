@@ -238,7 +238,7 @@ def test_changing_one_readout_field_changes_the_controller():
 
 
 def test_table_check_finds_a_command_outside_the_limits_and_a_tampered_row():
-    from cpg.analysis.controller import check_table
+    from cpg.protocols.controller_checks import check_table
 
     ctl = hco_controller(warm_ticks=100)
     table = ctl.make_instance("numba").run(80).table(ctl.joint_names)
@@ -251,7 +251,7 @@ def test_table_check_finds_a_command_outside_the_limits_and_a_tampered_row():
 
 
 def test_precision_check_reports_float32_against_float64():
-    from cpg.analysis.controller import precision
+    from cpg.protocols.controller_checks import precision
 
     p = precision(hco_controller(warm_ticks=100), 4.0)
     assert p["reference_spikes"] > 0 and p["within_2"] >= p["within_1"] >= p["exact"] > 0.99

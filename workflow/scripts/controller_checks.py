@@ -1,11 +1,11 @@
-"""Rule controller_checks: every written controller checked and measured (cpg.analysis.controller)."""
+"""Rule controller_checks: every written controller checked and measured (cpg.protocols.controller_checks)."""
 
 import json
 from pathlib import Path
 
 import pandas as pd
 
-from cpg.analysis.controller import check_controller
+from cpg.protocols.controller_checks import check_controller
 from cpg.model.controller import load_controller
 from cpg.pipeline import setup
 from cpg.reporting import comparison_table, html_table, paragraph, write_section
