@@ -73,7 +73,7 @@ def main() -> None:
         d = sim.initial_state(cmd.angles_deg[0])
         qa, da = sim.joint_qpos_slice, sim.joint_dof_slice
         for row in targets:
-            d.ctrl[:] = servo_torques(row - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive)[0]
+            d.ctrl[:] = servo_torques(row - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive, sim.rate)[0]
             mujoco.mj_step(sim.model, d)
 
     def driver():

@@ -287,6 +287,7 @@ physics:
     deadband_deg: 0.1        # Futaba's ~2 us dead band (~0.2 deg wide at ~10 us per deg)
     gear_play_deg: 0.5       # output backlash of a hobby servo's spur gear train (~0.5 deg)
     motor_time_constant_s: 0.01  # DC micro motor mechanical time constant (5-20 ms): the reflected rotor inertia
+    servo_damping_ratio: 1.0  # the unloaded servo steps without overshoot: its amplifier's back-EMF velocity feedback (docs/physics.md)
     pwm_period_s: 0.02       # the servo's setpoint is refreshed every PWM frame (geometry table: 20 ms)
     hip_range_deg: [-90.0, 90.0]   # mechanical stops (without the knee's, a stance knee buckled to 210 deg)
     knee_range_deg: [60.0, 180.0]

@@ -2,13 +2,15 @@
 
 from pathlib import Path
 
+import math
+
 import numpy as np
 import pytest
 
 from cpg.errors import UserError
 from cpg.physics import Commands, PhysicsSettings, Simulator
 from cpg.physics.gaits import periodic_commands, reshape_readout
-from cpg.physics.metrics import (debounced, gait_metrics, ideal_speed, kinematic_flight_need, slip_distance, step_pattern,
+from cpg.physics.metrics import (ballistic_flight_need, debounced, gait_metrics, ideal_speed, kinematic_flight_need, slip_distance, step_pattern,
                                  support_fractions, verdict)
 from cpg.physics.simulate import pwm_setpoints
 from cpg.robot import JOINTS, load_geometry, load_servos, static_torques
@@ -240,6 +242,26 @@ def test_kinematic_flight_need_of_a_knee_square_wave():
     assert jump / tick**2 > 9.81
     edges = 7  # 4 rises and 3 drops inside 200 ticks
     assert kinematic_flight_need(cmd, GEO) == pytest.approx(edges / (n - 2))
+
+
+@pytest.mark.parametrize("fall", [9.81, 11.0])
+def test_ballistic_flight_need_is_the_flight_of_a_thrown_body(fall):
+    # straight hips; the knees extend so the glued hip (L1 + L2 cos(180 - knee)) rises at a constant 0.3 m/s, then
+    # holds: the legs stop within one tick (decelerating at v / tick > g), the body leaves them and flies on
+    tick, v = 0.02, 0.3
+    z = np.concatenate([np.full(10, 0.16), 0.16 + v * tick * np.arange(1, 6), np.full(90, 0.16 + 5 * v * tick)])
+    angles = lambda z: 180.0 - np.degrees(np.arccos((z - 0.1) / 0.1))  # noqa: E731
+    cmd = Commands(np.stack([0 * z, angles(z), 0 * z, angles(z)], axis=1), tick)
+    # relative to the legs: (v / tick - g) up for one tick, then -g until it is back on them
+    lift = v / tick - fall
+    speed, gap = lift * tick, lift * tick**2 / 2
+    flight = tick + (speed + math.sqrt(speed**2 + 2 * fall * gap)) / fall
+    assert ballistic_flight_need(cmd, GEO, fall_m_s2=fall) == pytest.approx(flight / cmd.duration_s, abs=0.002 / cmd.duration_s)
+    assert ballistic_flight_need(cmd, GEO, fall_m_s2=fall, debounce_s=flight + 0.01) == 0.0  # shorter than the debounce
+    # the same rise braked gently (0.1 m/s less per tick: 5 m/s^2 < g): the body stays on the legs
+    gentle = np.concatenate([np.full(10, 0.16), 0.16 + tick * np.cumsum([0.3, 0.2, 0.1]), np.full(90, 0.16 + 0.6 * tick)])
+    soft = Commands(np.stack([0 * gentle, angles(gentle), 0 * gentle, angles(gentle)], axis=1), tick)
+    assert ballistic_flight_need(soft, GEO, fall_m_s2=fall) == 0.0
 
 
 def test_hop_detector_fires_on_a_commanded_hop_and_not_on_a_walk(sim):

@@ -92,7 +92,7 @@ def stand_run(joint, setpoint_deg, load_nm, seconds, gravity=False):
     qa, da = sim.joint_qpos, sim.joint_dof
     speeds, torques = [], []
     for _ in range(int(seconds / m.opt.timestep)):
-        tau, _ = servo_torques(target - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive)
+        tau, _ = servo_torques(target - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive, sim.rate)
         d.ctrl[:] = tau
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[da[k]] = load_nm
@@ -122,6 +122,65 @@ def test_a_loaded_servo_follows_the_torque_speed_line_and_stalls_at_table01_torq
     assert abs(torque[-1]) == pytest.approx(STALL[kind], rel=1e-3)
 
 
+def step_response(joint, step_deg, settings, seconds=0.2):
+    """A servo on the stand (no gravity) stepped by `step_deg` from straight legs: time, angle change, mass-matrix J."""
+    import mujoco
+
+    sim = Simulator(GEO, SERVOS, settings)
+    m = sim.model
+    m.opt.gravity[:] = 0.0
+    start = np.array([STRAIGHT[j] for j in JOINTS])
+    d = sim.initial_state(start)
+    k = JOINTS.index(joint)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    inertia = full[sim.joint_dof[k], sim.joint_dof[k]]  # the joint's own inertia (rotor included), the others held
+    target = np.radians(start - np.array([0, 180, 0, 180]))
+    target[k] += np.radians(step_deg)
+    angle = []
+    for _ in range(int(round(seconds / m.opt.timestep))):
+        d.ctrl[:] = servo_torques(target - d.qpos[sim.joint_qpos], d.qvel[sim.joint_dof], sim.stall, sim.no_load,
+                                  sim.dead_zone, sim.full_drive, sim.rate)[0]
+        mujoco.mj_step(m, d)
+        angle.append(d.qpos[sim.joint_qpos[k]])
+    t = m.opt.timestep * np.arange(1, len(angle) + 1)
+    return t, np.degrees(np.array(angle) - np.radians(start[k] - (180.0 if joint.endswith("knee") else 0.0))), inertia
+
+
+def second_order_step(t, step, inertia, gain, damping):
+    """x(t) of J x'' = K (step - x) - c x', x(0) = x'(0) = 0 (distinct roots of J r^2 + c r + K)."""
+    r1, r2 = np.roots([inertia, damping, gain]).astype(complex)
+    return (step * (1 - (r2 * np.exp(r1 * t) - r1 * np.exp(r2 * t)) / (r2 - r1))).real
+
+
+@pytest.mark.parametrize("kind", ["hip", "knee"])
+def test_servo_step_response_is_the_damped_loop_of_its_velocity_feedback(kind):
+    # a 2 deg step stays in the loop's linear band (5 deg), no dead zone: J x'' = K e - (b + K T) x' with
+    # K = tau_s / 5 deg, b = tau_s / w0 (back-EMF), T the velocity feedback chosen for damping ratio 1 unloaded:
+    # with the reflected rotor inertia J_r = 10 ms x b, 2 sqrt(K J_r) = b + K T
+    joint, step = f"right_{kind}", -2.0
+    gain = STALL[kind] / math.radians(5.0)
+    back_emf = STALL[kind] / NO_LOAD[kind]
+    rotor = 0.01 * back_emf
+    exact = dict(deadband_deg=0.0, gear_play_deg=0.0, mount="stand", timestep_s=0.0002)  # the continuous-time law
+    t, x, inertia = step_response(joint, step, PhysicsSettings(**exact))
+    assert inertia > rotor  # the servo case and the limb's mass add to the rotor
+    damped = 2 * math.sqrt(gain * rotor)
+    expected = second_order_step(t, step, inertia, gain, damped)
+    assert np.abs(x - expected).max() < 0.03 * abs(step)
+    overshoot = (x.min() - step) / step if step < 0 else (x.max() - step) / step
+    zeta = damped / (2 * math.sqrt(gain * inertia))  # the loaded loop: below 1 by sqrt(J_r / J)
+    assert overshoot == pytest.approx(math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)), abs=0.01)
+    assert overshoot < 0.05
+    # back-EMF only (no velocity feedback): the loop of the first model rings
+    t, x, _ = step_response(joint, step, PhysicsSettings(servo_damping_ratio=0.0, **exact))
+    assert np.abs(x - second_order_step(t, step, inertia, gain, back_emf)).max() < 0.03 * abs(step)
+    zeta0 = back_emf / (2 * math.sqrt(gain * inertia))
+    ringing = (x.min() - step) / step
+    assert ringing == pytest.approx(math.exp(-math.pi * zeta0 / math.sqrt(1 - zeta0**2)), abs=0.02)
+    assert ringing > 0.2
+
+
 def test_a_lifted_leg_swings_with_its_compound_pendulum_period():
     import mujoco
 
@@ -133,7 +192,7 @@ def test_a_lifted_leg_swings_with_its_compound_pendulum_period():
     hip = JOINTS.index("right_hip")
     angle = []
     for _ in range(3000):
-        tau, _ = servo_torques(hold - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive)
+        tau, _ = servo_torques(hold - d.qpos[qa], d.qvel[da], sim.stall, sim.no_load, sim.dead_zone, sim.full_drive, sim.rate)
         tau[hip] = 0.0  # hip servo unpowered, windings open: the leg swings on its bearing and gear train
         d.ctrl[:] = tau
         mujoco.mj_step(m, d)
@@ -165,6 +224,7 @@ def test_free_fall_on_the_pole_accelerates_by_its_weight_over_its_inertia():
     t = sim.model.opt.timestep * np.arange(1, 61)
     acc = -2 * np.polyfit(t, np.array(z), 2)[0]
     assert acc == pytest.approx(G * (ROBOT_MASS + 0.2 / 2) / (ROBOT_MASS + 0.2 / 3), rel=0.02)
+    assert sim.free_fall_m_s2 == pytest.approx(acc, rel=0.02)  # what the ballistic flight need falls at
 
 
 def tipping_impulse(sim, d):

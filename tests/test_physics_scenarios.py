@@ -67,7 +67,7 @@ def test_a_push_gives_the_pole_and_robot_its_angular_momentum():
     hold = _mujoco_angles(cmd.angles_deg[0])
     for k in range(200):
         d.ctrl[:] = servo_torques(hold - d.qpos[sim.joint_qpos], d.qvel[sim.joint_dof], sim.stall, sim.no_load,
-                                  sim.dead_zone, sim.full_drive)[0]
+                                  sim.dead_zone, sim.full_drive, sim.rate)[0]
         sim._apply_external(d, None, schedule[k])
         mujoco.mj_step(m, d)
     r = 1.0 * math.cos(e)

@@ -417,7 +417,7 @@ properties:
         additionalProperties: false
         required: [friction, timestep_s, integrator, contact_timeconst_s, contact_dampratio, pole_length_m, pole_mass_kg,
                    torso_mass_kg, torso_depth_m, torso_width_m, servo_case_m, foot_length_m, foot_width_m, foot_height_m,
-                   full_drive_error_deg, deadband_deg, gear_play_deg, motor_time_constant_s, pwm_period_s,
+                   full_drive_error_deg, deadband_deg, gear_play_deg, motor_time_constant_s, servo_damping_ratio, pwm_period_s,
                    hip_range_deg, knee_range_deg]
         properties:
           friction: {type: number, exclusiveMinimum: 0}
@@ -438,6 +438,7 @@ properties:
           deadband_deg: {type: number, minimum: 0}
           gear_play_deg: {type: number, minimum: 0}
           motor_time_constant_s: {type: number, exclusiveMinimum: 0}
+          servo_damping_ratio: {type: number, minimum: 0, description: "the unloaded servo loop's damping ratio (its velocity feedback); 0 = back-EMF only"}
           pwm_period_s: {type: number, exclusiveMinimum: 0}
           hip_range_deg: {$ref: "#/$defs/ordered_pair", description: mechanical stops of the hips (thesis angle)}
           knee_range_deg: {$ref: "#/$defs/ordered_pair", description: "mechanical stops of the knees (180 = straight, the upper stop may not pass it)"}

@@ -6,9 +6,13 @@ Measured over the steady window (after `settle_s`):
 - flight: the fraction of time no foot touches the floor, each foot's contact debounced (a
   contact loss shorter than `debounce_s` is solver chatter at an edge or an impact bounce: in
   30 ms of free fall the hips drop 1.1 mm); the raw fraction is reported too. Its kinematic
-  need: the fraction of command ticks whose glued-foot hip height has a vertical acceleration
-  below -g (the commands themselves ask for a hop there); the hop detector fires when the
-  model flies more than the need plus `max_flight_excess_pp` percentage points;
+  need (issue 21's): the fraction of command ticks whose glued-foot hip height has a vertical
+  acceleration below -g (the commands themselves throw the body there); the hop detector fires
+  when the model flies more than the need plus `max_flight_excess_pp` percentage points.
+  Reported beside it, not judged: the ballistic need, the fraction of time a body on the glued
+  legs is in the air when the legs can push it up but not pull it down (it leaves them where
+  they decelerate faster than it falls, g or on the pole g (m + m_p / 2) / (m + m_p / 3), and
+  flies on until it meets them again: `ballistic_flight`);
 - landings: debounced touch-downs (a lift-off shorter than `debounce_s` is contact chatter, not
   a step), per foot and period, and whether left and right landings alternate;
 - scuffing: contact of a foot the commands hold in swing (at least `swing_clearance_m` above the
@@ -83,12 +87,53 @@ def glued_hip_height(commands: Commands, geo: Geometry) -> np.ndarray:
 
 
 def kinematic_flight_need(commands: Commands, geo: Geometry, first_tick: int = 0) -> float:
-    """Fraction of ticks whose glued-foot hip vertical acceleration is below -g (the commands ask for a hop)."""
+    """Fraction of ticks whose glued-foot hip vertical acceleration is below -g (the commands throw the body there)."""
     z = glued_hip_height(commands, geo)[first_tick:]
     if len(z) < 3:
         return 0.0
     acc = (z[2:] - 2 * z[1:-1] + z[:-2]) / commands.tick_s**2
     return float(np.mean(acc < -GRAVITY_M_S2))
+
+
+def ballistic_flight(legs_acceleration_m_s2: np.ndarray, dt_s: float, fall_m_s2: float) -> np.ndarray:
+    """Per sample, whether a body the legs can only push is above them, from the legs' vertical acceleration.
+
+    Relative to the legs the body accelerates at -(fall_m_s2 + a_legs): it leaves them where they accelerate
+    downwards faster than it falls, and flies on its own velocity until it meets them again.
+    """
+    a = np.asarray(legs_acceleration_m_s2, dtype=np.float64)
+    above = np.zeros(len(a), dtype=bool)
+    gap = speed = 0.0
+    for k, legs in enumerate(a.tolist()):
+        relative = -fall_m_s2 - legs
+        if gap > 0.0 or relative > 0.0:
+            speed += relative * dt_s
+            gap += speed * dt_s
+            if gap <= 0.0:
+                gap = speed = 0.0
+            else:
+                above[k] = True
+    return above
+
+
+def ballistic_flight_need(commands: Commands, geo: Geometry, first_tick: int = 0, *, fall_m_s2: float = GRAVITY_M_S2,
+                          dt_s: float = 0.001, debounce_s: float = 0.0) -> float:
+    """Fraction of time the commands' glued-foot kinematics put the hips in the air (`ballistic_flight`).
+
+    The glued hip height's second difference over the ticks is its acceleration during each tick (the same
+    quantity as `kinematic_flight_need`), sampled every `dt_s`; flights shorter than `debounce_s` are not counted
+    (as for the model's flight).
+    """
+    z = glued_hip_height(commands, geo)
+    acc = np.zeros(len(z))
+    if len(z) >= 3:
+        acc[1:-1] = (z[2:] - 2 * z[1:-1] + z[:-2]) / commands.tick_s**2
+    per_tick = int(round(commands.tick_s / dt_s))
+    above = ballistic_flight(np.repeat(acc, per_tick), dt_s, fall_m_s2)
+    if debounce_s > 0:
+        above = ~debounced(~above[:, None], dt_s, debounce_s)[:, 0]
+    window = above[first_tick * per_tick:]
+    return float(window.mean()) if len(window) else 0.0
 
 
 def commanded_swing(commands: Commands, geo: Geometry, clearance_m: float) -> np.ndarray:
@@ -144,6 +189,8 @@ def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Ma
     run_commands = Commands(commands.angles_deg[:n_ticks], commands.tick_s, commands.t0_s)
     ideal = ideal_speed(run_commands, geo, first_tick)
     need = kinematic_flight_need(run_commands, geo, first_tick)
+    thrown = ballistic_flight_need(run_commands, geo, first_tick, fall_m_s2=traj.free_fall_m_s2, dt_s=traj.dt_s,
+                                   debounce_s=debounce_s)
     fell = traj.fell_at_s is not None
     support = support_fractions(traj.contact[window])
     flight = support_fractions(debounced(traj.contact[window], traj.dt_s, debounce_s))["flight"]
@@ -194,6 +241,8 @@ def gait_metrics(traj: Trajectory, commands: Commands, geo: Geometry, servos: Ma
         "support": support,
         "flight": flight,
         "flight_need": need,
+        "flight_need_ballistic": thrown,
+        "flight_excess_ballistic_pp": 100 * (flight - thrown),
         "flight_excess_pp": 100 * (flight - need),
         "landings_per_period": pattern["landings_per_period"],
         "alternating_share": pattern["alternating_share"],

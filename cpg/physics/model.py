@@ -78,6 +78,7 @@ class PhysicsSettings:
     deadband_deg: float = 0.1  # |error| below this is ignored
     gear_play_deg: float = 0.5  # total backlash at the output (modelled as +- half of it of free travel)
     motor_time_constant_s: float = 0.01  # mechanical time constant: sets the reflected rotor inertia (armature)
+    servo_damping_ratio: float = 1.0  # the unloaded servo's position loop (velocity feedback sets it; 1 = no overshoot)
     pwm_period_s: float = 0.02  # the setpoint is refreshed this often (the 20 ms PWM frame)
     hip_range_deg: tuple = (-90.0, 90.0)  # mechanical stops (thesis hip angle)
     knee_range_deg: tuple = (60.0, 180.0)  # the knee cannot bend past straight (180)
@@ -144,6 +145,18 @@ class PhysicsSettings:
     def armature_kg_m2(self, servo: Servo) -> float:
         """Reflected rotor inertia: J = time constant x stall torque / no-load speed (gear-ratio invariant)."""
         return self.motor_time_constant_s * servo.max_torque_nm / servo.max_speed_rad_s
+
+    def velocity_feedback_s(self, servo: Servo) -> float:
+        """The servo's velocity feedback (s of error per rad/s) that gives its unloaded loop `servo_damping_ratio`.
+
+        Linear region: J w' = K e - (b + K T) w with J the reflected rotor inertia, K = tau_stall / (full-drive
+        error - dead zone) the loop's gain and b = tau_stall / w0 the motor's back-EMF damping; the damping
+        ratio (b + K T) / (2 sqrt(K J)) is `servo_damping_ratio` for T = 2 zeta sqrt(J / K) - b / K (never < 0:
+        the back-EMF alone already damps the loop to sqrt(e / (4 w0 t_m))).
+        """
+        band = math.radians(self.full_drive_error_deg - self.deadband_deg - self.gear_play_deg / 2)
+        j_over_k = self.motor_time_constant_s * band / servo.max_speed_rad_s  # J / K = t_m (tau_s / w0) / (tau_s / band)
+        return max(0.0, 2.0 * self.servo_damping_ratio * math.sqrt(j_over_k) - band / servo.max_speed_rad_s)
 
     def pole_inertia_about_pivot_kg_m2(self) -> float:
         """A uniform rod about its end: m L^2 / 3."""

@@ -27,6 +27,7 @@ def verdict_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]
             "flight %": 100 * m["flight"], "raw flight %": 100 * m["support"]["flight"],
             "flight need %": 100 * m["flight_need"],
             "flight - need (pp)": m["flight_excess_pp"],
+            "ballistic flight need %": 100 * m["flight_need_ballistic"],
             "landings per period L / R": "/".join(f"{x:.2f}" for x in m["landings_per_period"]),
             "alternating share": m["alternating_share"],
             "scuffs per stride": m["scuffs_per_stride"], "swing time in contact %": m["scuff_swing_pct"],

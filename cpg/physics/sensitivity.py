@@ -19,14 +19,14 @@ from .simulate import Commands, Simulator
 #: the model's assumptions (docs/physics.md gives each one's source or reason)
 ASSUMED = ("friction", "contact_timeconst_s", "contact_dampratio", "pole_length_m", "pole_mass_kg", "torso_mass_kg",
            "torso_depth_m", "foot_length_m", "foot_height_m", "full_drive_error_deg", "deadband_deg", "gear_play_deg",
-           "motor_time_constant_s")
+           "motor_time_constant_s", "servo_damping_ratio")
 
 
 def _row(parameter: str, factor: float, value: float, run) -> dict[str, Any]:
     m, v = run.metrics, run.verdict
     return {"parameter": parameter, "factor": factor, "value": value, "speed_m_s": m["speed_m_s"],
             "speed_fraction": m["speed_fraction_of_ideal"], "flight_excess_pp": m["flight_excess_pp"],
-            "slip_per_m": m["slip_per_m"], "saturation_pct": m["saturation_pct"], "fell": m["fell"],
+            "flight_excess_ballistic_pp": m["flight_excess_ballistic_pp"], "slip_per_m": m["slip_per_m"], "saturation_pct": m["saturation_pct"], "fell": m["fell"],
             "walks": v["walks"], "failed": v["failed"]}
 
 

@@ -1,9 +1,11 @@
 """Drive the MuJoCo RedBot with joint commands through hobby servos, and record what happens.
 
 The servo (`servo_torques`), per 1 ms physics step: the position loop compares the setpoint
-with the output shaft's angle (the potentiometer sits on it); errors within the deadband plus
-half the gear play give no drive; beyond, the drive grows linearly and saturates at
-`full_drive_error_deg`; the motor gives tau = tau_stall (u - omega / omega_no_load) (a DC motor
+with the output shaft's angle (the potentiometer sits on it) and subtracts a velocity feedback
+(the shaft speed x `PhysicsSettings.velocity_feedback_s`: a hobby servo's amplifier senses the
+motor's back-EMF and brakes before the target); signals within the deadband plus half the gear
+play give no drive (the motor's terminals shorted: back-EMF braking only); beyond, the drive
+grows linearly and saturates at `full_drive_error_deg`; the motor gives tau = tau_stall (u - omega / omega_no_load) (a DC motor
 at drive fraction u: table01's stall torque at standstill, no torque at the no-load speed), and
 |tau| <= tau_stall. The setpoint is the command in effect at the start of each PWM frame
 (`pwm_period_s`, 20 ms) and holds for the frame. Per step the driver records achieved vs
@@ -111,6 +113,7 @@ class Trajectory:
     fell_at_s: float | None
     steps_per_tick: int
     weight_n: float = 0.0  # what the feet carry standing still: the robot's weight plus the pole's share
+    free_fall_m_s2: float = GRAVITY_M_S2  # the hips' acceleration in free fall (on the pole: weight over inertia)
     extra: dict = field(default_factory=dict)
 
 
@@ -141,11 +144,16 @@ def pwm_setpoints(targets: np.ndarray, steps_per_tick: int, steps_per_frame: int
 
 
 def servo_torques(error_rad: np.ndarray, speed_rad_s: np.ndarray, stall_nm: np.ndarray, no_load_rad_s: np.ndarray,
-                  dead_zone_rad: float, full_drive_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """The hobby servo's output torque and its drive fraction u in [-1, 1] (see the module docstring)."""
-    u = np.abs(error_rad) - dead_zone_rad
+                  dead_zone_rad: float, full_drive_rad: float, rate_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The hobby servo's output torque and its drive fraction u in [-1, 1] (see the module docstring).
+
+    The error amplifier's signal is the position error less `rate_s` x the shaft speed (the servo's velocity
+    feedback, sensed from the motor's back-EMF); the dead zone and the saturation act on that signal.
+    """
+    s = error_rad - rate_s * speed_rad_s
+    u = np.abs(s) - dead_zone_rad
     np.maximum(u, 0.0, out=u)
-    u *= np.sign(error_rad) / (full_drive_rad - dead_zone_rad)
+    u *= np.sign(s) / (full_drive_rad - dead_zone_rad)
     np.minimum(u, 1.0, out=u)
     np.maximum(u, -1.0, out=u)
     tau = u - speed_rad_s / no_load_rad_s
@@ -204,9 +212,13 @@ class Simulator:
         self.no_load = np.array([servos[j].max_speed_rad_s for j in JOINTS])
         self.dead_zone = np.radians(settings.deadband_deg + settings.gear_play_deg / 2)
         self.full_drive = np.radians(settings.full_drive_error_deg)
+        self.rate = np.array([settings.velocity_feedback_s(servos[j]) for j in JOINTS])
         self.robot_bodies = np.array([b for b in range(m.nbody) if self._descends_from(b, self.torso)])
         robot_mass = float(m.body_mass[self.robot_bodies].sum())
         self.weight_n = GRAVITY_M_S2 * (robot_mass + (settings.pole_mass_kg / 2 if self.on_pole else 0.0))
+        # the rod's weight acts at half its length, its inertia is a third of its mass at the hips: g (m + m_p/2) / (m + m_p/3)
+        self.free_fall_m_s2 = (GRAVITY_M_S2 * (robot_mass + settings.pole_mass_kg / 2) / (robot_mass + settings.pole_mass_kg / 3)
+                               if self.on_pole else GRAVITY_M_S2)
 
     def _descends_from(self, body: int, root: int) -> bool:
         while body > 0:
@@ -278,7 +290,7 @@ class Simulator:
         fell_at = None
         foot_of_geom = {int(g): k for k, g in enumerate(self.foot_geoms)}
         jq, jd = self.joint_qpos_slice, self.joint_dof_slice
-        stall, no_load, dz, full = self.stall, self.no_load, self.dead_zone, self.full_drive
+        stall, no_load, dz, full, rate = self.stall, self.no_load, self.dead_zone, self.full_drive, self.rate
         shins = [int(b) for b in self.shin_bodies]
         zeros3 = np.zeros(3)
         push = self._push_schedule(disturbance, commands.t0_s, dt, n_steps)
@@ -286,7 +298,7 @@ class Simulator:
         yaw_adr, pitch, hip_site = self.yaw, self.pitch, self.hip_site
         end = n_steps
         for k in range(n_steps):
-            tau, u = servo_torques(setpoints[k] - d.qpos[jq], d.qvel[jd], stall, no_load, dz, full)
+            tau, u = servo_torques(setpoints[k] - d.qpos[jq], d.qvel[jd], stall, no_load, dz, full, rate)
             d.ctrl[:] = tau
             if slope is not None or push is not None:
                 self._apply_external(d, slope, push[k] if push is not None else 0.0)
@@ -356,6 +368,7 @@ class Simulator:
             fell_at_s=fell_at,
             steps_per_tick=spt,
             weight_n=self.weight_n,
+            free_fall_m_s2=self.free_fall_m_s2,
         )
 
     # external actions ---------------------------------------------------------------------------------------------

@@ -127,7 +127,9 @@ def validation_rows(summaries: Sequence[Mapping[str, Any]], runs: Mapping[str, M
             "reading": f"pitch {pitch}", "observation": "\"The RedBot cannot run\" (section 6.1): flight no more than the "
             f"commands' glued kinematics need + {max_excess_pp:g} pp, every gait",
             "model": f"flight - need {min(excess):+.1f} to {max(excess):+.1f} pp; over the bound: "
-                     + (", ".join(f"{s['gait']} ({s['metrics']['flight_excess_pp']:+.0f})" for s in over) or "none"),
+                     + (", ".join(f"{s['gait']} ({s['metrics']['flight_excess_pp']:+.0f})" for s in over) or "none")
+                     + "; flight - ballistic need (a body the glued legs can only push): "
+                     + ", ".join(f"{s['gait']} {s['metrics']['flight_excess_ballistic_pp']:+.0f}" for s in mine),
             "agrees": _yes(not over)})
         for key, text in (("dspic", "Reduced Double Bump Network 2 on the dsPIC (0.75 Hz, PWM every 40 ms) walked, with slip"),
                           ("playback", "The human controller's playback table \"walked very well\", the feet slipping")):
