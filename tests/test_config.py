@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cpg.io.config import config_hash, load_config, validate_config
+from cpg.protocols.config import load_config, validate_config
+from cpg.record import config_hash
 from cpg.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]

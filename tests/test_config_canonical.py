@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from cpg.errors import UserError
-from cpg.io.config import validate_config
+from cpg.protocols.config import validate_config
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,7 +12,8 @@ import pytest
 import yaml
 
 from cpg.errors import UserError
-from cpg.io.config import MIN_STEPS_PER_PERIOD, Sources, check_pipeline_config, validate_config
+from cpg.io.config import Sources
+from cpg.protocols.config import MIN_STEPS_PER_PERIOD, check_pipeline_config, validate_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "config.yaml"

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from cpg.cli import main
 from cpg.errors import UserError
-from cpg.io.config import check_pipeline_config
+from cpg.protocols.config import check_pipeline_config
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = yaml.safe_load((ROOT / "examples" / "half_centre.yaml").read_text())

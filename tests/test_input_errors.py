@@ -298,9 +298,10 @@ def test_filter_error_names_the_joint_once():
 # --- one hash, step counting, the 1.5 Hz networks, steady state -----------------------------
 
 def test_one_config_hash_for_pipeline_and_recordings():
-    assert cpg.io.config.config_hash is cpg.record.config_hash
+    """The hash has one home, cpg.record; the config reader below it does not re-export it."""
+    assert not hasattr(cpg.io.config, "config_hash")
     config = {"note": "Schrittfrequenz µ", "seed": 1}
-    assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.io.config.config_hash(config)
+    assert cpg.record.run_metadata("t", config=config)["config_sha256"] == cpg.record.config_hash(config)
 
 
 def test_steps_for_absorbs_rounding_just_below_a_whole_step():

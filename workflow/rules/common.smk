@@ -6,7 +6,7 @@ import sys
 import time
 
 from cpg.errors import UserError
-from cpg.io.config import check_pipeline_config
+from cpg.protocols.config import check_pipeline_config
 
 # Before any job is planned (so `snakemake -n` refuses what the run would): re-read the config
 # files strictly, merge them in Snakemake's order, check schema and cross-field rules; messages
