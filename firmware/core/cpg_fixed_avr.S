@@ -30,11 +30,13 @@
  * Calling convention (cpg_fixed.h): a in r25:r22, b in r21:r18, result in r25:r22; clobbers
  * r18-r21, r26, r27, r30, r31, r0 and the flags; r1 is zero again on return. No memory.
  *
- * 2. cpg_avr_neuron_step(k, pv, pg, inp): neuron_step() of cpg_core.c (the RK4 step of one
- * neuron before its threshold), the same integer operations with the multiplies inline and
- * the intermediate values in registers (avr-gcc's code for the C spends more time moving 32-bit
- * values than multiplying). The fast path needs 0 <= z < 2^23 (z < 1/2) and the constants
- * decay, h b, W(h b) and G in Q24 inside int24; anything else takes the exact entries above.
+ * 2. cpg_avr_neuron_step(k, pv, pg, inp): cpg_neuron_step_sat() of cpg_fixed.h (the saturating
+ * RK4 step of one neuron before its threshold), the same integer operations with the multiplies
+ * inline and the intermediate values in registers (avr-gcc's code for the C spends more time
+ * moving 32-bit values than multiplying). The fast path needs 0 <= gz, z < 2^23 (z < 1/2; with
+ * G = 0: 0 <= h b < 2^23 and W(h b) in int24), where no product can leave int32, and saturates
+ * its adds through the V flag (SATFIX, counted in cpg_sat_events); anything else calls the C
+ * step cpg_neuron_step_e (cpg_core.c), so the result is the C's for every operand.
  * cpg_avr_network_update(...): the fixed-point network_update() of cpg_core.c, the loop over
  * the neurons (inputs, this step, threshold, spike, IFA2 reset) with the registers saved once
  * per update instead of once per neuron. avr-gcc's calling convention.
@@ -523,14 +525,14 @@ cpg_avr_mulq\s:
 .Lg0\@:                         ; G = 0: e -= MULQ(v, h b, 24), W = W(h b), G stays 0
     LDK4    r18, r19, r20, r21, K_HB   ; the fast path needs 0 <= h b < 2^23 and W(h b) in int24
     UNLESS_U23 r20, r21, .Lslow\@
-    LDK4    r18, r19, r20, r21, K_W0
-    NARROW_CHECK r20, r21, .Lslow\@
+    ldd     r26, Y + K_W0 + 2
+    ldd     r27, Y + K_W0 + 3
+    NARROW_CHECK r26, r27, .Lslow\@
     movw    r30, r14
     ld      r22, Z
     ldd     r23, Z + 1
     ldd     r24, Z + 2
     ldd     r25, Z + 3
-    LDK4    r18, r19, r20, r21, K_HB
     MULQ_B24 24
     sub     r2, r30
     sbc     r3, r26
