@@ -20,6 +20,7 @@ import os
 import sys
 
 from cpg import __version__, commands
+from cpg.commands.common import check_required_renamed
 from cpg.errors import UsageError, UserError
 from cpg.model.network import NetworkError
 
@@ -41,6 +42,12 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401 - argparse hook
         self.exit(EXIT_USAGE, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        # sub-parsers are made of this class too: each checks its own renamed required options
+        namespace, extras = super().parse_known_args(args, namespace)
+        check_required_renamed(self, namespace)
+        return namespace, extras
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -27,9 +27,9 @@ def test_spikes_and_traces_csv_match_the_simulation(tmp_path, capsys):
     assert list(spikes.columns) == ["step", "time_s", "neuron"]
     steps, neurons = ref.spikes(0)
     np.testing.assert_array_equal(spikes.step, steps)
-    np.testing.assert_array_equal(spikes.neuron, neurons)
+    np.testing.assert_array_equal(spikes.neuron, np.array(net.names)[neurons])  # the neuron's name, as in the file
     np.testing.assert_allclose(spikes.time_s, spikes.step * 0.002, atol=1e-9)
-    assert set(spikes.neuron) == {0, 1}  # both halves of the oscillator fire
+    assert set(spikes.neuron) == {"CPG1", "CPG2"}  # both halves of the oscillator fire
     traces = pd.read_csv(out / "traces.csv")
     assert list(traces.columns) == ["step", "time_s", "v_CPG1", "g_CPG1", "v_CPG2", "g_CPG2"]
     assert len(traces) == 1501  # 0 .. 3 s inclusive
@@ -51,11 +51,16 @@ def test_recordings_hold_the_same_spikes(tmp_path, capsys):
     assert main(["simulate", str(EXAMPLE), "--duration", "2", "--out", str(tmp_path), "--mcap", str(mcap), "--rrd", str(rrd)]) == 0
     rec = read_mcap(mcap)
     spikes = pd.read_csv(tmp_path / "spikes.csv")
-    np.testing.assert_array_equal(rec.spikes.neurons, spikes.neuron)
+    np.testing.assert_array_equal(np.array(rec.spikes.names)[rec.spikes.neurons], spikes.neuron)
     np.testing.assert_allclose(rec.spikes.times, spikes.step * 0.002, rtol=0, atol=1e-12)
     assert rec.spikes.names == ["CPG1", "CPG2"] and rec.metadata["stage"] == "simulate"
-    assert rec.traces is not None and rec.traces.v.shape == (1001, 2)
+    assert rec.traces is None  # membrane traces only with --traces (they were most of a long run's time)
     assert rrd.stat().st_size > 0
+    traced = tmp_path / "traced"
+    assert main(["simulate", str(EXAMPLE), "--duration", "2", "--out", str(traced), "--traces"]) == 0
+    rec = read_mcap(traced / "simulate.mcap")
+    assert rec.traces is not None and rec.traces.v.shape == (1001, 2)
+    np.testing.assert_array_equal(rec.traces.v[:, 1], pd.read_csv(traced / "traces.csv").v_CPG2)
 
 
 def test_console_script_runs_the_example_and_lists_the_command(tmp_path):

@@ -236,7 +236,7 @@ def test_half_centre_fixed_point_with_adaptive_filter(tmp_path, monkeypatch):
 
 def test_cli_export_writes_a_buildable_directory_and_manifest(tmp_path, capsys):
     out = tmp_path / "fw"
-    assert main(["firmware", "export", str(HALF_CENTRE), "--format", "fixed", "--out", str(out),
+    assert main(["firmware", "export", str(HALF_CENTRE), "--number-format", "fixed", "--out", str(out),
                  "--range-run", "5", "--build", "host"]) == 0
     assert "fixed firmware" in capsys.readouterr().out
     manifest = json.loads((out / "manifest.json").read_text())
@@ -255,12 +255,12 @@ def test_a_controller_that_cannot_fit_is_refused_in_one_line(tmp_path, capsys):
                                           for c in net.connections))
     path = tmp_path / "huge.yaml"
     save_controller(replace(ctl, network=huge), path)
-    assert main(["firmware", "export", str(path), "--format", "fixed", "--out", str(tmp_path / "o"),
+    assert main(["firmware", "export", str(path), "--number-format", "fixed", "--out", str(tmp_path / "o"),
                  "--range-run", "2"]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "CPG2" in err and "-4e+12" in err and "Traceback" not in err
     # the same controller still exports in float
-    assert main(["firmware", "export", str(path), "--format", "float64", "--out", str(tmp_path / "f"),
+    assert main(["firmware", "export", str(path), "--number-format", "float64", "--out", str(tmp_path / "f"),
                  "--range-run", "2"]) == 0
 
 

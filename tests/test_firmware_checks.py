@@ -66,7 +66,7 @@ def _hip(data):
 def test_controller_file_checks_refuse_before_any_output(name, change, expect, tmp_path, capsys):
     path = _human_with(tmp_path, name, change)
     out = tmp_path / "out"
-    code, err = _cli_error(["firmware", "export", str(path), "--format", "fixed", "--out", str(out)], capsys)
+    code, err = _cli_error(["firmware", "export", str(path), "--number-format", "fixed", "--out", str(out)], capsys)
     assert code == 1 and expect in err and str(path) in err, err
     assert name == "tick_1e6" or "'left_hip'" in err, err
     _one_line(err)
@@ -85,7 +85,7 @@ def test_partly_overlapping_limits_are_accepted():
 @pytest.mark.parametrize("option,value", [("--headroom", "inf"), ("--headroom", "nan"), ("--headroom", "0.5"),
                                           ("--tolerance", "nan"), ("--tolerance", "-1"), ("--range-run", "inf")])
 def test_bad_numbers_on_the_command_line_are_usage_errors(option, value, tmp_path, capsys):
-    code = main(["firmware", "export", str(HALF_CENTRE), "--format", "fixed", "--out", str(tmp_path / "o"), option, value])
+    code = main(["firmware", "export", str(HALF_CENTRE), "--number-format", "fixed", "--out", str(tmp_path / "o"), option, value])
     assert code == 2
     err = capsys.readouterr().err
     assert option in err and "Traceback" not in err
@@ -116,7 +116,7 @@ def test_what_the_core_cannot_count_is_refused_before_the_range_run(monkeypatch)
 
 def test_a_range_run_shorter_than_a_period_is_refused(tmp_path, capsys):
     out = tmp_path / "o"
-    code, err = _cli_error(["firmware", "export", str(HUMAN), "--format", "fixed", "--out", str(out),
+    code, err = _cli_error(["firmware", "export", str(HUMAN), "--number-format", "fixed", "--out", str(out),
                             "--range-run", "0.02"], capsys)
     assert code == 1 and "--range-run" in err and "0.02 s" in err and "no full period" in err
     _one_line(err)
@@ -130,18 +130,18 @@ def test_a_format_beyond_the_tolerance_is_refused_unless_accepted(tmp_path, caps
     """float32 of the human controller: its inhibited neurons reach |v| ~ 1e5, where single precision
     resolves 0.008, spikes drift, and the commands end up ~3 deg off float64 (docs/firmware.md)."""
     out = tmp_path / "f32"
-    code, err = _cli_error(["firmware", "export", str(HUMAN), "--format", "float32", "--out", str(out),
+    code, err = _cli_error(["firmware", "export", str(HUMAN), "--number-format", "float32", "--out", str(out),
                             "--range-run", "20"], capsys)
     assert code == 1 and "deg off float64" in err and "tolerance of 1 deg" in err and "--accept-error" in err
     _one_line(err)
     assert not out.exists()
-    assert main(["firmware", "export", str(HUMAN), "--format", "float32", "--out", str(out), "--range-run", "20",
+    assert main(["firmware", "export", str(HUMAN), "--number-format", "float32", "--out", str(out), "--range-run", "20",
                  "--accept-error"]) == 0
     printed = capsys.readouterr().out
     assert "worst angle error of float32 against float64" in printed and "--accept-error" in printed
     worst = float(printed.split("ticks: ")[1].split(" deg")[0])
     assert 1.0 < worst < 10.0
-    assert main(["firmware", "export", str(HUMAN), "--format", "float32", "--out", str(tmp_path / "f32b"),
+    assert main(["firmware", "export", str(HUMAN), "--number-format", "float32", "--out", str(tmp_path / "f32b"),
                  "--range-run", "20", "--tolerance", "10"]) == 0
 
 
@@ -168,13 +168,13 @@ def test_a_readout_beyond_int32_saturates_and_equals_float64_clamped(name, chang
 
 def test_a_scale_too_small_for_any_format_is_refused_by_name(tmp_path, capsys):
     path = _human_with(tmp_path, "tiny", lambda d: _hip(d)["scale"].update(positive=1e-12))
-    code, err = _cli_error(["firmware", "export", str(path), "--format", "fixed", "--out", str(tmp_path / "o")], capsys)
+    code, err = _cli_error(["firmware", "export", str(path), "--number-format", "fixed", "--out", str(tmp_path / "o")], capsys)
     assert code == 1 and "left_hip's scale positive = 1e-12" in err
     _one_line(err)
     assert not (tmp_path / "o").exists()
-    # `cpg angles --dtype fixed` runs the same export: the same line, no OverflowError
+    # `cpg angles --number-format fixed` runs the same export: the same line, no OverflowError
     code, err = _cli_error(["angles", str(path), "--duration", "1", "--out", str(tmp_path / "a"), "--backend", "c",
-                            "--dtype", "fixed", "--no-record"], capsys)
+                            "--number-format", "fixed", "--no-record"], capsys)
     assert code == 1 and "scale positive = 1e-12" in err
     _one_line(err)
 
@@ -279,8 +279,8 @@ def test_the_link_stops_in_the_protocol_header_are_the_thesis_stops():
 def test_angles_dtype_fixed_runs_the_c_build_without_naming_the_backend(tmp_path, monkeypatch):
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
     common = ["angles", str(HUMAN), "--duration", "2", "--no-record"]
-    assert main(common + ["--dtype", "fixed", "--out", str(tmp_path / "a")]) == 0  # was: numba has no dtype fixed
-    assert main(common + ["--backend", "c", "--dtype", "fixed", "--out", str(tmp_path / "b")]) == 0
+    assert main(common + ["--number-format", "fixed", "--out", str(tmp_path / "a")]) == 0  # was: numba has no dtype fixed
+    assert main(common + ["--backend", "c", "--number-format", "fixed", "--out", str(tmp_path / "b")]) == 0
     assert main(common + ["--out", str(tmp_path / "f64")]) == 0
     a, b = ((tmp_path / d / "angles.csv").read_text() for d in ("a", "b"))
     assert a == b

@@ -6,11 +6,11 @@ Each example is the half-centre fixture with one to three numbers scaled (x1e-3 
 flipped), replaced by edge values (tiny and huge magnitudes, zero, inf, nan, non-numbers) or deleted. Per file:
 
 - the float32 and float64 exports' generated code is written or refused in one line;
-- `cpg firmware export --format fixed` exits 0, 1 or 2; on an error stderr holds one or two
+- `cpg firmware export --number-format fixed` exits 0, 1 or 2; on an error stderr holds one or two
   lines without "Traceback" and the output directory was not created; on success the manifest's
   measured worst angle error against float64 is within the 1 deg default tolerance;
 - `cpg angles` (numba float64) and, when the export was accepted, `cpg angles --backend c
-  --dtype fixed` over a part of the range run: the fixed commands are within 1 deg of float64's
+  --number-format fixed` over a part of the range run: the fixed commands are within 1 deg of float64's
   (the export's promise, checked by an independent build and run).
 
 Derandomised (the same inputs every run); few examples, since each accepted one compiles C twice.
@@ -125,7 +125,7 @@ def test_controller_files_through_both_backends_and_the_export(text):
             path = tmp / "controller.yaml"
             path.write_text(text)
             fw = tmp / "fw"
-            code, message = _cli(["firmware", "export", str(path), "--format", "fixed", "--out", str(fw),
+            code, message = _cli(["firmware", "export", str(path), "--number-format", "fixed", "--out", str(fw),
                                   "--range-run", str(RANGE_RUN_S)])
             if code != 0:
                 _refusal_is_clean(code, message, fw)
@@ -144,7 +144,7 @@ def test_controller_files_through_both_backends_and_the_export(text):
                 return
             fixed_out = tmp / "fixed"
             fixed_code, fixed_message = _cli(["angles", str(path), "--duration", str(ANGLES_S), "--out",
-                                              str(fixed_out), "--no-record", "--backend", "c", "--dtype", "fixed"])
+                                              str(fixed_out), "--no-record", "--backend", "c", "--number-format", "fixed"])
             assert fixed_code == 0, fixed_message
             ref = pd.read_csv(ref_out / "angles.csv")
             fixed = pd.read_csv(fixed_out / "angles.csv")

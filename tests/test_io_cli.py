@@ -117,7 +117,8 @@ def test_outputs_match_the_kernel_with_one_float_format(capsys, tmp_path):
     ref = simulate(load_network(EXAMPLE), 3.0, traces=True)
     spikes = pd.read_csv(tmp_path / "o" / "spikes.csv")
     steps, neurons = ref.spikes(0)
-    assert spikes["step"].tolist() == steps.tolist() and spikes["neuron"].tolist() == neurons.tolist()
+    names = load_network(EXAMPLE).names
+    assert spikes["step"].tolist() == steps.tolist() and spikes["neuron"].tolist() == [names[i] for i in neurons]
     assert spikes["time_s"].to_numpy().tobytes() == (steps * 0.002).tobytes()
     traces = pd.read_csv(tmp_path / "o" / "traces.csv")
     assert traces["v_CPG2"].to_numpy().tobytes() == ref.v[0, :, 1].tobytes()

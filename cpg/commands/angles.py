@@ -4,7 +4,8 @@ FILE is a controller file (docs/controller.md: network, frozen readout, limits, 
 state) or a network file with a joint mapping (its ``meta.joints`` or ``--joints FILE``);
 a network is first made into a cold-start controller calibrated on ``--scale-from`` .. the
 end of the run. Writes ``angles.csv`` (tick, time_s, <joint>_deg: one row per servo tick,
-the command sent), ``spikes.csv`` (update, neuron) and the recordings (MCAP + .rrd).
+the command sent), ``spikes.csv`` (step, time_s, neuron: the columns of `cpg simulate`, the
+update counted from the start of the run) and the recordings (MCAP + .rrd).
 On a controller file the pipeline wrote, the same --duration reproduces the pipeline's
 CSV exactly (the pipeline runs the same instance).
 """
@@ -17,14 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from cpg.commands.common import (
-    Progress, add_output_argument, add_recording_arguments, make_output_dir, nonnegative_seconds, output_dir,
-    positive_seconds, recordings,
+    Progress, add_number_format_argument, add_output_argument, add_recording_arguments, make_output_dir,
+    nonnegative_seconds, output_dir, positive_seconds, recordings, spike_rows, SPIKE_COLUMNS,
 )
 from cpg.errors import UsageError, UserError
 from cpg.io.csv import CsvWriter
 from cpg.io.yaml import read_yaml
 from cpg.model.controller import controller_from_dict, is_controller_file
-from cpg.sim.backends import BACKENDS, DTYPES
+from cpg.sim.backends import BACKENDS
 import cpg.firmware  # noqa: F401  (registers the controller backend c)
 
 NAME = "angles"
@@ -41,8 +42,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,
                         help="network files only: s; the scale is calibrated on t >= this (skip the start-up)")
     parser.add_argument("--backend", choices=sorted(BACKENDS), default=None,
-                        help="controller backend (default numba; c for --dtype fixed)")
-    parser.add_argument("--dtype", choices=DTYPES, default="float64", help="arithmetic: float64, float32 (every backend), fixed (the firmware's fixed point, backend c)")
+                        help="controller backend (default numba; c for --number-format fixed)")
+    add_number_format_argument(parser, "--dtype", default="float64",
+                               help="arithmetic: float64, float32 (every backend), fixed (the firmware's fixed point, "
+                                    "backend c); default float64")
     parser.add_argument("--cold", action="store_true", help="start from rest instead of the file's start-up state")
     add_recording_arguments(parser)
 
@@ -108,16 +111,16 @@ def run(args) -> int:
     n_steps = n_ticks * ctl.steps_per_tick
     _check_size(args, n_steps, ctl.network.n if recs.any else 0, str(args.controller), "recording the run")
     if args.backend is None:  # the firmware's fixed point exists only as the C build
-        args.backend = "c" if args.dtype == "fixed" else "numba"
-    inst = ctl.make_instance(args.backend, args.dtype)
+        args.backend = "c" if args.number_format == "fixed" else "numba"
+    inst = ctl.make_instance(args.backend, args.number_format)
     make_output_dir(out)
     kept = []  # the chunks, only when the run is recorded; without recordings memory stays fixed
     clamped_total = np.zeros(len(ctl.joint_names), dtype=np.int64)
-    names = np.array(ctl.network.names, dtype=object)
+    names = ctl.network.names
     tick_s = ctl.steps_per_tick * ctl.network.h
     columns = ["tick", "time_s"] + [f"{name}_deg" for name in ctl.joint_names]
     # angles.csv is renamed into place first: if that fails, spikes.csv (still a temporary file) goes too
-    with CsvWriter(out / "spikes.csv", ["step", "neuron"], "spikes CSV") as spikes, \
+    with CsvWriter(out / "spikes.csv", list(SPIKE_COLUMNS), "spikes CSV") as spikes, \
             CsvWriter(out / "angles.csv", columns, "angles CSV") as angles, \
             Progress(n_ticks, f"{ctl.name}: ticks") as progress:
         done = 0
@@ -128,7 +131,7 @@ def run(args) -> int:
             angles.write_columns({"tick": ticks, "time_s": (ticks + 1) * tick_s,
                                   **{f"{name}_deg": r.commands_deg[:, k] for k, name in enumerate(ctl.joint_names)}})
             steps, neurons = r.spikes()
-            spikes.write_columns({"step": steps + done * ctl.steps_per_tick, "neuron": names[neurons]})
+            spikes.write_columns(spike_rows(steps + done * ctl.steps_per_tick, neurons, names, ctl.network.h))
             clamped_total += r.clamped.sum(axis=0)
             if recs.any:
                 kept.append(r)
@@ -143,7 +146,7 @@ def run(args) -> int:
             kept.clear()
             record_controller_run(result, ctl, recs.mcap, recs.rrd, run_metadata(stage="angles", extra={
                 "controller": str(args.controller), "controller_sha256": _sha256(args.controller),
-                "backend": args.backend, "dtype": args.dtype}))
+                "backend": args.backend, "dtype": args.number_format}))
     clamped = {name: int(c) for name, c in zip(ctl.joint_names, clamped_total) if c}
     written = ["angles.csv", "spikes.csv"] + [p.name for p in recs.paths()]
     print(f"wrote {', '.join(str(out / w) for w in written)} ({n_ticks} ticks of {ctl.servo_tick_s * 1000:g} ms, "

@@ -12,6 +12,7 @@ directory must exist. These checks run before any work, so a typo costs nothing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,75 @@ def add_recording_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--mcap", metavar="FILE", help="write the MCAP recording (Foxglove) to FILE")
     group.add_argument("--rrd", metavar="FILE", help="write the rerun .rrd recording to FILE")
     group.add_argument("--no-record", action="store_true", help="write no recordings")
+
+
+#: The arithmetic a controller runs in, one name for every command (`cpg angles`, `cpg firmware export`,
+#: `cpg hw`): float64 (the reference), float32 (single precision), fixed (the firmware's int32 fixed point).
+NUMBER_FORMATS = ("float64", "float32", "fixed")
+
+
+class DeprecatedAlias(argparse.Action):
+    """An old option name kept for users' scripts: stores into the new option's dest and says so on stderr.
+
+    Hidden from ``--help`` (the new option's help names it); one line per use:
+    ``cpg: --dtype is deprecated, use --number-format``.
+    """
+
+    def __init__(self, option_strings, dest, new_option: str, **kwargs):
+        self.new_option = new_option
+        kwargs.setdefault("help", argparse.SUPPRESS)
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import sys
+
+        print(f"cpg: {option_string} is deprecated, use {self.new_option}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def add_renamed_argument(parser: argparse.ArgumentParser, new: str, old: str | list[str], *, help: str,
+                         required: bool = False, **kwargs) -> argparse.Action:
+    """``new`` with the old spelling(s) ``old`` accepted as deprecated aliases (see `DeprecatedAlias`).
+
+    A required option stays required whichever spelling is given: `check_required_renamed` after parsing
+    (the `cpg` parser calls it) reports it missing under its new name.
+    """
+    olds = [old] if isinstance(old, str) else list(old)
+    shown = ", ".join(olds)
+    action = parser.add_argument(new, help=f"{help} ({shown}: deprecated alias{'es' if len(olds) > 1 else ''})",
+                                 **kwargs)
+    action.required_renamed = required
+    alias_kwargs = {k: v for k, v in kwargs.items() if k in ("type", "choices", "metavar")}
+    parser.add_argument(*olds, dest=action.dest, action=DeprecatedAlias, new_option=new, default=argparse.SUPPRESS,
+                        **alias_kwargs)
+    return action
+
+
+def check_required_renamed(parser: argparse.ArgumentParser, namespace: argparse.Namespace) -> None:
+    """argparse's "required" for the options `add_renamed_argument` made (it cannot see through an alias)."""
+    missing = [a.option_strings[0] for a in parser._actions
+               if getattr(a, "required_renamed", False) and getattr(namespace, a.dest, None) is None]
+    if missing:
+        parser.error(f"the following arguments are required: {', '.join(missing)}")
+
+
+def add_number_format_argument(parser: argparse.ArgumentParser, old: str, *, default: str | None, help: str) -> None:
+    """``--number-format {float64,float32,fixed}`` (was ``old``), the same name in every command."""
+    add_renamed_argument(parser, "--number-format", old, choices=NUMBER_FORMATS, default=default,
+                         required=default is None, help=help)
+
+
+#: ``spikes.csv`` of every command, one row per spike in time, then network order: the update (step k,
+#: counted from the start of the run), its time k*h in s, and the neuron's name as in the network file.
+SPIKE_COLUMNS = ("step", "time_s", "neuron")
+
+
+def spike_rows(steps, neurons, names, h: float) -> dict:
+    """The `SPIKE_COLUMNS` of spikes at update `steps` of neurons `neurons` (0-based indices into `names`)."""
+    import numpy as np
+
+    steps = np.asarray(steps, dtype=np.int64)
+    return {"step": steps, "time_s": steps * h, "neuron": np.asarray(names, dtype=object)[np.asarray(neurons, dtype=np.int64)]}
 
 
 def positive_seconds(text: str) -> float:
@@ -124,14 +194,15 @@ def recordings(args: argparse.Namespace, out: Path, stem: str) -> Recordings:
 
 
 class Progress:
-    """A one-line progress bar on stderr for runs longer than a few seconds.
+    """Progress on stderr for any command that runs longer than `delay_s` (the one helper every command uses).
 
-    Shown only on a terminal (logs and pipes stay clean) and only once `delay_s` has passed;
-    rewritten in place at most every `interval_s`; erased when the run ends or fails.
+    On a terminal: a one-line bar rewritten in place at most every `interval_s`, erased when the run
+    ends or fails. Elsewhere (a log file, a pipe): a plain line every `log_interval_s`, so a log
+    shows a long run is alive without filling up. Nothing at all for a run shorter than `delay_s`.
     """
 
     def __init__(self, total: int, label: str, *, stream=None, delay_s: float = 2.0, interval_s: float = 0.2,
-                 enabled: bool | None = None):
+                 log_interval_s: float = 10.0, enabled: bool | None = None):
         import sys
         import time
 
@@ -140,38 +211,76 @@ class Progress:
         self.total = max(int(total), 1)
         self.label = label
         self.delay_s = delay_s
-        self.interval_s = interval_s
         isatty = getattr(self.stream, "isatty", lambda: False)
-        self.enabled = bool(isatty()) if enabled is None else enabled
+        self.tty = bool(isatty()) if enabled is None else enabled
+        self.enabled = True
+        self.interval_s = interval_s if self.tty else log_interval_s
         self.start = self._time()
         self._last = -math.inf
         self.shown = False
 
-    def __call__(self, done: int) -> None:
-        if not self.enabled:
-            return
-        now = self._time()
-        elapsed = now - self.start
-        if elapsed < self.delay_s or (now - self._last < self.interval_s and done < self.total):
-            return
-        self._last = now
+    def _text(self, done: int) -> str:
+        elapsed = self._time() - self.start
         frac = min(done / self.total, 1.0)
-        width = 30
-        bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
         eta = elapsed * (1 - frac) / frac if frac > 0 else math.inf
         eta_text = f"{eta:.0f} s left" if math.isfinite(eta) else "..."
-        self.stream.write(f"\r{self.label} [{bar}] {100 * frac:5.1f} % {eta_text}   ")
+        if not self.tty:
+            return f"{self.label}: {100 * frac:.0f} %, {elapsed:.0f} s, {eta_text}"
+        width = 30
+        bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
+        return f"{self.label} [{bar}] {100 * frac:5.1f} % {eta_text}"
+
+    def __call__(self, done: int) -> None:
+        now = self._time()
+        if now - self.start < self.delay_s or (now - self._last < self.interval_s and (done < self.total or not self.tty)):
+            return
+        self._last = now
+        if self.tty:
+            self.stream.write(f"\r{self._text(done)}   ")
+        else:
+            self.stream.write(self._text(done) + "\n")
         self.stream.flush()
         self.shown = True
 
     def close(self) -> None:
-        if self.shown:
+        if self.shown and self.tty:
             self.stream.write("\r" + " " * 79 + "\r")
             self.stream.flush()
-            self.shown = False
+        self.shown = False
 
     def __enter__(self) -> "Progress":
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    @staticmethod
+    @contextlib.contextmanager
+    def status(label: str, *, stream=None, delay_s: float = 2.0):
+        """One line naming a step that reports no progress of its own (writing a recording), if it takes > `delay_s`."""
+        import sys
+        import threading
+        import time
+
+        stream = sys.stderr if stream is None else stream
+        tty = bool(getattr(stream, "isatty", lambda: False)())
+        start = time.monotonic()
+        shown = threading.Event()
+
+        def show() -> None:
+            stream.write(f"\r{label} ..." if tty else f"{label} ...\n")
+            stream.flush()
+            shown.set()
+
+        timer = threading.Timer(delay_s, show)
+        timer.daemon = True
+        timer.start()
+        try:
+            yield
+        finally:
+            timer.cancel()
+            timer.join()
+            if shown.is_set():
+                text = f"{label}: done in {time.monotonic() - start:.0f} s"
+                stream.write(f"\r{text:<79}\n" if tty else text + "\n")
+                stream.flush()

@@ -1,4 +1,4 @@
-"""`cpg firmware export CONTROLLER --format fixed|float32|float64 --out DIR [--build host,cortex-m3,avr]`.
+"""`cpg firmware export CONTROLLER --number-format fixed|float32|float64 --out DIR [--build host,cortex-m3,avr]`.
 
 Writes the controller as C around the portable core of firmware/ (generated header and
 constants, a copy of the core and HALs, a Makefile, manifest.json; docs/firmware.md), so
@@ -15,10 +15,10 @@ from __future__ import annotations
 import argparse
 import math
 
-from cpg.commands.common import output_dir, positive_seconds
+from cpg.commands.common import add_number_format_argument, add_output_argument, output_dir, positive_seconds
 from cpg.errors import UsageError
 from cpg.firmware.build import TARGETS, make
-from cpg.firmware.export import DEFAULT_TOLERANCE_DEG, FORMATS, export
+from cpg.firmware.export import DEFAULT_TOLERANCE_DEG, export
 from cpg.firmware.fixed import FixedSettings
 from cpg.model.controller import load_controller
 
@@ -31,8 +31,8 @@ def add_arguments(parser) -> None:
     sub.required = True
     p = sub.add_parser("export", help="write the generated C, Makefile and manifest for a controller file")
     p.add_argument("controller", help="controller file (docs/controller.md)")
-    p.add_argument("--format", required=True, choices=FORMATS, help="number format of the tick path")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
+    add_number_format_argument(p, "--format", default=None, help="number format of the tick path (required)")
+    add_output_argument(p)
     p.add_argument("--range-run", type=positive_seconds, default=60.0, metavar="S",
                    help="seconds simulated to measure the ranges the fixed-point scales must hold (default 60)")
     p.add_argument("--headroom", type=_number_at_least(1.0), default=FixedSettings.headroom,
@@ -66,7 +66,7 @@ def run(args) -> int:
         raise UsageError(f"--build: unknown target(s) {', '.join(unknown)}; choose from {', '.join(TARGETS)}")
     out = output_dir(args.out)
     ctl = load_controller(args.controller)
-    result = export(ctl, args.format, out, source=args.controller, range_duration_s=args.range_run,
+    result = export(ctl, args.number_format, out, source=args.controller, range_duration_s=args.range_run,
                     fixed_settings=FixedSettings(headroom=args.headroom),
                     tolerance_deg=None if args.accept_error else args.tolerance)
     for target in targets:
@@ -76,6 +76,6 @@ def run(args) -> int:
     m = result.measured
     beyond = f" (beyond --tolerance {args.tolerance:g} deg: exported on --accept-error)" \
         if m.max_angle_error_deg > args.tolerance else ""
-    print(f"{ctl.name}: {m.describe(args.format)}{beyond}")
-    print(f"{ctl.name}: {args.format} firmware in {out}{detail}; build with make -C {out} host|cortex-m3|avr")
+    print(f"{ctl.name}: {m.describe(args.number_format)}{beyond}")
+    print(f"{ctl.name}: {args.number_format} firmware in {out}{detail}; build with make -C {out} host|cortex-m3|avr")
     return 0

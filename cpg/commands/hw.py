@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 
 from ..errors import UsageError, UserError
-from .common import make_output_dir, nonnegative_seconds, output_dir, positive_seconds
+from .common import (add_number_format_argument, add_output_argument, make_output_dir, nonnegative_seconds,
+                     output_dir, positive_seconds)
 
 NAME = "hw"
 HELP = "run controllers on the RedBot or a virtual one over the serial link, record and compare the runs"
@@ -59,11 +60,13 @@ def _virtual_options(p) -> None:
     p.add_argument("--supply", type=float, choices=(4.8, 6.0), default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
     p.add_argument("--cal-error", action="append", default=[], metavar="JOINT:GAIN:OFFSET_DEG",
                    help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")
-    p.add_argument("--core-format", default="fixed", choices=("fixed", "float32", "float64"),
-                   help="number format of the virtual robot's on-chip CPG (cpg firmware export)")
-    p.add_argument("--qemu-icount", default="shift=5,align=on,sleep=on", help="QEMU -icount option of the qemu robot")
+    add_number_format_argument(p, "--core-format", default="fixed",
+                               help="number format of the virtual robot's on-chip CPG (cpg firmware export; "
+                                    "default fixed)")
+    p.add_argument("--qemu-icount", default="shift=5,align=on,sleep=on",
+                   help="QEMU -icount option of the qemu robot (default shift=5,align=on,sleep=on)")
     p.add_argument("--accept-error", action="store_true",
-                   help="build the on-chip CPG even when its --core-format is further than the export's tolerance "
+                   help="build the on-chip CPG even when its --number-format is further than the export's tolerance "
                         "(1 deg) from float64 (cpg firmware export --accept-error; the error is printed)")
 
 
@@ -71,7 +74,8 @@ def _port_options(p) -> None:
     p.add_argument("--port", required=True, help="serial device (/dev/ttyUSB0), pyserial URL, or virtual | qemu")
     p.add_argument("--baud", type=_baud, default=115200, help="serial speed (default 115200)")
     p.add_argument("--calibration", help="calibration.yaml from `cpg hw calibrate` (sent to the robot before START)")
-    p.add_argument("--heartbeat", type=positive_seconds, default=0.2, help="s between heartbeats (watchdog: 0.5 s)")
+    p.add_argument("--heartbeat", type=positive_seconds, default=0.2,
+                   help="s between heartbeats, below the robot's 0.5 s watchdog (default 0.2)")
     _virtual_options(p)
 
 
@@ -84,16 +88,20 @@ def add_arguments(parser) -> None:
     _virtual_options(v)
     r = sub.add_parser("run", help="upload, start, heartbeat, record every sample; Ctrl-C stops the robot first")
     _port_options(r)
-    r.add_argument("--mode", required=True, choices=("table", "cpg"))
+    r.add_argument("--mode", required=True, choices=("table", "cpg"),
+                   help="table: the robot plays a joint-angle table; cpg: the robot runs the controller on its chip")
     r.add_argument("plan", help="table mode: playback table CSV; cpg mode: controller file")
     r.add_argument("--duration", type=_run_seconds, required=True, help=f"s (at most {MAX_RUN_S:g})")
-    r.add_argument("--out", required=True, help="run directory")
+    add_output_argument(r)
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)
-    c.add_argument("--out", required=True)
-    c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6)
-    c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5, help="s per level")
-    c.add_argument("--settle", type=nonnegative_seconds, default=0.3, help="s of each hold ignored")
+    add_output_argument(c)
+    c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6,
+                   help="commanded levels per joint in each sweep, 2 .. 50 (default 6)")
+    c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5,
+                   help="s each level is held (default 0.5)")
+    c.add_argument("--settle", type=nonnegative_seconds, default=0.3,
+                   help="s at the start of each hold ignored while the servo settles (default 0.3)")
     c.add_argument("--hip-deg", type=float, nargs=2, metavar=("LO", "HI"), default=(-30.0, 30.0),
                    help="hips' sweep range, deg (default -30 30)")
     c.add_argument("--knee-deg", type=float, nargs=2, metavar=("LO", "HI"), default=(110.0, 175.0),
@@ -102,9 +110,9 @@ def add_arguments(parser) -> None:
     m = sub.add_parser("compare", help="plan vs measured: per joint RMS/max deviation, lag, jitter, lost samples")
     m.add_argument("sim", help="plan or simulation recording (.mcap with joint angles)")
     m.add_argument("hw", help="hardware run directory (or its run.mcap)")
-    m.add_argument("--out", help="write compare.json and fig_compare.png here")
+    m.add_argument("--out", metavar="DIR", help="output directory for compare.json and fig_compare.png (else printed only)")
     f = sub.add_parser("finalise", help="write the recordings of a run from its journal (after an abrupt end)")
-    f.add_argument("run_dir")
+    f.add_argument("run_dir", help="run directory of `cpg hw run` (holds the journal)")
 
 
 def _settings(args):
@@ -132,7 +140,7 @@ def _robot_port(args, controller=None):
         from ..hardware.virtual import VirtualRobot
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
-                          core_format=args.core_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
+                          core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
             yield robot.port
     else:
         yield args.port
@@ -221,7 +229,7 @@ def _virtual(args) -> int:
     from ..hardware.virtual import VirtualRobot
 
     with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
-                      core_format=args.core_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
+                      core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
         print(f"port {robot.port}", flush=True)
         try:
             while robot.alive():

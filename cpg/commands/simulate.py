@@ -1,11 +1,13 @@
 """`cpg simulate NETWORK_FILE --duration S --out DIR`: run one network file, write its spikes.
 
-``DIR/spikes.csv``: ``step,time_s,neuron`` (neuron = 0-based index in file order,
-time_s = step * h), one row per spike in time, then neuron order. With ``--traces``
+``DIR/spikes.csv``: ``step,time_s,neuron`` (neuron = its name in the file, time_s =
+step * h), one row per spike in time, then neuron order: the columns of every command
+(`cpg.commands.common.SPIKE_COLUMNS`). With ``--traces``
 also ``DIR/traces.csv``: ``step,time_s`` then ``v_<name>,g_<name>`` per neuron, the
 state after each step. Recordings (MCAP and .rrd) as every command writes them
 (`cpg.commands.common`): ``DIR/simulate.mcap`` and ``DIR/simulate.rrd`` unless
-``--no-record``, or where ``--mcap`` / ``--rrd`` say.
+``--no-record``, or where ``--mcap`` / ``--rrd`` say; they hold the spikes, and the
+membrane traces only with ``--traces`` (writing every sample is most of a long run's time).
 
 Any duration runs in fixed memory: the simulation advances in chunks (`cpg.sim.stream`) and
 every chunk goes to disk before the next. Only the recordings need the whole run in memory;
@@ -20,8 +22,8 @@ import shutil
 
 import numpy as np
 
-from cpg.commands.common import (Progress, add_output_argument, add_recording_arguments, make_output_dir,
-                                 output_dir, positive_seconds, recordings)
+from cpg.commands.common import (SPIKE_COLUMNS, Progress, add_output_argument, add_recording_arguments,
+                                 make_output_dir, output_dir, positive_seconds, recordings, spike_rows)
 from cpg.errors import UsageError, UserError
 from cpg.io.csv import CsvWriter
 from cpg.sim.stream import chunk_bytes, stream_simulation
@@ -45,7 +47,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--duration", type=positive_seconds, required=True,
                         help="simulated time in s (steps 0 .. floor(T/h))")
     add_output_argument(parser)
-    parser.add_argument("--traces", action="store_true", help="also write traces.csv with v and g of every neuron")
+    parser.add_argument("--traces", action="store_true",
+                        help="also write traces.csv with v and g of every neuron (and put them in the recordings)")
     add_recording_arguments(parser)
 
 
@@ -78,7 +81,8 @@ def run(args) -> int:
     if n_steps > MAX_RUN_STEPS:
         raise UsageError(f"--duration {args.duration!r} s is {n_steps} steps of h = {net.h!r} s ({args.network}): "
                          f"more than {MAX_RUN_STEPS:.0e} steps would run for days; check h and --duration")
-    record_bytes = n_steps * net.n * 17 * 2 if rec.any else 0  # arrays, and the recorder's copies
+    # raster (1 byte) and, with --traces, v and g (16 bytes) per neuron-step, and the recorder's copies
+    record_bytes = n_steps * net.n * (17 if args.traces else 1) * 2 if rec.any else 0
     need = chunk_bytes(net.n, args.traces) * 4 + record_bytes
     budget = MEMORY_FRACTION * available_memory_bytes()
     if need > budget:
@@ -101,7 +105,7 @@ def run(args) -> int:
     n_spikes = 0
     trace_columns = ["step", "time_s"] + [f"{q}_{name}" for name in names for q in ("v", "g")]
     with contextlib.ExitStack() as stack:
-        spikes = stack.enter_context(CsvWriter(out / "spikes.csv", ["step", "time_s", "neuron"], "spikes CSV"))
+        spikes = stack.enter_context(CsvWriter(out / "spikes.csv", list(SPIKE_COLUMNS), "spikes CSV"))
         traces = (stack.enter_context(CsvWriter(out / "traces.csv", trace_columns, "traces CSV"))
                   if args.traces else None)
         bar = stack.enter_context(Progress(n_steps, f"{net.name}: {n_steps} steps"))
@@ -109,8 +113,7 @@ def run(args) -> int:
         def on_chunk(first: int, raster: np.ndarray, v, g) -> None:
             nonlocal n_spikes
             steps, neurons = np.nonzero(raster)
-            steps = steps.astype(np.int64) + first
-            spikes.write_columns({"step": steps, "time_s": steps * h, "neuron": neurons.astype(np.int64)})
+            spikes.write_columns(spike_rows(steps.astype(np.int64) + first, neurons, names, h))
             n_spikes += len(steps)
             if traces is not None:
                 k = first + np.arange(raster.shape[0], dtype=np.int64)
@@ -120,12 +123,13 @@ def run(args) -> int:
                     cols[f"g_{name}"] = g[:, i]
                 traces.write_columns(cols)
             if rec.any:
-                kept.append((raster.copy(), v.copy(), g.copy()))
+                kept.append((raster.copy(), None if v is None else v.copy(), None if g is None else g.copy()))
 
-        stream_simulation(net, n_steps, on_chunk, traces=args.traces or rec.any, progress=bar)
+        stream_simulation(net, n_steps, on_chunk, traces=args.traces, progress=bar)
         bar.close()
         if rec.any:
-            _record(net, kept, rec, args)
+            with Progress.status(f"{net.name}: writing {', '.join(p.name for p in rec.paths())}"):
+                _record(net, kept, rec, args)
     written = [out / "spikes.csv"] + ([out / "traces.csv"] if args.traces else []) + rec.paths()
     print(f"{net.name}: {n_spikes} spikes of {net.n} neurons in {n_steps} steps; wrote "
           + ", ".join(map(str, written)))
@@ -137,8 +141,8 @@ def _record(net, kept, rec, args) -> None:
     from cpg.record import record_simulation, run_metadata
 
     raster = np.concatenate([r for r, _, _ in kept])[None]
-    v = np.concatenate([x for _, x, _ in kept])[None]
-    g = np.concatenate([x for _, _, x in kept])[None]
+    v = np.concatenate([x for _, x, _ in kept])[None] if args.traces else None  # membrane traces: only if asked
+    g = np.concatenate([x for _, _, x in kept])[None] if args.traces else None
     kept.clear()
     n_steps = raster.shape[1]
     result = SimResult(raster=raster, steps_run=np.array([n_steps]), sequence_steps=np.zeros((1, 0), dtype=np.int64),

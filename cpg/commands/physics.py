@@ -1,0 +1,193 @@
+"""`cpg physics CONTROLLER --out DIR [--pitch locked|free] [--duration S]`: does this controller walk?
+
+Runs a controller file (docs/controller.md) tick by tick into the contact model of the RedBot
+on its pole (docs/physics.md), exactly as the pipeline's physics stage judges its gaits
+(`cpg.physics.evaluate.evaluate_commands`), and writes into DIR:
+
+- ``verdict.json``: the verdict, the gait metrics and the glued-foot servo margins (the
+  pipeline's physics summary), plus the controller, its sha256 and where the frequency came from;
+- ``physics.gif``: the side view of the run after the settling (the config's ``physics.video``);
+- ``physics.mcap`` and ``physics.rrd``: the recordings (`cpg.physics.recording`), or where
+  ``--mcap`` / ``--rrd`` say, none with ``--no-record``.
+
+The model, verdict thresholds, geometry and servo tables are the config's ``physics`` section
+(``--config``, default config/config.yaml). The verdict counts strides per period, so it needs
+the gait's frequency: ``--frequency``, else the controller's ``provenance.frequency_hz`` (the
+pipeline writes it), else measured from the left hip's commands (upward mean crossings).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from cpg.commands.common import (Progress, add_output_argument, add_recording_arguments, make_output_dir,
+                                 output_dir, positive_seconds, recordings)
+from cpg.errors import UsageError, UserError
+
+NAME = "physics"
+HELP = "run a controller in the contact model of the robot on its pole; write its verdict, video and recordings"
+PITCHES = ("locked", "free")
+#: Longest run (s): the pipeline's validation runs 60 s; an hour is a unit slip (ms for s).
+MAX_DURATION_S = 3600.0
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("controller", help="controller file (docs/controller.md)")
+    add_output_argument(parser)
+    parser.add_argument("--pitch", choices=PITCHES, default="locked",
+                        help="the pole's reading (docs/physics.md): locked holds the hips' pitch, free lets the robot "
+                             "fall over in the sagittal plane (default locked)")
+    parser.add_argument("--duration", type=positive_seconds, default=None,
+                        help="simulated time in s (default: the config's physics.settle_s + "
+                             "physics.verdict.min_strides periods, the pipeline's verdict run)")
+    parser.add_argument("--frequency", type=positive_hz, default=None, metavar="HZ",
+                        help="the gait's frequency in Hz for the verdict (default: the controller's "
+                             "provenance.frequency_hz, else measured from its hip commands)")
+    parser.add_argument("--config", default=None, metavar="FILE",
+                        help="config file whose physics section sets the model and verdict (default config/config.yaml)")
+    parser.add_argument("--no-video", action="store_true", help="write no physics.gif (rendering needs an EGL/OSMesa GL)")
+    add_recording_arguments(parser)
+
+
+def _config(path: str | None) -> dict:
+    from cpg.io.config import DEFAULT_CONFIG
+
+    try:  # the checked reader (schema + cross checks) moves from cpg.io.config to cpg.protocols.config
+        from cpg.protocols.config import load_config
+    except ImportError:
+        from cpg.io.config import load_config
+
+    file = Path(path or DEFAULT_CONFIG)
+    if not file.is_file():
+        option = "--config" if path else f"--config (default {DEFAULT_CONFIG}, from the project directory)"
+        raise UsageError(f"{option}: {file} is not a file")
+    return load_config(file)["physics"]
+
+
+def _data_file(cfg: dict, key: str) -> Path:
+    path = Path(cfg[key])
+    if not path.is_file():
+        raise UserError(f"physics.{key}: {path} is not a file (run from the project directory or give --config)")
+    return path
+
+
+def measured_frequency_hz(angles_deg: np.ndarray, tick_s: float) -> float | None:
+    """The frequency of a periodic command (upward crossings of its mean, linearly interpolated); None if < 2."""
+    x = np.asarray(angles_deg, dtype=np.float64)
+    x = x - x.mean()
+    up = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+    if len(up) < 2:
+        return None
+    t = (up + (-x[up]) / (x[up + 1] - x[up])) * tick_s
+    return float((len(t) - 1) / (t[-1] - t[0]))
+
+
+def positive_hz(text: str) -> float:
+    """argparse type: a finite frequency > 0 Hz."""
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a frequency in Hz") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0 Hz, got {text!r}")
+    return value
+
+
+def _given_frequency(args, ctl) -> tuple[float | None, str]:
+    if args.frequency is not None:
+        return args.frequency, "--frequency"
+    given = (ctl.provenance or {}).get("frequency_hz")
+    if isinstance(given, (int, float)) and not isinstance(given, bool) and np.isfinite(given) and given > 0:
+        return float(given), "controller provenance.frequency_hz"
+    return None, ""
+
+
+def run(args) -> int:
+    from cpg.model.controller import load_controller
+
+    out = output_dir(args.out)
+    recs = recordings(args, out, NAME)
+    if args.duration is not None and args.duration > MAX_DURATION_S:
+        raise UsageError(f"--duration {args.duration:g} s is longer than {MAX_DURATION_S:g} s; is it in ms?")
+    cfg = _config(args.config)
+    geometry, servo_table = _data_file(cfg, "geometry"), _data_file(cfg, "servos")
+    ctl = load_controller(args.controller)
+
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering without a display (as cpg.physics does)
+    from cpg.io.csv import atomic_path
+    from cpg.physics import Simulator
+    from cpg.physics.evaluate import evaluate_commands, run_duration_s, settings_from_config, summary
+    from cpg.physics.gaits import controller_commands
+    from cpg.physics.recording import record_physics
+    from cpg.record import run_metadata
+    from cpg.robot import JOINTS, load_geometry, load_servos
+
+    geo, servos = load_geometry(geometry), load_servos(servo_table, cfg["supply_v"])
+    video = cfg["video"]
+    settings = settings_from_config(cfg, pitch=args.pitch)
+    frequency, source = _given_frequency(args, ctl)
+    # without a given frequency it is measured on the commands: on --duration, else on 10 s of them
+    duration = args.duration or (run_duration_s(cfg, frequency) if frequency else 10.0)
+    with Progress.status(f"{ctl.name}: running the controller for {duration:g} s"):
+        commands = controller_commands(args.controller, duration)
+    if frequency is None:
+        frequency = measured_frequency_hz(commands.angles_deg[:, JOINTS.index("left_hip")], commands.tick_s)
+        if frequency is None:
+            raise UserError(f"{args.controller}: its left hip's commands do not oscillate over {duration:g} s, so "
+                            "the gait has no frequency; give --frequency HZ (or a longer --duration)")
+        source = "measured from the left hip's commands"
+        if args.duration is None:  # the verdict run: settling + min_strides periods of the measured frequency
+            duration = run_duration_s(cfg, frequency)
+            with Progress.status(f"{ctl.name}: running the controller for {duration:g} s"):
+                commands = controller_commands(args.controller, duration)
+    make_output_dir(out)
+    sim = Simulator(geo, servos, settings, render_size=(video["width"], video["height"]))
+    with Progress.status(f"{ctl.name}: {duration:g} s in the contact model, pitch {args.pitch}"):
+        result = evaluate_commands(sim, commands, frequency, geo, servos, cfg)
+    verdict = summary(result, ctl.name, frequency, args.pitch)
+    verdict.update({"controller": str(args.controller), "controller_sha256": _sha256(args.controller),
+                    "frequency_source": source})
+    written = []
+    # verdict.json last: it appears only when the video and recordings are complete
+    if not args.no_video:
+        from cpg.physics.render import render_frames, write_gif
+
+        with Progress.status(f"{ctl.name}: rendering physics.gif"):
+            frames = render_frames(sim, result.trajectory, start_s=commands.t0_s + min(cfg["settle_s"], duration / 2),
+                                   seconds=video["seconds"], fps=video["fps"], playback=video["playback"],
+                                   width=video["width"], height=video["height"], title=f"{ctl.name}, pitch {args.pitch}")
+            with atomic_path(out / "physics.gif", "physics video") as tmp:
+                write_gif(frames, tmp.with_suffix(".gif"), video["fps"])
+                tmp.with_suffix(".gif").replace(tmp)
+        written.append(out / "physics.gif")
+    if recs.any:
+        meta = run_metadata("physics", None, None, {"controller": str(args.controller),
+                                                    "controller_sha256": verdict["controller_sha256"],
+                                                    "frequency_hz": frequency, "pitch": args.pitch,
+                                                    "friction": cfg["model"]["friction"]}, source="physics")
+        with Progress.status(f"{ctl.name}: writing {', '.join(p.name for p in recs.paths())}"):
+            record_physics(result.trajectory, recs.mcap, recs.rrd, meta)
+        written += recs.paths()
+    with atomic_path(out / "verdict.json", "physics verdict") as tmp:
+        tmp.write_text(json.dumps(verdict, indent=1, sort_keys=True) + "\n")
+    written.insert(0, out / "verdict.json")
+    v, m = result.verdict, result.metrics
+    failed = f" (failed: {', '.join(v['failed'])})" if v["failed"] else ""
+    print(f"{ctl.name}, pitch {args.pitch}, {frequency:.4g} Hz ({source}): walks {v['walks']}{failed}; "
+          f"{m['speed_m_s']:.3f} m/s (ideal {m['ideal_speed_m_s']:.3f}), fell at {m['fell_at_s']}; "
+          f"wrote {', '.join(map(str, written))}")
+    return 0
+
+
+def _sha256(path) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -1,0 +1,116 @@
+"""Every `cpg` sub-command's options: help on each, one name per concept, old names as warned aliases.
+
+The parser is walked as argparse built it (every sub-command and nested action), so a new
+command or option is checked without editing this file.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from cpg.cli import build_parser, main
+from cpg.commands.common import NUMBER_FORMATS, DeprecatedAlias
+
+#: The one name of each concept, and spellings of it that must not appear as an option of their own
+#: (an old spelling may live on only as a `DeprecatedAlias`).
+CONCEPTS = {
+    "--number-format": {"--dtype", "--format", "--core-format", "--precision", "--arithmetic", "--numeric-format"},
+    "--out": {"--output", "--outdir", "--out-dir", "--output-dir", "--output-directory", "-o"},
+    "--duration": {"--seconds", "--time", "--length", "--run-time", "--duration-s", "-t"},
+    "--config": {"--configfile", "--config-file", "--cfg"},
+    "--port": {"--device", "--serial", "--tty"},
+    "--pitch": {"--reading", "--pole"},
+}
+
+
+def _walk(parser: argparse.ArgumentParser, path: tuple[str, ...] = ("cpg",)):
+    """(path, parser) of the top parser and every sub-parser below it."""
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _walk(sub, path + (name,))
+
+
+def _options():
+    for path, parser in _walk(build_parser()):
+        for action in parser._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+                continue
+            yield path, parser, action
+
+
+def test_the_walk_sees_every_command():
+    commands = {p[1] for p, _ in _walk(build_parser()) if len(p) > 1}
+    assert {"simulate", "angles", "firmware", "hw", "physics"} <= commands
+    assert {("cpg", "hw", "calibrate"), ("cpg", "firmware", "export")} <= {p for p, _ in _walk(build_parser())}
+
+
+def test_every_option_and_sub_command_has_help():
+    missing = []
+    for path, parser, action in _options():
+        if isinstance(action, DeprecatedAlias):
+            continue
+        if isinstance(action, argparse._SubParsersAction):
+            missing += [" ".join(path + (c.dest,)) for c in action._choices_actions if not c.help]
+            continue
+        if not action.help or action.help == argparse.SUPPRESS:
+            missing.append(" ".join(path) + " " + (action.option_strings[0] if action.option_strings else action.dest))
+    assert missing == []
+
+
+def test_one_name_per_concept():
+    spelled = []
+    for path, parser, action in _options():
+        if isinstance(action, DeprecatedAlias):
+            assert action.new_option in parser._option_string_actions, (path, action.option_strings)
+            assert parser._option_string_actions[action.new_option].dest == action.dest
+            continue
+        for concept, others in CONCEPTS.items():
+            spelled += [(" ".join(path), s, concept) for s in action.option_strings if s in others]
+    assert spelled == [], "use the concept's one name (an old one only as a DeprecatedAlias)"
+
+
+def test_one_option_name_has_one_meaning():
+    """The same option name takes the same values (choices) in every command that has it."""
+    seen: dict[str, set] = {}
+    for _, _, action in _options():
+        if action.option_strings and not isinstance(action, DeprecatedAlias):
+            seen.setdefault(action.option_strings[0], set()).add(tuple(action.choices or ()))
+    assert {name: c for name, c in seen.items() if len(c) > 1} == {}
+    assert seen["--number-format"] == {NUMBER_FORMATS}
+
+
+def test_number_format_values_are_the_backends_and_the_firmwares():
+    from cpg.firmware.export import FORMATS
+    from cpg.sim.backends import DTYPES
+
+    assert set(NUMBER_FORMATS) == set(DTYPES) == set(FORMATS)
+
+
+@pytest.mark.parametrize("argv, old, value", [
+    (["angles", "C", "--duration", "1", "--out", "o", "--dtype", "float32"], "--dtype", "float32"),
+    (["firmware", "export", "C", "--out", "o", "--format", "fixed"], "--format", "fixed"),
+    (["hw", "virtual", "--core-format", "float64"], "--core-format", "float64"),
+])
+def test_old_names_still_work_and_say_the_new_one(argv, old, value, capsys):
+    args = build_parser().parse_args(argv)
+    assert args.number_format == value
+    assert capsys.readouterr().err == f"cpg: {old} is deprecated, use --number-format\n"
+
+
+def test_new_name_is_silent_and_help_names_the_alias(capsys):
+    args = build_parser().parse_args(["angles", "C", "--duration", "1", "--out", "o", "--number-format", "fixed"])
+    assert args.number_format == "fixed" and capsys.readouterr().err == ""
+    assert main(["angles", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--number-format {float64,float32,fixed}" in text and "--dtype: deprecated alias" in text
+    assert "--dtype {" not in text  # the alias is not listed as an option of its own
+
+
+def test_a_required_renamed_option_is_still_required(capsys):
+    code = main(["firmware", "export", "C", "--out", "o"])
+    err = capsys.readouterr().err
+    assert code == 2 and "required" in err and "--number-format" in err and len(err.splitlines()) == 1

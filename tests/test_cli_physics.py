@@ -1,0 +1,98 @@
+"""`cpg physics CONTROLLER`: a stored controller through the contact model, a short run.
+
+Checks against what is known independently of the physics code: the commands in the
+recording are the controller's own ticks (run here on the reference backend), a 2 s run has
+too few strides for the verdict by construction (20 strides need > 13 s at 1.5 Hz), the GIF
+has the config's size, and bad input is refused before any output.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cpg.cli import main
+
+DATA = Path(__file__).resolve().parent / "data" / "firmware"
+HUMAN = DATA / "human_combined_controller.yaml"
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("physics") / "run"
+    assert main(["physics", str(HUMAN), "--out", str(out), "--duration", "2", "--frequency", "1.5"]) == 0
+    return out
+
+
+def test_writes_verdict_video_and_recordings(short_run):
+    from PIL import Image
+
+    assert sorted(p.name for p in short_run.iterdir()) == ["physics.gif", "physics.mcap", "physics.rrd", "verdict.json"]
+    verdict = json.loads((short_run / "verdict.json").read_text())
+    assert verdict["pitch"] == "locked" and verdict["frequency_hz"] == 1.5 and verdict["frequency_source"] == "--frequency"
+    assert verdict["gait"] == "human_combined" and verdict["controller"] == str(HUMAN)
+    assert abs(verdict["simulated_s"] - 2.0) < 0.05
+    assert verdict["verdict"]["walks"] is False and "enough_strides" in verdict["verdict"]["failed"]
+    assert set(verdict["glued"]) == {"left_hip", "left_knee", "right_hip", "right_knee"}
+    video = yaml.safe_load(Path("config/config.yaml").read_text())["physics"]["video"]
+    with Image.open(short_run / "physics.gif") as gif:
+        assert gif.size == (video["width"], video["height"]) and gif.n_frames >= 2
+
+
+def test_recorded_commands_are_the_controllers_ticks(short_run):
+    from cpg.model.controller import load_controller
+    from cpg.record import read_mcap
+
+    rec = read_mcap(short_run / "physics.mcap")
+    assert rec.source == "physics" and rec.metadata["pitch"] == "locked"
+    commands = rec.scalars["/physics/commands"]
+    ctl = load_controller(HUMAN)
+    ref = ctl.make_instance("reference").run(len(commands.t)).commands_deg
+    for k, joint in enumerate(ctl.joint_names):
+        np.testing.assert_allclose(commands.values[joint], ref[:, k], atol=1e-6)
+    assert len(commands.t) == 100  # 2 s of 20 ms ticks
+
+
+def test_frequency_is_measured_from_a_known_sine():
+    from cpg.commands.physics import measured_frequency_hz
+
+    t = np.arange(500) * 0.02
+    assert measured_frequency_hz(20 * np.sin(2 * np.pi * 1.3 * t + 0.4) + 5, 0.02) == pytest.approx(1.3, rel=1e-3)
+    assert measured_frequency_hz(np.full(500, 3.0), 0.02) is None
+
+
+def test_no_record_and_no_video(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["physics", str(HUMAN), "--out", str(out), "--duration", "2", "--pitch", "free", "--no-record",
+                 "--no-video"]) == 0
+    assert [p.name for p in out.iterdir()] == ["verdict.json"]
+    verdict = json.loads((out / "verdict.json").read_text())
+    assert verdict["pitch"] == "free" and verdict["frequency_source"] == "measured from the left hip's commands"
+    assert verdict["frequency_hz"] == pytest.approx(1.5, rel=0.05)  # the human controller's gait (docs/human_controller.md)
+    assert "measured from the left hip's commands" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, code, expect", [
+    (["--pitch", "sideways"], 2, "argument --pitch: invalid choice"),
+    (["--frequency", "0"], 2, "argument --frequency: must be a finite number > 0 Hz"),
+    (["--duration", "7200"], 2, "--duration 7200 s is longer than 3600 s"),
+    (["--config", "nothere.yaml"], 2, "--config: nothere.yaml is not a file"),
+])
+def test_bad_options_are_refused_before_any_output(argv, code, expect, tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["physics", str(HUMAN), "--out", str(out), *argv]) == code
+    err = capsys.readouterr().err
+    assert expect in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_a_controller_without_the_robots_joints_is_refused(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["physics", str(DATA / "half_centre_controller.yaml"), "--out", str(out), "--duration", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "has no joint(s)" in err and len(err.splitlines()) == 1
+    assert not out.exists()
