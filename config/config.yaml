@@ -325,12 +325,14 @@ physics:
     payload_fractions: [0.5, 1.0]
     step_down_m: 0.01
     step_at_m: 0.1
+    record: sample           # recordings (MCAP + .rrd) of the scenarios: all, none, or sample (the nominal and the first fall)
   # every assumed parameter at 0.5x and 2x on one gait, short runs (cpg/physics/sensitivity.py)
   sensitivity:
     gait: human_combined
     pitch: locked
     duration_s: 5.0
     factors: [0.5, 2.0]
+    record: sample           # recordings of the runs: all, none, or sample (the base and the one moving the flight most)
   # beyond the thesis: the contact simulation as the GA objective for the Canonical readout
   # (hip scaling, knee scaling, knee lag; cpg/physics/search.py). Off by default.
   search:

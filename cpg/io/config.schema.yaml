@@ -500,7 +500,7 @@ properties:
         type: object
         additionalProperties: false
         required: [seed, push_after_s, push_strides, push_phases, push_duration_s, push_n_s, after_push_s,
-                   slopes_deg, frictions, payload_fractions, step_down_m, step_at_m]
+                   slopes_deg, frictions, payload_fractions, step_down_m, step_at_m, record]
         properties:
           seed: {type: integer, minimum: 0}
           push_after_s: {type: number, minimum: 0}
@@ -514,15 +514,17 @@ properties:
           payload_fractions: {type: array, items: {type: number, minimum: 0}}
           step_down_m: {type: number, minimum: 0, maximum: 0.05}
           step_at_m: {type: number, exclusiveMinimum: 0}
+          record: {enum: [all, none, sample], description: "which scenarios are recorded (a recording costs more CPU than its run)"}
       sensitivity:
         type: object
         additionalProperties: false
-        required: [gait, pitch, duration_s, factors]
+        required: [gait, pitch, duration_s, factors, record]
         properties:
           gait: {type: string, description: "a physics gait name (canonical_<f>hz or human_combined)"}
           pitch: {enum: [locked, free]}
           duration_s: {type: number, exclusiveMinimum: 0}
           factors: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+          record: {enum: [all, none, sample], description: which runs are recorded}
       search:
         type: object
         additionalProperties: false

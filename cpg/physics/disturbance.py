@@ -21,6 +21,8 @@ trajectory is the same up to the push), so it is not re-simulated.
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
@@ -85,8 +87,12 @@ def robot_mass_kg(sim: Simulator) -> float:
 
 def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsSettings, commands: Commands,
                   scenarios: Sequence[Scenario], *, settle_s: float, fall_hip_height_m: float, fall_pitch_rad: float,
-                  progress=None) -> list[dict[str, Any]]:
-    """One row per scenario: survived (no fall by the end), fell_at_s, distance along the path after settling."""
+                  progress=None, on_run=None) -> list[dict[str, Any]]:
+    """One row per scenario: survived (no fall by the end), fell_at_s, distance along the path after settling.
+
+    ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated (not the pushes after a nominal
+    fall, whose row is the nominal's): the recordings pick from there.
+    """
     base = Simulator(geo, servos, settings)
     rows: list[dict[str, Any]] = []
     nominal_fall = None
@@ -108,12 +114,34 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
                    "distance_m": float(traj.hip_xz[end, 0] - traj.hip_xz[start, 0]), "pushed": sc.kind == "push"}
             if sc.kind == "step":
                 row["reached_step"] = bool(traj.hip_xz[:, 0].max() >= sc.settings["step_at_m"])
+            if on_run is not None:
+                on_run(sc, traj, row)
         if sc.kind == "nominal":
             nominal_fall = row["fell_at_s"]
         rows.append(row)
         if progress:
             progress(k + 1, len(scenarios), row)
     return rows
+
+
+def recording_sample(rows: Sequence[Mapping[str, Any]], which: str) -> list[str]:
+    """Names of the scenarios to record: ``all``, ``none``, or ``sample``: the nominal run and the first disturbed
+    scenario that falls (none falls: the first push of the largest impulse), a recording costs more CPU than its run."""
+    if which == "all":
+        return [r["name"] for r in rows]
+    if which == "none" or not rows:
+        return []
+    nominal = [r["name"] for r in rows if r["kind"] == "nominal"]
+    disturbed = [r for r in rows if r["kind"] != "nominal" and not (r["kind"] == "push" and not r["pushed"])]
+    fell = [r["name"] for r in disturbed if not r["survived"]]
+    pushes = [r for r in disturbed if r["kind"] == "push"]
+    strongest = [max(pushes, key=lambda r: abs(r["value"]))["name"]] if pushes else []
+    return nominal + (fell[:1] or strongest)
+
+
+def recording_name(scenario_name: str) -> str:
+    """A file name for a scenario's recording: 'push +0.1 N s at phase 0.125' -> 'push_+0.1_N_s_at_phase_0.125'."""
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", scenario_name).strip("_")
 
 
 def survival_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:

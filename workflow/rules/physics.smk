@@ -41,6 +41,7 @@ rule physics_gait:
         run=f"{PHYS}/fig_{{gait}}_{{pitch}}_run.png",
         mcap=f"{PHYS}/recordings/{{gait}}_{{pitch}}.mcap",
         rrd=f"{PHYS}/recordings/{{gait}}_{{pitch}}.rrd",
+        disturbance_recordings=directory(f"{PHYS}/recordings/disturbance/{{gait}}_{{pitch}}"),
     params:
         settings=settings("physics", "recording"),  # rerun when these config sections change
         path=lambda wc: PHYSICS_GAITS[wc.gait][1],
@@ -102,6 +103,7 @@ rule physics_sensitivity:
         servos=PHYS_CFG["servos"],
     output:
         table=f"{PHYS}/sensitivity.csv",
+        recordings=directory(f"{PHYS}/recordings/sensitivity"),
     params:
         settings=settings("physics"),  # rerun when these config sections change
         path=lambda wc: PHYSICS_GAITS[PHYS_CFG["sensitivity"]["gait"]][1],
