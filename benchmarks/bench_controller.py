@@ -23,6 +23,7 @@ sys.path.insert(0, str(ROOT))
 from cpg.errors import UserError  # noqa: E402
 from cpg.protocols.controller_design import Limits  # noqa: E402
 from cpg.protocols.human import JointController, combined_controller, load_initial_genes, load_table07  # noqa: E402
+from cpg.sim.backends import make_instance  # noqa: E402
 
 OUT = ROOT / "reports" / "benchmarks"
 TICKS, REPEATS = 1500, 3
@@ -45,7 +46,7 @@ def main() -> int:
     rows = []
     for backend, dtype in BACKENDS:
         try:
-            inst = ctl.make_instance(backend, dtype)
+            inst = make_instance(ctl, backend, dtype)
             inst.run(10)  # compile / build / load outside the timing
         except UserError as exc:
             rows.append({"backend": backend, "dtype": dtype, "available": False, "why": str(exc)})

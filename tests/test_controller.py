@@ -17,6 +17,7 @@ from cpg.model.network import Connection, Network, NetworkError, Neuron, load_ne
 from cpg.protocols.controller_design import Limits, batch_run, design_controller, measure_startup
 from cpg.model.readout import joint_mapping_from_dict
 from cpg.model.readout import FilterParams
+from cpg.sim.backends import make_instance
 from test_kernel_vs_oracle import random_network
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,13 +69,13 @@ def random_controller(seed: int) -> Controller:
 def test_reference_and_numba_backends_agree_bit_for_bit(seed):
     ctl = random_controller(seed)
     try:
-        ref = ctl.make_instance("reference").run(20)
+        ref = make_instance(ctl, "reference").run(20)
     except UserError as exc:  # a random network may diverge: then both backends must say so
         with pytest.raises(UserError, match="diverged"):
-            ctl.make_instance("numba").run(20)
+            make_instance(ctl, "numba").run(20)
         assert "diverged" in str(exc)
         return
-    fast = ctl.make_instance("numba").run(20)
+    fast = make_instance(ctl, "numba").run(20)
     np.testing.assert_array_equal(ref.raster, fast.raster)
     np.testing.assert_array_equal(ref.angles_deg, fast.angles_deg)
     np.testing.assert_array_equal(ref.commands_deg, fast.commands_deg)
@@ -84,7 +85,7 @@ def test_stepping_equals_the_batched_run():
     ctl = hco_controller()  # limits narrower than the calibrated range, so that they bite
     ctl = replace(ctl, joints=(replace(ctl.joints[0], limits_deg=(-5.0, 30.0)),
                                replace(ctl.joints[1], limits_deg=(130.0, 170.0))))
-    inst = ctl.make_instance("numba")
+    inst = make_instance(ctl, "numba")
     ticks = [inst.tick() for _ in range(400)]
     batch = batch_run(ctl, 400 * ctl.steps_per_tick)
     np.testing.assert_array_equal(np.concatenate([t.spikes for t in ticks]), batch.raster)
@@ -103,7 +104,7 @@ def test_stepping_equals_the_batched_run():
 
 
 def test_state_round_trip_and_reset():
-    inst = hco_controller().make_instance("numba")
+    inst = make_instance(hco_controller(), "numba")
     first = inst.run(100)
     saved = inst.state()
     a = inst.run(100)
@@ -116,10 +117,10 @@ def test_state_round_trip_and_reset():
 
 
 def test_warm_start_continues_the_design_run_and_survives_the_file():
-    cold = hco_controller().make_instance("numba").run(300)
+    cold = make_instance(hco_controller(), "numba").run(300)
     warm = hco_controller(warm_ticks=120)
     assert warm.startup == "warm" and warm.state.step == 120 * warm.steps_per_tick
-    continued = warm.make_instance("numba").run(180)
+    continued = make_instance(warm, "numba").run(180)
     np.testing.assert_array_equal(continued.commands_deg, cold.commands_deg[120:])
     np.testing.assert_array_equal(continued.raster, cold.raster[120 * warm.steps_per_tick:])
 
@@ -129,15 +130,15 @@ def test_file_round_trip_is_exact(tmp_path):
     save_controller(ctl, tmp_path / "c.yaml")
     back = load_controller(tmp_path / "c.yaml")
     assert back.to_dict() == ctl.to_dict()
-    np.testing.assert_array_equal(back.make_instance("reference").run(50).commands_deg,
-                                  ctl.make_instance("numba").run(50).commands_deg)
+    np.testing.assert_array_equal(make_instance(back, "reference").run(50).commands_deg,
+                                  make_instance(ctl, "numba").run(50).commands_deg)
 
 
 @pytest.mark.parametrize("seed", range(4))
 def test_float32_numba_equals_the_float32_reference(seed):
     ctl = random_controller(seed)
-    ref = ctl.make_instance("reference", "float32").run(20)  # these four seeds stay finite in float32
-    fast = ctl.make_instance("numba", "float32").run(20)
+    ref = make_instance(ctl, "reference", "float32").run(20)  # these four seeds stay finite in float32
+    fast = make_instance(ctl, "numba", "float32").run(20)
     assert fast.commands_deg.dtype == np.float32
     np.testing.assert_array_equal(ref.raster, fast.raster)
     np.testing.assert_array_equal(ref.commands_deg, fast.commands_deg)
@@ -149,15 +150,15 @@ def test_float32_overflow_is_reported_by_both_backends_at_the_same_update():
     ctl = Controller(net, (JointReadout("j0_hip", (("N0", 1.0),), FilterParams(15, 2, 0, 0), (-10.0, 35.0), 0.5, 0.5,
                                         (-20.0, 30.0)),), name="overflow")
     for backend in ("reference", "numba"):
-        assert np.isfinite(ctl.make_instance(backend, "float64").run(20).commands_deg).all()
+        assert np.isfinite(make_instance(ctl, backend, "float64").run(20).commands_deg).all()
         with np.errstate(over="ignore"), pytest.raises(UserError, match="'overflow': N0 diverged at update 0 "):
-            ctl.make_instance(backend, "float32").run(20)
+            make_instance(ctl, backend, "float32").run(20)
 
 
 def test_float32_stays_close_to_float64():
     ctl = hco_controller(warm_ticks=100)
-    f64 = ctl.make_instance("reference", "float64").run(250)
-    f32 = ctl.make_instance("numba", "float32").run(250)
+    f64 = make_instance(ctl, "reference", "float64").run(250)
+    f32 = make_instance(ctl, "numba", "float32").run(250)
     assert f32.commands_deg.dtype == np.float32
     diff = np.abs(f32.commands_deg.astype(np.float64) - f64.commands_deg)
     # the half-centre's spikes are robust to rounding; the angle error is rounding-level
@@ -206,9 +207,9 @@ def test_bad_joint_and_backend_requests():
     with pytest.raises(UserError, match="'CPG9', which is not in the network"):
         controller_from_dict(_with(data, ("readout", "joints"), [joint]), "c.yaml")
     with pytest.raises(UserError, match="unknown backend"):
-        hco_controller().make_instance("gpu")
+        make_instance(hco_controller(), "gpu")
     with pytest.raises(UserError, match="backend 'numba' has no dtype 'fixed'"):
-        hco_controller().make_instance("numba", "fixed")
+        make_instance(hco_controller(), "numba", "fixed")
 
 
 def test_cpg_angles_reproduces_an_instance_run_from_the_file(tmp_path):
@@ -219,7 +220,7 @@ def test_cpg_angles_reproduces_an_instance_run_from_the_file(tmp_path):
                            "--out", str(out), "--no-record"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     table = pd.read_csv(out / "angles.csv")
-    expected = ctl.make_instance("numba").run(150)
+    expected = make_instance(ctl, "numba").run(150)
     assert list(table.columns) == ["tick", "time_s", "left_hip_deg", "left_knee_deg"]
     np.testing.assert_array_equal(table[["left_hip_deg", "left_knee_deg"]].to_numpy(), expected.commands_deg)
     spikes = pd.read_csv(out / "spikes.csv")
@@ -231,7 +232,7 @@ def test_cpg_angles_reproduces_an_instance_run_from_the_file(tmp_path):
 def test_changing_one_readout_field_changes_the_controller():
     ctl = hco_controller()
     other = replace(ctl, joints=(replace(ctl.joints[0], positive=ctl.joints[0].positive * 2), ctl.joints[1]))
-    a, b = ctl.make_instance("numba").run(200), other.make_instance("numba").run(200)
+    a, b = make_instance(ctl, "numba").run(200), make_instance(other, "numba").run(200)
     np.testing.assert_array_equal(a.raster, b.raster)
     assert not np.array_equal(a.commands_deg[:, 0], b.commands_deg[:, 0])
     np.testing.assert_array_equal(a.commands_deg[:, 1], b.commands_deg[:, 1])
@@ -241,7 +242,7 @@ def test_table_check_finds_a_command_outside_the_limits_and_a_tampered_row():
     from cpg.protocols.controller_checks import check_table
 
     ctl = hco_controller(warm_ticks=100)
-    table = ctl.make_instance("numba").run(80).table(ctl.joint_names)
+    table = make_instance(ctl, "numba").run(80).table(ctl.joint_names)
     clean = check_table(ctl, table)
     assert clean.rows == 80 and clean.outside_limits == 0 and clean.max_deviation_deg == 0.0
     tampered = {k: v.copy() for k, v in table.items()}

@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cpg.sim.backends import make_instance
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 FIXTURE = ROOT / "tests" / "data" / "equations" / "engine_runs.json"
@@ -174,7 +176,7 @@ def _stepper_runs(out: dict) -> None:
 
     for name, ctl in fixture_controllers():
         for dtype in ("float64", "float32"):
-            inst = ctl.make_instance("numba", dtype=dtype)
+            inst = make_instance(ctl, "numba", dtype=dtype)
             try:
                 run = inst.run(20, traces=True)
             except UserError as exc:
@@ -300,11 +302,11 @@ def test_external_current_enters_the_neuron_equation_as_input(dtype):
     """
     T = np.dtype(dtype).type
     a0, c = 24.0, 9.5
-    fed = _driven_pair(a0).make_instance("numba", dtype=dtype)
+    fed = make_instance(_driven_pair(a0), "numba", dtype=dtype)
     fed.i_ext[0] = c
     with_input = fed.run(40)
-    shifted = _driven_pair(float(T(a0) + T(c))).make_instance("numba", dtype=dtype).run(40)
-    plain = _driven_pair(a0).make_instance("numba", dtype=dtype).run(40)
+    shifted = make_instance(_driven_pair(float(T(a0) + T(c))), "numba", dtype=dtype).run(40)
+    plain = make_instance(_driven_pair(a0), "numba", dtype=dtype).run(40)
     np.testing.assert_array_equal(with_input.raster, shifted.raster)
     np.testing.assert_array_equal(with_input.angles_deg, shifted.angles_deg)
     assert not np.array_equal(with_input.raster, plain.raster)  # the current did reach the equation
@@ -322,7 +324,7 @@ def test_reference_and_numba_add_the_external_current_the_same_way(seed, dtype):
         np.array([nrn.a for nrn in ctl.network.neurons]))  # up to 5x each neuron's tonic input, either sign
     runs, states = [], []
     for backend in ("reference", "numba"):
-        inst = ctl.make_instance(backend, dtype=dtype)
+        inst = make_instance(ctl, backend, dtype=dtype)
         inst.i_ext[:] = currents
         try:
             runs.append(inst.run(20))
@@ -337,7 +339,7 @@ def test_reference_and_numba_add_the_external_current_the_same_way(seed, dtype):
     np.testing.assert_array_equal(ref.angles_deg, fast.angles_deg)
     for field in ("v", "g", "t_fire", "x", "y"):  # the last bits too: another order of the additions moves them
         np.testing.assert_array_equal(getattr(states[0], field), getattr(states[1], field), err_msg=field)
-    unfed = ctl.make_instance("numba", dtype=dtype).run(20)
+    unfed = make_instance(ctl, "numba", dtype=dtype).run(20)
     assert not (np.array_equal(unfed.raster, fast.raster) and np.array_equal(unfed.angles_deg, fast.angles_deg))
 
 
@@ -359,7 +361,7 @@ def test_the_input_term_adds_in_the_same_order_in_the_oracle_and_the_compiled_eq
     ctl = Controller(net, (joint,), name="input_order")
     states = []
     for backend in ("reference", "numba"):
-        inst = ctl.make_instance(backend)
+        inst = make_instance(ctl, backend)
         inst.i_ext[2] = i_ext
         run = inst.run(2)
         assert run.raster[:, :2].all() and not run.raster[:, 2].any()  # the drivers fire in every step
@@ -374,9 +376,9 @@ def test_an_assigned_external_current_is_taken_in_the_instance_type_and_checked(
     float32 instance gives the float32 run), and one of the wrong length is refused in one line."""
     from cpg.errors import UserError
 
-    fed = _driven_pair(24.0).make_instance(backend, dtype="float32")
+    fed = make_instance(_driven_pair(24.0), backend, dtype="float32")
     fed.i_ext = [9.5, 0.0]  # a plain list of Python floats
-    in_place = _driven_pair(24.0).make_instance(backend, dtype="float32")
+    in_place = make_instance(_driven_pair(24.0), backend, dtype="float32")
     in_place.i_ext[0] = 9.5
     a, b = fed.run(10), in_place.run(10)
     np.testing.assert_array_equal(a.raster, b.raster)
@@ -414,7 +416,7 @@ def test_each_engine_compiles_one_specialisation_per_float_type():
     for k, (_, ctl) in enumerate(fixture_controllers()[:5]):
         for dtype in ("float64", "float32"):
             try:
-                ctl.make_instance("numba", dtype=dtype).run(3, traces=k % 2 == 0)
+                make_instance(ctl, "numba", dtype=dtype).run(3, traces=k % 2 == 0)
             except UserError:  # a random network may diverge; the compiled code ran all the same
                 pass
     assert len(cpg.sim.stepper._advance.signatures) == 2, cpg.sim.stepper._advance.signatures

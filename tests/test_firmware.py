@@ -26,6 +26,7 @@ from cpg.firmware.compare import agreement
 from cpg.firmware.ctypes_backend import CInstance
 from cpg.model.controller import load_controller, save_controller
 from cpg.model.network import Connection
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "firmware"
@@ -56,7 +57,7 @@ def exported(tmp_path_factory, human):
 
 @pytest.fixture(scope="module")
 def reference_run(human):
-    return human.make_instance(backend="reference").run(250)
+    return make_instance(human, backend="reference").run(250)
 
 
 def _host_run(d: Path, ticks: int, tmp: Path):
@@ -83,13 +84,13 @@ def test_float64_host_build_equals_the_python_reference_bit_for_bit(exported, hu
 
 def test_c_backend_behind_the_controller_interface(human, reference_run, tmp_path, monkeypatch):
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path))
-    inst = human.make_instance(backend="c")
+    inst = make_instance(human, backend="c")
     run = inst.run(250)
     np.testing.assert_array_equal(run.raster, reference_run.raster)
     np.testing.assert_array_equal(run.angles_deg, reference_run.angles_deg)
     np.testing.assert_array_equal(run.clamped, reference_run.clamped)
     # state() after the run equals the reference's; restore() continues identically
-    ref = human.make_instance(backend="reference")
+    ref = make_instance(human, backend="reference")
     ref.run(250)
     a, b = inst.state(), ref.state()
     assert a.step == b.step == human.initial_state().step + 2500
@@ -103,8 +104,8 @@ def test_c_backend_behind_the_controller_interface(human, reference_run, tmp_pat
 def test_float32_c_equals_the_float32_reference(human, tmp_path, monkeypatch):
     """Single precision: the C core repeats the reference's float32 operations exactly."""
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path))
-    c = human.make_instance(backend="c", dtype="float32").run(100)
-    r = human.make_instance(backend="reference", dtype="float32").run(100)
+    c = make_instance(human, backend="c", dtype="float32").run(100)
+    r = make_instance(human, backend="reference", dtype="float32").run(100)
     np.testing.assert_array_equal(c.raster, r.raster)
     np.testing.assert_array_equal(c.commands_deg, r.commands_deg.astype(np.float64))
 
@@ -215,8 +216,8 @@ def test_update_orders_and_integrators_match_the_reference(order, integrator, tm
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path))
     ctl = load_controller(HALF_CENTRE)
     ctl = replace(ctl, network=replace(ctl.network, order=order, integrator=integrator))
-    c = ctl.make_instance(backend="c").run(150)
-    r = ctl.make_instance(backend="reference").run(150)
+    c = make_instance(ctl, backend="c").run(150)
+    r = make_instance(ctl, backend="reference").run(150)
     np.testing.assert_array_equal(c.raster, r.raster)
     np.testing.assert_array_equal(c.commands_deg, r.commands_deg)
     np.testing.assert_array_equal(c.clamped, r.clamped)
@@ -227,7 +228,7 @@ def test_half_centre_fixed_point_with_adaptive_filter(tmp_path, monkeypatch):
     ctl = load_controller(HALF_CENTRE)
     assert ctl.joints[0].filter.A > 0 and ctl.joints[0].filter.B > 0
     f = CInstance(ctl, "fixed").run(500)
-    r = ctl.make_instance(backend="reference").run(500)
+    r = make_instance(ctl, backend="reference").run(500)
     assert r.clamped.any()  # the fixture's limits cut the swing: clamping is exercised
     np.testing.assert_array_equal(f.clamped, r.clamped)
     np.testing.assert_array_equal(f.raster, r.raster)

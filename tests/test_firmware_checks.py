@@ -25,6 +25,7 @@ from cpg.firmware.ctypes_backend import CInstance
 from cpg.firmware.export import export
 from cpg.firmware.fixed import FixedSettings
 from cpg.model.controller import controller_from_dict, load_controller
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "firmware"
@@ -157,7 +158,7 @@ def _wraps_in_int32(run) -> bool:
 def test_a_readout_beyond_int32_saturates_and_equals_float64_clamped(name, change, tmp_path, monkeypatch):
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
     ctl = load_controller(_human_with(tmp_path, name, change))
-    ref = ctl.make_instance(backend="reference").run(1500)  # 30 s, 45 periods
+    ref = make_instance(ctl, backend="reference").run(1500)  # 30 s, 45 periods
     assert _wraps_in_int32(ref)  # the case the int32 readout got wrong
     assert ref.clamped[:, 0].mean() > 0.5  # the hip is pinned at its limits most of the time
     fixed = CInstance(ctl, "fixed").run(1500)
@@ -224,7 +225,7 @@ def test_edge_controllers_are_refused_or_within_one_degree(kind, value, tmp_path
     monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path / "cache"))
     ctl = _edge(load_controller(HALF_CENTRE), kind, value)
     try:
-        ref = ctl.make_instance(backend="reference").run(3000)
+        ref = make_instance(ctl, backend="reference").run(3000)
     except UserError:
         return  # the float64 reference itself refuses (diverged): nothing to export
     try:
@@ -314,7 +315,7 @@ def test_the_saturating_readout_gives_the_same_commands_on_every_target(tmp_path
     ticks = 40
     ctl = load_controller(_human_with(tmp_path, "divisor", lambda d: _hip(d)["scale"].update(positive=1e-3,
                                                                                            negative=1e-3)))
-    ref = ctl.make_instance(backend="reference").run(ticks)
+    ref = make_instance(ctl, backend="reference").run(ticks)
     assert _wraps_in_int32(ref) and {-45.0, 45.0} <= set(ref.commands_deg[:, 0])  # both limits, both signs of y
     d = tmp_path / "fw"
     export(ctl, "fixed", d, range_duration_s=20.0)

@@ -24,6 +24,7 @@ import yaml
 from cpg.firmware import fixed as fx
 from cpg.firmware.ctypes_backend import CInstance
 from cpg.model.controller import load_controller
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 HALF_CENTRE = ROOT / "tests" / "data" / "firmware" / "half_centre_controller.yaml"
@@ -67,7 +68,7 @@ def test_v_beyond_its_format_saturates_and_equals_float64_clamped(tmp_path, monk
     ticks = 60
     fixed = CInstance(ctl, "fixed")
     assert chosen["range_frac"] < V_FRAC - 2  # the range run would have chosen a format holding -50
-    ref = ctl.make_instance(backend="reference")
+    ref = make_instance(ctl, backend="reference")
     v_fixed, v_ref, sat = [], [], []
     for _ in range(ticks):
         fixed.run(1)
@@ -120,7 +121,7 @@ def test_saturated_state_gives_the_same_commands_on_every_target(tmp_path, monke
     ticks = 400  # 8 s
     host = CInstance(ctl, "fixed")
     run = host.run(ticks)
-    ref = ctl.make_instance(backend="reference").run(ticks)
+    ref = make_instance(ctl, backend="reference").run(ticks)
     assert host.saturations() > 10 and run.raster.sum() > 20
     assert not np.array_equal(run.raster, ref.raster)  # saturation changed the run (a wrapped G would too)
     d = tmp_path / "fw"

@@ -20,6 +20,7 @@ import pytest
 
 from cpg.firmware import build, export
 from cpg.model.controller import load_controller
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "firmware"
@@ -28,7 +29,7 @@ CONTROLLERS = {"human": DATA / "human_combined_controller.yaml", "half_centre": 
 
 def _two_periods_in_ticks(ctl) -> int:
     """Ticks covering two whole periods of the half-centre (a burst onset: a CPG1 spike after a CPG2 spike)."""
-    run = ctl.make_instance(backend="reference").run(600)
+    run = make_instance(ctl, backend="reference").run(600)
     c1, c2 = ctl.network.index("CPG1"), ctl.network.index("CPG2")
     onsets, previous = [], None
     for k, i in zip(*np.nonzero(run.raster[:, [c1, c2]])):

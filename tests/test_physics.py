@@ -14,6 +14,7 @@ from cpg.physics.metrics import (ballistic_flight_need, debounced, gait_metrics,
                                  support_fractions, verdict)
 from cpg.physics.simulate import pwm_setpoints
 from cpg.robot import JOINTS, load_geometry, load_servos, static_torques
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
@@ -301,7 +302,7 @@ def test_controller_commands_tick_by_tick_match_a_batch_run():
     path = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
     cmd = controller_commands(path, 0.4, backend="reference")
     ctl = load_controller(path)
-    batch = ctl.make_instance(backend="reference").run(20).commands_deg
+    batch = make_instance(ctl, backend="reference").run(20).commands_deg
     order = [ctl.joint_names.index(j) for j in JOINTS]
     np.testing.assert_array_equal(cmd.angles_deg, batch[:, order])
     assert cmd.tick_s == ctl.servo_tick_s and cmd.t0_s == ctl.servo_tick_s  # tick 0 is stamped at its end

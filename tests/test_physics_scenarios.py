@@ -12,6 +12,7 @@ from cpg.physics.disturbance import run_scenarios, scenario_duration_s, scenario
 from cpg.physics.simulate import Disturbance
 from cpg.physics.validation import dspic_commands, miscaled
 from cpg.robot import JOINTS, load_geometry, load_servos
+from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
@@ -103,7 +104,7 @@ def test_dspic_commands_play_the_controller_ticks_at_40_ms():
     path = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
     slow = dspic_commands(path, 0.8, 0.04, backend="reference")
     ctl = load_controller(path)
-    ticks = ctl.make_instance(backend="reference").run(20).commands_deg
+    ticks = make_instance(ctl, backend="reference").run(20).commands_deg
     order = [ctl.joint_names.index(j) for j in JOINTS]
     assert slow.tick_s == 0.04 and len(slow.angles_deg) == 20
     np.testing.assert_array_equal(slow.angles_deg, ticks[:, order])  # the same sequence, twice as slow

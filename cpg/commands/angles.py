@@ -27,6 +27,7 @@ from cpg.io.yaml import read_yaml
 from cpg.model.controller import controller_from_dict, is_controller_file
 from cpg.sim.backends import BACKENDS
 import cpg.firmware  # noqa: F401  (registers the controller backend c)
+from cpg.sim.backends import make_instance
 
 NAME = "angles"
 HELP = "run a controller (or a network with a joint mapping) tick by tick into joint commands"
@@ -112,7 +113,7 @@ def run(args) -> int:
     _check_size(args, n_steps, ctl.network.n if recs.any else 0, str(args.controller), "recording the run")
     if args.backend is None:  # the firmware's fixed point exists only as the C build
         args.backend = "c" if args.number_format == "fixed" else "numba"
-    inst = ctl.make_instance(args.backend, args.number_format)
+    inst = make_instance(ctl, args.backend, args.number_format)
     make_output_dir(out)
     kept = []  # the chunks, only when the run is recorded; without recordings memory stays fixed
     clamped_total = np.zeros(len(ctl.joint_names), dtype=np.int64)

@@ -20,6 +20,7 @@ from cpg.firmware import build
 from cpg.firmware.compare import agreement
 from cpg.firmware.export import MAX_RANGE_RUN_UPDATES, ServoCalibration, check_range_run, export
 from cpg.firmware.fixed import FixedSettings
+from cpg.sim.backends import make_instance
 
 
 def pins_from_table03(path: str | Path) -> dict[str, int]:
@@ -90,7 +91,7 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
         raise UserError(f"firmware.equivalence_s = {cfg['equivalence_s']!r} s: {updates:.3g} neuron updates of "
                         f"{controller.name!r} per format, outside (0, {MAX_RANGE_RUN_UPDATES:.0e}] (the range run's limit)")
     ticks = int(round(cfg["equivalence_s"] / controller.servo_tick_s))
-    ref = controller.make_instance(backend="numba").run(ticks)
+    ref = make_instance(controller, backend="numba").run(ticks)
     checks = {"controller": controller.name, "neurons": controller.network.n, "joints": controller.joint_names,
               "ticks": ticks, "formats": {}}
     c_run = None

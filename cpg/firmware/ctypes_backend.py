@@ -1,6 +1,6 @@
 """The controller backend ``c``: the generated firmware, built for the host, run through ctypes.
 
-``controller.make_instance(backend="c", dtype="float64" | "float32")`` exports the
+``make_instance(controller, backend="c", dtype="float64" | "float32")`` (`cpg.sim.backends`) exports the
 controller in that float format (``CInstance(controller, "fixed")`` gives the fixed-point
 build, which the controller interface has no dtype for), builds ``libcpg.so`` with the
 export's Makefile and calls it. Builds are cached per (controller, format, firmware

@@ -32,6 +32,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.firmware import fixed as fx
 from cpg.firmware.ranges import measure_ranges, term_arrays
+from cpg.sim.backends import make_instance
 
 FORMATS = ("fixed", "float32", "float64")
 FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware"
@@ -417,7 +418,7 @@ def check_range_run(controller, fmt: str, range_duration_s: float, measure: bool
 
 def _float64_commands(controller, n_ticks: int) -> np.ndarray:
     """(n_ticks, joints) commands of the numba float64 backend from the start-up state, run in chunks."""
-    inst = controller.make_instance(backend="numba")
+    inst = make_instance(controller, backend="numba")
     return np.concatenate([inst.run(min(MEASURE_CHUNK_TICKS, n_ticks - done)).commands_deg
                            for done in range(0, n_ticks, MEASURE_CHUNK_TICKS)])
 

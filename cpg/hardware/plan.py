@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.sim.backends import make_instance
 
 from .protocol import JOINTS, TICK_US
 
@@ -95,7 +96,7 @@ def load_controller_plan(path: str | Path, duration_s: float) -> Plan:
         raise UserError(f"{path}: servo_tick_s {ctl.servo_tick_s!r} s; the robot ticks every {TICK_S} s")
     if ctl.network.n > 64:
         raise UserError(f"{path}: {ctl.network.n} neurons; a SAMPLE carries spike bits for at most 64")
-    run = ctl.make_instance(backend="reference").run(int(np.ceil(duration_s / TICK_S)) + 50)
+    run = make_instance(ctl, backend="reference").run(int(np.ceil(duration_s / TICK_S)) + 50)
     commands = np.asarray(run.commands_deg, dtype=np.float64)[:, [ctl.joint_names.index(j) for j in JOINTS]]
     check_mechanical_range(commands, str(path), lambda i: f"tick {i} ({i * TICK_S:g} s)")
     return Plan("cpg", str(path), commands, cyclic=False, neuron_names=list(ctl.network.names))

@@ -1,10 +1,10 @@
 """A walking controller as data: network, frozen readout, servo tick, joint limits, start-up state.
 
-The description is stateless (like revolve2's controller description); `make_instance`
-gives a stateful object that advances one servo tick per `tick()`. Every consumer (the
-`cpg angles` command, the pipeline's CSVs and recordings, the firmware export, the serial
-link, the physics simulation) runs a controller through that one interface, so none of
-them carries its own copy of the equations. File layout: docs/controller.md.
+The description is stateless (like revolve2's controller description); the engines'
+`cpg.sim.backends.make_instance(controller, backend)` gives a stateful object that advances
+one servo tick per `tick()`. Every consumer (the `cpg angles` command, the pipeline's CSVs and
+recordings, the firmware export, the serial link, the physics simulation) runs a controller
+through that one interface, so none of them carries its own copy of the equations. File layout: docs/controller.md.
 """
 
 from __future__ import annotations
@@ -155,12 +155,6 @@ class Controller:
         if self.startup == "warm":
             return self.state
         return ControllerState.zeros(self.network.n, len(self.joints))
-
-    def make_instance(self, backend: str = "numba", dtype: str = "float64"):
-        """A stateful runner of this controller; see `cpg.sim.backends`."""
-        from cpg.sim.backends import make_instance
-
-        return make_instance(self, backend, dtype)
 
     def with_startup(self, startup: str) -> "Controller":
         return replace(self, startup=startup)

@@ -16,6 +16,7 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.robot import JOINTS
+from cpg.sim.backends import make_instance
 
 from .simulate import Commands
 
@@ -117,7 +118,7 @@ def controller_commands(path: str | Path, duration_s: float, backend: str = "num
     n = int(round(duration_s / ctl.servo_tick_s))
     if n < 1:
         raise UserError(f"{path}: {duration_s!r} s is less than one servo tick")
-    inst = ctl.make_instance(backend=backend)
+    inst = make_instance(ctl, backend=backend)
     order = [names.index(j) for j in JOINTS]
     rows = np.array([inst.tick().commands_deg[order] for _ in range(n)])
     return Commands(rows, ctl.servo_tick_s, t0_s=ctl.servo_tick_s)

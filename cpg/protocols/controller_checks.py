@@ -18,6 +18,7 @@ import numpy as np
 from cpg.firmware.compare import agreement
 from cpg.model.controller import Controller
 from cpg.protocols.controller_design import measure_startup
+from cpg.sim.backends import make_instance
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class TableCheck:
 
 def check_table(ctl: Controller, table: Mapping[str, np.ndarray]) -> TableCheck:
     n = len(np.asarray(table["tick"]))
-    run = ctl.make_instance("numba").run(n)
+    run = make_instance(ctl, "numba").run(n)
     outside, deviation, extremes = 0, 0.0, {}
     for k, j in enumerate(ctl.joints):
         col = np.asarray(table[f"{j.name}_deg"], dtype=np.float64)
@@ -46,8 +47,8 @@ def check_table(ctl: Controller, table: Mapping[str, np.ndarray]) -> TableCheck:
 def precision(ctl: Controller, seconds: float) -> dict:
     """float32 against float64 over `seconds` from the file's start-up state (`Agreement` as a dict)."""
     n = max(1, int(round(seconds / ctl.servo_tick_s)))
-    f64 = ctl.make_instance("numba", "float64").run(n)
-    f32 = ctl.make_instance("numba", "float32").run(n)
+    f64 = make_instance(ctl, "numba", "float64").run(n)
+    f32 = make_instance(ctl, "numba", "float32").run(n)
     return agreement(f64.raster, f64.commands_deg, f32.raster, f32.commands_deg, ctl.servo_tick_s).to_dict()
 
 

@@ -26,6 +26,7 @@ from cpg.model.network import Network
 from cpg.readout.angles import Joint, JointMapping, joint_signals
 from cpg.readout.filter import lowpass
 from cpg.readout.scaling import apply_scale, calibrate
+from cpg.sim.backends import make_instance
 from cpg.sim.kernel import simulate
 
 
@@ -96,7 +97,7 @@ def design_controller(
         return ctl
     if warm_start_ticks < 1:
         raise UserError(f"warm_start_ticks must be >= 1, got {warm_start_ticks}")
-    inst = ctl.make_instance("numba")
+    inst = make_instance(ctl, "numba")
     inst.run(int(warm_start_ticks))
     return replace(ctl, startup="warm", state=inst.state())
 
@@ -154,8 +155,8 @@ class StartupMeasure:
 
 def measure_startup(ctl: Controller, n_ticks: int, tol_deg: float = 1.0) -> StartupMeasure:
     """Run `ctl` from rest and from its warm state for `n_ticks` and count what the limits did."""
-    cold = ctl.with_startup("cold").make_instance("numba").run(n_ticks)
-    warm = ctl.make_instance("numba").run(n_ticks) if ctl.startup == "warm" else cold
+    cold = make_instance(ctl.with_startup("cold"), "numba").run(n_ticks)
+    warm = make_instance(ctl, "numba").run(n_ticks) if ctl.startup == "warm" else cold
     names = ctl.joint_names
     lo = np.array([j.range_deg[0] for j in ctl.joints])
     hi = np.array([j.range_deg[1] for j in ctl.joints])

@@ -24,6 +24,7 @@ from cpg.protocols.filter_tuning import FilterGrid
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
 from cpg.robot import load_geometry, pose
+from cpg.sim.backends import make_instance
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
@@ -54,7 +55,7 @@ for f, csv_path in zip(cfg["frequencies_hz"], smk.output.csv, strict=True):
                             servo_tick_s=tick, name=top.network.name,
                             provenance={"stage": "canonical", "frequency_hz": f, "filters": mode, "source": cfg["source"]})
     save_controller(ctl, out / f"{f:g}hz.yaml")
-    played = ctl.make_instance("numba").run(ticks_after(cfg["output_periods"] / f, tick), traces=True)
+    played = make_instance(ctl, "numba").run(ticks_after(cfg["output_periods"] / f, tick), traces=True)
     write_csv(played.table(ctl.joint_names), csv_path)
     curves[mode][f] = (played.time_s, {j: played.commands_deg[:, k] for k, j in enumerate(ctl.joint_names)})
     n = int(round(1 / f / tick))

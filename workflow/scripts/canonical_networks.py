@@ -20,6 +20,7 @@ from cpg.robot import load_geometry, pose
 from cpg.analysis.coupling import coupling_ranges
 from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
 from cpg.protocols.canonical import analyse
+from cpg.sim.backends import make_instance
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
@@ -48,7 +49,7 @@ for name, top in thesis_1p5hz(t8, t9, FilterParams(**cfg["network_filter"])).ite
                             ticks_after(start, tick), servo_tick_s=tick, name=name,
                             provenance={"stage": "canonical", "network": name, "frequency_hz": 1.5})
     save_controller(ctl, out / f"{name}.yaml")
-    played = ctl.make_instance("numba").run(ticks_after(1 / result["frequency_hz"], tick), traces=True)
+    played = make_instance(ctl, "numba").run(ticks_after(1 / result["frequency_hz"], tick), traces=True)
     legs = pose(*(played.commands_deg[:, ctl.joint_names.index(j)] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
     animate_gait(played.time_s, legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
     record_controller_run(played, ctl, out / f"{name}.mcap", out / f"{name}.rrd",

@@ -21,6 +21,7 @@ from cpg.protocols.human.results import combined_design, joint_result, summary
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
 from cpg.reporting import write_section
+from cpg.sim.backends import make_instance
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)
@@ -46,7 +47,7 @@ tick, periods = float(ccfg["servo_tick_s"]), int(cfg["combined"]["periods"])
 ctl = combined_controller(hco, [controller_from_record(records[j]) for j in JOINTS], Limits.from_config(ccfg), tick,
                           warm_start_ticks(ccfg, T), provenance={"stage": "human_controller", "seed": int(cfg["seed"])})
 save_controller(ctl, out.network)
-run = ctl.make_instance("numba").run(ticks_after(periods * T, tick), traces=True)
+run = make_instance(ctl, "numba").run(ticks_after(periods * T, tick), traces=True)
 table = run.table(ctl.joint_names)
 write_csv(table, out.combined)
 n_play = int(round(T / tick))  # one period of ticks from the start-up state, for table playback
