@@ -137,6 +137,21 @@ def _fire_and_store(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event):
     return spk or not ok
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _rk4_lanes(split, i, active, inp, par, v, g, h, half, sixth):
+    """RK4 (`equations.rk4_step`) of neuron i in lanes 0 .. active-1, in place: v and g before threshold and reset.
+
+    One loop of nothing but RK4, called with a literal ``split``: the lane loop holds one integrator's
+    instructions only, and is short enough that the CPU overlaps several iterations' division chains.
+    """
+    for lane in range(active):
+        x = equations.input_current(inp[lane], 0.0)  # no external current in the GA's open-loop runs
+        v1, g1 = equations.rk4_step(split, v[i, lane], g[i, lane], par[COL_A, i, lane], par[COL_B, i, lane],
+                                    par[COL_D, i, lane], par[COL_TAU, i, lane], x, h, half, sixth, 2.0)
+        v[i, lane] = v1
+        g[i, lane] = g1
+
+
 #: Fewest lanes for which LLVM's vectorised lane loop (4 float64 x unroll) kicks in;
 #: below it the loop runs scalar (measured: 13 ns per lane-step at 20 lanes, 4.5 ns at 24).
 MIN_VECTOR_LANES = 24
@@ -324,13 +339,15 @@ def _simulate_members(
                         for lane in range(active):
                             if fired[src, j, lane]:
                                 inp[lane] += w_in[i, s_, lane]
-                # RK4, then threshold, reset and IFA2's t_reset rule in the oracle's order, in one lane loop
+                # RK4 of every lane, then threshold, reset and IFA2's t_reset rule, in two lane loops (the
+                # oracle's operations in its order; split apart, more RK4 iterations fit the CPU's window)
+                if split:
+                    _rk4_lanes(True, i, active, inp, par, v, g, h, half, sixth)
+                else:
+                    _rk4_lanes(False, i, active, inp, par, v, g, h, half, sixth)
                 events = False
                 for lane in range(active):
-                    x = equations.input_current(inp[lane], 0.0)  # no external current in the GA's open-loop runs
-                    v1, g1 = equations.rk4_step(split, v[i, lane], g[i, lane], par[COL_A, i, lane], par[COL_B, i, lane],
-                                                par[COL_D, i, lane], par[COL_TAU, i, lane], x, h, half, sixth, 2.0)
-                    events |= _fire_and_store(i, lane, v1, g1, h, par, v, g, t_fire, fired, now, event)
+                    events |= _fire_and_store(i, lane, v[i, lane], g[i, lane], h, par, v, g, t_fire, fired, now, event)
                 if record:
                     for lane in range(active):
                         if alive[lane] and event[lane] < 2:
