@@ -114,3 +114,55 @@ def test_a_required_renamed_option_is_still_required(capsys):
     code = main(["firmware", "export", "C", "--out", "o"])
     err = capsys.readouterr().err
     assert code == 2 and "required" in err and "--number-format" in err and len(err.splitlines()) == 1
+
+
+class _Log:
+    """A non-terminal stream (a log file)."""
+
+    def __init__(self):
+        self.text = ""
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return False
+
+
+def test_progress_in_a_log_is_plain_lines_after_the_delay():
+    from cpg.commands.common import Progress
+
+    clock = [0.0]
+    log = _Log()
+    bar = Progress(100, "run", stream=log, delay_s=2.0, log_interval_s=10.0)
+    bar._time, bar.start = (lambda: clock[0]), 0.0
+    bar(10)
+    assert log.text == ""  # a short run says nothing
+    for t, done in ((3.0, 30), (5.0, 50), (13.0, 90)):
+        clock[0] = t
+        bar(done)
+    assert log.text == "run: 30 %, 3 s, 7 s left\nrun: 90 %, 13 s, 1 s left\n"  # every 10 s, no \r
+    bar.close()
+    assert log.text.endswith("left\n")
+
+
+def test_a_silent_step_is_named_only_when_it_takes_long():
+    import time
+
+    from cpg.commands.common import Progress
+
+    log = _Log()
+    with Progress.status("quick", stream=log, delay_s=5.0):
+        pass
+    assert log.text == ""
+    with Progress.status("writing x.mcap", stream=log, delay_s=0.0):
+        time.sleep(0.05)
+    assert log.text.startswith("writing x.mcap ...\nwriting x.mcap: done in ")
+    log.text = ""
+    with pytest.raises(KeyError), Progress.status("failing", stream=log, delay_s=0.0):
+        time.sleep(0.05)
+        raise KeyError
+    assert log.text == "failing ...\n"  # no "done" for a step that failed

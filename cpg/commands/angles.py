@@ -145,9 +145,10 @@ def run(args) -> int:
 
             result = _concatenate(kept)
             kept.clear()
-            record_controller_run(result, ctl, recs.mcap, recs.rrd, run_metadata(stage="angles", extra={
-                "controller": str(args.controller), "controller_sha256": _sha256(args.controller),
-                "backend": args.backend, "dtype": args.number_format}))
+            with Progress.status(f"{ctl.name}: writing {', '.join(p.name for p in recs.paths())}"):
+                record_controller_run(result, ctl, recs.mcap, recs.rrd, run_metadata(stage="angles", extra={
+                    "controller": str(args.controller), "controller_sha256": _sha256(args.controller),
+                    "backend": args.backend, "dtype": args.number_format}))
     clamped = {name: int(c) for name, c in zip(ctl.joint_names, clamped_total) if c}
     written = ["angles.csv", "spikes.csv"] + [p.name for p in recs.paths()]
     print(f"wrote {', '.join(str(out / w) for w in written)} ({n_ticks} ticks of {ctl.servo_tick_s * 1000:g} ms, "

@@ -275,12 +275,14 @@ class Progress:
         timer = threading.Timer(delay_s, show)
         timer.daemon = True
         timer.start()
+        ok = False
         try:
             yield
+            ok = True
         finally:
             timer.cancel()
             timer.join()
-            if shown.is_set():
-                text = f"{label}: done in {time.monotonic() - start:.0f} s"
-                stream.write(f"\r{text:<79}\n" if tty else text + "\n")
+            if shown.is_set() and (ok or tty):  # a failure: the error line follows (on a terminal, in its place)
+                text = f"{label}: done in {time.monotonic() - start:.0f} s" if ok else ""
+                stream.write(f"\r{text:<79}" + ("\n" if ok else "\r") if tty else text + "\n")
                 stream.flush()

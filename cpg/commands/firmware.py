@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from cpg.commands.common import add_number_format_argument, add_output_argument, output_dir, positive_seconds
+from cpg.commands.common import Progress, add_number_format_argument, add_output_argument, output_dir, positive_seconds
 from cpg.errors import UsageError
 from cpg.firmware.build import TARGETS, make
 from cpg.firmware.export import DEFAULT_TOLERANCE_DEG, export
@@ -66,11 +66,13 @@ def run(args) -> int:
         raise UsageError(f"--build: unknown target(s) {', '.join(unknown)}; choose from {', '.join(TARGETS)}")
     out = output_dir(args.out)
     ctl = load_controller(args.controller)
-    result = export(ctl, args.number_format, out, source=args.controller, range_duration_s=args.range_run,
-                    fixed_settings=FixedSettings(headroom=args.headroom),
-                    tolerance_deg=None if args.accept_error else args.tolerance)
+    with Progress.status(f"{ctl.name}: {args.range_run:g} s range run, {args.number_format} export, host build and check"):
+        result = export(ctl, args.number_format, out, source=args.controller, range_duration_s=args.range_run,
+                        fixed_settings=FixedSettings(headroom=args.headroom),
+                        tolerance_deg=None if args.accept_error else args.tolerance)
     for target in targets:
-        make(out, target)
+        with Progress.status(f"{ctl.name}: make {target}"):
+            make(out, target)
     scales = result.manifest["scales"]
     detail = f"; v formats Q{min(scales['v_frac'])}..Q{max(scales['v_frac'])}" if scales else ""
     m = result.measured
