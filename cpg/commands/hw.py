@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from ..errors import UsageError, UserError
-from .common import (add_number_format_argument, add_output_argument, make_output_dir, nonnegative_seconds,
+from .common import (Progress, add_number_format_argument, add_output_argument, make_output_dir, nonnegative_seconds,
                      output_dir, positive_seconds)
 
 NAME = "hw"
@@ -202,7 +202,8 @@ def _calibrate(args) -> int:
     sweep = SweepSettings(hip_deg=tuple(args.hip_deg), knee_deg=tuple(args.knee_deg), levels=args.levels,
                           hold_s=args.hold, settle_s=args.settle)
     with _robot_port(args) as port:
-        result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify)
+        result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify,
+                           progress=_progress())
     for joint, fit in result["joints"].items():
         after = result["error_after_deg"][joint] if result["error_after_deg"] else float("nan")
         print(f"{joint:<11} gain {fit['gain']:.4f} offset {fit['offset_deg']:+.2f} deg; "
@@ -215,12 +216,14 @@ def _compare(args) -> int:
     from ..hardware.compare import compare_runs, format_comparison, plot_comparison
 
     out = output_dir(args.out) if args.out else None
-    result = compare_runs(args.sim, args.hw)
+    with Progress.status(f"comparing {args.sim} with {args.hw}"):
+        result = compare_runs(args.sim, args.hw)
     print(format_comparison(result))
     if out is not None:
         make_output_dir(out)
         (out / "compare.json").write_text(json.dumps(result.to_dict(), indent=1))
-        plot_comparison(args.sim, args.hw, out / "fig_compare.png")
+        with Progress.status(f"plotting {out / 'fig_compare.png'}"):
+            plot_comparison(args.sim, args.hw, out / "fig_compare.png")
         print(f"wrote {out / 'compare.json'}, {out / 'fig_compare.png'}")
     return 0
 
