@@ -21,7 +21,7 @@ from cpg.errors import UserError
 from cpg.firmware.build import make
 from cpg.firmware.export import FORMATS, export, firmware_sources_sha256
 from cpg.model.controller import ControllerState
-from cpg.sim.backends import InstanceBase
+from cpg.sim.instance import InstanceBase
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 _U8_P = ctypes.POINTER(ctypes.c_uint8)

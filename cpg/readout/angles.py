@@ -151,7 +151,7 @@ def run_angles(net: Network, mapping: JointMapping, duration_s: float, scale_fro
 
 def record_controller_run(run, ctl, mcap_path, rrd_path, metadata: Mapping[str, str], geometry=None,
                           source: str = "sim") -> None:
-    """A controller run (`cpg.sim.backends.Run`) on one timeline: spikes at every update, v and g
+    """A controller run (`cpg.sim.instance.Run`) on one timeline: spikes at every update, v and g
     if the run kept them, the joint commands at the servo ticks and, with both legs' hip and
     knee, the feet and the stick figure. Time 0 is the run's start."""
     from cpg.record import Recorder

@@ -23,7 +23,7 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.model.controller import ControllerState
-from cpg.sim.backends import InstanceBase, diverged_error
+from cpg.sim.instance import InstanceBase, diverged_error
 
 
 class PlainNeuron:

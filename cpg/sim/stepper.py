@@ -22,7 +22,7 @@ from cpg.model.network import (
     COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
     ORDER_CODES, SPLIT,
 )
-from cpg.sim.backends import InstanceBase, diverged_error
+from cpg.sim.instance import InstanceBase, diverged_error
 from cpg.sim.equations import constant_alpha, filter_step, fire, input_current, rk4_step
 
 

@@ -12,7 +12,7 @@ from cpg.model.controller import load_controller
 from cpg.pipeline import setup
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
-from cpg.sim.backends import Run
+from cpg.sim.instance import Run
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
 log = setup(smk)

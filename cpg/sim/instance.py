@@ -1,0 +1,94 @@
+"""What a controller instance is, whatever its backend: the tick bookkeeping and what ticks produce.
+
+`InstanceBase` is shared by every backend (`cpg.sim.reference`, `cpg.sim.stepper`,
+`cpg.firmware.ctypes_backend`); `cpg.sim.backends` makes instances by backend name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cpg.errors import UserError
+
+
+@dataclass
+class Run:
+    """What `n` ticks produced. Tick i covers updates first_step + i*S .. first_step + (i+1)*S - 1."""
+
+    first_step: int
+    steps_per_tick: int
+    h: float
+    raster: np.ndarray  # uint8 (n*S, neurons): 1 = fired in that update
+    angles_deg: np.ndarray  # (n, joints) scaled readout before the limits
+    commands_deg: np.ndarray  # (n, joints) what the servos are sent (inside the limits)
+    clamped: np.ndarray  # bool (n, joints): the limits changed the command
+    v: np.ndarray | None = None  # (n*S, neurons) after each update, when traces were asked for
+    g: np.ndarray | None = None
+
+    @property
+    def n_ticks(self) -> int:
+        return self.commands_deg.shape[0]
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Each command's time from the run's start: the end of its tick."""
+        return (np.arange(self.n_ticks) + 1) * (self.steps_per_tick * self.h)
+
+    def table(self, joint_names) -> dict[str, np.ndarray]:
+        """The commands as CSV columns: tick, time_s, <joint>_deg."""
+        return {"tick": np.arange(self.n_ticks), "time_s": self.time_s,
+                **{f"{name}_deg": self.commands_deg[:, k] for k, name in enumerate(joint_names)}}
+
+    def spikes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(update, neuron) index arrays, updates counted from the run's start."""
+        steps, neurons = np.nonzero(self.raster)
+        return steps.astype(np.int64), neurons.astype(np.int64)
+
+
+@dataclass
+class TickOutput:
+    tick: int  # ticks since the instance's start-up state
+    commands_deg: np.ndarray  # (joints,)
+    angles_deg: np.ndarray  # (joints,) before the limits
+    clamped: np.ndarray  # bool (joints,)
+    spikes: np.ndarray  # uint8 (steps_per_tick, neurons)
+
+
+def diverged_error(controller, step: int, neuron: int) -> UserError:
+    name = controller.network.names[neuron]
+    return UserError(f"controller {controller.name!r}: {name} diverged at update {step} "
+                     f"(t = {step * controller.network.h:.3f} s): v or g is no longer finite; "
+                     f"RK4 is unstable when h*(b + g) exceeds about 2.79")
+
+
+class InstanceBase:
+    """Tick bookkeeping shared by the backends; a backend supplies `_advance`, `state`, `restore`."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.reset()
+
+    def reset(self) -> None:
+        self.restore(self.controller.initial_state())
+        self.ticks = 0
+        self.clamped_total = np.zeros(len(self.controller.joints), dtype=np.int64)
+
+    def run(self, n_ticks: int, traces: bool = False) -> Run:
+        """`n_ticks` ticks at once; ``traces`` keeps v and g after every update (backends that can)."""
+        if isinstance(n_ticks, bool) or not isinstance(n_ticks, (int, np.integer)) or n_ticks < 1:
+            raise UserError(f"run: the number of ticks must be a positive integer, got {n_ticks!r}")
+        first = self.state().step
+        self.traces = None
+        raster, angles, commands = self._advance(int(n_ticks), traces) if traces else self._advance(int(n_ticks))
+        clamped = commands != angles
+        self.ticks += int(n_ticks)
+        self.clamped_total += clamped.sum(axis=0)
+        ctl = self.controller
+        v, g = self.traces if self.traces is not None else (None, None)
+        return Run(first, ctl.steps_per_tick, ctl.network.h, raster, angles, commands, clamped, v, g)
+
+    def tick(self) -> TickOutput:
+        r = self.run(1)
+        return TickOutput(self.ticks - 1, r.commands_deg[0], r.angles_deg[0], r.clamped[0], r.raster)
