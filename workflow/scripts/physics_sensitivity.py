@@ -31,7 +31,7 @@ for k in recording_sample(rows, sens["record"]):
     row = rows[k]
     meta = run_metadata("physics", smk.config, extra={"gait": sens["gait"], "frequency_hz": f, "pitch": sens["pitch"],
                                                       "parameter": row["parameter"], "factor": row["factor"],
-                                                      "value": row["value"]}, source="physics")
+                                                      **({} if k == 0 else {"value": row["value"]})}, source="physics")
     stem = folder / recording_name(row)
     record_physics(runs[k], f"{stem}.mcap", f"{stem}.rrd", meta)
     log(f"recorded {recording_name(row)} -> {stem}.mcap/.rrd")
