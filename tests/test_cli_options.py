@@ -166,3 +166,21 @@ def test_a_silent_step_is_named_only_when_it_takes_long():
         time.sleep(0.05)
         raise KeyError
     assert log.text == "failing ...\n"  # no "done" for a step that failed
+
+
+def test_the_docs_use_the_new_names():
+    """Every command line the docs show uses the option names of today (the old ones print a warning)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    pages = [root / "README.md", root / "firmware" / "README.md", *sorted((root / "docs").glob("*.md"))]
+    stale = []
+    for page in pages:
+        for n, line in enumerate(page.read_text().splitlines(), 1):
+            if "cpg " in line or "--" in line:
+                old = [o for o in ("--dtype ", "--core-format ") if o in line]
+                if "firmware export" in line and "--format " in line:
+                    old.append("--format ")
+                stale += [f"{page.relative_to(root)}:{n}: {o.strip()}" for o in old if "formerly" not in line
+                          and "old name" not in line and "old `" not in line]
+    assert stale == []
