@@ -184,3 +184,14 @@ def test_the_docs_use_the_new_names():
                 stale += [f"{page.relative_to(root)}:{n}: {o.strip()}" for o in old if "formerly" not in line
                           and "old name" not in line and "old `" not in line]
     assert stale == []
+
+
+def test_worded_progress_in_a_log_is_stripped_and_thinned():
+    from cpg.commands.common import Progress
+
+    log = _Log()
+    say = Progress.text(stream=log, log_interval_s=3600.0)
+    say("\rrun: 1 s, 50 samples   ")
+    say("\rrun: 2 s, 100 samples   ")  # within the interval: left out
+    say("   ")
+    assert log.text == "run: 1 s, 50 samples\n"

@@ -255,6 +255,30 @@ class Progress:
         self.close()
 
     @staticmethod
+    def text(stream=None, log_interval_s: float = 5.0):
+        """A callback for work that words its own progress (the hardware session's "\\r..." lines).
+
+        On a terminal each text is written as given (it rewrites its line); in a log the text,
+        stripped, at most every `log_interval_s`.
+        """
+        import sys
+        import time
+
+        stream = sys.stderr if stream is None else stream
+        if getattr(stream, "isatty", lambda: False)():
+            return lambda text: (stream.write(text), stream.flush())
+        last = [-math.inf]
+
+        def every(text: str) -> None:
+            now = time.monotonic()
+            if text.strip() and now - last[0] >= log_interval_s:
+                last[0] = now
+                stream.write(text.strip() + "\n")
+                stream.flush()
+
+        return every
+
+    @staticmethod
     @contextlib.contextmanager
     def status(label: str, *, stream=None, delay_s: float = 2.0):
         """One line naming a step that reports no progress of its own (writing a recording), if it takes > `delay_s`."""

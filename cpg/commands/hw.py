@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -146,21 +145,6 @@ def _robot_port(args, controller=None):
         yield args.port
 
 
-def _progress():
-    """A live progress line on a terminal; in a log file one line every 5 s."""
-    if sys.stderr.isatty():
-        return lambda s: print(s, end="", file=sys.stderr, flush=True)
-    last = [0.0]
-
-    def every_5_s(s: str) -> None:
-        now = time.monotonic()
-        if s.strip() and now - last[0] >= 5.0:
-            last[0] = now
-            print(s.strip(), file=sys.stderr, flush=True)
-
-    return every_5_s
-
-
 def _run(args) -> int:
     from ..hardware.calibrate import load_calibration
     from ..hardware.link import Link, open_port
@@ -176,7 +160,7 @@ def _run(args) -> int:
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
-                                  heartbeat_s=args.heartbeat, progress=_progress())
+                                  heartbeat_s=args.heartbeat, progress=Progress.text())
     stopped = "robot stopped" if outcome.robot_stopped else "robot NOT confirmed stopped (its watchdog stops it within 0.5 s)"
     print(f"{outcome.ended}: {outcome.samples} samples, {outcome.lost} lost in {outcome.gaps} gaps; {stopped}; "
           f"wrote {', '.join(outcome.files) or 'the journal only'}")
@@ -203,7 +187,7 @@ def _calibrate(args) -> int:
                           hold_s=args.hold, settle_s=args.settle)
     with _robot_port(args) as port:
         result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify,
-                           progress=_progress())
+                           progress=Progress.text())
     for joint, fit in result["joints"].items():
         after = result["error_after_deg"][joint] if result["error_after_deg"] else float("nan")
         print(f"{joint:<11} gain {fit['gain']:.4f} offset {fit['offset_deg']:+.2f} deg; "
