@@ -16,6 +16,7 @@ import pytest
 import yaml
 
 from cpg.cli import main
+from cpg.sim.backends import make_instance
 
 DATA = Path(__file__).resolve().parent / "data" / "firmware"
 HUMAN = DATA / "human_combined_controller.yaml"
@@ -51,7 +52,7 @@ def test_recorded_commands_are_the_controllers_ticks(short_run):
     assert rec.source == "physics" and rec.metadata["pitch"] == "locked"
     commands = rec.scalars["/physics/commands"]
     ctl = load_controller(HUMAN)
-    ref = ctl.make_instance("reference").run(len(commands.t)).commands_deg
+    ref = make_instance(ctl, "reference").run(len(commands.t)).commands_deg
     for k, joint in enumerate(ctl.joint_names):
         np.testing.assert_allclose(commands.values[joint], ref[:, k], atol=1e-6)
     assert len(commands.t) == 100  # 2 s of 20 ms ticks
@@ -81,6 +82,7 @@ def test_no_record_and_no_video(tmp_path, capsys):
     (["--frequency", "0"], 2, "argument --frequency: must be a finite number > 0 Hz"),
     (["--duration", "7200"], 2, "--duration 7200 s is longer than 3600 s"),
     (["--config", "nothere.yaml"], 2, "--config: nothere.yaml is not a file"),
+    (["--duration", "0.5", "--frequency", "1.5"], 2, "give at least 1.17 s"),  # settle 0.5 s + one 0.667 s period
 ])
 def test_bad_options_are_refused_before_any_output(argv, code, expect, tmp_path, capsys):
     out = tmp_path / "o"
@@ -96,3 +98,20 @@ def test_a_controller_without_the_robots_joints_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "has no joint(s)" in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_failing_recording_leaves_no_output(tmp_path, capsys, monkeypatch):
+    import cpg.physics.recording
+    from cpg.errors import UserError
+
+    def full_disk(*args, **kwargs):
+        (tmp_path / "o" / "physics.mcap").write_bytes(b"half")  # a half-written file
+        raise UserError("physics.mcap: No space left on device")
+
+    monkeypatch.setattr(cpg.physics.recording, "record_physics", full_disk)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "keep.txt").write_text("an older file")
+    assert main(["physics", str(HUMAN), "--out", str(out), "--duration", "1.2", "--frequency", "1.5"]) == 1
+    assert "No space left on device" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]  # no gif, no verdict, no half recording

@@ -122,18 +122,19 @@ def run(args) -> int:
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering without a display (as cpg.physics does)
-    from cpg.io.csv import atomic_path
     from cpg.physics import Simulator
     from cpg.physics.evaluate import evaluate_commands, run_duration_s, settings_from_config, summary
     from cpg.physics.gaits import controller_commands
-    from cpg.physics.recording import record_physics
-    from cpg.record import run_metadata
     from cpg.robot import JOINTS, load_geometry, load_servos
 
     geo, servos = load_geometry(geometry), load_servos(servo_table, cfg["supply_v"])
     video = cfg["video"]
     settings = settings_from_config(cfg, pitch=args.pitch)
     frequency, source = _given_frequency(args, ctl)
+    if frequency is not None and args.duration is not None and args.duration < cfg["settle_s"] + 1.0 / frequency - 1e-9:
+        raise UsageError(f"--duration {args.duration:g} s: the verdict measures after the settling (physics.settle_s "
+                         f"= {cfg['settle_s']:g} s) over at least one period ({1 / frequency:.3g} s at "
+                         f"{frequency:.4g} Hz); give at least {cfg['settle_s'] + 1.0 / frequency:.3g} s")
     # without a given frequency it is measured on the commands: on --duration, else on 10 s of them
     duration = args.duration or (run_duration_s(cfg, frequency) if frequency else 10.0)
     with Progress.status(f"{ctl.name}: running the controller for {duration:g} s"):
@@ -148,6 +149,11 @@ def run(args) -> int:
             duration = run_duration_s(cfg, frequency)
             with Progress.status(f"{ctl.name}: running the controller for {duration:g} s"):
                 commands = controller_commands(args.controller, duration)
+    shortest = cfg["settle_s"] + 1.0 / frequency  # the verdict measures after the settling, over whole periods
+    if duration < shortest - 1e-9:
+        raise UsageError(f"--duration {duration:g} s: the verdict measures after the settling (physics.settle_s = "
+                         f"{cfg['settle_s']:g} s) over at least one period ({1 / frequency:.3g} s at {frequency:.4g} Hz); "
+                         f"give at least {shortest:.3g} s")
     make_output_dir(out)
     sim = Simulator(geo, servos, settings, render_size=(video["width"], video["height"]))
     with Progress.status(f"{ctl.name}: {duration:g} s in the contact model, pitch {args.pitch}"):
@@ -155,30 +161,15 @@ def run(args) -> int:
     verdict = summary(result, ctl.name, frequency, args.pitch)
     verdict.update({"controller": str(args.controller), "controller_sha256": _sha256(args.controller),
                     "frequency_source": source})
-    written = []
-    # verdict.json last: it appears only when the video and recordings are complete
-    if not args.no_video:
-        from cpg.physics.render import render_frames, write_gif
-
-        with Progress.status(f"{ctl.name}: rendering physics.gif"):
-            frames = render_frames(sim, result.trajectory, start_s=commands.t0_s + min(cfg["settle_s"], duration / 2),
-                                   seconds=video["seconds"], fps=video["fps"], playback=video["playback"],
-                                   width=video["width"], height=video["height"], title=f"{ctl.name}, pitch {args.pitch}")
-            with atomic_path(out / "physics.gif", "physics video") as tmp:
-                write_gif(frames, tmp.with_suffix(".gif"), video["fps"])
-                tmp.with_suffix(".gif").replace(tmp)
-        written.append(out / "physics.gif")
-    if recs.any:
-        meta = run_metadata("physics", None, None, {"controller": str(args.controller),
-                                                    "controller_sha256": verdict["controller_sha256"],
-                                                    "frequency_hz": frequency, "pitch": args.pitch,
-                                                    "friction": cfg["model"]["friction"]}, source="physics")
-        with Progress.status(f"{ctl.name}: writing {', '.join(p.name for p in recs.paths())}"):
-            record_physics(result.trajectory, recs.mcap, recs.rrd, meta)
-        written += recs.paths()
-    with atomic_path(out / "verdict.json", "physics verdict") as tmp:
-        tmp.write_text(json.dumps(verdict, indent=1, sort_keys=True) + "\n")
-    written.insert(0, out / "verdict.json")
+    outputs = [out / "physics.gif", out / "verdict.json", *recs.paths()]
+    before = {path: _stamp(path) for path in outputs}
+    try:
+        written = _write_outputs(args, out, recs, sim, result, commands, cfg, verdict, ctl.name, frequency, duration)
+    except BaseException:
+        for path, stamp in before.items():  # what this run half-wrote goes; an older file left alone stays
+            if _stamp(path) != stamp:
+                path.unlink(missing_ok=True)
+        raise
     v, m = result.verdict, result.metrics
     failed = f" (failed: {', '.join(v['failed'])})" if v["failed"] else ""
     print(f"{ctl.name}, pitch {args.pitch}, {frequency:.4g} Hz ({source}): walks {v['walks']}{failed}; "
@@ -187,7 +178,52 @@ def run(args) -> int:
     return 0
 
 
+def _write_outputs(args, out, recs, sim, result, commands, cfg, verdict, name, frequency, duration) -> list[Path]:
+    """physics.gif, the recordings, then verdict.json (it appears only when the others are complete)."""
+    from cpg.io.csv import atomic_path
+    from cpg.physics.recording import record_physics
+    from cpg.record import run_metadata
+
+    video = cfg["video"]
+    written = []
+    if not args.no_video:
+        from cpg.physics.render import render_frames, write_gif
+
+        with Progress.status(f"{name}: rendering physics.gif"):
+            frames = render_frames(sim, result.trajectory, start_s=commands.t0_s + min(cfg["settle_s"], duration / 2),
+                                   seconds=video["seconds"], fps=video["fps"], playback=video["playback"],
+                                   width=video["width"], height=video["height"], title=f"{name}, pitch {args.pitch}")
+            with atomic_path(out / "physics.gif", "physics video") as tmp:
+                gif = tmp.with_suffix(".gif")  # PIL picks the format by the suffix
+                try:
+                    write_gif(frames, gif, video["fps"])
+                    gif.replace(tmp)
+                finally:
+                    gif.unlink(missing_ok=True)
+        written.append(out / "physics.gif")
+    if recs.any:
+        meta = run_metadata("physics", None, None, {"controller": str(args.controller),
+                                                    "controller_sha256": verdict["controller_sha256"],
+                                                    "frequency_hz": frequency, "pitch": args.pitch,
+                                                    "friction": cfg["model"]["friction"]}, source="physics")
+        with Progress.status(f"{name}: writing {', '.join(p.name for p in recs.paths())}"):
+            record_physics(result.trajectory, recs.mcap, recs.rrd, meta)
+        written += recs.paths()
+    with atomic_path(out / "verdict.json", "physics verdict") as tmp:
+        tmp.write_text(json.dumps(verdict, indent=1, sort_keys=True) + "\n")
+    written.insert(0, out / "verdict.json")
+    return written
+
+
 def _sha256(path) -> str:
     import hashlib
 
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _stamp(path: Path):
+    try:
+        st = path.stat()
+        return (st.st_ino, st.st_mtime_ns, st.st_size)
+    except OSError:
+        return None
