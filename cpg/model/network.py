@@ -38,6 +38,8 @@ ORDER_CODES = {name: k for k, name in enumerate(ORDERS)}
 INTEGRATOR_CODES = {name: k for k, name in enumerate(INTEGRATORS)}
 GAUSS_SEIDEL, JACOBI = ORDER_CODES["gauss-seidel"], ORDER_CODES["jacobi"]
 SPLIT, JOINT = INTEGRATOR_CODES["split"], INTEGRATOR_CODES["joint"]
+#: The network step (s): 2 ms (docs/model.md#conventions). The one home of the default: every
+#: function, network file and report that does not name its own step uses this.
 DEFAULT_H = 0.002
 DEFAULT_ORDER = "gauss-seidel"
 #: "split" (v with g frozen, then g) is the thesis' flow chart (Figure 11). It is the

@@ -28,7 +28,7 @@ def plot_rk4(check: RK4Check, path: str | Path) -> None:
     """Figure 13: RK4 solution of dx/dt = x against e^t, and its error."""
     fig, (ax, err) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, height_ratios=(3, 1.3))
     ax.plot(check.t, check.exact, lw=3, alpha=0.5, label="exact, x = exp(t)")
-    ax.plot(check.t, check.x, "--", label="RK4, h = 0.002 s")
+    ax.plot(check.t, check.x, "--", label=f"RK4, h = {check.t[1] - check.t[0]:g} s")
     ax.set_ylabel("x")
     ax.legend()
     err.semilogy(check.t[1:], np.abs(check.x - check.exact)[1:] / check.exact[1:])

@@ -30,7 +30,7 @@ from cpg.analysis.bursts import alternation_onsets
 from cpg.errors import UserError
 from cpg.io.tables import read_table
 from cpg.model.builders import HCO_NAMES, half_centre
-from cpg.model.network import PARAM_FIELDS, Network, Neuron
+from cpg.model.network import DEFAULT_H, PARAM_FIELDS, Network, Neuron
 from cpg.sim import equations
 from cpg.sim.kernel import SimResult, simulate, simulate_population, steps_for
 
@@ -94,7 +94,7 @@ class RK4Check:
         return float(np.max(np.abs(self.x - self.exact) / self.exact))
 
 
-def rk4_check(t_end: float = 1.0, h: float = 0.002) -> RK4Check:
+def rk4_check(t_end: float = 1.0, h: float = DEFAULT_H) -> RK4Check:
     """dx/dt = x, x(0) = 1 by the simulator's own RK4 step, against e^t.
 
     The step is `equations.rk4_step` on dv/dt = a + I - b v - g (v - d) with a = I = g = d = 0 and
@@ -128,7 +128,7 @@ class SteppedRun:
 
 def stepped_input_run(
     neuron: Neuron, a_on: float, *, t_on: float, t_off: float, duration: float,
-    h: float = 0.002, integrator: str = "split",
+    h: float = DEFAULT_H, integrator: str = "split",
 ) -> SteppedRun:
     """One neuron whose tonic input is 0, then `a_on` on [t_on, t_off), then 0 again.
 
@@ -227,7 +227,7 @@ class SpikeCountSpec:
     targets: tuple[int, int] = (15, 5)
     window_ends_s: tuple[float, float] = (0.168, 0.334)
     tau_floor: float = 1e-3
-    h: float = 0.002
+    h: float = DEFAULT_H
     integrator: str = "split"
 
     @property

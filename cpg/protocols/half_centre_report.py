@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from cpg import reporting as rp
+from cpg.model.network import DEFAULT_H
 
 #: the thesis' best NSGA-II solution (section 9.3: trial 3, solution 17) and its spike counts n1 / n2
 THESIS_BEST_COUNTS = (13, 4)
@@ -83,7 +84,7 @@ def section_parts(runs: Mapping, search: Mapping, cfg: Mapping, fig: Any) -> lis
         {"quantity": "table04 IFA2: frequency of the first cycle", "thesis": f"just below {thesis_ifa['start_below_hz']:g}",
          "ours": ifa2(main)["first_hz"],
          "unit": "Hz", "match": just_below_half(ifa2(main)["first_hz"]), "note": also(ifa2, "first_hz")},
-        {"quantity": f"table04 IFA2: cycle periods over {cfg['table04']['duration_s']:g} s", "thesis": "unchanged", "unit": "steps of 2 ms",
+        {"quantity": f"table04 IFA2: cycle periods over {cfg['table04']['duration_s']:g} s", "thesis": "unchanged", "unit": f"steps of {DEFAULT_H * 1000:g} ms",
          "ours": ", ".join(map(str, ifa2_periods)), "match": yes(len(set(ifa2_periods)) == 1)},
         {"quantity": "table04 IFA2: lowest membrane potential", "thesis": "about -4.5 (Figure 21)", "ours": ifa2(main)["v_min"],
          "match": yes(-4.5 <= ifa2(main)["v_min"] <= -4.0)},
@@ -120,7 +121,7 @@ def section_parts(runs: Mapping, search: Mapping, cfg: Mapping, fig: Any) -> lis
 
     return [
         rp.paragraph(
-            f"All runs use h = 0.002 s, the thesis' neuron-by-neuron update order, and the {main} RK4 integrator "
+            f"All runs use h = {DEFAULT_H:g} s, the thesis' neuron-by-neuron update order, and the {main} RK4 integrator "
             f"(the thesis' Figure 11) for the figures; the table also lists {', '.join(others) or 'no other integrator'}. "
             "Recordings (MCAP and rerun .rrd) of every run are in results/half_centre/recordings/."
         ),

@@ -26,6 +26,7 @@ import pandas as pd
 from cpg.errors import UserError
 from cpg.io.csv import write_csv
 from cpg.io.tables import read_table
+from cpg.model.network import DEFAULT_H
 from cpg.search.ga import HISTORY_FIELDS, BreederGA, Search, Termination, GAResult, Problem
 from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
@@ -110,7 +111,7 @@ def stage1_sweep(
     ga: Search,
     rng: np.random.Generator,
     *,
-    h: float = 0.002,
+    h: float = DEFAULT_H,
     integrator: str = "split",
     bounds: Mapping[str, Sequence[float]] | None = None,
     progress: Progress | None = None,
@@ -166,7 +167,7 @@ def stage2_sweep(
     rng: np.random.Generator,
     *,
     i23_scale: float = 1.0,
-    h: float = 0.002,
+    h: float = DEFAULT_H,
     integrator: str = "split",
     bounds: Mapping[str, Sequence[float]] | None = None,
     progress: Progress | None = None,
@@ -196,7 +197,7 @@ def phase_targets(frequencies_hz: Sequence[float], phases_deg: Sequence[float]) 
     return [Target(float(f), float(p)) for f in frequencies_hz for p in phases_deg]
 
 
-def best_phase_fitness(frequency_hz: float, phase_deg: float, h: float = 0.002) -> float:
+def best_phase_fitness(frequency_hz: float, phase_deg: float, h: float = DEFAULT_H) -> float:
     """Lowest PHASES fitness any network can reach: event times are whole steps of h,
     so the phase moves in quanta of 360 f h degrees (2.34 deg at 3.25 Hz)."""
     quantum = 360.0 * frequency_hz * h
@@ -257,7 +258,7 @@ def oscillators_from_table(df: pd.DataFrame, source: str = "stage-1 table") -> d
 # ---- replay of printed thesis tables -------------------------------------------------------
 
 
-def replay_stage1(table: pd.DataFrame, *, threshold: float, h: float = 0.002,
+def replay_stage1(table: pd.DataFrame, *, threshold: float, h: float = DEFAULT_H,
                   integrator: str = "split") -> pd.DataFrame:
     """Score every printed stage-1 row (e.g. thesis table12) with OSCILLATIONS."""
     genes = table[list(STAGE1_GENES)].to_numpy(dtype=np.float64)
@@ -274,7 +275,7 @@ def replay_stage1(table: pd.DataFrame, *, threshold: float, h: float = 0.002,
 
 
 def replay_stage2(table: pd.DataFrame, oscillators: Mapping[float, np.ndarray], *, threshold: float,
-                  i23_scale: float = 1.0, h: float = 0.002, integrator: str = "split") -> pd.DataFrame:
+                  i23_scale: float = 1.0, h: float = DEFAULT_H, integrator: str = "split") -> pd.DataFrame:
     """Score every printed stage-2 row (thesis table13/14) with PHASES on the given oscillators."""
     genes = table[list(STAGE2_GENES)].to_numpy(dtype=np.float64)
     out = table[["frequency_hz", "phase_deg"]].copy()

@@ -32,7 +32,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from cpg.model.network import COL_C, COL_T_RESET, PARAM_FIELDS, Connection, Network, NetworkError, Neuron, t_reset_for
+from cpg.model.network import COL_C, COL_T_RESET, DEFAULT_H, PARAM_FIELDS, Connection, Network, NetworkError, Neuron, t_reset_for
 from cpg.sim.kernel import Watch, simulate_population, steps_for
 
 STAGE1_GENES = ("vthresh", "a", "b", "ginc", "d", "tau", "I12")
@@ -234,7 +234,7 @@ class PhaseScores:
 
 
 def oscillations(
-    genes: Any, frequency_hz: float, *, h: float = 0.002, integrator: str = "split"
+    genes: Any, frequency_hz: float, *, h: float = DEFAULT_H, integrator: str = "split"
 ) -> OscillationScores:
     """Score stage-1 chromosomes (P, 7) for target frequency f (one kernel call)."""
     f = _positive_frequency(frequency_hz)
@@ -258,7 +258,7 @@ def phases(
     phase_deg_target: float,
     *,
     i23_scale: float = 1.0,
-    h: float = 0.002,
+    h: float = DEFAULT_H,
     integrator: str = "split",
 ) -> PhaseScores:
     """Score stage-2 chromosomes (P, 7) of CPG3 against target phase p (one kernel call).

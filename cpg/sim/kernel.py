@@ -47,7 +47,7 @@ import numba as nb
 import numpy as np
 
 from cpg.model.network import (
-    COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, GAUSS_SEIDEL, INTEGRATOR_CODES,
+    COL_A, COL_B, COL_C, COL_D, COL_GINC, COL_T_RESET, COL_TAU, COL_VTHRESH, DEFAULT_H, GAUSS_SEIDEL, INTEGRATOR_CODES,
     INTEGRATORS, ORDER_CODES, ORDERS, PARAM_FIELDS, SPLIT, Network, NetworkError,
 )
 from cpg.sim import equations
@@ -97,7 +97,7 @@ class SimResult:
     diverged: np.ndarray  # int64 (P, 2): (step, neuron) where v or g stopped being finite, else -1
     v: np.ndarray | None = None  # float64 (P, S, n) membrane potential after each step
     g: np.ndarray | None = None  # float64 (P, S, n) adaptation after each step
-    h: float = 0.002
+    h: float = DEFAULT_H
 
     def check_finite(self, names: Sequence[str] | None = None) -> None:
         """Raise `NetworkError` naming the neuron and step if any member diverged."""
@@ -596,7 +596,7 @@ def simulate_population(
     weights: np.ndarray,
     n_steps: int,
     *,
-    h: float = 0.002,
+    h: float = DEFAULT_H,
     order: str = "gauss-seidel",
     integrator: str = "split",
     traces: bool = False,

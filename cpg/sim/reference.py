@@ -23,6 +23,7 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.model.controller import ControllerState
+from cpg.model.network import DEFAULT_H
 from cpg.sim.instance import InstanceBase, diverged_error
 
 
@@ -82,7 +83,7 @@ class PlainNeuron:
 class PlainNetwork:
     """Neurons, their incoming links and one `update()` per step, as the thesis' loop."""
 
-    def __init__(self, neurons, links, h=0.002, order="gauss-seidel", integrator="split", dtype=np.float64):
+    def __init__(self, neurons, links, h=DEFAULT_H, order="gauss-seidel", integrator="split", dtype=np.float64):
         self.T = np.dtype(dtype).type
         self.cells = []
         for p in neurons:
@@ -111,7 +112,7 @@ class PlainNetwork:
         return fired
 
 
-def run(neurons, links, n_steps, h=0.002, order="gauss-seidel", integrator="split", dtype=np.float64):
+def run(neurons, links, n_steps, h=DEFAULT_H, order="gauss-seidel", integrator="split", dtype=np.float64):
     """neurons: list of dicts with vthresh,a,b,ginc,d,tau,c,t_reset (None = IFA);
     links: list of (source_index, target_index, weight).
 

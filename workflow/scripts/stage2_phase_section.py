@@ -42,7 +42,7 @@ parts = [rp.paragraph(
     "PHASES (docs/ga.md): CPG3's six parameters and I23 are evolved for each (frequency, phase) target with CPG1/CPG2 "
     "fixed at this project's stage-1 oscillator; the first target starts from that frequency's oscillator genes, "
     f"every later one from the previous best. Stop at fitness < {threshold:g} deg^2 or after {cfg['max_generations']} "
-    f"generations. Event times are whole 2 ms steps, so the phase moves in steps of 360 f h degrees: a target "
+    f"generations. Event times are whole {h * 1000:g} ms steps, so the phase moves in steps of 360 f h degrees: a target "
     "whose nearest reachable phase is more than 1 deg away cannot meet the threshold (the 'best possible' column).")]
 rows, grid_gens, infeasible = [], [], []
 for name, df in tables.items():
@@ -73,7 +73,7 @@ for name, df in tables.items():
 rows += [
     dict(quantity="max generations per feasible thesis-grid target", thesis=THESIS_MAX_GENERATIONS,
          ours=int(max(grid_gens)), match="yes" if max(grid_gens) <= THESIS_MAX_GENERATIONS else "no", better="lower",
-         note="infeasible at h = 2 ms (run to max generations): " + (", ".join(infeasible) or "none")),
+         note=f"infeasible at h = {h * 1000:g} ms (run to max generations): " + (", ".join(infeasible) or "none")),
     dict(quantity="mean generations per feasible thesis-grid target", thesis=THESIS_MEAN_GENERATIONS,
          ours=round(float(np.mean(grid_gens)), 2),
          match="yes" if np.mean(grid_gens) <= THESIS_MEAN_GENERATIONS else "no", better="lower"),

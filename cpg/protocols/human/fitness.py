@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.model.network import DEFAULT_H
 from cpg.readout.angles import summed_sample, summed_signals
 from cpg.readout.filter import lowpass_members
 from cpg.readout.scaling import apply_scale, calibrate, divisors
@@ -121,7 +122,7 @@ class ControllerFitness:
     hco: HalfCentre
     target: Target
     survivors: tuple[str, ...] = MOTOR_NEURONS
-    h: float = 0.002
+    h: float = DEFAULT_H
     window: Window = field(init=False, repr=False)
 
     def __post_init__(self):
