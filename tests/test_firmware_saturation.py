@@ -138,6 +138,7 @@ def test_saturated_state_gives_the_same_commands_on_every_target(tmp_path, monke
     expected = build.host_checksum(np.round(cmd * 65536).astype(np.int64))
     for result in (build.run_cortex_m3(d), build.run_avr(d)):
         assert result.ticks == ticks and result.checksum == expected, result.target
+        assert result.saturations == host.saturations(), result.target  # the chip's own counter
 
 
 @pytest.mark.parametrize("v,e,want", [

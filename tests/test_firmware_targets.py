@@ -66,6 +66,7 @@ def test_every_target_computes_the_hosts_commands_over_two_periods(exported, tmp
         assert result.ticks == ticks, result.target
         assert result.checksum == expected, result.target
         assert result.spikes == len(spikes), result.target
+        assert result.saturations == 0, result.target  # stock controllers: never (tests/test_firmware_saturation.py)
 
 
 def test_a_second_make_has_nothing_to_redo_and_a_changed_source_does(exported):

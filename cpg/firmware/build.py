@@ -81,17 +81,19 @@ class BenchResult:
     checksum: int
     spikes: int
     unit: str
+    saturations: int = 0  # the fixed build's saturated adds/products of v, G or the filter over the run
 
 
-_LINE = re.compile(r"ticks=(\d+) sum=(\d+) max=(\d+) first=(\d+) check=(\d+) spikes=(\d+)")
+_LINE = re.compile(r"ticks=(\d+) sum=(\d+) max=(\d+) first=(\d+) check=(\d+) spikes=(\d+)(?: saturations=(\d+))?")
 
 
 def _parse(target: str, text: str, scale: float, unit: str) -> BenchResult:
     m = _LINE.search(text)
     if not m:
         raise UserError(f"{target} bench printed no result line: {text.strip()[-200:]!r}")
-    ticks, total, worst, first, check, spikes = (int(x) for x in m.groups())
-    return BenchResult(target, ticks, total * scale / ticks, worst * scale, first * scale, check, spikes, unit)
+    ticks, total, worst, first, check, spikes, saturations = (int(x or 0) for x in m.groups())
+    return BenchResult(target, ticks, total * scale / ticks, worst * scale, first * scale, check, spikes, unit,
+                       saturations)
 
 
 def run_cortex_m3(out_dir: str | Path, timeout_s: float = 600) -> BenchResult:

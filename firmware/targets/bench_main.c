@@ -83,6 +83,12 @@ int main(void)
     p = put_u64(p, check);
     p = put_str(p, " spikes=");
     p = put_u64(p, spikes);
+    p = put_str(p, " saturations=");   /* the fixed build's count of saturated adds/products (cpg_fixed.h) */
+#if defined(CPG_FORMAT_FIXED)
+    p = put_u64(p, state.saturations);
+#else
+    p = put_u64(p, 0);
+#endif
     p = put_str(p, "\n");
     *p = 0;
     bench_print(line);
