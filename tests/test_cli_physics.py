@@ -115,3 +115,11 @@ def test_a_failing_recording_leaves_no_output(tmp_path, capsys, monkeypatch):
     assert main(["physics", str(HUMAN), "--out", str(out), "--duration", "1.2", "--frequency", "1.5"]) == 1
     assert "No space left on device" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]  # no gif, no verdict, no half recording
+
+
+def test_runs_from_another_directory(tmp_path, capsys, monkeypatch):
+    """The config and its relative data paths are found from the checkout when the cwd has none."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["physics", str(HUMAN), "--out", "o", "--duration", "1.2", "--frequency", "1.5", "--no-video",
+                 "--no-record"]) == 0
+    assert json.loads((tmp_path / "o" / "verdict.json").read_text())["simulated_s"] > 1.0

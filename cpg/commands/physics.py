@@ -52,26 +52,34 @@ def add_arguments(parser) -> None:
     add_recording_arguments(parser)
 
 
-def _config(path: str | None) -> dict:
+def _config(path: str | None) -> tuple[dict, Path]:
+    """The config's physics section and the project directory its relative paths start from.
+
+    Default: config/config.yaml of the current directory, else of the checkout this package runs
+    from (an editable install), so the command works from any directory of a clone.
+    """
     from cpg.io.config import DEFAULT_CONFIG
+    from cpg.protocols.config import load_config  # the schema and the cross checks
 
-    try:  # the checked reader (schema + cross checks) moves from cpg.io.config to cpg.protocols.config
-        from cpg.protocols.config import load_config
-    except ImportError:
-        from cpg.io.config import load_config
+    if path:
+        file = Path(path)
+        if not file.is_file():
+            raise UsageError(f"--config: {file} is not a file")
+    else:
+        checkout = Path(__file__).resolve().parents[2]
+        file = next((f for f in (Path(DEFAULT_CONFIG), checkout / DEFAULT_CONFIG) if f.is_file()), None)
+        if file is None:
+            raise UsageError(f"--config: no {DEFAULT_CONFIG} here or in {checkout}; give the config file")
+    # the pipeline's paths are relative to the project directory (the config file's parent's parent)
+    return load_config(file)["physics"], file.resolve().parent.parent
 
-    file = Path(path or DEFAULT_CONFIG)
-    if not file.is_file():
-        option = "--config" if path else f"--config (default {DEFAULT_CONFIG}, from the project directory)"
-        raise UsageError(f"{option}: {file} is not a file")
-    return load_config(file)["physics"]
 
-
-def _data_file(cfg: dict, key: str) -> Path:
+def _data_file(cfg: dict, key: str, project: Path) -> Path:
     path = Path(cfg[key])
-    if not path.is_file():
-        raise UserError(f"physics.{key}: {path} is not a file (run from the project directory or give --config)")
-    return path
+    for candidate in (path, project / path):
+        if candidate.is_file():
+            return candidate
+    raise UserError(f"physics.{key}: {path} is not a file (neither here nor in {project})")
 
 
 def measured_frequency_hz(angles_deg: np.ndarray, tick_s: float) -> float | None:
@@ -115,8 +123,8 @@ def run(args) -> int:
     recs = recordings(args, out, NAME)
     if args.duration is not None and args.duration > MAX_DURATION_S:
         raise UsageError(f"--duration {args.duration:g} s is longer than {MAX_DURATION_S:g} s; is it in ms?")
-    cfg = _config(args.config)
-    geometry, servo_table = _data_file(cfg, "geometry"), _data_file(cfg, "servos")
+    cfg, project = _config(args.config)
+    geometry, servo_table = _data_file(cfg, "geometry", project), _data_file(cfg, "servos", project)
     ctl = load_controller(args.controller)
 
     import os
