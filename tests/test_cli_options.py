@@ -83,6 +83,16 @@ def test_one_option_name_has_one_meaning():
     assert seen["--number-format"] == {NUMBER_FORMATS}
 
 
+def test_one_option_name_shows_one_placeholder():
+    """`--duration S` and `--out DIR` read the same in every command's usage line."""
+    seen: dict[str, set] = {}
+    for _, _, action in _options():
+        if action.option_strings and action.nargs != 0 and not isinstance(action, DeprecatedAlias):
+            seen.setdefault(action.option_strings[0], set()).add(str(action.metavar))
+    assert {name: m for name, m in seen.items() if len(m) > 1} == {}
+    assert seen["--duration"] == {"S"} and seen["--out"] == {"DIR"}
+
+
 def test_number_format_values_are_the_backends_and_the_firmwares():
     from cpg.firmware.export import FORMATS
     from cpg.sim.backends import DTYPES

@@ -37,7 +37,7 @@ CHUNK_TICKS = 500
 
 def add_arguments(parser) -> None:
     parser.add_argument("controller", help="controller file, or a network file with meta.joints (or --joints)")
-    parser.add_argument("--duration", type=positive_seconds, required=True, help="run length in s (whole ticks)")
+    parser.add_argument("--duration", type=positive_seconds, required=True, metavar="S", help="run length in s (whole ticks)")
     add_output_argument(parser)
     parser.add_argument("--joints", help="joint mapping YAML for a network file (overrides its meta.joints)")
     parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,

@@ -90,7 +90,7 @@ def add_arguments(parser) -> None:
     r.add_argument("--mode", required=True, choices=("table", "cpg"),
                    help="table: the robot plays a joint-angle table; cpg: the robot runs the controller on its chip")
     r.add_argument("plan", help="table mode: playback table CSV; cpg mode: controller file")
-    r.add_argument("--duration", type=_run_seconds, required=True, help=f"s (at most {MAX_RUN_S:g})")
+    r.add_argument("--duration", type=_run_seconds, required=True, metavar="S", help=f"run length in s (at most {MAX_RUN_S:g})")
     add_output_argument(r)
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)

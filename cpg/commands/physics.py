@@ -40,7 +40,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--pitch", choices=PITCHES, default="locked",
                         help="the pole's reading (docs/physics.md): locked holds the hips' pitch, free lets the robot "
                              "fall over in the sagittal plane (default locked)")
-    parser.add_argument("--duration", type=positive_seconds, default=None,
+    parser.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
                         help="simulated time in s (default: the config's physics.settle_s + "
                              "physics.verdict.min_strides periods, the pipeline's verdict run)")
     parser.add_argument("--frequency", type=positive_hz, default=None, metavar="HZ",

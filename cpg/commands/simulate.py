@@ -44,7 +44,7 @@ _TRACE_CHARS_PER_NEURON = 2 * 23
 
 def add_arguments(parser) -> None:
     parser.add_argument("network", help="network file (YAML or JSON)")
-    parser.add_argument("--duration", type=positive_seconds, required=True,
+    parser.add_argument("--duration", type=positive_seconds, required=True, metavar="S",
                         help="simulated time in s (steps 0 .. floor(T/h))")
     add_output_argument(parser)
     parser.add_argument("--traces", action="store_true",
