@@ -9,7 +9,7 @@ import pytest
 import cpg.protocols.sweeps as sweeps
 from cpg.errors import UserError
 from cpg.io.tables import read_table
-from cpg.search.ga import BreederGA, Search, Termination, Problem
+from cpg.search.ga import BreederGA, Search, Termination, Problem, search_from_settings
 from cpg.protocols.sweeps import Target
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,8 +128,9 @@ def test_seed_statistics_counts_success_and_generations():
     assert st["generations_median"].tolist() == [2.0, 5.0] and st["generations_max"].tolist() == [4, 10]
 
 
-def test_breeder_from_config_rejects_unknown_settings():
-    ga = sweeps.breeder_from_config({"ga": {"population": 50}}, 1.0, 10)
+def test_search_from_settings_rejects_unknown_settings():
+    ga = search_from_settings({"population": 50}, 1.0, 10)
     assert ga.algorithm.population == 50 and ga.termination == Termination(1.0, 10)
-    with pytest.raises(UserError, match="unknown setting.*popsize"):
-        sweeps.breeder_from_config({"ga": {"popsize": 50}}, 1.0, 10)
+    assert search_from_settings(None, 1.0, 10).algorithm == BreederGA()
+    with pytest.raises(UserError, match=r"^stage1\.ga: unknown setting.*popsize"):
+        search_from_settings({"popsize": 50}, 1.0, 10, "stage1.ga")

@@ -24,7 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from cpg.robot import Geometry, Servo
-from cpg.search.ga import BreederGA, Search, Termination, Problem
+from cpg.search.ga import Problem, search_from_settings
 
 from .evaluate import evaluate_commands
 from .gaits import reshape_readout
@@ -71,7 +71,7 @@ def search_readout(sim: Simulator, base: Commands, frequency_hz: float, geo: Geo
     bounds = search["bounds"]
     problem = Problem(objective, GENES, lower=np.array([bounds[g][0] for g in GENES]),
                       upper=np.array([bounds[g][1] for g in GENES]))
-    ga = Search(BreederGA(**search["ga"]), Termination(-np.inf, int(search["max_generations"])))
+    ga = search_from_settings(search["ga"], -np.inf, int(search["max_generations"]), "physics.search.ga")
     result = ga.minimise(problem, np.ones(len(GENES)), seed)
     designs = {}
     for name, genes in (("kinematic", np.ones(len(GENES))), ("physics_ga", result.best_genes)):

@@ -20,6 +20,7 @@ from cpg.io.config import (
     read_layers, validate_schema,
 )
 from cpg.model.network import DEFAULT_H, t_reset_for
+from cpg.search.ga import THESIS_POPULATION
 
 
 #: A frequency needs at least this many simulation steps per period (a half-centre burst
@@ -152,7 +153,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
                 raise fail(["stage2", "sweeps", name, "frequencies_hz", i],
                            f"{f!r} Hz has no stage-1 oscillator: add it to stage1.extra_frequencies_hz")
     for section in ("stage1", "stage2"):
-        pop = config[section]["ga"].get("population", 200)
+        pop = config[section]["ga"].get("population", THESIS_POPULATION)
         slowest = min(grid) if section == "stage1" else min(
             [g for s in config["stage2"]["sweeps"].values()
              for g in (grid if s["frequencies_hz"] == "stage1" else s["frequencies_hz"])])

@@ -27,7 +27,7 @@ from cpg.errors import UserError
 from cpg.io.csv import write_csv
 from cpg.io.tables import read_table
 from cpg.model.network import DEFAULT_H
-from cpg.search.ga import HISTORY_FIELDS, BreederGA, Search, Termination, GAResult, Problem
+from cpg.search.ga import HISTORY_FIELDS, GAResult, Problem, Search, search_from_settings
 from cpg.search.objectives import STAGE1_GENES, STAGE2_GENES, oscillations, phases
 
 STAGE1_COLUMNS = ("frequency_hz", *STAGE1_GENES, "fitness_s2", "generations", "measured_frequency_hz")
@@ -35,12 +35,6 @@ STAGE2_COLUMNS = (
     "frequency_hz", "phase_deg", *STAGE2_GENES, "I23_scale", "fitness_deg2", "generations", "measured_phase_deg",
 )
 HISTORY_COLUMNS = ("frequency_hz", "phase_deg", *HISTORY_FIELDS)
-#: GA settings a config section may set under ``ga`` (the rest come from the stage).
-GA_SETTINGS = (
-    "population", "init_spread", "truncation", "recombination_extension",
-    "sigma_initial", "sigma_min", "sigma_max", "adapt_factor", "target_success", "sigma_spread", "elite_children",
-)
-
 Progress = Callable[[str], None]
 
 
@@ -312,15 +306,6 @@ def seed_statistics(per_seed: Mapping[int, pd.DataFrame], keys: Sequence[str], f
     }).reset_index()
 
 
-def breeder_from_config(section: Mapping[str, Any], threshold: float, max_generations: int) -> Search:
-    """A `Search` (breeder GA + its `Termination`) from a config section's ``ga`` mapping plus the stage's stop criteria."""
-    settings = dict(section.get("ga") or {})
-    unknown = sorted(set(settings) - set(GA_SETTINGS))
-    if unknown:
-        raise UserError(f"ga: unknown setting(s) {', '.join(unknown)}; allowed: {', '.join(GA_SETTINGS)}")
-    return Search(BreederGA(**settings), Termination(threshold, max_generations))
-
-
 # ---- from the pipeline config ------------------------------------------------------------------
 
 
@@ -339,7 +324,7 @@ def trial_from_csv(path: str | Path) -> np.ndarray:
 def run_stage1(stage1: Mapping[str, Any], seed: int, progress: Progress | None = None,
                ) -> tuple[list[TargetResult], list[TargetResult]]:
     """The stage-1 grid sweep, then the extra frequencies (config section ``stage1``)."""
-    ga = breeder_from_config(stage1, stage1["threshold_s2"], stage1["max_generations"])
+    ga = search_from_settings(stage1.get("ga"), stage1["threshold_s2"], stage1["max_generations"], "stage1.ga")
     kw = dict(h=stage1["h_s"], integrator=stage1["integrator"], bounds=_stage_bounds(stage1), progress=progress)
     grid = stage1_sweep(stage1["frequencies_hz"], trial_from_csv(stage1["trial_solution"]), ga,
                         sweep_rng(seed, "stage1"), **kw)
@@ -361,7 +346,7 @@ def run_stage2(name: str, stage2: Mapping[str, Any], stage1: Mapping[str, Any],
     if name not in stage2["sweeps"]:
         raise UserError(f"stage2.sweeps has no sweep {name!r} (have {', '.join(stage2['sweeps'])})")
     spec = stage2["sweeps"][name]
-    ga = breeder_from_config(stage2, stage2["threshold_deg2"], stage2["max_generations"])
+    ga = search_from_settings(stage2.get("ga"), stage2["threshold_deg2"], stage2["max_generations"], "stage2.ga")
     return stage2_sweep(
         sweep_targets(spec, stage1["frequencies_hz"]), oscillators, ga, sweep_rng(seed, name),
         i23_scale=float(spec["i23_scale"]), h=stage1["h_s"], integrator=stage1["integrator"],

@@ -30,8 +30,8 @@ docs/ga.md explains the design choices; in short:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from dataclasses import dataclass, field, fields
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -130,11 +130,15 @@ class Search:
         return self.algorithm.minimise(problem, trial, rng, self.termination)
 
 
+#: The thesis' GA population, the default of `BreederGA.population` (its one home).
+THESIS_POPULATION = 200
+
+
 @dataclass(frozen=True)
 class BreederGA:
     """Settings of the breeder GA (defaults: the thesis' population and spread, our breeder)."""
 
-    population: int = 200
+    population: int = THESIS_POPULATION
     init_spread: float = 5.0
     truncation: float = 0.1
     recombination_extension: float = 0.25
@@ -281,6 +285,20 @@ _RULES = {
     "sigma_spread": "a finite number >= 1 (1 = every child uses sigma itself)",
     "elite_children": "in [0, 1) (fraction of children that mutate the elite without recombination)",
 }
+
+
+#: The settings a config's ``ga`` mapping may give: every field of `BreederGA`.
+GA_SETTINGS = tuple(f.name for f in fields(BreederGA))
+
+
+def search_from_settings(settings: Mapping[str, Any] | None, threshold: float, max_generations: int,
+                         where: str = "ga") -> Search:
+    """The one way to build a GA from config: `BreederGA(**settings)` (unknown keys refused by name) and its stop rule."""
+    settings = dict(settings or {})
+    unknown = sorted(set(settings) - set(GA_SETTINGS), key=str)
+    if unknown:
+        raise UserError(f"{where}: unknown setting(s) {', '.join(map(str, unknown))}; allowed: {', '.join(GA_SETTINGS)}")
+    return Search(BreederGA(**settings), Termination(threshold, max_generations))
 
 
 def _real(value) -> bool:

@@ -3,6 +3,7 @@
 import pandas as pd
 
 from cpg import reporting as rp
+from cpg.search.ga import THESIS_POPULATION
 from cpg.search.objectives import STAGE1_GENES
 from cpg.pipeline import setup
 from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
@@ -59,7 +60,7 @@ parts = [
         "OSCILLATIONS (docs/ga.md): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
         f"frequency in turn, each seeded by the previous frequency's best (behavioural memory), from the table10 "
         f"trial solution; stop at fitness < {threshold_text} s^2 or after {cfg['max_generations']} generations; "
-        f"population {cfg['ga'].get('population', 200)}, seed {smk.config['seed']}, integrator {cfg['integrator']}."),
+        f"population {cfg['ga'].get('population', THESIS_POPULATION)}, seed {smk.config['seed']}, integrator {cfg['integrator']}."),
     rp.comparison_table(rows),
     rp.figure(out.fig_sweep, "Figures 56-58 equivalent: measured vs desired frequency (x: the thesis' table12 "
               "replayed), parameter magnitudes, generations per frequency."),

@@ -8,7 +8,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from cpg.errors import UserError
-from cpg.search.ga import BreederGA, GAResult, Problem, Search, Termination
+from cpg.search.ga import GAResult, Problem, Search, search_from_settings
 from cpg.search.objectives import gene_array
 from cpg.protocols.human.network import (
     FILTER_GENES, GENE_NAMES, JOINTS, MOTOR_NEURONS, HalfCentre, _check_survivors, _gene, motor_gene_indices,
@@ -197,7 +197,7 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
     GA settings ``ga`` updated by ``refine_ga`` (the thesis protocol uses ``ga`` alone).
     """
     history: list[dict] = []
-    thesis_ga = Search(BreederGA(**protocol.ga), Termination(protocol.threshold, protocol.max_generations))
+    thesis_ga = search_from_settings(protocol.ga, protocol.threshold, protocol.max_generations, "human.ga")
 
     def run(part: str, genes, survivors, ga: Search) -> Optimised:
         res = optimise(ControllerFitness(hco, target, survivors), genes, ga, rng)
@@ -229,7 +229,8 @@ def evolve_joint(hco: HalfCentre, target: Target, initial: np.ndarray, protocol:
             f"{'kept' if r.accepted else 'reverted'}")
     refined = None
     if protocol.refine:
-        refine_ga = Search(BreederGA(**{**protocol.ga, **protocol.refine_ga}), Termination(protocol.refine_threshold, protocol.refine_generations))
+        refine_ga = search_from_settings({**protocol.ga, **protocol.refine_ga}, protocol.refine_threshold,
+                                         protocol.refine_generations, "human.refine.ga")
         spent = 0
         while True:
             for _ in range(protocol.refine_restarts):
