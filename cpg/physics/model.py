@@ -26,7 +26,8 @@ angle is the thesis' positive direction; knee joint = thesis knee - 180 deg):
   the floor.
 
 The servos are `<motor>` actuators: the driver (`cpg.physics.simulate`) computes each one's
-torque from the hobby-servo law (position loop, deadband and gear play, torque-speed line).
+torque from the hobby-servo law (position loop with the back-EMF velocity feedback, deadband and gear
+play, torque-speed line).
 The ``mount: stand`` variant welds the torso 0.5 m above the floor (a test stand for the servo
 and pendulum checks).
 """
