@@ -105,6 +105,19 @@ def test_python_mirrors_the_firmware_header():
         assert c[name] == getattr(p, name)
     assert {c[k] for k in c if k.startswith("ERR_")} == set(p.ERROR_NAMES)
     assert (c["LINK_PULSE_CENTRE_US"], c["LINK_PULSE_US_PER_DEG"]) == (p.PULSE_CENTRE_US, p.PULSE_US_PER_DEG)
+    assert (c["LINK_PULSE_MIN_US"], c["LINK_PULSE_MAX_US"]) == (p.PULSE_MIN_US, p.PULSE_MAX_US)
+
+
+def test_one_set_of_pulse_limits_the_hips_stops_at_the_nominal_mapping():
+    """The link and the firmware export check pulses against the same limits, which are the hips'
+    mechanical stops (+-90 deg about vertical, the link's LINK_MECH_*_CDEG) at 1500 us + 10 us/deg."""
+    from cpg.firmware.export import ServoCalibration
+
+    c = _c_constants()
+    hip_lo, hip_hi = (v / 100 for v in (-9000, 9000))  # centidegrees -> deg, typed from the thesis' +-90 deg
+    assert (p.PULSE_MIN_US, p.PULSE_MAX_US) == (1500 + 10 * hip_lo, 1500 + 10 * hip_hi) == (600, 2400)
+    assert (ServoCalibration().min_us, ServoCalibration().max_us) == (p.PULSE_MIN_US, p.PULSE_MAX_US)
+    assert c["LINK_PULSE_MIN_US"] == 600 and c["LINK_PULSE_MAX_US"] == 2400
     assert (c["LINK_ADC_CENTRE"], c["LINK_ADC_MAX"], c["LINK_ADC_SPAN_DEG"]) == (p.ADC_CENTRE, p.ADC_MAX, p.ADC_SPAN_DEG)
 
 

@@ -34,7 +34,7 @@ def export_and_build(controller, fmt: str, out_dir: str | Path, cfg: dict, sourc
     """Export, then make every configured target whose tools exist; returns (and writes) the status."""
     fixed = FixedSettings(cfg["headroom"], cfg["min_v_resolution"], cfg["min_filter_bits"])
     servo = cfg["servo"]
-    cal = ServoCalibration(servo["centre_us"], servo["us_per_deg"], servo["min_us"], servo["max_us"])
+    cal = ServoCalibration(servo["centre_us"], servo["us_per_deg"])
     status = {"format": fmt, "built": [], "not_built": {}, "refused": None}
     out = Path(out_dir)
     check_range_run(controller, fmt, cfg["range_run_s"], measure=False)  # a bad config fails the job

@@ -32,6 +32,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.firmware import fixed as fx
 from cpg.firmware.ranges import measure_ranges, term_arrays
+from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG
 from cpg.sim.backends import make_instance
 
 FORMATS = ("fixed", "float32", "float64")
@@ -61,10 +62,10 @@ class ServoCalibration:
     """Angle -> pulse: per-joint tables of (angle_deg, pulse_us) points, else a line through
     centre_us at the middle of the joint's limits with us_per_deg (a placeholder until measured)."""
 
-    centre_us: float = 1500.0
-    us_per_deg: float = 10.0
-    min_us: int = 500
-    max_us: int = 2500
+    centre_us: float = float(PULSE_CENTRE_US)
+    us_per_deg: float = float(PULSE_US_PER_DEG)
+    min_us: int = PULSE_MIN_US  # the servos' pulse limits (cpg.robot.servos): every point must lie inside
+    max_us: int = PULSE_MAX_US
     tables: Mapping[str, Sequence[Sequence[float]]] = field(default_factory=dict)
 
     def points(self, joint) -> list[tuple[float, int]]:

@@ -11,6 +11,8 @@ import binascii
 import struct
 from dataclasses import dataclass
 
+from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG  # noqa: F401
+
 PROTOCOL_VERSION = 1
 JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
 MAX_BODY = 240
@@ -54,8 +56,8 @@ def param_home(joint: int) -> int:
     return 0x30 + joint
 
 
-# angles (docs/protocol.md, "Angles")
-PULSE_CENTRE_US, PULSE_US_PER_DEG, PULSE_MIN_US, PULSE_MAX_US = 1500, 10, 600, 2400
+# angles (docs/protocol.md, "Angles"); the pulse mapping and its limits are the servos' own
+# (PULSE_CENTRE_US, PULSE_US_PER_DEG, PULSE_MIN_US, PULSE_MAX_US from cpg.robot.servos, their one home)
 ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG = 512, 1023, 270
 NEUTRAL_DEG = (0.0, 135.0, 0.0, 135.0)  # joint angle at a 1500 us pulse (and at ADC 512)
 HOME_DEG = (0.0, 180.0, 0.0, 180.0)  # the stopped pose: straight legs

@@ -346,12 +346,10 @@ properties:
       servo:
         type: object
         additionalProperties: false
-        required: [centre_us, us_per_deg, min_us, max_us]
+        required: [centre_us, us_per_deg]
         properties:
           centre_us: {type: number, minimum: 0}
           us_per_deg: {type: number}
-          min_us: {type: integer, minimum: 0, maximum: 65535}
-          max_us: {type: integer, minimum: 0, maximum: 65535}
       budget:
         type: object
         additionalProperties: false

@@ -15,6 +15,15 @@ from pathlib import Path
 from cpg.errors import UserError
 
 JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
+#: The nominal angle -> pulse mapping of the RedBot's servos: 1500 us at a joint's neutral, 10 us
+#: per degree (docs/protocol.md, "Angles"), until a calibration replaces it.
+PULSE_CENTRE_US, PULSE_US_PER_DEG = 1500, 10
+#: The pulses the servos may be sent (us), the one home of these limits: 1500 +- 900 us is +-90 deg
+#: at the nominal mapping, the hips' mechanical stops (thesis: hips +-90 deg about vertical; the
+#: knees' 60 .. 180 deg lie inside). The 500 .. 2500 us that generic hobby servos accept would drive
+#: a joint into its stop and stall its servo. The C link clamps to the same numbers
+#: (firmware/link/protocol.h LINK_PULSE_MIN_US / LINK_PULSE_MAX_US).
+PULSE_MIN_US, PULSE_MAX_US = 600, 2400
 #: supply voltage -> the column suffix table01 uses for it
 _SUPPLIES = {4.8: "4p8V", 6.0: "6V"}
 
