@@ -32,3 +32,19 @@ def test_simulate_and_angles_write_the_same_spikes_csv(tmp_path, capsys):
     assert len(simulated) > 4
     pd.testing.assert_frame_equal(simulated, ticked)
     assert (simulated.time_s == simulated.step * data["network"]["h"]).all()
+
+
+def test_angles_csv_has_the_pipelines_command_table_columns(tmp_path, capsys):
+    """`cpg angles` writes the columns of `RunResult.table` (the pipeline's gait CSVs), value for value."""
+    from cpg.model.controller import load_controller
+    from cpg.sim.backends import make_instance
+
+    human = CONTROLLER.with_name("human_combined_controller.yaml")
+    assert main(["angles", str(human), "--duration", "12", "--out", str(tmp_path), "--no-record"]) == 0
+    capsys.readouterr()
+    written = pd.read_csv(tmp_path / "angles.csv")
+    ctl = load_controller(human)
+    table = pd.DataFrame(make_instance(ctl, "numba").run(600).table(ctl.joint_names))  # 12 s of 20 ms ticks
+    assert list(written.columns) == list(table.columns) == ["tick", "time_s", "left_hip_deg", "left_knee_deg",
+                                                            "right_hip_deg", "right_knee_deg"]
+    pd.testing.assert_frame_equal(written, table, check_exact=True)  # crosses the 500-tick chunks of the command
