@@ -241,6 +241,8 @@ def run(args) -> int:
     if args.hw_command == "finalise":
         from ..hardware.session import finalise
 
-        print("wrote " + ", ".join(finalise(Path(args.run_dir))))
+        with Progress.status(f"rebuilding the recordings of {args.run_dir} from its journal"):
+            files = finalise(Path(args.run_dir))
+        print("wrote " + ", ".join(files))
         return 0
     return {"run": _run, "calibrate": _calibrate, "compare": _compare, "virtual": _virtual}[args.hw_command](args)
