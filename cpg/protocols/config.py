@@ -32,6 +32,8 @@ MIN_FREQUENCY_HZ = 0.01
 #: Largest number of cells (members x steps x neurons) one simulation call may allocate,
 #: as a fraction of the machine's memory (raster 1 byte per cell, traces 16).
 MEMORY_FRACTION = 0.5
+#: Bytes per neuron and step of a run that keeps its traces: the raster's uint8 and v, g in float64.
+TRACE_BYTES_PER_NEURON_STEP = 1 + 8 + 8
 
 
 def validate_config(config: Mapping[str, Any], schema_path: str | Path = DEFAULT_SCHEMA,
@@ -134,7 +136,8 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
         d = hc[key]["duration_s"]
         if _steps(d, h) < MIN_STEPS_PER_PERIOD:
             raise fail(["half_centre", key, "duration_s"], f"{d!r} s is fewer than {MIN_STEPS_PER_PERIOD} steps")
-        fits(["half_centre", key, "duration_s"], _steps(d, h) * 2 * 17, f"a {d!r} s run with traces")
+        fits(["half_centre", key, "duration_s"], _steps(d, h) * 2 * TRACE_BYTES_PER_NEURON_STEP,
+             f"a {d!r} s run with traces")
     ordered_bounds("stage1")
     ordered_bounds("stage2")
 
@@ -163,7 +166,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     for i, f in enumerate(can["frequencies_hz"]):
         frequency(["canonical", "frequencies_hz", i], f)
         periods = can["settle_periods"] + max(can["output_periods"], can["check_periods"])
-        fits(["canonical", "frequencies_hz", i], _steps(periods / f, h) * 14 * 17,
+        fits(["canonical", "frequencies_hz", i], _steps(periods / f, h) * 14 * TRACE_BYTES_PER_NEURON_STEP,
              f"{periods} periods at {f:g} Hz")
     fc2 = can["filter_tuning"]["fc2_hz"]
     if not fc2["min"] <= fc2["max"]:
@@ -183,7 +186,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     # recordings and the gait cycle
     periods = config["recording"]["periods"]
     slowest = min(grid + list(can["frequencies_hz"]))
-    fits(["recording", "periods"], _steps(periods / slowest, h) * 14 * 17,
+    fits(["recording", "periods"], _steps(periods / slowest, h) * 14 * TRACE_BYTES_PER_NEURON_STEP,
          f"{periods!r} recorded periods at {slowest:g} Hz")
     n = config["gait"]["samples_per_cycle"]
     fits(["gait", "samples_per_cycle"], n * 8 * 12, f"{n} samples per cycle")
@@ -208,7 +211,8 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     tick = config["controller"]["servo_tick_s"]
     if tick < h or abs(tick / h - round(tick / h)) > 1e-9:
         raise fail(["controller", "servo_tick_s"], f"{tick!r} s is not a whole number of {h:g} s steps")
-    fits(["human", "combined", "periods"], _steps(hu["combined"]["periods"] / f, h) * 20 * 17,
+    fits(["human", "combined", "periods"],
+         _steps(hu["combined"]["periods"] / f, h) * 20 * TRACE_BYTES_PER_NEURON_STEP,
          f"{hu['combined']['periods']} periods at {f:g} Hz")
     _check_firmware(config, fail, h)
     _check_physics(config, fail)
