@@ -41,7 +41,7 @@ def fixture_controllers() -> list:
     which controller files now refuse, but the equations take)."""
     from cpg.model.controller import Controller, JointReadout
     from cpg.model.network import network_from_dict
-    from cpg.readout.filter import FilterParams
+    from cpg.model.readout import FilterParams
 
     out = []
     for name, d in json.loads(CONTROLLERS.read_text()).items():
@@ -281,7 +281,7 @@ def _driven_pair(a0: float) -> "Controller":  # noqa: F821
     """N0 (no incoming link, tonic input a0) inhibits N1; one joint reads both."""
     from cpg.model.controller import Controller, JointReadout
     from cpg.model.network import Connection, Network, Neuron
-    from cpg.readout.filter import FilterParams
+    from cpg.model.readout import FilterParams
 
     net = Network((Neuron("N0", vthresh=0.4, a=a0, b=50.0, ginc=0.03, d=-25.94, tau=1.6251),
                    Neuron("N1", vthresh=0.4, a=30.0, b=50.0, ginc=0.03, d=-25.94, tau=1.6251, t_reset=0.3)),
@@ -348,7 +348,7 @@ def test_the_input_term_adds_in_the_same_order_in_the_oracle_and_the_compiled_eq
     order of these additions gives another number, with two drivers that fire in every step."""
     from cpg.model.controller import Controller, JointReadout
     from cpg.model.network import Connection, Network, Neuron
-    from cpg.readout.filter import FilterParams
+    from cpg.model.readout import FilterParams
 
     w0, w1, i_ext, a = -2.76, -2.57, 1.84, 0.1
     orders = {a + ((w0 + w1) + i_ext), a + ((i_ext + w0) + w1), (a + i_ext) + (w0 + w1), (a + (w0 + w1)) + i_ext}

@@ -3,7 +3,8 @@ import pytest
 from scipy.signal import lfilter
 
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
+from cpg.model.readout import FilterParams
+from cpg.readout.filter import lowpass, power_spectrum, ripple, scale, suggest_fc1
 
 H = 0.002
 

@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams, lowpass, scale
+from cpg.model.readout import FilterParams
+from cpg.readout.filter import lowpass, scale
 from cpg.gait import GaitCycle
 from cpg.protocols.human import (
     GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,

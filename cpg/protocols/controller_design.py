@@ -23,7 +23,8 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.model.controller import SERVO_TICK_S, Controller, JointReadout
 from cpg.model.network import Network
-from cpg.readout.angles import Joint, JointMapping, joint_signals
+from cpg.model.readout import Joint, JointMapping
+from cpg.readout.angles import joint_signals
 from cpg.readout.filter import lowpass
 from cpg.readout.scaling import apply_scale, calibrate
 from cpg.sim.backends import make_instance

@@ -27,9 +27,9 @@ import numpy as np
 
 from cpg.analysis.bursts import burst_onsets
 from cpg.analysis.gait import fundamental_phase_deg
-from cpg.model.readout import Joint
 from cpg.errors import UserError
-from cpg.readout.filter import FilterParams, lowpass, ripple, scale
+from cpg.model.readout import FilterParams, Joint
+from cpg.readout.filter import lowpass, ripple, scale
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@ import json
 
 import numpy as np
 
-from cpg.readout.filter import FilterParams, lowpass, power_spectrum, ripple, scale, suggest_fc1
+from cpg.model.readout import FilterParams
+from cpg.readout.filter import lowpass, power_spectrum, ripple, scale, suggest_fc1
 from cpg.protocols.half_centre import hco_cycles, table07_network
 from cpg.sim.kernel import simulate
 from cpg.pipeline import setup
