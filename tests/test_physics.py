@@ -332,3 +332,16 @@ def test_physics_recording_round_trip(sim, tmp_path):
     np.testing.assert_array_equal(switches["left_foot"], (traj.normal_force_n[ticks, 0] > 0.1).astype(float))
     assert set(np.unique(switches["right_foot"])) <= {0.0, 1.0}
     np.testing.assert_allclose(rec.scalars["/physics/body"].values["pitch_deg"], np.degrees(traj.pitch_rad[ticks]))
+    # the standard channels (foxglove.JointStates, as rerun's MCAP importer decodes them): reached angles with
+    # the servo torques as efforts on /joints/measured, the commands on /joints/commanded, in radians
+    from test_record_foxglove import rerun_messages
+
+    for topic, source in (("/joints/measured", traj.joint_deg), ("/joints/commanded", traj.command_deg)):
+        rows = rerun_messages(tmp_path / "run.mcap", topic)
+        assert len(rows) == len(rec.joints.t)
+        for row, deg, torque in zip(rows[::7], source[ticks][::7], traj.torque_nm[ticks][::7]):
+            (message,) = row["foxglove.JointStates:message"]
+            for k, joint in enumerate(message["joints"]):
+                assert joint["name"] == JOINTS[k]
+                assert joint["position"] == pytest.approx(np.radians(deg[k]), rel=1e-12)
+                assert joint["effort"] == (torque[k] if topic == "/joints/measured" else None)

@@ -41,7 +41,9 @@ def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str
     legs = {leg: traj.points_xz[:n, k] for k, leg in enumerate(LEGS)}
     with Recorder(mcap_path, rrd_path, source="physics", metadata=metadata) as rec:
         rec.log_stick_figure(t, legs)
-        rec.log_joint_angles(t, {j: traj.joint_deg[at, k] for k, j in enumerate(JOINTS)})
+        rec.log_joint_angles(t, {j: traj.joint_deg[at, k] for k, j in enumerate(JOINTS)},
+                             effort_nm={j: traj.torque_nm[at, k] for k, j in enumerate(JOINTS)})
+        rec.log_joint_states(t, "commanded", {j: traj.command_deg[at, k] for k, j in enumerate(JOINTS)})
         rec.log_scalars(t, "commands", {j: traj.command_deg[at, k] for k, j in enumerate(JOINTS)}, units="deg")
         rec.log_scalars(t, "torques", {j: traj.torque_nm[at, k] for k, j in enumerate(JOINTS)}, units="N m")
         contacts = {}
