@@ -53,7 +53,10 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="cpg",
-        description="Spiking CPGs for the RedBot biped: simulate network files and turn their spikes into joint angles.",
+        description="Spiking CPGs for the RedBot biped: simulate network files, run controllers into joint angles, "
+                    "in the contact model, as C firmware and on the (virtual) robot.",
+        epilog="Every command takes --help. One name per concept in all of them: --out DIR, --duration S, "
+               "--number-format float64|float32|fixed, --mcap/--rrd/--no-record.",
     )
     parser.add_argument("--version", action="version", version=f"cpg {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
