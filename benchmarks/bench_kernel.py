@@ -11,6 +11,12 @@ from git) runs the same workload in the same run, repeats interleaved: their rat
 a shared, noisy machine can still compare with that issue's 128k evaluations/s. Also measured, each in a fresh process: numba compile time
 (first call with an empty NUMBA_CACHE_DIR) and cached-load time (first call, warm cache).
 
+Roofline (issue 24): the floating-point operations of one neuron-step counted from cpg/sim/equations.py
+(`FLOPS_PER_NEURON_STEP`), times the neuron-steps an evaluation simulates, against one core's peak measured
+here by two small numba loops compiled as the kernel is (vectorised, no FMA): multiply/add FLOP/s and
+divisions/s (the RK4 of dg/dt = -g / tau divides four times a step). The ceiling is the slower of the two
+for an evaluation's mix; the report gives the fraction of it reached, per thread count.
+
 Writes reports/benchmarks/kernel.json and kernel.md. Timings are wall-clock (``--cpu-time``: CPU time), best and
 median of several repeats; the load average is recorded because the machine may be shared.
 """
@@ -156,6 +162,84 @@ def time_oracle(oscillator, genes) -> tuple[float, int]:
     return len(sample) / (CLOCK() - t0), mismatches
 
 
+#: Floating-point operations of one simulated neuron-step (cpg/sim/equations.py, split integrator, no spike):
+#: input_current 1 add; rk4_step: dv_dt (a + I - b v - g (v - d): 2 mul, 4 add/sub) at 4 stages = 24,
+#: the stage points v0 + half k1, v0 + half k2, v0 + h k3 = 6, dg_dt (-g / tau: 1 division, the sign flip
+#: not counted) at 4 stages = 4, its stage points = 6, each combination x0 + sixth (k1 + 2 k2 + 2 k3 + k4)
+#: = 7, twice = 14; fire: t_fire + h = 1 (its two comparisons not counted). Of the 56, 4 are divisions.
+FLOPS_PER_NEURON_STEP = {"mul_add_sub": 52, "div": 4}
+
+
+@numba.njit(error_model="numpy")
+def _peak_mul_add(y, rounds):  # pragma: no cover - compiled
+    """Independent multiply-add chains, vectorised by LLVM (as numba compiles: no FMA): the mul/add peak."""
+    a, b = 0.999999, 1e-7
+    n = y.shape[1]
+    for _ in range(rounds):
+        for i in range(n):
+            x0 = y[0, i]; x1 = y[1, i]; x2 = y[2, i]; x3 = y[3, i]  # noqa: E702
+            for _k in range(4):
+                x0 = x0 * a + b; x1 = x1 * a + b; x2 = x2 * a + b; x3 = x3 * a + b  # noqa: E702
+            y[0, i] = x0; y[1, i] = x1; y[2, i] = x2; y[3, i] = x3  # noqa: E702
+    return 32 * n * rounds
+
+
+@numba.njit(error_model="numpy")
+def _peak_div(y, t, rounds):  # pragma: no cover - compiled
+    """Independent division chains, vectorised: the division peak (dg/dt = -g / tau divides four times a step)."""
+    n = y.shape[1]
+    for _ in range(rounds):
+        for i in range(n):
+            c = t[i]
+            x0 = y[0, i]; x1 = y[1, i]; x2 = y[2, i]; x3 = y[3, i]  # noqa: E702
+            for _k in range(2):
+                x0 = x0 / c; x1 = x1 / c; x2 = x2 / c; x3 = x3 / c  # noqa: E702
+            y[0, i] = x0; y[1, i] = x1; y[2, i] = x2; y[3, i] = x3  # noqa: E702
+    return 8 * n * rounds
+
+
+def peak_rates(repeats: int = 5) -> dict:
+    """One core's measured peak: float64 multiply/add FLOP/s and divisions/s (best of `repeats`, CPU time)."""
+    y, t = np.full((4, 64), 1.0), np.full(64, 1.0000001)
+    rates = {}
+    for name, f, args in (("mul_add_flops_per_s", _peak_mul_add, (y, 100000)), ("div_per_s", _peak_div, (y, t, 20000))):
+        f(*args[:-1], 2)
+        best = 0.0
+        for _ in range(repeats):
+            t0 = time.process_time()
+            n = f(*args)
+            best = max(best, n / max(time.process_time() - t0, 1e-9))
+        rates[name] = best
+    asm = list(_peak_mul_add.inspect_asm().values())[0]
+    rates["vectorised"] = "vmulpd\t%ymm" in asm and "vfmadd" not in asm
+    return rates
+
+
+def roofline(rate_evals_per_s: float, threads: int, mean_steps: float, shared_steps_per_member: float, peak: dict) -> dict:
+    """FLOPs per evaluation and the fraction of the machine's measured peak that `rate_evals_per_s` reaches.
+
+    The peak of `threads` cores is `threads` times one core's (measured alone: on a shared machine a
+    two-thread peak measures the other jobs as much as the cores).
+    """
+    steps = mean_steps + shared_steps_per_member
+    flops = sum(FLOPS_PER_NEURON_STEP.values()) * steps
+    divs = FLOPS_PER_NEURON_STEP["div"] * steps
+    mul_add = FLOPS_PER_NEURON_STEP["mul_add_sub"] * steps
+    # the two kinds run on different units: the slower one bounds an evaluation
+    per_core_ceiling = 1.0 / max(mul_add / peak["mul_add_flops_per_s"], divs / peak["div_per_s"])
+    return {
+        "flops_per_neuron_step": FLOPS_PER_NEURON_STEP, "neuron_steps_per_evaluation": steps,
+        "flops_per_evaluation": flops, "threads": threads,
+        "achieved_flops_per_s": flops * rate_evals_per_s,
+        "peak_mul_add_flops_per_s": peak["mul_add_flops_per_s"] * threads, "peak_div_per_s": peak["div_per_s"] * threads,
+        "fraction_of_mul_add_peak": mul_add * rate_evals_per_s / (peak["mul_add_flops_per_s"] * threads),
+        "fraction_of_div_peak": divs * rate_evals_per_s / (peak["div_per_s"] * threads),
+        "ceiling_evals_per_s": per_core_ceiling * threads,
+        "fraction_of_ceiling": rate_evals_per_s / (per_core_ceiling * threads),
+        "peak_vectorised_without_fma": peak["vectorised"],
+    }
+
+
 FIRST_CALL = """
 import time, sys
 t0 = time.perf_counter()
@@ -231,6 +315,8 @@ def main() -> int:
     params, weights = stage2_arrays(pops[0], oscillator, F)
     steps = simulate_population(params, weights, 2001, watch=Watch(SEQUENCE, (CAPTURE,), 2)).steps_run
     best, median = max(kernel), statistics.median(kernel)
+    peak = peak_rates()
+    shared_steps = 2 * steps_for(2 / F, 0.002) / POPULATION  # CPG1 and CPG2, simulated once per population
     result = {
         "workload": {
             "objective": "stage-2 PHASES", "frequency_hz": F, "phase_deg": PHASE, "population": POPULATION,
@@ -252,6 +338,8 @@ def main() -> int:
         "oracle_fitness_mismatches": mismatches,
         "speedup_vs_oracle": {"best": best / oracle_rate, "median": median / oracle_rate},
         "targets": {"evals_per_s": 100000, "speedup": 300},
+        "roofline": roofline(best, threads, float(steps.mean()), shared_steps, peak),
+        "roofline_1_thread": roofline(max(kernel_1), 1, float(steps.mean()), shared_steps, peak),
         "numba_compile_s": cold[1], "numba_cached_load_s": warm[1],
         "import_s": {"cold_cache": cold[0], "warm_cache": warm[0]},
         "load_average_before": load_before, "load_average_after": os.getloadavg(),
@@ -282,6 +370,24 @@ def baseline_rows(r: dict) -> str:
                    f"{ISSUE_BASELINE_EVALS_PER_S:,} |\n")
 
 
+def roofline_rows(r: dict) -> str:
+    """FLOPs per evaluation, the measured peak and the fraction of it reached (absent in reports written before)."""
+    if "roofline" not in r:
+        return ""
+    rows = ""
+    for q in (r["roofline"], r["roofline_1_thread"])[: 1 if r["kernel_threads"] == 1 else 2]:
+        rows += (f"| roofline, {q['threads']} thread(s): achieved / measured mul-add peak, GFLOP/s | "
+                 f"{q['achieved_flops_per_s'] / 1e9:.1f} / {q['peak_mul_add_flops_per_s'] / 1e9:.1f} "
+                 f"({100 * q['fraction_of_mul_add_peak']:.0f}% of mul-add, {100 * q['fraction_of_div_peak']:.0f}% of "
+                 f"division peak) | |\n"
+                 f"| roofline, {q['threads']} thread(s): ceiling from the peaks, evaluations/s | "
+                 f"{q['ceiling_evals_per_s']:,.0f} ({100 * q['fraction_of_ceiling']:.0f}% reached) | |\n")
+    q = r["roofline"]
+    return (f"| FLOPs per evaluation ({sum(q['flops_per_neuron_step'].values())} per neuron-step, "
+            f"{q['flops_per_neuron_step']['div']} of them divisions; {q['neuron_steps_per_evaluation']:.0f} neuron-steps) | "
+            f"{q['flops_per_evaluation']:,.0f} | |\n" + rows)
+
+
 def markdown(r: dict) -> str:
     w = r["workload"]
     ok = lambda value, target: "meets" if value >= target else "BELOW"  # noqa: E731
@@ -303,7 +409,7 @@ before {r['load_average_before'][0]:.2f}, after {r['load_average_after'][0]:.2f}
 {baseline_rows(r)}| plain-Python oracle, evaluations/s ({r['oracle_sample']} members, same steps) | {r['oracle_evals_per_s']:,.2f} | |
 | speed-up kernel / oracle (best / median) | {s['best']:,.0f}x / {s['median']:,.0f}x | >= 300x ({ok(s['best'], 300)}) |
 | oracle fitness mismatches | {r['oracle_fitness_mismatches']} | 0 |
-| numba compile, first call, empty cache | {r['numba_compile_s']:.2f} s | |
+{roofline_rows(r)}| numba compile, first call, empty cache | {r['numba_compile_s']:.2f} s | |
 | first call, warm cache (cached load) | {r['numba_cached_load_s']:.2f} s | |
 | import cpg (cold / warm cache) | {r['import_s']['cold_cache']:.2f} / {r['import_s']['warm_cache']:.2f} s | |
 """
