@@ -19,11 +19,15 @@ import yaml
 
 from cpg.errors import UserError
 from cpg.io.yaml import read_yaml
+from cpg.model.inputs import Inputs, inputs_from_dict
 from cpg.model.network import Network, NetworkError, _plain, network_from_dict
 from cpg.model.readout import FilterParams
 
 FORMAT = "cpg-controller"
-FORMAT_VERSION = 1
+#: version 2 adds the optional `inputs` section (sensor inputs); a controller without inputs is
+#: written as version 1, so the files of the open-loop stages stay what they were
+FORMAT_VERSION = 2
+FORMAT_VERSIONS = (1, 2)
 #: The servo PWM period of the RedBot's servos: one command per joint per tick.
 SERVO_TICK_S = 0.020
 #: Longest servo tick a controller file may give (s): a hobby servo holds its position only while
@@ -119,6 +123,7 @@ class Controller:
     name: str = "controller"
     calibration: Mapping[str, Any] = field(default_factory=dict, compare=False)
     provenance: Mapping[str, Any] = field(default_factory=dict, compare=False)
+    inputs: Inputs | None = None  # sensor inputs (cpg.model.inputs); None: open loop
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -164,13 +169,15 @@ class Controller:
         net.pop("name", None)
         net.pop("meta", None)
         data: dict[str, Any] = {
-            "format": FORMAT, "format_version": FORMAT_VERSION, "name": self.name,
+            "format": FORMAT, "format_version": FORMAT_VERSION if self.inputs is not None else 1, "name": self.name,
             "servo_tick_s": float(self.servo_tick_s), "network": net,
             "readout": {"joints": [j.to_dict() for j in self.joints]},
             "startup": {"policy": self.startup},
         }
         if self.state is not None:
             data["startup"]["state"] = self.state.to_dict()
+        if self.inputs is not None:
+            data["inputs"] = self.inputs.to_dict()
         if self.calibration:
             data["calibration"] = _plain(self.calibration)
         if self.provenance:
@@ -264,10 +271,11 @@ def controller_from_dict(data: Any, source: str = "controller") -> Controller:
     if not is_controller_file(data):
         raise UserError(f"{source}: not a controller file (expected 'format: {FORMAT}')")
     version = data.get("format_version")
-    if version != FORMAT_VERSION:
-        raise UserError(f"{source}: format_version {version!r} is not supported (this cpg reads {FORMAT_VERSION})")
+    if isinstance(version, bool) or version not in FORMAT_VERSIONS:
+        raise UserError(f"{source}: format_version {version!r} is not supported (this cpg reads "
+                        f"{', '.join(map(str, FORMAT_VERSIONS))})")
     known = {"format", "format_version", "name", "servo_tick_s", "network", "readout", "startup", "calibration",
-             "provenance"}
+             "provenance"} | ({"inputs"} if version >= 2 else set())
     unknown = sorted(set(data) - known)
     if unknown:
         raise UserError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}")
@@ -299,8 +307,11 @@ def controller_from_dict(data: Any, source: str = "controller") -> Controller:
     for key in ("calibration", "provenance"):
         if data.get(key) is not None and not isinstance(data[key], Mapping):
             raise UserError(f"{source}: {key!r} must be a mapping")
+    inputs = None
+    if data.get("inputs") is not None:
+        inputs = inputs_from_dict(data["inputs"], source, net.names, [j.name for j in joints], tick)
     return Controller(net, joints, tick, policy, state, name,
-                      dict(data.get("calibration") or {}), dict(data.get("provenance") or {}))
+                      dict(data.get("calibration") or {}), dict(data.get("provenance") or {}), inputs)
 
 
 def load_controller(path: str | Path) -> Controller:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.model.inputs import Inputs, InputState, input_currents, input_names, input_plan, sensor_levels
 
 
 @dataclass
@@ -68,12 +69,30 @@ class InstanceBase:
 
     def __init__(self, controller):
         self.controller = controller
+        self.input_vocabulary = input_names(controller.joint_names)
+        self.input_plan = input_plan(controller.inputs, controller.network.names) \
+            if controller.inputs is not None else None
+        self._no_inputs = input_plan(Inputs(()), controller.network.names)
         self.reset()
 
     def reset(self) -> None:
         self.restore(self.controller.initial_state())
         self.ticks = 0
         self.clamped_total = np.zeros(len(self.controller.joints), dtype=np.int64)
+        self.reset_inputs()
+
+    def reset_inputs(self) -> None:
+        """No sensor sample yet: the delay line is empty (the first `delay_ticks` ticks hear nothing)."""
+        plan = self.input_plan
+        if plan is not None:
+            self.input_state = InputState.start(plan)
+            self.sensor_delay = [np.full(len(plan.names), np.nan) for _ in range(plan.delay_ticks)]
+            self._apply_levels(np.full(len(plan.names), np.nan))
+
+    def _apply_levels(self, levels: np.ndarray) -> None:
+        """This tick's levels (nan = absent) -> the backend's external currents: the model's one
+        definition (`cpg.model.inputs.input_currents`); the C backend runs its generated copy."""
+        self.i_ext, self.input_state = input_currents(self.input_plan, levels, self.input_state, self.dtype)
 
     def run(self, n_ticks: int, traces: bool = False) -> Run:
         """`n_ticks` ticks at once; ``traces`` keeps v and g after every update (backends that can)."""
@@ -89,6 +108,17 @@ class InstanceBase:
         v, g = self.traces if self.traces is not None else (None, None)
         return Run(first, ctl.steps_per_tick, ctl.network.h, raster, angles, commands, clamped, v, g)
 
-    def tick(self) -> TickOutput:
+    def tick(self, sensors=None) -> TickOutput:
+        """One servo tick. `sensors`: this tick's sample, input name -> value (None or absent: no
+        reading); the network hears it `delay_ticks` ticks later (default 1, as on the robot).
+        A controller without inputs ignores the sample (its names are still checked)."""
+        plan = self.input_plan
+        if plan is None:
+            if sensors is not None:
+                sensor_levels(self._no_inputs, sensors, self.input_vocabulary)
+        else:
+            levels = sensor_levels(plan, sensors, self.input_vocabulary)
+            self.sensor_delay.append(levels)
+            self._apply_levels(self.sensor_delay.pop(0))
         r = self.run(1)
         return TickOutput(self.ticks - 1, r.commands_deg[0], r.angles_deg[0], r.clamped[0], r.raster)
