@@ -50,6 +50,7 @@ class BatchResult:
     simulated_s: np.ndarray  # what was simulated (stops at the fall)
     saturation_pct: np.ndarray  # % of joint-steps at full drive
     final_qpos: np.ndarray  # (members, nq)
+    commands_deg: np.ndarray  # (members, ticks, 4) what each member was commanded (a controller's output; rows after the batch ended undefined)
     tick_qpos: np.ndarray | None  # (members, ticks, nq), NaN after a fall; with record_ticks=True
 
     @property
@@ -148,7 +149,7 @@ class BatchEvaluator:
         distance = L * final[:, sim.yaw] if sim.yaw is not None else np.zeros(n_members)
         return BatchResult(distance_m=distance, fell_at_s=state.fell_at, simulated_s=state.steps * dt,
                            saturation_pct=100.0 * state.saturated / np.maximum(1, state.steps * len(JOINTS)),
-                           final_qpos=final, tick_qpos=state.tick_qpos)
+                           final_qpos=final, commands_deg=cmd, tick_qpos=state.tick_qpos)
 
     def _observations(self, datas, state: "_State") -> dict:
         """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip height, pitch, alive."""
