@@ -34,6 +34,10 @@ MIN_FREQUENCY_HZ = 0.01
 MEMORY_FRACTION = 0.5
 #: Bytes per neuron and step of a run that keeps its traces: the raster's uint8 and v, g in float64.
 TRACE_BYTES_PER_NEURON_STEP = 1 + 8 + 8
+#: Neurons the size checks count for the largest networks (estimates from above): a Canonical
+#: application network and the combined human controller.
+CANONICAL_NEURONS = 14
+HUMAN_COMBINED_NEURONS = 20
 
 
 def validate_config(config: Mapping[str, Any], schema_path: str | Path = DEFAULT_SCHEMA,
@@ -166,7 +170,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     for i, f in enumerate(can["frequencies_hz"]):
         frequency(["canonical", "frequencies_hz", i], f)
         periods = can["settle_periods"] + max(can["output_periods"], can["check_periods"])
-        fits(["canonical", "frequencies_hz", i], _steps(periods / f, h) * 14 * TRACE_BYTES_PER_NEURON_STEP,
+        fits(["canonical", "frequencies_hz", i], _steps(periods / f, h) * CANONICAL_NEURONS * TRACE_BYTES_PER_NEURON_STEP,
              f"{periods} periods at {f:g} Hz")
     fc2 = can["filter_tuning"]["fc2_hz"]
     if not fc2["min"] <= fc2["max"]:
@@ -186,7 +190,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     # recordings and the gait cycle
     periods = config["recording"]["periods"]
     slowest = min(grid + list(can["frequencies_hz"]))
-    fits(["recording", "periods"], _steps(periods / slowest, h) * 14 * TRACE_BYTES_PER_NEURON_STEP,
+    fits(["recording", "periods"], _steps(periods / slowest, h) * CANONICAL_NEURONS * TRACE_BYTES_PER_NEURON_STEP,
          f"{periods!r} recorded periods at {slowest:g} Hz")
     n = config["gait"]["samples_per_cycle"]
     fits(["gait", "samples_per_cycle"], n * 8 * 12, f"{n} samples per cycle")
@@ -212,7 +216,7 @@ def cross_check(config: Mapping[str, Any], source: str | Sources = DEFAULT_CONFI
     if tick < h or abs(tick / h - round(tick / h)) > 1e-9:
         raise fail(["controller", "servo_tick_s"], f"{tick!r} s is not a whole number of {h:g} s steps")
     fits(["human", "combined", "periods"],
-         _steps(hu["combined"]["periods"] / f, h) * 20 * TRACE_BYTES_PER_NEURON_STEP,
+         _steps(hu["combined"]["periods"] / f, h) * HUMAN_COMBINED_NEURONS * TRACE_BYTES_PER_NEURON_STEP,
          f"{hu['combined']['periods']} periods at {f:g} Hz")
     _check_firmware(config, fail, h)
     _check_physics(config, fail)
@@ -236,7 +240,7 @@ def _check_hardware(config: Mapping[str, Any], fail) -> None:
 
 #: A firmware range or equivalence run may take at most this many neuron updates (the export's own
 #: limit, `cpg.firmware.export.MAX_RANGE_RUN_UPDATES`), counted for the largest controller exported:
-#: the combined human controller (about 20 neurons) or a Canonical application one (14).
+#: the combined human controller (`HUMAN_COMBINED_NEURONS`) or a Canonical application one (`CANONICAL_NEURONS`).
 FIRMWARE_MAX_UPDATES = 3e7
 
 
@@ -245,7 +249,7 @@ def _check_firmware(config: Mapping[str, Any], fail, h: float) -> None:
     fw = config["firmware"]
     exported = ([config["human"]["frequency_hz"]] if fw["controllers"]["human"] else []) + \
         (list(config["canonical"]["frequencies_hz"]) if fw["controllers"]["canonical"] else [])
-    neurons = 20 if fw["controllers"]["human"] else 14
+    neurons = HUMAN_COMBINED_NEURONS if fw["controllers"]["human"] else CANONICAL_NEURONS
     for key in ("range_run_s", "equivalence_s"):
         seconds = fw[key]
         updates = seconds / h * neurons
