@@ -19,7 +19,7 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.firmware.build import make
-from cpg.firmware.export import FORMATS, export, firmware_sources_sha256
+from cpg.firmware.export import FORMATS, MAX_LEVEL, export, firmware_sources_sha256
 from cpg.model.controller import ControllerState
 from cpg.sim.instance import InstanceBase
 
@@ -66,6 +66,8 @@ class CInstance(InstanceBase):
             [_U8_P] + [_DOUBLE_P] * 4
         self.lib.cpg_lib_set_state.argtypes = [ctypes.c_void_p, ctypes.c_uint32] + [_DOUBLE_P] * 3 + [_U8_P] + \
             [_DOUBLE_P] * 4
+        self.lib.cpg_lib_inputs.argtypes = [ctypes.c_void_p, _DOUBLE_P, _U8_P]
+        self.lib.cpg_lib_reset_inputs.argtypes = [ctypes.c_void_p]
         self.buf = ctypes.create_string_buffer(self.lib.cpg_lib_state_size())
         self.lib.cpg_lib_init(self.buf)
         self.n = controller.network.n
@@ -79,6 +81,22 @@ class CInstance(InstanceBase):
         raster = np.zeros((n_ticks * self.steps_per_tick, self.n), dtype=np.uint8)
         self.lib.cpg_lib_run(self.buf, n_ticks, _p(angles, _DOUBLE_P), _p(commands, _DOUBLE_P), _p(raster, _U8_P))
         return raster, angles, commands
+
+    def reset_inputs(self) -> None:
+        self.lib.cpg_lib_reset_inputs(self.buf)
+        super().reset_inputs()
+
+    def _check_levels(self, levels: np.ndarray) -> None:
+        heard = levels[~np.isnan(levels)]
+        if self.fmt == "fixed" and not np.all(np.abs(heard) <= MAX_LEVEL):
+            raise UserError(f"tick(sensors): fixed point takes sensor levels within +-{MAX_LEVEL:g} (Q16.16), "
+                            f"got {heard.tolist()}")
+
+    def _apply_levels(self, levels: np.ndarray) -> None:
+        """The generated C's own input term (cpg_inputs), not the Python one: what the robot runs."""
+        present = np.ascontiguousarray(~np.isnan(levels), dtype=np.uint8)
+        level = np.ascontiguousarray(np.where(present == 1, levels, 0.0), dtype=np.float64)
+        self.lib.cpg_lib_inputs(self.buf, _p(level, _DOUBLE_P), _p(present, _U8_P))
 
     def saturations(self) -> int:
         """Additions/products of v, G or the filter the fixed build saturated at int32 since start-up

@@ -32,6 +32,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.firmware import fixed as fx
 from cpg.firmware.ranges import measure_ranges, term_arrays
+from cpg.model.inputs import input_plan
 from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG
 from cpg.sim.backends import make_instance
 
@@ -348,6 +349,60 @@ def _fixed_constants(e: _Emitter, controller, scales: fx.Scales, resets: Sequenc
     e.int_array("uint16_t", "cpg_init_tspike_steps", [max(0, min(65535, int(round(t / h)))) for t in st.tspike])
 
 
+#: the largest sensor level fixed point takes (Q16.16, like the commands)
+MAX_LEVEL = MAX_ANGLE_DEG
+
+
+def _input_constants(e: _Emitter, controller, scales: fx.Scales | None) -> None:
+    """The sensor inputs (format version 2) for cpg_inputs(): `cpg.model.inputs.input_plan` as C arrays.
+    Fixed point: a gain term is h gain in the neuron's v format per Q16.16 level unit, kept as an
+    int32 with its own shift (so small gains keep their digits); a pulse is h amplitude in the v
+    format; a threshold is Q16.16."""
+    inputs = controller.inputs
+    if inputs is None:
+        return
+    net = controller.network
+    names = net.names
+    plan = input_plan(inputs, names)
+    e.define("CPG_N_INPUTS", len(plan.names))
+    e.define("CPG_N_GAIN_TERMS", plan.gain.shape[0])
+    e.define("CPG_N_PULSE_TERMS", plan.amplitude.shape[0])
+    e.int_array("uint8_t", "cpg_in_gain_input", plan.gain_input, "gain terms, file order: input, neuron, gain")
+    e.int_array("uint8_t", "cpg_in_gain_neuron", plan.gain_neuron)
+    e.int_array("uint8_t", "cpg_in_pulse_input", plan.pulse_input, "pulse terms, file order: input, neuron, amplitude")
+    e.int_array("uint8_t", "cpg_in_pulse_neuron", plan.pulse_neuron)
+    e.int_array("uint8_t", "cpg_in_has_pulse", plan.has_pulse.astype(int), "per input")
+    e.int_array("uint8_t", "cpg_in_rising", plan.edge_rising.astype(int), "1 rising, 0 falling edge")
+    e.int_array("uint16_t", "cpg_in_ticks", plan.ticks, "pulse length in ticks")
+    input_names_c = ", ".join(json.dumps(n) for n in plan.names)
+    e.h.append(f"extern const char *const cpg_input_names[{len(plan.names)}];")
+    e.c.append(f"const char *const cpg_input_names[{len(plan.names)}] = {{{input_names_c}}};")
+    if scales is None:
+        T = np.float32 if e.fmt == "float32" else np.float64
+        e.real_array("cpg_in_gain", [T(g) for g in plan.gain])
+        e.real_array("cpg_in_amplitude", [T(a) for a in plan.amplitude])
+        e.real_array("cpg_in_threshold", [T(t) for t in plan.threshold])
+        return
+    h, F = net.h, scales.v_frac
+    coef, shift = [], []
+    for t in range(plan.gain.shape[0]):
+        i, g = int(plan.gain_neuron[t]), float(plan.gain[t]) * h * 2.0 ** F[int(plan.gain_neuron[t])]
+        what = f"input {plan.names[int(plan.gain_input[t])]}'s gain into {names[i]} ({plan.gain[t]:.6g})"
+        extra = 46 if g == 0 else min(46, math.floor(math.log2(2.0**30 / abs(g))))
+        if extra < -15:
+            raise UserError(f"fixed point cannot hold {what}: h * gain is beyond int32 in the neuron's v format")
+        coef.append(_checked_q(g, extra, what))
+        shift.append(fx.ANGLE_FRAC + extra)
+    e.int_array("int32_t", "cpg_in_gain", coef, "h gain, v format per Q16.16 level, << (shift - 16)")
+    e.int_array("uint8_t", "cpg_in_gain_shift", shift)
+    e.int_array("int32_t", "cpg_in_amplitude",
+                [_checked_q(h * float(a), F[int(n)], f"input {plan.names[int(k)]}'s pulse into {names[int(n)]}: h * amplitude")
+                 for k, n, a in zip(plan.pulse_input, plan.pulse_neuron, plan.amplitude)], "h amplitude, v format")
+    e.int_array("int32_t", "cpg_in_threshold",
+                [_checked_q(float(x), fx.ANGLE_FRAC, f"input {n}'s pulse threshold") for n, x in zip(plan.names, plan.threshold)],
+                "Q16.16")
+
+
 def check_exportable(controller, fmt: str) -> None:
     """What the C core cannot represent, refused in one line before any work (the range run, a file):
     the counters of cpg_core.c (neurons, updates per tick, links, readout terms) and the Q16.16
@@ -524,6 +579,7 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
         e.int_array("uint8_t", "cpg_has_reset", [r[0] for r in resets], "IFA2 (1) or plain IFA (0)")
         with np.errstate(over="ignore", invalid="ignore"):  # a constant float32 cannot hold is refused by name
             _float_constants(e, controller, np.float32 if fmt == "float32" else np.float64)
+    _input_constants(e, controller, scales if fmt == "fixed" else None)
     cal = calibration or ServoCalibration()
     pts = [cal.points(j) for j in controller.joints]
     P = max(len(p) for p in pts)

@@ -89,6 +89,9 @@ class InstanceBase:
             self.sensor_delay = [np.full(len(plan.names), np.nan) for _ in range(plan.delay_ticks)]
             self._apply_levels(np.full(len(plan.names), np.nan))
 
+    def _check_levels(self, levels: np.ndarray) -> None:
+        """What a backend cannot represent of a sample (the fixed-point C: Q16.16 levels)."""
+
     def _apply_levels(self, levels: np.ndarray) -> None:
         """This tick's levels (nan = absent) -> the backend's external currents: the model's one
         definition (`cpg.model.inputs.input_currents`); the C backend runs its generated copy."""
@@ -118,6 +121,7 @@ class InstanceBase:
                 sensor_levels(self._no_inputs, sensors, self.input_vocabulary)
         else:
             levels = sensor_levels(plan, sensors, self.input_vocabulary)
+            self._check_levels(levels)  # when sampled, not when heard: the error names this tick's sample
             self.sensor_delay.append(levels)
             self._apply_levels(self.sensor_delay.pop(0))
         r = self.run(1)

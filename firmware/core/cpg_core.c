@@ -74,6 +74,15 @@ void cpg_init(cpg_state_t *s)
     s->saturations = 0;
     cpg_sat_events = 0;
 #endif
+#if CPG_N_INPUTS > 0
+    for (i = 0; i < CPG_N_NEURONS; ++i)
+        s->i_ext[i] = 0;
+    for (j = 0; j < CPG_N_INPUTS; ++j) {
+        s->in_previous[j] = 0;
+        s->in_heard[j] = 0;
+        s->in_pulse_left[j] = 0;
+    }
+#endif
     s->mode = CPG_MODE_NETWORK;
     s->playback_row = 0;
     s->playback_rows = 0;
@@ -90,6 +99,57 @@ void cpg_state_changed(cpg_state_t *s)
     (void)s;
 #endif
 }
+
+#if CPG_N_INPUTS > 0
+void cpg_inputs(cpg_state_t *s, const cpg_level_t *level, const uint8_t *present)
+{
+    uint16_t t;
+    uint8_t k, i;
+    for (k = 0; k < CPG_N_INPUTS; ++k) {
+        if (!present[k])
+            continue;
+        if (cpg_in_has_pulse[k] && s->in_heard[k]) {
+            const cpg_level_t lvl = level[k], prev = s->in_previous[k], thr = cpg_in_threshold[k];
+            if (cpg_in_rising[k] ? (prev < thr && thr <= lvl) : (lvl < thr && thr <= prev))
+                s->in_pulse_left[k] = cpg_in_ticks[k];
+        }
+        s->in_previous[k] = level[k];
+        s->in_heard[k] = 1;
+    }
+    for (i = 0; i < CPG_N_NEURONS; ++i)
+        s->i_ext[i] = 0;
+#if CPG_N_GAIN_TERMS > 0
+    for (t = 0; t < CPG_N_GAIN_TERMS; ++t) {
+        k = cpg_in_gain_input[t];
+        if (present[k]) {
+            i = cpg_in_gain_neuron[t];
+#if defined(CPG_FORMAT_FIXED)
+            /* h gain level in the neuron's v format: (Q16.16 level) x (h gain << shift - 16) >> shift */
+            s->i_ext[i] = CPG_SAT_ADD(s->i_ext[i], CPG_MULQ_SAT(level[k], cpg_in_gain[t], cpg_in_gain_shift[t]));
+#else
+            s->i_ext[i] = s->i_ext[i] + cpg_in_gain[t] * level[k];
+#endif
+        }
+    }
+#endif
+#if CPG_N_PULSE_TERMS > 0
+    for (t = 0; t < CPG_N_PULSE_TERMS; ++t) {
+        k = cpg_in_pulse_input[t];
+        if (s->in_pulse_left[k] > 0) {
+            i = cpg_in_pulse_neuron[t];
+#if defined(CPG_FORMAT_FIXED)
+            s->i_ext[i] = CPG_SAT_ADD(s->i_ext[i], cpg_in_amplitude[t]);
+#else
+            s->i_ext[i] = s->i_ext[i] + cpg_in_amplitude[t];
+#endif
+        }
+    }
+#endif
+    for (k = 0; k < CPG_N_INPUTS; ++k)
+        if (s->in_pulse_left[k] > 0)
+            --s->in_pulse_left[k];
+}
+#endif
 
 int cpg_playback_load(cpg_state_t *s, const int16_t *centideg, uint16_t rows)
 {
@@ -128,6 +188,9 @@ uint16_t cpg_pulse_us(uint8_t joint, int32_t angle_q16)
     return (uint16_t)us;
 }
 
+#if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM) && CPG_N_INPUTS > 0
+#error "the AVR's assembly network update has no input term: build a controller with inputs with -DCPG_AVR_NO_ASM"
+#endif
 #if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM)
 /* The AVR runs the fixed-point network_update() below in assembly, the same integer operations
  * (cpg_fixed_avr.S: cpg_avr_network_update; its neuron step is cpg_avr_neuron_step). */
@@ -210,6 +273,9 @@ static void network_update(cpg_state_t *s, uint8_t *row, int32_t *sig)
         for (; l < k->link_end; ++l)   /* the links are stored neuron after neuron */
             if (SOURCE_ON(cpg_link_source[l]))
                 inp += cpg_link_weight[l];
+#if CPG_N_INPUTS > 0
+        inp = CPG_SAT_ADD(inp, s->i_ext[n]);   /* equations.input_current: synaptic sum + external */
+#endif
         neuron_step(k, pv, pg, inp);
         fired_ago = *pf;
         if (fired_ago < k->reset_steps)
@@ -252,6 +318,9 @@ static void network_update(cpg_state_t *s, uint8_t *row)
         for (l = cpg_link_first[i]; l < cpg_link_first[i + 1]; ++l)
             if (SOURCE_ON(cpg_link_source[l]))
                 x += cpg_link_weight[l];
+#if CPG_N_INPUTS > 0
+        x = x + s->i_ext[i];   /* equations.input_current: synaptic sum + external */
+#endif
 #define DV(vv, gg) (a + x - b * (vv) - (gg) * ((vv) - d))
 #define DG(gg) (-(gg) / tau)
 #if CPG_JOINT_RK4

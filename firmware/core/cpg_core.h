@@ -14,6 +14,8 @@
  * CPG_STEPS_PER_TICK network updates and the readout and returns the tick's joint
  * commands, servo pulses and spikes; cpg_playback_load()/cpg_set_mode() switch to the
  * thesis' table-playback mode. The state is a plain struct: copy it to save/restore.
+ * A controller with sensor inputs (format version 2, CPG_N_INPUTS > 0) also has cpg_inputs():
+ * called between ticks with the sensor levels, it sets the external current of the next ticks.
  */
 #ifndef CPG_CORE_H
 #define CPG_CORE_H
@@ -37,6 +39,15 @@ typedef double cpg_angle_t;   /* degrees */
 #endif
 
 #define CPG_SPIKE_BYTES ((CPG_N_NEURONS + 7) / 8)
+
+#ifndef CPG_N_INPUTS
+#define CPG_N_INPUTS 0               /* an open-loop controller: no input term at all */
+#endif
+#if defined(CPG_FORMAT_FIXED)
+typedef int32_t cpg_level_t;         /* a sensor level in Q16.16 (switch 0/1, angle in degrees, drive) */
+#else
+typedef cpg_real_t cpg_level_t;
+#endif
 
 enum { CPG_MODE_NETWORK = 0, CPG_MODE_PLAYBACK = 1 };
 
@@ -64,6 +75,12 @@ typedef struct {
     uint32_t step;                        /* updates done */
 #if defined(CPG_FORMAT_FIXED)
     uint32_t saturations;                 /* additions/products of v, G or the filter saturated at int32 (cpg_fixed.h) */
+#endif
+#if CPG_N_INPUTS > 0
+    cpg_real_t i_ext[CPG_N_NEURONS];      /* external current of each neuron (fixed: h I in its v format) */
+    cpg_level_t in_previous[CPG_N_INPUTS];  /* each input's last level heard */
+    uint8_t in_heard[CPG_N_INPUTS];       /* 1 once a level was heard (edges need two) */
+    uint16_t in_pulse_left[CPG_N_INPUTS]; /* ticks its pulse still runs */
 #endif
     uint8_t mode;                         /* CPG_MODE_NETWORK or CPG_MODE_PLAYBACK */
     uint16_t playback_row;
@@ -93,6 +110,11 @@ void cpg_tick(cpg_state_t *s, cpg_tick_out_t *out);
 int cpg_playback_load(cpg_state_t *s, const int16_t *centideg, uint16_t rows);
 /* CPG_MODE_NETWORK or CPG_MODE_PLAYBACK; returns -1 (mode unchanged) for an unknown mode or no table. */
 int cpg_set_mode(cpg_state_t *s, uint8_t mode);
+#if CPG_N_INPUTS > 0
+/* The sensor sample of the inputs (level[k], present[k] = 0: no reading) -> s->i_ext, held until
+ * the next call: cpg.model.inputs.input_currents operation for operation (docs/controller.md). */
+void cpg_inputs(cpg_state_t *s, const cpg_level_t *level, const uint8_t *present);
+#endif
 /* Servo pulse (us) for an angle (Q16.16 degrees) through joint j's calibration table. */
 uint16_t cpg_pulse_us(uint8_t joint, int32_t angle_q16);
 

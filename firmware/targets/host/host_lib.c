@@ -21,6 +21,46 @@ uint32_t cpg_lib_saturations(const void *state)
 #endif
 }
 
+int cpg_lib_n_inputs(void) { return CPG_N_INPUTS; }
+
+/* The sensor sample (one double per input, present[k] = 0: no reading) -> cpg_inputs(); fixed: Q16.16. */
+void cpg_lib_inputs(void *state, const double *level, const uint8_t *present)
+{
+#if CPG_N_INPUTS > 0
+    cpg_level_t lv[CPG_N_INPUTS];
+    uint8_t k;
+    for (k = 0; k < CPG_N_INPUTS; ++k)
+#if defined(CPG_FORMAT_FIXED)
+        lv[k] = present[k] ? (int32_t)(level[k] * 65536.0 + (level[k] >= 0 ? 0.5 : -0.5)) : 0;
+#else
+        lv[k] = present[k] ? (cpg_level_t)level[k] : 0;
+#endif
+    cpg_inputs((cpg_state_t *)state, lv, present);
+#else
+    (void)state;
+    (void)level;
+    (void)present;
+#endif
+}
+
+/* No sample heard yet: the inputs' memory (levels, running pulses) and the external current at 0. */
+void cpg_lib_reset_inputs(void *state)
+{
+#if CPG_N_INPUTS > 0
+    cpg_state_t *s = (cpg_state_t *)state;
+    uint8_t k;
+    for (k = 0; k < CPG_N_NEURONS; ++k)
+        s->i_ext[k] = 0;
+    for (k = 0; k < CPG_N_INPUTS; ++k) {
+        s->in_previous[k] = 0;
+        s->in_heard[k] = 0;
+        s->in_pulse_left[k] = 0;
+    }
+#else
+    (void)state;
+#endif
+}
+
 /* n ticks: angles before and commands after the limits (n x joints, degrees), raster (n*steps x neurons, 0/1). */
 void cpg_lib_run(void *state, uint32_t n, double *angles, double *commands, uint8_t *raster)
 {

@@ -1,0 +1,135 @@
+"""Sensor inputs in the generated C (backend "c"): the same input term as the Python backends.
+
+The C core runs its own copy of the input term (cpg_inputs in firmware/core/cpg_core.c), so these
+compare it with `cpg.model.inputs.input_currents` as the reference and numba backends run it:
+float64 bit for bit, float32 bit for bit against numba's float32, fixed point within 1 deg of
+float64 over 60 s of one sensor trace.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cpg.firmware  # noqa: F401  (registers the "c" backend)
+from cpg.errors import UserError
+from cpg.firmware.ctypes_backend import CInstance
+from cpg.model.controller import controller_from_dict, load_controller
+from cpg.sim.backends import make_instance
+from test_controller import hco_controller
+from test_controller_inputs import RESET_PULSE, ZERO_GAINS, first_spike_after, sensor_trace, ticked, with_inputs
+
+ROOT = Path(__file__).resolve().parents[1]
+HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+MINUTE_TICKS = 3000  # 60 s of 20 ms ticks
+
+
+@pytest.fixture(autouse=True)
+def firmware_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("CPG_FIRMWARE_CACHE", str(tmp_path_factory.getbasetemp() / "fw-cache"))
+
+
+@pytest.fixture(scope="module")
+def human():
+    return load_controller(HUMAN)
+
+
+def human_with_inputs(human, pulse=2000.0, angle_gain=5.0, drive_gain=20.0):
+    """Foot contact resets each side's half-centre neuron; the hips' measured angles and a tonic drive
+    feed them continuously (magnitudes of the network's own currents: a = 150, weights ~1e5)."""
+    data = copy.deepcopy(human.to_dict())
+    data["format_version"] = 2
+    data["inputs"] = {"sensors": [
+        {"name": "left_foot", "pulse": {"edge": "rising", "ticks": 2, "amplitude": {"CPG1": pulse}}},
+        {"name": "right_foot", "pulse": {"edge": "rising", "seconds": 0.04, "amplitude": {"CPG2": pulse}}},
+        {"name": "left_shin", "pulse": {"edge": "falling", "ticks": 1, "amplitude": {"CPG2": -pulse}}},
+        {"name": "left_hip_angle", "gain": {"CPG1": angle_gain}},
+        {"name": "right_hip_angle", "gain": {"CPG2": angle_gain}},
+        {"name": "drive", "gain": {"CPG1": drive_gain, "CPG2": drive_gain}}]}
+    return controller_from_dict(data, "human_closed_loop.yaml")
+
+
+@pytest.fixture(scope="module")
+def recorded_trace(human):
+    """A sensor trace as a run records it: the open-loop controller's own joint commands as the
+    measured angles, a foot switch closed while its hip is ahead of the other, a drive of 1."""
+    commands = make_instance(human, "numba").run(MINUTE_TICKS).commands_deg
+    names = human.joint_names
+    lh, rh = commands[:, names.index("left_hip")], commands[:, names.index("right_hip")]
+    return [{**{f"{j}_angle": float(commands[k, c]) for c, j in enumerate(names)},
+             "left_foot": float(lh[k] > rh[k]), "right_foot": float(rh[k] >= lh[k]),
+             "left_shin": float((k // 37) % 2), "right_shin": None, "drive": 1.0} for k in range(MINUTE_TICKS)]
+
+
+def commands_and_spikes(inst, trace):
+    outs = [inst.tick(s) for s in trace]
+    return np.array([o.commands_deg for o in outs]), np.concatenate([o.spikes for o in outs])
+
+
+def test_zero_gains_leave_the_c_backends_spikes_those_of_the_open_loop(human):
+    ol = hco_controller(50)
+    trace = sensor_trace(200)
+    open_loop = make_instance(ol, "numba").run(200).raster
+    assert np.array_equal(ticked(make_instance(with_inputs(ol, ZERO_GAINS), "c"), trace), open_loop)
+    zero = human_with_inputs(human, 0.0, 0.0, 0.0)
+    trace = [{"left_foot": float((k // 20) % 2), "left_hip_angle": -12.5, "drive": 3.0} for k in range(100)]
+    for fmt in ("float64", "fixed"):
+        closed = ticked(CInstance(zero, fmt), trace)
+        assert np.array_equal(closed, CInstance(human, fmt).run(100).raster), fmt
+
+
+def test_a_phase_reset_pulse_shifts_the_oscillator_by_the_same_amount_in_reference_numba_and_c():
+    ol = hco_controller(50)
+    ctl = with_inputs(ol, RESET_PULSE)
+    S = ctl.steps_per_tick
+    free = make_instance(ol, "numba").run(150).raster
+    trace = [{"left_foot": 1.0 if 40 <= k < 60 else 0.0} for k in range(150)]
+    shifts = {}
+    for backend in ("reference", "numba", "c"):
+        raster = ticked(make_instance(ctl, backend), trace)
+        assert np.array_equal(raster[:41 * S], free[:41 * S]), backend  # heard at tick 41: nothing before
+        shifts[backend] = first_spike_after(free, 0, 41 * S) - first_spike_after(raster, 0, 41 * S)
+        if backend == "reference":
+            expected = raster
+        assert np.array_equal(raster, expected), backend
+    assert shifts["reference"] == shifts["numba"] == shifts["c"] > 0
+
+
+def test_float64_c_equals_numba_with_every_input_kind(human, recorded_trace):
+    ctl = human_with_inputs(human)
+    trace = recorded_trace[:400]
+    c_cmd, c_spk = commands_and_spikes(make_instance(ctl, "c"), trace)
+    n_cmd, n_spk = commands_and_spikes(make_instance(ctl, "numba"), trace)
+    np.testing.assert_array_equal(c_spk, n_spk)
+    np.testing.assert_array_equal(c_cmd, n_cmd)
+    open_loop = make_instance(human, "numba").run(400).raster
+    assert not np.array_equal(n_spk, open_loop)  # the inputs act
+
+
+def test_float32_c_equals_numba_float32_with_inputs(human, recorded_trace):
+    ctl = human_with_inputs(human)
+    trace = recorded_trace[:200]
+    c_cmd, c_spk = commands_and_spikes(make_instance(ctl, "c", "float32"), trace)
+    n_cmd, n_spk = commands_and_spikes(make_instance(ctl, "numba", "float32"), trace)
+    np.testing.assert_array_equal(c_spk, n_spk)
+    np.testing.assert_array_equal(c_cmd, n_cmd)
+
+
+def test_fixed_point_with_a_recorded_sensor_trace_stays_within_1_deg_over_60_s(human, recorded_trace):
+    ctl = human_with_inputs(human)
+    exact, _ = commands_and_spikes(make_instance(ctl, "numba"), recorded_trace)
+    free = make_instance(human, "numba").run(MINUTE_TICKS).commands_deg
+    assert np.abs(exact - free).max() > 10.0  # the closed loop walks differently from the open loop
+    inst = CInstance(ctl, "fixed")
+    fixed, _ = commands_and_spikes(inst, recorded_trace)
+    assert np.abs(fixed - exact).max() <= 1.0
+    assert inst.saturations() == 0
+
+
+def test_fixed_point_refuses_a_level_beyond_q16(human):
+    inst = CInstance(human_with_inputs(human), "fixed")
+    with pytest.raises(UserError, match="within \\+-32767"):
+        inst.tick({"drive": 1e6})
