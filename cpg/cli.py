@@ -20,7 +20,7 @@ import os
 import sys
 
 from cpg import __version__, commands
-from cpg.commands.common import check_required_renamed
+from cpg.commands.common import check_required_renamed, forget_created_dirs
 from cpg.errors import UsageError, UserError
 from cpg.model.network import NetworkError
 
@@ -81,8 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         print("cpg: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     prefix = f"cpg {args.command}"
+    failed = True
     try:
-        return int(args._run(args) or 0)
+        code = int(args._run(args) or 0)
+        failed = False
+        return code
     except UsageError as exc:
         print(f"{prefix}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
@@ -96,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{prefix}: error: out of memory (see docs/input_checks.md: runs are estimated first; "
               "this one was not)", file=sys.stderr)
         return EXIT_RUNTIME
+    finally:
+        forget_created_dirs(remove_empty=failed)
 
 
 def console() -> None:

@@ -66,4 +66,4 @@ def test_ctrl_c_ends_a_long_run_with_130_and_no_files(tmp_path):
         _, err = proc.communicate(timeout=60)  # generous: the loop checks between chunks of 500 ticks
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    assert list(out.iterdir()) == []
+    assert not out.exists()  # no file, and the --out this run made is removed (cpg.cli)

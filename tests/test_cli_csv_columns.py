@@ -48,3 +48,25 @@ def test_angles_csv_has_the_pipelines_command_table_columns(tmp_path, capsys):
     assert list(written.columns) == list(table.columns) == ["tick", "time_s", "left_hip_deg", "left_knee_deg",
                                                             "right_hip_deg", "right_knee_deg"]
     pd.testing.assert_frame_equal(written, table, check_exact=True)  # crosses the 500-tick chunks of the command
+
+
+def test_a_run_that_fails_midway_leaves_no_empty_out_dir(tmp_path, capsys):
+    """CPG1 with b = -300 diverges at update 1384 (found by tests/test_fuzz_controllers.py): after the checks,
+    after --out was made; the failed run removes the directory it made, as a refusal before any work does."""
+    data = yaml.safe_load(CONTROLLER.read_text())
+    data["network"]["neurons"][0]["b"] = -300.0
+    controller = tmp_path / "diverging.yaml"
+    controller.write_text(yaml.safe_dump(data))
+    network = tmp_path / "network.yaml"
+    network.write_text(yaml.safe_dump({**data["network"], "name": "diverging"}))
+    for argv in (["angles", str(controller), "--duration", "4"], ["simulate", str(network), "--duration", "4"]):
+        out = tmp_path / argv[0]
+        assert main([*argv, "--out", str(out), "--no-record"]) == 1
+        err = capsys.readouterr().err
+        assert "diverged at" in err and len(err.splitlines()) == 1, err
+        assert not out.exists()
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    (kept / "older.csv").write_text("an older file\n")
+    assert main(["angles", str(controller), "--duration", "4", "--out", str(kept), "--no-record"]) == 1
+    assert sorted(p.name for p in kept.iterdir()) == ["older.csv"]  # a directory the user had stays, with its files

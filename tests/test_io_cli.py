@@ -188,7 +188,7 @@ def test_ctrl_c_exits_130_with_one_line_and_no_half_file(tmp_path):
         _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
-    assert list(out.iterdir()) == []  # the temporary files are gone, nothing half-written remains
+    assert not out.exists()  # the temporary files are gone, and the --out this run made (cpg.cli)
 
 
 def test_a_failing_recording_leaves_no_csv_behind(capsys, tmp_path, monkeypatch):
@@ -201,7 +201,7 @@ def test_a_failing_recording_leaves_no_csv_behind(capsys, tmp_path, monkeypatch)
     monkeypatch.setattr(cpg.record, "record_simulation", broken)
     code, _, err = run_cli(capsys, "simulate", str(EXAMPLE), "--duration", "0.5", "--out", str(tmp_path / "o"), "--traces")
     assert code == 1 and "disk full (simulated)" in err
-    assert list((tmp_path / "o").iterdir()) == []
+    assert not (tmp_path / "o").exists()  # no CSV, and the empty --out the run made is removed too
 
 
 def test_recording_paths_must_differ(capsys, tmp_path):

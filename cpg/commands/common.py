@@ -159,13 +159,35 @@ def _parent_must_exist(path: Path, option: str) -> None:
     raise UsageError(f"{option} {path}: directory {parent} does not exist (create it first)")
 
 
+#: Output directories this process created (`make_output_dir`): a failed command removes them again if empty.
+_created_dirs: list[Path] = []
+
+
 def make_output_dir(out: Path, option: str = "--out") -> Path:
     """Create the (checked) output directory, one level only."""
+    existed = out.exists()
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
         raise UsageError(f"{option} {out}: cannot create directory ({exc.strerror or exc})") from None
+    if not existed:
+        _created_dirs.append(out)
     return out
+
+
+def forget_created_dirs(*, remove_empty: bool) -> None:
+    """After a command: on failure remove the output directories it made that are still empty.
+
+    A run that fails after its checks (a network that diverges at step 1384) leaves no empty
+    ``--out`` behind, as one refused before any work does; a directory holding files stays.
+    """
+    while _created_dirs:
+        path = _created_dirs.pop()
+        if remove_empty:
+            try:
+                path.rmdir()
+            except OSError:
+                pass
 
 
 def output_file(path: str | Path, option: str, out: Path | None = None) -> Path:
