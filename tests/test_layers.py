@@ -19,7 +19,7 @@ ENGINE_ROWS = '    "physics | firmware | readout",\n    "search",\n    "sim",\n'
 
 
 def _lint(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(LINT_IMPORTS), "--no-cache", *args], cwd=ROOT, capture_output=True, text=True,
+    return subprocess.run([str(LINT_IMPORTS), "--no-cache", "--no-logo", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=300)
 
 
@@ -36,7 +36,7 @@ def test_the_contract_breaks_when_two_layers_are_swapped(tmp_path):
     swapped = text.replace(ENGINE_ROWS, '    "sim",\n    "search",\n    "physics | firmware | readout",\n')
     config = tmp_path / "pyproject.toml"
     config.write_text(swapped, encoding="utf-8")
-    result = _lint("--config", str(config))
+    result = _lint(str(config))
     assert result.returncode == 1, result.stdout + result.stderr
     assert "cpg.readout is not allowed to import cpg.sim" in result.stdout
     assert "cpg.readout.filter -> cpg.sim.equations" in result.stdout
