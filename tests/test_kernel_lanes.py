@@ -121,3 +121,26 @@ def test_every_kind_of_run_uses_one_compiled_kernel():
             simulate_population(params[:size], weights[:size], 200, **kw)
     for kernel in (cpg.sim.kernel._kernel_parallel, cpg.sim.kernel._kernel_serial):  # Python's entry points
         assert len(kernel.signatures) == 1, kernel.signatures
+
+
+def test_a_kept_plan_serves_only_its_own_topology_and_watch():
+    """Calls that share a topology reuse its plan (shared neurons, source lists); one whose shared neurons
+    now vary, or whose watch differs, gets its own: each equals the run that shares nothing, bit for bit."""
+    params, weights = population(31, 40, slice(-1, None))
+    last = params.shape[1] - 1
+    weights[:, last, :] = 0.0  # the varying neuron drives nobody: the others are shared
+    watch = Watch((0, 1, 0), ((last, 1, 2),), 2)
+    varied = params.copy()
+    varied[1:, :2, :6] *= np.random.default_rng(5).uniform(0.5, 2.0, (len(params) - 1, 2, 6))  # neurons 0, 1 vary
+    assert not np.array_equal(simulate_population(params, weights, N_STEPS).raster,
+                              simulate_population(varied, weights, N_STEPS).raster)  # the change reaches the spikes
+    for p, w in ((params, watch), (varied, watch), (params, Watch((1, 0, 1), ((last, 1, 2),), 2)),
+                 (params, Watch([0, 1, 0], [(last, 1, 2)], 2))):  # lists: not hashable, planned every call
+        kept = simulate_population(p, weights, N_STEPS, watch=w)
+        alone = simulate_population(p, weights, N_STEPS, watch=w, share_invariant=False)
+        assert np.array_equal(kept.raster, alone.raster)
+        assert np.array_equal(kept.steps_run, alone.steps_run)
+        assert np.array_equal(kept.sequence_steps, alone.sequence_steps)
+        assert np.array_equal(kept.capture_steps, alone.capture_steps)
+    with pytest.raises(cpg.sim.kernel.NetworkError, match="outside"):
+        simulate_population(params, weights, N_STEPS, watch=Watch((0, 1, params.shape[1])))

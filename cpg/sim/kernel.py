@@ -624,18 +624,65 @@ def simulate_population(
         raise NetworkError(f"unknown order {order!r}; choose one of {', '.join(ORDERS)}")
     if integrator not in INTEGRATOR_CODES:
         raise NetworkError(f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
-    n = params.shape[1]
-    seq, caps, stop_q = (watch or Watch(())).arrays()
+    plan = _call_plan(same, linked, watch or Watch(()), share_invariant and params.shape[0] > 1)
+    run = _SimulationSpec(int(n_steps), float(h), order, integrator, bool(traces))
+    return _simulate_valid(params, weights, run, plan, bool(spikes))
+
+
+@dataclass(frozen=True)
+class _CallPlan:
+    """What a call derives from its topology and watch, not from parameter values (the kernel only reads it)."""
+
+    seq: np.ndarray  # int64 (m,): the watch's sequence
+    caps: np.ndarray  # int64 (c, 3): its captures
+    stop_q: int
+    forced: np.ndarray  # bool (n,): the neurons taken from the shared run
+    n_sources: np.ndarray  # int64 (n,): incoming links per neuron
+    sources: np.ndarray  # int64 (n, max(1, most links)): their sources in ascending order (the summation order)
+    shared_q: bool  # every sequence neuron is shared and no capture neuron is: q is member-independent
+
+
+def _make_plan(linked: np.ndarray, seq: np.ndarray, caps: np.ndarray, stop_q: int, forced: np.ndarray) -> _CallPlan:
+    n = linked.shape[0]
+    n_sources = linked.sum(axis=0).astype(np.int64)
+    sources = np.zeros((n, max(1, int(n_sources.max()))), dtype=np.int64)
+    for i in range(n):
+        sources[i, : n_sources[i]] = np.flatnonzero(linked[:, i])
+    shared_q = bool(forced.any() and forced[seq].all() and not forced[caps[:, 0]].any())
+    return _CallPlan(seq, caps, stop_q, forced, n_sources, sources, shared_q)
+
+
+#: Plans of the last topologies and watches: a GA calls with the same ones every generation, and deriving
+#: a plan (the shared neurons, the source lists, the watch's checks) cost ~35 us a call, 3% of a 2-thread one.
+_PLANS: "OrderedDict[tuple, _CallPlan]" = OrderedDict()
+_PLANS_KEPT = 16
+
+
+def _call_plan(same: np.ndarray, linked: np.ndarray, watch: Watch, share: bool) -> _CallPlan:
+    """The plan of a population whose `_scan_population` gave (same, linked); raises on a bad watch."""
+    key = (same.tobytes(), linked.tobytes(), linked.shape[0], share, watch)
+    try:
+        hash(key)
+    except TypeError:  # a watch built from lists: not hashable, planned every call
+        key = None
+    hit = _PLANS.get(key) if key is not None else None
+    if hit is not None:
+        _PLANS.move_to_end(key)
+        return hit
+    n = linked.shape[0]
+    seq, caps, stop_q = watch.arrays()
     if ((seq < 0) | (seq >= n)).any() or ((caps[:, 0] < 0) | (caps[:, 0] >= n)).any():
         raise NetworkError(f"watch names a neuron index outside 0..{n - 1}")
-    if share_invariant and params.shape[0] > 1:
-        forced = _invariant_neurons(same, weights[0] != 0)
-    else:
-        forced = np.zeros(n, dtype=np.bool_)
+    # a neuron's links are the same in every member where `same` holds, so `linked` stands for member 0's there
+    forced = _invariant_neurons(same, linked) if share else np.zeros(n, dtype=np.bool_)
     if forced.all():
         forced[:] = False  # nothing varies: simulate everyone (the shared run would be the whole job)
-    run = _SimulationSpec(int(n_steps), float(h), order, integrator, bool(traces))
-    return _simulate_valid(params, weights, linked, run, seq, caps, stop_q, forced, bool(spikes))
+    plan = _make_plan(linked, seq, caps, stop_q, forced)
+    if key is not None:
+        _PLANS[key] = plan
+        if len(_PLANS) > _PLANS_KEPT:
+            _PLANS.popitem(last=False)
+    return plan
 
 
 @dataclass(frozen=True)
@@ -684,9 +731,9 @@ def _shared_neurons(params: np.ndarray, weights: np.ndarray, forced: np.ndarray,
         _SHARED_RUNS.move_to_end(key)
         return hit
     n_steps, n = run.n_steps, params.shape[1]
-    no_watch = np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0
-    sub = _simulate_valid(sub_params, sub_weights, sub_weights[0] != 0, run, *no_watch, np.zeros(len(idx), dtype=np.bool_),
-                          True)
+    plan = _make_plan(sub_weights[0] != 0, np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64), 0,
+                      np.zeros(len(idx), dtype=np.bool_))
+    sub = _simulate_valid(sub_params, sub_weights, run, plan, True)
     raster = np.zeros((n_steps, n), dtype=np.uint8)
     raster[:, idx] = sub.raster[0]
     v = np.zeros((n_steps, n) if run.traces else (0, n))
@@ -704,9 +751,10 @@ def _shared_neurons(params: np.ndarray, weights: np.ndarray, forced: np.ndarray,
     return shared
 
 
-def _simulate_valid(params, weights, linked, run: _SimulationSpec, seq, caps, stop_q, forced, spikes) -> SimResult:
-    """`simulate_population` on arguments already checked; ``forced``: the neurons to take from a shared run."""
+def _simulate_valid(params, weights, run: _SimulationSpec, plan: _CallPlan, spikes) -> SimResult:
+    """`simulate_population` on arguments already checked; ``plan.forced``: the neurons to take from a shared run."""
     P, n, _ = params.shape
+    seq, caps, stop_q, forced = plan.seq, plan.caps, plan.stop_q, plan.forced
     n_steps, traces = run.n_steps, run.traces
     if forced.any():
         shared_run = _shared_neurons(params, weights, forced, run)
@@ -716,8 +764,7 @@ def _simulate_valid(params, weights, linked, run: _SimulationSpec, seq, caps, st
         forced_raster = np.zeros((1, n), dtype=np.uint8)
         forced_v = forced_g = np.zeros((0, n))
         forced_div = (-1, -1)
-    # When every sequence neuron is shared (and no capture neuron is), q is member-independent.
-    shared_q_mode = bool(shared_run is not None and forced[seq].all() and not forced[caps[:, 0]].any())
+    shared_q_mode = plan.shared_q
     if shared_q_mode:
         shared_q, shared_seq, end_all, k_stop_q = shared_run.watch_table(seq, stop_q)
         forced_spikes = shared_run.spikes
@@ -726,11 +773,7 @@ def _simulate_valid(params, weights, linked, run: _SimulationSpec, seq, caps, st
         end_all, k_stop_q = n_steps, -1
         forced_spikes = np.zeros((0, 2), dtype=np.int64)
     shared = np.array([shared_q_mode, end_all, k_stop_q, *forced_div], dtype=np.int64)
-    # incoming links of each neuron in ascending source order (the summation order)
-    n_sources = linked.sum(axis=0).astype(np.int64)
-    sources = np.zeros((n, max(1, int(n_sources.max()))), dtype=np.int64)
-    for i in range(n):
-        sources[i, : n_sources[i]] = np.flatnonzero(linked[:, i])
+    n_sources, sources = plan.n_sources, plan.sources
     raster = np.zeros((P, n_steps, n) if spikes else (0, 0, 0), dtype=np.uint8)  # empty: the kernel writes none
     shape = (P, n_steps, n) if traces else (0, 0, 0)
     v_out = np.zeros(shape)
