@@ -134,3 +134,16 @@ def test_search_from_settings_rejects_unknown_settings():
     assert search_from_settings(None, 1.0, 10).algorithm == BreederGA()
     with pytest.raises(UserError, match=r"^stage1\.ga: unknown setting.*popsize"):
         search_from_settings({"popsize": 50}, 1.0, 10, "stage1.ga")
+
+
+def test_the_schemas_breeder_settings_are_the_gas_own():
+    """The config schema spells the GA settings a second time ($defs.breeder): the same names, and
+    where it states a default, BreederGA's."""
+    from cpg.io.config import DEFAULT_SCHEMA
+    from cpg.io.yaml import read_yaml
+    from cpg.search.ga import GA_SETTINGS
+
+    breeder = read_yaml(DEFAULT_SCHEMA, "schema")["$defs"]["breeder"]["properties"]
+    assert tuple(breeder) == GA_SETTINGS
+    defaults = {k: v["default"] for k, v in breeder.items() if "default" in v}
+    assert defaults and all(getattr(BreederGA(), k) == v for k, v in defaults.items())
