@@ -26,6 +26,7 @@ on the number of threads.
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Callable
@@ -35,7 +36,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.robot import JOINTS
 
-from .simulate import Simulator, _mujoco_angles, _redbot_angles, servo_torques
+from .simulate import Simulator, _mujoco_angles, _redbot_angles
 
 #: a controller for all members at once: (tick index, observations) -> (members, 4) commands in degrees
 Controller = Callable[[int, dict], np.ndarray]
@@ -121,37 +122,51 @@ class BatchEvaluator:
 
         datas = [sim.initial_state(a) for a in start]
         chunks = [np.arange(c, n_members, self.nthread) for c in range(min(self.nthread, n_members))]
-        state = _State(n_members, n_ticks, m.nq, record_ticks)
-        law = (sim.stall, sim.no_load, sim.dead_zone, sim.full_drive, sim.rate)
+        run = _Run(sim, datas, fall_hip_height_m, fall_pitch_rad)
         targets = np.empty_like(cmd)  # MuJoCo radians, filled tick by tick
-        fall = (fall_hip_height_m, fall_pitch_rad, t0_s)
+        tick_qpos = np.full((n_members, n_ticks, m.nq), np.nan) if record_ticks else None
+        step = _mj_step()
 
-        def run_chunk(members: np.ndarray, tick: int) -> None:
-            _step_tick(sim, datas, members, state, targets, tick, spt, spf, law, fall)
+        def run_chunk(members: np.ndarray, n_steps: int) -> None:
+            for i in members:
+                if not run.fallen[i]:
+                    step(m, datas[i], n_steps)
 
-        for tick in range(n_ticks):
-            if controller is not None:
-                if tick == 0:
-                    cmd[:, 0] = start
-                else:
-                    cmd[:, tick] = _checked(controller(tick, self._observations(datas, state)), n_members)
-            targets[:, tick] = _mujoco_angles(cmd[:, tick])
-            if self._pool is None:
-                for members in chunks:
-                    run_chunk(members, tick)
-            else:
-                list(self._pool.map(run_chunk, chunks, [tick] * len(chunks)))
-            if not state.alive.any():
-                break
+        with _LOCK:
+            run.install()
+            try:
+                for tick in range(n_ticks):
+                    if controller is not None:
+                        if tick == 0:
+                            cmd[:, 0] = start
+                        else:
+                            cmd[:, tick] = _checked(controller(tick, self._observations(datas, run.alive)), n_members)
+                    targets[:, tick] = _mujoco_angles(cmd[:, tick])
+                    for source_tick, n_steps in _pwm_segments(tick, spt, spf):
+                        run.setpoint[:] = targets[:, source_tick]
+                        if self._pool is None:
+                            run_chunk(np.arange(n_members), n_steps)
+                        else:
+                            list(self._pool.map(run_chunk, chunks, [n_steps] * len(chunks)))
+                    run.check_last_step()
+                    if tick_qpos is not None:
+                        for i in np.flatnonzero(run.alive):
+                            tick_qpos[i, tick] = datas[i].qpos
+                    if not run.alive.any():
+                        break
+            finally:
+                run.uninstall()
 
-        final = np.array([d.qpos for d in datas])
+        steps = run.state[:, 1]
+        final = np.array([run.fall_qpos[i] if run.fallen[i] else datas[i].qpos for i in range(n_members)])
         L = sim.settings.pole_length_m
         distance = L * final[:, sim.yaw] if sim.yaw is not None else np.zeros(n_members)
-        return BatchResult(distance_m=distance, fell_at_s=state.fell_at, simulated_s=state.steps * dt,
-                           saturation_pct=100.0 * state.saturated / np.maximum(1, state.steps * len(JOINTS)),
-                           final_qpos=final, commands_deg=cmd, tick_qpos=state.tick_qpos)
+        return BatchResult(distance_m=distance, fell_at_s=np.where(run.fallen, t0_s + steps * dt, np.nan),
+                           simulated_s=steps * dt,
+                           saturation_pct=100.0 * run.state[:, 2] / np.maximum(1, steps * len(JOINTS)),
+                           final_qpos=final, commands_deg=cmd, tick_qpos=tick_qpos)
 
-    def _observations(self, datas, state: "_State") -> dict:
+    def _observations(self, datas, alive: np.ndarray) -> dict:
         """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip height, pitch, alive."""
         sim = self.sim
         q = np.array([d.qpos[sim.joint_qpos_slice] for d in datas])
@@ -160,7 +175,7 @@ class BatchEvaluator:
                 "hip_height_m": np.array([d.site_xpos[sim.hip_site][2] for d in datas]),
                 "pitch_rad": (np.array([d.qpos[sim.pitch] for d in datas]) if sim.pitch is not None
                               else np.zeros(len(datas))),
-                "alive": state.alive.copy()}
+                "alive": alive.copy()}
 
 
 def _checked(commands: np.ndarray, n_members: int) -> np.ndarray:
@@ -170,56 +185,165 @@ def _checked(commands: np.ndarray, n_members: int) -> np.ndarray:
     return a
 
 
-class _State:
-    """Per-member bookkeeping shared by the chunks (each chunk writes only its own members' rows)."""
-
-    def __init__(self, n_members: int, n_ticks: int, nq: int, record: bool):
-        self.alive = np.ones(n_members, dtype=bool)
-        self.fell_at = np.full(n_members, np.nan)
-        self.steps = np.zeros(n_members, dtype=np.int64)
-        self.saturated = np.zeros(n_members, dtype=np.int64)
-        self.tick_qpos = np.full((n_members, n_ticks, nq), np.nan) if record else None
+def _pwm_segments(tick: int, spt: int, spf: int) -> list[tuple[int, int]]:
+    """A tick's steps as runs of one setpoint: (the tick whose command is in effect, steps), as `pwm_setpoints`."""
+    k = tick * spt + np.arange(spt)
+    source = ((k // spf) * spf) // spt
+    cuts = np.flatnonzero(np.diff(source)) + 1
+    return [(int(seg[0]), len(seg)) for seg in np.split(source, cuts)]
 
 
-def _step_tick(sim: Simulator, datas, members, state: _State, targets, tick, spt, spf, law, fall) -> None:
-    """One controller tick (spt physics steps) of the chunk's live members: the servo law for all of them, then each one's mj_step."""
+def _mj_step():
     import mujoco
 
-    m, step = sim.model, mujoco.mj_step
-    jq, jd, hip_site, pitch = sim.joint_qpos_slice, sim.joint_dof_slice, sim.hip_site, sim.pitch
-    fall_hip, fall_pitch, t0 = fall
-    dt = float(m.opt.timestep)
-    live = members[state.alive[members]]
-    s = 0
-    while len(live) and s < spt:  # once per fall within the tick: the rest of the tick without the fallen
-        ds = [datas[i] for i in live]
-        qs = [d.qpos for d in ds]
-        qj = [d.qpos[jq] for d in ds]  # views: the step loop reads them in place
-        vj = [d.qvel[jd] for d in ds]
-        ctrl = [d.ctrl for d in ds]
-        hips = [d.site_xpos[hip_site] for d in ds]
-        q = np.empty((len(live), len(JOINTS)))
-        v = np.empty_like(q)
-        rows = range(len(ds))
-        while s < spt:
-            k = tick * spt + s
-            setpoint = targets[live, ((k // spf) * spf) // spt]  # the command in effect when the step's PWM frame began
-            for r in rows:
-                q[r] = qj[r]
-                v[r] = vj[r]
-            tau, u = servo_torques(setpoint - q, v, *law)
-            state.saturated[live] += (np.abs(u) >= 1.0).sum(axis=1)
-            for r in rows:
-                ctrl[r][:] = tau[r]
-                step(m, ds[r])
-            s += 1
-            state.steps[live] += 1
-            fallen = [r for r in rows if hips[r][2] < fall_hip or (pitch is not None and abs(qs[r][pitch]) > fall_pitch)]
-            if fallen:
-                state.fell_at[live[fallen]] = t0 + (k + 1) * dt
-                state.alive[live[fallen]] = False
+    return mujoco.mj_step
+
+
+class _Run:
+    """One evaluation's arrays the callback reads and writes (each member's rows only by the thread stepping it)."""
+
+    def __init__(self, sim: Simulator, datas, fall_hip_height_m: float, fall_pitch_rad: float):
+        n = len(datas)
+        self.sim, self.datas = sim, datas
+        jq0 = int(sim.joint_qpos[0])
+        if not np.array_equal(sim.joint_qpos, jq0 + np.arange(len(JOINTS))) or not np.array_equal(
+                sim.joint_dof, sim.joint_dof[0] + np.arange(len(JOINTS))):
+            raise UserError("physics batch: the model's four joints are not consecutive (the native servo law needs them so)")
+        pitch = -1 if sim.pitch is None else int(sim.pitch)
+        self.pitch = sim.pitch
+        self.table = np.array([[d._address, d.qpos.ctypes.data, d.qvel[sim.joint_dof_slice].ctypes.data, d.ctrl.ctypes.data,
+                                d.site_xpos[sim.hip_site].ctypes.data + 16, jq0, pitch] for d in datas], dtype=np.int64)
+        self.setpoint = np.zeros((n, len(JOINTS)))
+        self.params = np.concatenate([sim.stall, sim.no_load, sim.rate,
+                                      [sim.dead_zone, sim.full_drive, fall_hip_height_m, fall_pitch_rad]]).astype(np.float64)
+        self.state = np.zeros((n, _STATE_COLS), dtype=np.int64)
+        self.prev_hip = np.zeros(n)
+        self.fall_qpos = np.full((n, sim.model.nq), np.nan)
+        self.fall_hip, self.fall_pitch = fall_hip_height_m, fall_pitch_rad
+
+    @property
+    def fallen(self) -> np.ndarray:
+        return self.state[:, 0].astype(bool)
+
+    @property
+    def alive(self) -> np.ndarray:
+        return ~self.fallen
+
+    def install(self) -> None:
+        import mujoco
+
+        callback = _native_callback()
+        _BLOCK[:] = (len(self.datas), self.table.ctypes.data, self.setpoint.ctypes.data, self.params.ctypes.data,
+                     self.state.ctypes.data, self.prev_hip.ctypes.data, self.fall_qpos.ctypes.data, self.sim.model.nq)
+        mujoco.set_mjcb_control(callback.ctypes)
+
+    def uninstall(self) -> None:
+        import mujoco
+
+        mujoco.set_mjcb_control(None)
+        _BLOCK[:] = 0
+
+    def check_last_step(self) -> None:
+        """The driver's fall check after a tick's last step (the callback checks each step at the start of the next)."""
+        for i in np.flatnonzero(self.alive):
+            q = self.datas[i].qpos
+            if self.prev_hip[i] < self.fall_hip or (self.pitch is not None and abs(q[self.pitch]) > self.fall_pitch):
+                self.state[i, 0] = 1
+                self.fall_qpos[i] = q
+
+# the servo law in native code: MuJoCo's control callback (mjcb_control), a numba cfunc -------------------------------
+#
+# MuJoCo calls `mjcb_control(m, d)` inside every `mj_step`, after the kinematics and velocities of the state the step
+# starts from and before the actuator forces: where the driver sets `d.ctrl` before calling `mj_step`. The cfunc finds
+# the member whose `MjData` it was handed (a table of addresses; an unknown `MjData` is left alone, so a
+# `Simulator.run` elsewhere in the process is unaffected), computes `servo_torques` with the same operations in the
+# same order, and does the driver's fall check of the step before (the hip height the driver reads after a step is
+# the kinematics the next step starts from; the pitch is the state's). `mj_step(m, d, nstep)` then runs a whole PWM
+# segment of a tick in C with the GIL released, so threads over members scale.
+
+_TABLE_COLS = 7  # MjData address, qpos address, qvel of the joints, ctrl, hip height (site_xpos z), joint qpos index, pitch qpos index (-1: locked)
+_STATE_COLS = 3  # fallen, steps started, joint-steps at full drive
+_N_PARAMS = 3 * len(JOINTS) + 4  # stall, no-load speed, velocity feedback (per joint); dead zone, full drive, fall hip height, fall pitch
+#: what the compiled callback reads (baked into it as this array's address): members, the addresses of the table, setpoints,
+#: params, state, previous hip height and fall states, and nq
+_BLOCK = np.zeros(8, dtype=np.int64)
+_LOCK = threading.Lock()  # one batch at a time per process: the callback and _BLOCK are global
+_CALLBACK = None
+
+
+def _native_callback():
+    """Compile (once per process, ~1 s) the control callback; its address constants are this process' `_BLOCK`."""
+    global _CALLBACK
+    if _CALLBACK is not None:
+        return _CALLBACK
+    import numba
+    from numba import carray, types
+    from numba.extending import intrinsic
+
+    def pointer_to(dtype):
+        @intrinsic
+        def cast(typingctx, addr):
+            sig = types.CPointer(dtype)(types.int64)
+
+            def codegen(context, builder, signature, args):
+                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(dtype)))
+            return sig, codegen
+        return cast
+
+    f64, i64 = pointer_to(types.float64), pointer_to(types.int64)
+    block_addr = _BLOCK.ctypes.data
+    nj = len(JOINTS)
+
+    @numba.cfunc(types.void(types.int64, types.int64), nogil=True)
+    def control(m_addr, d_addr):
+        block = carray(i64(block_addr), 8)
+        n = block[0]
+        table = carray(i64(block[1]), (n, _TABLE_COLS))
+        j = -1
+        for r in range(n):
+            if table[r, 0] == d_addr:
+                j = r
                 break
-        live = live[state.alive[live]]
-    if state.tick_qpos is not None:
-        for i in live:  # the members still standing completed the tick
-            state.tick_qpos[i, tick] = datas[i].qpos
+        if j < 0:
+            return
+        state = carray(i64(block[4]), (n, _STATE_COLS))
+        if state[j, 0]:
+            return
+        par = carray(f64(block[3]), _N_PARAMS)
+        prev_hip = carray(f64(block[5]), n)
+        qpos = f64(table[j, 1])
+        if state[j, 1] > 0:  # the driver's fall check after the step before
+            pitch = table[j, 6]
+            if prev_hip[j] < par[3 * nj + 2] or (pitch >= 0 and abs(qpos[pitch]) > par[3 * nj + 3]):
+                state[j, 0] = 1
+                nq = block[7]
+                snapshot = carray(f64(block[6] + 8 * nq * j), nq)
+                for k in range(nq):
+                    snapshot[k] = qpos[k]
+                return
+        prev_hip[j] = carray(f64(table[j, 4]), 1)[0]
+        q = carray(f64(table[j, 1] + 8 * table[j, 5]), nj)
+        v = carray(f64(table[j, 2]), nj)
+        ctrl = carray(f64(table[j, 3]), nj)
+        setpoint = carray(f64(block[2]), (n, nj))
+        dz, full = par[3 * nj], par[3 * nj + 1]
+        for k in range(nj):  # servo_torques, operation by operation
+            speed = v[k]
+            s = (setpoint[j, k] - q[k]) - par[2 * nj + k] * speed
+            u = abs(s) - dz
+            u = max(u, 0.0)
+            u *= np.sign(s) / (full - dz)
+            u = min(u, 1.0)
+            u = max(u, -1.0)
+            stall = par[k]
+            tau = u - speed / par[nj + k]
+            tau *= stall
+            tau = min(tau, stall)
+            tau = max(tau, -stall)
+            ctrl[k] = tau
+            if abs(u) >= 1.0:
+                state[j, 2] += 1
+        state[j, 1] += 1
+
+    _CALLBACK = control
+    return control
