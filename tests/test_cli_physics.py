@@ -123,3 +123,17 @@ def test_runs_from_another_directory(tmp_path, capsys, monkeypatch):
     assert main(["physics", str(HUMAN), "--out", "o", "--duration", "1.2", "--frequency", "1.5", "--no-video",
                  "--no-record"]) == 0
     assert json.loads((tmp_path / "o" / "verdict.json").read_text())["simulated_s"] > 1.0
+
+
+def test_a_controller_with_sensor_inputs_is_refused(tmp_path, capsys):
+    """The physics runs the commands open loop: a controller that reads its foot switches would be judged without them."""
+    data = yaml.safe_load(HUMAN.read_text())
+    neuron = data["network"]["neurons"][0]["name"]
+    data.update(format_version=2, inputs={"sensors": [{"name": "left_foot", "gain": {neuron: 1.0}}]})
+    path = tmp_path / "closed_loop.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "o"
+    assert main(["physics", str(path), "--out", str(out), "--duration", "2"]) == 1
+    err = capsys.readouterr().err
+    assert "reads sensors (left_foot)" in err and "open loop" in err and len(err.splitlines()) == 1, err
+    assert not out.exists()

@@ -126,6 +126,10 @@ def run(args) -> int:
     cfg, project = _config(args.config)
     geometry, servo_table = _data_file(cfg, "geometry", project), _data_file(cfg, "servos", project)
     ctl = load_controller(args.controller)
+    if ctl.inputs is not None:  # its commands precomputed without the sensors would be a different controller
+        raise UserError(f"{args.controller}: the controller reads sensors ({', '.join(i.name for i in ctl.inputs.sensors)}); "
+                        "cpg physics runs controllers open loop (the contact model does not yet feed its foot "
+                        "switches and joint angles back), so it cannot judge this one")
 
     import os
 
