@@ -16,6 +16,7 @@ import pytest
 
 import cpg.firmware  # noqa: F401  (registers the "c" backend)
 from cpg.errors import UserError
+from cpg.firmware import build, export
 from cpg.firmware.ctypes_backend import CInstance
 from cpg.model.controller import controller_from_dict, load_controller
 from cpg.sim.backends import make_instance
@@ -37,12 +38,12 @@ def human():
     return load_controller(HUMAN)
 
 
-def human_with_inputs(human, pulse=2000.0, angle_gain=5.0, drive_gain=20.0):
+def human_with_inputs(human, pulse=2000.0, angle_gain=5.0, drive_gain=20.0, delay_ticks=1):
     """Foot contact resets each side's half-centre neuron; the hips' measured angles and a tonic drive
     feed them continuously (magnitudes of the network's own currents: a = 150, weights ~1e5)."""
     data = copy.deepcopy(human.to_dict())
     data["format_version"] = 2
-    data["inputs"] = {"sensors": [
+    data["inputs"] = {"delay_ticks": delay_ticks, "sensors": [
         {"name": "left_foot", "pulse": {"edge": "rising", "ticks": 2, "amplitude": {"CPG1": pulse}}},
         {"name": "right_foot", "pulse": {"edge": "rising", "seconds": 0.04, "amplitude": {"CPG2": pulse}}},
         {"name": "left_shin", "pulse": {"edge": "falling", "ticks": 1, "amplitude": {"CPG2": -pulse}}},
@@ -133,3 +134,27 @@ def test_fixed_point_refuses_a_level_beyond_q16(human):
     inst = CInstance(human_with_inputs(human), "fixed")
     with pytest.raises(UserError, match="within \\+-32767"):
         inst.tick({"drive": 1e6})
+
+
+BENCH_TICKS = 25
+
+
+@pytest.mark.parametrize("target", ["cortex-m3", "avr"])
+def test_every_target_computes_the_hosts_commands_with_inputs(human, target, tmp_path):
+    """The bench firmware feeds every input a 0/1 square wave (5 ticks each) right before each tick
+    (firmware/targets/bench_main.c): the host library with no sensor delay, fed the same, must give
+    the same Q16 commands (integer-exact fixed point)."""
+    if build.missing_tools(target):
+        pytest.skip(f"no {target} toolchain: {build.missing_tools(target)}")
+    ctl = human_with_inputs(human, delay_ticks=0)
+    names = [s.name for s in ctl.inputs.sensors]
+    inst = CInstance(ctl, "fixed")
+    cmd = np.array([inst.tick({n: float((k // 5) % 2) for n in names}).commands_deg for k in range(BENCH_TICKS)])
+    open_loop = CInstance(human, "fixed").run(BENCH_TICKS).commands_deg
+    assert not np.array_equal(cmd, open_loop)  # the inputs act within the bench's ticks
+    export(ctl, "fixed", tmp_path, range_duration_s=20.0, tolerance_deg=None, measure=False)
+    build.make(tmp_path, target, BENCH_TICKS=BENCH_TICKS)
+    result = (build.run_cortex_m3 if target == "cortex-m3" else build.run_avr)(tmp_path)
+    assert result.ticks == BENCH_TICKS
+    assert result.checksum == build.host_checksum(np.round(cmd * 65536).astype(np.int64))
+    assert result.saturations == 0

@@ -188,13 +188,14 @@ uint16_t cpg_pulse_us(uint8_t joint, int32_t angle_q16)
     return (uint16_t)us;
 }
 
-#if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM) && CPG_N_INPUTS > 0
-#error "the AVR's assembly network update has no input term: build a controller with inputs with -DCPG_AVR_NO_ASM"
-#endif
 #if defined(CPG_FORMAT_FIXED) && defined(__AVR__) && !defined(CPG_AVR_NO_ASM)
+#define CPG_AVR_ASM 1
 /* The AVR runs the fixed-point network_update() below in assembly, the same integer operations
- * (cpg_fixed_avr.S: cpg_avr_network_update; its neuron step is cpg_avr_neuron_step). */
+ * (cpg_fixed_avr.S: cpg_avr_network_update; its neuron step is cpg_avr_neuron_step). The assembly
+ * has no input term: a controller with sensor inputs runs the C network update on the AVR. */
+#if CPG_N_INPUTS == 0
 #define CPG_AVR_NETWORK 1
+#endif
 void cpg_avr_network_update(const cpg_neuron_q_t *k, int32_t *v, int32_t *g, uint32_t *fire_steps, uint8_t *out,
                             const uint8_t *source_on, uint8_t *row, uint8_t n, int32_t *sig);
 /* the assembly's offsets of cpg_neuron_q_t (a negative array size fails the build) */
@@ -219,12 +220,13 @@ typedef char cpg_avr_size_neuron_q[sizeof(cpg_neuron_q_t) == 47 ? 1 : -1];
 #if defined(CPG_FORMAT_FIXED)
 uint16_t cpg_sat_events;
 
-#if defined(CPG_AVR_NETWORK)
+#if defined(CPG_AVR_ASM)
 void cpg_neuron_step_e(const cpg_neuron_q_t *k, int32_t *pv, int32_t *pg, int32_t e)
 {
     cpg_neuron_step_sat(k, pv, pg, e);
 }
-#else
+#endif
+#if !defined(CPG_AVR_NETWORK)
 /* One neuron's RK4 step before the threshold (cpg_neuron_step_sat in cpg_fixed.h, saturating); the
  * AVR runs the same integer operations in assembly (cpg_avr_neuron_step in cpg_fixed_avr.S;
  * tests/test_firmware_avr.py). */

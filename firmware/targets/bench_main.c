@@ -6,7 +6,7 @@
  * commands and K: the spike count, so a run can be checked against the host build
  * (the fixed-point core is integer-exact on every target). The counter is the
  * target's (bench_target.h): QEMU's icount-driven timer on the Cortex-M3, cycles on
- * the AVR.
+ * the AVR. A controller with sensor inputs also gets a sample every tick (cpg_inputs, timed).
  */
 #include "cpg_core.h"
 #include "hal.h"
@@ -49,8 +49,28 @@ int main(void)
     bench_init();
     hal_init();
     cpg_init(&state);
+#if CPG_N_INPUTS > 0
+    cpg_level_t level[CPG_N_INPUTS];
+    uint8_t present[CPG_N_INPUTS];
+#endif
     for (i = 0; i < BENCH_TICKS; ++i) {
-        uint32_t t0 = bench_now(), dt;
+        uint32_t t0, dt;
+#if CPG_N_INPUTS > 0
+        /* a sensor sample every tick, timed with the tick: every input reads a square wave of
+         * 0 and 1 (a switch closing every 5 ticks; an angle, the drive), so the pulses fire */
+        for (j = 0; j < CPG_N_INPUTS; ++j) {
+            present[j] = 1;
+#if defined(CPG_FORMAT_FIXED)
+            level[j] = (int32_t)((i / 5u) & 1u) << 16;
+#else
+            level[j] = (cpg_level_t)((i / 5u) & 1u);
+#endif
+        }
+#endif
+        t0 = bench_now();
+#if CPG_N_INPUTS > 0
+        cpg_inputs(&state, level, present);
+#endif
         cpg_tick(&state, &out);
         for (j = 0; j < CPG_N_JOINTS; ++j)
             hal_servo_write_us(cpg_servo_channel[j], out.pulse_us[j]);
