@@ -39,8 +39,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("controller", help="controller file, or a network file with meta.joints (or --joints)")
     parser.add_argument("--duration", type=positive_seconds, required=True, metavar="S", help="run length in s (whole ticks)")
     add_output_argument(parser)
-    parser.add_argument("--joints", help="joint mapping YAML for a network file (overrides its meta.joints)")
-    parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0,
+    parser.add_argument("--joints", metavar="FILE", help="joint mapping YAML for a network file (overrides its meta.joints)")
+    parser.add_argument("--scale-from", type=nonnegative_seconds, default=0.0, metavar="S",
                         help="network files only: s; the scale is calibrated on t >= this (skip the start-up)")
     parser.add_argument("--backend", choices=sorted(BACKENDS), default=None,
                         help="controller backend (default numba; c for --number-format fixed)")

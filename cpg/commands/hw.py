@@ -55,7 +55,7 @@ def _run_seconds(text: str) -> float:
 
 
 def _virtual_options(p) -> None:
-    p.add_argument("--servo-lag", type=lambda t: _number(t, 1e-3, 1.0, "--servo-lag"), default=0.03, help="virtual servos' first-order lag, s (default 0.03)")
+    p.add_argument("--servo-lag", type=lambda t: _number(t, 1e-3, 1.0, "--servo-lag"), default=0.03, metavar="S", help="virtual servos' first-order lag, s (default 0.03)")
     p.add_argument("--supply", type=float, choices=(4.8, 6.0), default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
     p.add_argument("--cal-error", action="append", default=[], metavar="JOINT:GAIN:OFFSET_DEG",
                    help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")
@@ -72,8 +72,8 @@ def _virtual_options(p) -> None:
 def _port_options(p) -> None:
     p.add_argument("--port", required=True, help="serial device (/dev/ttyUSB0), pyserial URL, or virtual | qemu")
     p.add_argument("--baud", type=_baud, default=115200, help="serial speed (default 115200)")
-    p.add_argument("--calibration", help="calibration.yaml from `cpg hw calibrate` (sent to the robot before START)")
-    p.add_argument("--heartbeat", type=positive_seconds, default=0.2,
+    p.add_argument("--calibration", metavar="FILE", help="calibration.yaml from `cpg hw calibrate` (sent to the robot before START)")
+    p.add_argument("--heartbeat", type=positive_seconds, default=0.2, metavar="S",
                    help="s between heartbeats, below the robot's 0.5 s watchdog (default 0.2)")
     _virtual_options(p)
 
@@ -83,7 +83,7 @@ def add_arguments(parser) -> None:
     sub.required = True
     v = sub.add_parser("virtual", help="start a virtual robot and print its port")
     v.add_argument("--qemu", action="store_true", help="the firmware on a Cortex-M3 under QEMU (else the host build)")
-    v.add_argument("--controller", help="controller file for the on-chip CPG (else the robot refuses CPG mode)")
+    v.add_argument("--controller", metavar="FILE", help="controller file for the on-chip CPG (else the robot refuses CPG mode)")
     _virtual_options(v)
     r = sub.add_parser("run", help="upload, start, heartbeat, record every sample; Ctrl-C stops the robot first")
     _port_options(r)
@@ -95,11 +95,11 @@ def add_arguments(parser) -> None:
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)
     add_output_argument(c)
-    c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6,
+    c.add_argument("--levels", type=lambda t: _number(t, 2, 50, "--levels", integer=True), default=6, metavar="N",
                    help="commanded levels per joint in each sweep, 2 .. 50 (default 6)")
-    c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5,
+    c.add_argument("--hold", type=lambda t: _number(t, 0.02, 10.0, "--hold"), default=0.5, metavar="S",
                    help="s each level is held (default 0.5)")
-    c.add_argument("--settle", type=nonnegative_seconds, default=0.3,
+    c.add_argument("--settle", type=nonnegative_seconds, default=0.3, metavar="S",
                    help="s at the start of each hold ignored while the servo settles (default 0.3)")
     c.add_argument("--hip-deg", type=float, nargs=2, metavar=("LO", "HI"), default=(-30.0, 30.0),
                    help="hips' sweep range, deg (default -30 30)")
