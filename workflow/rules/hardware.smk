@@ -11,7 +11,7 @@ HW_PLANS = {"table": "results/human/playback_table.csv", "cpg": "results/human/c
 HW_ROBOT_OPTIONS = (
     f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} "
     f"--servo-lag {HWC['virtual']['servo_lag_s']} --supply {HWC['virtual']['supply_v']} "
-    f"--core-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} "
+    f"--number-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} "
     + " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}"
                for j, e in HWC["virtual"]["calibration_error"].items())
 )
