@@ -1,16 +1,23 @@
-"""Physics benchmark: simulated seconds per wall second of the MuJoCo RedBot.
+"""Physics benchmark: simulated seconds per CPU and per wall second of the MuJoCo RedBot.
 
 Workload: 10 s of a 1 Hz sine gait (hips +-20 deg in antiphase, each knee flexing 40 deg
 while its hip swings forward) on the default model (the RedBot on its pole, pitch locked, 1 ms
 steps, 20 ms commands). Measurements in the same process, so their ratios hold on a shared machine:
 
-- ``mj_step`` alone: the servo law and `mj_step`, nothing recorded (the floor: what MuJoCo and
-  the servo cost);
+- bare ``mj_step``: the driver's own servo torques replayed (the same trajectory, so the same
+  contacts), nothing else; in a Python loop (one call per step) and natively (one
+  `mujoco.rollout` of the whole torque sequence: the floor of MuJoCo itself);
+- ``mj_step`` + servo law: the servo law in numpy and `mj_step`, nothing recorded;
 - `Simulator.run`: the pipeline's driver (PWM-held setpoints, the hobby-servo law, per-step
   contact scan, contact forces, slip Jacobians, every array recorded), pitch locked and free
   (the free run falls and stops early, so its rate is over what it simulated);
 - `Simulator.run` + `gait_metrics` + the glued-foot torque analysis (one pipeline job
-  without the video and the recording).
+  without the video and the recording);
+- `BatchEvaluator` (cpg.physics.batch, the GA's evaluator): a population of `MEMBERS` members
+  (the gait at amplitudes 0.8-1.2x), the servo law in native code, at 1 and 2 threads; its
+  rates are per member (member-seconds simulated per CPU or wall second), and its "thread
+  speed-up" is the 2-thread wall rate over the 1-thread one (CPU s / wall s says how many
+  cores the run actually got on the shared machine).
 
 Best and median of 5 repeats, wall and CPU time (the CPU rate is the one to compare across
 runs on a shared machine). Writes reports/benchmarks/physics.json and physics.md.
@@ -32,12 +39,16 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from cpg.physics import Commands, PhysicsSettings, Simulator  # noqa: E402
+from cpg.physics.batch import BatchEvaluator  # noqa: E402
 from cpg.physics.metrics import gait_metrics  # noqa: E402
 from cpg.physics.simulate import _mujoco_angles, servo_torques  # noqa: E402
 from cpg.robot import JOINTS, analyse_torques, load_geometry, load_servos  # noqa: E402
 
 REPEATS = 5
 DURATION_S = 10.0
+MEMBERS = 16
+BARE_PYTHON = "bare mj_step, Python loop (the driver's torques replayed)"
+BARE_NATIVE = "bare mj_step, native (rollout of the driver's torques)"
 
 
 def sine_gait(duration_s: float) -> Commands:
@@ -60,6 +71,7 @@ def timed(fn) -> tuple[list[float], list[float]]:
 
 def main() -> None:
     import mujoco
+    from mujoco import rollout
 
     geo = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
     servos = load_servos(ROOT / "data" / "thesis" / "table01_servos.csv")
@@ -68,6 +80,23 @@ def main() -> None:
     cmd = sine_gait(DURATION_S)
     targets = np.repeat(_mujoco_angles(cmd.angles_deg), 20, axis=0)
     free_seconds = []
+
+    torques = sim.run(cmd).torque_nm
+    population = np.stack([cmd.angles_deg * (0.8 + 0.4 * i / (MEMBERS - 1)) for i in range(MEMBERS)])
+    batches = {n: BatchEvaluator(sim, nthread=n) for n in (1, 2)}
+    batches[1].evaluate(population[:1, :5])  # compile the native servo law outside the timing
+
+    def bare_python():
+        d = sim.initial_state(cmd.angles_deg[0])
+        for row in torques:
+            d.ctrl[:] = row
+            mujoco.mj_step(sim.model, d)
+
+    def bare_native():
+        d = sim.initial_state(cmd.angles_deg[0])
+        state = np.empty(mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(sim.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        rollout.rollout(sim.model, d, state, torques[None])
 
     def raw():
         d = sim.initial_state(cmd.angles_deg[0])
@@ -88,24 +117,43 @@ def main() -> None:
         gait_metrics(traj, cmd, geo, servos, settle_s=0.5, frequency_hz=1.0)
         analyse_torques({j: cmd.joint(j) for j in JOINTS}, cmd.tick_s, geo)
 
+    def batch(n):
+        return lambda: batches[n].evaluate(population)
+
     results = {}
-    for name, fn in (("mj_step + servo law only", raw), ("Simulator.run (pitch locked)", driver),
-                     ("Simulator.run (pitch free, stops 1 s after the fall)", driver_free),
-                     ("run + metrics + torque analysis", job)):
+    for name, fn, members in ((BARE_PYTHON, bare_python, 1), (BARE_NATIVE, bare_native, 1),
+                              ("mj_step + servo law only", raw, 1), ("Simulator.run (pitch locked)", driver, 1),
+                              ("Simulator.run (pitch free, stops 1 s after the fall)", driver_free, 1),
+                              ("run + metrics + torque analysis", job, 1),
+                              (f"BatchEvaluator, {MEMBERS} members, 1 thread", batch(1), MEMBERS),
+                              (f"BatchEvaluator, {MEMBERS} members, 2 threads", batch(2), MEMBERS)):
         times, cpu = timed(fn)
-        simulated = free_seconds[-1] if "free" in name else DURATION_S
-        results[name] = {"simulated_s": simulated, "best_s": min(times), "median_s": statistics.median(times),
+        simulated = (free_seconds[-1] if "free" in name else DURATION_S) * members
+        results[name] = {"simulated_s": simulated, "members": members, "best_s": min(times), "median_s": statistics.median(times),
                          "sim_s_per_wall_s_best": simulated / min(times),
                          "sim_s_per_wall_s_median": simulated / statistics.median(times),
-                         "cpu_best_s": min(cpu), "sim_s_per_cpu_s_best": simulated / min(cpu)}
+                         "cpu_best_s": min(cpu), "sim_s_per_cpu_s_best": simulated / min(cpu),
+                         "cores_used": statistics.median(c / w for c, w in zip(cpu, times))}
         print(name, results[name], flush=True)
-    base = results["mj_step + servo law only"]["sim_s_per_cpu_s_best"]
+    for b in batches.values():
+        b.close()
+    one, two = (results[f"BatchEvaluator, {MEMBERS} members, {n} thread{'s' if n > 1 else ''}"] for n in (1, 2))
+    ratios = {
+        "batch_member_cpu_vs_bare_native": results[BARE_NATIVE]["sim_s_per_cpu_s_best"] / one["sim_s_per_cpu_s_best"],
+        "batch_member_cpu_vs_bare_python": results[BARE_PYTHON]["sim_s_per_cpu_s_best"] / one["sim_s_per_cpu_s_best"],
+        "driver_cpu_vs_bare_native": results[BARE_NATIVE]["sim_s_per_cpu_s_best"] / results["Simulator.run (pitch locked)"]["sim_s_per_cpu_s_best"],
+        "batch_2_threads_wall_speedup": two["sim_s_per_wall_s_best"] / one["sim_s_per_wall_s_best"],
+        "batch_2_threads_cores_used": two["cores_used"],
+        "batch_1_thread_vs_driver_cpu": one["sim_s_per_cpu_s_best"] / results["Simulator.run (pitch locked)"]["sim_s_per_cpu_s_best"],
+    }
+    print(ratios, flush=True)
+    base = results[BARE_NATIVE]["sim_s_per_cpu_s_best"]
     meta = {"simulated_s": DURATION_S, "timestep_s": float(sim.model.opt.timestep), "repeats": REPEATS,
             "mujoco": mujoco.__version__, "python": platform.python_version(), "cpus": os.cpu_count(),
-            "load_average_1min": os.getloadavg()[0]}
+            "load_average_1min": os.getloadavg()[0], "members": MEMBERS}
     out = ROOT / "reports" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "physics.json").write_text(json.dumps({"meta": meta, "results": results}, indent=1))
+    (out / "physics.json").write_text(json.dumps({"meta": meta, "results": results, "ratios": ratios}, indent=1))
     lines = [
         "# Physics benchmark (benchmarks/bench_physics.py)",
         "",
@@ -113,13 +161,19 @@ def main() -> None:
         f"MuJoCo {meta['mujoco']}, Python {meta['python']}, {meta['cpus']} CPUs, 1-min load average "
         f"{meta['load_average_1min']:.2f} at the end (the machine is shared). Best / median of {REPEATS}.",
         "",
-        "| workload | simulated s | simulated s per wall s (best) | (median) | simulated s per CPU s (best) | CPU per simulated s vs mj_step + servo |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| workload | simulated s | simulated s per wall s (best) | (median) | simulated s per CPU s (best) | CPU per simulated s vs bare mj_step (native) | cores used (CPU / wall) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results.items():
         lines.append(f"| {name} | {r['simulated_s']:.2f} | {r['sim_s_per_wall_s_best']:.1f} | {r['sim_s_per_wall_s_median']:.1f} | "
-                     f"{r['sim_s_per_cpu_s_best']:.1f} | {base / r['sim_s_per_cpu_s_best']:.2f}x |")
-    lines += ["", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
+                     f"{r['sim_s_per_cpu_s_best']:.1f} | {base / r['sim_s_per_cpu_s_best']:.2f}x | {r['cores_used']:.2f} |")
+    lines += ["", f"Batched evaluator: a member costs {ratios['batch_member_cpu_vs_bare_native']:.2f}x the CPU of bare native "
+              f"`mj_step` of the same trajectory ({ratios['batch_member_cpu_vs_bare_python']:.2f}x a Python loop of bare `mj_step`; "
+              f"the single-run driver {ratios['driver_cpu_vs_bare_native']:.2f}x); target <= 1.5x. 2 threads: "
+              f"{ratios['batch_2_threads_wall_speedup']:.2f}x the 1-thread wall rate, using {ratios['batch_2_threads_cores_used']:.2f} "
+              "cores (target >= 1.8x; on a shared 2-core machine the second core is only as free as the other jobs leave it: "
+              "compare the cores used). Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
+              "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
               "the state out. The pipeline's goal: >= 15 simulated s per CPU s for `Simulator.run`."]
     (out / "physics.md").write_text("\n".join(lines) + "\n")

@@ -123,37 +123,50 @@ class BatchEvaluator:
         datas = [sim.initial_state(a) for a in start]
         chunks = [np.arange(c, n_members, self.nthread) for c in range(min(self.nthread, n_members))]
         run = _Run(sim, datas, fall_hip_height_m, fall_pitch_rad)
-        targets = np.empty_like(cmd)  # MuJoCo radians, filled tick by tick
+        targets = np.empty_like(cmd)  # MuJoCo radians, filled tick by tick with a controller
+        if controller is None:
+            targets[:] = _mujoco_angles(cmd)
         tick_qpos = np.full((n_members, n_ticks, m.nq), np.nan) if record_ticks else None
+        segments = [_pwm_segments(tick, spt, spf) for tick in range(n_ticks)]
         step = _mj_step()
 
-        def run_chunk(members: np.ndarray, n_steps: int) -> None:
-            for i in members:
-                if not run.fallen[i]:
-                    step(m, datas[i], n_steps)
+        def run_chunk(members: np.ndarray, ticks: range) -> None:
+            """The chunk's members through `ticks`; no other thread touches their rows (open loop: one call per chunk)."""
+            for tick in ticks:
+                live = members[run.alive[members]]
+                if not len(live):
+                    return
+                for source_tick, n_steps in segments[tick]:
+                    run.setpoint[live] = targets[live, source_tick]
+                    for i in live:
+                        if not run.state[i, 0]:
+                            step(m, datas[i], n_steps)
+                run.check_last_step(live)
+                if tick_qpos is not None:
+                    for i in live[run.alive[live]]:
+                        tick_qpos[i, tick] = datas[i].qpos
+
+        def run_all(ticks: range) -> None:
+            if self._pool is None:
+                run_chunk(np.arange(n_members), ticks)
+            else:
+                list(self._pool.map(run_chunk, chunks, [ticks] * len(chunks)))
 
         with _LOCK:
             run.install()
             try:
-                for tick in range(n_ticks):
-                    if controller is not None:
+                if controller is None:
+                    run_all(range(n_ticks))
+                else:
+                    for tick in range(n_ticks):
                         if tick == 0:
                             cmd[:, 0] = start
                         else:
                             cmd[:, tick] = _checked(controller(tick, self._observations(datas, run.alive)), n_members)
-                    targets[:, tick] = _mujoco_angles(cmd[:, tick])
-                    for source_tick, n_steps in _pwm_segments(tick, spt, spf):
-                        run.setpoint[:] = targets[:, source_tick]
-                        if self._pool is None:
-                            run_chunk(np.arange(n_members), n_steps)
-                        else:
-                            list(self._pool.map(run_chunk, chunks, [n_steps] * len(chunks)))
-                    run.check_last_step()
-                    if tick_qpos is not None:
-                        for i in np.flatnonzero(run.alive):
-                            tick_qpos[i, tick] = datas[i].qpos
-                    if not run.alive.any():
-                        break
+                        targets[:, tick] = _mujoco_angles(cmd[:, tick])
+                        run_all(range(tick, tick + 1))
+                        if not run.alive.any():
+                            break
             finally:
                 run.uninstall()
 
@@ -243,9 +256,11 @@ class _Run:
         mujoco.set_mjcb_control(None)
         _BLOCK[:] = 0
 
-    def check_last_step(self) -> None:
+    def check_last_step(self, members: np.ndarray) -> None:
         """The driver's fall check after a tick's last step (the callback checks each step at the start of the next)."""
-        for i in np.flatnonzero(self.alive):
+        for i in members:
+            if self.state[i, 0]:  # fell within the tick: the callback kept its state
+                continue
             q = self.datas[i].qpos
             if self.prev_hip[i] < self.fall_hip or (self.pitch is not None and abs(q[self.pitch]) > self.fall_pitch):
                 self.state[i, 0] = 1
