@@ -1,12 +1,15 @@
 """Controller instances: one interface, several backends (Brian2's model / device split).
 
 `make_instance(controller, backend, dtype)` returns an object (`cpg.sim.instance.InstanceBase`) with
-    tick() -> TickOutput      one servo tick (steps_per_tick updates) and its commands
+    tick() -> TickOutput      one servo tick (steps_per_tick updates) and its commands, open loop
     run(n_ticks) -> Run       many ticks at once (the same arithmetic, fewer Python calls)
     reset()                   back to the controller's start-up state
     state() / restore(state)  a `ControllerState` to read, save and put back
+    tick(sensors)             one tick with a sensor sample (input name -> value), heard `delay_ticks`
+                              later through the controller's inputs (format version 2, cpg.model.inputs)
     i_ext                     (reference, numba) each neuron's external current, 0 unless set: the
-                              input term of dv/dt (`cpg.sim.equations.input_current`), held over the ticks
+                              input term of dv/dt (`cpg.sim.equations.input_current`), held over the ticks;
+                              tick(sensors) sets it (the c backend keeps it in the generated C's state)
 Backends: ``reference`` (plain Python, float64 or float32: the readable specification),
 ``numba`` (compiled, float64 or float32: what long runs use) and ``c`` (the generated firmware built
 for the host, loaded with ctypes; registered by `cpg.firmware`). Every float64 backend

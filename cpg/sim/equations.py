@@ -53,7 +53,8 @@ TWO_PI = 2.0 * math.pi
 def input_current(synaptic, external):  # pragma: no cover - compiled
     """The current I in dv/dt: the summed synaptic weights plus an external (sensor) current.
 
-    Every engine passes 0.0 today (open loop); the closed loop feeds sensor currents in here.
+    The GA kernel and the streaming simulator pass 0.0 (open loop); the controller backends pass the
+    sensor inputs' currents (`cpg.model.inputs.input_currents`, docs/controller.md).
     """
     return synaptic + external
 
