@@ -1,7 +1,8 @@
 """Firmware benchmark: the real-time budget of the generated C core on the emulated targets.
 
-Workload: the controller files given on the command line (default: the two test fixtures,
-the evolved 16-neuron two-leg human controller and the table04 half-centre), exported in
+Workload: the controller files given on the command line (default: the test fixtures,
+the evolved 16-neuron two-leg human controller, the table04 half-centre and the human controller
+with sensor inputs, which gets a sensor sample every tick), exported in
 fixed, float32 and float64, and those after --fixed-only (e.g. a pipeline run's Canonical
 application controllers) in fixed point alone, built for the Cortex-M3 (QEMU mps2-an385,
 -icount shift=10: instruction counts) and the ATmega2560 (simavr, 16 MHz: cycle counts). Each bench
@@ -33,7 +34,10 @@ sys.path.insert(0, str(ROOT))
 from cpg.firmware import build, export  # noqa: E402
 from cpg.model.controller import load_controller  # noqa: E402
 
-DEFAULT = [ROOT / "tests/data/firmware/human_combined_controller.yaml", ROOT / "tests/data/firmware/half_centre_controller.yaml"]
+DEFAULT = [ROOT / "tests/data/firmware/human_combined_controller.yaml", ROOT / "tests/data/firmware/half_centre_controller.yaml",
+           # the human controller with six sensor inputs (format version 2; issue 22): the bench feeds a
+           # sample before every tick (firmware/targets/bench_main.c) and times it with the tick
+           ROOT / "tests/data/firmware/human_closed_loop_controller.yaml"]
 TICKS = {"cortex-m3": 250, "avr": 25}
 M3_GOAL, AVR_CYCLES, AVR_FRACTION = 60_000, 320_000, 0.5
 

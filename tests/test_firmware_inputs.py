@@ -158,3 +158,11 @@ def test_every_target_computes_the_hosts_commands_with_inputs(human, target, tmp
     assert result.ticks == BENCH_TICKS
     assert result.checksum == build.host_checksum(np.round(cmd * 65536).astype(np.int64))
     assert result.saturations == 0
+
+
+def test_the_benchmarks_closed_loop_fixture_is_the_controller_tested_here(human):
+    """benchmarks/bench_firmware.py times tests/data/firmware/human_closed_loop_controller.yaml."""
+    fixture = load_controller(HUMAN.with_name("human_closed_loop_controller.yaml"))
+    built = human_with_inputs(human)
+    assert fixture.inputs == built.inputs and fixture.network.to_dict() | {"name": None} == built.network.to_dict() | {"name": None}
+    assert [j.to_dict() for j in fixture.joints] == [j.to_dict() for j in built.joints]
