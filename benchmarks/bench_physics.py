@@ -30,6 +30,7 @@ import os
 import platform
 import statistics
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -39,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from cpg.physics import Commands, PhysicsSettings, Simulator  # noqa: E402
+from cpg.physics import batch as batch_module  # noqa: E402
 from cpg.physics.batch import BatchEvaluator  # noqa: E402
 from cpg.physics.metrics import gait_metrics  # noqa: E402
 from cpg.physics.simulate import _mujoco_angles, servo_torques  # noqa: E402
@@ -49,6 +51,9 @@ DURATION_S = 10.0
 MEMBERS = 16
 BARE_PYTHON = "bare mj_step, Python loop (the driver's torques replayed)"
 BARE_NATIVE = "bare mj_step, native (rollout of the driver's torques)"
+SCALING_1 = "2 bare native runs, one thread"
+PYTHON_SHARE = f"BatchEvaluator, {MEMBERS} members, mj_step stubbed out (its Python, held under the GIL)"
+SCALING_2 = "2 bare native runs, 2 threads"
 
 
 def sine_gait(duration_s: float) -> Commands:
@@ -120,13 +125,34 @@ def main() -> None:
     def batch(n):
         return lambda: batches[n].evaluate(population)
 
+    def batch_python_share():  # the batch with mj_step stubbed out: the Python it runs under the GIL (serial across threads)
+        real = batch_module._mj_step
+        batch_module._mj_step = lambda: (lambda m, d, n: None)
+        try:
+            batches[1].evaluate(population)
+        finally:
+            batch_module._mj_step = real
+
+    def bare_native_sequential():  # the scaling baseline: two bare native runs one after the other ...
+        bare_native()
+        bare_native()
+
+    def bare_native_threads():  # ... and on two threads at once (what two threads of pure C stepping get on this machine now)
+        threads = [threading.Thread(target=bare_native) for _ in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+
     results = {}
     for name, fn, members in ((BARE_PYTHON, bare_python, 1), (BARE_NATIVE, bare_native, 1),
                               ("mj_step + servo law only", raw, 1), ("Simulator.run (pitch locked)", driver, 1),
                               ("Simulator.run (pitch free, stops 1 s after the fall)", driver_free, 1),
                               ("run + metrics + torque analysis", job, 1),
                               (f"BatchEvaluator, {MEMBERS} members, 1 thread", batch(1), MEMBERS),
-                              (f"BatchEvaluator, {MEMBERS} members, 2 threads", batch(2), MEMBERS)):
+                              (f"BatchEvaluator, {MEMBERS} members, 2 threads", batch(2), MEMBERS),
+                              (PYTHON_SHARE, batch_python_share, MEMBERS),
+                              (SCALING_1, bare_native_sequential, 2), (SCALING_2, bare_native_threads, 2)):
         times, cpu = timed(fn)
         simulated = (free_seconds[-1] if "free" in name else DURATION_S) * members
         results[name] = {"simulated_s": simulated, "members": members, "best_s": min(times), "median_s": statistics.median(times),
@@ -144,8 +170,13 @@ def main() -> None:
         "driver_cpu_vs_bare_native": results[BARE_NATIVE]["sim_s_per_cpu_s_best"] / results["Simulator.run (pitch locked)"]["sim_s_per_cpu_s_best"],
         "batch_2_threads_wall_speedup": two["sim_s_per_wall_s_best"] / one["sim_s_per_wall_s_best"],
         "batch_2_threads_cores_used": two["cores_used"],
+        "bare_native_2_threads_wall_speedup": results[SCALING_2]["sim_s_per_wall_s_best"] / results[SCALING_1]["sim_s_per_wall_s_best"],
         "batch_1_thread_vs_driver_cpu": one["sim_s_per_cpu_s_best"] / results["Simulator.run (pitch locked)"]["sim_s_per_cpu_s_best"],
     }
+    serial = one["sim_s_per_cpu_s_best"] / results[PYTHON_SHARE]["sim_s_per_cpu_s_best"]  # CPU share of the GIL-held Python
+    ratios["batch_serial_fraction"] = serial
+    ratios["batch_2_threads_amdahl_bound"] = 1.0 / (serial + (1.0 - serial) / 2.0)
+    ratios["batch_thread_scaling_vs_bare_native"] = ratios["batch_2_threads_wall_speedup"] / ratios["bare_native_2_threads_wall_speedup"]
     print(ratios, flush=True)
     base = results[BARE_NATIVE]["sim_s_per_cpu_s_best"]
     meta = {"simulated_s": DURATION_S, "timestep_s": float(sim.model.opt.timestep), "repeats": REPEATS,
@@ -171,8 +202,13 @@ def main() -> None:
               f"`mj_step` of the same trajectory ({ratios['batch_member_cpu_vs_bare_python']:.2f}x a Python loop of bare `mj_step`; "
               f"the single-run driver {ratios['driver_cpu_vs_bare_native']:.2f}x); target <= 1.5x. 2 threads: "
               f"{ratios['batch_2_threads_wall_speedup']:.2f}x the 1-thread wall rate, using {ratios['batch_2_threads_cores_used']:.2f} "
-              "cores (target >= 1.8x; on a shared 2-core machine the second core is only as free as the other jobs leave it: "
-              "compare the cores used). Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
+              f"cores (target >= 1.8x); in the same run two threads of bare native stepping got "
+              f"{ratios['bare_native_2_threads_wall_speedup']:.2f}x over one (what the shared machine's second core gave), so the "
+              f"batch reached {ratios['batch_thread_scaling_vs_bare_native']:.2f} of the scaling pure C stepping got. "
+              f"The batch's Python (mj_step stubbed out) is {100 * ratios['batch_serial_fraction']:.1f} % of its 1-thread CPU: "
+              f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
+              f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
+              "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
               "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
               "the state out. The pipeline's goal: >= 15 simulated s per CPU s for `Simulator.run`."]

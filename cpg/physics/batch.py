@@ -2,26 +2,30 @@
 
 `BatchEvaluator.evaluate` steps every member's own `MjData` of one shared model through the
 same hobby-servo law as `Simulator.run` (`servo_torques`, every 1 ms step, setpoint held for
-each PWM frame), but the law is computed for all members of a thread's chunk in one vectorised
-call instead of once per member, the members are split over a thread pool (`mj_step` releases
-the GIL), and a member stops at its fall. Between 20 ms controller ticks nothing but the servo
-law and `mj_step` runs: no contact scan, no contact forces, no slip Jacobians, nothing recorded
-per step (the GA needs distance, survival and saturation; the verdict of the best member comes
-from `Simulator.run`). Per tick the members' commands come from an array or from a controller
-called once for all members (`controller(tick, observations) -> (members, 4) degrees`).
+each PWM frame), but in native code: the law is a numba cfunc installed as MuJoCo's control
+callback (`mjcb_control`, called inside every `mj_step` where the driver sets `ctrl` before
+it), so `mj_step(m, d, nstep)` runs a whole PWM segment of a tick in C with the GIL released;
+threads over members (each thread its chunk of members; an open-loop population runs each
+chunk through the whole run, a controller is called once per 20 ms tick for all members at
+once: `controller(tick, observations) -> (members, 4)` degrees); a member stops at its fall.
+Nothing but the servo law and `mj_step` runs: no contact scan, no contact forces, no slip
+Jacobians, nothing recorded per step (the GA needs distance, survival and saturation; the
+verdict of the best member comes from `Simulator.run`).
 
-Why not the servo law inside MuJoCo (`<general>` actuators, `rollout` over 20 steps): the
-law's velocity feedback and back-EMF are velocity-dependent forces, which `implicitfast`
-integrates implicitly when they are actuator biases, whereas the driver hands MuJoCo a torque
-(explicit in the servo's damping); with a 4 ms servo damping time constant at 1 ms steps the
-two discretisations differ by far more than rounding, so that model would not give the
-single-run driver's results (docs/physics.md, "The batched evaluator").
+Why not the servo law inside MuJoCo's actuators (`<general>` gain/bias with force ranges,
+`rollout` over 20 steps): the law's velocity feedback and back-EMF are velocity-dependent
+forces, which `implicitfast` integrates implicitly when they are actuator biases, whereas the
+driver hands MuJoCo a torque (explicit in the servo's damping); with a ~4 ms servo damping
+time constant at 1 ms steps the two discretisations differ by far more than rounding. And
+`rollout` returns states without the constraint solver's warm start (`qacc_warmstart` is not
+in mjSTATE_FULLPHYSICS), so one call per tick would restart the solver cold every tick.
 
-Identity: per member the same floating-point operations in the same order as `Simulator.run`
-(elementwise numpy on (members, 4) rows instead of (4,) rows, the same `mj_step` on a fresh
-`initial_state`), so positions and the fall time are bit-identical to the driver's
-(tests/test_physics_batch.py); the evaluator has no randomness, and its results do not depend
-on the number of threads.
+Identity: per member the same floating-point operations in the same order as the driver (the
+callback is `servo_torques` written out per joint, no fast-math; the driver's fall check: the
+hip height it reads after a step is the kinematics the next step starts from), the same
+`mj_step` on a fresh `initial_state`, so positions and the fall time are bit-identical to
+`Simulator.run` (tests/test_physics_batch.py); the evaluator has no randomness and its results
+do not depend on the number of threads.
 """
 
 from __future__ import annotations
