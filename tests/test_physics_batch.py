@@ -119,3 +119,21 @@ def test_bad_input_is_a_user_error():
             batch.evaluate(controller=lambda tick, obs: np.zeros(3), initial_deg=population(0.2)[:, 0], ticks=3)
     with pytest.raises(UserError, match="nthread"):
         BatchEvaluator(sim, nthread=0)
+
+
+def test_the_native_servo_law_leaves_other_runs_alone():
+    """While a batch runs (its control callback installed), a driver run in the same process gives its usual bits."""
+    sim = Simulator(GEO, SERVOS)
+    probe = Commands(gait(0.3, f=2.0), TICK)
+    reference = sim.run(probe).qpos
+    during = []
+
+    def controller(tick, obs):
+        if tick == 2:
+            during.append(Simulator(GEO, SERVOS).run(probe).qpos)
+        return population(0.2)[:, tick]
+
+    with BatchEvaluator(sim) as batch:
+        batch.evaluate(controller=controller, initial_deg=population(0.2)[:, 0], ticks=10)
+    assert len(during) == 1
+    np.testing.assert_array_equal(during[0], reference)
