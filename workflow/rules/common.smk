@@ -108,13 +108,15 @@ def section_order(path):
 def stage1_statistics_input(wildcards):
     if config["stage1"]["statistics_seeds"] == 0:
         return {}
-    return {"statistics": "results/statistics/stage1.csv", "runs": "results/statistics/stage1_runs.csv"}
+    out = rules.stage2_phase_statistics.output
+    return {"statistics": out.stage1, "runs": out.stage1_runs}
 
 
 def stage2_statistics_input(wildcards):
     if config["stage1"]["statistics_seeds"] == 0:
         return {}
-    return {"statistics": "results/statistics/stage2.csv", "runs": "results/statistics/stage2_runs.csv"}
+    out = rules.stage2_phase_statistics.output
+    return {"statistics": out.stage2, "runs": out.stage2_runs}
 
 
 def canonical_stage_tables(wildcards):
@@ -151,7 +153,8 @@ def physics_gaits():
             else:
                 gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
     if config["physics"]["human"]:
-        human = "results/human/combined.yaml" if controller else "results/human/combined.csv"
+        out = rules.human_controller.output
+        human = str(out.network if controller else out.combined)
         gaits["human_combined"] = (human, human, float(config["human"]["frequency_hz"]))
     return gaits
 
@@ -161,7 +164,8 @@ def firmware_controllers():
     combined human controller and the Canonical application's (one per canonical.frequencies_hz)."""
     found = {}
     if config["firmware"]["controllers"]["human"]:
-        found["human_combined"] = ("results/human/combined.yaml", "results/human/combined.yaml")
+        network = str(rules.human_controller.output.network)
+        found["human_combined"] = (network, network)
     if config["firmware"]["controllers"]["canonical"]:
         for f in config["canonical"]["frequencies_hz"]:
             found[f"canonical_{f:g}hz"] = (f"results/canonical/application/{f:g}hz.yaml", "results/canonical/application")

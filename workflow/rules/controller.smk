@@ -5,9 +5,9 @@
 rule controller_checks:
     """Float32 vs float64, start-up, joint limits and reproduction of every written controller."""
     input:
-        human="results/human/combined.yaml",
-        human_tables=["results/human/combined.csv", "results/human/playback_table.csv"],
-        canonical_dir="results/canonical/application",
+        human=rules.human_controller.output.network,
+        human_tables=[rules.human_controller.output.combined, rules.human_controller.output.playback],
+        canonical_dir=rules.canonical_application.output.directory,
         canonical_tables=CANONICAL_CSVS,
     output:
         summary="results/controller/checks.json",

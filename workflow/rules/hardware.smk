@@ -4,7 +4,7 @@
 
 HWC = config["hardware"]
 HW_DIR = "results/hardware"
-HW_PLANS = {"table": "results/human/playback_table.csv", "cpg": "results/human/combined.yaml"}
+HW_PLANS = {"table": rules.human_controller.output.playback, "cpg": rules.human_controller.output.network}
 
 
 # The `cpg hw` options that pick and shape the robot (the virtual robots' servos and injected error).

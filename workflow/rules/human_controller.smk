@@ -69,7 +69,7 @@ rule human_controller_seed:
 rule human_controller_statistics:
     """Statistics mode: MSE and surviving neurons of the human-joint protocol over the seeds."""
     input:
-        runs=expand("results/human/statistics/{joint}_seed{seed}.json", joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
+        runs=expand(rules.human_controller_seed.output.run, joint=HUMAN_JOINTS, seed=HUMAN_SEEDS),
         thesis=HUMAN["thesis_results"],
     output:
         table="results/human/statistics.csv",
@@ -95,9 +95,9 @@ rule human_controller:
     """The combined two-leg controller from the hip and knee networks: angles, playback table, recordings, report section."""
     input:
         unpack(human_inputs),
-        runs=expand("results/human/{joint}_run.json", joint=HUMAN_JOINTS),
-        histories=expand("results/human/{joint}_history.csv", joint=HUMAN_JOINTS),
-        statistics=["results/human/statistics.csv"] if HUMAN_SEEDS else [],
+        runs=expand(rules.human_controller_evolve.output.run, joint=HUMAN_JOINTS),
+        histories=expand(rules.human_controller_evolve.output.history, joint=HUMAN_JOINTS),
+        statistics=[rules.human_controller_statistics.output.table] if HUMAN_SEEDS else [],
         thesis=HUMAN["thesis_results"],
         # job times for the section (kept out of the results, which stay byte-identical between runs)
         evolve_job_times=expand(HUMAN_EVOLVE_BENCHMARK, joint=HUMAN_JOINTS),

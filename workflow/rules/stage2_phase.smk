@@ -13,8 +13,8 @@ wildcard_constraints:
 rule stage2_phase_sweep:
     """Stage 2 (PHASES): the GA sets a third neuron's phase for every target of one sweep."""
     input:
-        table="results/stage1/frequency_table.csv",
-        extra="results/stage1/extra_frequencies.csv",
+        table=rules.stage1_frequency_sweep.output.table,
+        extra=rules.stage1_frequency_sweep.output.extra,
     output:
         table=f"{S2}/{{sweep}}.csv",
         history=f"{S2}/history/{{sweep}}.csv",
@@ -64,8 +64,8 @@ rule stage2_phase_seed:
 rule stage2_phase_statistics:
     """Statistics mode: success rates and generation counts of stages 1 and 2 over the seeds."""
     input:
-        stage1=expand("results/statistics/seed_{seed}/stage1.csv", seed=STATISTICS_SEEDS),
-        stage2=expand("results/statistics/seed_{seed}/stage2.csv", seed=STATISTICS_SEEDS),
+        stage1=expand(rules.stage2_phase_seed.output.stage1, seed=STATISTICS_SEEDS),
+        stage2=expand(rules.stage2_phase_seed.output.stage2, seed=STATISTICS_SEEDS),
     output:
         stage1="results/statistics/stage1.csv",
         stage2="results/statistics/stage2.csv",
@@ -92,8 +92,8 @@ rule stage2_phase_statistics:
 rule stage2_phase_record:
     """MCAP and .rrd recordings of the stage-2 networks."""
     input:
-        table="results/stage1/frequency_table.csv",
-        extra="results/stage1/extra_frequencies.csv",
+        table=rules.stage1_frequency_sweep.output.table,
+        extra=rules.stage1_frequency_sweep.output.extra,
         sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
     output:
         directory=directory(f"{S2}/recordings"),
