@@ -122,7 +122,7 @@ def test_bad_input_is_a_user_error():
 
 
 def test_the_native_servo_law_leaves_other_runs_alone():
-    """While a batch runs (its control callback installed), a driver run in the same process gives its usual bits."""
+    """While a batch runs (its control callback installed), a driver run in the same process gives its usual bits, and the batch too."""
     sim = Simulator(GEO, SERVOS)
     probe = Commands(gait(0.3, f=2.0), TICK)
     reference = sim.run(probe).qpos
@@ -134,6 +134,7 @@ def test_the_native_servo_law_leaves_other_runs_alone():
         return population(0.2)[:, tick]
 
     with BatchEvaluator(sim) as batch:
-        batch.evaluate(controller=controller, initial_deg=population(0.2)[:, 0], ticks=10)
+        res = batch.evaluate(controller=controller, initial_deg=population(0.2)[:, 0], ticks=10, record_ticks=True)
     assert len(during) == 1
     np.testing.assert_array_equal(during[0], reference)
+    assert_same_as_driver(sim, res.commands_deg, res)
