@@ -149,7 +149,8 @@ def physics_gaits():
     if config["physics"]["canonical"]:
         for f in config["canonical"]["frequencies_hz"]:
             if controller:
-                gaits[f"canonical_{f:g}hz"] = ("results/canonical/application", f"results/canonical/application/{f:g}hz.yaml", float(f))
+                directory = str(rules.canonical_application.output.directory)
+                gaits[f"canonical_{f:g}hz"] = (directory, f"{directory}/{f:g}hz.yaml", float(f))
             else:
                 gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
     if config["physics"]["human"]:
@@ -167,6 +168,7 @@ def firmware_controllers():
         network = str(rules.human_controller.output.network)
         found["human_combined"] = (network, network)
     if config["firmware"]["controllers"]["canonical"]:
+        directory = str(rules.canonical_application.output.directory)
         for f in config["canonical"]["frequencies_hz"]:
-            found[f"canonical_{f:g}hz"] = (f"results/canonical/application/{f:g}hz.yaml", "results/canonical/application")
+            found[f"canonical_{f:g}hz"] = (f"{directory}/{f:g}hz.yaml", directory)
     return found

@@ -14,7 +14,7 @@ PHYSICS_SEARCH = [f"{f:g}" for f in PHYS_CFG["search"]["frequencies_hz"]] if PHY
 PHYSICS_RUNS = [f"{g}_{p}" for g in PHYSICS_GAITS for p in PHYSICS_READINGS]
 _DSPIC = PHYS_CFG["validation"]["dspic"]["controller"]
 # the 1.5 Hz network controllers are files inside canonical_networks' directory output: wait for the directory
-_NETWORKS = "results/canonical/networks_1p5hz"
+_NETWORKS = str(rules.canonical_networks.output.directory)
 PHYSICS_DSPIC_INPUT = _NETWORKS if os.path.dirname(os.path.normpath(_DSPIC)) == _NETWORKS else _DSPIC
 
 
