@@ -39,6 +39,7 @@ bit-identical to the plain-Python reference (cpg/sim/reference.py).
 from __future__ import annotations
 
 import math
+import os
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
@@ -53,6 +54,12 @@ from cpg.model.network import (
 from cpg.sim import equations
 
 N_PARAMS = len(PARAM_FIELDS)
+
+# OpenMP's idle workers sleep instead of spinning (unless the user chose otherwise; read when numba first
+# starts its thread pool, after this import). On cores shared with other jobs a spinning worker holds a core
+# the descheduled one needs, and each call's barrier waits for it: on this 2-core machine at load 5 the
+# 2-thread kernel ran the stage-2 workload at 12-18k evaluations/s spinning and 40-42k sleeping.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def steps_for(duration: float, h: float) -> int:
