@@ -56,7 +56,8 @@ def assert_same_as_driver(sim, commands, res):
         assert res.saturation_pct[i] == pytest.approx(100 * traj.saturated[: last + 1].mean(), rel=1e-12)
 
 
-@pytest.mark.parametrize("settings", [PhysicsSettings(), PhysicsSettings(pwm_period_s=0.04)], ids=["20ms", "dspic_40ms"])
+@pytest.mark.parametrize("settings", [PhysicsSettings(), PhysicsSettings(pwm_period_s=0.04), PhysicsSettings(pwm_period_s=0.03)],
+                         ids=["20ms", "dspic_40ms", "30ms_frames_change_mid_tick"])
 def test_open_loop_members_are_bit_identical_to_the_driver(settings):
     sim = Simulator(GEO, SERVOS, settings)
     commands = population(1.5)
