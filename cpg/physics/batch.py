@@ -55,7 +55,7 @@ class BatchResult:
     simulated_s: np.ndarray  # what was simulated (stops at the fall)
     saturation_pct: np.ndarray  # % of joint-steps at full drive
     final_qpos: np.ndarray  # (members, nq)
-    commands_deg: np.ndarray  # (members, ticks, 4) what each member was commanded (a controller's output; rows after the batch ended undefined)
+    commands_deg: np.ndarray  # (members, ticks, 4) what each member was commanded (a controller's; undefined after the end)
     tick_qpos: np.ndarray | None  # (members, ticks, nq), NaN after a fall; with record_ticks=True
 
     @property
@@ -112,9 +112,9 @@ class BatchEvaluator:
             if start is None or start.ndim != 2 or start.shape[1] != len(JOINTS) or len(start) == 0:
                 raise UserError(f"physics batch: a controller needs initial_deg (members, {len(JOINTS)}), "
                                 f"got {None if start is None else start.shape}")
-            if not isinstance(ticks, int) or ticks < 1:
+            if isinstance(ticks, bool) or not isinstance(ticks, (int, np.integer)) or ticks < 1:
                 raise UserError(f"physics batch: a controller needs ticks >= 1, got {ticks!r}")
-            n_members, n_ticks = len(start), ticks
+            n_members, n_ticks = len(start), int(ticks)
             cmd = np.empty((n_members, n_ticks, len(JOINTS)))
         dt = float(m.opt.timestep)
         spt = tick_s / dt
@@ -184,7 +184,9 @@ class BatchEvaluator:
                            final_qpos=final, commands_deg=cmd, tick_qpos=tick_qpos)
 
     def _observations(self, datas, alive: np.ndarray) -> dict:
-        """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip height, pitch, alive."""
+        """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip
+        height (as the driver reads it after a step: the kinematics that step started from), pitch, alive (a fallen
+        member's state is stale)."""
         sim = self.sim
         q = np.array([d.qpos[sim.joint_qpos_slice] for d in datas])
         return {"joint_deg": _redbot_angles(q),
@@ -280,7 +282,9 @@ class _Run:
 # the kinematics the next step starts from; the pitch is the state's). `mj_step(m, d, nstep)` then runs a whole PWM
 # segment of a tick in C with the GIL released, so threads over members scale.
 
-_TABLE_COLS = 7  # MjData address, qpos address, qvel of the joints, ctrl, hip height (site_xpos z), joint qpos index, pitch qpos index (-1: locked)
+#: per member: MjData address; addresses of qpos, the joints' qvel, ctrl, the hip's height (site_xpos z); qpos index of
+#: the first joint and of the pitch (-1: locked)
+_TABLE_COLS = 7
 _STATE_COLS = 3  # fallen, steps started, joint-steps at full drive
 _N_PARAMS = 3 * len(JOINTS) + 4  # stall, no-load speed, velocity feedback (per joint); dead zone, full drive, fall hip height, fall pitch
 #: what the compiled callback reads (baked into it as this array's address): members, the addresses of the table, setpoints,
