@@ -170,3 +170,12 @@ def test_bad_samples_are_refused(open_loop, sample, message):
         inst.tick(sample)
     with pytest.raises(UserError, match="unknown input"):
         make_instance(open_loop, "reference").tick({"left_toe": 1.0})
+
+
+def test_float32_reference_equals_float32_numba_with_inputs(open_loop):
+    ctl = with_inputs(open_loop, RESET_PULSE + [{"name": "left_hip_angle", "gain": {"CPG2": 0.3}},
+                                                {"name": "drive", "gain": {"CPG1": 2.5}}])
+    trace = sensor_trace(120, seed=7)
+    a = ticked(make_instance(ctl, "reference", "float32"), trace)
+    b = ticked(make_instance(ctl, "numba", "float32"), trace)
+    assert np.array_equal(a, b)

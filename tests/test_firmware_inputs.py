@@ -166,3 +166,14 @@ def test_the_benchmarks_closed_loop_fixture_is_the_controller_tested_here(human)
     built = human_with_inputs(human)
     assert fixture.inputs == built.inputs and fixture.network.to_dict() | {"name": None} == built.network.to_dict() | {"name": None}
     assert [j.to_dict() for j in fixture.joints] == [j.to_dict() for j in built.joints]
+
+
+def test_an_input_current_beyond_the_v_format_saturates_and_is_counted(human):
+    """A drive far beyond anything the range run saw (h I of 6e6 against v formats of Q12 and more):
+    the fixed build saturates (the input term's product and sums use the core's saturating
+    operations) and counts it, as it does for v, G and the filter."""
+    inst = CInstance(human_with_inputs(human, drive_gain=1e5), "fixed")
+    inst.tick({"drive": 30000.0})
+    assert inst.saturations() == 0  # heard one tick late
+    inst.tick({"drive": 30000.0})
+    assert inst.saturations() > 0
