@@ -136,7 +136,7 @@ def test_version_1_files_load_unchanged_and_version_2_round_trips(open_loop, tmp
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda d: d.update(format_version=1), "unknown top-level key.*'inputs'"),
+    (lambda d: d.update(format_version=1), "unknown top-level key.*'inputs' \\(sensor inputs need format_version: 2\\)"),
     (lambda d: d["inputs"]["sensors"][0].update(name="left_toe"), "unknown input 'left_toe'"),
     (lambda d: d["inputs"]["sensors"][0]["pulse"]["amplitude"].update(CPG9=1.0), "neuron 'CPG9' is not in the network"),
     (lambda d: d["inputs"]["sensors"][0]["pulse"].update(edge="both"), "edge must be one of rising, falling"),

@@ -278,7 +278,8 @@ def controller_from_dict(data: Any, source: str = "controller") -> Controller:
              "provenance"} | ({"inputs"} if version >= 2 else set())
     unknown = sorted(set(data) - known)
     if unknown:
-        raise UserError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}")
+        raise UserError(f"{source}: unknown top-level key(s) {', '.join(map(repr, unknown))}"
+                        + (" (sensor inputs need format_version: 2)" if "inputs" in unknown else ""))
     for key in ("network", "readout", "servo_tick_s"):
         if key not in data:
             raise UserError(f"{source}: missing field {key!r}")
