@@ -139,3 +139,26 @@ def test_the_native_servo_law_leaves_other_runs_alone():
     assert len(during) == 1
     np.testing.assert_array_equal(during[0], reference)
     assert_same_as_driver(sim, res.commands_deg, res)
+
+
+def test_a_population_of_controller_files_runs_as_the_driver_runs_each_file():
+    """The project's controllers ticked per member in the batch = `controller_commands` of the file through the driver."""
+    from cpg.model.controller import load_controller
+    from cpg.physics.batch import ControllerPopulation
+    from cpg.physics.gaits import controller_commands
+
+    path = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+    duration = 1.0
+    reference = controller_commands(path, duration)
+    ticks = len(reference.angles_deg)
+    fell = []
+    for pitch in ("locked", "free"):
+        sim = Simulator(GEO, SERVOS, PhysicsSettings(pitch=pitch))
+        members = ControllerPopulation([load_controller(path)] * 3)
+        with BatchEvaluator(sim, nthread=2) as batch:
+            res = batch.evaluate(controller=members, initial_deg=members.initial_deg, ticks=ticks, record_ticks=True)
+        fell.append(res.fell.all())
+        live_ticks = int(np.isfinite(res.tick_qpos[0, :, 0]).sum())
+        np.testing.assert_array_equal(res.commands_deg[:, :live_ticks], np.broadcast_to(reference.angles_deg[:live_ticks], (3, live_ticks, 4)))
+        assert_same_as_driver(sim, [reference.angles_deg] * 3, res)
+    assert fell == [False, True]  # pitch free: the early stop is exercised too

@@ -370,3 +370,38 @@ def _native_callback():
 
     _CALLBACK = control
     return control
+
+
+class ControllerPopulation:
+    """Each member's controller (`cpg.model.controller.Controller`) ticked by its own instance, as `controller_commands` does.
+
+    A `Controller` for `BatchEvaluator.evaluate`: `initial_deg` is every member's first tick (the state the run starts
+    from and command 0), each call the next tick of the members still standing (a fallen member keeps its last
+    command). The instances' numba kernels tick one network each: the per-member Python of `instance.tick()`
+    is the serial part of a closed-loop batch (a kernel ticking all members' networks in one call would remove it).
+    Sensor inputs: none are passed yet (`tick()` without a sample).
+    """
+
+    def __init__(self, controllers, *, backend: str = "numba", tick_s: float = 0.02):
+        from cpg.sim.backends import make_instance
+
+        self.instances, self.orders = [], []
+        for ctl in controllers:
+            missing = [j for j in JOINTS if j not in ctl.joint_names]
+            if missing:
+                raise UserError(f"physics batch: controller has no joint(s) {', '.join(missing)} (it has {', '.join(ctl.joint_names)})")
+            if abs(ctl.servo_tick_s - tick_s) > 1e-12:
+                raise UserError(f"physics batch: controller servo tick {ctl.servo_tick_s!r} s, the batch ticks every {tick_s!r} s")
+            self.instances.append(make_instance(ctl, backend=backend))
+            self.orders.append([ctl.joint_names.index(j) for j in JOINTS])
+        if not self.instances:
+            raise UserError("physics batch: no controllers")
+        self.last = np.array([inst.tick().commands_deg[order] for inst, order in zip(self.instances, self.orders)])
+        self.initial_deg = self.last.copy()
+
+    def __call__(self, tick: int, observations: dict) -> np.ndarray:
+        alive = observations["alive"]
+        for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
+            if alive[i]:
+                self.last[i] = inst.tick().commands_deg[order]
+        return self.last.copy()
