@@ -94,22 +94,22 @@ class InputPlan:
 
 def input_plan(inputs: Inputs, neuron_names: Sequence[str]) -> InputPlan:
     index = {n: i for i, n in enumerate(neuron_names)}
-    gi, gn, gv, pi_, pn, pv = [], [], [], [], [], []
-    for k, s in enumerate(inputs.sensors):
-        for n, g in s.gain:
-            gi.append(k), gn.append(index[n]), gv.append(g)
-        if s.pulse is not None:
-            for n, a in s.pulse.amplitude:
-                pi_.append(k), pn.append(index[n]), pv.append(a)
-    K = len(inputs.sensors)
+    gains = [(k, index[n], g) for k, s in enumerate(inputs.sensors) for n, g in s.gain]
+    amplitudes = [(k, index[n], a) for k, s in enumerate(inputs.sensors) if s.pulse is not None
+                  for n, a in s.pulse.amplitude]
     pulses = [s.pulse for s in inputs.sensors]
-    i64 = lambda x: np.array(x, dtype=np.int64)  # noqa: E731
+
+    def column(rows, m, dtype):
+        return np.array([r[m] for r in rows], dtype=dtype)
+
     return InputPlan(
-        tuple(s.name for s in inputs.sensors), i64(gi), i64(gn), np.array(gv, dtype=np.float64), i64(pi_), i64(pn),
-        np.array(pv, dtype=np.float64), np.array([p is not None for p in pulses], dtype=bool),
+        tuple(s.name for s in inputs.sensors),
+        column(gains, 0, np.int64), column(gains, 1, np.int64), column(gains, 2, np.float64),
+        column(amplitudes, 0, np.int64), column(amplitudes, 1, np.int64), column(amplitudes, 2, np.float64),
+        np.array([p is not None for p in pulses], dtype=bool),
         np.array([p is not None and p.edge == "rising" for p in pulses], dtype=bool),
         np.array([p.threshold if p else 0.0 for p in pulses], dtype=np.float64),
-        i64([p.ticks if p else 0 for p in pulses]), len(neuron_names), int(inputs.delay_ticks))
+        np.array([p.ticks if p else 0 for p in pulses], dtype=np.int64), len(neuron_names), int(inputs.delay_ticks))
 
 
 @dataclass
