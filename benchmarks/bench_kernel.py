@@ -256,6 +256,57 @@ print(t1 - t0, t2 - t1)
 """
 
 
+WAIT_POLICY_RUN = """
+import json, sys
+sys.path.insert(0, {bench!r})
+import numpy as np
+import bench_kernel as bk
+rng = np.random.default_rng(bk.SEED)
+oscillator, trial = bk.workload(rng)
+pops = [bk.population(trial, rng) for _ in range(bk.POPULATIONS_PER_REPEAT)]
+print(json.dumps(bk.time_kernel(oscillator, pops, {threads}, {repeats})))
+"""
+
+
+def wait_policies(threads: int, repeats: int, rounds: int = 3) -> dict:
+    """Wall-clock evaluations/s with OpenMP's idle workers spinning (ACTIVE) and sleeping (PASSIVE, the
+    kernel's default), each in a fresh process (the policy is read once), the two alternating `rounds` times."""
+    rates = {"ACTIVE": [], "PASSIVE": []}
+    load_before = os.getloadavg()
+    for _ in range(rounds):
+        for policy in rates:
+            env = dict(os.environ, OMP_WAIT_POLICY=policy, PYTHONPATH=str(ROOT))
+            code = WAIT_POLICY_RUN.format(bench=str(ROOT / "benchmarks"), threads=threads, repeats=repeats)
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                                 cwd=ROOT)
+            rates[policy] += json.loads(out.stdout.strip().splitlines()[-1])
+    return {
+        "threads": threads, "repeats_per_round": repeats, "rounds": rounds, "clock": "wall-clock",
+        "evals_per_s": {p: {"best": max(r), "median": statistics.median(r), "all": r} for p, r in rates.items()},
+        "ratio_passive_over_active": {"best": max(rates["PASSIVE"]) / max(rates["ACTIVE"]),
+                                      "median": statistics.median(rates["PASSIVE"]) / statistics.median(rates["ACTIVE"])},
+        "load_average_before": load_before, "load_average_after": os.getloadavg(),
+        "measured_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+
+
+def wait_policy_markdown(r: dict) -> str:
+    e, q = r["evals_per_s"], r["ratio_passive_over_active"]
+    return f"""# Kernel benchmark: OpenMP wait policy
+
+Stage-2 workload as in kernel.md, {r['threads']} threads, wall-clock, each policy in a fresh process,
+the two alternating {r['rounds']} times ({r['repeats_per_round']} repeats each). Measured {r['measured_at']};
+load average before {r['load_average_before'][0]:.2f}, after {r['load_average_after'][0]:.2f} (the machine is shared:
+the policy matters when other jobs hold the cores).
+
+| OMP_WAIT_POLICY | evaluations/s (best / median) |
+| --- | --- |
+| ACTIVE (idle workers spin) | {e['ACTIVE']['best']:,.0f} / {e['ACTIVE']['median']:,.0f} |
+| PASSIVE (idle workers sleep; the kernel's default) | {e['PASSIVE']['best']:,.0f} / {e['PASSIVE']['median']:,.0f} |
+| PASSIVE / ACTIVE, same run (best / median) | {q['best']:.2f}x / {q['median']:.2f}x |
+"""
+
+
 def first_call(cache_dir: str) -> tuple[float, float]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-c", FIRST_CALL], env=env, capture_output=True, text=True, check=True, cwd=ROOT)
@@ -292,8 +343,18 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=REPEATS, help=f"timed repeats (default {REPEATS})")
     parser.add_argument("--cpu-time", action="store_true",
                         help="time the kernel runs by process CPU time instead of wall-clock (for a loaded machine)")
+    parser.add_argument("--wait-policy", action="store_true",
+                        help="only compare OpenMP's wait policies (ACTIVE, PASSIVE) on --threads threads: "
+                             "writes kernel_wait_policy.json/.md")
     args = parser.parse_args()
     commit, repeats = args.baseline, max(1, args.repeats)
+    if args.wait_policy:
+        r = wait_policies(max(1, args.threads), repeats)
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "kernel_wait_policy.json").write_text(json.dumps(r, indent=2) + "\n")
+        (OUT / "kernel_wait_policy.md").write_text(wait_policy_markdown(r))
+        print(wait_policy_markdown(r))
+        return 0
     global CLOCK
     CLOCK = time.process_time if args.cpu_time else time.perf_counter
     rng = np.random.default_rng(SEED)
