@@ -41,7 +41,9 @@ import numpy as np  # noqa: E402
 
 from cpg.physics import Commands, PhysicsSettings, Simulator  # noqa: E402
 from cpg.physics import batch as batch_module  # noqa: E402
-from cpg.physics.batch import BatchEvaluator  # noqa: E402
+from cpg.model.controller import load_controller  # noqa: E402
+from cpg.physics.batch import BatchEvaluator, ControllerPopulation  # noqa: E402
+from cpg.physics.gaits import controller_commands  # noqa: E402
 from cpg.physics.metrics import gait_metrics  # noqa: E402
 from cpg.physics.simulate import _mujoco_angles, servo_torques  # noqa: E402
 from cpg.robot import JOINTS, analyse_torques, load_geometry, load_servos  # noqa: E402
@@ -52,6 +54,9 @@ MEMBERS = 16
 BARE_PYTHON = "bare mj_step, Python loop (the driver's torques replayed)"
 BARE_NATIVE = "bare mj_step, native (rollout of the driver's torques)"
 SCALING_1 = "2 bare native runs, one thread"
+HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+HUMAN_BARE = "bare mj_step, native (the human controller's run: the driver's torques)"
+HUMAN_BATCH = f"BatchEvaluator, {MEMBERS} human controllers ticked per tick (closed-loop path), {{n}}"
 PYTHON_SHARE = f"BatchEvaluator, {MEMBERS} members, mj_step stubbed out (its Python, held under the GIL)"
 SCALING_2 = "2 bare native runs, 2 threads"
 
@@ -125,6 +130,24 @@ def main() -> None:
     def batch(n):
         return lambda: batches[n].evaluate(population)
 
+    human = load_controller(HUMAN)
+    human_cmd = controller_commands(HUMAN, DURATION_S)
+    human_torques = sim.run(human_cmd).torque_nm
+    human_ticks = len(human_cmd.angles_deg)
+    fresh = {n: [ControllerPopulation([human] * MEMBERS) for _ in range(REPEATS)] for n in (1, 2)}  # built outside the timing
+
+    def bare_native_human():
+        d = sim.initial_state(human_cmd.angles_deg[0])
+        state = np.empty(mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(sim.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        rollout.rollout(sim.model, d, state, human_torques[None])
+
+    def closed_loop(n):
+        def fn():
+            members = fresh[n].pop()
+            batches[n].evaluate(controller=members, initial_deg=members.initial_deg, ticks=human_ticks)
+        return fn
+
     def batch_python_share():  # the batch with mj_step stubbed out: the Python it runs under the GIL (serial across threads)
         real = batch_module._mj_step
         batch_module._mj_step = lambda: (lambda m, d, n: None)
@@ -152,6 +175,9 @@ def main() -> None:
                               (f"BatchEvaluator, {MEMBERS} members, 1 thread", batch(1), MEMBERS),
                               (f"BatchEvaluator, {MEMBERS} members, 2 threads", batch(2), MEMBERS),
                               (PYTHON_SHARE, batch_python_share, MEMBERS),
+                              (HUMAN_BARE, bare_native_human, 1),
+                              (HUMAN_BATCH.format(n="1 thread"), closed_loop(1), MEMBERS),
+                              (HUMAN_BATCH.format(n="2 threads"), closed_loop(2), MEMBERS),
                               (SCALING_1, bare_native_sequential, 2), (SCALING_2, bare_native_threads, 2)):
         times, cpu = timed(fn)
         simulated = (free_seconds[-1] if "free" in name else DURATION_S) * members
@@ -173,6 +199,9 @@ def main() -> None:
         "bare_native_2_threads_wall_speedup": results[SCALING_2]["sim_s_per_wall_s_best"] / results[SCALING_1]["sim_s_per_wall_s_best"],
         "batch_1_thread_vs_driver_cpu": one["sim_s_per_cpu_s_best"] / results["Simulator.run (pitch locked)"]["sim_s_per_cpu_s_best"],
     }
+    cl1, cl2 = (results[HUMAN_BATCH.format(n=n)] for n in ("1 thread", "2 threads"))
+    ratios["closed_loop_member_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / cl1["sim_s_per_cpu_s_best"]
+    ratios["closed_loop_2_threads_wall_speedup"] = cl2["sim_s_per_wall_s_best"] / cl1["sim_s_per_wall_s_best"]
     serial = one["sim_s_per_cpu_s_best"] / results[PYTHON_SHARE]["sim_s_per_cpu_s_best"]  # CPU share of the GIL-held Python
     ratios["batch_serial_fraction"] = serial
     ratios["batch_2_threads_amdahl_bound"] = 1.0 / (serial + (1.0 - serial) / 2.0)
@@ -208,6 +237,10 @@ def main() -> None:
               f"The batch's Python (mj_step stubbed out) is {100 * ratios['batch_serial_fraction']:.1f} % of its 1-thread CPU: "
               f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
               f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
+              f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked, `ControllerPopulation`, no sensor "
+              f"inputs yet): a member costs {ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
+              f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate (the controllers "
+              "tick one instance at a time in Python: serial under the GIL). "
               "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
               "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
