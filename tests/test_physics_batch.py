@@ -162,3 +162,23 @@ def test_a_population_of_controller_files_runs_as_the_driver_runs_each_file():
         np.testing.assert_array_equal(res.commands_deg[:, :live_ticks], np.broadcast_to(reference.angles_deg[:live_ticks], (3, live_ticks, 4)))
         assert_same_as_driver(sim, [reference.angles_deg] * 3, res)
     assert fell == [False, True]  # pitch free: the early stop is exercised too
+
+
+def test_the_compiled_population_tick_is_the_instances_tick():
+    """All members' networks in one compiled call: the same commands as each instance's own `tick()`, tick after tick."""
+    from cpg.model.controller import load_controller
+    from cpg.physics.batch import ControllerPopulation
+    from cpg.sim.backends import make_instance
+
+    controllers = [load_controller(ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml")]
+    for ctl in controllers:
+        members = ControllerPopulation([ctl] * 3)
+        assert members.compiled
+        own = make_instance(ctl)
+        order = [ctl.joint_names.index(j) for j in JOINTS]
+        expected = [own.tick().commands_deg[order] for _ in range(40)]
+        np.testing.assert_array_equal(members.initial_deg, np.broadcast_to(expected[0], (3, 4)))
+        alive = {"alive": np.array([True, True, True])}
+        for k in range(1, 40):
+            np.testing.assert_array_equal(members(k, alive), np.broadcast_to(expected[k], (3, 4)))
+        assert np.ptp(np.array(expected), axis=0).max() > 1.0  # the network moves the joints

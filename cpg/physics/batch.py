@@ -377,8 +377,9 @@ class ControllerPopulation:
 
     A `Controller` for `BatchEvaluator.evaluate`: `initial_deg` is every member's first tick (the state the run starts
     from and command 0), each call the next tick of the members still standing (a fallen member keeps its last
-    command). The instances' numba kernels tick one network each: the per-member Python of `instance.tick()`
-    is the serial part of a closed-loop batch (a kernel ticking all members' networks in one call would remove it).
+    command). With the numba backend and networks of one size without sensor inputs, all members tick in one
+    compiled call (`_tick_members`: `cpg.sim.stepper._advance`, the one-network kernel, looped over the members'
+    stacked arrays, so the bits are the instances'); otherwise each instance's `tick()` in turn.
     Sensor inputs: none are passed yet (`tick()` without a sample).
     """
 
@@ -398,10 +399,109 @@ class ControllerPopulation:
             raise UserError("physics batch: no controllers")
         self.last = np.array([inst.tick().commands_deg[order] for inst, order in zip(self.instances, self.orders)])
         self.initial_deg = self.last.copy()
+        self.stacked = _StackedNetworks.of(self.instances)
+
+    @property
+    def compiled(self) -> bool:
+        return self.stacked is not None
 
     def __call__(self, tick: int, observations: dict) -> np.ndarray:
         alive = observations["alive"]
-        for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
-            if alive[i]:
-                self.last[i] = inst.tick().commands_deg[order]
+        if self.stacked is not None:
+            commands = self.stacked.tick(alive)
+            for i in np.flatnonzero(alive):
+                self.last[i] = commands[i, self.orders[i]]
+        else:
+            for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
+                if alive[i]:
+                    self.last[i] = inst.tick().commands_deg[order]
         return self.last.copy()
+
+
+class _StackedNetworks:
+    """The members' numba instances' parameters and state stacked (padded to the widest), ticked in one compiled call.
+
+    The population owns the state from here on: the instances are not advanced (nor their tick counters)."""
+
+    ARRAYS = ("par", "sources", "n_sources", "w_in", "i_ext", "term_idx", "term_gain", "n_terms", "filt", "scale",
+              "v", "g", "t_fire", "out", "fx", "fy", "flast", "fspike")
+
+    @classmethod
+    def of(cls, instances) -> "_StackedNetworks | None":
+        from cpg.sim.stepper import NumbaInstance
+
+        first = instances[0]
+        if not all(isinstance(i, NumbaInstance) and i.dtype == np.float64 and i.input_plan is None and i.n == first.n
+                   and i.J == first.J for i in instances):
+            return None
+        return cls(instances)
+
+    def __init__(self, instances):
+        self.instances = instances
+        self.arrays = {}
+        for name in self.ARRAYS:
+            rows = [np.asarray(getattr(inst, name)) for inst in instances]
+            shape = tuple(max(r.shape[d] for r in rows) for d in range(rows[0].ndim))
+            out = np.zeros((len(rows), *shape), dtype=rows[0].dtype)
+            for k, r in enumerate(rows):
+                out[(k, *(slice(0, n) for n in r.shape))] = r  # padding: beyond n_sources / n_terms, never read
+            self.arrays[name] = out
+        self.S = np.array([inst.controller.steps_per_tick for inst in instances], dtype=np.int64)
+        self.h = np.array([inst.h for inst in instances], dtype=np.float64)
+        self.order = np.array([inst.order for inst in instances], dtype=np.int64)
+        self.integrator = np.array([inst.integrator for inst in instances], dtype=np.int64)
+        consts = [np.asarray(inst.consts) for inst in instances]
+        if any(not np.array_equal(c, consts[0]) for c in consts):
+            raise UserError("physics batch: the controllers' numeric constants differ")
+        self.consts = np.ascontiguousarray(consts[0])
+        self.step = np.array([inst.step for inst in instances], dtype=np.int64)
+        self.raster = np.zeros((len(instances), int(self.S.max()), instances[0].n), dtype=np.uint8)
+        self.angles = np.zeros((len(instances), 1, instances[0].J))
+        self.commands = np.zeros_like(self.angles)
+        self.diverged = np.full((len(instances), 2), -1, dtype=np.int64)
+
+    def tick(self, alive: np.ndarray) -> np.ndarray:
+        a = self.arrays
+        stopped = _tick_members(alive, self.S, self.h, self.order, self.integrator, a["par"], a["sources"], a["n_sources"],
+                                a["w_in"], a["i_ext"], a["term_idx"], a["term_gain"], a["n_terms"], a["filt"], a["scale"],
+                                a["v"], a["g"], a["t_fire"], a["out"], a["fx"], a["fy"], a["flast"], a["fspike"],
+                                self.raster, self.angles, self.commands, self.diverged, self.consts)
+        if stopped >= 0:
+            from cpg.sim.instance import diverged_error
+
+            raise diverged_error(self.instances[stopped].controller, int(self.step[stopped] + self.diverged[stopped, 0]),
+                                 int(self.diverged[stopped, 1]))
+        self.step[alive] += self.S[alive]
+        return self.commands[:, 0]
+
+
+_TICK_MEMBERS = None
+
+
+def _tick_members(*args):
+    """One servo tick of every alive member's network (numba: `cpg.sim.stepper._advance` per member, compiled once)."""
+    global _TICK_MEMBERS
+    if _TICK_MEMBERS is None:
+        import numba as nb
+
+        from cpg.sim.stepper import _advance
+
+        @nb.njit(cache=True, error_model="numpy")
+        def tick_members(alive, S, h, order, integrator, par, sources, n_sources, w_in, i_ext, term_idx, term_gain,
+                         n_terms, filt, scale, v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands,
+                         diverged, consts):  # pragma: no cover
+            no_trace = np.zeros((0, par.shape[1]), dtype=par.dtype)
+            for i in range(alive.shape[0]):
+                if not alive[i]:
+                    continue
+                raster[i, :, :] = 0
+                stopped = _advance(1, S[i], h[i], order[i], integrator[i], par[i], sources[i], n_sources[i], w_in[i],
+                                   i_ext[i], term_idx[i], term_gain[i], n_terms[i], filt[i], scale[i], v[i], g[i],
+                                   t_fire[i], out[i], fx[i], fy[i], flast[i], fspike[i], raster[i, :S[i]], angles[i],
+                                   commands[i], diverged[i], no_trace, no_trace, consts)
+                if stopped >= 0:
+                    return i
+            return -1
+
+        _TICK_MEMBERS = tick_members
+    return _TICK_MEMBERS(*args)
