@@ -4,7 +4,9 @@
 injected calibration error) into a build directory keyed by its content and runs
 ``make -C firmware/virtual host|m3``; `VirtualRobot` starts the result and reads its port.
 The firmware and the servo model are C (firmware/link, firmware/virtual), the same code
-for both targets.
+for both targets. With ``plant="physics"`` (host build) the servo model is replaced by
+`PlantLoop`: the MuJoCo RedBot (`cpg.hardware.physics_plant`) on a pair of pipes, which is also
+the firmware's clock (docs/hardware.md, "The physics plant").
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -166,19 +169,114 @@ def _can_realtime() -> bool:
     return subprocess.run(["chrt", "--rr", "1", "true"], capture_output=True).returncode == 0
 
 
+class PlantLoop(threading.Thread):
+    """Runs a `PhysicsPlant` as the firmware's body and clock, paced in real time (one tick per 20 ms).
+
+    Per tick: send the sensors ("S a0 a1 a2 a3 switches") -- the firmware ticks on it --, read back
+    the pulses it set ("P p0 p1 p2 p3"), step the physics one tick under them. Real time, not
+    faster: the host's heartbeats and the firmware's watchdog are wall-clock contracts of the link,
+    and a real RedBot cannot run faster either. ``log`` keeps every tick's pulses, ADC, switches and
+    joint angles; ``busy_s`` the time spent stepping (real-time factor = ticks x 20 ms / busy_s).
+    """
+
+    def __init__(self, plant, to_firmware: int, from_firmware: int, tick_s: float = 0.02) -> None:
+        super().__init__(daemon=True, name="physics-plant")
+        self.plant, self.tick_s = plant, tick_s
+        self.to_fw = os.fdopen(to_firmware, "w", buffering=1)
+        self.from_fw = os.fdopen(from_firmware, "r")
+        self.stop_event = threading.Event()
+        self.log: dict[str, list] = {"pulse_us": [], "adc": [], "switches": [], "joint_deg": [], "late_s": []}
+        self.busy_s = 0.0
+        self.ticks = 0
+        self.error: str | None = None
+
+    def run(self) -> None:
+        try:
+            self._loop()
+        except (OSError, ValueError) as exc:  # the firmware went away (closed pipe): the loop ends with it
+            self.error = str(exc)
+
+    def _loop(self) -> None:
+        plant, log = self.plant, self.log
+        deadline = time.monotonic()
+        while not self.stop_event.is_set():
+            adc, switches = plant.adc(), plant.switches()
+            log["late_s"].append(max(0.0, time.monotonic() - deadline))
+            self.to_fw.write(f"S {adc[0]} {adc[1]} {adc[2]} {adc[3]} {switches}\n")
+            if not select.select([self.from_fw], [], [], 1.0)[0]:
+                self.error = "the firmware did not answer a tick within 1 s"
+                return
+            line = self.from_fw.readline()
+            if not line:
+                return
+            fields = line.split()
+            if len(fields) != 5 or fields[0] != "P":
+                self.error = f"unexpected line from the firmware: {line.strip()!r}"
+                return
+            pulses = [int(v) for v in fields[1:]]
+            for j, us in enumerate(pulses):
+                plant.set_pulse(j, us)
+            t0 = time.perf_counter()
+            plant.advance_tick()
+            self.busy_s += time.perf_counter() - t0
+            self.ticks += 1
+            log["pulse_us"].append(pulses)
+            log["adc"].append(adc)
+            log["switches"].append(switches)
+            log["joint_deg"].append(plant.joint_deg())
+            deadline += self.tick_s
+            left = deadline - time.monotonic()
+            if left > 0:
+                self.stop_event.wait(left)
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated time over the time spent stepping it (> 1: faster than real time)."""
+        return self.ticks * self.tick_s / self.busy_s if self.busy_s else float("nan")
+
+    def close(self) -> None:
+        self.stop_event.set()
+        if self.is_alive():
+            self.join(timeout=2)
+        for f in (self.to_fw, self.from_fw):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+def make_physics_plant(sensors=None):
+    """The physics plant of the project's tables (geometry, servos) with the default contact model."""
+    from cpg.physics import Simulator
+    from cpg.robot import load_geometry, load_servos
+
+    from .physics_plant import PhysicsPlant, SensorSettings
+
+    sim = Simulator(load_geometry(REPO / "data" / "thesis" / "redbot_geometry.csv"), load_servos(TABLE01))
+    return PhysicsPlant(sim, sensors or SensorSettings())
+
+
 class VirtualRobot:
     """A running virtual robot; ``port`` is its pseudo-terminal. Context manager; `close` ends it.
 
     ``realtime`` runs it under real-time round-robin scheduling when the system allows it, so that
     other work on a shared machine does not make it miss ticks (it sleeps between ticks, and
     Linux's real-time throttling keeps 5 % of every core for everything else).
+    ``plant`` is "servo" (the C servo model) or "physics" (host build: `PlantLoop` with
+    ``physics_plant``, default `make_physics_plant()`); ``self.plant_loop`` is then the running loop.
     """
 
     def __init__(self, target: str = "host", settings: ServoSettings | None = None, *,
                  announce_version: int | None = None, build_root: Path | None = None,
                  controller: str | Path | None = None, core_format: str = "fixed", realtime: bool = True,
-                 qemu_icount: str = QEMU_ICOUNT, accept_error: bool = False) -> None:
+                 qemu_icount: str = QEMU_ICOUNT, accept_error: bool = False, plant: str = "servo",
+                 physics_plant=None) -> None:
         self.target = target
+        self.plant_loop = None
+        if plant not in ("servo", "physics"):
+            raise UserError(f"virtual robot plant must be servo or physics, got {plant!r}")
+        if plant == "physics" and target != "host":
+            raise UserError("the physics plant runs behind the host build only (not yet under QEMU): use --port virtual")
         self.settings = settings or ServoSettings()
         exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format,
                             accept_error=accept_error)
@@ -193,11 +291,23 @@ class VirtualRobot:
             self._monitor = os.path.join(self._monitor_dir.name, "monitor.sock")
             cmd = [QEMU, "-M", "mps2-an385", "-display", "none", "-monitor", f"unix:{self._monitor},server,nowait",
                    "-serial", "pty", "-icount", qemu_icount, "-kernel", str(exe)]
+        pass_fds = ()
+        if plant == "physics":
+            fw_in, plant_out = os.pipe()
+            plant_in, fw_out = os.pipe()
+            cmd += ["--plant-fds", str(fw_in), str(fw_out)]
+            pass_fds = (fw_in, fw_out)
         if realtime and _can_realtime():
             cmd = ["chrt", "--rr", "1", *cmd]  # a robot's MCU has its core to itself; so does the virtual one
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True)
+                                     start_new_session=True, pass_fds=pass_fds)
+        if plant == "physics":
+            os.close(fw_in)
+            os.close(fw_out)
+            self.plant_loop = PlantLoop(physics_plant or make_physics_plant(), plant_out, plant_in)
         self.port = self._read_port()
+        if self.plant_loop is not None:
+            self.plant_loop.start()
 
     def _read_port(self) -> str:
         deadline = time.monotonic() + 10.0
@@ -235,6 +345,8 @@ class VirtualRobot:
         return self.proc.poll() is None
 
     def close(self) -> None:
+        if self.plant_loop is not None:
+            self.plant_loop.close()
         if self.proc.poll() is None:
             self.proc.terminate()
             try:

@@ -1,7 +1,11 @@
 /* The virtual RedBot, host build: the link firmware and the servo model on a pseudo-terminal.
    Prints "port /dev/pts/N" on stdout, then ticks every 20 ms (clock_nanosleep, TIMER_ABSTIME).
    SIGUSR1 resets the firmware (the servos keep their position, as after a brown-out);
-   SIGTERM/SIGINT end the process. Option --announce-version N (tests) overrides the version. */
+   SIGTERM/SIGINT end the process. Option --announce-version N (tests) overrides the version.
+   Option --plant-fds R W: an external plant (cpg.hardware.physics_plant) is the robot's body and
+   its clock: each line "S a0 a1 a2 a3 switches" read from fd R is the start of a tick (the ADC
+   counts and switch bits the firmware reads in it); after the tick the firmware answers
+   "P p0 p1 p2 p3" (the pulse widths, us) on fd W. The servo model is not used then. */
 
 #include <errno.h>
 #include <fcntl.h>
@@ -39,8 +43,85 @@ size_t hal_uart_write(const uint8_t *data, size_t n)
     return total;
 }
 
-void hal_servo_write_us(uint8_t joint, uint16_t pulse_us) { servo_model_set_pulse(joint, pulse_us); }
-uint16_t hal_adc_read(uint8_t joint) { return servo_model_adc(joint); }
+static int plant_in = -1, plant_out = -1;  /* the external plant's pipes (--plant-fds), -1: the servo model */
+static uint16_t plant_adc[4], plant_pulse[4];
+static uint8_t plant_switches;
+
+void hal_servo_write_us(uint8_t joint, uint16_t pulse_us)
+{
+    if (plant_in >= 0)
+        plant_pulse[joint & 3] = pulse_us;
+    else
+        servo_model_set_pulse(joint, pulse_us);
+}
+uint16_t hal_adc_read(uint8_t joint) { return plant_in >= 0 ? plant_adc[joint & 3] : servo_model_adc(joint); }
+uint8_t hal_switches_read(void) { return plant_switches; }
+
+/* Reads what the plant sent; returns 1 when a whole "S ..." line (a tick) has arrived, -1 when the plant is gone. */
+static int plant_poll(void)
+{
+    static char line[128];
+    static size_t len;
+    char c;
+    for (;;) {
+        ssize_t r = read(plant_in, &c, 1);
+        if (r == 0)
+            return -1;
+        if (r < 0)
+            return errno == EAGAIN || errno == EINTR ? 0 : -1;
+        if (c != '\n') {
+            if (len + 1 < sizeof line)
+                line[len++] = c;
+            continue;
+        }
+        line[len] = 0;
+        len = 0;
+        unsigned a[4], sw;
+        if (sscanf(line, "S %u %u %u %u %u", &a[0], &a[1], &a[2], &a[3], &sw) == 5) {
+            for (int j = 0; j < 4; j++)
+                plant_adc[j] = (uint16_t)(a[j] > 1023 ? 1023 : a[j]);
+            plant_switches = (uint8_t)sw;
+            return 1;
+        }
+    }
+}
+
+static void plant_send_pulses(void)
+{
+    char out[64];
+    int n = snprintf(out, sizeof out, "P %u %u %u %u\n", plant_pulse[0], plant_pulse[1], plant_pulse[2], plant_pulse[3]);
+    if (write(plant_out, out, (size_t)n) < 0)
+        quit_requested = 1;
+}
+
+/* The plant is the clock: serve the UART until its next tick line, then tick and answer with the pulses. */
+static void run_with_plant(void)
+{
+    while (!quit_requested) {
+        struct pollfd p[2] = {{master_fd, POLLIN, 0}, {plant_in, POLLIN, 0}};
+        if (poll(p, 2, 100) <= 0)
+            continue;
+        if (p[0].revents & POLLIN) {
+            uint8_t buf[256];
+            ssize_t n = read(master_fd, buf, sizeof buf);
+            for (ssize_t i = 0; i < n; i++)
+                link_rx_byte(buf[i]);
+        }
+        if (p[1].revents & (POLLIN | POLLHUP)) {
+            int got = plant_poll();
+            if (got < 0)
+                return;
+            if (got == 1) {
+                if (reset_requested) {
+                    reset_requested = 0;
+                    link_init("virtual-host");
+                }
+                link_tick(0, 0);
+                plant_send_pulses();
+            }
+        }
+    }
+}
 
 static void on_signal(int sig)
 {
@@ -58,6 +139,11 @@ int main(int argc, char **argv)
     for (int i = 1; i + 1 < argc; i++)
         if (strcmp(argv[i], "--announce-version") == 0)
             link_announced_version = (uint16_t)atoi(argv[++i]);
+        else if (strcmp(argv[i], "--plant-fds") == 0 && i + 2 < argc) {
+            plant_in = atoi(argv[++i]);
+            plant_out = atoi(argv[++i]);
+            fcntl(plant_in, F_SETFL, fcntl(plant_in, F_GETFL) | O_NONBLOCK);
+        }
     master_fd = posix_openpt(O_RDWR | O_NOCTTY);
     if (master_fd < 0 || grantpt(master_fd) || unlockpt(master_fd)) {
         perror("virtual redbot: pseudo-terminal");
@@ -86,6 +172,12 @@ int main(int argc, char **argv)
     link_init("virtual-host");
     printf("port %s\n", slave_name);
     fflush(stdout);
+    if (plant_in >= 0) {
+        run_with_plant();
+        close(slave_fd);
+        close(master_fd);
+        return 0;
+    }
 
     const int64_t period = (int64_t)LINK_TICK_US * 1000;
     struct timespec now;
