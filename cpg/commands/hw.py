@@ -1,6 +1,6 @@
 """`cpg hw ...`: runs on the RedBot or a virtual one over the serial link (docs/hardware.md).
 
-  cpg hw virtual [--qemu]                          start a virtual robot, print its port, serve until Ctrl-C
+  cpg hw virtual [--qemu] [--plant servo|physics]  start a virtual robot, print its port, serve until Ctrl-C
   cpg hw run --port PORT|virtual|qemu --mode table|cpg PLAN --duration S --out DIR
   cpg hw calibrate --port ... --out DIR            sweep the joints, fit gain/offset, write calibration.yaml
   cpg hw compare SIM.mcap RUN_DIR [--out DIR]      plan vs measured: deviation, lag, jitter, lost samples
@@ -67,6 +67,15 @@ def _virtual_options(p) -> None:
     p.add_argument("--accept-error", action="store_true",
                    help="build the on-chip CPG even when its --number-format is further than the export's tolerance "
                         "(1 deg) from float64 (cpg firmware export --accept-error; the error is printed)")
+    p.add_argument("--plant", choices=("servo", "physics"), default="servo",
+                   help="the virtual robot's body: servo (the C servo model, default) or physics (the MuJoCo RedBot "
+                        "with contact, host build; docs/hardware.md)")
+    p.add_argument("--adc-noise", type=lambda t: _number(t, 0.0, 100.0, "--adc-noise"), default=0.5, metavar="COUNTS",
+                   help="physics plant: potentiometer noise, ADC counts (standard deviation; default 0.5)")
+    p.add_argument("--sensor-delay", type=lambda t: _number(t, 0, 50, "--sensor-delay", integer=True), default=0,
+                   metavar="TICKS", help="physics plant: sensor delay in 20 ms ticks (default 0)")
+    p.add_argument("--plant-seed", type=lambda t: _number(t, 0, 2**32 - 1, "--plant-seed", integer=True), default=0,
+                   metavar="N", help="physics plant: seed of the sensor noise (default 0)")
 
 
 def _port_options(p) -> None:
@@ -132,6 +141,17 @@ def _settings(args):
     return ServoSettings(lag_s=args.servo_lag, supply_v=args.supply, calibration_gain=gains, calibration_offset_deg=offsets)
 
 
+def _plant(args):
+    """The physics plant the options ask for (None for the servo plant)."""
+    if args.plant != "physics":
+        return None
+    from ..hardware.physics_plant import SensorSettings
+    from ..hardware.virtual import make_physics_plant
+
+    return make_physics_plant(SensorSettings(adc_noise_counts=args.adc_noise, delay_ticks=args.sensor_delay,
+                                             seed=args.plant_seed))
+
+
 @contextlib.contextmanager
 def _robot_port(args, controller=None):
     """The port to talk to: a device/URL as given, or a virtual robot started for the run."""
@@ -139,7 +159,8 @@ def _robot_port(args, controller=None):
         from ..hardware.virtual import VirtualRobot
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
-                          core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
+                          core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error,
+                          plant=args.plant, physics_plant=_plant(args)) as robot:
             yield robot.port
     else:
         yield args.port
@@ -216,7 +237,8 @@ def _virtual(args) -> int:
     from ..hardware.virtual import VirtualRobot
 
     with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
-                      core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error) as robot:
+                      core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error,
+                      plant=args.plant, physics_plant=_plant(args)) as robot:
         print(f"port {robot.port}", flush=True)
         try:
             while robot.alive():
