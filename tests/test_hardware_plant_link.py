@@ -1,0 +1,65 @@
+"""The physics plant behind the link: the host-build firmware (unchanged C core) ticking on the plant's clock.
+
+Oracle: `Simulator.run` of the pulses the firmware really output (the plant's log), as the angles
+they stand for (docs/protocol.md): through the link with no added delay the physics trajectory is
+the same, bit for bit; and the ADC the firmware reported in each SAMPLE is the count the plant
+read from that trajectory.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cpg.hardware import protocol as p
+from cpg.hardware.journal import read_journal
+from cpg.hardware.link import Link, open_port
+from cpg.hardware.physics_plant import PhysicsPlant, SensorSettings
+from cpg.hardware.plan import load_table
+from cpg.hardware.session import run_session
+from cpg.hardware.virtual import VirtualRobot
+from cpg.physics import Commands, Simulator
+from cpg.robot import load_geometry, load_servos
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Simulator(load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv"),
+                     load_servos(ROOT / "data" / "thesis" / "table01_servos.csv"))
+
+
+def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path):
+    tick = np.arange(33)
+    phase = 2 * np.pi * tick / 33
+    table = tmp_path / "table.csv"
+    pd.DataFrame({"tick": tick, "left_hip_deg": 20 * np.sin(phase), "left_knee_deg": 150 + 25 * np.cos(phase),
+                  "right_hip_deg": -20 * np.sin(phase), "right_knee_deg": 150 - 25 * np.cos(phase)}).to_csv(table, index=False)
+    plant = PhysicsPlant(sim, SensorSettings(adc_noise_counts=0.0))
+    with VirtualRobot("host", plant="physics", physics_plant=plant) as robot:
+        with Link(open_port(robot.port)) as link:
+            outcome = run_session(link, load_table(table), 2.0, tmp_path / "run", record=False)
+        loop = robot.plant_loop
+        loop.close()
+        assert loop.error is None
+        log = {k: np.array(v) for k, v in loop.log.items()}
+    assert outcome.ended == "duration" and outcome.lost == 0
+    pulses = log["pulse_us"]
+    assert len(np.unique(pulses, axis=0)) > 20  # the table moved the legs
+    angles = np.array([[p.pulse_to_deg(float(v), j) for j, v in enumerate(row)] for row in pulses])
+    np.testing.assert_array_equal(angles[0], p.HOME_DEG)  # idle before START: straight legs, the plant's start
+    traj = sim.run(Commands(angles, 0.02))
+    at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
+    np.testing.assert_array_equal(log["joint_deg"], traj.joint_deg[at])
+    # every SAMPLE's ADC is what the plant handed the firmware at the start of that tick
+    s = read_journal(tmp_path / "run").samples
+    adc = np.stack([s[f"adc_{j}"] for j in p.JOINTS], axis=1)
+    sample_pulses = np.stack([s[f"pulse_us_{j}"] for j in p.JOINTS], axis=1)
+    running = s["state"] == p.STATE_TABLE
+    ticks = s["tick"].astype(np.int64)
+    # the firmware's tick counter counts the plant's ticks: one offset (its boot count) maps every sample to its plant tick
+    offsets = [o for o in range(-3, 4) if ticks.min() - o >= 0 and ticks.max() - o < len(pulses)
+               and np.array_equal(adc, log["adc"][ticks - o]) and np.array_equal(sample_pulses[running], pulses[ticks[running] - o])]
+    assert len(offsets) == 1, offsets
