@@ -55,6 +55,7 @@ BARE_PYTHON = "bare mj_step, Python loop (the driver's torques replayed)"
 BARE_NATIVE = "bare mj_step, native (rollout of the driver's torques)"
 SCALING_1 = "2 bare native runs, one thread"
 HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+HUMAN_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers, mj_step stubbed out (the main thread's share)"
 HUMAN_BARE = "bare mj_step, native (the human controller's run: the driver's torques)"
 HUMAN_BATCH = f"BatchEvaluator, {MEMBERS} human controllers ticked per tick (closed-loop path), {{n}}"
 PYTHON_SHARE = f"BatchEvaluator, {MEMBERS} members, mj_step stubbed out (its Python, held under the GIL)"
@@ -134,7 +135,7 @@ def main() -> None:
     human_cmd = controller_commands(HUMAN, DURATION_S)
     human_torques = sim.run(human_cmd).torque_nm
     human_ticks = len(human_cmd.angles_deg)
-    fresh = {n: [ControllerPopulation([human] * MEMBERS) for _ in range(REPEATS)] for n in (1, 2)}  # built outside the timing
+    fresh = {n: [ControllerPopulation([human] * MEMBERS) for _ in range(REPEATS * (2 if n == 1 else 1))] for n in (1, 2)}  # built outside the timing
 
     def bare_native_human():
         d = sim.initial_state(human_cmd.angles_deg[0])
@@ -153,6 +154,14 @@ def main() -> None:
         batch_module._mj_step = lambda: (lambda m, d, n: None)
         try:
             batches[1].evaluate(population)
+        finally:
+            batch_module._mj_step = real
+
+    def closed_loop_serial_share():  # the closed loop with mj_step stubbed out: its Python and controller ticks (main thread)
+        real = batch_module._mj_step
+        batch_module._mj_step = lambda: (lambda m, d, n: None)
+        try:
+            closed_loop(1)()
         finally:
             batch_module._mj_step = real
 
@@ -178,6 +187,7 @@ def main() -> None:
                               (HUMAN_BARE, bare_native_human, 1),
                               (HUMAN_BATCH.format(n="1 thread"), closed_loop(1), MEMBERS),
                               (HUMAN_BATCH.format(n="2 threads"), closed_loop(2), MEMBERS),
+                              (HUMAN_SERIAL, closed_loop_serial_share, MEMBERS),
                               (SCALING_1, bare_native_sequential, 2), (SCALING_2, bare_native_threads, 2)):
         times, cpu = timed(fn)
         simulated = (free_seconds[-1] if "free" in name else DURATION_S) * members
@@ -202,6 +212,9 @@ def main() -> None:
     cl1, cl2 = (results[HUMAN_BATCH.format(n=n)] for n in ("1 thread", "2 threads"))
     ratios["closed_loop_member_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / cl1["sim_s_per_cpu_s_best"]
     ratios["closed_loop_2_threads_wall_speedup"] = cl2["sim_s_per_wall_s_best"] / cl1["sim_s_per_wall_s_best"]
+    ratios["closed_loop_serial_fraction"] = cl1["sim_s_per_cpu_s_best"] / results[HUMAN_SERIAL]["sim_s_per_cpu_s_best"]
+    ratios["closed_loop_2_threads_amdahl_bound"] = 1.0 / (ratios["closed_loop_serial_fraction"]
+                                                          + (1.0 - ratios["closed_loop_serial_fraction"]) / 2.0)
     serial = one["sim_s_per_cpu_s_best"] / results[PYTHON_SHARE]["sim_s_per_cpu_s_best"]  # CPU share of the GIL-held Python
     ratios["batch_serial_fraction"] = serial
     ratios["batch_2_threads_amdahl_bound"] = 1.0 / (serial + (1.0 - serial) / 2.0)
@@ -237,10 +250,12 @@ def main() -> None:
               f"The batch's Python (mj_step stubbed out) is {100 * ratios['batch_serial_fraction']:.1f} % of its 1-thread CPU: "
               f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
               f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
-              f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked, `ControllerPopulation`, no sensor "
-              f"inputs yet): a member costs {ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
-              f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate (the controllers "
-              "tick one instance at a time in Python: serial under the GIL). "
+              f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked in one compiled call, "
+              f"`ControllerPopulation`, no sensor inputs yet): a member costs {ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
+              f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate; its main-thread "
+              f"share (the controllers' compiled tick for all members and the Python, `mj_step` stubbed out) is "
+              f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, bounding 2 threads at "
+              f"{ratios['closed_loop_2_threads_amdahl_bound']:.2f}x. "
               "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
               "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
