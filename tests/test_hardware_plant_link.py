@@ -63,3 +63,54 @@ def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path
     offsets = [o for o in range(-3, 4) if ticks.min() - o >= 0 and ticks.max() - o < len(pulses)
                and np.array_equal(adc, log["adc"][ticks - o]) and np.array_equal(sample_pulses[running], pulses[ticks[running] - o])]
     assert len(offsets) == 1, offsets
+
+
+def _table(tmp_path) -> Path:
+    tick = np.arange(33)
+    phase = 2 * np.pi * tick / 33
+    table = tmp_path / "table.csv"
+    pd.DataFrame({"tick": tick, "left_hip_deg": 20 * np.sin(phase), "left_knee_deg": 150 + 25 * np.cos(phase),
+                  "right_hip_deg": -20 * np.sin(phase), "right_knee_deg": 150 - 25 * np.cos(phase)}).to_csv(table, index=False)
+    return table
+
+
+def test_v2_samples_carry_the_plants_switches_and_v1_robots_still_run(sim, tmp_path):
+    """Protocol v2: each SAMPLE's switch byte is what the plant gave the firmware in that tick, and the
+    recording has them (/hardware/switches). A robot that speaks only v1 (its SAMPLE has no switch byte)
+    still runs a whole session with this host: the host greets it again in v1; its switches are -1."""
+    from cpg.record import read_mcap
+
+    for version in (None, 1):
+        out = tmp_path / f"run_v{version or p.PROTOCOL_VERSION}"
+        plant = PhysicsPlant(sim, SensorSettings(adc_noise_counts=0.0))
+        with VirtualRobot("host", plant="physics", physics_plant=plant, announce_version=version) as robot:
+            with Link(open_port(robot.port)) as link:
+                outcome = run_session(link, load_table(_table(tmp_path)), 1.5, out, record=True)
+                agreed = link.hello.version
+            robot.plant_loop.close()
+            log = {k: np.array(v) for k, v in robot.plant_loop.log.items()}
+        assert outcome.ended == "duration" and outcome.lost == 0
+        s = read_journal(out).samples
+        ticks = s["tick"].astype(np.int64)
+        rec = read_mcap(out / "run.mcap")
+        if version == 1:
+            assert agreed == 1 and np.all(s["switches"] == -1) and "/hardware/switches" not in rec.scalars
+            continue
+        assert agreed == p.PROTOCOL_VERSION == 2
+        adc = np.stack([s[f"adc_{j}"] for j in p.JOINTS], axis=1)
+        offset = [o for o in range(-3, 4) if np.array_equal(adc, log["adc"][ticks - o])]
+        assert len(offset) == 1
+        np.testing.assert_array_equal(s["switches"], log["switches"][ticks - offset[0]])
+        assert len(np.unique(s["switches"])) > 1  # the feet touched and left the floor
+        assert "/hardware/switches" in rec.scalars
+
+
+def test_a_v1_journal_is_still_read(tmp_path):
+    """A journal written by a v1 host (no switches column) reads back with switches -1."""
+    from cpg.hardware.journal import SAMPLE_COLUMNS_V1
+
+    (tmp_path / "samples.csv").write_text(",".join(SAMPLE_COLUMNS_V1) + "\n"
+                                          + "0.5,10,0,1,3,0,120," + ",".join(["512"] * 4 + ["1500"] * 4 + ["0"] * 4) + ",0\n")
+    (tmp_path / "events.csv").write_text("host_time_s,tick,kind,count,detail\n")
+    s = read_journal(tmp_path).samples
+    assert list(s["tick"]) == [10] and list(s["switches"]) == [-1] and list(s["adc_left_knee"]) == [512]

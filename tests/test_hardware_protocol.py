@@ -70,8 +70,15 @@ def test_sample_codec_round_trip():
     assert (s.tick, s.run_tick, s.state, s.overruns, s.late_us) == (1234, 99, p.STATE_CPG, 3, 450)
     assert s.adc == (500, 600, 512, 1023) and s.pulse_us == (1700, 1450, 1300, 1750)
     assert s.command_cdeg == (2000, 13000, -2000, 16000) and s.spikes == (1 << 63) | 5
+    assert s.switches is None  # a v1 SAMPLE (47 bytes) carries no switches
     with pytest.raises(p.FrameError):
         p.parse(p.SAMPLE, body[:-1])
+    # v2: the same body and one byte of switch bits (left foot and right shin closed)
+    v2 = p.parse(p.SAMPLE, body + bytes([0b1001]))
+    assert v2.switches == 0b1001 and v2.adc == s.adc and v2.spikes == s.spikes
+    assert [name for k, name in enumerate(p.SWITCHES) if v2.switches >> k & 1] == ["left_foot", "right_shin"]
+    with pytest.raises(p.FrameError):
+        p.parse(p.SAMPLE, body + b"\x00\x00")
     with pytest.raises(p.FrameError):
         p.parse(0x99, b"")
 
@@ -95,6 +102,8 @@ def _c_constants() -> dict[str, int]:
 def test_python_mirrors_the_firmware_header():
     c = _c_constants()
     assert c["LINK_PROTOCOL_VERSION"] == p.PROTOCOL_VERSION
+    assert c["LINK_PROTOCOL_MIN_VERSION"] == p.PROTOCOL_MIN_VERSION
+    assert (c["LINK_SAMPLE_V1_BYTES"], c["LINK_SAMPLE_V2_BYTES"]) == (47, 48)
     assert c["LINK_JOINTS"] == len(p.JOINTS)
     assert c["LINK_MAX_BODY"] == p.MAX_BODY and c["LINK_TICK_US"] == p.TICK_US
     assert c["LINK_WATCHDOG_TICKS"] == p.WATCHDOG_TICKS

@@ -22,7 +22,10 @@ SAMPLES_CSV = "samples.csv"
 EVENTS_CSV = "events.csv"
 SAMPLE_COLUMNS = (["host_time_s", "tick", "run_tick", "state", "reason", "overruns", "late_us"]
                   + [f"adc_{j}" for j in JOINTS] + [f"pulse_us_{j}" for j in JOINTS]
-                  + [f"command_cdeg_{j}" for j in JOINTS] + ["spikes"])
+                  + [f"command_cdeg_{j}" for j in JOINTS] + ["spikes", "switches"])
+#: the journal of a protocol v1 host (no switches column): still read, its switches are -1
+SAMPLE_COLUMNS_V1 = SAMPLE_COLUMNS[:-1]
+NO_SWITCHES = -1  # the sample carried no switch bits (protocol v1)
 EVENT_COLUMNS = ["host_time_s", "tick", "kind", "count", "detail"]
 #: event kinds; a "gap" row says `count` samples before `tick` never arrived
 EVENT_KINDS = ("start", "gap", "duplicate", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end")
@@ -55,7 +58,7 @@ class Journal:
 
     def sample(self, host_time_s: float, s: Sample) -> None:
         row = [f"{host_time_s:.6f}", s.tick, s.run_tick, s.state, s.reason, s.overruns, s.late_us,
-               *s.adc, *s.pulse_us, *s.command_cdeg, s.spikes]
+               *s.adc, *s.pulse_us, *s.command_cdeg, s.spikes, NO_SWITCHES if s.switches is None else s.switches]
         self._guard(lambda: self._sw.writerow(row))
 
     def event(self, host_time_s: float, tick: int, kind: str, count: int = 0, detail: str = "") -> None:
@@ -86,8 +89,9 @@ class JournalData:
         return [e for e in self.events if e["kind"] == "gap"]
 
 
-def _journal_rows(path: Path, header: list[str]):
-    """(line number, cells or None if unreadable, is it a torn last line) of each data row.
+def _journal_rows(path: Path, header: list[str], *older: list[str]):
+    """The header (`header` or one of the `older` ones) and the (line number, cells or None if unreadable,
+    is it a torn last line) of each data row.
 
     A torn last line has no line end: the write that the run's end cut short."""
     try:
@@ -102,9 +106,10 @@ def _journal_rows(path: Path, header: list[str]):
         except (UnicodeDecodeError, csv.Error):
             return None
 
-    if not lines or cells(lines[0]) != header:
+    found = cells(lines[0]) if lines else None
+    if found != header and found not in older:
         raise UserError(f"{path}: not a hardware run journal (header differs)")
-    return [(n, cells(line), n == len(lines) and not line.endswith(b"\n")) for n, line in enumerate(lines[1:], start=2)]
+    return found, [(n, cells(line), n == len(lines) and not line.endswith(b"\n")) for n, line in enumerate(lines[1:], start=2)]
 
 
 def _bad_line(path: Path, n: int, why: str) -> UserError:
@@ -117,18 +122,20 @@ def read_journal(out_dir: Path) -> JournalData:
     out_dir = Path(out_dir)
     rows, bad = [], 0
     samples_path, events_path = out_dir / SAMPLES_CSV, out_dir / EVENTS_CSV
-    for n, line, last in _journal_rows(samples_path, SAMPLE_COLUMNS):
+    header, rows_read = _journal_rows(samples_path, SAMPLE_COLUMNS, SAMPLE_COLUMNS_V1)
+    width = len(header)
+    for n, line, last in rows_read:
         if last:  # torn: even if it parses, its last number may be cut short
             bad += 1
             continue
         try:
-            if line is None or len(line) != len(SAMPLE_COLUMNS):
-                raise ValueError("not UTF-8 CSV" if line is None else f"{len(line)} cells for {len(SAMPLE_COLUMNS)} columns")
-            rows.append((float(line[0]), *(int(v) for v in line[1:])))
+            if line is None or len(line) != width:
+                raise ValueError("not UTF-8 CSV" if line is None else f"{len(line)} cells for {width} columns")
+            rows.append((float(line[0]), *(int(v) for v in line[1:])) + ((NO_SWITCHES,) if width < len(SAMPLE_COLUMNS) else ()))
         except ValueError as exc:
             raise _bad_line(samples_path, n, f"unreadable sample ({exc})") from None
     events = []
-    for n, line, last in _journal_rows(events_path, EVENT_COLUMNS):
+    for n, line, last in _journal_rows(events_path, EVENT_COLUMNS)[1]:
         if last:
             bad += 1
         elif line is not None and len(line) == len(EVENT_COLUMNS) and line[2] in EVENT_KINDS:

@@ -146,17 +146,25 @@ class Link:
                             f"({self.ack_timeout_s:g} s each): is the robot connected and powered?")
 
     def handshake(self) -> p.HelloReply:
-        """HELLO with this host's protocol version; refuses a robot speaking another version."""
-        try:
-            reply = self.command(p.HELLO, p.hello_body())
-        except LinkError as exc:
-            if "protocol version mismatch" in str(exc):
+        """HELLO with this host's protocol version; a robot that speaks an older one this host still
+        speaks (PROTOCOL_MIN_VERSION ..) is greeted again in its version; any other is refused."""
+        version = p.PROTOCOL_VERSION
+        for _ in range(2):
+            try:
+                reply = self.command(p.HELLO, p.hello_body(version))
+                break
+            except LinkError as exc:
+                if "protocol version mismatch" not in str(exc):
+                    raise
                 err = self.stats.errors[-1]
+                if version == p.PROTOCOL_VERSION and p.PROTOCOL_MIN_VERSION <= err.detail < p.PROTOCOL_VERSION:
+                    version = err.detail
+                    continue
                 raise LinkError(
                     f"the robot's firmware speaks protocol version {err.detail}, this host speaks "
-                    f"{p.PROTOCOL_VERSION}: flash firmware built from this checkout (docs/hardware.md)") from None
-            raise
-        if reply.version != p.PROTOCOL_VERSION:
+                    f"{p.PROTOCOL_MIN_VERSION} .. {p.PROTOCOL_VERSION}: flash firmware built from this checkout "
+                    "(docs/hardware.md)") from None
+        if reply.version != version:
             raise LinkError(f"the robot's firmware speaks protocol version {reply.version}, this host speaks "
                             f"{p.PROTOCOL_VERSION}: flash firmware built from this checkout (docs/hardware.md)")
         if reply.joints != len(p.JOINTS):

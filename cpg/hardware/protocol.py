@@ -13,7 +13,10 @@ from dataclasses import dataclass
 
 from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG  # noqa: F401
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+PROTOCOL_MIN_VERSION = 1  # the oldest version this host still speaks (v1: SAMPLE without switches)
+#: switch bits of a v2 SAMPLE (bit k = SWITCHES[k] closed): table03's foot and shin switches
+SWITCHES = ("left_foot", "right_foot", "left_shin", "right_shin")
 JOINTS = ("left_hip", "left_knee", "right_hip", "right_knee")
 MAX_BODY = 240
 TICK_US = 20000
@@ -217,6 +220,7 @@ class Sample:
     pulse_us: tuple[int, ...]
     command_cdeg: tuple[int, ...]
     spikes: int
+    switches: int | None = None  # v2: bit k = SWITCHES[k] closed; None: a v1 SAMPLE carries no switches
 
 
 @dataclass(frozen=True)
@@ -237,7 +241,7 @@ class Boot:
     version: int
 
 
-_SAMPLE = struct.Struct("<IIBBHH" + "HHh" * 4 + "QB")
+_SAMPLE = struct.Struct("<IIBBHH" + "HHh" * 4 + "QB")  # v1; v2 appends u8 switches
 
 
 def parse(msg_type: int, body: bytes):
@@ -246,12 +250,16 @@ def parse(msg_type: int, body: bytes):
         if msg_type == ACK:
             return Ack(*struct.unpack("<BBBBIHH", body))
         if msg_type == SAMPLE:
+            switches = None
+            if len(body) == _SAMPLE.size + 1:
+                body, switches = body[:-1], body[-1]
             v = _SAMPLE.unpack(body)
             joints = v[-1]
             if joints != len(JOINTS):
                 raise FrameError(f"SAMPLE for {joints} joints; this host knows {len(JOINTS)}")
             per = v[6:18]
-            return Sample(v[0], v[1], v[2], v[3], v[4], v[5], tuple(per[0::3]), tuple(per[1::3]), tuple(per[2::3]), v[18])
+            return Sample(v[0], v[1], v[2], v[3], v[4], v[5], tuple(per[0::3]), tuple(per[1::3]), tuple(per[2::3]), v[18],
+                          switches)
         if msg_type == HELLO_REPLY:
             fixed = struct.unpack("<HBHIBB", body[:11])
             return HelloReply(*fixed, body[11:].decode("ascii", "replace"))

@@ -373,6 +373,9 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
         rec.log_scalars(t, "commanded", commanded, units="deg")
         rec.log_scalars(t, "adc", {j: s[f"adc_{j}"] for j in p.JOINTS}, units="counts (10 bit)")
         rec.log_scalars(t, "pulse", {j: s[f"pulse_us_{j}"] for j in p.JOINTS}, units="us")
+        if np.any(s["switches"] >= 0):  # protocol v2: the switches as the firmware read them (-1: not reported)
+            rec.log_scalars(t, "switches", {name: np.where(s["switches"] >= 0, (s["switches"] >> k) & 1, -1)
+                                            for k, name in enumerate(p.SWITCHES)}, units="1 closed, 0 open, -1 not reported")
         rec.log_scalars(t, "link", {"state": s["state"], "overruns": s["overruns"], "late_us": s["late_us"],
                                     "run_tick": s["run_tick"]}, units="state code, count, us, tick")
         gaps = data.gaps()

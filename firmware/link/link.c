@@ -1,4 +1,4 @@
-/* Robot side of the serial link (protocol version 1, docs/protocol.md). No heap, no float. */
+/* Robot side of the serial link (protocol version 2, version 1 still spoken: docs/protocol.md). No heap, no float. */
 #include "link.h"
 #include "cobs.h"
 #include "crc16.h"
@@ -7,10 +7,14 @@
 #define TX_MAX (COBS_MAX_ENCODED(LINK_MAX_BODY + 4) + 1)
 
 uint16_t link_announced_version = LINK_PROTOCOL_VERSION;
+uint16_t link_min_version = LINK_PROTOCOL_MIN_VERSION;
+
+__attribute__((weak)) uint8_t hal_switches_read(void) { return 0; }
 
 static struct {
     const char *name;
-    uint8_t state, reason, host_ok;
+    uint8_t state, reason, host_ok, switches;
+    uint16_t version;  /* the version agreed in HELLO (0 before: v1 SAMPLEs) */
     uint32_t tick, run_tick;
     uint16_t overruns, late_us;
     uint8_t tx_seq;
@@ -68,7 +72,7 @@ static void send_hello_reply(void)
 {
     uint8_t b[11 + 16];
     size_t n = 11;
-    put16(b, link_announced_version);
+    put16(b, r.version);
     b[2] = LINK_JOINTS;
     put16(b + 3, LINK_TABLE_ROWS);
     put32(b + 5, LINK_TICK_US);
@@ -181,12 +185,13 @@ static void dispatch(uint8_t type, uint8_t seq, const uint8_t *b, size_t n)
     case MSG_HELLO:
         if (n != 2)
             goto bad_length;
-        if (get16(b) != link_announced_version) {
+        if (get16(b) < link_min_version || get16(b) > link_announced_version) {
             r.host_ok = 0;
             send_error(ERR_VERSION, type, seq, link_announced_version);
             return;
         }
         r.host_ok = 1;
+        r.version = get16(b);  /* the host's version, one this firmware speaks: the session speaks it */
         send_hello_reply();
         return;
     case MSG_HEARTBEAT:
@@ -329,11 +334,11 @@ void link_rx_byte(uint8_t byte)
         rx_overflow = 1;
 }
 
-/* SAMPLE body (47 bytes): u32 tick, u32 run_tick, u8 state, u8 reason, u16 overruns, u16 late_us,
-   per joint (u16 adc, u16 pulse_us, i16 command centideg), u64 spike bits, u8 joints. */
+/* SAMPLE body (v1: 47 bytes): u32 tick, u32 run_tick, u8 state, u8 reason, u16 overruns, u16 late_us,
+   per joint (u16 adc, u16 pulse_us, i16 command centideg), u64 spike bits, u8 joints; v2 adds u8 switches. */
 static void send_sample(void)
 {
-    uint8_t b[47];
+    uint8_t b[LINK_SAMPLE_V2_BYTES];
     put32(b, r.tick);
     put32(b + 4, r.run_tick);
     b[8] = r.state;
@@ -348,7 +353,8 @@ static void send_sample(void)
     put32(b + 38, (uint32_t)r.spikes);
     put32(b + 42, (uint32_t)(r.spikes >> 32));
     b[46] = LINK_JOINTS;
-    send(MSG_SAMPLE, b, sizeof b);
+    b[47] = r.switches;
+    send(MSG_SAMPLE, b, r.version >= 2 ? LINK_SAMPLE_V2_BYTES : LINK_SAMPLE_V1_BYTES);
 }
 
 void link_tick(uint16_t late_us, uint16_t skipped)
@@ -358,6 +364,7 @@ void link_tick(uint16_t late_us, uint16_t skipped)
     r.late_us = late_us;
     for (uint8_t j = 0; j < LINK_JOINTS; j++)
         r.adc[j] = hal_adc_read(j);  /* the position reached under the previous command */
+    r.switches = hal_switches_read();
     r.spikes = 0;
     if (r.state != STATE_IDLE) {
         r.silent_ticks += 1u + skipped;

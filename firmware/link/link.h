@@ -11,6 +11,9 @@
 size_t hal_uart_write(const uint8_t *data, size_t n);
 void hal_servo_write_us(uint8_t joint, uint16_t pulse_us);
 uint16_t hal_adc_read(uint8_t joint);
+/* The switches (bit 0 left foot, 1 right foot, 2 left shin, 3 right shin; 1 = closed), read once per tick.
+   Optional: link.c has a weak default (no switches, 0) for targets without them. */
+uint8_t hal_switches_read(void);
 
 /* The on-chip CPG (the firmware core, or a stand-in), see firmware/link/README.md. */
 int link_core_neurons(void);    /* 0: no on-chip CPG */
@@ -23,7 +26,7 @@ void link_rx_byte(uint8_t byte);
    call (firmware overruns; counted, and the tick counter jumps by them). */
 void link_tick(uint16_t late_us, uint16_t skipped);
 
-/* For tests and targets: the announced protocol version (host builds may override it). */
-extern uint16_t link_announced_version;
+/* For tests and targets: the newest and oldest protocol versions spoken (host builds may override them). */
+extern uint16_t link_announced_version, link_min_version;
 
 #endif

@@ -1,11 +1,14 @@
-/* The RedBot serial link, protocol version 1: constants shared by the firmware and docs/protocol.md.
+/* The RedBot serial link, protocol version 2 (version 1 still spoken): constants shared by the firmware and docs/protocol.md.
    cpg/hardware/protocol.py mirrors every number here; tests/test_hardware_protocol.py checks that. */
 #ifndef LINK_PROTOCOL_H
 #define LINK_PROTOCOL_H
 
 #ifndef LINK_PROTOCOL_VERSION
-#define LINK_PROTOCOL_VERSION 1
+#define LINK_PROTOCOL_VERSION 2
 #endif
+#define LINK_PROTOCOL_MIN_VERSION 1  /* the oldest version this firmware still speaks (v1: SAMPLE without switches) */
+#define LINK_SAMPLE_V1_BYTES 47
+#define LINK_SAMPLE_V2_BYTES 48      /* v1's body + u8 switch bits */
 
 #define LINK_JOINTS 4           /* left_hip, left_knee, right_hip, right_knee */
 #ifndef LINK_TABLE_ROWS

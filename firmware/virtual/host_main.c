@@ -137,8 +137,8 @@ static struct timespec ts_of(int64_t ns) { struct timespec t = {ns / 1000000000,
 int main(int argc, char **argv)
 {
     for (int i = 1; i + 1 < argc; i++)
-        if (strcmp(argv[i], "--announce-version") == 0)
-            link_announced_version = (uint16_t)atoi(argv[++i]);
+        if (strcmp(argv[i], "--announce-version") == 0)  /* speak that version only, as another firmware would */
+            link_announced_version = link_min_version = (uint16_t)atoi(argv[++i]);
         else if (strcmp(argv[i], "--plant-fds") == 0 && i + 2 < argc) {
             plant_in = atoi(argv[++i]);
             plant_out = atoi(argv[++i]);
