@@ -301,7 +301,7 @@ physics:
     swing_clearance_m: 0.005  # a foot the commands hold this far above the other is in swing (scuffing)
     max_slip_per_m: 0.3      # reported, not part of "walks" (the real robot's feet slipped)
     max_saturation_pct: 5.0  # reported
-  video: {seconds: 2.0, fps: 10, playback: 0.5, width: 240, height: 180}
+  video: {seconds: 4.0, fps: 12, playback: 1.0, width: 400, height: 300}  # 4 s of walking at real time (2 s at half speed was too short to see a stride)
   # the thesis' hardware observations (chapter 14, Figure 45, the human controller's playback)
   validation:
     duration_s: 60.0         # "walked" for 60 s
