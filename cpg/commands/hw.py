@@ -154,16 +154,16 @@ def _plant(args):
 
 @contextlib.contextmanager
 def _robot_port(args, controller=None):
-    """The port to talk to: a device/URL as given, or a virtual robot started for the run."""
+    """(port, virtual robot or None): a device/URL as given, or a virtual robot started for the run."""
     if args.port in ("virtual", "qemu"):
         from ..hardware.virtual import VirtualRobot
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
                           core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error,
                           plant=args.plant, physics_plant=_plant(args)) as robot:
-            yield robot.port
+            yield robot.port, robot
     else:
-        yield args.port
+        yield args.port, None
 
 
 def _run(args) -> int:
@@ -178,10 +178,15 @@ def _run(args) -> int:
     calibration = load_calibration(args.calibration) if args.calibration else None
     plan = load_plan(args.plan, args.mode, args.duration)
     make_output_dir(out)
-    with _robot_port(args, args.plan if args.mode == "cpg" else None) as port:
+    (out / "plant.csv").unlink(missing_ok=True)  # an earlier physics run's ground truth never outlives its journal
+    with _robot_port(args, args.plan if args.mode == "cpg" else None) as (port, robot):
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
                                   heartbeat_s=args.heartbeat, progress=Progress.text())
+        if robot is not None and robot.plant_loop is not None:  # the physics plant's ground truth beside the journal
+            robot.plant_loop.close()
+            robot.plant_loop.write_csv(out / "plant.csv")
+            outcome.files.append(str(out / "plant.csv"))
     stopped = "robot stopped" if outcome.robot_stopped else "robot NOT confirmed stopped (its watchdog stops it within 0.5 s)"
     print(f"{outcome.ended}: {outcome.samples} samples, {outcome.lost} lost in {outcome.gaps} gaps; {stopped}; "
           f"wrote {', '.join(outcome.files) or 'the journal only'}")
@@ -206,7 +211,7 @@ def _calibrate(args) -> int:
                              f"{stop_lo:g} .. {stop_hi:g} deg")
     sweep = SweepSettings(hip_deg=tuple(args.hip_deg), knee_deg=tuple(args.knee_deg), levels=args.levels,
                           hold_s=args.hold, settle_s=args.settle)
-    with _robot_port(args) as port:
+    with _robot_port(args) as (port, _):
         result = calibrate(lambda: Link(open_port(port, args.baud)), Path(args.out), sweep, verify=not args.no_verify,
                            progress=Progress.text())
     for joint, fit in result["joints"].items():
@@ -267,4 +272,7 @@ def run(args) -> int:
             files = finalise(Path(args.run_dir))
         print("wrote " + ", ".join(files))
         return 0
+    if args.hw_command in ("run", "calibrate") and args.plant == "physics" and args.port != "virtual":
+        raise UsageError(f"--plant physics is the virtual robot's body behind the host build: it needs --port virtual, "
+                         f"not {args.port!r}")
     return {"run": _run, "calibrate": _calibrate, "compare": _compare, "virtual": _virtual}[args.hw_command](args)

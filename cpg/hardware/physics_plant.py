@@ -140,7 +140,8 @@ class PhysicsPlant:
     def _read_now(self) -> tuple[np.ndarray, int]:
         noise = self.rng.normal(0.0, self.sensors.adc_noise_counts, 4) if self.sensors.adc_noise_counts else 0.0
         adc = adc_counts(self.joint_deg(), noise)
-        feet = self._foot_normal_n() > self.sensors.switch_threshold_n
+        self.foot_normal_n = self._foot_normal_n()
+        feet = self.foot_normal_n > self.sensors.switch_threshold_n
         bits = int(feet[0]) | (int(feet[1]) << 1)  # shins (bits 2, 3) never touch in the model
         return adc, bits
 

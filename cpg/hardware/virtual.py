@@ -185,7 +185,8 @@ class PlantLoop(threading.Thread):
         self.to_fw = os.fdopen(to_firmware, "w", buffering=1)
         self.from_fw = os.fdopen(from_firmware, "r")
         self.stop_event = threading.Event()
-        self.log: dict[str, list] = {"pulse_us": [], "adc": [], "switches": [], "joint_deg": [], "late_s": []}
+        self.log: dict[str, list] = {"pulse_us": [], "adc": [], "switches": [], "joint_deg": [], "foot_normal_n": [],
+                                     "late_s": []}
         self.busy_s = 0.0
         self.ticks = 0
         self.error: str | None = None
@@ -224,6 +225,7 @@ class PlantLoop(threading.Thread):
             log["adc"].append(adc)
             log["switches"].append(switches)
             log["joint_deg"].append(plant.joint_deg())
+            log["foot_normal_n"].append(plant.foot_normal_n.copy())
             deadline += self.tick_s
             left = deadline - time.monotonic()
             if left > 0:
@@ -233,6 +235,20 @@ class PlantLoop(threading.Thread):
     def realtime_factor(self) -> float:
         """Simulated time over the time spent stepping it (> 1: faster than real time)."""
         return self.ticks * self.tick_s / self.busy_s if self.busy_s else float("nan")
+
+    def write_csv(self, path: Path) -> None:
+        """plant.csv: per plant tick k the sensors handed to the firmware at its start, the pulses it set,
+        and at its end the joint angles (deg) and the feet's normal forces (N): the ground truth of a run."""
+        log = self.log
+        n = min(len(log["pulse_us"]), len(log["foot_normal_n"]))
+        header = (["plant_tick"] + [f"adc_{j}" for j in JOINTS] + ["switches"] + [f"pulse_us_{j}" for j in JOINTS]
+                  + [f"{j}_deg" for j in JOINTS] + ["left_foot_normal_N", "right_foot_normal_N"])
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            for k in range(n):
+                w.writerow([k, *log["adc"][k], log["switches"][k], *log["pulse_us"][k],
+                            *(f"{v:.6f}" for v in log["joint_deg"][k]), *(f"{v:.6f}" for v in log["foot_normal_n"][k])])
 
     def close(self) -> None:
         self.stop_event.set()
