@@ -114,3 +114,28 @@ def test_a_v1_journal_is_still_read(tmp_path):
     (tmp_path / "events.csv").write_text("host_time_s,tick,kind,count,detail\n")
     s = read_journal(tmp_path).samples
     assert list(s["tick"]) == [10] and list(s["switches"]) == [-1] and list(s["adc_left_knee"]) == [512]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["hw", "run", "--port", "/dev/ttyUSB0", "--plant", "physics", "--mode", "table", "t.csv", "--duration", "1"],
+     "--plant physics is the virtual robot's body"),
+    (["hw", "run", "--port", "qemu", "--plant", "physics", "--mode", "table", "t.csv", "--duration", "1"],
+     "needs --port virtual, not 'qemu'"),
+    (["hw", "virtual", "--plant", "physics", "--sensor-delay", "-1"], "--sensor-delay"),
+    (["hw", "virtual", "--plant", "physics", "--adc-noise", "nan"], "--adc-noise"),
+])
+def test_physics_plant_options_are_checked_before_any_output(argv, message, tmp_path, capsys):
+    from cpg.cli import main
+
+    out = tmp_path / "out"
+    full = argv + (["--out", str(out)] if argv[1] == "run" else [])
+    assert main(full) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and not out.exists()
+
+
+def test_virtual_robot_refuses_an_unknown_plant():
+    from cpg.errors import UserError
+
+    with pytest.raises(UserError, match="plant must be servo or physics"):
+        VirtualRobot("host", plant="spring")
