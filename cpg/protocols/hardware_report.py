@@ -72,3 +72,11 @@ def comparison_rows(cpg_mode: Mapping | None, cal: Mapping | None) -> list[dict]
                      "unit": "deg", "match": "yes" if cal["error_after_deg"] else "no", "better": "lower",
                      "note": "the virtual robot carries the thesis' error; `cpg hw calibrate` fits and inverts it"})
     return rows
+
+
+def one_period_caption(periods: Mapping[str, float]) -> str:
+    """The caption of the plan / physics / robot figure (`cpg.plots.one_period`), with each run's period."""
+    return ("One period of the combined human controller, each run cut at its left hip's upward crossing after 2 s: "
+            "the plan (the controller on the host, grey), the angles the contact model's servos reached with the pole "
+            "holding the pitch (brown) and the virtual robot's potentiometers in CPG mode (red dots). Periods: "
+            + ", ".join(f"{name} {period:.3f} s" for name, period in periods.items()))

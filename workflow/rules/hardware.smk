@@ -80,17 +80,24 @@ rule hardware_run:
         "--mode {wildcards.mode} {input.plan} --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
+HW_PHYSICS_RECORDING = (["results/physics/recordings/human_combined_locked.mcap"]
+                        if config["physics"]["human"] and "locked" in config["physics"]["readings"] else [])
+
+
 rule hardware_compare:
     """Plan vs ADC per joint and mode (the thesis' plots), link statistics, calibration: the report section."""
     input:
         runs=expand(f"{HW_DIR}/{{mode}}/run.mcap", mode=HWC["modes"]),
         plans=expand(f"{HW_DIR}/{{mode}}/plan.mcap", mode=HWC["modes"]),
         calibration=[f"{HW_DIR}/calibration/calibration.yaml"] if HWC["calibrate"] else [],
+        # the same controller in the contact model, for the one-period figure of plan, physics and robot
+        physics=HW_PHYSICS_RECORDING,
     output:
         section=f"{HW_DIR}/section.html",
         summary=f"{HW_DIR}/summary.json",
         figures=[report(f"{HW_DIR}/fig_{mode}.png", caption="../report/hardware.rst", category="Hardware")
                  for mode in HWC["modes"]],
+        one_period=[f"{HW_DIR}/fig_one_period.png"] if HW_PHYSICS_RECORDING and "cpg" in HWC["modes"] else [],
     params:
         settings=settings("hardware"),  # rerun when these config sections change
     log:

@@ -8,7 +8,9 @@ import yaml
 
 from cpg.hardware.compare import compare_runs, plot_comparison
 from cpg.pipeline import setup
+from cpg.plots.one_period import plot_one_period
 from cpg.protocols import hardware_report as hw
+from cpg.record import read_mcap
 from cpg.reporting import comparison_table, figure, html_table, write_section
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
@@ -32,5 +34,10 @@ comparison = hw.comparison_rows(summary["modes"].get("cpg"), cal)
 parts += [comparison_table(comparison)] if comparison else []
 parts += [html_table(joint_rows, caption="Plan vs measured angle per joint"), html_table(link_rows, caption="Link: samples, losses and timing")]
 parts += [figure(png, f"{mode} {hw.FIGURE_CAPTION}") for mode, png in zip(modes, smk.output.figures)]
+if smk.output.one_period:  # plan, physics and robot of the CPG mode's controller over one period
+    runs = {"plan": smk.input.plans[modes.index("cpg")], "physics": smk.input.physics[0], "robot": smk.input.runs[modes.index("cpg")]}
+    summary["one_period_s"] = plot_one_period({k: (r.joints.t, r.joints.values) for k, r in
+                                               ((k, read_mcap(p)) for k, p in runs.items())}, smk.output.one_period[0])
+    parts.append(figure(smk.output.one_period[0], hw.one_period_caption(summary["one_period_s"])))
 write_section(smk.output.section, "hardware", "Hardware runs: plan against the robot's potentiometers", *parts)
 Path(smk.output.summary).write_text(json.dumps(summary, indent=1, default=float))
