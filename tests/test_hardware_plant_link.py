@@ -31,14 +31,16 @@ def sim():
                      load_servos(ROOT / "data" / "thesis" / "table01_servos.csv"))
 
 
-def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path):
+@pytest.mark.parametrize("target", ["host", "m3"])
+def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path, target):
+    """The same on the host build and on the Cortex-M3 under QEMU (the plant on UART1)."""
     tick = np.arange(33)
     phase = 2 * np.pi * tick / 33
     table = tmp_path / "table.csv"
     pd.DataFrame({"tick": tick, "left_hip_deg": 20 * np.sin(phase), "left_knee_deg": 150 + 25 * np.cos(phase),
                   "right_hip_deg": -20 * np.sin(phase), "right_knee_deg": 150 - 25 * np.cos(phase)}).to_csv(table, index=False)
     plant = PhysicsPlant(sim, SensorSettings(adc_noise_counts=0.0))
-    with VirtualRobot("host", plant="physics", physics_plant=plant) as robot:
+    with VirtualRobot(target, plant="physics", physics_plant=plant) as robot:
         with Link(open_port(robot.port)) as link:
             outcome = run_session(link, load_table(table), 2.0, tmp_path / "run", record=False)
         loop = robot.plant_loop
@@ -59,8 +61,9 @@ def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path
     sample_pulses = np.stack([s[f"pulse_us_{j}"] for j in p.JOINTS], axis=1)
     running = s["state"] == p.STATE_TABLE
     ticks = s["tick"].astype(np.int64)
-    # the firmware's tick counter counts the plant's ticks: one offset (its boot count) maps every sample to its plant tick
-    offsets = [o for o in range(-3, 4) if ticks.min() - o >= 0 and ticks.max() - o < len(pulses)
+    # the firmware's tick counter counts the plant's ticks: one offset maps every sample to its plant tick (its ticks
+    # before the plant's first line: under QEMU the board's timer ticks from boot until the plant takes over)
+    offsets = [o for o in range(-3, int(ticks.min()) + 1) if ticks.min() - o >= 0 and ticks.max() - o < len(pulses)
                and np.array_equal(adc, log["adc"][ticks - o]) and np.array_equal(sample_pulses[running], pulses[ticks[running] - o])]
     assert len(offsets) == 1, offsets
 
@@ -119,8 +122,8 @@ def test_a_v1_journal_is_still_read(tmp_path):
 @pytest.mark.parametrize("argv, message", [
     (["hw", "run", "--port", "/dev/ttyUSB0", "--plant", "physics", "--mode", "table", "t.csv", "--duration", "1"],
      "--plant physics is the virtual robot's body"),
-    (["hw", "run", "--port", "qemu", "--plant", "physics", "--mode", "table", "t.csv", "--duration", "1"],
-     "needs --port virtual, not 'qemu'"),
+    (["hw", "run", "--port", "socket://localhost:1", "--plant", "physics", "--mode", "table", "t.csv", "--duration", "1"],
+     "needs --port virtual or qemu, not 'socket://localhost:1'"),
     (["hw", "virtual", "--plant", "physics", "--sensor-delay", "-1"], "--sensor-delay"),
     (["hw", "virtual", "--plant", "physics", "--adc-noise", "nan"], "--adc-noise"),
 ])

@@ -272,7 +272,6 @@ def run(args) -> int:
             files = finalise(Path(args.run_dir))
         print("wrote " + ", ".join(files))
         return 0
-    if args.hw_command in ("run", "calibrate") and args.plant == "physics" and args.port != "virtual":
-        raise UsageError(f"--plant physics is the virtual robot's body behind the host build: it needs --port virtual, "
-                         f"not {args.port!r}")
+    if args.hw_command in ("run", "calibrate") and args.plant == "physics" and args.port not in ("virtual", "qemu"):
+        raise UsageError(f"--plant physics is the virtual robot's body: it needs --port virtual or qemu, not {args.port!r}")
     return {"run": _run, "calibrate": _calibrate, "compare": _compare, "virtual": _virtual}[args.hw_command](args)

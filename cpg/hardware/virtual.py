@@ -291,8 +291,6 @@ class VirtualRobot:
         self.plant_loop = None
         if plant not in ("servo", "physics"):
             raise UserError(f"virtual robot plant must be servo or physics, got {plant!r}")
-        if plant == "physics" and target != "host":
-            raise UserError("the physics plant runs behind the host build only (not yet under QEMU): use --port virtual")
         self.settings = settings or ServoSettings()
         exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format,
                             accept_error=accept_error)
@@ -307,8 +305,13 @@ class VirtualRobot:
             self._monitor = os.path.join(self._monitor_dir.name, "monitor.sock")
             cmd = [QEMU, "-M", "mps2-an385", "-display", "none", "-monitor", f"unix:{self._monitor},server,nowait",
                    "-serial", "pty", "-icount", qemu_icount, "-kernel", str(exe)]
+            if plant == "physics":  # UART1 on a pair of FIFOs: the plant's lines (firmware/virtual/m3/main.c)
+                self._plant_fifo = os.path.join(self._monitor_dir.name, "plant")
+                for end in (".in", ".out"):
+                    os.mkfifo(self._plant_fifo + end)
+                cmd += ["-serial", f"pipe:{self._plant_fifo}"]
         pass_fds = ()
-        if plant == "physics":
+        if plant == "physics" and target == "host":
             fw_in, plant_out = os.pipe()
             plant_in, fw_out = os.pipe()
             cmd += ["--plant-fds", str(fw_in), str(fw_out)]
@@ -317,11 +320,14 @@ class VirtualRobot:
             cmd = ["chrt", "--rr", "1", *cmd]  # a robot's MCU has its core to itself; so does the virtual one
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      start_new_session=True, pass_fds=pass_fds)
-        if plant == "physics":
+        if plant == "physics" and target == "host":
             os.close(fw_in)
             os.close(fw_out)
             self.plant_loop = PlantLoop(physics_plant or make_physics_plant(), plant_out, plant_in)
         self.port = self._read_port()
+        if plant == "physics" and target == "m3":  # QEMU holds both FIFOs open read-write: these opens do not block
+            self.plant_loop = PlantLoop(physics_plant or make_physics_plant(), os.open(self._plant_fifo + ".in", os.O_WRONLY),
+                                        os.open(self._plant_fifo + ".out", os.O_RDONLY))
         if self.plant_loop is not None:
             self.plant_loop.start()
 

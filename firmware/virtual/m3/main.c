@@ -1,7 +1,11 @@
 /* The virtual RedBot on a Cortex-M3 under QEMU (mps2-an385): CMSDK UART0 (interrupt-driven
    receive into a ring buffer), timer0 every 20 ms at 25 MHz, wfi between events. Run with
    -icount shift=5,align=on,sleep=on so that 2^5 ns per instruction (31.25 MIPS, a dsPIC's budget)
-   keeps the emulation in real time. */
+   keeps the emulation in real time.
+   External plant (cpg.hardware.physics_plant, `--plant physics`): UART1 carries the lines of
+   host_main.c's --plant-fds; the first "S ..." line there turns the timer off and the plant becomes
+   the clock (a tick per line, the pulses answered on UART1). Without a plant UART1 stays silent
+   and the servo model and timer0 run as before: one firmware image for both plants. */
 #include <stdint.h>
 #include "../../link/link.h"
 #include "../servo_model.h"
@@ -19,6 +23,12 @@
 #define TIMER_RELOAD REG(TIMER0 + 0x08)
 #define TIMER_INTCLEAR REG(TIMER0 + 0x0C)
 #define NVIC_ISER0 REG(0xE000E100u)
+#define UART1 0x40005000u
+#define UART1_DATA REG(UART1 + 0x00)
+#define UART1_STATE REG(UART1 + 0x04)
+#define UART1_CTRL REG(UART1 + 0x08)
+#define UART1_INTCLEAR REG(UART1 + 0x0C)
+#define UART1_BAUDDIV REG(UART1 + 0x10)
 #define CLOCK_HZ 25000000u
 #define TICK_COUNTS (CLOCK_HZ / 1000000u * LINK_TICK_US)
 
@@ -40,6 +50,89 @@ void uart0_rx_handler(void)
             rx_head = next;
         }
     }
+}
+
+static volatile uint8_t plant_ring[256];
+static volatile uint8_t plant_head, plant_tail;
+static uint8_t plant_mode, plant_switches;
+static uint16_t plant_adc[4], plant_pulse[4];
+
+void uart1_rx_handler(void)
+{
+    UART1_INTCLEAR = 2;
+    while (UART1_STATE & 2) {
+        uint8_t b = (uint8_t)UART1_DATA;
+        uint8_t next = (uint8_t)(plant_head + 1);
+        if (next != plant_tail) {
+            plant_ring[plant_head] = b;
+            plant_head = next;
+        }
+    }
+}
+
+static void plant_put(const char *s, uint8_t n)
+{
+    for (uint8_t i = 0; i < n; i++) {
+        while (UART1_STATE & 1)
+            ;
+        UART1_DATA = (uint8_t)s[i];
+    }
+}
+
+static void plant_send_pulses(void)
+{
+    char out[32];
+    uint8_t n = 0;
+    out[n++] = 'P';
+    for (int j = 0; j < 4; j++) {
+        char digits[6];
+        uint8_t k = 0;
+        uint16_t v = plant_pulse[j];
+        do {
+            digits[k++] = (char)('0' + v % 10);
+            v /= 10;
+        } while (v);
+        out[n++] = ' ';
+        while (k)
+            out[n++] = digits[--k];
+    }
+    out[n++] = '\n';
+    plant_put(out, n);
+}
+
+/* Consumes the plant's bytes; 1 when a whole "S a0 a1 a2 a3 switches" line has been read. */
+static int plant_line(void)
+{
+    static uint32_t field[6];
+    static uint8_t nfield, in_number, is_s;
+    while (plant_tail != plant_head) {
+        char c = (char)plant_ring[plant_tail];
+        plant_tail = (uint8_t)(plant_tail + 1);
+        if (c == 'S') {
+            is_s = 1;
+            nfield = 0;
+            in_number = 0;
+        } else if (c >= '0' && c <= '9') {
+            if (!in_number && nfield < 6)
+                field[nfield++] = 0;
+            in_number = 1;
+            if (nfield)
+                field[nfield - 1] = field[nfield - 1] * 10u + (uint32_t)(c - '0');
+        } else if (c == '\n') {
+            int ok = is_s && nfield == 5;
+            is_s = 0;
+            in_number = 0;
+            if (ok) {
+                for (int j = 0; j < 4; j++)
+                    plant_adc[j] = (uint16_t)(field[j] > 1023u ? 1023u : field[j]);
+                plant_switches = (uint8_t)field[4];
+                return 1;
+            }
+        } else {
+            in_number = 0;
+        }
+    }
+    return 0;
 }
 
 void timer0_handler(void)
@@ -80,8 +173,13 @@ size_t hal_uart_write(const uint8_t *data, size_t n)
     return i;
 }
 
-void hal_servo_write_us(uint8_t joint, uint16_t pulse_us) { servo_model_set_pulse(joint, pulse_us); }
-uint16_t hal_adc_read(uint8_t joint) { return servo_model_adc(joint); }
+void hal_servo_write_us(uint8_t joint, uint16_t pulse_us)
+{
+    plant_pulse[joint & 3] = pulse_us;
+    servo_model_set_pulse(joint, pulse_us);
+}
+uint16_t hal_adc_read(uint8_t joint) { return plant_mode ? plant_adc[joint & 3] : servo_model_adc(joint); }
+uint8_t hal_switches_read(void) { return plant_switches; }
 
 int main(void)
 {
@@ -90,14 +188,16 @@ int main(void)
     TIMER_RELOAD = TICK_COUNTS - 1;
     TIMER_VALUE = TICK_COUNTS - 1;
     TIMER_CTRL = 1 | 8;
-    NVIC_ISER0 = (1u << 0) | (1u << 1) | (1u << 8);
+    UART1_BAUDDIV = 217;
+    UART1_CTRL = 1 | 2 | 8;  /* TX, RX, RX interrupt */
+    NVIC_ISER0 = (1u << 0) | (1u << 1) | (1u << 2) | (1u << 8);
     servo_model_init();
     link_init("virtual-qemu-m3");
     for (;;) {
         __asm volatile("cpsid i");
         uint32_t due = ticks_due;
         ticks_due = 0;
-        uint8_t has_rx = rx_head != rx_tail;
+        uint8_t has_rx = rx_head != rx_tail || plant_head != plant_tail;
         if (!due && !has_rx)
             __asm volatile("wfi");  /* an interrupt wakes the core even with PRIMASK set */
         __asm volatile("cpsie i");
@@ -105,7 +205,16 @@ int main(void)
             link_rx_byte(rx_ring[rx_tail]);
             rx_tail = (uint8_t)(rx_tail + 1);
         }
-        if (due) {
+        if (plant_tail != plant_head && plant_line()) {
+            if (!plant_mode) {
+                plant_mode = 1;
+                TIMER_CTRL = 0;  /* the plant is the clock from now on */
+            }
+            link_tick(0, 0);
+            plant_send_pulses();
+            continue;
+        }
+        if (due && !plant_mode) {
             uint32_t late_us = (TICK_COUNTS - 1 - TIMER_VALUE) / (CLOCK_HZ / 1000000u);
             servo_model_advance_us(due * LINK_TICK_US);
             link_tick((uint16_t)late_us, (uint16_t)(due - 1));

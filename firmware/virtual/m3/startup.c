@@ -7,6 +7,7 @@ extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
 int main(void);
 void uart0_rx_handler(void);
 void uart0_tx_handler(void);
+void uart1_rx_handler(void);
 void timer0_handler(void);
 
 void reset_handler(void)
@@ -33,7 +34,8 @@ __attribute__((section(".vectors"), used)) static void (*const vectors[16 + 32])
     [2 ... 15] = default_handler,
     [16 + 0] = uart0_rx_handler,  /* UART0 RX */
     [16 + 1] = uart0_tx_handler,  /* UART0 TX */
-    [18 ... 23] = default_handler,
+    [16 + 2] = uart1_rx_handler,  /* UART1 RX: the external plant */
+    [19 ... 23] = default_handler,
     [16 + 8] = timer0_handler,    /* TIMER0 */
     [25 ... 47] = default_handler,
 };
