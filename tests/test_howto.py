@@ -52,3 +52,20 @@ def test_cpg_lines_run_in_order(tmp_path):
         assert done.returncode == 0, f"{line}\n{(done.stdout + done.stderr)[-2000:]}"
     compared = tmp_path / "out" / "howto_cpg" / "compare"
     assert (compared / "compare.json").is_file() and (compared / "fig_compare.png").is_file()
+
+
+def test_no_doc_gives_a_target_after_configfile():
+    """`--configfile` takes every word after it: a target there is read as a config file (docs/physics.md had one)."""
+    wrong = []
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for line in page.read_text().splitlines():
+            words = shlex.split(line.split("#")[0]) if "snakemake" in line and "--configfile" in line else []
+            if not words or not words[0].endswith("snakemake"):
+                continue
+            after = words[words.index("--configfile") + 1:]
+            for word in after:
+                if word.startswith("-"):
+                    break
+                if not word.endswith((".yaml", ".yml", ".json")):
+                    wrong.append(f"{page.name}: {line.strip()}")
+    assert not wrong, wrong
