@@ -102,15 +102,25 @@ def spike_rows(steps, neurons, names, h: float) -> dict:
     return {"step": steps, "time_s": steps * h, "neuron": np.asarray(names, dtype=object)[np.asarray(neurons, dtype=np.int64)]}
 
 
-def positive_seconds(text: str) -> float:
-    """argparse type: a finite number of seconds > 0 (``1e6``, ``0.5``); anything else is a usage error."""
+def _positive(text: str, quantity: str, unit: str) -> float:
+    """A finite number > 0 for an argparse type; anything else is a usage error naming the quantity."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not {quantity}") from None
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0 s, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0 {unit}, got {text!r}")
     return value
+
+
+def positive_seconds(text: str) -> float:
+    """argparse type: a finite number of seconds > 0 (``1e6``, ``0.5``); anything else is a usage error."""
+    return _positive(text, "a number of seconds", "s")
+
+
+def positive_hz(text: str) -> float:
+    """argparse type: a finite frequency > 0 Hz."""
+    return _positive(text, "a frequency in Hz", "Hz")
 
 
 def nonnegative_seconds(text: str) -> float:

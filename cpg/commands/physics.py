@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cpg.commands.common import (Progress, add_output_argument, add_recording_arguments, make_output_dir,
-                                 output_dir, positive_seconds, recordings)
+                                 output_dir, positive_hz, positive_seconds, recordings)
 from cpg.errors import UsageError, UserError
 
 NAME = "physics"
@@ -91,20 +91,6 @@ def measured_frequency_hz(angles_deg: np.ndarray, tick_s: float) -> float | None
         return None
     t = (up + (-x[up]) / (x[up + 1] - x[up])) * tick_s
     return float((len(t) - 1) / (t[-1] - t[0]))
-
-
-def positive_hz(text: str) -> float:
-    """argparse type: a finite frequency > 0 Hz."""
-    import argparse
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a frequency in Hz") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0 Hz, got {text!r}")
-    return value
 
 
 def _given_frequency(args, ctl) -> tuple[float | None, str]:

@@ -73,14 +73,19 @@ class McapSink:
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
         self._writer.add_metadata(name, dict(values))
 
+    def _known(self, topic: str, fields: tuple[str, ...]) -> _Channel | None:
+        """The topic's channel if it has one already; its series must be the ones first logged."""
+        known = self._channels.get(topic)
+        if known is not None and known.fields != fields:
+            raise UserError(
+                f"{topic}: series {list(fields)} differ from the ones first logged on this topic {list(known.fields)}"
+            )
+        return known
+
     def channel(self, topic: str, kind: str, schema: dict[str, Any], fields: tuple[str, ...],
                 meta: Mapping[str, str]) -> _Channel:
-        known = self._channels.get(topic)
+        known = self._known(topic, fields)
         if known is not None:
-            if known.fields != fields:
-                raise UserError(
-                    f"{topic}: series {list(fields)} differ from the ones first logged on this topic {list(known.fields)}"
-                )
             return known
         from mcap.well_known import MessageEncoding, SchemaEncoding
 
@@ -97,12 +102,8 @@ class McapSink:
     def foxglove_channel(self, topic: str, kind: str, message_cls, fields: tuple[str, ...],
                          meta: Mapping[str, str]) -> _Channel:
         """A channel of a Foxglove well-known schema, protobuf-encoded, the schema as foxglove-sdk ships it."""
-        known = self._channels.get(topic)
+        known = self._known(topic, fields)
         if known is not None:
-            if known.fields != fields:
-                raise UserError(
-                    f"{topic}: series {list(fields)} differ from the ones first logged on this topic {list(known.fields)}"
-                )
             return known
         from .joint_states import schema
 
