@@ -182,6 +182,9 @@ def report(rows: dict, meta: dict, before: dict | None = None) -> str:
             continue
         lines.append(f"| {name} | {r['mutants']} | {r['sampled']} | {r['killed']} | {r['survived']} | "
                      f"{len(r['other'])} | {r['score']} | {was} | {r['baseline_s']} |")
+    lines += ["", "A sample of n mutants gives a score to within about sqrt(p (1 - p) / n): 0.1 for n = 20, "
+              "0.18 for n = 8; smaller differences between packages or runs are noise. A survivor is kept only with "
+              "a reason (benchmarks/mutation_reasons.yaml): EQUIVALENT or HOLE."]
     if before:
         lines += ["", f"Score before: the same procedure on commit {before['meta']['commit'][:10]} (code and tests of then; "
                   "its own sample of the same size, drawn by the same rule)."]
