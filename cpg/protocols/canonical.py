@@ -18,7 +18,9 @@ from cpg.analysis.gait import fundamental_phase_deg, gait_checks
 from cpg.errors import UserError
 from cpg.model.topologies import Topology, canonical, stage_oscillator
 from cpg.readout.angles import run_angles
+from cpg.protocols.controller_design import design_controller, ticks_after
 from cpg.protocols.filter_tuning import Window, design_filters
+from cpg.robot import pose
 from cpg.model.readout import FilterParams
 
 
@@ -166,3 +168,19 @@ def application_at(stage1_row: Mapping, stage2_row: Mapping, frequency_hz: float
     summary = {"by_filters": by_filters, "diagnostics": spike_diagnostics(top15, run15, res15, h),
                "target_lag_deg": {j: d["target_lag_deg"] for j, d in design.items()}}
     return runs, summary
+
+
+# --- the written controllers of both Canonical rules (canonical_networks, canonical_application) ---
+
+def settled_controller(top: Topology, run, window_start_s: float, frequency_hz: float, settle_periods: float,
+                       limits, tick_s: float, name: str, provenance: Mapping):
+    """A topology's controller file from its analysed run: its filters, scaled on the run after
+    `settle_periods` periods, starting at the measured window (`cpg.protocols.controller_design`)."""
+    k_settle = int(round(settle_periods / frequency_hz / top.network.h))
+    return design_controller(top.network, top.joints, limits, (k_settle, run.t.size), ticks_after(window_start_s, tick_s),
+                             servo_tick_s=tick_s, name=name, provenance=dict(provenance))
+
+
+def played_pose(played, joint_names, geometry, n_ticks: int | None = None):
+    """Both legs' poses over the first `n_ticks` ticks (all without it) of a controller run, for the GIF."""
+    return pose(*(played.commands_deg[:n_ticks, list(joint_names).index(j)] for j in APPLICATION_JOINTS), geometry)

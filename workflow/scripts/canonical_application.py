@@ -18,12 +18,12 @@ from cpg.io.csv import write_csv
 from cpg.model.controller import save_controller
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_application, plot_filter_comparison
-from cpg.protocols.canonical import APPLICATION_JOINTS, application_at, filter_at, row_at, rows_with_phase
-from cpg.protocols.controller_design import Limits, design_controller, ticks_after
+from cpg.protocols.canonical import application_at, filter_at, played_pose, row_at, rows_with_phase, settled_controller
+from cpg.protocols.controller_design import Limits, ticks_after
 from cpg.protocols.filter_tuning import FilterGrid
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
-from cpg.robot import load_geometry, pose
+from cpg.robot import load_geometry
 from cpg.sim.backends import make_instance
 
 smk = snakemake  # noqa: F821
@@ -49,18 +49,15 @@ for f, csv_path in zip(cfg["frequencies_hz"], smk.output.csv, strict=True):
         by = summary[f"{f:g}"]["by_filters"][label]
         log(f"{f:g} Hz {label}: left {by['checks']['left']}, knee filter {by['filters']['left_knee']}")
     top, run, res = runs[mode]
-    # the written controller: these filters, scaled on the settled run, starting at the measured window
-    k_settle = int(round(cfg["settle_periods"] / f / top.network.h))
-    ctl = design_controller(top.network, top.joints, limits, (k_settle, run.t.size), ticks_after(res["window_start_s"], tick),
-                            servo_tick_s=tick, name=top.network.name,
-                            provenance={"stage": "canonical", "frequency_hz": f, "filters": mode, "source": cfg["source"]})
+    ctl = settled_controller(top, run, res["window_start_s"], f, cfg["settle_periods"], limits, tick, top.network.name,
+                             {"stage": "canonical", "frequency_hz": f, "filters": mode, "source": cfg["source"]})
     save_controller(ctl, out / f"{f:g}hz.yaml")
     played = make_instance(ctl, "numba").run(ticks_after(cfg["output_periods"] / f, tick), traces=True)
     write_csv(played.table(ctl.joint_names), csv_path)
     curves[mode][f] = (played.time_s, {j: played.commands_deg[:, k] for k, j in enumerate(ctl.joint_names)})
-    n = int(round(1 / f / tick))
-    legs = pose(*(played.commands_deg[:n, ctl.joint_names.index(j)] for j in APPLICATION_JOINTS), geo)
-    animate_gait(played.time_s[:n], legs, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({mode} filters)", cfg["gif_fps"])
+    n = int(round(1 / f / tick))  # one period for the GIF
+    animate_gait(played.time_s[:n], played_pose(played, ctl.joint_names, geo, n), out / f"walk_{f:g}hz.gif",
+                 f"Canonical, {f:g} Hz ({mode} filters)", cfg["gif_fps"])
     record_controller_run(played, ctl, out / f"{f:g}hz.mcap", out / f"{f:g}hz.rrd",
                           run_metadata(stage="canonical", config=smk.config, extra={"frequency_hz": f, "filters": mode}), geo)
 plot_application(curves[mode], smk.output.figure)

@@ -8,18 +8,17 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-
+from cpg.analysis.coupling import coupling_ranges
 from cpg.model.controller import save_controller
-from cpg.protocols.controller_design import Limits, design_controller, ticks_after
-from cpg.readout.angles import record_controller_run
 from cpg.model.readout import FilterParams
+from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
+from cpg.protocols.canonical import analyse, played_pose, settled_controller
+from cpg.protocols.controller_design import Limits, ticks_after
+from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
-from cpg.robot import load_geometry, pose
-from cpg.analysis.coupling import coupling_ranges
-from cpg.model.topologies import read_thesis_tables, thesis_1p5hz
-from cpg.protocols.canonical import analyse
+from cpg.robot import load_geometry
 from cpg.sim.backends import make_instance
 
 smk = snakemake  # noqa: F821
@@ -44,14 +43,11 @@ for name, top in thesis_1p5hz(t8, t9, FilterParams(**cfg["network_filter"])).ite
     plot_network_angles(run, top.network.names, (start, start + 2 / result["frequency_hz"]),
                         f"{name} at 1.5 Hz (table0{8 if '2' not in name else 9})", out / f"fig_{name}.png")
     plot_wiring(top, out / f"wiring_{name}.png", labels)
-    h = top.network.h
-    ctl = design_controller(top.network, top.joints, limits, (int(round(cfg["settle_periods"] / 1.5 / h)), run.t.size),
-                            ticks_after(start, tick), servo_tick_s=tick, name=name,
-                            provenance={"stage": "canonical", "network": name, "frequency_hz": 1.5})
+    ctl = settled_controller(top, run, start, 1.5, cfg["settle_periods"], limits, tick, name,
+                             {"stage": "canonical", "network": name, "frequency_hz": 1.5})
     save_controller(ctl, out / f"{name}.yaml")
     played = make_instance(ctl, "numba").run(ticks_after(1 / result["frequency_hz"], tick), traces=True)
-    legs = pose(*(played.commands_deg[:, ctl.joint_names.index(j)] for j in ("left_hip", "left_knee", "right_hip", "right_knee")), geo)
-    animate_gait(played.time_s, legs, out / f"walk_{name}.gif", name, cfg["gif_fps"])
+    animate_gait(played.time_s, played_pose(played, ctl.joint_names, geo), out / f"walk_{name}.gif", name, cfg["gif_fps"])
     record_controller_run(played, ctl, out / f"{name}.mcap", out / f"{name}.rrd",
                           run_metadata(stage="canonical", config=smk.config, extra={"network": name}), geo)
 with open(smk.output.summary, "w") as fh:
