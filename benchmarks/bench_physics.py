@@ -234,7 +234,8 @@ def main() -> None:
         f"MuJoCo {meta['mujoco']}, Python {meta['python']}, {meta['cpus']} CPUs, 1-min load average "
         f"{meta['load_average_1min']:.2f} at the end (the machine is shared). Best / median of {REPEATS}.",
         "",
-        "| workload | simulated s | simulated s per wall s (best) | (median) | simulated s per CPU s (best) | CPU per simulated s vs bare mj_step (native) | cores used (CPU / wall) |",
+        "| workload | simulated s | simulated s per wall s (best) | (median) | simulated s per CPU s (best) "
+        "| CPU per simulated s vs bare mj_step (native) | cores used (CPU / wall) |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results.items():
@@ -251,7 +252,8 @@ def main() -> None:
               f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
               f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
               f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked in one compiled call, "
-              f"`ControllerPopulation`, no sensor inputs yet): a member costs {ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
+              f"`ControllerPopulation`, no sensor inputs yet): a member costs "
+              f"{ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
               f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate; its main-thread "
               f"share (the controllers' compiled tick for all members and the Python, `mj_step` stubbed out) is "
               f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, bounding 2 threads at "

@@ -247,7 +247,8 @@ def main() -> int:
             shutil.rmtree(tree / "tests")
             tests_commit = scratch_copy(args.tests_ref, tree, "tests")
         env = dict(os.environ, PYTHONPATH=str(tree), NUMBA_CACHE_DIR=str(tree / ".numba_cache"))
-        meta = {"commit": commit, "tests_commit": tests_commit if args.tests_ref else commit, "cosmic_ray": version("cosmic-ray"), "sample": args.sample, "seed": args.seed,
+        meta = {"commit": commit, "tests_commit": tests_commit if args.tests_ref else commit,
+                "cosmic_ray": version("cosmic-ray"), "sample": args.sample, "seed": args.seed,
                 "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load": round(os.getloadavg()[0], 2)}
         rows = {}
         for name in names:

@@ -8,7 +8,7 @@ import pytest
 
 from cpg.errors import UserError
 from cpg.protocols.canonical import (
-    APPLICATION_JOINTS, analyse, application_at, canonical_application, filter_at, row_at, rows_with_phase,
+    APPLICATION_JOINTS, application_at, filter_at, row_at, rows_with_phase,
 )
 from cpg.protocols.filter_tuning import FilterGrid
 from cpg.model.readout import FilterParams

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import subprocess
 from dataclasses import replace
 from pathlib import Path
@@ -25,7 +24,6 @@ from cpg.firmware import build, export
 from cpg.firmware.compare import agreement
 from cpg.firmware.ctypes_backend import CInstance
 from cpg.model.controller import load_controller, save_controller
-from cpg.model.network import Connection
 from cpg.sim.backends import make_instance
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -44,7 +44,7 @@ def test_one_wrong_number_flips_one_verdict():
     bad = copy.deepcopy(runs)
     bad["rk4"]["max_rel_error"] = 1e-3  # RK4 no longer reproduces e
     assert misses(section_parts(bad, search, cfg, FIGS)) == before + 1
-    main, key = runs["integrators"][0], f"IFA/{runs['integrators'][0]}"
+    key = f"IFA/{runs['integrators'][0]}"
     exact, off = copy.deepcopy(runs), copy.deepcopy(runs)
     exact["table04"][key]["steady_hz"] = runs["thesis_ifa"]["steady_hz"]
     off["table04"][key]["steady_hz"] = 1.1 * runs["thesis_ifa"]["steady_hz"]  # 10 % off the thesis

@@ -2,7 +2,6 @@
 handshake, table playback, the on-chip CPG, the watchdog, every injected fault, calibration."""
 
 import contextlib
-import os
 import signal
 import subprocess
 import sys

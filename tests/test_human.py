@@ -14,7 +14,7 @@ from cpg.model.readout import FilterParams
 from cpg.readout.filter import lowpass, scale
 from cpg.gait import GaitCycle
 from cpg.protocols.human import (
-    GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, HalfCentre, JointController, Protocol, Target,
+    GENE_NAMES, INHIBITOR, MOTOR_NEURONS, ControllerFitness, JointController, Protocol, Target,
     build_network, combined_controller, combined_network, evolve_joint, load_initial_genes, load_table07, make_target,
     motor_gene_indices, mse, population_arrays, protocol_from_config, prune, right_leg_shift, samples_per_period,
 )

@@ -15,7 +15,7 @@ import pytest
 import cpg.io.config
 import cpg.sim.kernel
 import cpg.record
-from cpg.model.readout import JointMapping, joint_mapping_from_dict
+from cpg.model.readout import joint_mapping_from_dict
 from cpg.readout.angles import run_angles
 from cpg.cli import main
 from cpg.errors import UserError

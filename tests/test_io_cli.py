@@ -11,9 +11,7 @@ import time
 import tracemalloc
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-import pytest
 
 import cpg.sim.stream
 from cpg.cli import main

@@ -293,7 +293,6 @@ def test_energy_is_conserved_in_the_fall_and_lost_at_the_impact():
     energy, touching = np.array(energy), np.array(touching)
     first = int(np.argmax(touching))
     assert 40 < first < 120  # the drop of 3 cm at ~11 m/s^2 takes ~74 ms
-    drop = energy[0] - energy.min()  # the energy scale of the fall: the potential energy it can lose
     # the semi-implicit integrator loses about M g^2 dt^2 / 2 per step in free fall: ~1 % of the drop by the impact
     per_step = (m.body_mass[sim.robot_bodies].sum() + 0.1) * G**2 * m.opt.timestep**2 / 2
     assert np.abs(energy[:first] - energy[0]).max() < 1.5 * per_step * first

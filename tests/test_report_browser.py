@@ -32,7 +32,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 WIDTHS = (1600, 1280, 800)
 # A host page showing the report in one iframe per width; after load it measures each
 # and writes the result into the page, which --dump-dom prints (one browser run for all widths).
-HOST = """<!DOCTYPE html><html><body>
+HOST = r"""<!DOCTYPE html><html><body>
 {frames}
 <script>
 function measure(win) {{

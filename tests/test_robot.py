@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cpg.errors import UserError
-from cpg.robot import Geometry, load_geometry, pose
+from cpg.robot import load_geometry, pose
 
 ROOT = Path(__file__).resolve().parents[1]
 GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")

@@ -108,7 +108,9 @@ def test_hip_signals_of_the_two_legs_are_opposite(runs):
     k0 = int(SETTLE_S / top.network.h)
     left, right = sig["left_hip"][k0:], sig["right_hip"][k0:]
     # spike-for-spike up to a step of timing: compare 20 ms bins
-    bins = lambda x: x[: x.size // 10 * 10].reshape(-1, 10).sum(1)
+    def bins(x):
+        return x[: x.size // 10 * 10].reshape(-1, 10).sum(1)
+
     assert np.corrcoef(bins(left), bins(right))[0, 1] < -0.9
 
 

@@ -55,7 +55,8 @@ def _run_seconds(text: str) -> float:
 
 
 def _virtual_options(p) -> None:
-    p.add_argument("--servo-lag", type=lambda t: _number(t, 1e-3, 1.0, "--servo-lag"), default=0.03, metavar="S", help="virtual servos' first-order lag, s (default 0.03)")
+    p.add_argument("--servo-lag", type=lambda t: _number(t, 1e-3, 1.0, "--servo-lag"), default=0.03, metavar="S",
+                   help="virtual servos' first-order lag, s (default 0.03)")
     p.add_argument("--supply", type=float, choices=(4.8, 6.0), default=6.0, help="virtual servos' supply, V: 4.8 or 6 (table01's speeds)")
     p.add_argument("--cal-error", action="append", default=[], metavar="JOINT:GAIN:OFFSET_DEG",
                    help="virtual robot's calibration error, e.g. left_knee:1.0:20 (repeatable)")

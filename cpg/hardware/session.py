@@ -390,7 +390,8 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
             ti, ni = [], []
             for k in range(len(names)):
                 fired = np.flatnonzero((bits >> np.uint64(k)) & np.uint64(1))
-                ti.extend(t[fired]); ni.extend([k] * len(fired))
+                ti.extend(t[fired])
+                ni.extend([k] * len(fired))
             order = np.argsort(ti, kind="stable")
             rec.log_spikes(np.asarray(ti)[order], np.asarray(ni)[order], names)
         _log_stick_figure(rec, t, measured)

@@ -14,9 +14,12 @@ import csv
 import io
 import math
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:  # pandas is imported by read_table only (0.6 s a job start-up saves)
+    import pandas as pd
 
 from cpg.errors import UserError
 from cpg.io.text import read_text

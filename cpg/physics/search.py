@@ -12,9 +12,10 @@ speed in the contact simulation, at bounded slip and without servo saturation:
 Fitness (minimised): -speed + penalty * (fell + not walking + relative slip excess +
 relative saturation excess), with speed in m/s, so a member that breaks a bound loses
 ``penalty`` m/s per unit of violation; "not walking" is forward at less than the lower end of
-``verdict.speed_fraction`` of the ideal no-slip speed, so walking backwards at low slip does not win. The GA's first member is the kinematic design (all genes 1), so the best is
-never worse than it in the search's own (shorter) runs; the result re-runs both at the
-full duration for the comparison.
+``verdict.speed_fraction`` of the ideal no-slip speed, so walking backwards at low slip does not
+win. The GA's first member is the kinematic design (all genes 1), so the best is never worse
+than it in the search's own (shorter) runs; the result re-runs both at the full duration for
+the comparison.
 """
 
 from __future__ import annotations

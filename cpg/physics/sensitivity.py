@@ -42,7 +42,8 @@ def _row(parameter: str, factor: float, value: float, run) -> dict[str, Any]:
     m, v = run.metrics, run.verdict
     return {"parameter": parameter, "factor": factor, "value": value, "speed_m_s": m["speed_m_s"],
             "speed_fraction": m["speed_fraction_of_ideal"], "flight_excess_pp": m["flight_excess_pp"],
-            "flight_excess_ballistic_pp": m["flight_excess_ballistic_pp"], "slip_per_m": m["slip_per_m"], "saturation_pct": m["saturation_pct"], "fell": m["fell"],
+            "flight_excess_ballistic_pp": m["flight_excess_ballistic_pp"], "slip_per_m": m["slip_per_m"],
+            "saturation_pct": m["saturation_pct"], "fell": m["fell"],
             "walks": v["walks"], "failed": v["failed"]}
 
 

@@ -7,6 +7,10 @@ from typing import Mapping
 from cpg import reporting as rp
 from cpg.analysis.gait import knee_bumps
 
+#: how the report names the hip column of the default `gait.hip_angle`
+HIP_FLEXION_TEXT = ("hip_flexion_*_deg (pelvis-relative, the analogue of GaitLab HIP FLEXEXT; the RedBot pelvis cannot "
+                    "tilt, so it is also the robot hip angle from the vertical)")
+
 
 def summary(ingest, cfg: Mapping, series: str, events: str) -> dict:
     """results/gait/summary.json: strides, ranges, the drift removed at the seam and the knee's double bump."""
@@ -42,7 +46,7 @@ def section_parts(ingest, cfg: Mapping, series: str, figure: str) -> list[str]:
         rp.paragraph(
             f"Source: {series} (OpenSim example subject01, walk1; see data/gait/README.md), "
             f"in place of the thesis' GaitLab file peak.dst, which is not public. Hip: column "
-            f"{'hip_flexion_*_deg (pelvis-relative, the analogue of GaitLab HIP FLEXEXT; the RedBot pelvis cannot tilt, so it is also the robot hip angle from the vertical)' if cfg['hip_angle'] == 'hip_flexion' else 'thigh_from_vertical_*_deg'}"
+            f"{HIP_FLEXION_TEXT if cfg['hip_angle'] == 'hip_flexion' else 'thigh_from_vertical_*_deg'}"
             f", positive forward. Knee: 180 - knee_flexion (180 deg = straight). "
             f"The cycle averages the {len(ingest.stride_times_s)} complete {ref} strides "
             f"(foot strike to foot strike, {', '.join(f'{t:.3f}' for t in ingest.stride_times_s)} s); "

@@ -16,7 +16,7 @@ import numpy as np
 
 from cpg.errors import UserError
 from cpg.model.network import Network
-from cpg.model.readout import Joint, JointMapping
+from cpg.model.readout import JointMapping
 from cpg.readout.filter import lowpass, scale
 from cpg.sim.kernel import SimResult, simulate
 

@@ -124,7 +124,7 @@ def read_mcap(path: str | Path) -> Recording:
                     messages.setdefault(channel.topic, []).append(json.loads(message.data))
                 log_times.setdefault(channel.topic, []).append(message.log_time)
             summary = reader.get_summary()
-        except (McapError, ValueError, OSError, EOFError, KeyError, AssertionError) as exc:
+        except (McapError, ValueError, OSError, EOFError, KeyError, AssertionError):
             raise UserError(f"{path}: not a readable MCAP recording: {damage_report(path)}") from None
     if summary is not None:
         for channel in summary.channels.values():

@@ -4,7 +4,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from cpg.physics import Commands
 from cpg.physics.evaluate import settings_from_config
 from cpg.physics.gaits import load_gait
 from cpg.physics.recording import record_physics
