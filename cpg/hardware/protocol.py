@@ -11,7 +11,8 @@ import binascii
 import struct
 from dataclasses import dataclass
 
-from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG  # noqa: F401
+from cpg.robot.servos import (ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG, NEUTRAL_DEG, PULSE_CENTRE_US, PULSE_MAX_US,  # noqa: F401
+                              PULSE_MIN_US, PULSE_US_PER_DEG, adc_to_deg)
 
 PROTOCOL_VERSION = 2
 PROTOCOL_MIN_VERSION = 1  # the oldest version this host still speaks (v1: SAMPLE without switches)
@@ -60,16 +61,10 @@ def param_home(joint: int) -> int:
 
 
 # angles (docs/protocol.md, "Angles"); the pulse mapping and its limits are the servos' own
-# (PULSE_CENTRE_US, PULSE_US_PER_DEG, PULSE_MIN_US, PULSE_MAX_US from cpg.robot.servos, their one home)
-ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG = 512, 1023, 270
-NEUTRAL_DEG = (0.0, 135.0, 0.0, 135.0)  # joint angle at a 1500 us pulse (and at ADC 512)
+# (PULSE_CENTRE_US, PULSE_US_PER_DEG, PULSE_MIN_US, PULSE_MAX_US from cpg.robot.servos, their one home), and so
+# are the potentiometers' ADC mapping (ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG, NEUTRAL_DEG, adc_to_deg)
 HOME_DEG = (0.0, 180.0, 0.0, 180.0)  # the stopped pose: straight legs
 HELLO_FLAG_CPG = 0x01
-
-
-def adc_to_deg(adc, joint: int):
-    """The joint angle a potentiometer reading stands for (nominal mapping, before calibration)."""
-    return NEUTRAL_DEG[joint] + (adc - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
 
 
 def pulse_to_deg(pulse_us, joint: int):

@@ -24,6 +24,18 @@ PULSE_CENTRE_US, PULSE_US_PER_DEG = 1500, 10
 #: a joint into its stop and stall its servo. The C link clamps to the same numbers
 #: (firmware/link/protocol.h LINK_PULSE_MIN_US / LINK_PULSE_MAX_US).
 PULSE_MIN_US, PULSE_MAX_US = 600, 2400
+#: The potentiometer on each servo's output shaft read by the 10-bit ADC (docs/protocol.md, "Angles"):
+#: ADC_SPAN_DEG over 0 .. ADC_MAX, ADC_CENTRE at the joint's neutral angle (JOINTS order; also the angle of a
+#: 1500 us pulse). The host link, the physics plant and the physics sensors read this one mapping.
+ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG = 512, 1023, 270
+NEUTRAL_DEG = (0.0, 135.0, 0.0, 135.0)
+
+
+def adc_to_deg(adc, joint: int):
+    """The joint angle a potentiometer reading stands for (nominal mapping, before calibration)."""
+    return NEUTRAL_DEG[joint] + (adc - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
+
+
 #: supply voltage -> the column suffix table01 uses for it
 _SUPPLIES = {4.8: "4p8V", 6.0: "6V"}
 
