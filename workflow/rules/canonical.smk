@@ -13,18 +13,18 @@ rule canonical_filter_design:
     output:
         summary=f"{CAN}/filter_design.json",
         figure=report(f"{CAN}/fig_filter_design.png", caption="../report/canonical_filter.rst", category="Spikes to angles"),
-    params:
-        settings=settings("seed", "half_centre", "canonical", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/canonical_filter_design/filter_design.log",
     benchmark:
         "results/benchmarks/canonical_filter_design/filter_design.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "half_centre", "canonical", "recording"),  # rerun when these config sections change
     script:
         "../scripts/canonical_filter_design.py"
 
@@ -38,19 +38,19 @@ rule canonical_networks:
     output:
         summary=f"{CAN}/networks_1p5hz.json",
         directory=directory(f"{CAN}/networks_1p5hz"),
-    params:
-        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
-    priority: PRIORITY["long"]
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=2000,
-        runtime=30,  # minutes
     log:
         "logs/canonical_networks/networks_1p5hz.log",
     benchmark:
         "results/benchmarks/canonical_networks/networks_1p5hz.tsv"
+    priority: PRIORITY["long"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     script:
         "../scripts/canonical_networks.py"
 
@@ -65,23 +65,21 @@ rule canonical_application:
         csv=CANONICAL_CSVS,
         summary=f"{CAN}/application.json",
         figure=report(f"{CAN}/fig_application.png", caption="../report/canonical_application.rst", category="Spikes to angles"),
-        comparison_figure=report(
-            f"{CAN}/fig_application_filters.png", caption="../report/canonical_filters.rst", category="Spikes to angles"
-        ),
+        comparison_figure=report(f"{CAN}/fig_application_filters.png", caption="../report/canonical_filters.rst", category="Spikes to angles"),
         directory=directory(f"{CAN}/application"),
-    params:
-        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
-    priority: PRIORITY["canonical_application"]
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=2000,
-        runtime=30,  # minutes
     log:
         "logs/canonical_application/application.log",
     benchmark:
         "results/benchmarks/canonical_application/application.tsv"
+    priority: PRIORITY["canonical_application"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     script:
         "../scripts/canonical_application.py"
 
@@ -99,18 +97,18 @@ rule canonical:
         application_dir=f"{CAN}/application",
     output:
         section=f"{CAN}/section.html",
-    params:
-        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/canonical/section.log",
     benchmark:
         "results/benchmarks/canonical/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change
     script:
         "../scripts/canonical_section.py"
 

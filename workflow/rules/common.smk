@@ -12,9 +12,7 @@ from cpg.protocols.config import check_pipeline_config
 # files strictly, merge them in Snakemake's order, check schema and cross-field rules; messages
 # name config/config.yaml, the --configfile path or --config, whichever gave the bad value.
 try:
-    _checked = check_pipeline_config(
-        "config/config.yaml", workflow.config_settings.configfiles, workflow.config_settings.config
-    )
+    _checked = check_pipeline_config("config/config.yaml", workflow.config_settings.configfiles, workflow.config_settings.config)
 except UserError as exc:
     raise WorkflowError(str(exc)) from None
 config.clear()
@@ -27,8 +25,7 @@ def _check_gait_inputs():
 
     cfg = config["gait"]
     if os.path.exists(cfg["series"]) and os.path.exists(cfg["events"]):
-        ingest_gait(cfg["series"], cfg["events"], reference_leg=cfg["reference_leg"], hip_angle=cfg["hip_angle"],
-                    samples_per_cycle=cfg["samples_per_cycle"])
+        ingest_gait(cfg["series"], cfg["events"], reference_leg=cfg["reference_leg"], hip_angle=cfg["hip_angle"], samples_per_cycle=cfg["samples_per_cycle"])
 
 
 try:

@@ -12,18 +12,18 @@ rule controller_checks:
     output:
         summary="results/controller/checks.json",
         section="results/controller/section.html",
-    params:
-        settings=settings("controller", "canonical"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
-        mem_mb=1000,
-        runtime=30,  # minutes
     log:
         "logs/controller_checks/checks.log",
     benchmark:
         "results/benchmarks/controller_checks/checks.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("controller", "canonical"),  # rerun when these config sections change
     script:
         "../scripts/controller_checks.py"
 

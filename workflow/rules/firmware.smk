@@ -15,20 +15,20 @@ rule firmware_export:
     output:
         # one job per controller, not per format: the job's start-up (imports, numba's cache) was most of its time
         exports=[directory(f"{FW_DIR}/{{controller}}/{fmt}") for fmt in FW["formats"]],
-    params:
-        settings=settings("firmware"),  # rerun when these config sections change
-        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
-        formats=FW["formats"],
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds per format
-        mem_mb=1000,
-        runtime=30,  # minutes
     log:
         "logs/firmware_export/{controller}.log",
     benchmark:
         "results/benchmarks/firmware_export/{controller}.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds per format
+        mem_mb=1000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
+        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
+        formats=FW["formats"],
     script:
         "../scripts/firmware_export.py"
 
@@ -43,19 +43,19 @@ rule firmware_check:
         angles=f"{FW_DIR}/{{controller}}/angles.csv",
         mcap=f"{FW_DIR}/{{controller}}/recordings/firmware.mcap",
         rrd=f"{FW_DIR}/{{controller}}/recordings/firmware.rrd",
-    params:
-        settings=settings("firmware"),  # rerun when these config sections change
-        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
-    threads: 1
-    resources:  # requests on a cluster: 60 s runs per format, QEMU and simavr budgets
-        mem_mb=2000,
-        runtime=30,  # minutes
     log:
         "logs/firmware_check/{controller}.log",
     benchmark:
         "results/benchmarks/firmware_check/{controller}.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster: 60 s runs per format, QEMU and simavr budgets
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
+        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
     script:
         "../scripts/firmware_check.py"
 
@@ -69,18 +69,18 @@ rule firmware:
         section=f"{FW_DIR}/section.html",
         figure=report(f"{FW_DIR}/fig_c_vs_python.png", caption="../report/firmware.rst", category="Firmware"),
         summary=f"{FW_DIR}/summary.json",
-    params:
-        settings=settings("firmware"),  # rerun when these config sections change
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/firmware/section.log",
     benchmark:
         "results/benchmarks/firmware/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("firmware"),  # rerun when these config sections change
     script:
         "../scripts/firmware_section.py"
 

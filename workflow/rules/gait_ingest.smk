@@ -11,19 +11,19 @@ rule gait_ingest:
         figure=report("results/gait/cycle.png", caption="../report/gait_cycle.rst", category="Gait"),
         summary="results/gait/summary.json",
         section="results/gait/section.html",
-    params:
-        settings=settings("seed", "gait"),  # rerun when these config sections change
-    priority: PRIORITY["gait_ingest"]
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/gait_ingest/gait_ingest.log",
     benchmark:
         "results/benchmarks/gait_ingest/gait_ingest.tsv"
+    priority: PRIORITY["gait_ingest"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("seed", "gait"),  # rerun when these config sections change
     script:
         "../scripts/gait_ingest.py"
 

@@ -17,18 +17,18 @@ rule half_centre_runs:
         fig_ifa2=report(f"{HC}/fig_hco_ifa2.png", caption="../report/half_centre.rst", category="Half-centre"),
         fig_frequency=report(f"{HC}/fig_hco_frequency.png", caption="../report/half_centre.rst", category="Half-centre"),
         fig_1p5hz=report(f"{HC}/fig_hco_1p5hz.png", caption="../report/half_centre.rst", category="Half-centre"),
-    params:
-        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/half_centre/runs.log",
     benchmark:
         "results/benchmarks/half_centre/runs.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     script:
         "../scripts/half_centre_runs.py"
 
@@ -44,18 +44,18 @@ rule half_centre_nsga2:
         summary=f"{HC}/nsga2.json",
         fig_counts=report(f"{HC}/fig_nsga2_counts.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
         fig_convergence=report(f"{HC}/fig_nsga2_convergence.png", caption="../report/half_centre_nsga2.rst", category="Half-centre"),
-    params:
-        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/half_centre/nsga2.log",
     benchmark:
         "results/benchmarks/half_centre/nsga2.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     script:
         "../scripts/half_centre_nsga2.py"
 
@@ -75,18 +75,18 @@ rule half_centre:
         fig_convergence=f"{HC}/fig_nsga2_convergence.png",
     output:
         section=f"{HC}/section.html",
-    params:
-        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/half_centre/section.log",
     benchmark:
         "results/benchmarks/half_centre/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     script:
         "../scripts/half_centre_section.py"
 

@@ -12,38 +12,40 @@ HW_ROBOT_OPTIONS = (
     f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} "
     f"--servo-lag {HWC['virtual']['servo_lag_s']} --supply {HWC['virtual']['supply_v']} "
     f"--number-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} "
-    + " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}"
-               for j, e in HWC["virtual"]["calibration_error"].items())
+    + " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}" for j, e in HWC["virtual"]["calibration_error"].items())
 )
 
+
 # The robot hangs on this machine's serial port (or is emulated here): its rules never go to a cluster.
-localrules: hardware_calibrate, hardware_run
+localrules:
+    hardware_calibrate,
+    hardware_run,
 
 
 rule hardware_calibrate:
     """Sweep every joint, fit gain and offset from the ADC, check the fit with a second sweep."""
     output:
         calibration=f"{HW_DIR}/calibration/calibration.yaml",
-    params:
-        settings=settings("hardware"),  # rerun when these config sections change
-        python=sys.executable,
-        robot=HW_ROBOT_OPTIONS,
-        sweep="--levels {levels} --hold {hold_s} --settle {settle_s} --hip-deg {h[0]} {h[1]} --knee-deg {k[0]} {k[1]}".format(
-            h=HWC["sweep"]["hip_deg"], k=HWC["sweep"]["knee_deg"], **HWC["sweep"]),
-        out_dir=lambda wc, output: os.path.dirname(output.calibration),
-    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
-    resources:
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/hardware_calibrate/calibrate.log",
     benchmark:
         "results/benchmarks/hardware_calibrate/calibrate.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    resources:
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("hardware"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=HW_ROBOT_OPTIONS,
+        sweep="--levels {levels} --hold {hold_s} --settle {settle_s} --hip-deg {h[0]} {h[1]} --knee-deg {k[0]} {k[1]}".format(
+            h=HWC["sweep"]["hip_deg"], k=HWC["sweep"]["knee_deg"], **HWC["sweep"]
+        ),
+        out_dir=lambda wc, output: os.path.dirname(output.calibration),
     shell:
-        "{params.python} -m cpg hw calibrate {params.robot} {params.sweep} "
-        "--out {params.out_dir} > {log} 2>&1"
+        "{params.python} -m cpg hw calibrate {params.robot} {params.sweep} " "--out {params.out_dir} > {log} 2>&1"
 
 
 rule hardware_run:
@@ -56,6 +58,18 @@ rule hardware_run:
         run_rrd=f"{HW_DIR}/{{mode}}/run.rrd",
         plan_mcap=f"{HW_DIR}/{{mode}}/plan.mcap",
         samples=f"{HW_DIR}/{{mode}}/samples.csv",
+    log:
+        "logs/hardware_run/{mode}.log",
+    benchmark:
+        "results/benchmarks/hardware_run/{mode}.tsv"
+    wildcard_constraints:
+        mode="table|cpg",
+    conda:
+        "../envs/cpg.yaml"
+    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes (the export of the on-chip CPG runs the controller for 60 s first)
     params:
         settings=settings("hardware"),  # rerun when these config sections change
         python=sys.executable,
@@ -63,25 +77,14 @@ rule hardware_run:
         calibration=lambda wc, input: f"--calibration {input.calibration}" if input.calibration else "",
         duration=HWC["duration_s"],
         out_dir=lambda wc, output: os.path.dirname(output.samples),
-    wildcard_constraints:
-        mode="table|cpg",
-    threads: workflow.cores  # one robot: one run at a time (a real port cannot be shared)
-    resources:
-        mem_mb=2000,
-        runtime=30,  # minutes (the export of the on-chip CPG runs the controller for 60 s first)
-    log:
-        "logs/hardware_run/{mode}.log",
-    benchmark:
-        "results/benchmarks/hardware_run/{mode}.tsv"
-    conda:
-        "../envs/cpg.yaml"
     shell:
         "{params.python} -m cpg hw run {params.robot} {params.calibration} "
         "--mode {wildcards.mode} {input.plan} --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
-HW_PHYSICS_RECORDING = (["results/physics/recordings/human_combined_locked.mcap"]
-                        if config["physics"]["human"] and "locked" in config["physics"]["readings"] else [])
+HW_PHYSICS_RECORDING = (
+    ["results/physics/recordings/human_combined_locked.mcap"] if config["physics"]["human"] and "locked" in config["physics"]["readings"] else []
+)
 
 
 rule hardware_compare:
@@ -95,21 +98,20 @@ rule hardware_compare:
     output:
         section=f"{HW_DIR}/section.html",
         summary=f"{HW_DIR}/summary.json",
-        figures=[report(f"{HW_DIR}/fig_{mode}.png", caption="../report/hardware.rst", category="Hardware")
-                 for mode in HWC["modes"]],
+        figures=[report(f"{HW_DIR}/fig_{mode}.png", caption="../report/hardware.rst", category="Hardware") for mode in HWC["modes"]],
         one_period=[f"{HW_DIR}/fig_one_period.png"] if HW_PHYSICS_RECORDING and "cpg" in HWC["modes"] else [],
-    params:
-        settings=settings("hardware"),  # rerun when these config sections change
     log:
         "logs/hardware_compare/compare.log",
     benchmark:
         "results/benchmarks/hardware_compare/compare.tsv"
+    conda:
+        "../envs/cpg.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,  # minutes
-    conda:
-        "../envs/cpg.yaml"
+    params:
+        settings=settings("hardware"),  # rerun when these config sections change
     script:
         "../scripts/hardware_section.py"
 

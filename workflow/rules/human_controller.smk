@@ -17,22 +17,22 @@ rule human_controller_evolve:
         thesis_network="results/human/{joint}_thesis_protocol.yaml",
         run="results/human/{joint}_run.json",
         history="results/human/{joint}_history.csv",
-    params:
-        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
-        seed=HUMAN["seed"],
-    wildcard_constraints:
-        joint="hip|knee",
-    priority: PRIORITY["human_controller_evolve"]
-    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=60,  # minutes
     log:
         "logs/human_controller_evolve/{joint}.log",
     benchmark:
         HUMAN_EVOLVE_BENCHMARK
+    wildcard_constraints:
+        joint="hip|knee",
+    priority: PRIORITY["human_controller_evolve"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
+    params:
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
+        seed=HUMAN["seed"],
     script:
         "../scripts/human_controller_evolve.py"
 
@@ -43,25 +43,25 @@ rule human_controller_seed:
         unpack(human_inputs),
     output:
         run="results/human/statistics/{joint}_seed{seed}.json",
-    params:
-        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
-        seed=lambda wc: int(wc.seed),
-    wildcard_constraints:
-        joint="hip|knee",
-        seed=r"\d+",
-    group:
-        "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
-    priority: lambda wc: PRIORITY["long"] if wc.joint == "knee" else 0  # knee runs take 3-10x longer
-    threads: 1  # seeds run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=60,  # minutes
     log:
         "logs/human_controller_seed/{joint}_seed{seed}.log",
     benchmark:
         HUMAN_SEED_BENCHMARK
+    wildcard_constraints:
+        joint="hip|knee",
+        seed=r"\d+",
+    priority: lambda wc: PRIORITY["long"] if wc.joint == "knee" else 0  # knee runs take 3-10x longer
+    group:
+        "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     conda:
         "../envs/cpg.yaml"
+    threads: 1  # seeds run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
+    params:
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
+        seed=lambda wc: int(wc.seed),
     script:
         "../scripts/human_controller_evolve.py"
 
@@ -74,19 +74,19 @@ rule human_controller_statistics:
     output:
         table="results/human/statistics.csv",
         figure=report("results/human/fig_statistics.png", caption="../report/human.rst", category="Human controller"),
-    params:
-        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
-    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/human_controller_statistics/statistics.log",
     benchmark:
         "results/benchmarks/human_controller_statistics/statistics.tsv"
+    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
     script:
         "../scripts/human_controller_statistics.py"
 
@@ -114,18 +114,18 @@ rule human_controller:
             report(f"results/human/fig_{name}.png", caption="../report/human.rst", category="Human controller")
             for name in ("survivors", "spikes", "trajectories", "convergence", "combined")
         ],
-    params:
-        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=2000,
-        runtime=30,  # minutes
     log:
         "logs/human_controller/human_controller.log",
     benchmark:
         "results/benchmarks/human_controller/human_controller.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
     script:
         "../scripts/human_controller.py"
 

@@ -42,23 +42,23 @@ rule physics_gait:
         mcap=f"{PHYS}/recordings/{{gait}}_{{pitch}}.mcap",
         rrd=f"{PHYS}/recordings/{{gait}}_{{pitch}}.rrd",
         disturbance_recordings=directory(f"{PHYS}/recordings/disturbance/{{gait}}_{{pitch}}"),
-    params:
-        settings=settings("physics", "recording"),  # rerun when these config sections change
-        path=lambda wc: PHYSICS_GAITS[wc.gait][1],
-        frequency_hz=lambda wc: PHYSICS_GAITS[wc.gait][2],
-    wildcard_constraints:
-        gait="|".join(re.escape(g) for g in PHYSICS_GAITS) or "no_gait",
-        pitch="locked|free",
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 600 MB
-        mem_mb=1500,
-        runtime=30,  # minutes
     log:
         "logs/physics_gait/{gait}_{pitch}.log",
     benchmark:
         "results/benchmarks/physics_gait/{gait}_{pitch}.tsv"
+    wildcard_constraints:
+        gait="|".join(re.escape(g) for g in PHYSICS_GAITS) or "no_gait",
+        pitch="locked|free",
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 600 MB
+        mem_mb=1500,
+        runtime=30,  # minutes
+    params:
+        settings=settings("physics", "recording"),  # rerun when these config sections change
+        path=lambda wc: PHYSICS_GAITS[wc.gait][1],
+        frequency_hz=lambda wc: PHYSICS_GAITS[wc.gait][2],
     script:
         "../scripts/physics_gait.py"
 
@@ -77,20 +77,20 @@ rule physics_validation:
         result=f"{PHYS}/validation.json",
         figure=f"{PHYS}/fig_knee_fault.png",
         recordings=directory(f"{PHYS}/recordings/validation"),
-    params:
-        settings=settings("physics", "recording"),  # rerun when these config sections change
-        readings=PHYSICS_READINGS,
-        dspic=_DSPIC,
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 800 MB
-        mem_mb=2000,
-        runtime=30,  # minutes
     log:
         "logs/physics_validation/validation.log",
     benchmark:
         "results/benchmarks/physics_validation/validation.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 800 MB
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("physics", "recording"),  # rerun when these config sections change
+        readings=PHYSICS_READINGS,
+        dspic=_DSPIC,
     script:
         "../scripts/physics_validation.py"
 
@@ -104,20 +104,20 @@ rule physics_sensitivity:
     output:
         table=f"{PHYS}/sensitivity.csv",
         recordings=directory(f"{PHYS}/recordings/sensitivity"),
-    params:
-        settings=settings("physics"),  # rerun when these config sections change
-        path=lambda wc: PHYSICS_GAITS[PHYS_CFG["sensitivity"]["gait"]][1],
-        frequency_hz=lambda wc: PHYSICS_GAITS[PHYS_CFG["sensitivity"]["gait"]][2],
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 600 MB
-        mem_mb=1500,
-        runtime=30,  # minutes
     log:
         "logs/physics_sensitivity/sensitivity.log",
     benchmark:
         "results/benchmarks/physics_sensitivity/sensitivity.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 600 MB
+        mem_mb=1500,
+        runtime=30,  # minutes
+    params:
+        settings=settings("physics"),  # rerun when these config sections change
+        path=lambda wc: PHYSICS_GAITS[PHYS_CFG["sensitivity"]["gait"]][1],
+        frequency_hz=lambda wc: PHYSICS_GAITS[PHYS_CFG["sensitivity"]["gait"]][2],
     script:
         "../scripts/physics_sensitivity.py"
 
@@ -131,21 +131,21 @@ rule physics_search:
     output:
         result=f"{PHYS}/search_{{f}}hz.json",
         figure=f"{PHYS}/fig_search_{{f}}hz.png",
-    params:
-        settings=settings("physics", "seed"),  # rerun when these config sections change
-        path=lambda wc: PHYSICS_GAITS[f"canonical_{wc.f}hz"][1],
-    wildcard_constraints:
-        f=r"[0-9.]+",
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
-        mem_mb=1000,
-        runtime=60,  # minutes
     log:
         "logs/physics_search/{f}hz.log",
     benchmark:
         "results/benchmarks/physics_search/{f}hz.tsv"
+    wildcard_constraints:
+        f=r"[0-9.]+",
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=60,  # minutes
+    params:
+        settings=settings("physics", "seed"),  # rerun when these config sections change
+        path=lambda wc: PHYSICS_GAITS[f"canonical_{wc.f}hz"][1],
     script:
         "../scripts/physics_search.py"
 
@@ -166,19 +166,19 @@ rule physics:
         section=f"{PHYS}/section.html",
         verdict=f"{PHYS}/verdict.csv",
         disturbance=f"{PHYS}/disturbance.csv",
-    params:
-        settings=settings("physics"),  # rerun when these config sections change
-        runs=PHYSICS_RUNS,
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/physics/section.log",
     benchmark:
         "results/benchmarks/physics/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("physics"),  # rerun when these config sections change
+        runs=PHYSICS_RUNS,
     script:
         "../scripts/physics_section.py"
 

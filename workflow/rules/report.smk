@@ -5,18 +5,18 @@ rule report_provenance:
     """Provenance of the run for the report: commit, config hash, versions, start time."""
     output:
         "results/report/provenance.json",
-    params:
-        settings=settings(),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=500,
-        runtime=5,  # minutes
     log:
         "logs/report/provenance.log",
     benchmark:
         "results/benchmarks/report/provenance.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=500,
+        runtime=5,  # minutes
+    params:
+        settings=settings(),  # rerun when these config sections change
     script:
         "../scripts/report_provenance.py"
 
@@ -29,18 +29,18 @@ rule report:
     output:
         html=report(REPORT_HTML, caption="../report/report.rst", category="Report"),
         scorecard="results/report/scorecard.json",  # every thesis result with its verdict (reports/build_report.py)
-    params:
-        settings=settings(),  # rerun when these config sections change
-        python=sys.executable,  # the interpreter running Snakemake (the project's venv)
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=2000,
-        runtime=10,  # minutes
     log:
         "logs/report/report.log",
     benchmark:
         "results/benchmarks/report/report.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=2000,
+        runtime=10,  # minutes
+    params:
+        settings=settings(),  # rerun when these config sections change
+        python=sys.executable,  # the interpreter running Snakemake (the project's venv)
     shell:
         "{params.python} reports/build_report.py {output.html} {input.provenance} {input.sections} > {log} 2>&1"

@@ -11,19 +11,19 @@ rule stage1_frequency_sweep:
         table=f"{S1}/frequency_table.csv",
         extra=f"{S1}/extra_frequencies.csv",
         history=f"{S1}/history.csv",
-    params:
-        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
-    priority: PRIORITY["stage1_frequency_sweep"]
-    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=30,  # minutes
     log:
         "logs/stage1_frequency/sweep.log",
     benchmark:
         STAGE1_SWEEP_BENCHMARK
+    priority: PRIORITY["stage1_frequency_sweep"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
     script:
         "../scripts/stage1_frequency_sweep.py"
 
@@ -35,19 +35,19 @@ rule stage1_frequency_record:
         extra=f"{S1}/extra_frequencies.csv",
     output:
         directory=directory(f"{S1}/recordings"),
-    params:
-        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
-        stage="stage1_frequency",
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/stage1_frequency/record.log",
     benchmark:
         "results/benchmarks/stage1_frequency/record.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
+        stage="stage1_frequency",
     script:
         "../scripts/stage_recordings.py"
 
@@ -68,18 +68,18 @@ rule stage1_frequency:
         fig_convergence=report(f"{S1}/fig_convergence.png", caption="../report/stage1.rst", category="Stage 1"),
         fig_statistics=f"{S1}/fig_statistics.png" if config["stage1"]["statistics_seeds"] > 0 else [],
         fig_distributions=f"{S1}/fig_seed_distributions.png" if config["stage1"]["statistics_seeds"] > 0 else [],
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/stage1_frequency/section.log",
     benchmark:
         "results/benchmarks/stage1_frequency/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:
         "../scripts/stage1_frequency_section.py"
 

@@ -18,19 +18,19 @@ rule stage2_phase_sweep:
     output:
         table=f"{S2}/{{sweep}}.csv",
         history=f"{S2}/history/{{sweep}}.csv",
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-    priority: PRIORITY["stage2_phase_sweep"]
-    threads: 1  # the sweeps run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=30,  # minutes
     log:
         "logs/stage2_phase/sweep_{sweep}.log",
     benchmark:
         STAGE2_SWEEP_BENCHMARK
+    priority: PRIORITY["stage2_phase_sweep"]
     conda:
         "../envs/cpg.yaml"
+    threads: 1  # the sweeps run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:
         "../scripts/stage2_phase_sweep.py"
 
@@ -42,21 +42,21 @@ rule stage2_phase_seed:
     output:
         stage1="results/statistics/seed_{seed}/stage1.csv",
         stage2="results/statistics/seed_{seed}/stage2.csv",
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-    group:
-        "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
-    priority: PRIORITY["stage2_phase_seed"]
-    threads: 1  # seeds run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=30,  # minutes
     log:
         "logs/stage2_phase/seed_{seed}.log",
     benchmark:
         "results/benchmarks/stage2_phase/seed_{seed}.tsv"
+    priority: PRIORITY["stage2_phase_seed"]
+    group:
+        "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     conda:
         "../envs/cpg.yaml"
+    threads: 1  # seeds run side by side
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:
         "../scripts/stage_statistics_seed.py"
 
@@ -71,20 +71,20 @@ rule stage2_phase_statistics:
         stage2="results/statistics/stage2.csv",
         stage1_runs="results/statistics/stage1_runs.csv",  # every seed's rows, for the report's distributions
         stage2_runs="results/statistics/stage2_runs.csv",
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-        seeds=STATISTICS_SEEDS,
-    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=10,  # minutes
     log:
         "logs/stage2_phase/statistics.log",
     benchmark:
         "results/benchmarks/stage2_phase/statistics.tsv"
+    localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+        seeds=STATISTICS_SEEDS,
     script:
         "../scripts/stage_statistics.py"
 
@@ -97,19 +97,19 @@ rule stage2_phase_record:
         sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
     output:
         directory=directory(f"{S2}/recordings"),
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-        stage="stage2_phase",
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/stage2_phase/record.log",
     benchmark:
         "results/benchmarks/stage2_phase/record.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
+        stage="stage2_phase",
     script:
         "../scripts/stage_recordings.py"
 
@@ -130,18 +130,18 @@ rule stage2_phase:
         fig_convergence=report(f"{S2}/fig_convergence.png", caption="../report/stage2.rst", category="Stage 2"),
         fig_statistics=f"{S2}/fig_statistics.png" if STATISTICS_SEEDS else [],
         fig_distributions=f"{S2}/fig_seed_distributions.png" if STATISTICS_SEEDS else [],
-    params:
-        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     log:
         "logs/stage2_phase/section.log",
     benchmark:
         "results/benchmarks/stage2_phase/section.tsv"
     conda:
         "../envs/cpg.yaml"
+    threads: 1
+    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+        mem_mb=1000,
+        runtime=15,  # minutes
+    params:
+        settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:
         "../scripts/stage2_phase_section.py"
 
