@@ -21,10 +21,8 @@ import numpy as np
 
 from cpg.robot import JOINTS
 
+from .sensors import SWITCH_THRESHOLD_N  # an assumed microswitch actuation force; its home is the sensor model
 from .simulate import LEGS, Trajectory
-
-#: a foot switch closes above this normal force (an assumed microswitch actuation force)
-SWITCH_THRESHOLD_N = 0.1
 
 
 def tick_samples(traj: Trajectory) -> slice:
