@@ -13,7 +13,7 @@ from cpg.hardware import protocol as p
 REPO = Path(__file__).resolve().parents[1]
 
 
-# Published COBS examples (Cheshire & Baker 1999; the Wikipedia table).
+# Published COBS examples (Cheshire & Baker 1999; the Wikipedia table, delimiter removed).
 COBS_VECTORS = [
     (b"\x00", b"\x01\x01"),
     (b"\x00\x00", b"\x01\x01\x01"),
@@ -21,8 +21,11 @@ COBS_VECTORS = [
     (b"\x11\x22\x00\x33", b"\x03\x11\x22\x02\x33"),
     (b"\x11\x22\x33\x44", b"\x05\x11\x22\x33\x44"),
     (b"\x11\x00\x00\x00", b"\x02\x11\x01\x01\x01"),
-    (bytes(range(1, 255)), b"\xff" + bytes(range(1, 255)) + b"\x01"),
-    (bytes(range(0, 255)), b"\x01\xff" + bytes(range(1, 255)) + b"\x01"),
+    (bytes(range(1, 255)), b"\xff" + bytes(range(1, 255))),
+    (bytes(range(0, 255)), b"\x01\xff" + bytes(range(1, 255))),
+    (bytes(range(1, 256)), b"\xff" + bytes(range(1, 255)) + b"\x02\xff"),
+    (bytes(range(2, 256)) + b"\x00", b"\xff" + bytes(range(2, 256)) + b"\x01\x01"),
+    (bytes(range(3, 256)) + b"\x00\x01", b"\xfe" + bytes(range(3, 256)) + b"\x02\x01"),
 ]
 
 
@@ -42,6 +45,73 @@ def test_cobs_round_trips_random_data_and_never_emits_zero():
             assert 0 not in enc
             assert len(enc) <= n + n // 254 + 1
             assert p.cobs_decode(enc) == data
+
+
+def test_cobs_refuses_invalid_input_as_frame_errors():
+    for bad in (b"\x05\x11\x22", b"\x03\x00\x01", b"\x02", b"\x00"):
+        with pytest.raises(p.FrameError, match="COBS"):
+            p.cobs_decode(bad)
+
+
+@pytest.fixture(scope="module")
+def firmware_cobs(tmp_path_factory):
+    """The firmware's own firmware/link/cobs.c, compiled for the host and loaded with ctypes."""
+    import ctypes
+    import shutil
+    import subprocess
+
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc missing (apt-get install -y gcc)")
+    lib = tmp_path_factory.mktemp("cobs") / "libcobs.so"
+    subprocess.run(["gcc", "-O2", "-std=c99", "-Wall", "-Werror", "-shared", "-fPIC", "-o", str(lib),
+                    str(REPO / "firmware" / "link" / "cobs.c")], check=True)
+    so = ctypes.CDLL(str(lib))
+    so.cobs_encode.restype = ctypes.c_size_t
+    so.cobs_encode.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p]
+    so.cobs_decode.restype = ctypes.c_int
+    so.cobs_decode.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p]
+
+    def encode(data: bytes) -> bytes:
+        out = ctypes.create_string_buffer(len(data) + len(data) // 254 + 2)
+        n = so.cobs_encode(data, len(data), out)
+        return out.raw[:n]
+
+    def decode(data: bytes) -> bytes | None:
+        out = ctypes.create_string_buffer(len(data) + 1)
+        n = so.cobs_decode(data, len(data), out)
+        return None if n < 0 else out.raw[:n]
+
+    return encode, decode
+
+
+def test_cobs_package_and_firmware_c_agree_on_every_frame_length(firmware_cobs):
+    """Every frame this protocol can form (type, seq, up to MAX_BODY bytes, CRC: at most 244 bytes) is
+    encoded byte for byte as the firmware's cobs.c encodes it, and each side decodes the other's."""
+    c_encode, c_decode = firmware_cobs
+    rng = np.random.default_rng(11)
+    for n in range(0, 2 + p.MAX_BODY + 2 + 1):
+        for density in (0.0, 0.05, 0.5, 1.0):
+            data = bytes(b if rng.random() >= density else 0 for b in rng.integers(1, 256, n, dtype=np.uint8))
+            enc = p.cobs_encode(data)
+            assert enc == c_encode(data), (n, density)
+            assert c_decode(enc) == data and p.cobs_decode(enc) == data
+    body = bytes(rng.integers(0, 256, p.MAX_BODY, dtype=np.uint8))
+    frame = p.encode_frame(p.SAMPLE, 7, body)
+    raw = bytes([p.SAMPLE, 7]) + body
+    assert frame == c_encode(raw + struct.pack("<H", p.crc16(raw))) + b"\x00"
+
+
+def test_cobs_long_runs_decode_both_ways(firmware_cobs):
+    """Beyond any frame (254 non-zero bytes at the end) the two encoders differ by one trailing 0x01 code
+    (the package writes the minimal form); each decoder reads the other's form."""
+    c_encode, c_decode = firmware_cobs
+    data = bytes(range(1, 255))
+    assert c_encode(data) == p.cobs_encode(data) + b"\x01"
+    assert p.cobs_decode(c_encode(data)) == data and c_decode(p.cobs_encode(data)) == data
+    rng = np.random.default_rng(5)
+    for n in (253, 254, 255, 508, 509, 600):
+        data = bytes(rng.integers(1, 256, n, dtype=np.uint8))
+        assert p.cobs_decode(c_encode(data)) == data and c_decode(p.cobs_encode(data)) == data
 
 
 def test_crc16_ccitt_false_check_value():

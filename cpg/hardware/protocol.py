@@ -11,6 +11,8 @@ import binascii
 import struct
 from dataclasses import dataclass
 
+from cobs import cobs as _cobs
+
 from cpg.robot.servos import (ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG, NEUTRAL_DEG, PULSE_CENTRE_US, PULSE_MAX_US,  # noqa: F401
                               PULSE_MIN_US, PULSE_US_PER_DEG, adc_to_deg)
 
@@ -84,40 +86,23 @@ def crc16(data: bytes) -> int:
 
 
 def cobs_encode(data: bytes) -> bytes:
-    out = bytearray([0])
-    code_at, code = 0, 1
-    for byte in data:
-        if byte == 0:
-            out[code_at] = code
-            code_at, code = len(out), 1
-            out.append(0)
-        else:
-            out.append(byte)
-            code += 1
-            if code == 0xFF:
-                out[code_at] = code
-                code_at, code = len(out), 1
-                out.append(0)
-    out[code_at] = code
-    return bytes(out)
+    """COBS (Cheshire & Baker 1999) by the `cobs` package; no 0x00 in the result, the delimiter not added.
+
+    Byte-identical to the firmware's link/cobs.c for every frame of this protocol (at most
+    2 + MAX_BODY + 2 = 244 bytes, under COBS's 254-byte block; tests/test_hardware_protocol.py
+    checks every length against an independent encoder). Only a run of 254 non-zero bytes at
+    the very end differs: the package writes the minimal form, cobs.c one more 0x01 code
+    byte; each decoder reads both.
+    """
+    return _cobs.encode(bytes(data))
 
 
 def cobs_decode(data: bytes) -> bytes:
-    out = bytearray()
-    i, n = 0, len(data)
-    while i < n:
-        code = data[i]
-        i += 1
-        if code == 0 or i + code - 1 > n:
-            raise FrameError("COBS: bad code byte")
-        block = data[i:i + code - 1]
-        if 0 in block:
-            raise FrameError("COBS: zero inside a block")
-        out += block
-        i += code - 1
-        if code != 0xFF and i < n:
-            out.append(0)
-    return bytes(out)
+    """The data of one COBS block sequence (no delimiter); FrameError if it is not valid COBS."""
+    try:
+        return _cobs.decode(bytes(data))
+    except _cobs.DecodeError as exc:
+        raise FrameError(f"COBS: {exc}") from None
 
 
 def encode_frame(msg_type: int, seq: int, body: bytes = b"") -> bytes:
