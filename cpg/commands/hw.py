@@ -77,6 +77,9 @@ def _virtual_options(p) -> None:
                    metavar="TICKS", help="physics plant: sensor delay in 20 ms ticks (default 0)")
     p.add_argument("--plant-seed", type=lambda t: _number(t, 0, 2**32 - 1, "--plant-seed", integer=True), default=0,
                    metavar="N", help="physics plant: seed of the sensor noise (default 0)")
+    p.add_argument("--physics-config", default=None, metavar="FILE",
+                   help="physics plant: config whose physics section (model, tables, supply) builds the plant, as the "
+                        "pipeline's physics runs (default config/config.yaml)")
 
 
 def _port_options(p) -> None:
@@ -148,9 +151,11 @@ def _plant(args):
         return None
     from ..hardware.physics_plant import SensorSettings
     from ..hardware.virtual import make_physics_plant
+    from .physics import _config
 
+    physics, project = _config(args.physics_config)
     return make_physics_plant(SensorSettings(adc_noise_counts=args.adc_noise, delay_ticks=args.sensor_delay,
-                                             seed=args.plant_seed))
+                                             seed=args.plant_seed), physics=physics, project=project)
 
 
 @contextlib.contextmanager

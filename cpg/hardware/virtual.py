@@ -261,14 +261,31 @@ class PlantLoop(threading.Thread):
                 pass
 
 
-def make_physics_plant(sensors=None):
-    """The physics plant of the project's tables (geometry, servos) with the default contact model."""
+def make_physics_plant(sensors=None, physics=None, project: Path = REPO, pitch: str | None = None):
+    """The physics plant of a config's ``physics`` section: its geometry and servo tables (paths relative to `project`),
+    supply voltage and model (`cpg.physics.evaluate.settings_from_config`, `pitch` overriding the model's reading), as the
+    pipeline's physics runs build theirs. Without `physics`: the checkout's config/config.yaml."""
+    from cpg.io.config import DEFAULT_CONFIG, read_config, validate_schema
     from cpg.physics import Simulator
+    from cpg.physics.evaluate import settings_from_config
     from cpg.robot import load_geometry, load_servos
 
     from .physics_plant import PhysicsPlant, SensorSettings
 
-    sim = Simulator(load_geometry(REPO / "data" / "thesis" / "redbot_geometry.csv"), load_servos(TABLE01))
+    if physics is None:
+        config = read_config(REPO / DEFAULT_CONFIG)
+        validate_schema(config, source=str(REPO / DEFAULT_CONFIG))
+        physics = config["physics"]
+
+    def table(key: str) -> Path:
+        path = Path(physics[key])
+        found = next((c for c in (path, Path(project) / path) if c.is_file()), None)
+        if found is None:
+            raise UserError(f"physics.{key}: {path} is not a file (neither here nor in {project})")
+        return found
+
+    settings = settings_from_config(physics, **({"pitch": pitch} if pitch else {}))
+    sim = Simulator(load_geometry(table("geometry")), load_servos(table("servos"), physics["supply_v"]), settings)
     return PhysicsPlant(sim, sensors or SensorSettings())
 
 
