@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -263,8 +263,15 @@ class Simulator:
         return out
 
     def run(self, commands: Commands, *, fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0,
-            disturbance: Disturbance | None = None, stop_after_fall_s: float | None = None) -> Trajectory:
-        """Simulate the commands; `stop_after_fall_s` ends the run that long after a fall (the disturbance scenarios)."""
+            disturbance: Disturbance | None = None, stop_after_fall_s: float | None = None,
+            on_tick: Callable[[int, object], np.ndarray] | None = None) -> Trajectory:
+        """Simulate the commands; `stop_after_fall_s` ends the run that long after a fall (the disturbance scenarios).
+
+        `on_tick(tick, d) -> (4,) degrees` (the closed loop, `cpg.physics.closed_loop`): before each tick k >= 1 the
+        callback gets the state after tick k - 1's last step (read it, do not change it) and returns command k, which
+        is written into `commands.angles_deg[k]` and drives the servos for the tick through the same PWM frames as a
+        given command; command 0 (the start pose) is the given one; rows after an early stop are not filled.
+        """
         mujoco, m = self.mujoco, self.model
         dt = float(m.opt.timestep)
         spt = commands.tick_s / dt
@@ -274,7 +281,13 @@ class Simulator:
         spf = int(round(self.settings.pwm_period_s / dt))
         n_steps = len(commands.angles_deg) * spt
         d = self.initial_state(commands.angles_deg[0])
-        setpoints = pwm_setpoints(_mujoco_angles(commands.angles_deg), spt, spf)
+        if on_tick is None:
+            setpoints = pwm_setpoints(_mujoco_angles(commands.angles_deg), spt, spf)
+        else:  # filled tick by tick: per step, the tick whose command is in effect when the step's PWM frame began
+            targets = _mujoco_angles(commands.angles_deg)
+            source = pwm_setpoints(np.arange(len(targets)), spt, spf)
+            setpoints = np.empty((n_steps, len(JOINTS)))
+            setpoints[:spt] = targets[source[:spt]]
 
         qpos = np.empty((n_steps, m.nq))
         qvel = np.empty((n_steps, len(JOINTS)))
@@ -298,6 +311,14 @@ class Simulator:
         yaw_adr, pitch, hip_site = self.yaw, self.pitch, self.hip_site
         end = n_steps
         for k in range(n_steps):
+            if on_tick is not None and k and k % spt == 0:
+                tick = k // spt
+                row = np.asarray(on_tick(tick, d), dtype=np.float64)
+                if row.shape != (len(JOINTS),) or not np.isfinite(row).all():
+                    raise UserError(f"physics: the controller's command {tick} must be {len(JOINTS)} finite angles, got {row!r}")
+                commands.angles_deg[tick] = row
+                targets[tick] = _mujoco_angles(row)
+                setpoints[k:k + spt] = targets[source[k:k + spt]]
             tau, u = servo_torques(setpoints[k] - d.qpos[jq], d.qvel[jd], stall, no_load, dz, full, rate)
             d.ctrl[:] = tau
             if slope is not None or push is not None:
