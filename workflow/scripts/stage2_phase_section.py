@@ -1,61 +1,8 @@
-"""Rule stage2_phase: figures, thesis-table replay and the report section of stage 2
-(its rows and text: cpg.protocols.stage2_phase_report)."""
+"""Rule stage2_phase: figures, thesis-table replay and the report section of stage 2 (cpg.sections.stage2_phase;
+its rows and text: cpg.protocols.stage2_phase_report)."""
 
-from pathlib import Path
-
-from cpg import reporting as rp
-from cpg.io.tables import read_table
-from cpg.pipeline import job_seconds, setup
-from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
-from cpg.protocols import stage2_phase_report as s2
-from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE2_COLUMNS, oscillators_from_table, replay_stage2
-from cpg.search.objectives import STAGE2_GENES
+from cpg.pipeline import setup
+from cpg.sections import stage2_phase
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
-log = setup(smk)
-cfg, out = smk.config["stage2"], smk.output
-h, integrator = smk.config["stage1"]["h_s"], smk.config["stage1"]["integrator"]
-threshold = cfg["threshold_deg2"]
-figdir = Path(out.section).parent
-
-tables = {Path(p).stem: read_table(p, STAGE2_COLUMNS) for p in smk.input.sweeps}
-histories = {Path(p).stem: read_table(p, HISTORY_COLUMNS) for p in smk.input.histories}
-thesis_osc = oscillators_from_table(read_table(smk.config["stage1"]["thesis_table"], ["frequency_hz"]), smk.config["stage1"]["thesis_table"])
-t13 = read_table(cfg["thesis_tables"]["phase"], ["frequency_hz", "phase_deg", *STAGE2_GENES])
-t14 = read_table(cfg["thesis_tables"]["phase_i23x1000"], ["frequency_hz", "phase_deg", *STAGE2_GENES])
-replay13 = replay_stage2(t13, thesis_osc, threshold=threshold, h=h, integrator=integrator)
-replay14 = replay_stage2(t14, thesis_osc, threshold=threshold, i23_scale=1000.0, h=h, integrator=integrator)
-
-parts, rows, grid = [s2.introduction(threshold, cfg["max_generations"], h)], [], s2.GridTally()
-for name, df in tables.items():
-    spec, fig = cfg["sweeps"][name], figdir / f"fig_{name}.png"
-    printed = {1: replay13, 1000: replay14}.get(spec["i23_scale"])
-    thesis = None if printed is None else printed.merge(df[["frequency_hz", "phase_deg"]])
-    if len(df) > 1:
-        plot_sweep(df, x=s2.sweep_axis(df), measured="measured_phase_deg", desired="phase_deg", genes=STAGE2_GENES, path=fig, title=name,
-                   thesis=thesis if thesis is not None and len(thesis) else None, thesis_max_generations=s2.THESIS_MAX_GENERATIONS)
-        parts.append(rp.figure(fig, f"{name}: measured vs desired phase, |parameters| vs target, generations (Figures 59-70 / 87-94 equivalent)."))
-    rows.append(s2.sweep_row(name, df, spec, threshold, h, grid))
-    parts.append(rp.html_table(df.assign(best_possible_deg2=s2.best_possible(df, h)), caption=f"{name} (results/stage2/{name}.csv)"))
-rows += s2.grid_rows(grid, h, t13, replay13, t14, replay14)
-sweep_seconds = {Path(p).stem.removeprefix("sweep_"): job_seconds(p) for p in smk.input.sweep_job_times}
-rows.append(s2.grid_time_row(job_seconds(smk.input.stage1_job_time), sweep_seconds, cfg["sweeps"]))
-plot_convergence(histories, out.fig_convergence, threshold=threshold, unit="deg^2")
-parts[1:1] = [rp.comparison_table(rows), rp.figure(out.fig_convergence, "Best fitness per generation of every target, per sweep.")]
-parts += [rp.html_table(replay13.assign(best_possible_deg2=s2.best_possible(replay13, h)), caption="Replay of the thesis' table13 on the table12 oscillators"),
-          rp.html_table(replay14.assign(best_possible_deg2=s2.best_possible(replay14, h)),
-                        caption="Replay of the thesis' table14 (its I23 x 1000) on the table12 oscillators")]
-if smk.input.get("statistics"):
-    stats = read_table(smk.input.statistics, ["frequency_hz", "phase_deg", "success_rate", "generations_median", "generations_max"])
-    stats = stats.assign(best_possible_deg2=s2.best_possible(stats, h), target=s2.target_labels(stats))
-    plot_statistics(stats, out.fig_statistics, label="target", thesis_max_generations=s2.THESIS_MAX_GENERATIONS)
-    runs = read_table(smk.input.runs, ["seed", "frequency_hz", "phase_deg", "generations", "fitness_deg2", "sweep"], text=("sweep",))
-    runs = runs.assign(target=s2.target_labels(runs))  # distributions over the seeds: box plots per target, quantiles per sweep
-    plot_seed_distributions(runs, out.fig_distributions, label="target", threshold=threshold, fitness="fitness_deg2", unit="deg^2")
-    parts += [s2.statistics_text(stats, threshold), rp.figure(out.fig_statistics, "Success rate and generations per target over the seeds."),
-              rp.html_table(stats.drop(columns="target"), caption="Per-target statistics over seeds"),
-              rp.figure(out.fig_distributions, "Generations and best fitness per target over the seeds."),
-              rp.html_table(rp.quantile_table(runs, ["sweep"], ["generations", "fitness_deg2"]),
-                            caption="Per sweep, all its targets and seeds: mean and quantiles")]
-rp.write_section(out.section, "stage2", "Stage 2: evolving the hip-to-knee phase", *parts)
-log("section written")
+stage2_phase.write(smk.input, smk.output, smk.config, setup(smk))
