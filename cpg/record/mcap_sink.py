@@ -35,9 +35,9 @@ SPIKE_SCHEMA = {
 }
 
 
-def number_schema(title: str, fields: Sequence[str], units: str) -> dict[str, Any]:
+def number_schema(title: str, fields: Sequence[str], units: str, value_type: str = "number") -> dict[str, Any]:
     props = {"t": {"type": "number", "description": "time since the run start, s"}}
-    props.update({name: {"type": "number", "description": units} for name in fields})
+    props.update({name: {"type": value_type, "description": units} for name in fields})
     return {
         "$schema": JSON_SCHEMA_DIALECT,
         "title": title,
@@ -160,10 +160,12 @@ class McapSink:
             channel.sequence += 1
 
     def table(self, topic: str, kind: str, title: str, units: str, t: np.ndarray, rel_ns: np.ndarray,
-              names: Sequence[str], values: np.ndarray) -> None:
-        """One message per sample: {"t": s, name: value, ...} (values (S, len(names)))."""
+              names: Sequence[str], values: np.ndarray, value_type: str = "number") -> None:
+        """One message per sample: {"t": s, name: value, ...} (values (S, len(names)); "integer": written as integers)."""
         fields = tuple(names)
-        channel = self.channel(topic, kind, number_schema(title, fields, units), fields, {"units": units})
+        channel = self.channel(topic, kind, number_schema(title, fields, units, value_type), fields, {"units": units})
+        if value_type == "integer":
+            values = values.astype(np.int64)
         messages = [{"t": tk, **dict(zip(fields, row))} for tk, row in zip(t.tolist(), values.tolist())]
         self.write(channel, rel_ns, messages)
 

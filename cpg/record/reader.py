@@ -59,6 +59,8 @@ class Recording:
     legs: dict[str, np.ndarray] | None = None  # leg -> (S, 3, 2) hip, knee, foot xy, m
     legs_t: np.ndarray | None = None
     scalars: dict[str, Series] = field(default_factory=dict)  # topic -> series
+    sensors: dict[str, Series] = field(default_factory=dict)  # standard topic (/sensors/switches, ...) -> series
+    contacts: Series | None = None  # /contacts: <leg>_normal, <leg>_tangential (N)
     log_times: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> int64 ns since 1970
 
 
@@ -159,4 +161,8 @@ def read_mcap(path: str | Path) -> Recording:
             out.legs_t = t
         elif kind == "scalars":
             out.scalars[topic] = Series(t, dict(zip(names, table.T)), channel.metadata.get("units", ""))
+        elif kind in ("switches", "adc_counts", "sensor_angles"):
+            out.sensors[topic] = Series(t, dict(zip(names, table.T)), channel.metadata.get("units", ""))
+        elif kind == "contacts":
+            out.contacts = Series(t, dict(zip(names, table.T)), channel.metadata.get("units", ""))
     return out

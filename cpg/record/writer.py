@@ -20,8 +20,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from cpg.errors import UserError
+from cpg.robot.servos import ADC_MAX
 
-from . import checks
+from . import checks, standard
 from .joint_states import DEFAULT_ROLE, ROLES, TRANSFORMS_TOPIC, joint_states_topic, link_frames
 from .mcap_sink import McapSink
 from .metadata import SOURCES, check_source, run_metadata, start_ns
@@ -215,6 +216,79 @@ class Recorder:
                     self._mcap.frame_transforms(TRANSFORMS_TOPIC, ns, frames)
         if self._rrd is not None:
             self._rrd.joint_series(role, names, ns, position)
+
+    def log_sensors(self, t_s: Any, *, switches: Mapping[str, Any] | None = None, adc_counts: Mapping[str, Any] | None = None,
+                    angles_deg: Mapping[str, Any] | None = None) -> None:
+        """The robot's sensors (table03) on the standard topics, the same for every body (`standard.SENSORS`).
+
+        ``switches``: table03's four switches (`standard.SWITCHES`, in that order), 0 open /
+        1 closed -> ``/sensors/switches``; ``adc_counts``: the potentiometers' ADC counts per
+        joint (`cpg.robot.JOINTS` order, whole numbers 0 .. ADC_MAX) -> ``/sensors/adc``;
+        ``angles_deg``: the angles the controller decodes from them (deg) -> ``/sensors/angles``.
+        Give any of the three (at least one); every array has one value per time.
+        """
+        self._check_open()
+        given = {"switches": switches, "adc_counts": adc_counts, "angles_deg": angles_deg}
+        if all(v is None for v in given.values()):
+            raise UserError("log_sensors: give switches, adc_counts or angles_deg")
+        t, ns = checks.times(t_s, "/sensors")
+        tables = {}
+        for what, series in given.items():
+            if series is None:
+                continue
+            topic, _, _, _, value_type = standard.SENSORS[what]
+            fields = standard.SENSOR_FIELDS[what]
+            if not isinstance(series, Mapping) or tuple(series.keys()) != fields:
+                got = list(series.keys()) if isinstance(series, Mapping) else type(series).__name__
+                raise UserError(f"{topic}: {what} must name {list(fields)} in this order, got {got}")
+            names, values = self._series_table(topic, t, series)
+            if what == "switches" and np.any((values != 0) & (values != 1)):
+                raise UserError(f"{topic}: switches must be 0 (open) or 1 (closed), got {values[(values != 0) & (values != 1)][0]!r}")
+            if what == "adc_counts" and np.any((values != np.rint(values)) | (values < 0) | (values > ADC_MAX)):
+                bad = values[(values != np.rint(values)) | (values < 0) | (values > ADC_MAX)][0]
+                raise UserError(f"{topic}: ADC counts must be whole numbers 0 .. {ADC_MAX}, got {bad!r}")
+            tables[what] = (topic, names, values, value_type)
+        for topic, names, _, _ in tables.values():
+            self._check_claim(topic, names)
+        for what, (topic, names, values, value_type) in tables.items():
+            self._claim(topic, names)
+            _, title, kind, units, _ = standard.SENSORS[what]
+            self._write_standard(topic, kind, title, units, value_type, t, ns, names, values)
+
+    def log_contacts(self, t_s: Any, normal_n: Mapping[str, Any], tangential_n: Mapping[str, Any]) -> None:
+        """Per foot (leg "left"/"right"), the normal and tangential contact force in N -> ``/contacts``.
+
+        The same topic, schema (``cpg.FootContacts``) and fields (``<leg>_normal``,
+        ``<leg>_tangential``) for every source that knows the forces.
+        """
+        self._check_open()
+        topic, title, kind, units, value_type = standard.CONTACTS
+        t, ns = checks.times(t_s, topic)
+        for what, given in (("normal_n", normal_n), ("tangential_n", tangential_n)):
+            if not isinstance(given, Mapping) or not given or any(leg not in LEGS for leg in given):
+                got = list(given.keys()) if isinstance(given, Mapping) else type(given).__name__
+                raise UserError(f"{topic}: {what} must map legs ({', '.join(LEGS)}) to forces, got {got}")
+        if list(normal_n.keys()) != list(tangential_n.keys()):
+            raise UserError(f"{topic}: normal_n names legs {list(normal_n)}, tangential_n {list(tangential_n)}; give the same")
+        series = {}
+        for leg in normal_n:
+            series[f"{leg}_normal"] = normal_n[leg]
+            series[f"{leg}_tangential"] = tangential_n[leg]
+        names, values = self._series_table(topic, t, series)
+        self._check_claim(topic, names)
+        self._claim(topic, names)
+        self._write_standard(topic, kind, title, units, value_type, t, ns, names, values)
+
+    def _check_claim(self, topic: str, names: Sequence[str]) -> None:
+        known = self._fields.get(topic)
+        if known is not None and known != tuple(names):
+            raise UserError(f"{topic}: series {list(names)} differ from the ones first logged on this topic {list(known)}")
+
+    def _write_standard(self, topic, kind, title, units, value_type, t, ns, names, values) -> None:
+        if self._mcap is not None:
+            self._mcap.table(topic, kind, title, units, t, ns, names, values, value_type)
+        if self._rrd is not None:
+            self._rrd.series(standard.rerun_entity(self.source, topic), names, ns, values)
 
     def log_scalars(self, t_s: Any, topic: str, series: Mapping[str, Any], *, units: str = "") -> None:
         """Any other named series, e.g. ``log_scalars(t, "/sim/filter", {"left_hip_raw": x})``.
