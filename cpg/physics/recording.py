@@ -9,7 +9,9 @@ of the run that made the commands. Topics (below /physics/):
 - contacts: per foot normal and tangential force (N) and contact flag (0/1);
 - switches: the foot switches the RedBot has (table03, pins 27/28): 1 while the foot's normal
   force exceeds `SWITCH_THRESHOLD_N`;
-- body: distance along the path, hip height (m), torso pitch about the pole (rad and deg).
+- body: distance along the path, hip height (m), torso pitch about the pole (rad and deg);
+and the standard topics every body shares (docs/recordings.md): /sensors/switches, /sensors/adc,
+/sensors/angles (noise-free counts) and /contacts.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import numpy as np
 
 from cpg.robot import JOINTS
 
-from .sensors import SWITCH_THRESHOLD_N  # an assumed microswitch actuation force; its home is the sensor model
+from .sensors import SWITCH_THRESHOLD_N, adc_counts, decoded_deg  # the one sensor model (the threshold: an assumed microswitch force)
 from .simulate import LEGS, Trajectory
 
 
@@ -55,3 +57,17 @@ def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str
         rec.log_scalars(t, "body", {"hip_x_m": traj.hip_xz[at, 0], "hip_height_m": traj.hip_xz[at, 1],
                                     "pitch_rad": traj.pitch_rad[at], "pitch_deg": np.degrees(traj.pitch_rad[at])},
                         units="m, rad, deg")
+        log_standard_sensors(rec, t, traj, at)
+
+
+def log_standard_sensors(rec, t, traj: Trajectory, at: slice) -> None:
+    """The standard /sensors and /contacts topics (`cpg.record.standard`), as a robot run has them: the switches by the
+    sensor model's rule (the shins never touch), the potentiometers' counts without noise and the angles they decode to."""
+    feet = {f"{leg}_foot": (traj.normal_force_n[at, k] > SWITCH_THRESHOLD_N).astype(np.int64) for k, leg in enumerate(LEGS)}
+    shins = np.zeros(len(t), dtype=np.int64)
+    counts = adc_counts(traj.joint_deg[at])
+    rec.log_sensors(t, switches={**feet, "left_shin": shins, "right_shin": shins},
+                    adc_counts={j: counts[:, k] for k, j in enumerate(JOINTS)},
+                    angles_deg={j: angle for j, angle in zip(JOINTS, decoded_deg(counts).T)})
+    rec.log_contacts(t, {leg: traj.normal_force_n[at, k] for k, leg in enumerate(LEGS)},
+                     {leg: traj.tangential_force_n[at, k] for k, leg in enumerate(LEGS)})
