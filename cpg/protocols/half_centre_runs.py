@@ -1,6 +1,7 @@
 """The half-centre stage's runs (rule half_centre_runs, thesis chapters 7.2-7.3, 9.1-9.2, 10.1-10.2):
 each returns the numbers of results/half_centre/runs.json and the runs its figures and recordings
-show; the workflow script only plots and records them (figures sit above this layer).
+show; `run_stage` runs them all and records the shown ones, the workflow script only plots them
+(figures sit above this layer).
 
 The thesis' reported numbers come from data/thesis/table04_ifa2_test.csv (`reported_*` columns,
 Table 6 and Figures 18-20), not from constants here.
@@ -21,7 +22,7 @@ from cpg.protocols.half_centre import (
     HCOCycles, RK4Check, SteppedRun, hco_cycles, rk4_check, stepped_input_run, table04_networks, table07_network,
     table11_neurons,
 )
-from cpg.record import Recorder
+from cpg.record import Recorder, record_simulation, run_metadata
 from cpg.sim.kernel import SimResult, simulate
 
 #: table11 column of the tonic input between t_on and t_off, as printed (Appendix 1)
@@ -144,3 +145,43 @@ def table07_runs(t7: Mapping, integrators: Sequence[str], log: Log) -> tuple[dic
         shown[integrator] = Shown(net, res, cy)
         log(f"table07 ({integrator}): cycle frequencies {np.round(cy.frequency_hz, 4).tolist()} Hz, CPG1 spikes per burst {per_burst}")
     return summary, shown
+
+
+@dataclass(frozen=True)
+class StageRuns:
+    """Every run of the stage: runs.json's numbers and the runs its figures show."""
+
+    summary: dict
+    rk4: RK4Check
+    single_neuron: dict[str, SteppedRun]
+    table04: dict[str, Shown]
+    table07: dict[str, Shown]
+
+
+def run_stage(config: Mapping, recordings: Path, log: Log) -> StageRuns:
+    """The stage's runs in the thesis' order (RK4 check, single-neuron demos, table04, table07) from the pipeline
+    config, each run a figure shows recorded (MCAP + rerun) in `recordings` with the first integrator of
+    `half_centre.integrators` (the one the figures show)."""
+    cfg = config["half_centre"]
+    integrators = cfg["integrators"]
+    main = integrators[0]
+    recordings.mkdir(parents=True, exist_ok=True)
+
+    def meta(run: str, **extra) -> dict:
+        return run_metadata(stage="half_centre", config=config, extra={"run": run, **extra})
+
+    def record(shown: Shown, run: str) -> None:
+        record_simulation(shown.res, shown.net, recordings / f"{run}.mcap", recordings / f"{run}.rrd", stage="half_centre", metadata=meta(run))
+
+    summary = {"integrators": integrators, "thesis_ifa": thesis_ifa(cfg["table04"]["table"])}
+    summary["rk4"], check = rk4_run(cfg["rk4"], log)
+    sn = cfg["single_neuron"]
+    summary["single_neuron"], demos = single_neuron_demos(sn, main, log)
+    for name, run in demos.items():
+        record_stepped_run(run, name, recordings / f"single_{name}.mcap", recordings / f"single_{name}.rrd", meta(f"single_{name}", a_on=sn["a_on"]))
+    summary["table04"], summary["table04_ginc_variants"], hco = table04_runs(cfg["table04"], integrators, log)
+    for model in ("IFA", "IFA2"):
+        record(hco[f"{model}, {main}"], f"table04_{model}")
+    summary["table07"], hco7 = table07_runs(cfg["table07"], integrators, log)
+    record(hco7[main], "table07_hco_1p5hz")
+    return StageRuns(summary, check, demos, hco, hco7)
