@@ -376,6 +376,10 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
         if np.any(s["switches"] >= 0):  # protocol v2: the switches as the firmware read them (-1: not reported)
             rec.log_scalars(t, "switches", {name: np.where(s["switches"] >= 0, (s["switches"] >> k) & 1, -1)
                                             for k, name in enumerate(p.SWITCHES)}, units="1 closed, 0 open, -1 not reported")
+        # the standard topics of every body (/sensors/adc, /sensors/angles, /sensors/switches when every sample has them)
+        reported = len(s) > 0 and bool(np.all(s["switches"] >= 0))
+        rec.log_sensors(t, adc_counts={j: s[f"adc_{j}"] for j in p.JOINTS}, angles_deg=measured,
+                        switches={name: (s["switches"] >> k) & 1 for k, name in enumerate(p.SWITCHES)} if reported else None)
         rec.log_scalars(t, "link", {"state": s["state"], "overruns": s["overruns"], "late_us": s["late_us"],
                                     "run_tick": s["run_tick"]}, units="state code, count, us, tick")
         gaps = data.gaps()
