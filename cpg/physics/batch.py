@@ -33,14 +33,16 @@ from __future__ import annotations
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
 from cpg.errors import UserError
 from cpg.robot import JOINTS
 
-from .simulate import Simulator, _mujoco_angles, _redbot_angles
+from .closed_loop import INPUT_NAMES, checked_controller, drive_level
+from .sensors import SensorReader, SensorSettings
+from .simulate import Disturbance, Simulator, _mujoco_angles, _redbot_angles
 
 #: a controller for all members at once: (tick index, observations) -> (members, 4) commands in degrees
 Controller = Callable[[int, dict], np.ndarray]
@@ -90,11 +92,17 @@ class BatchEvaluator:
     def evaluate(self, commands_deg: np.ndarray | None = None, *, tick_s: float = 0.02, ticks: int | None = None,
                  initial_deg: np.ndarray | None = None, controller: Controller | None = None,
                  fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0, t0_s: float = 0.0,
-                 record_ticks: bool = False) -> BatchResult:
+                 record_ticks: bool = False, disturbance: Disturbance | None = None,
+                 sensors: SensorSettings | Sequence[SensorSettings] | None = None) -> BatchResult:
         """Run every member; `commands_deg` (members, ticks, 4) open loop, or `controller` with `initial_deg` (members, 4) and `ticks`.
 
         Command k of a member acts from t0 + k tick (as `Commands`); a member's run ends at its fall
         (hip below `fall_hip_height_m` or |pitch| above `fall_pitch_rad`, as `Simulator.run`).
+        `disturbance`: one `Disturbance` for every member (the push at its time on the run's axis, the slope),
+        as `Simulator.run` applies it. A controller's observations include "sensors" (members, len(INPUT_NAMES)):
+        each member's `SensorReader` sample (drive NaN), with `sensors` (one setting for all or one per member;
+        default the controller's own `sensors`, else `SensorSettings()`); a controller with `reads_sensors`
+        False gets none (no contact forces read).
         """
         sim, m = self.sim, self.sim.model
         if (commands_deg is None) == (controller is None):
@@ -122,9 +130,21 @@ class BatchEvaluator:
             raise UserError(f"physics batch: the tick {tick_s!r} s is not a whole number of {dt!r} s steps")
         spt = int(round(spt))
         spf = int(round(sim.settings.pwm_period_s / dt))
-        sim._slope_forces(None)  # the driver's default gravity (a slope scenario may have changed the shared model)
+        slope = sim._slope_forces(disturbance)  # sets the model's gravity (a slope scenario changes the shared model)
+        push = sim._push_schedule(disturbance, t0_s, dt, n_ticks * spt)
+        external = np.zeros(n_ticks * spt, dtype=bool)  # steps the driver's `_apply_external` acts on (one at a time)
+        if slope is not None:
+            external[:] = True
+        elif push is not None:
+            on = push != 0.0
+            external[:] = on
+            external[1:] |= on[:-1]  # the step after the push: the driver clears the force
 
         datas = [sim.initial_state(a) for a in start]
+        readers = None
+        if controller is not None and getattr(controller, "reads_sensors", True):
+            chosen = sensors if sensors is not None else getattr(controller, "sensors", None)
+            readers = _readers(sim, chosen if chosen is not None else SensorSettings(), n_members)
         chunks = [np.arange(c, n_members, self.nthread) for c in range(min(self.nthread, n_members))]
         run = _Run(sim, datas, fall_hip_height_m, fall_pitch_rad)
         targets = np.empty_like(cmd)  # MuJoCo radians, filled tick by tick with a controller
@@ -140,11 +160,22 @@ class BatchEvaluator:
                 live = members[run.alive[members]]
                 if not len(live):
                     return
+                first = tick * spt
                 for source_tick, n_steps in segments[tick]:
                     run.setpoint[live] = targets[live, source_tick]
+                    pushed = external[first:first + n_steps]
                     for i in live:
-                        if not run.state[i, 0]:
-                            step(m, datas[i], n_steps)
+                        if not pushed.any():
+                            if not run.state[i, 0]:
+                                step(m, datas[i], n_steps)
+                            continue
+                        for k in range(n_steps):  # the driver's external forces, step by step (they read the state)
+                            if run.state[i, 0]:
+                                break
+                            if pushed[k]:
+                                sim._apply_external(datas[i], slope, push[first + k] if push is not None else 0.0)
+                            step(m, datas[i], 1)
+                    first += n_steps
                 run.check_last_step(live)
                 if tick_qpos is not None:
                     for i in live[run.alive[live]]:
@@ -166,7 +197,7 @@ class BatchEvaluator:
                         if tick == 0:
                             cmd[:, 0] = start
                         else:
-                            cmd[:, tick] = _checked(controller(tick, self._observations(datas, run.alive)), n_members)
+                            cmd[:, tick] = _checked(controller(tick, self._observations(datas, run.alive, readers)), n_members)
                         targets[:, tick] = _mujoco_angles(cmd[:, tick])
                         run_all(range(tick, tick + 1))
                         if not run.alive.any():
@@ -183,18 +214,35 @@ class BatchEvaluator:
                            saturation_pct=100.0 * run.state[:, 2] / np.maximum(1, steps * len(JOINTS)),
                            final_qpos=final, commands_deg=cmd, tick_qpos=tick_qpos)
 
-    def _observations(self, datas, alive: np.ndarray) -> dict:
+    def _observations(self, datas, alive: np.ndarray, readers=None) -> dict:
         """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip
         height (as the driver reads it after a step: the kinematics that step started from), pitch, alive (a fallen
-        member's state is stale)."""
+        member's state is stale), and with `readers` the sensors (INPUT_NAMES columns, NaN for a fallen member and
+        for the drive; a fallen member's reader is not read, as its run has ended)."""
         sim = self.sim
         q = np.array([d.qpos[sim.joint_qpos_slice] for d in datas])
-        return {"joint_deg": _redbot_angles(q),
+        extra = {}
+        if readers is not None:
+            levels = np.full((len(datas), len(INPUT_NAMES)), np.nan)
+            for i in np.flatnonzero(alive):
+                sample = readers[i].read(datas[i])
+                levels[i] = [sample.get(name, np.nan) for name in INPUT_NAMES]
+            extra["sensors"] = levels
+        return {**extra, "joint_deg": _redbot_angles(q),
                 "joint_speed_rad_s": np.array([d.qvel[sim.joint_dof_slice] for d in datas]),
                 "hip_height_m": np.array([d.site_xpos[sim.hip_site][2] for d in datas]),
                 "pitch_rad": (np.array([d.qpos[sim.pitch] for d in datas]) if sim.pitch is not None
                               else np.zeros(len(datas))),
                 "alive": alive.copy()}
+
+
+def _readers(sim: Simulator, sensors, n_members: int) -> list[SensorReader]:
+    if isinstance(sensors, SensorSettings):
+        return [SensorReader(sim, sensors) for _ in range(n_members)]
+    settings = list(sensors)
+    if len(settings) != n_members or not all(isinstance(x, SensorSettings) for x in settings):
+        raise UserError(f"physics batch: sensors must be one SensorSettings or one per member ({n_members}), got {sensors!r}")
+    return [SensorReader(sim, x) for x in settings]
 
 
 def _checked(commands: np.ndarray, n_members: int) -> np.ndarray:
@@ -373,31 +421,35 @@ def _native_callback():
 
 
 class ControllerPopulation:
-    """Each member's controller (`cpg.model.controller.Controller`) ticked by its own instance, as `controller_commands` does.
+    """Each member's controller (`cpg.model.controller.Controller`) ticked by its own instance, as `run_closed_loop` does.
 
     A `Controller` for `BatchEvaluator.evaluate`: `initial_deg` is every member's first tick (the state the run starts
-    from and command 0), each call the next tick of the members still standing (a fallen member keeps its last
-    command). With the numba backend and networks of one size without sensor inputs, all members tick in one
-    compiled call (`_tick_members`: `cpg.sim.stepper._advance`, the one-network kernel, looped over the members'
-    stacked arrays, so the bits are the instances'); otherwise each instance's `tick()` in turn.
-    Sensor inputs: none are passed yet (`tick()` without a sample).
+    from and command 0; its sample: the drive alone), each call the next tick of the members still standing (a fallen
+    member keeps its last command), with the member's sensor sample (the observations' "sensors", read by the
+    evaluator with this population's `sensors` settings) plus the drive (`drive`: None, a level, or a function of
+    the time the command starts to act, (tick + 1) servo ticks, as `run_closed_loop`). So a member's run is
+    `run_closed_loop` of its controller, bit for bit. With the numba backend and networks of one size without
+    sensor inputs, all members tick in one compiled call (`_tick_members`: `cpg.sim.stepper._advance`, the
+    one-network kernel, looped over the members' stacked arrays, so the bits are the instances'), and the
+    evaluator reads no sensors (`reads_sensors` False, unless a drive is given: it is ignored by such networks);
+    otherwise each instance's `tick(sample)` in turn.
     """
 
-    def __init__(self, controllers, *, backend: str = "numba", tick_s: float = 0.02):
+    def __init__(self, controllers, *, sensors: SensorSettings | Sequence[SensorSettings] = SensorSettings(), drive=None,
+                 backend: str = "numba", tick_s: float = 0.02):
         from cpg.sim.backends import make_instance
 
         self.instances, self.orders = [], []
         for ctl in controllers:
-            missing = [j for j in JOINTS if j not in ctl.joint_names]
-            if missing:
-                raise UserError(f"physics batch: controller has no joint(s) {', '.join(missing)} (it has {', '.join(ctl.joint_names)})")
-            if abs(ctl.servo_tick_s - tick_s) > 1e-12:
-                raise UserError(f"physics batch: controller servo tick {ctl.servo_tick_s!r} s, the batch ticks every {tick_s!r} s")
+            self.orders.append(checked_controller(ctl, tick_s))
             self.instances.append(make_instance(ctl, backend=backend))
-            self.orders.append([ctl.joint_names.index(j) for j in JOINTS])
         if not self.instances:
             raise UserError("physics batch: no controllers")
-        self.last = np.array([inst.tick().commands_deg[order] for inst, order in zip(self.instances, self.orders)])
+        self.sensors, self.drive, self.tick_s = sensors, drive, tick_s
+        self.reads_sensors = any(inst.input_plan is not None for inst in self.instances)
+        level = drive_level(drive, tick_s)
+        first = {"drive": level} if level is not None else None
+        self.last = np.array([inst.tick(first).commands_deg[order] for inst, order in zip(self.instances, self.orders)])
         self.initial_deg = self.last.copy()
         self.stacked = _StackedNetworks.of(self.instances)
 
@@ -411,10 +463,16 @@ class ControllerPopulation:
             commands = self.stacked.tick(alive)
             for i in np.flatnonzero(alive):
                 self.last[i] = commands[i, self.orders[i]]
-        else:
-            for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
-                if alive[i]:
-                    self.last[i] = inst.tick().commands_deg[order]
+            return self.last.copy()
+        levels = observations.get("sensors")
+        level = drive_level(self.drive, self.tick_s * (tick + 1))
+        for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
+            if not alive[i]:
+                continue
+            sample = {} if levels is None else {n: float(x) for n, x in zip(INPUT_NAMES, levels[i]) if not np.isnan(x)}
+            if level is not None:
+                sample["drive"] = level
+            self.last[i] = inst.tick(sample or None).commands_deg[order]
         return self.last.copy()
 
 

@@ -1,0 +1,196 @@
+"""The closed loop in physics (cpg.physics.closed_loop, cpg.physics.sensors, the batch's sensors): issue 22 items 1 and 6."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cpg.errors import UserError
+from cpg.model.controller import controller_from_dict, load_controller
+from cpg.model.inputs import input_names
+from cpg.physics import Commands, PhysicsSettings, Simulator
+from cpg.physics.batch import BatchEvaluator, ControllerPopulation
+from cpg.physics.closed_loop import run_closed_loop
+from cpg.physics.gaits import controller_commands
+from cpg.physics.sensors import SensorReader, SensorSettings
+from cpg.physics.simulate import Disturbance
+from cpg.robot import JOINTS, load_geometry, load_servos
+
+ROOT = Path(__file__).resolve().parents[1]
+GEO = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
+SERVOS = load_servos(ROOT / "data" / "thesis" / "table01_servos.csv")
+HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
+DURATION = 2.0
+#: every kind of input, all of them doing nothing: zero gains, zero pulse amplitudes
+ZERO = [{"name": "left_foot", "gain": {"CPG1": 0.0}, "pulse": {"edge": "rising", "ticks": 3, "amplitude": {"CPG1": 0.0}}},
+        {"name": "right_foot", "pulse": {"edge": "falling", "ticks": 2, "amplitude": {"CPG2": 0.0}}},
+        {"name": "left_hip_angle", "gain": {"CPG2": 0.0}}, {"name": "right_knee_angle", "gain": {"CPG1": 0.0}},
+        {"name": "drive", "gain": {"CPG1": 0.0, "CPG2": 0.0}}]
+#: a phase-reset reflex: the left foot's touch-down kicks the first half-centre neuron
+REFLEX = [{"name": "left_foot", "pulse": {"edge": "rising", "ticks": 3, "amplitude": {"CPG1": 3000.0}}}]
+
+
+def with_inputs(sensors, delay_ticks=None):
+    data = copy.deepcopy(load_controller(HUMAN).to_dict())
+    data["format_version"] = 2
+    data["inputs"] = {"sensors": sensors, **({} if delay_ticks is None else {"delay_ticks": delay_ticks})}
+    return controller_from_dict(data, "test.yaml")
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Simulator(GEO, SERVOS)
+
+
+@pytest.fixture(scope="module")
+def open_loop(sim):
+    commands = controller_commands(HUMAN, DURATION)
+    return commands, sim.run(commands)
+
+
+def assert_same_trajectory(a, b):
+    for field in ("t_s", "qpos", "joint_deg", "setpoint_deg", "command_deg", "torque_nm", "contact", "normal_force_n",
+                  "slip_speed_m_s", "points_xz"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    assert a.fell_at_s == b.fell_at_s
+
+
+def test_zero_inputs_run_the_open_loop_bits(sim, open_loop):
+    """Zero gains and amplitudes on every kind of input: the open loop's commands through Simulator.run, bit for bit."""
+    commands, reference = open_loop
+    run = run_closed_loop(sim, with_inputs(ZERO), duration_s=DURATION, drive=1.5, sensors=SensorSettings(adc_noise_counts=2.0))
+    np.testing.assert_array_equal(run.commands.angles_deg, commands.angles_deg)
+    assert run.commands.t0_s == commands.t0_s
+    assert_same_trajectory(run.trajectory, reference)
+    # the same spikes as the open-loop instance
+    from cpg.sim.backends import make_instance
+
+    inst = make_instance(load_controller(HUMAN))
+    raster = np.concatenate([inst.tick().spikes for _ in range(run.ticks)])
+    np.testing.assert_array_equal(run.raster, raster)
+    assert run.raster.sum() > 100
+    # the sample was given (so the zero really multiplied a level) and the currents are +0.0
+    assert (run.sensor_levels[1:, run.input_names.index("drive")] == 1.5).all()
+    assert np.isfinite(run.sensor_levels[1:, :-1]).all() and np.isnan(run.sensor_levels[0, :-1]).all()
+    assert (run.input_currents == 0.0).all() and not np.signbit(run.input_currents).any()
+
+
+def test_a_reflex_changes_the_run_and_its_commands_replay_open_loop(sim, open_loop):
+    """A foot-switch pulse changes the commands; replayed open loop they give the same trajectory (no second physics)."""
+    commands, reference = open_loop
+    run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=DURATION)
+    assert np.abs(run.commands.angles_deg - commands.angles_deg).max() > 5.0
+    assert_same_trajectory(sim.run(run.commands), run.trajectory)
+    # the pulse: 3000 into CPG1 for 3 ticks, starting the tick after the sample with the rising edge (delay 1)
+    foot = run.sensor_levels[:, run.input_names.index("left_foot")]
+    rises = np.flatnonzero((foot[1:-1] == 0.0) & (foot[2:] == 1.0)) + 2
+    assert len(rises) >= 1
+    cpg1 = run.input_currents[:, run.neuron_names.index("CPG1")]
+    expected = np.zeros(run.ticks)
+    for r in rises:
+        expected[r + 1:r + 4] = 3000.0
+    np.testing.assert_array_equal(cpg1, expected)
+
+
+def test_the_sample_is_the_robots_sensors(sim, open_loop):
+    """Switches = normal force above the threshold (the driver's own contact scan), angles within one ADC count."""
+    commands, reference = open_loop
+    settings = SensorSettings(adc_noise_counts=0.0)
+    run = run_closed_loop(sim, with_inputs(ZERO), duration_s=DURATION, sensors=settings)
+    spt = reference.steps_per_tick
+    end_of_tick = np.arange(spt - 1, len(reference.t_s), spt)[: run.ticks - 1]  # the state sample k + 1 was read from
+    names = list(run.input_names)
+    for foot, leg in enumerate(("left", "right")):
+        closed = run.sensor_levels[1:, names.index(f"{leg}_foot")]
+        np.testing.assert_array_equal(closed, (reference.normal_force_n[end_of_tick, foot] > settings.switch_threshold_n) * 1.0)
+        assert 0 < closed.sum() < len(closed)  # the foot lands and lifts
+    assert (run.sensor_levels[1:, names.index("left_shin")] == 0).all() and (run.sensor_levels[1:, names.index("right_shin")] == 0).all()
+    one_count = 270.0 / 1023
+    for k, j in enumerate(JOINTS):
+        err = run.sensor_levels[1:, names.index(f"{j}_angle")] - reference.joint_deg[end_of_tick, k]
+        assert np.abs(err).max() <= one_count / 2 + 1e-9  # rounded to the nearest count
+    assert names == list(input_names(JOINTS))
+
+
+def test_sensor_noise_is_seeded_and_the_plant_reads_the_same_model(sim):
+    from cpg.hardware.physics_plant import PhysicsPlant
+
+    d = sim.initial_state(np.array([10.0, 170.0, -10.0, 170.0]))
+    noisy = [SensorReader(sim, SensorSettings(adc_noise_counts=3.0, seed=s)) for s in (7, 7, 8)]
+    a, b, c = ([r.read(d)["left_hip_angle"] for _ in range(50)] for r in noisy)
+    assert a == b and a != c
+    assert np.std(a) * 1023 / 270 == pytest.approx(3.0, rel=0.35)  # the noise is in counts
+    plant = PhysicsPlant(sim, SensorSettings(adc_noise_counts=1.0, seed=3))
+    reader = SensorReader(sim, SensorSettings(adc_noise_counts=1.0, seed=3))
+    counts, bits = reader.read_counts(plant.d)
+    np.testing.assert_array_equal(plant.adc(), counts)
+    assert plant.switches() == bits
+
+
+def test_delay_ticks_returns_an_earlier_reading(sim):
+    d0 = sim.initial_state(np.array([0.0, 180.0, 0.0, 180.0]))
+    d1 = sim.initial_state(np.array([30.0, 150.0, -30.0, 150.0]))
+    r = SensorReader(sim, SensorSettings(adc_noise_counts=0.0, delay_ticks=1))
+    first, second, third = r.read(d0), r.read(d1), r.read(d1)
+    assert first == second and abs(third["left_hip_angle"] - 30.0) < 0.3 and abs(first["left_hip_angle"]) < 0.3
+
+
+@pytest.mark.parametrize("nthread", [1, 2])
+def test_a_batch_member_is_run_closed_loop(nthread):
+    """With a push: every member of the batch = run_closed_loop of its controller with its sensor settings, bit for bit."""
+    sim = Simulator(GEO, SERVOS)
+    push = Disturbance(push_n_s=0.6, push_at_s=0.5, push_duration_s=0.1)
+    controllers = [with_inputs(REFLEX), with_inputs(ZERO), load_controller(HUMAN)]
+    sensors = [SensorSettings(adc_noise_counts=1.0, seed=s) for s in range(3)]
+    ticks = 60
+    pop = ControllerPopulation(controllers, sensors=sensors, drive=lambda t: 0.5 + t)
+    with BatchEvaluator(sim, nthread=nthread) as batch:
+        res = batch.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=ticks, record_ticks=True, t0_s=0.02,
+                             disturbance=push, sensors=sensors)
+    assert not res.fell.any()
+    finals = []
+    for i, ctl in enumerate(controllers):
+        run = run_closed_loop(sim, ctl, duration_s=ticks * 0.02, sensors=sensors[i], drive=lambda t: 0.5 + t, disturbance=push)
+        traj = run.trajectory
+        np.testing.assert_array_equal(res.commands_deg[i], run.commands.angles_deg)
+        np.testing.assert_array_equal(res.tick_qpos[i], traj.qpos[traj.steps_per_tick - 1::traj.steps_per_tick])
+        np.testing.assert_array_equal(res.final_qpos[i], traj.qpos[-1])
+        finals.append(traj.qpos[-1])
+    unpushed = run_closed_loop(sim, controllers[2], duration_s=ticks * 0.02)
+    assert np.abs(unpushed.trajectory.qpos[-1] - finals[2]).max() > 1e-3  # the push acted
+
+
+def test_a_batch_slope_is_the_drivers_slope():
+    sim = Simulator(GEO, SERVOS)
+    commands = controller_commands(HUMAN, 0.6)
+    slope = Disturbance(slope_deg=4.0)
+    with BatchEvaluator(sim) as batch:
+        res = batch.evaluate(commands.angles_deg[None], record_ticks=True, t0_s=commands.t0_s, disturbance=slope)
+    traj = sim.run(commands, disturbance=slope)
+    np.testing.assert_array_equal(res.tick_qpos[0], traj.qpos[traj.steps_per_tick - 1::traj.steps_per_tick])
+    sim._slope_forces(None)
+
+
+def test_bad_closed_loop_input_is_one_user_error(sim):
+    with pytest.raises(UserError, match="less than one servo tick"):
+        run_closed_loop(sim, with_inputs(ZERO), duration_s=0.001)
+    with pytest.raises(UserError, match="drive must be a finite number"):
+        run_closed_loop(sim, with_inputs(ZERO), duration_s=0.1, drive=lambda t: float("nan"))
+    with pytest.raises(UserError, match="adc_noise_counts"):
+        SensorSettings(adc_noise_counts=-1.0)
+    with pytest.raises(UserError, match="one per member"):
+        with BatchEvaluator(sim) as batch:
+            pop = ControllerPopulation([with_inputs(ZERO)] * 2)
+            batch.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=3, sensors=[SensorSettings()])
+
+
+def test_pitch_free_closed_loop_stops_after_the_fall():
+    sim = Simulator(GEO, SERVOS, PhysicsSettings(pitch="free"))
+    run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=3.0, stop_after_fall_s=0.2)
+    assert run.trajectory.fell_at_s is not None
+    assert run.ticks == len(run.trajectory.t_s) // run.trajectory.steps_per_tick < 150
+    assert_same_trajectory(sim.run(run.commands, stop_after_fall_s=0.2), run.trajectory)
+    assert isinstance(run.commands, Commands)
