@@ -243,10 +243,10 @@ class Recorder:
                 raise UserError(f"{topic}: {what} must name {list(fields)} in this order, got {got}")
             names, values = self._series_table(topic, t, series)
             if what == "switches" and np.any((values != 0) & (values != 1)):
-                raise UserError(f"{topic}: switches must be 0 (open) or 1 (closed), got {values[(values != 0) & (values != 1)][0]!r}")
+                raise UserError(f"{topic}: switches must be 0 (open) or 1 (closed), got {float(values[(values != 0) & (values != 1)][0])!r}")
             if what == "adc_counts" and np.any((values != np.rint(values)) | (values < 0) | (values > ADC_MAX)):
-                bad = values[(values != np.rint(values)) | (values < 0) | (values > ADC_MAX)][0]
-                raise UserError(f"{topic}: ADC counts must be whole numbers 0 .. {ADC_MAX}, got {bad!r}")
+                bad = float(values[(values != np.rint(values)) | (values < 0) | (values > ADC_MAX)][0])
+                raise UserError(f"{topic}: ADC counts must be whole numbers 0 .. {ADC_MAX}, got {bad:g}")
             tables[what] = (topic, names, values, value_type)
         for topic, names, _, _ in tables.values():
             self._check_claim(topic, names)
