@@ -194,3 +194,24 @@ def test_pitch_free_closed_loop_stops_after_the_fall():
     assert run.ticks == len(run.trajectory.t_s) // run.trajectory.steps_per_tick < 150
     assert_same_trajectory(sim.run(run.commands, stop_after_fall_s=0.2), run.trajectory)
     assert isinstance(run.commands, Commands)
+
+
+def test_the_recording_has_sensors_input_currents_and_spikes_on_the_runs_timeline(sim, tmp_path):
+    from cpg.physics.recording import record_physics
+    from cpg.record import read_mcap, run_metadata
+
+    run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=1.0, drive=0.25)
+    mcap = tmp_path / "closed.mcap"
+    record_physics(run.trajectory, mcap, None, run_metadata("physics", None, None, {}, source="physics"), closed_loop=run)
+    rec = read_mcap(mcap)
+    sensors = rec.scalars["/physics/sensors"]
+    joints_t = rec.scalars["/physics/commands"].t
+    np.testing.assert_array_equal(sensors.t, joints_t[:-1])  # sample k + 1 is read at the end of tick k
+    np.testing.assert_array_equal(sensors.values["left_foot"], run.sensor_levels[1:, run.input_names.index("left_foot")])
+    assert (sensors.values["drive"] == 0.25).all()
+    currents = rec.scalars["/physics/input_currents"]
+    np.testing.assert_array_equal(currents.t, joints_t)
+    assert currents.values["CPG1"].max() == 3000.0
+    steps, neurons = run.spikes()
+    assert len(rec.spikes.times) == len(steps) > 0
+    np.testing.assert_allclose(rec.spikes.times, steps * run.h_s, atol=1e-9)

@@ -48,6 +48,7 @@ class ClosedLoopRun:
     neuron_names: tuple[str, ...]
     raster: np.ndarray  # uint8 (ticks * steps_per_tick, neurons): 1 = the neuron fired in that network update
     steps_per_tick: int  # network updates per servo tick
+    h_s: float  # the network's update step (s)
 
     @property
     def ticks(self) -> int:
@@ -134,4 +135,5 @@ def run_closed_loop(sim: Simulator, controller, *, duration_s: float, sensors: S
     ticks = len(traj.t_s) // traj.steps_per_tick
     ran = Commands(commands.angles_deg[:ticks].copy(), tick_s, t0_s=tick_s)
     return ClosedLoopRun(traj, ran, loop.levels[:ticks], INPUT_NAMES, loop.currents[:ticks],
-                         tuple(controller.network.names), loop.raster[:ticks * loop.S], loop.S)
+                         tuple(controller.network.names), loop.raster[:ticks * loop.S], loop.S,
+                         controller.network.h)

@@ -12,6 +12,16 @@ of the run that made the commands. Topics (below /physics/):
 - body: distance along the path, hip height (m), torso pitch about the pole (rad and deg);
 and the standard topics every body shares (docs/recordings.md): /sensors/switches, /sensors/adc,
 /sensors/angles (noise-free counts) and /contacts.
+
+A closed-loop run (`cpg.physics.closed_loop.ClosedLoopRun`, given as ``closed_loop``) adds, on the
+same time axis (issue 22 item 6):
+- sensors: the sample the controller was given at each tick (`INPUT_NAMES`: switches 0/1, the
+  angles as decoded from the noisy counts (deg), the drive), stamped when it was read (the end of
+  the tick before; tick 0 has no reading and is not written; the drive only if one was given);
+- input_currents: each neuron's external current during a tick (the input term), stamped at the
+  tick's end as the commands (not written when the backend does not expose it: the C backend);
+- spikes: the controller's spikes, update u at u h from the run's start (as a simulation's
+  recording; the physics' time axis is the network's plus nothing: command k acts from (k+1) ticks).
 """
 
 from __future__ import annotations
@@ -32,7 +42,7 @@ def tick_samples(traj: Trajectory) -> slice:
 
 
 def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str | Path | None,
-                   metadata: Mapping[str, str]) -> None:
+                   metadata: Mapping[str, str], closed_loop=None) -> None:
     from cpg.record import Recorder
 
     at = tick_samples(traj)
@@ -58,6 +68,8 @@ def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str
                                     "pitch_rad": traj.pitch_rad[at], "pitch_deg": np.degrees(traj.pitch_rad[at])},
                         units="m, rad, deg")
         log_standard_sensors(rec, t, traj, at)
+        if closed_loop is not None:
+            log_closed_loop(rec, t, closed_loop)
 
 
 def log_standard_sensors(rec, t, traj: Trajectory, at: slice) -> None:
@@ -71,3 +83,20 @@ def log_standard_sensors(rec, t, traj: Trajectory, at: slice) -> None:
                     angles_deg={j: angle for j, angle in zip(JOINTS, decoded_deg(counts).T)})
     rec.log_contacts(t, {leg: traj.normal_force_n[at, k] for k, leg in enumerate(LEGS)},
                      {leg: traj.tangential_force_n[at, k] for k, leg in enumerate(LEGS)})
+
+
+def log_closed_loop(rec, t: np.ndarray, run) -> None:
+    """/physics/sensors, /physics/input_currents and /physics/spikes of a closed-loop run (see the module docstring);
+    `t` are the trajectory's tick ends (tick k ends at t[k])."""
+    n = min(len(t), run.ticks)
+    levels = run.sensor_levels[1:n]
+    series = {name: levels[:, k] for k, name in enumerate(run.input_names) if len(levels) and np.isfinite(levels[:, k]).all()}
+    if series:
+        rec.log_scalars(t[:n - 1], "sensors", series, units="switches 0/1, angles deg, drive level")
+    currents = run.input_currents[:n]
+    if np.isfinite(currents).all():
+        rec.log_scalars(t[:n], "input_currents", {name: currents[:, k] for k, name in enumerate(run.neuron_names)},
+                        units="the network's current units (i_ext of dv/dt)")
+    steps, neurons = run.spikes()
+    keep = steps < n * run.steps_per_tick
+    rec.log_spikes(steps[keep] * run.h_s, neurons[keep], list(run.neuron_names))
