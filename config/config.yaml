@@ -10,7 +10,7 @@ recording:
 
 report:
   # order of the report's sections (each a stage's results/<stage>/section.html)
-  sections: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, firmware, hardware]
+  sections: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, closed_loop, firmware, hardware]
 
 gait:
   # raw joint-angle time series (60 Hz) and its foot-strike events (data/gait/README.md)
@@ -396,3 +396,87 @@ hardware:
     # the thesis' robot: the knee went to 140 deg when 120 was commanded
     calibration_error: {left_knee: {gain: 1.0, offset_deg: 20.0}}
   sweep: {hip_deg: [-30.0, 30.0], knee_deg: [110.0, 175.0], levels: 6, hold_s: 0.5, settle_s: 0.3}
+
+closed_loop:
+  # Closed loop (issue 22 items 2-5, docs/closed_loop.md): sensor feedback (foot switches, joint angles) into
+  # evolved open-loop controllers, evolved with the breeder GA in the contact simulation on a seeded sample of
+  # disturbance scenarios; then open loop vs closed loop on the same scenarios, the phase-response curve and
+  # the speed change through the tonic drive. Bases are physics gaits (physics_gaits: human_combined, canonical_<f>hz).
+  seed: 22
+  readings: [locked, free]   # the pole readings each base is evolved and judged in (docs/physics.md)
+  nthread: 1                 # threads of the batched physics (2 cores are shared by the whole pipeline)
+  sensors: {adc_noise_counts: 0.5, delay_ticks: 0}   # cpg.physics.sensors.SensorSettings; the controller adds its own 1-tick delay
+  max_generations: 4
+  sample: 3                  # disturbed scenarios per generation (plus the nominal run), drawn anew each generation from the seed
+  ga: {population: 10, init_spread: 1.5, truncation: 0.3, sigma_initial: 0.3, sigma_min: 0.01, sigma_max: 1.0}
+  # the scenarios the GA judges on (the layout of physics.disturbance; cpg/physics/disturbance.py)
+  scenarios:
+    seed: 22
+    push_after_s: 1.0
+    push_strides: 2
+    push_phases: 8
+    push_duration_s: 0.02
+    push_n_s: [0.5, -0.5]
+    after_push_s: 1.0
+    slopes_deg: [5.0, -5.0]
+    frictions: [0.3]
+    payload_fractions: [0.5, 1.0]
+    step_down_m: 0.01
+    step_at_m: 0.1
+    record: none
+  # which inputs enter which neurons (genes: each current within [-bound, bound]; the GA starts from all 0, the
+  # open loop). Currents are in the network's units: the human controller's half-centre inhibits with 127181,
+  # the Canonical network's with 14656 (their files); pulse bounds are about 1.5x that, angle gains that over ~30 deg.
+  bases:
+    human_combined:
+      delay_ticks: 1
+      pulses: {left_foot: {edge: rising, ticks: 3}, right_foot: {edge: rising, ticks: 3}}
+      terms:
+        - {input: left_foot, kind: pulse, neuron: CPG1, bound: 200000.0}
+        - {input: left_foot, kind: pulse, neuron: CPG2, bound: 200000.0}
+        - {input: right_foot, kind: pulse, neuron: CPG1, bound: 200000.0}
+        - {input: right_foot, kind: pulse, neuron: CPG2, bound: 200000.0}
+        - {input: left_hip_angle, kind: gain, neuron: CPG1, bound: 100.0}
+        - {input: right_hip_angle, kind: gain, neuron: CPG2, bound: 100.0}
+      # the tonic drive (gain 1: the level is the current into these neurons), not evolved; its levels measured for
+      # the drive-to-frequency map (the human half-centre's own drive a is 150: beyond about -120 .. +60 it stops)
+      drive: {neurons: [CPG1, CPG2], levels: [-120.0, -100.0, -75.0, -50.0, -25.0, 0.0, 25.0, 40.0, 50.0, 60.0, 75.0]}
+    canonical_1hz:
+      delay_ticks: 1
+      pulses: {left_foot: {edge: rising, ticks: 3}, right_foot: {edge: rising, ticks: 3}}
+      terms:
+        - {input: left_foot, kind: pulse, neuron: CPG1, bound: 20000.0}
+        - {input: left_foot, kind: pulse, neuron: CPG2, bound: 20000.0}
+        - {input: right_foot, kind: pulse, neuron: CPG1, bound: 20000.0}
+        - {input: right_foot, kind: pulse, neuron: CPG2, bound: 20000.0}
+        - {input: left_hip_angle, kind: gain, neuron: CPG1, bound: 300.0}
+        - {input: right_hip_angle, kind: gain, neuron: CPG2, bound: 300.0}
+      drive: {neurons: [CPG1, CPG2], levels: [-4000.0, -3000.0, -2000.0, -1000.0, 0.0, 1000.0, 2000.0, 2500.0]}
+  # open loop vs closed loop on the same scenarios and seeds (item 3): trials differ by the push's stride and the
+  # ADC noise seed; a cell survives when >= survive_pct of its trials do
+  robustness:
+    seed: 23
+    trials: 20
+    survive_pct: 90.0
+    walk_fraction: 0.5       # "carried while walking": survived and >= this fraction of the nominal distance
+    push_after_s: 1.0
+    push_strides: 3
+    push_phases: 8
+    push_duration_s: 0.02
+    push_n_s: [0.5, 2.0, -0.5, -2.0]
+    after_push_s: 1.0
+    slopes_deg: [5.0, -5.0]
+    frictions: [0.3, 1.0]
+    payload_fractions: [0.5, 1.0, 1.5, 2.0]
+    step_down_m: 0.01
+    step_at_m: 0.1
+    record: none
+  # phase-response curve (item 4): a push at each phase, the shift of the left hip's command crossings
+  prc: {phases: 8, push_n_s: 0.5, push_duration_s: 0.02, push_after_s: 1.0, measure_after_periods: 2, measure_periods: 5}
+  # speed through the drive (item 5): the network's frequency at each base's drive levels (no physics), then one
+  # closed-loop run of the evolved controller stepping through the targets, segment_s each
+  drive:
+    map_ticks: 500
+    targets_hz: [0.75, 1.5, 1.0]
+    segment_s: 6.0
+    tolerance: 0.05          # a stride within 5 % of the target counts as settled (two in a row)

@@ -3,7 +3,7 @@ title: Configuration of the spiking-CPG pipeline
 description: config/config.yaml (shipped inside the package as cpg/io/config.schema.yaml); every stage owns one top-level section.
 type: object
 additionalProperties: false
-required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics, firmware, hardware]
+required: [seed, recording, report, gait, half_centre, stage1, stage2, canonical, controller, human, physics, closed_loop, firmware, hardware]
 properties:
   seed:
     type: integer
@@ -27,7 +27,7 @@ properties:
         type: array
         minItems: 1
         items:
-          enum: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, firmware, hardware]
+          enum: [gait, half_centre, stage1, stage2, canonical, human, controller, physics, closed_loop, firmware, hardware]
         uniqueItems: true
   gait:
     type: object
@@ -546,6 +546,94 @@ properties:
               knee_flexion: {$ref: "#/$defs/positive_pair"}
               knee_lag: {$ref: "#/$defs/positive_pair"}
           ga: {$ref: "#/$defs/breeder"}
+  closed_loop:
+    type: object
+    additionalProperties: false
+    description: the closed-loop stage (issue 22 items 2-5, docs/closed_loop.md)
+    required: [seed, readings, nthread, sensors, max_generations, sample, ga, scenarios, bases, robustness, prc, drive]
+    properties:
+      seed: {type: integer, minimum: 0}
+      readings: {type: array, minItems: 1, uniqueItems: true, items: {enum: [locked, free]}}
+      nthread: {type: integer, minimum: 1, maximum: 64}
+      sensors:
+        type: object
+        additionalProperties: false
+        properties:
+          adc_noise_counts: {type: number, minimum: 0}
+          delay_ticks: {type: integer, minimum: 0, maximum: 50}
+          switch_threshold_n: {type: number, minimum: 0}
+      max_generations: {type: integer, minimum: 1}
+      sample: {type: integer, minimum: 0, description: disturbed scenarios per generation (plus the nominal run)}
+      ga: {$ref: "#/$defs/breeder"}
+      scenarios: {$ref: "#/$defs/scenario_set"}
+      bases:
+        type: object
+        minProperties: 1
+        description: "physics gait name (human_combined, canonical_<f>hz) -> its genome"
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [terms]
+          properties:
+            delay_ticks: {type: integer, minimum: 0, maximum: 100}
+            pulses:
+              type: object
+              additionalProperties:
+                type: object
+                additionalProperties: false
+                required: [edge, ticks]
+                properties:
+                  edge: {enum: [rising, falling]}
+                  ticks: {type: integer, minimum: 1, maximum: 50}
+                  threshold: {type: number}
+            terms:
+              type: array
+              minItems: 1
+              items:
+                type: object
+                additionalProperties: false
+                required: [input, kind, neuron, bound]
+                properties:
+                  input: {type: string}
+                  kind: {enum: [gain, pulse]}
+                  neuron: {type: string}
+                  bound: {type: number, exclusiveMinimum: 0}
+            drive:
+              type: object
+              additionalProperties: false
+              required: [neurons, levels]
+              properties:
+                neurons: {type: array, minItems: 1, items: {type: string}}
+                levels: {type: array, minItems: 2, items: {type: number}}
+      robustness:
+        allOf:
+          - {$ref: "#/$defs/scenario_set"}
+        type: object
+        required: [trials, survive_pct, walk_fraction]
+        properties:
+          trials: {type: integer, minimum: 1}
+          survive_pct: {type: number, minimum: 0, maximum: 100}
+          walk_fraction: {type: number, minimum: 0, maximum: 1}
+      prc:
+        type: object
+        additionalProperties: false
+        required: [phases, push_n_s, push_duration_s, push_after_s, measure_after_periods, measure_periods]
+        properties:
+          phases: {type: integer, minimum: 1}
+          push_n_s: {type: number}
+          push_duration_s: {type: number, exclusiveMinimum: 0}
+          push_after_s: {type: number, minimum: 0}
+          measure_after_periods: {type: number, minimum: 0}
+          measure_periods: {type: integer, minimum: 1}
+      drive:
+        type: object
+        additionalProperties: false
+        required: [map_ticks, targets_hz, segment_s, tolerance]
+        properties:
+          map_ticks: {type: integer, minimum: 50}
+          targets_hz: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+          segment_s: {type: number, exclusiveMinimum: 0}
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1}
   hardware:
     type: object
     additionalProperties: false
@@ -587,6 +675,25 @@ properties:
           settle_s: {type: number, minimum: 0, maximum: 10}
 
 $defs:
+  scenario_set:
+    type: object
+    description: a disturbance scenario set in the layout of physics.disturbance (cpg/physics/disturbance.py)
+    required: [seed, push_after_s, push_strides, push_phases, push_duration_s, push_n_s, after_push_s,
+               slopes_deg, frictions, payload_fractions, step_down_m, step_at_m]
+    properties:
+      seed: {type: integer, minimum: 0}
+      push_after_s: {type: number, minimum: 0}
+      push_strides: {type: integer, minimum: 1}
+      push_phases: {type: integer, minimum: 1}
+      push_duration_s: {type: number, exclusiveMinimum: 0}
+      push_n_s: {type: array, items: {type: number}}
+      after_push_s: {type: number, minimum: 0}
+      slopes_deg: {type: array, items: {type: number, minimum: -30, maximum: 30}}
+      frictions: {type: array, items: {type: number, exclusiveMinimum: 0}}
+      payload_fractions: {type: array, items: {type: number, minimum: 0}}
+      step_down_m: {type: number, minimum: 0, maximum: 0.05}
+      step_at_m: {type: number, exclusiveMinimum: 0}
+      record: {enum: [all, none, sample]}
   positive_pair:
     type: array
     items: {type: number, exclusiveMinimum: 0}
