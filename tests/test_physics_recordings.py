@@ -23,7 +23,13 @@ def row(name, kind, value, survived=True, pushed=None):
 def test_disturbance_sample_is_the_nominal_and_the_first_fall_else_the_strongest_push():
     rows = [row("nominal", "nominal", 0.0), row("push a", "push", 0.02), row("push b", "push", -0.1),
             row("push c", "push", 0.1), row("slope", "slope", 5.0, survived=False), row("step", "step", 0.01, False)]
-    assert disturbance.recording_sample(rows, "sample") == ["nominal", "slope"]
+    # the first fall and, no rung felling 90 %, the first push of the largest impulse
+    assert disturbance.recording_sample(rows, "sample") == ["nominal", "slope", "push b"]
+    ladder = [row("nominal", "nominal", 0.0)] + [row(f"push {v} {ph}", "push", v, survived=v < 0.1) for v in (0.05, 0.1)
+                                                 for ph in range(2)]
+    for r, ph in zip(ladder[1:], [0, 1, 0, 1]):
+        r["phase"] = ph
+    assert disturbance.recording_sample(ladder, "sample") == ["nominal", "push 0.1 0"]  # the fell90 push (and first fall)
     assert disturbance.recording_sample(rows, "all") == [r["name"] for r in rows]
     assert disturbance.recording_sample(rows, "none") == []
     standing = [r for r in rows if r["survived"]]

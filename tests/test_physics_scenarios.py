@@ -108,3 +108,44 @@ def test_dspic_commands_play_the_controller_ticks_at_40_ms():
     order = [ctl.joint_names.index(j) for j in JOINTS]
     assert slow.tick_s == 0.04 and len(slow.angles_deg) == 20
     np.testing.assert_array_equal(slow.angles_deg, ticks[:, order])  # the same sequence, twice as slow
+
+
+def test_push_ladder_is_complete_deterministic_and_monotone_on_a_standing_robot():
+    # pitch free, standing on its stumps: the tipping impulse over the stumps' edge is 0.030 N s (test_physics_model),
+    # so a doubling ladder survives 0.01 and 0.02 and fells every phase at 0.04; the rungs above a total fall are not
+    # run (they count as falls). Survival is monotone here because tipping is a threshold in the impulse; on a walking
+    # gait it need not be (a larger push can land the swing foot sooner), so the ladder reports each rung as run.
+    from cpg.physics.disturbance import push_ladder
+
+    cfg = {**CFG, "push_n_s": [0.01, 0.02, 0.04, 0.08, 0.16, -0.01], "push_phases": 2, "push_strides": 1,
+           "push_after_s": 0.3, "after_push_s": 0.5, "slopes_deg": [], "frictions": [], "payload_fractions": [],
+           "step_down_m": 0.0}
+    cmd = Commands.constant(STRAIGHT, scenario_duration_s(cfg, 1.0))
+    scenarios = scenario_set(cfg, 1.0, cmd.t0_s, 0.212)
+    assert len(scenarios) == 1 + 6 * 2  # every rung at every phase
+    runs = [run_scenarios(GEO, SERVOS, PhysicsSettings(pitch="free"), cmd, scenarios, settle_s=0.1,
+                          fall_hip_height_m=0.1, fall_pitch_rad=1.0, period_s=1.0) for _ in range(2)]
+    assert runs[0] == runs[1]  # deterministic
+    rows = runs[0]
+    forward, backward = push_ladder(rows)
+    assert forward["direction"] == "forward" and backward["direction"] == "backward"
+    survival = [g["survival_pct"] for g in forward["rungs"]]
+    assert survival == [100.0, 100.0, 0.0, 0.0, 0.0]
+    assert all(a >= b for a, b in zip(survival, survival[1:]))  # monotone in the impulse
+    assert [g["simulated"] for g in forward["rungs"]] == [2, 2, 2, 0, 0]  # the ladder stops at the total fall
+    assert forward["fell90_n_s"] == 0.04 and forward["lost_footing90_n_s"] == 0.04
+    assert forward["largest_survived_n_s"] == [0.02, 0.02] and forward["cap_n_s"] == 0.16
+    assert backward["fell90_n_s"] is None and backward["largest_survived_n_s"] == [0.01, 0.01]
+    skipped = [r for r in rows if r.get("simulated") is False]
+    assert {r["value"] for r in skipped} == {0.08, 0.16} and not any(r["survived"] for r in skipped)
+    nominal = rows[0]
+    assert nominal["airborne_s"] == 0.0 and nominal["lost_footing"] is False  # standing: both stumps down
+
+
+def test_longest_airborne_stretch():
+    from cpg.physics.disturbance import longest_airborne_s
+
+    contact = np.array([[1, 0], [0, 0], [0, 0], [0, 1], [0, 0], [0, 0], [0, 0], [1, 1]], dtype=bool)
+    assert longest_airborne_s(contact, 0.001) == pytest.approx(0.003)
+    assert longest_airborne_s(contact, 0.001, start=5) == pytest.approx(0.002)
+    assert longest_airborne_s(np.ones((4, 2), dtype=bool), 0.001) == 0.0

@@ -7,7 +7,12 @@ row per scenario; `survival_table` summarises the rows per kind. The set:
 - nominal: no disturbance (the reference distance);
 - push: a horizontal impulse at the hip along the path (+ forward, - backward) of each
   magnitude in ``push_n_s``, at each of ``push_phases`` evenly spaced phases of the gait
-  period, in a stride drawn from the seeded generator (so a controller cannot learn one stride);
+  period, in a stride drawn from the seeded generator (so a controller cannot learn one stride).
+  The default ``push_n_s`` is a ladder (doubling from 0.02 N s to a cap, both directions): a rung
+  above one that felled every phase in the same direction is not simulated (it counts as a fall,
+  ``simulated`` False); `push_ladder` summarises it per direction: the largest impulse survived
+  at each phase, ``fell90`` (the smallest impulse that fells >= 90 % of the phases) and the same
+  for ``lost_footing`` (fell, or no foot on the floor for a whole period after the push);
 - slope: the floor rising (+) or falling (-) by each of ``slopes_deg`` along the path;
 - friction: each coefficient of ``frictions``;
 - payload: each fraction of ``payload_fractions`` of the robot's own mass added at the hip axis;
@@ -85,13 +90,33 @@ def robot_mass_kg(sim: Simulator) -> float:
     return float(sim.model.body_mass[sim.robot_bodies].sum())
 
 
+def longest_airborne_s(contact: np.ndarray, dt_s: float, start: int = 0) -> float:
+    """The longest stretch of steps from `start` with no foot on the floor (contact: (steps, feet) bool), in s."""
+    air = ~np.asarray(contact[start:], dtype=bool).any(axis=1)
+    if not air.any():
+        return 0.0
+    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
+    return float((np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max() * dt_s)
+
+
+def _above_a_total_fall(rows: Sequence[Mapping[str, Any]], sc: Scenario) -> bool:
+    """A push above a rung of the same direction at which every phase fell (the ladder stops there)."""
+    rungs: dict[float, list[bool]] = {}
+    for r in rows:
+        if r["kind"] == "push" and np.sign(r["value"]) == np.sign(sc.value) and abs(r["value"]) < abs(sc.value):
+            rungs.setdefault(abs(r["value"]), []).append(bool(r["survived"]))
+    return any(not any(group) for group in rungs.values())
+
+
 def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsSettings, commands: Commands,
                   scenarios: Sequence[Scenario], *, settle_s: float, fall_hip_height_m: float, fall_pitch_rad: float,
-                  progress=None, on_run=None) -> list[dict[str, Any]]:
-    """One row per scenario: survived (no fall by the end), fell_at_s, distance along the path after settling.
+                  period_s: float | None = None, progress=None, on_run=None) -> list[dict[str, Any]]:
+    """One row per scenario: survived (no fall by the end), fell_at_s, distance along the path after settling,
+    airborne_s (the longest stretch with no foot on the floor after the push, else after settling) and, with the
+    gait's `period_s`, lost_footing (fell, or airborne for at least a whole period: a stride without a landing).
 
     ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated (not the pushes after a nominal
-    fall, whose row is the nominal's): the recordings pick from there.
+    fall, whose row is the nominal's, nor the ladder's rungs above a total fall): the recordings pick from there.
     """
     base = Simulator(geo, servos, settings)
     rows: list[dict[str, Any]] = []
@@ -101,6 +126,12 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
         reuse = (sc.kind == "push" and nominal_fall is not None and sc.disturbance.push_at_s >= nominal_fall)
         if reuse:
             row = {**rows[0], "name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase, "pushed": False}
+        elif sc.kind == "push" and _above_a_total_fall(rows, sc):
+            row = {"name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase, "survived": False,
+                   "fell_at_s": None, "distance_m": None, "airborne_s": None, "pushed": False,
+                   "simulated": False}
+            if period_s is not None:
+                row["lost_footing"] = True
         else:
             traj = sim.run(commands, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad,
                            disturbance=sc.disturbance, stop_after_fall_s=0.2)
@@ -109,9 +140,14 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
             if traj.fell_at_s is not None:
                 end = int(np.searchsorted(traj.t_s, traj.fell_at_s))
                 end = min(max(end, start), len(traj.t_s) - 1)
+            since = start if sc.kind != "push" else min(int(np.searchsorted(traj.t_s, sc.disturbance.push_at_s)), end)
+            airborne = longest_airborne_s(traj.contact[: end + 1], traj.dt_s, since)
             row = {"name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase,
                    "survived": traj.fell_at_s is None, "fell_at_s": traj.fell_at_s,
-                   "distance_m": float(traj.hip_xz[end, 0] - traj.hip_xz[start, 0]), "pushed": sc.kind == "push"}
+                   "distance_m": float(traj.hip_xz[end, 0] - traj.hip_xz[start, 0]), "airborne_s": airborne,
+                   "pushed": sc.kind == "push"}
+            if period_s is not None:
+                row["lost_footing"] = bool(traj.fell_at_s is not None or airborne >= period_s - 1e-9)
             if sc.kind == "step":
                 row["reached_step"] = bool(traj.hip_xz[:, 0].max() >= sc.settings["step_at_m"])
             if on_run is not None:
@@ -125,8 +161,9 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
 
 
 def recording_sample(rows: Sequence[Mapping[str, Any]], which: str) -> list[str]:
-    """Names of the scenarios to record: ``all``, ``none``, or ``sample``: the nominal run and the first disturbed
-    scenario that falls (none falls: the first push of the largest impulse), a recording costs more CPU than its run."""
+    """Names of the scenarios to record: ``all``, ``none``, or ``sample``: the nominal run, the first disturbed
+    scenario that falls and the ladder's fell90 push (forward, else backward; the first simulated phase at that
+    impulse; no rung fells 90 %: the first push of the largest impulse), a recording costs more CPU than its run."""
     if which == "all":
         return [r["name"] for r in rows]
     if which == "none" or not rows:
@@ -135,8 +172,49 @@ def recording_sample(rows: Sequence[Mapping[str, Any]], which: str) -> list[str]
     disturbed = [r for r in rows if r["kind"] != "nominal" and not (r["kind"] == "push" and not r["pushed"])]
     fell = [r["name"] for r in disturbed if not r["survived"]]
     pushes = [r for r in disturbed if r["kind"] == "push"]
-    strongest = [max(pushes, key=lambda r: abs(r["value"]))["name"]] if pushes else []
-    return nominal + (fell[:1] or strongest)
+    pick = []
+    for direction in push_ladder(rows):
+        at = [r for r in pushes if np.sign(r["value"]) == direction["sign"] and abs(r["value"]) == direction["fell90_n_s"]]
+        if at:
+            pick = [at[0]["name"]]
+            break
+    if not pick and pushes:
+        pick = [max(pushes, key=lambda r: abs(r["value"]))["name"]]
+    return list(dict.fromkeys(nominal + fell[:1] + pick))
+
+
+def push_ladder(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The push ladder per direction (forward first): per rung (|impulse|) the survival and footing % over the phases;
+    the largest impulse survived at each phase (0: none), fell90_n_s (the smallest impulse felling >= 90 % of the
+    phases; 0.0 when the nominal run falls before the push, None when no rung does) and lost_footing90_n_s (the same
+    with a fall or a whole airborne period counted: rows from `run_scenarios` with ``period_s``)."""
+    pushes = [r for r in rows if r["kind"] == "push"]
+    nominal = next((r for r in rows if r["kind"] == "nominal"), None)
+    nominal_fell = nominal is not None and nominal.get("fell_at_s") is not None and all(not r["pushed"] for r in pushes)
+    out = []
+    for sign, name in ((1.0, "forward"), (-1.0, "backward")):
+        mine = [r for r in pushes if np.sign(r["value"]) == sign]
+        if not mine:
+            continue
+        phases = sorted({r.get("phase") or 0.0 for r in mine})
+        rungs = []
+        for value in sorted({abs(r["value"]) for r in mine}):
+            group = [r for r in mine if abs(r["value"]) == value]
+            lost = [r.get("lost_footing", not r["survived"]) for r in group]
+            rungs.append({"impulse_n_s": value, "phases": len(group), "survival_pct": 100.0 * np.mean([r["survived"] for r in group]),
+                          "footing_pct": 100.0 * (1.0 - np.mean(lost)), "simulated": sum(bool(r.get("simulated", True)) and
+                                                                                           bool(r["pushed"]) for r in group)})
+
+        def first(key: str):
+            if nominal_fell:
+                return 0.0
+            return next((g["impulse_n_s"] for g in rungs if g[key] <= 10.0 + 1e-9), None)
+
+        survived = [max([abs(r["value"]) for r in mine if (r.get("phase") or 0.0) == ph and r["survived"]], default=0.0) for ph in phases]
+        out.append({"direction": name, "sign": sign, "phases": phases, "rungs": rungs, "nominal_fell": nominal_fell,
+                    "largest_survived_n_s": survived, "fell90_n_s": first("survival_pct"),
+                    "lost_footing90_n_s": first("footing_pct"), "cap_n_s": rungs[-1]["impulse_n_s"]})
+    return out
 
 
 def recording_name(scenario_name: str) -> str:
@@ -145,12 +223,13 @@ def recording_name(scenario_name: str) -> str:
 
 
 def survival_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Per kind and value: scenarios, survival %, mean distance (m)."""
+    """Per kind and value: scenarios, survival %, mean distance (m) of those simulated (None: none was)."""
     groups: dict[tuple[str, float], list] = {}
     for r in rows:
         groups.setdefault((r["kind"], r["value"]), []).append(r)
     return [{"kind": kind, "value": value, "scenarios": len(g), "survival_pct": 100.0 * np.mean([r["survived"] for r in g]),
-             "mean_distance_m": float(np.mean([r["distance_m"] for r in g]))} for (kind, value), g in groups.items()]
+             "mean_distance_m": float(np.mean(run)) if (run := [r["distance_m"] for r in g if r["distance_m"] is not None])
+             else None} for (kind, value), g in groups.items()]
 
 
 def overall_survival_pct(rows: Sequence[Mapping[str, Any]]) -> float:
