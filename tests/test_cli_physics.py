@@ -125,15 +125,40 @@ def test_runs_from_another_directory(tmp_path, capsys, monkeypatch):
     assert json.loads((tmp_path / "o" / "verdict.json").read_text())["simulated_s"] > 1.0
 
 
-def test_a_controller_with_sensor_inputs_is_refused(tmp_path, capsys):
-    """The physics runs the commands open loop: a controller that reads its foot switches would be judged without them."""
+def test_a_controller_with_sensor_inputs_runs_closed_loop(tmp_path, capsys):
+    """A controller that reads its foot switches hears them from the contact model (cpg.physics.closed_loop)."""
+    from cpg.model.controller import load_controller
+    from cpg.physics import Simulator
+    from cpg.physics.closed_loop import run_closed_loop
+    from cpg.physics.evaluate import settings_from_config
+    from cpg.physics.sensors import SensorSettings
+    from cpg.record import read_mcap
+    from cpg.robot import load_geometry, load_servos
+
     data = yaml.safe_load(HUMAN.read_text())
     neuron = data["network"]["neurons"][0]["name"]
-    data.update(format_version=2, inputs={"sensors": [{"name": "left_foot", "gain": {neuron: 1.0}}]})
+    data.update(format_version=2, inputs={"sensors": [{"name": "left_foot", "pulse": {"edge": "rising", "ticks": 3,
+                                                                                      "amplitude": {neuron: 3000.0}}},
+                                                      {"name": "drive", "gain": {neuron: 0.0}}]})
     path = tmp_path / "closed_loop.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "o"
-    assert main(["physics", str(path), "--out", str(out), "--duration", "2"]) == 1
-    err = capsys.readouterr().err
-    assert "reads sensors (left_foot)" in err and "open loop" in err and len(err.splitlines()) == 1, err
-    assert not out.exists()
+    assert main(["physics", str(path), "--out", str(out), "--duration", "2", "--frequency", "1.5", "--no-video",
+                 "--adc-noise", "1", "--sensor-seed", "4", "--drive", "0.5"]) == 0
+    verdict = json.loads((out / "verdict.json").read_text())
+    assert verdict["loop"] == "closed" and verdict["closed_loop"]["inputs"] == ["left_foot", "drive"]
+    assert verdict["closed_loop"]["adc_noise_counts"] == 1.0 and verdict["closed_loop"]["drive"] == 0.5
+    rec = read_mcap(out / "physics.mcap")
+    assert (rec.scalars["/physics/sensors"].values["drive"] == 0.5).all() and rec.metadata["loop"] == "closed"
+    # the recorded commands are the library's closed loop with the same settings (not the open-loop ticks)
+    cfg = yaml.safe_load(Path("config/config.yaml").read_text())["physics"]
+    sim = Simulator(load_geometry(cfg["geometry"]), load_servos(cfg["servos"], cfg["supply_v"]),
+                    settings_from_config(cfg, pitch="locked"))
+    loop = run_closed_loop(sim, load_controller(path), duration_s=2.0, sensors=SensorSettings(adc_noise_counts=1.0, seed=4),
+                           drive=0.5, fall_hip_height_m=cfg["fall_hip_height_m"], fall_pitch_rad=np.radians(cfg["fall_pitch_deg"]))
+    recorded = rec.scalars["/physics/commands"].values["left_hip"]
+    np.testing.assert_allclose(recorded, loop.commands.joint("left_hip"), atol=1e-6)
+    open_loop = make_instance(load_controller(HUMAN), "reference").run(len(recorded)).commands_deg[:, 0]
+    assert np.abs(recorded - open_loop).max() > 1.0
+    assert main(["physics", str(HUMAN), "--out", str(tmp_path / "o2"), "--duration", "2", "--drive", "1"]) == 2
+    assert "--drive" in capsys.readouterr().err and not (tmp_path / "o2").exists()
