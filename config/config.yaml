@@ -309,16 +309,19 @@ physics:
     playback: {table: results/human/playback_table.csv}
     knee_fault: {joint: right_knee, commanded_deg: 120.0, reached_deg: 140.0, duration_s: 20.0}
   # the disturbance scenario set (cpg/physics/disturbance.py), run open loop on every gait as the baseline.
-  # A scenario lasts push_after_s + (push_strides + 1) periods + after_push_s. Default (short, ~45 s of
-  # CPU for all gaits): 3 push magnitudes in the first stride; config/presets/physics_full.yaml sweeps
-  # magnitudes up to where every gait falls, in a seeded one of 3 strides.
+  # A scenario lasts push_after_s + (push_strides + 1) periods + after_push_s. Default: the push ladder
+  # in the first stride (~120 s of CPU for all gaits with the driver; pitch free costs nothing: it falls before the push);
+  # config/presets/physics_full.yaml: finer magnitudes in a seeded one of 3 strides.
   disturbance:
     seed: 21
     push_after_s: 1.0        # pushes start after this much of the run ...
     push_strides: 1          # ... in one of this many strides (seeded) ...
     push_phases: 8           # ... at this many phases of the period
     push_duration_s: 0.02
-    push_n_s: [0.02, 0.1, -0.1]
+    # a ladder doubling from 0.02 N s, both directions, to the cap 0.64 N s: a hand shoving at <= 2 m/s moves the
+    # hips at most at its own speed, 2 m/s x 0.28 kg (robot 0.212 kg + the pole's inertia at the hips, 0.2 / 3 kg)
+    # = 0.56 N s (docs/physics.md); a rung above one that fells every phase is not run
+    push_n_s: [0.02, 0.04, 0.08, 0.16, 0.32, 0.64, -0.02, -0.04, -0.08, -0.16, -0.32, -0.64]
     after_push_s: 1.0
     slopes_deg: [5.0, -5.0]
     frictions: [0.3, 1.0]

@@ -64,6 +64,24 @@ def disturbance_rows(disturbances: Sequence[Mapping[str, Any]]) -> list[dict[str
     return rows
 
 
+def ladder_rows(disturbances: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The push ladder (results/physics/push_ladder.csv): per gait, reading and direction, fell90, the footing
+    equivalent, the cap and the largest impulse survived at each phase (`cpg.physics.disturbance.push_ladder`)."""
+    rows = []
+    for d in disturbances:
+        for lad in d.get("ladder", []):
+            row = {"gait": gait_label(d["gait"]), "pitch": d["pitch"], "direction": lad["direction"],
+                   "nominal falls": _yes(lad["nominal_fell"]),
+                   "fell90 (N s)": lad["fell90_n_s"] if lad["fell90_n_s"] is not None else f"> {lad['cap_n_s']:g}",
+                   "lost footing 90 (N s)": lad["lost_footing90_n_s"] if lad["lost_footing90_n_s"] is not None
+                   else f"> {lad['cap_n_s']:g}",
+                   "cap (N s)": lad["cap_n_s"], "runs": sum(g["simulated"] for g in lad["rungs"])}
+            for phase, value in zip(lad["phases"], lad["largest_survived_n_s"]):
+                row[f"largest survived at phase {phase:.3f} (N s)"] = value
+            rows.append(row)
+    return rows
+
+
 def glued_rows(summaries: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     rows = []
     for s in summaries:

@@ -120,3 +120,28 @@ def plot_search(history: Mapping[str, np.ndarray], label: str, path) -> None:
     ax.set(xlabel="generation", ylabel="objective (speed, penalised) m/s", title=f"physics GA: {label}")
     fig.tight_layout()
     _save(fig, path)
+
+
+def plot_push_ladder(ladders: Mapping[str, Mapping], path) -> None:
+    """Survival % against the push impulse (log axis), one panel per reading, one line per gait and direction.
+
+    ``ladders``: label -> {"pitch": ..., "ladder": `cpg.physics.disturbance.push_ladder` rows}."""
+    readings = sorted({v["pitch"] for v in ladders.values()})
+    fig, axes = plt.subplots(1, max(len(readings), 1), figsize=(5.5 * max(len(readings), 1), 3.8), squeeze=False, sharey=True)
+    for ax, pitch in zip(axes[0], readings):
+        for label, v in ladders.items():
+            if v["pitch"] != pitch:
+                continue
+            for direction in v["ladder"]:
+                x = [g["impulse_n_s"] for g in direction["rungs"]]
+                y = [g["survival_pct"] for g in direction["rungs"]]
+                ax.plot(x, y, "o-" if direction["sign"] > 0 else "s--", ms=3, label=f"{label} {direction['direction']}")
+        ax.set_xscale("log")
+        ax.set_xlabel("push impulse at the hip (N s)")
+        ax.set_title(f"pitch {pitch}")
+        ax.set_ylim(-5, 105)
+        ax.axhline(10, color="grey", lw=0.5)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("survival over the phases (%)")
+    axes[0][-1].legend(fontsize=6, ncol=2)
+    _save(fig, path)

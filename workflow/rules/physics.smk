@@ -166,6 +166,8 @@ rule physics:
         section=f"{PHYS}/section.html",
         verdict=f"{PHYS}/verdict.csv",
         disturbance=f"{PHYS}/disturbance.csv",
+        ladder=f"{PHYS}/push_ladder.csv",
+        ladder_figure=f"{PHYS}/fig_push_ladder.png",
     log:
         "logs/physics/section.log",
     benchmark:

@@ -5,8 +5,8 @@ import time
 from pathlib import Path
 
 from cpg.physics import Commands, Simulator
-from cpg.physics.disturbance import (recording_name, recording_sample, robot_mass_kg, run_scenarios, scenario_duration_s,
-                                    scenario_set, survival_table)
+from cpg.physics.disturbance import (push_ladder, recording_name, recording_sample, robot_mass_kg, run_scenarios,
+                                    scenario_duration_s, scenario_set, survival_table)
 from cpg.physics.evaluate import (evaluate_commands, gait_label, json_ready, run_duration_s, settings_from_config,
                                   sim_torque_per_tick, summary)
 from cpg.physics.gaits import load_gait
@@ -58,7 +58,7 @@ short = Commands(commands.angles_deg[: int(round(scenario_duration_s(dist_cfg, f
 scenarios = scenario_set(dist_cfg, f, commands.t0_s, robot_mass_kg(sim))
 simulated = {}
 rows = run_scenarios(geo, servos, settings, short, scenarios, settle_s=cfg["settle_s"],
-                     fall_hip_height_m=cfg["fall_hip_height_m"], fall_pitch_rad=float(np.radians(cfg["fall_pitch_deg"])),
+                     fall_hip_height_m=cfg["fall_hip_height_m"], fall_pitch_rad=float(np.radians(cfg["fall_pitch_deg"])), period_s=1 / f,
                      progress=lambda k, n, row: log(f"scenario {k}/{n}: {row['name']}: survived {row['survived']}, "
                                                     f"{row['distance_m']:.3f} m"),
                      on_run=lambda sc, traj, row: simulated.__setitem__(sc.name, traj))
@@ -74,4 +74,5 @@ for name in recording_sample(rows, dist_cfg["record"]):
     log(f"recorded scenario {name!r} -> {stem}.mcap/.rrd")
 simulated.clear()
 Path(smk.output.disturbance).write_text(json.dumps(json_ready(
-    {"gait": gait, "pitch": pitch, "frequency_hz": f, "rows": rows, "table": survival_table(rows)}), indent=1))
+    {"gait": gait, "pitch": pitch, "frequency_hz": f, "rows": rows, "table": survival_table(rows), "ladder": push_ladder(rows)}),
+    indent=1))

@@ -6,9 +6,10 @@ from pathlib import Path
 import pandas as pd
 
 from cpg.physics.evaluate import gait_label
-from cpg.physics.report import (comparison_rows, disturbance_rows, glued_rows, search_rows, torque_difference_rows,
+from cpg.physics.report import (comparison_rows, disturbance_rows, glued_rows, ladder_rows, search_rows, torque_difference_rows,
                                 verdict_rows, what_to_change)
 from cpg.pipeline import setup
+from cpg.plots.physics import plot_push_ladder
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
 
 smk = snakemake  # noqa: F821
@@ -23,6 +24,10 @@ verdict = pd.DataFrame(verdict_rows(summaries))
 verdict.to_csv(smk.output.verdict, index=False)
 baseline = pd.DataFrame(disturbance_rows(disturbances))
 baseline.to_csv(smk.output.disturbance, index=False)
+ladder = pd.DataFrame(ladder_rows(disturbances))
+ladder.to_csv(smk.output.ladder, index=False)
+plot_push_ladder({f"{gait_label(d['gait'])}, {d['pitch']}": {"pitch": d["pitch"], "ladder": d["ladder"]} for d in disturbances},
+                 smk.output.ladder_figure)
 m, v, d = cfg["model"], cfg["verdict"], cfg["disturbance"]
 first = summaries[0]["pitch"] if summaries else "locked"
 parts = [
@@ -46,6 +51,10 @@ parts = [
     html_table(baseline, caption=f"Disturbance baseline, open loop (scenarios of {d['push_after_s']:g} s + "
                                  f"{d['push_strides'] + 1} periods + {d['after_push_s']:g} s, pushes at {d['push_phases']} "
                                  f"phases; cpg/physics/disturbance.py): survival %"),
+    html_table(ladder, caption="Push ladder, open loop: per gait, reading and direction the smallest impulse felling >= 90 % of "
+                               "the phases (fell90; '> cap': none up to the cap), the same counting a whole airborne period "
+                               "as lost footing, and the largest impulse survived at each phase"),
+    figure(smk.output.ladder_figure, "Push ladder: survival over the 8 phases against the impulse, per gait and direction"),
     html_table(sensitivity, caption=f"Sensitivity: each assumed parameter at {', '.join(f'{x:g}' for x in cfg['sensitivity']['factors'])}x "
                                     f"({gait_label(cfg['sensitivity']['gait'])}, pitch {cfg['sensitivity']['pitch']}, "
                                     f"{cfg['sensitivity']['duration_s']:g} s runs: too short for the stride count)"),
