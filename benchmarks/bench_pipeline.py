@@ -6,10 +6,15 @@
    the same outputs (every file the old workflow made, its report aside) from clean, in this
    run, each with an empty numba cache. Reported: both wall times and their ratio against
    the issue's goal (75 s from 132 s).
-2. Full pipeline: the workflow is copied into a scratch directory and `snakemake --cores 2` runs
-   it from nothing (numba's on-disk cache of the kernel stays warm, as after `make install`).
-   Reported: wall time, the sum of every job's own time (Snakemake benchmark files) and their
-   ratio (how well the 2 cores are used), and the slowest jobs.
+2. Full pipeline, before and after: the workflow of a commit (`--after`, default HEAD) and, with
+   `--before COMMIT`, of an earlier one, each extracted from git with its own library (`git archive`,
+   so nobody's uncommitted edits count) and run by `snakemake --cores 2` from nothing with an empty
+   numba cache (a fresh clone's first `make pipeline`), one after the other in this run.
+   Reported per run: wall time, CPU time of the whole process tree (user + sys, robust to a shared
+   machine), the sum of every job's own time (Snakemake benchmark files), cores kept busy (sum / wall),
+   the critical path (the longest chain of jobs through the DAG read from Snakemake's log, weighted by
+   the jobs' benchmark times: the wall time no number of cores can beat) and the time per rule, as a
+   before / after table. Without `--before`, "before" is the previous run's numbers in pipeline.json.
 3. Statistics preset: the preset's per-seed jobs for a sample of its seeds (default 10 stage
    seeds and 3 human seeds per joint; all 100 with --all-seeds), timed per job. Reported: time
    per seed (median, max), and the preset's whole seed work extrapolated to 100 seeds on 2 cores.
@@ -24,6 +29,8 @@ import argparse
 import json
 import os
 import platform
+import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -58,16 +65,24 @@ def scratch_copy(path: Path) -> Path:
 
 def snakemake(workdir: Path, *args: str, library: Path = ROOT, numba_cache: Path | None = None) -> float:
     """Run Snakemake in workdir with the library in `library` (this checkout); its wall time in seconds."""
+    return snakemake_run(workdir, *args, library=library, numba_cache=numba_cache)["wall_s"]
+
+
+def snakemake_run(workdir: Path, *args: str, library: Path = ROOT, numba_cache: Path | None = None) -> dict:
+    """Run Snakemake in workdir: wall time, CPU time of the process tree (user + sys) and the run's log."""
     env = dict(os.environ, PYTHONPATH=str(library))
     if numba_cache is not None:
         env["NUMBA_CACHE_DIR"] = str(numba_cache)
+    cpu_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", str(CORES), *args], cwd=workdir, env=env,
                           capture_output=True, text=True)
     wall = time.perf_counter() - start
+    cpu_after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         sys.exit(f"snakemake {' '.join(args)} failed in {workdir}:\n{proc.stderr[-3000:]}")
-    return wall
+    cpu = (cpu_after.ru_utime - cpu_before.ru_utime) + (cpu_after.ru_stime - cpu_before.ru_stime)
+    return {"wall_s": wall, "cpu_s": cpu, "log": proc.stderr + proc.stdout}
 
 
 def job_times(workdir: Path) -> pd.DataFrame:
@@ -132,17 +147,106 @@ def issue_comparison_lines(cmp: dict) -> list[str]:
     ]
 
 
-def full_pipeline(tmp: Path) -> dict:
-    work = scratch_copy(tmp / "full")
+_JOB_HEAD = re.compile(r"^(?:local)?rule (\w+):$")
+_JOB_FIELD = re.compile(r"^\s+(input|output|log|jobid|benchmark|wildcards): (.*)$")
+
+
+def jobs_from_log(text: str) -> dict[int, dict]:
+    """jobid -> {rule, inputs, outputs, benchmark, wildcards} from Snakemake's run log (one block per job started)."""
+    jobs, current = {}, None
+    for line in text.splitlines():
+        head = _JOB_HEAD.match(line)
+        if head:
+            current = {"rule": head.group(1), "input": "", "output": "", "benchmark": "", "wildcards": ""}
+            continue
+        field = _JOB_FIELD.match(line) if current is not None else None
+        if field:
+            current[field.group(1)] = field.group(2).strip()
+            if field.group(1) == "jobid":
+                jobs[int(field.group(2))] = current
+        elif current is not None and not line.startswith(" "):
+            current = None
+    split = lambda s: [p.strip() for p in s.split(",") if p.strip()]  # noqa: E731
+    return {jid: {"rule": j["rule"], "inputs": split(j["input"]), "outputs": split(j["output"]),
+                  "benchmark": j["benchmark"], "wildcards": j["wildcards"]} for jid, j in jobs.items()}
+
+
+def job_edges(jobs: dict[int, dict]) -> dict[int, set[int]]:
+    """jobid -> the jobids whose outputs it reads (an input equal to, or inside, another job's output)."""
+    producer = {out.rstrip("/"): jid for jid, j in jobs.items() for out in j["outputs"]}
+    deps = {}
+    for jid, j in jobs.items():
+        found = set()
+        for path in j["inputs"]:
+            p = path.rstrip("/")
+            while p:
+                if p in producer and producer[p] != jid:
+                    found.add(producer[p])
+                    break
+                p = p.rpartition("/")[0]
+        deps[jid] = found
+    return deps
+
+
+def critical_path(jobs: dict[int, dict], seconds: dict[int, float]) -> tuple[float, list[int]]:
+    """The longest chain of jobs through the DAG, weighted by each job's time (0 without a benchmark): (s, jobids)."""
+    deps = job_edges(jobs)
+    best: dict[int, tuple[float, list[int]]] = {}
+
+    def longest(jid: int) -> tuple[float, list[int]]:
+        if jid not in best:
+            before = max((longest(d) for d in deps[jid]), key=_weight, default=(0.0, []))
+            best[jid] = (before[0] + seconds.get(jid, 0.0), before[1] + [jid])
+        return best[jid]
+
+    return max((longest(j) for j in jobs), key=_weight, default=(0.0, []))
+
+
+def _weight(chain: tuple[float, list[int]]) -> tuple[float, int]:
+    return chain[0], len(chain[1])  # on equal times the chain through more jobs (to the final target)
+
+
+def workflow_tree(commit: str, path: Path) -> Path:
+    """The repository at `commit` (workflow, config, data and library) extracted into path."""
+    path.mkdir(parents=True)
+    archive = subprocess.run(["git", "archive", commit], cwd=ROOT, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(path)], input=archive, check=True)
+    return path
+
+
+def commit_id(commit: str) -> str:
+    return subprocess.run(["git", "rev-parse", "--short", commit], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.strip()
+
+
+def pipeline_numbers(work: Path, log: str) -> dict:
+    """Jobs, per-rule times and the critical path of a finished run in work, from its log and benchmark files."""
+    jobs = jobs_from_log(log)
+    seconds = {jid: float(pd.read_csv(work / j["benchmark"], sep="\t")["s"].iloc[-1])
+               for jid, j in jobs.items() if j["benchmark"] and (work / j["benchmark"]).exists()}
+    per_rule: dict[str, dict] = {}
+    for jid, j in jobs.items():
+        r = per_rule.setdefault(j["rule"], {"jobs": 0, "sum_s": 0.0, "max_s": 0.0})
+        r["jobs"] += 1
+        r["sum_s"] += seconds.get(jid, 0.0)
+        r["max_s"] = max(r["max_s"], seconds.get(jid, 0.0))
+    per_rule = {k: {"jobs": v["jobs"], "sum_s": round(v["sum_s"], 1), "max_s": round(v["max_s"], 1)}
+                for k, v in sorted(per_rule.items(), key=lambda kv: -kv[1]["sum_s"])}
+    path_s, path = critical_path(jobs, seconds)
+    return {"jobs": len(jobs), "job_seconds_sum": round(sum(seconds.values()), 1), "per_rule": per_rule,
+            "critical_path": {"s": round(path_s, 1), "jobs": [
+                {"rule": jobs[j]["rule"], "wildcards": jobs[j]["wildcards"], "s": round(seconds.get(j, 0.0), 1)}
+                for j in path]}}
+
+
+def full_pipeline(tmp: Path, commit: str, label: str) -> dict:
+    work = workflow_tree(commit, tmp / label)
     load_before = load()
-    wall = snakemake(work)
-    jobs = job_times(work)
-    by_rule = jobs.groupby("rule")["s"].agg(["count", "sum", "max"]).sort_values("sum", ascending=False)
-    return {"load_before": load_before, "wall_s": round(wall, 1), "jobs": int(len(jobs)),
-            "job_seconds_sum": round(float(jobs["s"].sum()), 1),
-            "cores_used": round(float(jobs["s"].sum()) / wall, 2),
-            "slowest_rules": [{"rule": r, "jobs": int(v["count"]), "sum_s": round(float(v["sum"]), 1),
-                               "max_s": round(float(v["max"]), 1)} for r, v in by_rule.head(8).iterrows()]}
+    run = snakemake_run(work, library=work, numba_cache=tmp / f"numba-{label}")
+    numbers = pipeline_numbers(work, run["log"])
+    return {"commit": commit_id(commit), "load_before": load_before, "load_after": load(), "wall_s": round(run["wall_s"], 1),
+            "cpu_s": round(run["cpu_s"], 1), **numbers,
+            "cores_used": round(numbers["job_seconds_sum"] / run["wall_s"], 2)}
 
 
 def preset_seeds(tmp: Path, stage_seeds: int, human_seeds: int) -> dict:
@@ -175,18 +279,39 @@ def preset_seeds(tmp: Path, stage_seeds: int, human_seeds: int) -> dict:
     return out
 
 
-def full_pipeline_lines(full: dict) -> list[str]:
-    return [
+def full_pipeline_lines(full: dict, before: dict | None) -> list[str]:
+    runs = [("before", before), ("after", full)] if before else [("after", full)]
+    value = lambda run, key, unit="": f"{run[key]}{unit}" if run.get(key) is not None else "not measured"  # noqa: E731
+    lines = [
         "## Default pipeline from clean", "",
-        "| quantity | value |", "| --- | --- |",
-        f"| load average before | {full['load_before']} |",
-        f"| wall time | {full['wall_s']} s |",
-        f"| jobs | {full['jobs']} |",
-        f"| sum of job times | {full['job_seconds_sum']} s |",
-        f"| cores kept busy (sum / wall) | {full['cores_used']} of {CORES} |", "",
-        "| slowest stages (benchmark folder; total job time) | jobs | total s | longest job s |", "| --- | --- | --- | --- |",
-        *[f"| {r['rule']} | {r['jobs']} | {r['sum_s']} | {r['max_s']} |" for r in full["slowest_rules"]], "",
+        "| quantity | " + " | ".join(f"{name} ({run.get('commit', run.get('date', ''))})" for name, run in runs) + " |",
+        "| --- |" + " --- |" * len(runs),
+        *[f"| {title} | " + " | ".join(value(run, key, unit) for _, run in runs) + " |" for title, key, unit in (
+            ("load average before", "load_before", ""), ("wall time", "wall_s", " s"), ("CPU time (user + sys)", "cpu_s", " s"),
+            ("jobs", "jobs", ""), ("sum of job times", "job_seconds_sum", " s"), ("critical path", None, ""),
+            ("cores kept busy (sum / wall)", "cores_used", f" of {CORES}"))],
+        "",
     ]
+    lines = [ln if not ln.startswith("| critical path |") else
+             "| critical path (longest chain, job times) | " + " | ".join(
+                 f"{run['critical_path']['s']} s" if run.get("critical_path") else "not measured" for _, run in runs) + " |"
+             for ln in lines]
+    if full.get("critical_path"):
+        chain = " -> ".join(f"{j['rule']}{'[' + j['wildcards'] + ']' if j['wildcards'] else ''} {j['s']} s"
+                            for j in full["critical_path"]["jobs"] if j["s"] > 0)
+        lines += [f"Critical path after: {chain}.", ""]
+    rules = full.get("per_rule") or {r["rule"]: r for r in full.get("slowest_rules", [])}
+    old = (before or {}).get("per_rule") or {r["rule"]: r for r in (before or {}).get("slowest_rules", [])}
+    names = sorted(set(rules) | set(old), key=lambda r: -max(rules.get(r, {}).get("sum_s", 0), old.get(r, {}).get("sum_s", 0)))
+    cell = lambda r, k: "" if r is None else f"{r[k]}"  # noqa: E731
+    lines += ["| rule | jobs before | s before | jobs after | s after | longest job after s | after / before |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name in names:
+        a, b = rules.get(name), old.get(name)
+        ratio = f"{a['sum_s'] / b['sum_s']:.2f}" if a and b and b["sum_s"] > 0 else ""
+        lines.append(f"| {name} | {cell(b, 'jobs')} | {cell(b, 'sum_s')} | {cell(a, 'jobs')} | {cell(a, 'sum_s')} | "
+                     f"{cell(a, 'max_s')} | {ratio} |")
+    return lines + [""]
 
 
 def write_markdown(result: dict, path: Path) -> None:
@@ -199,7 +324,7 @@ def write_markdown(result: dict, path: Path) -> None:
     if result.get("issue_comparison"):
         lines += issue_comparison_lines(result["issue_comparison"])
     if full:
-        lines += full_pipeline_lines(full)
+        lines += full_pipeline_lines(full, result.get("full_pipeline_before"))
     else:
         lines += ["## Default pipeline from clean", "", "Not measured in this run (`--skip-full`).", ""]
     lines += [
@@ -222,6 +347,8 @@ def main() -> int:
     parser.add_argument("--human-seeds", type=int, default=3, help="human seeds per joint to time (default 3)")
     parser.add_argument("--all-seeds", action="store_true", help="time all 100 seeds of each kind (hours)")
     parser.add_argument("--skip-full", action="store_true", help="not the full pipeline (the last run's numbers stay)")
+    parser.add_argument("--after", default="HEAD", help="commit whose default pipeline is measured (default HEAD)")
+    parser.add_argument("--before", help="an earlier commit measured in the same run (default: the last run's numbers)")
     parser.add_argument("--skip-issue", action="store_true", help="not issue 14's comparison (the last run's numbers stay)")
     parser.add_argument("--skip-preset", action="store_true", help="not the preset's seeds (the last run's numbers stay)")
     args = parser.parse_args()
@@ -233,7 +360,13 @@ def main() -> int:
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     with tempfile.TemporaryDirectory(prefix="bench-pipeline-") as tmp:
         result["issue_comparison"] = previous.get("issue_comparison") if args.skip_issue else issue_comparison(Path(tmp))
-        result["full_pipeline"] = previous.get("full_pipeline") if args.skip_full else full_pipeline(Path(tmp))
+        if args.skip_full:
+            result["full_pipeline"] = previous.get("full_pipeline")
+            result["full_pipeline_before"] = previous.get("full_pipeline_before")
+        else:
+            result["full_pipeline_before"] = (full_pipeline(Path(tmp), args.before, "before") if args.before
+                                              else {"date": previous.get("date"), **previous.get("full_pipeline", {})})
+            result["full_pipeline"] = full_pipeline(Path(tmp), args.after, "after")
         result["statistics_preset"] = (previous.get("statistics_preset") if args.skip_preset
                                        else preset_seeds(Path(tmp), args.stage_seeds, args.human_seeds))
     (OUT / "pipeline.json").write_text(json.dumps(result, indent=1) + "\n")
