@@ -79,11 +79,12 @@ def _table(tmp_path) -> Path:
 
 def test_v2_samples_carry_the_plants_switches_and_v1_robots_still_run(sim, tmp_path):
     """Protocol v2: each SAMPLE's switch byte is what the plant gave the firmware in that tick, and the
-    recording has them (/hardware/switches). A robot that speaks only v1 (its SAMPLE has no switch byte)
-    still runs a whole session with this host: the host greets it again in v1; its switches are -1."""
+    recording has them (/hardware/switches). A robot that speaks only v2 (before SET_DRIVE and LOAD_PARAMS)
+    or only v1 (its SAMPLE has no switch byte) still runs a whole session with this host: the host greets
+    it again in its version; a v1 robot's switches are -1."""
     from cpg.record import read_mcap
 
-    for version in (None, 1):
+    for version in (None, 2, 1):
         out = tmp_path / f"run_v{version or p.PROTOCOL_VERSION}"
         plant = PhysicsPlant(sim, SensorSettings(adc_noise_counts=0.0))
         with VirtualRobot("host", plant="physics", physics_plant=plant, announce_version=version) as robot:
@@ -99,7 +100,7 @@ def test_v2_samples_carry_the_plants_switches_and_v1_robots_still_run(sim, tmp_p
         if version == 1:
             assert agreed == 1 and np.all(s["switches"] == -1) and "/hardware/switches" not in rec.scalars
             continue
-        assert agreed == p.PROTOCOL_VERSION == 2
+        assert agreed == (version or p.PROTOCOL_VERSION) and p.PROTOCOL_VERSION == 3
         adc = np.stack([s[f"adc_{j}"] for j in p.JOINTS], axis=1)
         offset = [o for o in range(-3, 4) if np.array_equal(adc, log["adc"][ticks - o])]
         assert len(offset) == 1

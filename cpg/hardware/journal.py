@@ -28,7 +28,8 @@ SAMPLE_COLUMNS_V1 = SAMPLE_COLUMNS[:-1]
 NO_SWITCHES = -1  # the sample carried no switch bits (protocol v1)
 EVENT_COLUMNS = ["host_time_s", "tick", "kind", "count", "detail"]
 #: event kinds; a "gap" row says `count` samples before `tick` never arrived
-EVENT_KINDS = ("start", "gap", "duplicate", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end")
+EVENT_KINDS = ("start", "gap", "duplicate", "reset", "watchdog", "robot_error", "stop", "stop_unconfirmed", "end",
+               "retune", "params_applied", "fault")
 
 
 class Journal:

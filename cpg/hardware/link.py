@@ -97,6 +97,8 @@ class Link:
             elif isinstance(msg, p.Boot):
                 self._rx_seq = 0
                 self.events.put((now, msg))
+            elif isinstance(msg, p.ParamsApplied):
+                self.events.put((now, msg))
             elif isinstance(msg, p.Error) and msg.offending_type == 0:
                 self.events.put((now, msg))  # watchdog, or a frame the robot could not read
             else:

@@ -1,4 +1,4 @@
-"""The RedBot serial link, protocol version 1 (docs/protocol.md): frames, messages, angles.
+"""The RedBot serial link, protocol version 3 (versions 1 and 2 still spoken; docs/protocol.md): frames, messages, angles.
 
 A frame on the wire is ``COBS(type u8, seq u8, body, crc16 LE) 0x00``; the CRC is
 CRC-16/CCITT-FALSE over type, seq and body. Every number here mirrors
@@ -16,7 +16,7 @@ from cobs import cobs as _cobs
 from cpg.robot.servos import (ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG, NEUTRAL_DEG, PULSE_CENTRE_US, PULSE_MAX_US,  # noqa: F401
                               PULSE_MIN_US, PULSE_US_PER_DEG, adc_to_deg)
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3  # v3: SET_DRIVE, LOAD_PARAMS, PARAMS_APPLIED (re-tuning while running)
 PROTOCOL_MIN_VERSION = 1  # the oldest version this host still speaks (v1: SAMPLE without switches)
 #: switch bits of a v2 SAMPLE (bit k = SWITCHES[k] closed): table03's foot and shin switches
 SWITCHES = ("left_foot", "right_foot", "left_shin", "right_shin")
@@ -26,11 +26,12 @@ TICK_US = 20000
 WATCHDOG_TICKS = 25
 
 # message types
-HELLO, HEARTBEAT, SET_PARAM, TABLE_BEGIN, TABLE_CHUNK, START, STOP, STREAM = range(0x01, 0x09)
-ACK, HELLO_REPLY, SAMPLE, ERROR, BOOT = range(0x80, 0x85)
+HELLO, HEARTBEAT, SET_PARAM, TABLE_BEGIN, TABLE_CHUNK, START, STOP, STREAM, SET_DRIVE, LOAD_PARAMS = range(0x01, 0x0B)
+ACK, HELLO_REPLY, SAMPLE, ERROR, BOOT, PARAMS_APPLIED = range(0x80, 0x86)
 MESSAGE_NAMES = {HELLO: "HELLO", HEARTBEAT: "HEARTBEAT", SET_PARAM: "SET_PARAM", TABLE_BEGIN: "TABLE_BEGIN",
                  TABLE_CHUNK: "TABLE_CHUNK", START: "START", STOP: "STOP", STREAM: "STREAM", ACK: "ACK",
-                 HELLO_REPLY: "HELLO_REPLY", SAMPLE: "SAMPLE", ERROR: "ERROR", BOOT: "BOOT"}
+                 HELLO_REPLY: "HELLO_REPLY", SAMPLE: "SAMPLE", ERROR: "ERROR", BOOT: "BOOT", SET_DRIVE: "SET_DRIVE",
+                 LOAD_PARAMS: "LOAD_PARAMS", PARAMS_APPLIED: "PARAMS_APPLIED"}
 
 STATE_IDLE, STATE_TABLE, STATE_CPG = 0, 1, 2
 STATE_NAMES = {STATE_IDLE: "idle", STATE_TABLE: "table", STATE_CPG: "cpg"}
@@ -44,7 +45,11 @@ ERROR_NAMES = {
     5: "COBS error", 6: "CRC error", 7: "watchdog: no host frame for 0.5 s, legs straightened",
     8: "protocol version mismatch", 9: "bad parameter", 10: "mode not available", 11: "frame too long",
     12: "busy (robot is running)", 13: "no version handshake yet",
+    14: "unknown parameter set (the firmware holds another set there)",
 }
+ERR_UNKNOWN_TYPE, ERR_BAD_LENGTH, ERR_BAD_PARAM, ERR_BAD_MODE, ERR_UNKNOWN_SET = 1, 2, 9, 10, 14
+#: SET_DRIVE's range: |drive| <= DRIVE_MAX (Q16.16 on the wire)
+DRIVE_MAX = 1000.0
 ERR_COBS, ERR_CRC, ERR_WATCHDOG, ERR_VERSION = 5, 6, 7, 8
 
 PARAM_WATCHDOG_TICKS = 0x01
@@ -221,6 +226,15 @@ class Boot:
     version: int
 
 
+@dataclass(frozen=True)
+class ParamsApplied:
+    """v3: the firmware switched to parameter set `slot` at a period boundary; it commands from `run_tick` on."""
+
+    slot: int
+    run_tick: int
+    tick: int
+
+
 _SAMPLE = struct.Struct("<IIBBHH" + "HHh" * 4 + "QB")  # v1; v2 appends u8 switches
 
 
@@ -247,6 +261,8 @@ def parse(msg_type: int, body: bytes):
             return Error(*struct.unpack("<BBBH", body))
         if msg_type == BOOT:
             return Boot(*struct.unpack("<H", body))
+        if msg_type == PARAMS_APPLIED:
+            return ParamsApplied(*struct.unpack("<BII", body))
     except struct.error as exc:
         raise FrameError(f"{MESSAGE_NAMES.get(msg_type, msg_type)}: {exc}") from None
     raise FrameError(f"unknown message type 0x{msg_type:02x}")
@@ -282,3 +298,18 @@ def start_body(mode: int) -> bytes:
 
 def stream_body(on: bool, decimation: int = 1) -> bytes:
     return bytes([1 if on else 0, decimation])
+
+
+def set_drive_body(drive: float) -> bytes:
+    """SET_DRIVE (v3): the drive input's level, Q16.16 (the firmware refuses |drive| > DRIVE_MAX: ERROR 9)."""
+    return struct.pack("<i", drive_q16(drive))
+
+
+def drive_q16(drive: float) -> int:
+    """The drive level on the wire (Q16.16, rounded); the chip's level is this / 65536 exactly."""
+    return int(round(float(drive) * 65536))
+
+
+def load_params_body(slot: int, set_id: int) -> bytes:
+    """LOAD_PARAMS (v3): switch to parameter set `slot` (whose identity must be `set_id`) at the next period boundary."""
+    return struct.pack("<BI", slot, set_id & 0xFFFFFFFF)

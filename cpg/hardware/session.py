@@ -129,10 +129,7 @@ class RunOutcome:
 
 
 def _write_plan(plan: Plan, out_dir: Path, n_ticks: int) -> None:
-    ticks = np.arange(n_ticks)
-    planned = plan.planned_deg(ticks)
-    pd.DataFrame({"run_tick": ticks, **{f"{j}_deg": planned[:, k] for k, j in enumerate(p.JOINTS)}}).to_csv(
-        out_dir / PLAN_CSV, index=False, float_format="%.6f")
+    plan.write_csv(out_dir / PLAN_CSV, n_ticks)  # the columns of `cpg angles`' angles.csv
 
 
 def plan_sha256(source: str) -> str:
@@ -153,6 +150,49 @@ def run_status(events: list[dict[str, str]]) -> tuple[bool, str]:
     if errors:
         ended += f" ({errors[-1]})"
     return ended == "duration", ended
+
+
+@dataclass(frozen=True)
+class RetuneStep:
+    """One on-line re-tuning command (protocol v3): at `at_s` seconds after START (0: before START) set the
+    drive input (`kind` "drive", `value` its level) or switch to parameter set `value` (`kind` "params")."""
+
+    at_s: float
+    kind: str
+    value: float
+
+
+def parse_retune(text: str, n_sets: int) -> list[RetuneStep]:
+    """``T:drive=X`` and ``T:params=K`` items, comma-separated, T in seconds since START (docs/hardware.md)."""
+    steps = []
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        try:
+            at, what = item.split(":", 1)
+            kind, value = what.split("=", 1)
+            step = RetuneStep(float(at), kind.strip(), float(value))
+        except ValueError:
+            raise UserError(f"--retune: {item!r} is not T:drive=X or T:params=K") from None
+        if not (np.isfinite(step.at_s) and step.at_s >= 0 and np.isfinite(step.value)):
+            raise UserError(f"--retune: {item!r}: T must be a finite time >= 0 s and the value finite")
+        if step.kind == "drive" and abs(step.value) > p.DRIVE_MAX:
+            raise UserError(f"--retune: {item!r}: the drive must lie within +-{p.DRIVE_MAX:g}")
+        if step.kind == "params" and not (step.value == int(step.value) and 0 <= step.value < n_sets):
+            raise UserError(f"--retune: {item!r}: parameter sets are 0 .. {n_sets - 1} (0: the plan's controller)")
+        if step.kind not in ("drive", "params"):
+            raise UserError(f"--retune: {item!r}: the kind is drive or params, not {step.kind!r}")
+        steps.append(step)
+    return sorted(steps, key=lambda s: s.at_s)
+
+
+def send_retune(link: Link, journal: Journal, step: RetuneStep, set_ids: list[int], now: float) -> None:
+    """Send one re-tuning command and journal it (kind retune: count = the set, or the drive in Q16.16)."""
+    if step.kind == "drive":
+        ack = link.command(p.SET_DRIVE, p.set_drive_body(step.value))
+        journal.event(now, ack.tick, "retune", p.drive_q16(step.value), f"drive {step.value:g}")
+    else:
+        k = int(step.value)
+        ack = link.command(p.LOAD_PARAMS, p.load_params_body(k, set_ids[k]))
+        journal.event(now, ack.tick, "retune", k, f"parameter set {k} requested")
 
 
 def upload(link: Link, plan: Plan, calibration: dict | None) -> p.HelloReply:
@@ -191,12 +231,15 @@ def run_session(
     on_tick: Callable[[float], None] | None = None,
     record: bool = True,
     metadata_extra: dict | None = None,
+    retune: list[RetuneStep] | None = None,
+    set_ids: list[int] | None = None,
 ) -> RunOutcome:
     """Run `plan` for `duration_s` and record it in `out_dir`; returns how it went.
 
     ``stall=(at_s, for_s)`` makes the host stop sending heartbeats for a while (fault
     injection: the robot's watchdog must stop it). ``on_tick(t)`` is called each heartbeat
-    (tests use it to inject faults at a given time).
+    (tests use it to inject faults at a given time). ``retune``: SET_DRIVE / LOAD_PARAMS commands at given
+    times (`parse_retune`; LOAD_PARAMS of set k sends ``set_ids[k]``); they need a protocol v3 robot.
     """
     if not duration_s > 0:
         raise UserError(f"--duration must be > 0 s, got {duration_s!r}")
@@ -218,9 +261,14 @@ def run_session(
             "neurons": plan.neuron_names, "calibration": calibration, **(metadata_extra or {}),
         }
         (out / RUN_JSON).write_text(json.dumps(info, indent=1))
+        pending = list(retune or [])
+        if pending and hello.version < 3:
+            raise UserError(f"--retune needs a robot speaking protocol version 3; this one speaks {hello.version}")
         link.command(p.STREAM, p.stream_body(True, 1))
         link.drain_samples()
         link.drain_events()
+        while pending and pending[0].at_s == 0:  # the run starts with these
+            send_retune(link, journal, pending.pop(0), set_ids or [], time.monotonic())
         ack = link.command(p.START, p.start_body(p.MODES[plan.mode]))
         start_tick = ack.tick
         tracker.started(ack)
@@ -233,6 +281,8 @@ def run_session(
             now = time.monotonic()
             if now - t0 >= duration_s:
                 break
+            if pending and now - t0 >= pending[0].at_s:
+                send_retune(link, journal, pending.pop(0), set_ids or [], now)
             if stall and stall[0] <= now - t0 < stall[0] + stall[1]:
                 time.sleep(min(0.05, stall[0] + stall[1] - (now - t0)))
             elif now >= next_beat:
@@ -295,6 +345,8 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
                 journal.event(now, 0, "reset", 0, f"firmware rebooted (protocol {ev.version})")
             tracker.reset_seen = True
             reason = "firmware reset mid-run (the robot rebooted and is stopped)"
+        elif isinstance(ev, p.ParamsApplied):
+            journal.event(now, ev.tick, "params_applied", ev.slot, f"parameter set {ev.slot} from run tick {ev.run_tick}")
         elif isinstance(ev, p.Error) and ev.code == p.ERR_WATCHDOG:
             journal.event(now, tracker.last.tick if tracker.last else 0, "watchdog", ev.detail, ev.describe())
             reason = "robot stopped itself (watchdog: no heartbeat for 0.5 s)"
@@ -402,7 +454,7 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
     files += [str(out / "run.mcap"), str(out / "run.rrd")]
     if (out / PLAN_CSV).exists():
         plan = pd.read_csv(out / PLAN_CSV)
-        ticks = plan["run_tick"].to_numpy()
+        ticks = plan["tick" if "tick" in plan.columns else "run_tick"].to_numpy()  # run_tick: a plan.csv of before
         keep = ticks <= (s["run_tick"].max() if len(data) else 0)
         tp = ticks[keep] * TICK_S
         planned = {j: plan[f"{j}_deg"].to_numpy()[keep] for j in p.JOINTS}

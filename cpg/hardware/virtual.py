@@ -25,6 +25,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from cpg.errors import UserError
 
 from .protocol import JOINTS
@@ -100,33 +102,143 @@ def config_header(settings: ServoSettings) -> str:
             f"#define VIRT_STEP_US {int(settings.step_us)}u\n")
 
 
-def _export_core(controller_path: Path, fmt: str, out: Path, accept_error: bool = False) -> tuple[str, str]:
-    """Export the controller's C core into `out`/core (cpg.firmware.export); (CORE_SRC, CORE_CFLAGS) for make.
-    A format further from float64 than the export's tolerance is refused unless `accept_error`."""
+BOUNDARY_SEARCH_TICKS = 1000  # 20 s: a period of any gait the project makes (0.5 Hz and up)
+
+
+def period_boundary(ctl) -> tuple[int, int]:
+    """A parameter set's period boundary: (the angle in centidegrees its left hip command rises through,
+    the first tick from the start-up state whose command reaches it), the midpoint of left_hip's range_deg."""
+    from cpg.sim.backends import make_instance
+
+    lo, hi = ctl.joints[ctl.joint_names.index("left_hip")].range_deg
+    cross = int(round((lo + hi) / 2 * 100))
+    cmd = make_instance(ctl, "numba").run(BOUNDARY_SEARCH_TICKS).commands_deg[:, ctl.joint_names.index("left_hip")]
+    cdeg = np.round(cmd * 100)
+    rising = np.nonzero((cdeg[:-1] < cross) & (cross <= cdeg[1:]))[0]
+    if not len(rising):
+        raise UserError(f"controller {ctl.name!r}: its left hip never rises through {cross / 100:g} deg in "
+                        f"{BOUNDARY_SEARCH_TICKS} ticks: no period boundary for re-tuning")
+    return cross, int(rising[0]) + 1
+
+
+def at_period_boundary(ctl):
+    """The controller started from the state after its period-boundary tick (`period_boundary`): what a
+    parameter set starts from when LOAD_PARAMS switches to it, so the gait goes on in phase."""
+    from dataclasses import replace
+
+    from cpg.sim.backends import make_instance
+
+    _, tick = period_boundary(ctl)
+    inst = make_instance(ctl, "numba")
+    inst.run(tick + 1)
+    return replace(ctl, startup="warm", state=inst.state())
+
+
+def _slot_symbols(core: Path, flags: list[str], scratch: Path) -> list[str]:
+    """The global symbols an exported core defines (host compile + nm): renamed per parameter set."""
+    names: set[str] = set()
+    for src in (core / "src" / "core" / "cpg_core.c", core / "generated" / "cpg_params.c"):
+        obj = scratch / (src.stem + ".o")
+        done = subprocess.run(["cc", "-c", "-O0", *flags, "-o", str(obj), str(src)], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise UserError(f"compiling {src} failed: {done.stderr.strip().splitlines()[-1:]}")
+        listed = subprocess.run(["nm", "-g", "--defined-only", str(obj)], capture_output=True, text=True, check=True)
+        names.update(line.split()[-1] for line in listed.stdout.splitlines() if line.strip())
+    return sorted(names)
+
+
+def _input_sources(ctl) -> str:
+    """core_slot.c's LINK_CORE_INPUT_SOURCE: where each input's level comes from (firmware/link/sensors.h)."""
+    from cpg.model.inputs import DRIVE, SWITCHES
+
+    codes = []
+    for s in ctl.inputs.sensors:
+        if s.name in SWITCHES:
+            codes.append(str(SWITCHES.index(s.name)))
+        elif s.name == DRIVE:
+            codes.append("LINK_SRC_DRIVE")
+        else:  # <joint>_angle of a link joint (_export_core checked the joints)
+            codes.append(f"LINK_SRC_ANGLE({JOINTS.index(s.name[:-len('_angle')])})")
+    return "{" + ", ".join(codes) + "}"
+
+
+def _export_core(target: str, controllers: list[Path], fmt: str, out: Path, accept_error: bool = False) -> tuple[str, str]:
+    """Export each controller (a parameter set, slot k) into `out`/slotk with cpg.firmware.export and compile it
+    into one object with its symbols renamed (core_slot.c); write core_slots.h for core_link.c. Returns
+    (CORE_SRC, CORE_CFLAGS) for make. With more than one set, each starts at its period boundary
+    (`at_period_boundary`). A format further from float64 than the export's tolerance is refused unless `accept_error`."""
     from cpg.firmware.export import DEFAULT_TOLERANCE_DEG, export
     from cpg.model.controller import load_controller
 
-    ctl = load_controller(controller_path)
-    missing = [j for j in JOINTS if j not in ctl.joint_names]
-    if missing:
-        raise UserError(f"{controller_path}: the robot needs joint(s) {', '.join(missing)}; the controller has {', '.join(ctl.joint_names)}")
-    core = out / "core"
-    export(ctl, fmt, core, source=controller_path, tolerance_deg=None if accept_error else DEFAULT_TOLERANCE_DEG)
-    index = ", ".join(str(ctl.joint_names.index(j)) for j in JOINTS)
-    (out / "core_map.h").write_text(f"/* generated: the controller's joint index for {', '.join(JOINTS)} */\n"
-                                    f"#define LINK_CORE_JOINT_INDEX {{{index}}}\n")
-    sources = [core / "src" / "core" / "cpg_core.c", core / "generated" / "cpg_params.c", FIRMWARE_DIR / "core_link.c"]
-    flags = f"-I{core / 'generated'} -I{core / 'src' / 'core'} -I{out}"
-    return " ".join(str(x) for x in sources), flags
+    objects, ids, crosses, delays = [], [], [], set()
+    for k, path in enumerate(controllers):
+        ctl = load_controller(path)
+        missing = [j for j in JOINTS if j not in ctl.joint_names]
+        if missing:
+            raise UserError(f"{path}: the robot needs joint(s) {', '.join(missing)}; the controller has {', '.join(ctl.joint_names)}")
+        if ctl.inputs is not None:
+            if ctl.inputs.delay_ticks < 1:
+                raise UserError(f"{path}: inputs.delay_ticks 0 cannot run on the robot: it reads its sensors at the "
+                                "start of a tick, after the previous tick's command (delay_ticks >= 1)")
+            unknown = [s.name for s in ctl.inputs.sensors if s.name.endswith("_angle") and s.name[:-6] not in JOINTS]
+            if unknown:
+                raise UserError(f"{path}: input(s) {', '.join(unknown)} name no joint of the robot ({', '.join(JOINTS)})")
+            delays.add(ctl.inputs.delay_ticks)
+        cross = period_boundary(ctl)[0] if len(controllers) > 1 else 0
+        if len(controllers) > 1:
+            ctl = at_period_boundary(ctl)
+        slot = out / f"slot{k}"
+        core = slot / "core"
+        export(ctl, fmt, core, source=path, tolerance_deg=None if accept_error else DEFAULT_TOLERANCE_DEG)
+        index = ", ".join(str(ctl.joint_names.index(j)) for j in JOINTS)
+        sources = f"#define LINK_CORE_INPUT_SOURCE {_input_sources(ctl)}\n" if ctl.inputs is not None else ""
+        (slot / "slot_map.h").write_text(f"/* generated: the controller's joint index for {', '.join(JOINTS)}, its inputs' sources */\n"
+                                         f"#define LINK_CORE_JOINT_INDEX {{{index}}}\n{sources}")
+        flags = [f"-I{core / 'generated'}", f"-I{core / 'src' / 'core'}", f"-I{slot}"]
+        rename = slot / "rename.h"
+        rename.write_text("".join(f"#define {n} slot{k}_{n}\n" for n in _slot_symbols(core, flags, slot)))
+        obj = slot / f"slot_{target}.o"
+        cmd = ["make", "-s", "-C", str(FIRMWARE_DIR), f"SLOT_TARGET={target}", f"SLOT_OBJ={obj}",
+               f"SLOT_SRC=core_slot.c {core / 'src' / 'core' / 'cpg_core.c'} {core / 'generated' / 'cpg_params.c'}",
+               f"SLOT_CFLAGS={' '.join(flags)} -include {rename} -DLINK_SLOT={k}", "slot"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            last = (done.stderr.strip() or done.stdout.strip()).splitlines()[-3:]
+            raise UserError(f"building parameter set {k} ({path}) failed: {' | '.join(last)}")
+        objects.append(obj)
+        ids.append(set_id(path))
+        crosses.append(cross)
+    if len(delays) > 1:
+        raise UserError(f"parameter sets with different inputs.delay_ticks ({sorted(delays)}): the robot has one delay line")
+    (out / "core_slots.h").write_text(
+        "/* generated by cpg.hardware.virtual: the firmware's parameter sets (core_link.c) */\n"
+        f"#define LINK_CORE_FOR_EACH_SLOT(X) {' '.join(f'X({k})' for k in range(len(controllers)))}\n"
+        f"#define LINK_CORE_SLOT_IDS {{{', '.join(f'0x{i:08x}u' for i in ids)}}}\n"
+        f"#define LINK_CORE_SLOT_CROSS_CDEG {{{', '.join(str(c) for c in crosses)}}}\n"
+        f"#define LINK_CORE_DELAY_TICKS {delays.pop() if delays else 1}\n")
+    sources = [FIRMWARE_DIR / "core_link.c", *objects]
+    return " ".join(str(x) for x in sources), f"-I{out}"
+
+
+def set_id(path: str | Path) -> int:
+    """A parameter set's identity on the link (LOAD_PARAMS): the CRC-32 of its controller file."""
+    import zlib
+
+    try:
+        return zlib.crc32(Path(path).read_bytes())
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read the controller ({exc.strerror})") from None
 
 
 def build_virtual(target: str, settings: ServoSettings, build_root: Path | None = None, *,
-                  controller: str | Path | None = None, core_format: str = "fixed", accept_error: bool = False) -> Path:
+                  controller: str | Path | None = None, core_format: str = "fixed", accept_error: bool = False,
+                  param_sets: tuple = ()) -> Path:
     """Build the virtual robot for `target` ("host" or "m3"); returns the executable / ELF.
 
     With `controller`, the firmware carries that controller's on-chip CPG (exported in
     `core_format`, refused beyond the export's tolerance from float64 unless `accept_error`);
-    without, START in CPG mode is refused.
+    without, START in CPG mode is refused. `param_sets`: further controllers the firmware carries
+    as parameter sets 1, 2, ... (LOAD_PARAMS switches between them at a period boundary).
     """
     if target not in ("host", "m3"):
         raise UserError(f"virtual robot target must be host or m3, got {target!r}")
@@ -137,12 +249,14 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
     digest = hashlib.sha256(header.encode() + core_format.encode() + (b" accept-error" if accept_error else b""))
     for src in sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "cpg" / "firmware").rglob("*.py")):
         digest.update(src.read_bytes())
-    if controller is not None:
-        controller = Path(controller)
+    if param_sets and controller is None:
+        raise UserError("parameter sets need a controller (parameter set 0)")
+    controllers = [Path(c) for c in ((controller, *param_sets) if controller is not None else ())]
+    for c in controllers:
         try:
-            digest.update(controller.read_bytes())
+            digest.update(c.read_bytes())
         except OSError as exc:
-            raise UserError(f"{controller}: cannot read the controller ({exc.strerror})") from None
+            raise UserError(f"{c}: cannot read the controller ({exc.strerror})") from None
     root = Path(build_root or os.environ.get("CPG_VIRTUAL_BUILD", Path(tempfile.gettempdir()) / "cpg-virtual-redbot"))
     out = root / digest.hexdigest()[:16]
     exe = out / ("virtual_redbot" if target == "host" else "virtual_redbot_m3.elf")
@@ -150,7 +264,7 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
         return exe
     out.mkdir(parents=True, exist_ok=True)
     (out / "virtual_config.h").write_text(header)
-    core_src, core_flags = _export_core(controller, core_format, out, accept_error) if controller is not None else ("no_core.c", "")
+    core_src, core_flags = _export_core(target, controllers, core_format, out, accept_error) if controllers else ("no_core.c", "")
     cmd = ["make", "-s", "-C", str(FIRMWARE_DIR), f"OUT={out}", f"CORE_SRC={core_src}", f"CORE_CFLAGS={core_flags}", target]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
@@ -303,14 +417,14 @@ class VirtualRobot:
                  announce_version: int | None = None, build_root: Path | None = None,
                  controller: str | Path | None = None, core_format: str = "fixed", realtime: bool = True,
                  qemu_icount: str = QEMU_ICOUNT, accept_error: bool = False, plant: str = "servo",
-                 physics_plant=None) -> None:
+                 physics_plant=None, param_sets: tuple = ()) -> None:
         self.target = target
         self.plant_loop = None
         if plant not in ("servo", "physics"):
             raise UserError(f"virtual robot plant must be servo or physics, got {plant!r}")
         self.settings = settings or ServoSettings()
         exe = build_virtual(target, self.settings, build_root, controller=controller, core_format=core_format,
-                            accept_error=accept_error)
+                            accept_error=accept_error, param_sets=param_sets)
         if target == "host":
             cmd = [str(exe)] + (["--announce-version", str(announce_version)] if announce_version is not None else [])
         else:

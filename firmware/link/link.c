@@ -1,4 +1,4 @@
-/* Robot side of the serial link (protocol version 2, version 1 still spoken: docs/protocol.md). No heap, no float. */
+/* Robot side of the serial link (protocol version 3, versions 1 and 2 still spoken: docs/protocol.md). No heap, no float. */
 #include "link.h"
 #include "cobs.h"
 #include "crc16.h"
@@ -28,6 +28,7 @@ static struct {
     int16_t cmd[LINK_JOINTS];
     uint16_t pulse[LINK_JOINTS], adc[LINK_JOINTS];
     uint64_t spikes;
+    int32_t drive_q16;  /* SET_DRIVE: the controller's drive input */
 } r;
 
 static uint8_t rx_buf[RX_MAX];
@@ -135,6 +136,7 @@ void link_init(const char *target_name)
         r.home[j] = (j % 2) ? 18000 : 0;      /* hips 0 deg, knees 180 deg: straight legs */
         r.neutral[j] = (j % 2) ? 13500 : 0;
     }
+    link_core_init();
     stop(REASON_BOOT);
     uint8_t b[2];
     put16(b, link_announced_version);
@@ -284,7 +286,31 @@ static void dispatch(uint8_t type, uint8_t seq, const uint8_t *b, size_t n)
         r.stream_on = b[0] ? 1 : 0;
         r.decimation = b[1];
         break;
+    case MSG_SET_DRIVE:
+        if (r.version < 3)
+            goto unknown;  /* what a robot of the session's version answers */
+        if (n != 4)
+            goto bad_length;
+        if ((int32_t)get32(b) > LINK_DRIVE_MAX_Q16 || (int32_t)get32(b) < -LINK_DRIVE_MAX_Q16) {
+            send_error(ERR_BAD_PARAM, type, seq, 0);
+            return;
+        }
+        r.drive_q16 = (int32_t)get32(b);
+        break;
+    case MSG_LOAD_PARAMS: {
+        if (r.version < 3)
+            goto unknown;
+        if (n != 5)
+            goto bad_length;
+        int code = link_core_load(b[0], get32(b + 1), r.state == STATE_CPG);
+        if (code) {
+            send_error((uint8_t)code, type, seq, b[0]);
+            return;
+        }
+        break;
+    }
     default:
+    unknown:
         send_error(ERR_UNKNOWN_TYPE, type, seq, 0);
         return;
     }
@@ -357,6 +383,15 @@ static void send_sample(void)
     send(MSG_SAMPLE, b, r.version >= 2 ? LINK_SAMPLE_V2_BYTES : LINK_SAMPLE_V1_BYTES);
 }
 
+/* PARAMS_APPLIED: the parameter set now in use commands from run tick `first` on. */
+static void send_applied(uint32_t first)
+{
+    uint8_t b[9] = {link_core_slot()};
+    put32(b + 1, first);
+    put32(b + 5, r.tick);
+    send(MSG_PARAMS_APPLIED, b, sizeof b);
+}
+
 void link_tick(uint16_t late_us, uint16_t skipped)
 {
     r.tick += 1u + skipped;
@@ -378,13 +413,22 @@ void link_tick(uint16_t late_us, uint16_t skipped)
         for (uint8_t j = 0; j < LINK_JOINTS; j++)
             r.cmd[j] = r.table[r.run_tick % r.table_rows][j];
     } else if (r.state == STATE_CPG) {
+        link_sensors_t now;  /* what the controller's inputs hear (after its delay): the readings of this tick */
+        for (uint8_t j = 0; j < LINK_JOINTS; j++) {
+            now.adc[j] = r.adc[j];
+            now.neutral_cdeg[j] = r.neutral[j];
+        }
+        now.switches = r.switches;
+        now.drive_q16 = r.drive_q16;
         for (uint16_t k = 0; k < skipped; k++) {  /* the network catches up on missed ticks */
             uint64_t lost;
-            link_core_tick(r.cmd, &lost);
+            if (link_core_tick(&now, r.cmd, &lost))
+                send_applied(r.run_tick + 1);
             r.spikes |= lost;
             r.run_tick++;
         }
-        link_core_tick(r.cmd, &r.spikes);
+        if (link_core_tick(&now, r.cmd, &r.spikes))
+            send_applied(r.run_tick + 1);
     }
     if (r.state != STATE_IDLE) {
         for (uint8_t j = 0; j < LINK_JOINTS; j++) {

@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "protocol.h"
+#include "sensors.h"
 
 /* HAL, implemented per target (the same signatures as firmware/hal/hal.h). */
 size_t hal_uart_write(const uint8_t *data, size_t n);
@@ -15,10 +16,16 @@ uint16_t hal_adc_read(uint8_t joint);
    Optional: link.c has a weak default (no switches, 0) for targets without them. */
 uint8_t hal_switches_read(void);
 
-/* The on-chip CPG (the firmware core, or a stand-in), see firmware/link/README.md. */
+/* The on-chip CPG (firmware/virtual/core_link.c over the exported core, or no_core.c), see firmware/link/README.md. */
 int link_core_neurons(void);    /* 0: no on-chip CPG */
-void link_core_reset(void);
-void link_core_tick(int16_t cmd_centideg[LINK_JOINTS], uint64_t *spike_bits);
+void link_core_reset(void);     /* START: the active parameter set from its start-up state, the delay line empty */
+/* One tick: the readings taken at its start (`now`) -> commands, spikes; 1 when a LOAD_PARAMS took effect
+   after this tick (its set commands the next one). */
+int link_core_tick(const link_sensors_t *now, int16_t cmd_centideg[LINK_JOINTS], uint64_t *spike_bits);
+/* LOAD_PARAMS: 0, or the ERR_ code refusing it (no such set, another set's id, no CPG). */
+int link_core_load(uint8_t slot, uint32_t id, uint8_t running);
+uint8_t link_core_slot(void);   /* the parameter set in use */
+void link_core_init(void);      /* at boot: parameter set 0, nothing pending */
 
 void link_init(const char *target_name);
 void link_rx_byte(uint8_t byte);

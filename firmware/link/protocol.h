@@ -1,14 +1,15 @@
-/* The RedBot serial link, protocol version 2 (version 1 still spoken): constants shared by the firmware and docs/protocol.md.
+/* The RedBot serial link, protocol version 3 (versions 1 and 2 still spoken): constants shared by the firmware and docs/protocol.md.
    cpg/hardware/protocol.py mirrors every number here; tests/test_hardware_protocol.py checks that. */
 #ifndef LINK_PROTOCOL_H
 #define LINK_PROTOCOL_H
 
 #ifndef LINK_PROTOCOL_VERSION
-#define LINK_PROTOCOL_VERSION 2
+#define LINK_PROTOCOL_VERSION 3  /* v3: SET_DRIVE, LOAD_PARAMS, PARAMS_APPLIED (re-tuning while running) */
 #endif
 #define LINK_PROTOCOL_MIN_VERSION 1  /* the oldest version this firmware still speaks (v1: SAMPLE without switches) */
 #define LINK_SAMPLE_V1_BYTES 47
-#define LINK_SAMPLE_V2_BYTES 48      /* v1's body + u8 switch bits */
+#define LINK_SAMPLE_V2_BYTES 48      /* v1's body + u8 switch bits (v3: the same) */
+#define LINK_DRIVE_MAX_Q16 (1000L * 65536L)  /* SET_DRIVE: |drive| <= 1000 (Q16.16) */
 
 #define LINK_JOINTS 4           /* left_hip, left_knee, right_hip, right_knee */
 #ifndef LINK_TABLE_ROWS
@@ -28,11 +29,14 @@ enum link_msg {
     MSG_START = 0x06,       /* u8 mode */
     MSG_STOP = 0x07,        /* empty */
     MSG_STREAM = 0x08,      /* u8 on, u8 decimation (>= 1) */
+    MSG_SET_DRIVE = 0x09,   /* v3: i32 drive level, Q16.16: the controller's `drive` input from the next tick */
+    MSG_LOAD_PARAMS = 0x0A, /* v3: u8 parameter set, u32 its id: applied at the next period boundary */
     MSG_ACK = 0x80,         /* u8 type, u8 seq, u8 state, u8 reason, u32 tick, u16 overruns, u16 table rows filled */
     MSG_HELLO_REPLY = 0x81, /* u16 version, u8 joints, u16 table capacity, u32 tick_us, u8 flags, u8 neurons, char[] name */
     MSG_SAMPLE = 0x82,      /* see link.c: send_sample */
     MSG_ERROR = 0x83,       /* u8 code, u8 offending type, u8 offending seq, u16 detail */
     MSG_BOOT = 0x84,        /* u16 version: sent once after every reset */
+    MSG_PARAMS_APPLIED = 0x85, /* v3: u8 parameter set, u32 run_tick of its first tick, u32 tick */
 };
 
 enum link_state { STATE_IDLE = 0, STATE_TABLE = 1, STATE_CPG = 2 };
@@ -55,6 +59,7 @@ enum link_error {
     ERR_FRAME_TOO_LONG = 11,
     ERR_BUSY = 12,
     ERR_NOT_READY = 13,
+    ERR_UNKNOWN_SET = 14,   /* LOAD_PARAMS: the firmware holds another parameter set there (detail: the set) */
 };
 
 /* SET_PARAM ids; j = joint 0..3. */

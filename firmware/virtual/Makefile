@@ -1,7 +1,9 @@
 # The virtual RedBot. `make host` / `make m3` build into $(OUT) (default build/); cpg.hardware.virtual
 # runs these with OUT set to a cache directory holding the generated virtual_config.h.
-# CORE_SRC: the on-chip CPG sources (default no_core.c: START in CPG mode is refused; with a controller
-# cpg.hardware.virtual passes the exported core, its cpg_params.c and core_link.c); CORE_CFLAGS its -I flags.
+# CORE_SRC: the on-chip CPG sources (default no_core.c: START in CPG mode is refused; with controllers
+# cpg.hardware.virtual passes core_link.c and one object per parameter set, built by `make slot`);
+# CORE_CFLAGS its -I flags (core_slots.h). `make slot SLOT_TARGET=host|m3 SLOT_OBJ=... SLOT_SRC=...
+# SLOT_CFLAGS=...`: one parameter set (core_slot.c and an exported core, symbols renamed) as one object.
 OUT ?= build
 CONFIG_DIR ?= $(OUT)
 CORE_SRC ?= no_core.c
@@ -12,7 +14,8 @@ WARN = -Wall -Wextra -Werror -std=c11 -ffp-contract=off
 M3_CC ?= arm-none-eabi-gcc
 M3_FLAGS = -mcpu=cortex-m3 -mthumb -O2 -ffreestanding -fno-builtin -nostdlib
 
-.PHONY: host m3
+SLOT_TARGET ?= host
+.PHONY: host m3 slot
 host: $(OUT)/virtual_redbot
 m3: $(OUT)/virtual_redbot_m3.elf
 
@@ -23,3 +26,10 @@ $(OUT)/virtual_redbot: host_main.c $(COMMON_SRC) $(CORE_SRC) $(CONFIG_DIR)/virtu
 $(OUT)/virtual_redbot_m3.elf: m3/main.c m3/startup.c m3/link.ld $(COMMON_SRC) $(CORE_SRC) $(CONFIG_DIR)/virtual_config.h ../link/*.h servo_model.h
 	mkdir -p $(OUT)
 	$(M3_CC) $(WARN) $(M3_FLAGS) -I$(CONFIG_DIR) $(CORE_CFLAGS) -T m3/link.ld -o $@ m3/main.c m3/startup.c $(COMMON_SRC) $(CORE_SRC) -lgcc
+
+slot:
+ifeq ($(SLOT_TARGET),m3)
+	$(M3_CC) $(WARN) $(M3_FLAGS) $(SLOT_CFLAGS) -r -o $(SLOT_OBJ) $(SLOT_SRC)
+else
+	$(CC) $(WARN) -O2 $(SLOT_CFLAGS) -r -nostdlib -o $(SLOT_OBJ) $(SLOT_SRC)
+endif

@@ -1,0 +1,95 @@
+"""A closed-loop (format 2) controller on the chip: the firmware reads its switches and ADCs each tick and
+feeds them to the generated cpg_inputs() (firmware/virtual/core_slot.c), on the host build and the
+Cortex-M3 under QEMU, with the MuJoCo RedBot as the body (--plant physics).
+
+Oracle: the Python reference instance (numba, float64) fed the sensor trace the firmware itself reported
+in its SAMPLEs (the ADC counts decoded by `cpg.robot.servos.adc_to_deg`, the switch bits, the drive the
+host set): the float64 core gives the same spikes tick for tick and the same commands to the link's
+centidegree; the fixed-point core stays within 1 deg. The controller is
+tests/data/firmware/human_closed_loop_controller.yaml: the human combined controller with a foot-switch
+pulse reflex (a rising foot switch resets that side's half-centre neuron), the hips' measured angles and a
+tonic drive (a hand-written reflex, not an evolved one: the evolved closed loop of issue 22 may land
+later; this one exercises every kind of input the firmware must hear).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from cpg.hardware import protocol as p
+from cpg.hardware.journal import read_journal
+from cpg.hardware.link import Link, open_port
+from cpg.hardware.physics_plant import PhysicsPlant, SensorSettings
+from cpg.hardware.plan import load_controller_plan
+from cpg.hardware.session import RetuneStep, run_session
+from cpg.hardware.virtual import VirtualRobot, make_physics_plant
+from cpg.model.controller import load_controller
+from cpg.robot.servos import adc_to_deg
+from cpg.sim.backends import make_instance
+
+ROOT = Path(__file__).resolve().parents[1]
+CLOSED = ROOT / "tests" / "data" / "firmware" / "human_closed_loop_controller.yaml"
+DRIVE = 1.5
+
+
+def sensor_trace(s, drive: float) -> list[dict]:
+    """The sample of run tick k as the Python interface takes it: the readings the firmware took at the
+    start of tick k + 1 (after tick k's command), decoded by the host's one definition."""
+    trace = []
+    for i in range(1, len(s["tick"])):
+        sample = {f"{j}_angle": adc_to_deg(int(s[f"adc_{j}"][i]), k) for k, j in enumerate(p.JOINTS)}
+        sample.update({name: float((int(s["switches"][i]) >> b) & 1) for b, name in enumerate(p.SWITCHES)})
+        sample["drive"] = drive
+        trace.append(sample)
+    return trace
+
+
+def run_closed_loop(target: str, fmt: str, out: Path, seconds: float):
+    plant = PhysicsPlant(make_physics_plant().sim, SensorSettings())  # 0.5 counts of ADC noise: the trace is what the chip read
+    with VirtualRobot(target, plant="physics", physics_plant=plant, controller=CLOSED, core_format=fmt) as robot:
+        with Link(open_port(robot.port)) as link:
+            outcome = run_session(link, load_controller_plan(CLOSED, seconds), seconds, out, record=False,
+                                  retune=[RetuneStep(0.0, "drive", DRIVE)])
+        robot.plant_loop.close()
+        assert robot.plant_loop.error is None
+    assert outcome.ended == "duration" and outcome.lost == 0, outcome
+    s = read_journal(out).samples
+    running = s["state"] == p.STATE_CPG
+    s = {k: np.asarray(v)[running] for k, v in s.items()}
+    assert np.array_equal(s["run_tick"], np.arange(len(s["tick"])))  # every running tick, in order
+    return s
+
+
+def reference(s, drive: float):
+    inst = make_instance(load_controller(CLOSED), "numba")
+    outs = [inst.tick(x) for x in sensor_trace(s, drive)]
+    commands = np.array([o.commands_deg for o in outs])
+    bits = np.array([int(sum(1 << int(i) for i in np.flatnonzero(o.spikes.any(axis=0)))) for o in outs], dtype=np.uint64)
+    return commands, bits
+
+
+def chip_commands(s, ctl):
+    return np.stack([s[f"command_cdeg_{j}"] for j in p.JOINTS], axis=1)[:-1] / 100.0, \
+        [ctl.joint_names.index(j) for j in p.JOINTS]
+
+
+def test_float64_chip_hears_its_sensors_as_the_reference_does(tmp_path):
+    s = run_closed_loop("host", "float64", tmp_path / "run", 4.0)
+    ctl = load_controller(CLOSED)
+    commands, bits = reference(s, DRIVE)
+    chip, cols = chip_commands(s, ctl)
+    np.testing.assert_array_equal(s["spikes"].astype(np.uint64)[:-1], bits)
+    assert np.max(np.abs(chip - commands[:, cols])) <= 0.005 + 1e-9  # the link's centidegree
+    assert len(np.unique(s["switches"])) > 1  # the feet touched the floor and left it: the reflex had edges
+    open_loop = make_instance(load_controller(ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"),
+                              "numba").run(len(s["tick"]) - 1).raster
+    open_bits = np.array([int(sum(1 << int(i) for i in np.flatnonzero(open_loop[k * 10:(k + 1) * 10].any(axis=0))))
+                          for k in range(len(s["tick"]) - 1)], dtype=np.uint64)
+    assert not np.array_equal(open_bits, bits)  # the inputs act
+
+
+def test_fixed_point_chip_under_qemu_stays_within_a_degree_of_the_reference(tmp_path):
+    s = run_closed_loop("m3", "fixed", tmp_path / "run", 4.0)
+    commands, _ = reference(s, DRIVE)
+    chip, cols = chip_commands(s, load_controller(CLOSED))
+    assert np.max(np.abs(chip - commands[:, cols])) <= 1.0
