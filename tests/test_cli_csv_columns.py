@@ -70,3 +70,26 @@ def test_a_run_that_fails_midway_leaves_no_empty_out_dir(tmp_path, capsys):
     (kept / "older.csv").write_text("an older file\n")
     assert main(["angles", str(controller), "--duration", "4", "--out", str(kept), "--no-record"]) == 1
     assert sorted(p.name for p in kept.iterdir()) == ["older.csv"]  # a directory the user had stays, with its files
+
+
+def test_hw_plan_csv_has_the_columns_and_times_of_angles_csv(tmp_path, capsys):
+    """`cpg hw run`'s plan.csv (a controller's commands, simulated on the host) is the same data as `cpg angles`'
+    angles.csv: the same columns, ticks, times and angles; a playback table's plan has the same shape too."""
+    from cpg.hardware.plan import load_controller_plan, load_table
+
+    human = CONTROLLER.with_name("human_combined_controller.yaml")
+    assert main(["angles", str(human), "--duration", "3", "--out", str(tmp_path / "a"), "--no-record"]) == 0
+    capsys.readouterr()
+    angles = pd.read_csv(tmp_path / "a" / "angles.csv")
+    load_controller_plan(human, 3.0).write_csv(tmp_path / "plan.csv", len(angles))
+    plan = pd.read_csv(tmp_path / "plan.csv")
+    assert list(plan.columns) == list(angles.columns) == ["tick", "time_s", "left_hip_deg", "left_knee_deg",
+                                                          "right_hip_deg", "right_knee_deg"]
+    pd.testing.assert_frame_equal(plan, angles, check_exact=True)
+    table = tmp_path / "table.csv"
+    table.write_text("left_hip_deg,left_knee_deg,right_hip_deg,right_knee_deg\n10,150,-10,160\n-10,160,10,150\n")
+    load_table(table).write_csv(tmp_path / "table_plan.csv", 5)
+    cycled = pd.read_csv(tmp_path / "table_plan.csv")
+    assert list(cycled.columns) == list(angles.columns)
+    assert list(cycled.tick) == [0, 1, 2, 3, 4] and list(cycled.time_s) == [0.02, 0.04, 0.06, 0.08, 0.1]
+    assert list(cycled.left_hip_deg) == [10.0, -10.0, 10.0, -10.0, 10.0]

@@ -22,7 +22,7 @@ from cpg.commands.common import (
     nonnegative_seconds, output_dir, positive_seconds, recordings, spike_rows, SPIKE_COLUMNS,
 )
 from cpg.errors import UsageError, UserError
-from cpg.io.csv import CsvWriter
+from cpg.io.csv import CsvWriter, command_column_names, command_columns
 from cpg.io.yaml import read_yaml
 from cpg.model.controller import controller_from_dict, is_controller_file
 from cpg.sim.backends import BACKENDS
@@ -119,7 +119,7 @@ def run(args) -> int:
     clamped_total = np.zeros(len(ctl.joint_names), dtype=np.int64)
     names = ctl.network.names
     tick_s = ctl.steps_per_tick * ctl.network.h
-    columns = ["tick", "time_s"] + [f"{name}_deg" for name in ctl.joint_names]
+    columns = command_column_names(ctl.joint_names)
     # angles.csv is renamed into place first: if that fails, spikes.csv (still a temporary file) goes too
     with CsvWriter(out / "spikes.csv", list(SPIKE_COLUMNS), "spikes CSV") as spikes, \
             CsvWriter(out / "angles.csv", columns, "angles CSV") as angles, \
@@ -129,8 +129,7 @@ def run(args) -> int:
             chunk = min(CHUNK_TICKS, n_ticks - done)
             r = inst.run(chunk)
             ticks = done + np.arange(chunk)
-            angles.write_columns({"tick": ticks, "time_s": (ticks + 1) * tick_s,
-                                  **{f"{name}_deg": r.commands_deg[:, k] for k, name in enumerate(ctl.joint_names)}})
+            angles.write_columns(command_columns(ticks, tick_s, ctl.joint_names, r.commands_deg))
             steps, neurons = r.spikes()
             spikes.write_columns(spike_rows(steps + done * ctl.steps_per_tick, neurons, names, ctl.network.h))
             clamped_total += r.clamped.sum(axis=0)

@@ -55,6 +55,15 @@ class Plan:
             raise UserError(f"{self.source}: table angles must lie within +-327 deg")
         return cdeg.astype(np.int16)
 
+    def write_csv(self, path: str | Path, n_ticks: int) -> None:
+        """plan.csv: the planned angle of run ticks 0 .. n_ticks - 1 in the columns of `cpg angles`' angles.csv
+        (`cpg.io.csv.command_columns`: tick, time_s = the end of the tick, <joint>_deg; nan past a controller's end)."""
+        from cpg.io.csv import CsvWriter, command_column_names, command_columns
+
+        ticks = np.arange(n_ticks)
+        with CsvWriter(path, command_column_names(JOINTS), "plan CSV") as w:
+            w.write_columns(command_columns(ticks, TICK_S, JOINTS, self.planned_deg(ticks)))
+
     def planned_deg(self, run_ticks: np.ndarray) -> np.ndarray:
         """(N, 4) planned angles at these run ticks; NaN rows where the plan has no tick."""
         run_ticks = np.asarray(run_ticks, dtype=np.int64)

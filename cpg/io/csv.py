@@ -126,6 +126,23 @@ def _quote(text: str) -> str:
     return text
 
 
+def command_column_names(joint_names: Sequence[str]) -> list[str]:
+    """The one shape of a table of joint commands: ``tick``, ``time_s``, ``<joint>_deg`` (see `command_columns`)."""
+    return ["tick", "time_s", *(f"{name}_deg" for name in joint_names)]
+
+
+def command_columns(ticks: Any, tick_s: float, joint_names: Sequence[str], angles_deg: Any) -> dict[str, np.ndarray]:
+    """Joint commands as CSV columns, the same whoever writes them (`cpg angles`' angles.csv, `cpg hw run`'s
+    plan.csv; the columns of `RunResult.table`, the pipeline's gait CSVs): ``tick`` (0-based servo tick), ``time_s`` =
+    (tick + 1) * tick_s (the end of the tick whose updates computed the command) and ``<joint>_deg``
+    (angles_deg (ticks, joints), NaN where there is no command)."""
+    ticks = np.asarray(ticks, dtype=np.int64)
+    angles = np.asarray(angles_deg, dtype=np.float64)
+    if angles.shape != (len(ticks), len(joint_names)):
+        raise ValueError(f"command_columns: angles of shape {angles.shape} for {len(ticks)} ticks and {len(joint_names)} joints")
+    return {"tick": ticks, "time_s": (ticks + 1) * tick_s, **{f"{name}_deg": angles[:, k] for k, name in enumerate(joint_names)}}
+
+
 def write_csv(table: Any, path: str | Path, columns: Sequence[str] | None = None, what: str = "CSV") -> Path:
     """Write a table to `path` atomically, floats as ``repr``; returns the path.
 
