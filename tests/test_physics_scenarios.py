@@ -149,3 +149,33 @@ def test_longest_airborne_stretch():
     assert longest_airborne_s(contact, 0.001) == pytest.approx(0.003)
     assert longest_airborne_s(contact, 0.001, start=5) == pytest.approx(0.002)
     assert longest_airborne_s(np.ones((4, 2), dtype=bool), 0.001) == 0.0
+
+
+def stepping(seconds: float, f: float = 1.0) -> Commands:
+    """A stepping pattern (hips +-20 deg in antiphase, the swing knee bent to 140 deg), 20 ms ticks from t0 = 0.02."""
+    t = np.arange(int(round(seconds / 0.02))) * 0.02
+    s = np.sin(2 * np.pi * f * t)
+    return Commands(np.stack([20 * s, 180 - 40 * np.clip(s, 0, None), -20 * s, 180 - 40 * np.clip(-s, 0, None)], axis=1),
+                    0.02, 0.02)
+
+
+@pytest.mark.parametrize("pitch", ["locked", "free"])
+def test_pushes_on_the_batch_are_the_drivers(pitch):
+    # the batch's survived, fell_at_s and distance are the driver's, bit for bit (walking on the pole, pushes that
+    # it survives and, pitch free, ones that fell it; settling ends on a tick)
+    cfg = {**CFG, "push_n_s": [0.05, 0.3, -0.3], "push_phases": 2, "push_strides": 1, "push_after_s": 0.4,
+           "after_push_s": 0.4, "slopes_deg": [], "frictions": [], "payload_fractions": [], "step_down_m": 0.0}
+    cmd = stepping(scenario_duration_s(cfg, 1.0))
+    scenarios = scenario_set(cfg, 1.0, cmd.t0_s, 0.212)
+    kw = dict(settle_s=0.1, fall_hip_height_m=0.1, fall_pitch_rad=1.0, period_s=1.0)
+    settings = PhysicsSettings(pitch=pitch)
+    driver = run_scenarios(GEO, SERVOS, settings, cmd, scenarios, **kw)
+    batch = run_scenarios(GEO, SERVOS, settings, cmd, scenarios, batch_pushes=True, **kw)
+    pushes = [k for k, r in enumerate(driver) if r["kind"] == "push" and r["pushed"]]
+    assert pushes, "no push was simulated"
+    for k in pushes:
+        for key in ("survived", "fell_at_s", "distance_m"):
+            assert batch[k][key] == driver[k][key], (driver[k]["name"], key)
+        assert batch[k]["airborne_s"] is None and batch[k]["lost_footing"] == (True if not batch[k]["survived"] else None)
+    assert any(driver[k]["distance_m"] != 0.0 for k in pushes)
+    assert batch[0] == driver[0]  # the nominal is the driver's in both

@@ -110,17 +110,22 @@ def _above_a_total_fall(rows: Sequence[Mapping[str, Any]], sc: Scenario) -> bool
 
 def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsSettings, commands: Commands,
                   scenarios: Sequence[Scenario], *, settle_s: float, fall_hip_height_m: float, fall_pitch_rad: float,
-                  period_s: float | None = None, progress=None, on_run=None) -> list[dict[str, Any]]:
+                  period_s: float | None = None, batch_pushes: bool = False, progress=None,
+                  on_run=None) -> list[dict[str, Any]]:
     """One row per scenario: survived (no fall by the end), fell_at_s, distance along the path after settling,
     airborne_s (the longest stretch with no foot on the floor after the push, else after settling) and, with the
     gait's `period_s`, lost_footing (fell, or airborne for at least a whole period: a stride without a landing).
 
-    ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated (not the pushes after a nominal
-    fall, whose row is the nominal's, nor the ladder's rungs above a total fall): the recordings pick from there.
+    `batch_pushes`: the pushes run on `cpg.physics.batch.BatchEvaluator` (the servo law in native code, ~6x cheaper):
+    survived, fell_at_s and distance_m bit-identical to the driver's (tests), but no contacts, so airborne_s is
+    None and lost_footing only says a fall (None when it stood); nor does ``on_run`` see them (`simulate` re-runs one).
+    ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated by the driver (not the pushes after
+    a nominal fall, whose row is the nominal's, nor the ladder's rungs above a total fall): the recordings pick there.
     """
     base = Simulator(geo, servos, settings)
     rows: list[dict[str, Any]] = []
     nominal_fall = None
+    evaluator = None
     for k, sc in enumerate(scenarios):
         sim = base if not sc.settings else Simulator(geo, servos, replace(settings, **sc.settings))
         reuse = (sc.kind == "push" and nominal_fall is not None and sc.disturbance.push_at_s >= nominal_fall)
@@ -132,9 +137,13 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
                    "simulated": False}
             if period_s is not None:
                 row["lost_footing"] = True
+        elif batch_pushes and sc.kind == "push" and (row := _batch_push(evaluator := evaluator or _evaluator(base),
+                                                                         commands, sc, settle_s, fall_hip_height_m,
+                                                                         fall_pitch_rad)) is not None:
+            if period_s is not None:
+                row["lost_footing"] = True if not row["survived"] else None
         else:
-            traj = sim.run(commands, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad,
-                           disturbance=sc.disturbance, stop_after_fall_s=0.2)
+            traj = simulate(sim, commands, sc, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad)
             end = len(traj.t_s) - 1
             start = min(int(np.searchsorted(traj.t_s, commands.t0_s + settle_s)), end)
             if traj.fell_at_s is not None:
@@ -157,7 +166,45 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
         rows.append(row)
         if progress:
             progress(k + 1, len(scenarios), row)
+    if evaluator is not None:
+        evaluator.close()
     return rows
+
+
+def simulate(sim: Simulator, commands: Commands, sc: Scenario, *, fall_hip_height_m: float, fall_pitch_rad: float):
+    """One scenario's run by the driver (`sim` built with the scenario's settings), 0.2 s past a fall: a trajectory."""
+    return sim.run(commands, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad,
+                   disturbance=sc.disturbance, stop_after_fall_s=0.2)
+
+
+def _evaluator(sim: Simulator):
+    from .batch import BatchEvaluator
+
+    return BatchEvaluator(sim)
+
+
+def _batch_push(evaluator, commands: Commands, sc: Scenario, settle_s: float, fall_hip_height_m: float,
+                fall_pitch_rad: float) -> dict[str, Any] | None:
+    """A push scenario's row from a one-member batch: the driver's survived, fell_at_s and distance (from the state at
+    the end of the tick that ends the settling, at the fall or at the end); None when settling does not end a tick."""
+    sim = evaluator.sim
+    dt = float(sim.model.opt.timestep)
+    spt = int(round(commands.tick_s / dt))
+    n_steps = len(commands.angles_deg) * spt
+    t_s = commands.t0_s + dt * np.arange(1, n_steps + 1)  # the driver's time axis
+    start = min(int(np.searchsorted(t_s, commands.t0_s + settle_s)), n_steps - 1)
+    if (start + 1) % spt or sim.yaw is None:
+        return None
+    res = evaluator.evaluate(commands.angles_deg[None], tick_s=commands.tick_s, fall_hip_height_m=fall_hip_height_m,
+                             fall_pitch_rad=fall_pitch_rad, t0_s=commands.t0_s, record_ticks=True,
+                             disturbance=sc.disturbance)
+    fell = bool(res.fell[0])
+    fell_at = float(res.fell_at_s[0]) if fell else None
+    end = min(max(int(np.searchsorted(t_s, fell_at)), start), n_steps - 1) if fell else n_steps - 1
+    L = sim.settings.pole_length_m
+    distance = 0.0 if end == start else float(L * res.final_qpos[0, sim.yaw] - L * res.tick_qpos[0, (start + 1) // spt - 1, sim.yaw])
+    return {"name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase, "survived": not fell,
+            "fell_at_s": fell_at, "distance_m": distance, "airborne_s": None, "pushed": True, "simulated": True}
 
 
 def recording_sample(rows: Sequence[Mapping[str, Any]], which: str) -> list[str]:
@@ -201,19 +248,23 @@ def push_ladder(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         for value in sorted({abs(r["value"]) for r in mine}):
             group = [r for r in mine if abs(r["value"]) == value]
             lost = [r.get("lost_footing", not r["survived"]) for r in group]
+            known = [x for x in lost if x is not None]
+            simulated = sum(bool(r.get("simulated", True)) and bool(r["pushed"]) for r in group)
             rungs.append({"impulse_n_s": value, "phases": len(group), "survival_pct": 100.0 * np.mean([r["survived"] for r in group]),
-                          "footing_pct": 100.0 * (1.0 - np.mean(lost)), "simulated": sum(bool(r.get("simulated", True)) and
-                                                                                           bool(r["pushed"]) for r in group)})
+                          "footing_pct": 100.0 * (1.0 - np.mean(known)) if len(known) == len(lost) else None,
+                          "simulated": simulated,
+                          "mean_distance_m": float(np.mean(d)) if (d := [r["distance_m"] for r in group if r["distance_m"] is not None]) else None})
 
         def first(key: str):
             if nominal_fell:
                 return 0.0
-            return next((g["impulse_n_s"] for g in rungs if g[key] <= 10.0 + 1e-9), None)
+            return next((g["impulse_n_s"] for g in rungs if g[key] is not None and g[key] <= 10.0 + 1e-9), None)
 
         survived = [max([abs(r["value"]) for r in mine if (r.get("phase") or 0.0) == ph and r["survived"]], default=0.0) for ph in phases]
         out.append({"direction": name, "sign": sign, "phases": phases, "rungs": rungs, "nominal_fell": nominal_fell,
                     "largest_survived_n_s": survived, "fell90_n_s": first("survival_pct"),
-                    "lost_footing90_n_s": first("footing_pct"), "cap_n_s": rungs[-1]["impulse_n_s"]})
+                    "lost_footing90_n_s": first("footing_pct"), "cap_n_s": rungs[-1]["impulse_n_s"],
+                    "footing_measured": nominal_fell or all(g["footing_pct"] is not None for g in rungs)})
     return out
 
 
