@@ -310,7 +310,7 @@ physics:
     knee_fault: {joint: right_knee, commanded_deg: 120.0, reached_deg: 140.0, duration_s: 20.0}
   # the disturbance scenario set (cpg/physics/disturbance.py), run open loop on every gait as the baseline.
   # A scenario lasts push_after_s + (push_strides + 1) periods + after_push_s. Default: the push ladder
-  # in the first stride (~120 s of CPU for all gaits with the driver; pitch free costs nothing: it falls before the push);
+  # in the first stride (pitch free costs nothing: it falls before the push; CPU in docs/physics.md);
   # config/presets/physics_full.yaml: finer magnitudes in a seeded one of 3 strides.
   disturbance:
     seed: 21
@@ -328,7 +328,8 @@ physics:
     payload_fractions: [0.5, 1.0]
     step_down_m: 0.01
     step_at_m: 0.1
-    record: sample           # recordings (MCAP + .rrd) of the scenarios: all, none, or sample (the nominal and the first fall)
+    record: sample           # recordings (MCAP + .rrd) of the scenarios: all, none, or sample (the nominal, the first fall, the fell90 push)
+    batch_pushes: true       # pushes on the batched evaluator: the driver's falls and distances, ~6x cheaper; false also measures the airborne time
   # every assumed parameter at 0.5x and 2x on one gait, short runs (cpg/physics/sensitivity.py)
   sensitivity:
     gait: human_combined

@@ -72,9 +72,11 @@ def ladder_rows(disturbances: Sequence[Mapping[str, Any]]) -> list[dict[str, Any
         for lad in d.get("ladder", []):
             row = {"gait": gait_label(d["gait"]), "pitch": d["pitch"], "direction": lad["direction"],
                    "nominal falls": _yes(lad["nominal_fell"]),
-                   "fell90 (N s)": lad["fell90_n_s"] if lad["fell90_n_s"] is not None else f"> {lad['cap_n_s']:g}",
+                   "fell90 (N s)": "0 (falls undisturbed)" if lad["nominal_fell"] else lad["fell90_n_s"]
+                   if lad["fell90_n_s"] is not None else f"> {lad['cap_n_s']:g}",
                    "lost footing 90 (N s)": lad["lost_footing90_n_s"] if lad["lost_footing90_n_s"] is not None
-                   else f"> {lad['cap_n_s']:g}",
+                   else (f"> {lad['cap_n_s']:g}" if lad.get("footing_measured", True) else "not measured (batched pushes)"),
+                   "mean distance at the cap (m)": lad["rungs"][-1].get("mean_distance_m"),
                    "cap (N s)": lad["cap_n_s"], "runs": sum(g["simulated"] for g in lad["rungs"])}
             for phase, value in zip(lad["phases"], lad["largest_survived_n_s"]):
                 row[f"largest survived at phase {phase:.3f} (N s)"] = value

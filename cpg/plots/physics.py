@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 JOINT_ORDER = ("left_hip", "left_knee", "right_hip", "right_knee")
@@ -137,6 +138,9 @@ def plot_push_ladder(ladders: Mapping[str, Mapping], path) -> None:
                 y = [g["survival_pct"] for g in direction["rungs"]]
                 ax.plot(x, y, "o-" if direction["sign"] > 0 else "s--", ms=3, label=f"{label} {direction['direction']}")
         ax.set_xscale("log")
+        rungs = sorted({g["impulse_n_s"] for v in ladders.values() if v["pitch"] == pitch for d in v["ladder"] for g in d["rungs"]})
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xticks(rungs, [f"{r:g}" for r in rungs])
         ax.set_xlabel("push impulse at the hip (N s)")
         ax.set_title(f"pitch {pitch}")
         ax.set_ylim(-5, 105)
