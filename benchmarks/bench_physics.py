@@ -13,6 +13,9 @@ steps, 20 ms commands). Measurements in the same process, so their ratios hold o
   (the free run falls and stops early, so its rate is over what it simulated);
 - `Simulator.run` + `gait_metrics` + the glued-foot torque analysis (one pipeline job
   without the video and the recording);
+- closed loop with sensor inputs: the human controller with 5 zero-gain inputs (its trajectory
+  is the open loop's, so bare ``mj_step`` of the human run is its floor) in the batch (each
+  member's sensors read and its instance ticked with its sample) and in `run_closed_loop`;
 - `BatchEvaluator` (cpg.physics.batch, the GA's evaluator): a population of `MEMBERS` members
   (the gait at amplitudes 0.8-1.2x), the servo law in native code, at 1 and 2 threads; its
   rates are per member (member-seconds simulated per CPU or wall second), and its "thread
@@ -41,8 +44,9 @@ import numpy as np  # noqa: E402
 
 from cpg.physics import Commands, PhysicsSettings, Simulator  # noqa: E402
 from cpg.physics import batch as batch_module  # noqa: E402
-from cpg.model.controller import load_controller  # noqa: E402
+from cpg.model.controller import controller_from_dict, load_controller  # noqa: E402
 from cpg.physics.batch import BatchEvaluator, ControllerPopulation  # noqa: E402
+from cpg.physics.closed_loop import run_closed_loop  # noqa: E402
 from cpg.physics.gaits import controller_commands  # noqa: E402
 from cpg.physics.metrics import gait_metrics  # noqa: E402
 from cpg.physics.simulate import _mujoco_angles, servo_torques  # noqa: E402
@@ -58,6 +62,14 @@ HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
 HUMAN_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers, mj_step stubbed out (the main thread's share)"
 HUMAN_BARE = "bare mj_step, native (the human controller's run: the driver's torques)"
 HUMAN_BATCH = f"BatchEvaluator, {MEMBERS} human controllers ticked per tick (closed-loop path), {{n}}"
+HUMAN_INPUTS = (f"BatchEvaluator, {MEMBERS} human controllers with 5 sensor inputs (zero gains: the open loop's trajectory), "
+                "sensors read and ticked one by one, {n}")
+HUMAN_CLOSED = "run_closed_loop, the human controller with 5 sensor inputs (the driver with its sensors read)"
+#: every kind of input, all doing nothing (tests/test_physics_closed_loop.py ZERO): the run is the open loop's
+ZERO_INPUTS = [{"name": "left_foot", "gain": {"CPG1": 0.0}, "pulse": {"edge": "rising", "ticks": 3, "amplitude": {"CPG1": 0.0}}},
+               {"name": "right_foot", "pulse": {"edge": "falling", "ticks": 2, "amplitude": {"CPG2": 0.0}}},
+               {"name": "left_hip_angle", "gain": {"CPG2": 0.0}}, {"name": "right_knee_angle", "gain": {"CPG1": 0.0}},
+               {"name": "drive", "gain": {"CPG1": 0.0, "CPG2": 0.0}}]
 PYTHON_SHARE = f"BatchEvaluator, {MEMBERS} members, mj_step stubbed out (its Python, held under the GIL)"
 SCALING_2 = "2 bare native runs, 2 threads"
 
@@ -133,9 +145,25 @@ def main() -> None:
 
     human = load_controller(HUMAN)
     human_cmd = controller_commands(HUMAN, DURATION_S)
-    human_torques = sim.run(human_cmd).torque_nm
+    human_traj = sim.run(human_cmd)
+    human_torques, human_final = human_traj.torque_nm, human_traj.qpos[-1].tolist()
     human_ticks = len(human_cmd.angles_deg)
     fresh = {n: [ControllerPopulation([human] * MEMBERS) for _ in range(REPEATS * (2 if n == 1 else 1))] for n in (1, 2)}  # built outside the timing
+
+    data = human.to_dict()
+    data.update(format_version=2, inputs={"sensors": ZERO_INPUTS})
+    human_inputs = controller_from_dict(data, "bench.yaml")
+    with_inputs = {n: [ControllerPopulation([human_inputs] * MEMBERS, drive=1.0) for _ in range(REPEATS)] for n in (1, 2)}
+
+    def inputs_loop(n):
+        def fn():
+            members = with_inputs[n].pop()
+            res = batches[n].evaluate(controller=members, initial_deg=members.initial_deg, ticks=human_ticks)
+            assert res.final_qpos[0].tolist() == human_final  # zero inputs: the open loop's run
+        return fn
+
+    def closed_single():
+        run_closed_loop(sim, human_inputs, duration_s=DURATION_S, drive=1.0)
 
     def bare_native_human():
         d = sim.initial_state(human_cmd.angles_deg[0])
@@ -188,6 +216,9 @@ def main() -> None:
                               (HUMAN_BATCH.format(n="1 thread"), closed_loop(1), MEMBERS),
                               (HUMAN_BATCH.format(n="2 threads"), closed_loop(2), MEMBERS),
                               (HUMAN_SERIAL, closed_loop_serial_share, MEMBERS),
+                              (HUMAN_INPUTS.format(n="1 thread"), inputs_loop(1), MEMBERS),
+                              (HUMAN_INPUTS.format(n="2 threads"), inputs_loop(2), MEMBERS),
+                              (HUMAN_CLOSED, closed_single, 1),
                               (SCALING_1, bare_native_sequential, 2), (SCALING_2, bare_native_threads, 2)):
         times, cpu = timed(fn)
         simulated = (free_seconds[-1] if "free" in name else DURATION_S) * members
@@ -215,6 +246,11 @@ def main() -> None:
     ratios["closed_loop_serial_fraction"] = cl1["sim_s_per_cpu_s_best"] / results[HUMAN_SERIAL]["sim_s_per_cpu_s_best"]
     ratios["closed_loop_2_threads_amdahl_bound"] = 1.0 / (ratios["closed_loop_serial_fraction"]
                                                           + (1.0 - ratios["closed_loop_serial_fraction"]) / 2.0)
+    in1, in2 = (results[HUMAN_INPUTS.format(n=n)] for n in ("1 thread", "2 threads"))
+    ratios["inputs_member_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / in1["sim_s_per_cpu_s_best"]
+    ratios["inputs_member_cpu_vs_compiled_closed_loop"] = cl1["sim_s_per_cpu_s_best"] / in1["sim_s_per_cpu_s_best"]
+    ratios["inputs_2_threads_wall_speedup"] = in2["sim_s_per_wall_s_best"] / in1["sim_s_per_wall_s_best"]
+    ratios["run_closed_loop_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / results[HUMAN_CLOSED]["sim_s_per_cpu_s_best"]
     serial = one["sim_s_per_cpu_s_best"] / results[PYTHON_SHARE]["sim_s_per_cpu_s_best"]  # CPU share of the GIL-held Python
     ratios["batch_serial_fraction"] = serial
     ratios["batch_2_threads_amdahl_bound"] = 1.0 / (serial + (1.0 - serial) / 2.0)
@@ -252,13 +288,20 @@ def main() -> None:
               f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
               f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
               f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked in one compiled call, "
-              f"`ControllerPopulation`, no sensor inputs yet): a member costs "
+              f"`ControllerPopulation`, no sensor inputs): a member costs "
               f"{ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
               f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate; its main-thread "
               f"share (the controllers' compiled tick for all members and the Python, `mj_step` stubbed out) is "
               f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, bounding 2 threads at "
               f"{ratios['closed_loop_2_threads_amdahl_bound']:.2f}x. "
-              "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py).",
+              f"With sensor inputs (5 inputs of every kind, zero gains, so the trajectory is the open loop's): each "
+              f"member's sensors read (`SensorReader`: contact forces, ADC noise) and its instance ticked with its sample "
+              f"one by one: a member costs {ratios['inputs_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` "
+              f"({ratios['inputs_member_cpu_vs_compiled_closed_loop']:.2f}x the compiled open-loop path), 2 threads "
+              f"{ratios['inputs_2_threads_wall_speedup']:.2f}x; one `run_closed_loop` (the driver with its recording and "
+              f"the sensors) {ratios['run_closed_loop_cpu_vs_bare_native']:.2f}x. "
+              "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py) and a member to `run_closed_loop` "
+              "(tests/test_physics_closed_loop.py).",
               "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
               "the state out. The pipeline's goal: >= 15 simulated s per CPU s for `Simulator.run`."]
