@@ -68,6 +68,8 @@ def _virtual_options(p) -> None:
     p.add_argument("--accept-error", action="store_true",
                    help="build the on-chip CPG even when its --number-format is further than the export's tolerance "
                         "(1 deg) from float64 (cpg firmware export --accept-error; the error is printed)")
+    p.add_argument("--param-set", action="append", default=[], metavar="FILE",
+                   help="a further controller the on-chip CPG carries as parameter set 1, 2, ... (LOAD_PARAMS, --retune)")
     p.add_argument("--plant", choices=("servo", "physics"), default="servo",
                    help="the virtual robot's body: servo (the C servo model, default) or physics (the MuJoCo RedBot "
                         "with contact, host build; docs/hardware.md)")
@@ -104,6 +106,9 @@ def add_arguments(parser) -> None:
                    help="table: the robot plays a joint-angle table; cpg: the robot runs the controller on its chip")
     r.add_argument("plan", help="table mode: playback table CSV; cpg mode: controller file")
     r.add_argument("--duration", type=_run_seconds, required=True, metavar="S", help=f"run length in s (at most {MAX_RUN_S:g})")
+    r.add_argument("--retune", metavar="SCHEDULE", default="",
+                   help="on-line re-tuning (cpg mode, protocol v3): T:drive=X and T:params=K items, comma-separated, "
+                        "T in s since START (0: before it); set 0 is the plan's controller, 1.. the --param-set files")
     add_output_argument(r)
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)
@@ -166,7 +171,8 @@ def _robot_port(args, controller=None):
 
         with VirtualRobot("host" if args.port == "virtual" else "m3", _settings(args), controller=controller,
                           core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error,
-                          plant=args.plant, physics_plant=_plant(args)) as robot:
+                          plant=args.plant, physics_plant=_plant(args),
+                          param_sets=tuple(args.param_set) if controller is not None else ()) as robot:
             yield robot.port, robot
     else:
         yield args.port, None
@@ -176,19 +182,27 @@ def _run(args) -> int:
     from ..hardware.calibrate import load_calibration
     from ..hardware.link import Link, open_port
     from ..hardware.plan import load_plan
-    from ..hardware.session import run_session
+    from ..hardware.session import parse_retune, run_session
+    from ..hardware.virtual import set_id
 
     out = output_dir(args.out)
     if not 0 < args.heartbeat < 0.5:
         raise UsageError(f"--heartbeat must lie between 0 and the robot's 0.5 s watchdog, got {args.heartbeat!r}")
     calibration = load_calibration(args.calibration) if args.calibration else None
+    if (args.retune or args.param_set) and args.mode != "cpg":
+        raise UsageError("--retune and --param-set re-tune the on-chip CPG: they need --mode cpg")
+    try:
+        retune = parse_retune(args.retune, 1 + len(args.param_set))
+    except UserError as exc:  # a bad argument: exit status 2
+        raise UsageError(str(exc)) from None
+    set_ids = [set_id(f) for f in (args.plan, *args.param_set)] if args.mode == "cpg" else []
     plan = load_plan(args.plan, args.mode, args.duration)
     make_output_dir(out)
     (out / "plant.csv").unlink(missing_ok=True)  # an earlier physics run's ground truth never outlives its journal
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as (port, robot):
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
-                                  heartbeat_s=args.heartbeat, progress=Progress.text())
+                                  heartbeat_s=args.heartbeat, progress=Progress.text(), retune=retune, set_ids=set_ids)
         if robot is not None and robot.plant_loop is not None:  # the physics plant's ground truth beside the journal
             robot.plant_loop.close()
             robot.plant_loop.write_csv(out / "plant.csv")
@@ -247,9 +261,11 @@ def _compare(args) -> int:
 def _virtual(args) -> int:
     from ..hardware.virtual import VirtualRobot
 
+    if args.param_set and not args.controller:
+        raise UsageError("--param-set needs --controller (parameter set 0)")
     with VirtualRobot("m3" if args.qemu else "host", _settings(args), controller=args.controller,
                       core_format=args.number_format, qemu_icount=args.qemu_icount, accept_error=args.accept_error,
-                      plant=args.plant, physics_plant=_plant(args)) as robot:
+                      plant=args.plant, physics_plant=_plant(args), param_sets=tuple(args.param_set)) as robot:
         print(f"port {robot.port}", flush=True)
         try:
             while robot.alive():

@@ -233,6 +233,7 @@ def run_session(
     metadata_extra: dict | None = None,
     retune: list[RetuneStep] | None = None,
     set_ids: list[int] | None = None,
+    monitor=None,
 ) -> RunOutcome:
     """Run `plan` for `duration_s` and record it in `out_dir`; returns how it went.
 
@@ -240,6 +241,8 @@ def run_session(
     injection: the robot's watchdog must stop it). ``on_tick(t)`` is called each heartbeat
     (tests use it to inject faults at a given time). ``retune``: SET_DRIVE / LOAD_PARAMS commands at given
     times (`parse_retune`; LOAD_PARAMS of set k sends ``set_ids[k]``); they need a protocol v3 robot.
+    ``monitor`` (`cpg.hardware.faults.FaultMonitor`): checks every running sample; a fault it finds is
+    journalled (kind fault) and ends the run with STOP, the robot's safe state (legs straightened).
     """
     if not duration_s > 0:
         raise UserError(f"--duration must be > 0 s, got {duration_s!r}")
@@ -292,7 +295,7 @@ def run_session(
                     ended = f"robot stopped itself ({p.REASON_NAMES.get(beat.reason, beat.reason)})"
             else:
                 time.sleep(min(0.02, next_beat - now))
-            stop_now = _collect(link, journal, tracker, start_tick)
+            stop_now = _collect(link, journal, tracker, start_tick, monitor)
             journal.flush()
             if on_tick:
                 on_tick(time.monotonic() - t0)
@@ -336,13 +339,18 @@ def run_session(
     return outcome
 
 
-def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: int | None) -> str | None:
+def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: int | None, monitor=None) -> str | None:
     """Journal the samples and events that arrived; returns why the run must end, if it must."""
+    from .faults import FAULT_CODES
+
     reason = None
     for now, ev in link.drain_events():
         if isinstance(ev, p.Boot):
             if not tracker.reset_seen:
                 journal.event(now, 0, "reset", 0, f"firmware rebooted (protocol {ev.version})")
+            if monitor is not None and not tracker.reset_seen:
+                journal.event(now, tracker.last.tick if tracker.last else 0, "fault", FAULT_CODES["brownout"],
+                              "brownout: the firmware rebooted (BOOT)")
             tracker.reset_seen = True
             reason = "firmware reset mid-run (the robot rebooted and is stopped)"
         elif isinstance(ev, p.ParamsApplied):
@@ -360,6 +368,8 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
         if tracker.goes_back(s):
             if not tracker.reset_seen:  # the BOOT frame itself may have been lost in the reset
                 journal.event(now, s.tick, "reset", 0, "tick counter restarted")
+                if monitor is not None:
+                    journal.event(now, s.tick, "fault", FAULT_CODES["brownout"], "brownout: the tick counter restarted")
             tracker.reset_seen = True
             reason = reason or "firmware reset mid-run (tick counter restarted)"
             continue  # samples of the new boot belong to no run
@@ -370,6 +380,11 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
         for gap in tracker.add(s):
             journal.event(now, gap.tick, "gap", gap.lost, gap.cause)
         journal.sample(now, s)
+        if monitor is not None and s.state != p.STATE_IDLE and reason is None:
+            found = monitor.check(s)
+            if found:
+                journal.event(now, s.tick, "fault", FAULT_CODES[found[0]], f"{found[0]}: {found[1]}")
+                reason = f"fault detected ({found[0]}: {found[1]}); robot stopped, legs straightened"
     return reason
 
 
@@ -440,6 +455,14 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
             rec.log_scalars(gt, "gaps", {"lost_samples": [int(g["count"]) for g in gaps],
                                          "overrun": [1 if g["detail"] == CAUSE_OVERRUN else 0 for g in gaps]},
                             units="samples missing before t; overrun 1 = the firmware skipped them")
+        _log_retuning(rec, data.events, start_tick)
+        faults = [e for e in data.events if e["kind"] == "fault"]
+        if faults:
+            from .faults import ROBOT_FAULTS
+
+            rec.log_scalars(np.maximum(0.0, (np.array([int(e["tick"]) for e in faults]) - start_tick - 1) * TICK_S), "faults",
+                            {"fault": [int(e["count"]) for e in faults]},
+                            units="fault detected at t: " + ", ".join(f"{k + 1} {n}" for k, n in enumerate(ROBOT_FAULTS)))
         names = info.get("neurons")
         bits = s["spikes"]
         if names and np.any(bits):
@@ -466,6 +489,22 @@ def finalise(out_dir: str | Path, *, metadata_extra: dict | None = None) -> list
             _log_stick_figure(rec, tp[ok], {j: v[ok] for j, v in planned.items()})
         files += [str(out / "plan.mcap"), str(out / "plan.rrd")]
     return files
+
+
+def _log_retuning(rec, events: list[dict], start_tick: int) -> None:
+    """/hardware/drive (each SET_DRIVE), /hardware/retune (each LOAD_PARAMS), at the tick they were acked, and /hardware/params_applied
+    (each switch of parameter set, at the first tick the new set commanded)."""
+    asked = [e for e in events if e["kind"] == "retune"]
+    for what, topic, value, units in (("drive", "drive", lambda c: c / 65536, "the drive input's level from t on"),
+                                      ("parameter set", "retune", float, "the parameter set requested at t (LOAD_PARAMS)")):
+        mine = [e for e in asked if e["detail"].startswith(what)]
+        if mine:
+            rec.log_scalars(np.maximum(0.0, (np.array([int(e["tick"]) for e in mine]) - start_tick) * TICK_S), topic,
+                            {"drive" if what == "drive" else "param_set": [value(int(e["count"])) for e in mine]}, units=units)
+    applied = [e for e in events if e["kind"] == "params_applied"]
+    if applied:
+        rec.log_scalars((np.array([int(e["tick"]) for e in applied]) - start_tick) * TICK_S, "params_applied",
+                        {"param_set": [int(e["count"]) for e in applied]}, units="the parameter set commanding from t on")
 
 
 def _start_time(out: Path, info: dict) -> datetime:
