@@ -66,6 +66,8 @@ class PhysicsPlant:
         self.pulse_us = np.array(home, dtype=np.int64)
         self.setpoint_rad = to_mujoco_rad(pulse_setpoint_deg(self.pulse_us))
         self.step = 0
+        #: per joint, the share of its servo's torque that reaches the joint (1; 0: a stalled servo, cpg.hardware.faults)
+        self.torque_scale = np.ones(len(p.JOINTS))
         self.reader = SensorReader(sim, sensors)
         self._read_now()
 
@@ -81,7 +83,7 @@ class PhysicsPlant:
                 self.setpoint_rad = to_mujoco_rad(pulse_setpoint_deg(self.pulse_us))
             tau, _ = servo_torques(self.setpoint_rad - d.qpos[jq], d.qvel[jd], sim.stall, sim.no_load, sim.dead_zone,
                                    sim.full_drive, sim.rate)
-            d.ctrl[:] = tau
+            d.ctrl[:] = tau * self.torque_scale  # x 1.0: the same bits as Simulator.run
             mujoco.mj_step(sim.model, d)
             self.step += 1
         self._read_now()
