@@ -21,6 +21,7 @@ sim = Simulator(geo, servos, settings_from_config(cfg, pitch=cfg["search"]["pitc
 base = load_gait(cfg["commands"], smk.params.path, f, run_duration_s(cfg, f))
 seed = int(cfg["search"]["seed"]) + int(round(1000 * f))  # one stream per frequency
 result = search_readout(sim, base, f, geo, servos, cfg, seed)
+log(f"{f:g} Hz: {result['evaluations']} GA evaluations on the {result['evaluator']}, {result['evaluations_per_cpu_s']:.2f} per CPU s")
 for name, d in result["designs"].items():
     log(f"{f:g} Hz {name}: {d}")
 Path(smk.output.result).write_text(json.dumps(json_ready(result), indent=1))
