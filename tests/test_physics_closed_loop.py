@@ -138,22 +138,26 @@ def test_delay_ticks_returns_an_earlier_reading(sim):
     assert first == second and abs(third["left_hip_angle"] - 30.0) < 0.3 and abs(first["left_hip_angle"]) < 0.3
 
 
-@pytest.mark.parametrize("nthread", [1, 2])
-def test_a_batch_member_is_run_closed_loop(nthread):
-    """With a push: every member of the batch = run_closed_loop of its controller with its sensor settings, bit for bit."""
+@pytest.mark.parametrize("nthread,backend", [(1, "numba"), (2, "numba"), (1, "reference")],
+                         ids=["compiled_1_thread", "compiled_2_threads", "one_by_one"])
+def test_a_batch_member_is_run_closed_loop(nthread, backend):
+    """With a push: every member of the batch = run_closed_loop of its controller with its sensor settings, bit for bit
+    (the stacked compiled tick with inputs, and each instance's own tick(sample))."""
     sim = Simulator(GEO, SERVOS)
     push = Disturbance(push_n_s=0.6, push_at_s=0.5, push_duration_s=0.1)
     controllers = [with_inputs(REFLEX), with_inputs(ZERO), load_controller(HUMAN)]
     sensors = [SensorSettings(adc_noise_counts=1.0, seed=s) for s in range(3)]
     ticks = 60
-    pop = ControllerPopulation(controllers, sensors=sensors, drive=lambda t: 0.5 + t)
+    pop = ControllerPopulation(controllers, sensors=sensors, drive=lambda t: 0.5 + t, backend=backend)
+    assert pop.compiled == (backend == "numba")
     with BatchEvaluator(sim, nthread=nthread) as batch:
         res = batch.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=ticks, record_ticks=True, t0_s=0.02,
                              disturbance=push, sensors=sensors)
     assert not res.fell.any()
     finals = []
     for i, ctl in enumerate(controllers):
-        run = run_closed_loop(sim, ctl, duration_s=ticks * 0.02, sensors=sensors[i], drive=lambda t: 0.5 + t, disturbance=push)
+        run = run_closed_loop(sim, ctl, duration_s=ticks * 0.02, sensors=sensors[i], drive=lambda t: 0.5 + t, disturbance=push,
+                              backend=backend)
         traj = run.trajectory
         np.testing.assert_array_equal(res.commands_deg[i], run.commands.angles_deg)
         np.testing.assert_array_equal(res.tick_qpos[i], traj.qpos[traj.steps_per_tick - 1::traj.steps_per_tick])
@@ -161,6 +165,7 @@ def test_a_batch_member_is_run_closed_loop(nthread):
         finals.append(traj.qpos[-1])
     unpushed = run_closed_loop(sim, controllers[2], duration_s=ticks * 0.02)
     assert np.abs(unpushed.trajectory.qpos[-1] - finals[2]).max() > 1e-3  # the push acted
+    assert np.abs(res.commands_deg[0] - res.commands_deg[2]).max() > 1.0  # the reflex acted
 
 
 def test_a_batch_slope_is_the_drivers_slope():

@@ -41,7 +41,7 @@ from cpg.errors import UserError
 from cpg.robot import JOINTS
 
 from .closed_loop import INPUT_NAMES, checked_controller, drive_level
-from .sensors import SensorReader, SensorSettings
+from .sensors import SAMPLE_NAMES, SensorReader, SensorSettings
 from .simulate import Disturbance, Simulator, _mujoco_angles, _redbot_angles
 
 #: a controller for all members at once: (tick index, observations) -> (members, 4) commands in degrees
@@ -225,8 +225,7 @@ class BatchEvaluator:
         if readers is not None:
             levels = np.full((len(datas), len(INPUT_NAMES)), np.nan)
             for i in np.flatnonzero(alive):
-                sample = readers[i].read(datas[i])
-                levels[i] = [sample.get(name, np.nan) for name in INPUT_NAMES]
+                levels[i, :len(SAMPLE_NAMES)] = readers[i].levels(datas[i])
             extra["sensors"] = levels
         return {**extra, "joint_deg": _redbot_angles(q),
                 "joint_speed_rad_s": np.array([d.qvel[sim.joint_dof_slice] for d in datas]),
@@ -234,6 +233,9 @@ class BatchEvaluator:
                 "pitch_rad": (np.array([d.qpos[sim.pitch] for d in datas]) if sim.pitch is not None
                               else np.zeros(len(datas))),
                 "alive": alive.copy()}
+
+
+assert INPUT_NAMES[:len(SAMPLE_NAMES)] == SAMPLE_NAMES  # the observations' sensor columns: the sample, then the drive
 
 
 def _readers(sim: Simulator, sensors, n_members: int) -> list[SensorReader]:
@@ -428,11 +430,12 @@ class ControllerPopulation:
     member keeps its last command), with the member's sensor sample (the observations' "sensors", read by the
     evaluator with this population's `sensors` settings) plus the drive (`drive`: None, a level, or a function of
     the time the command starts to act, (tick + 1) servo ticks, as `run_closed_loop`). So a member's run is
-    `run_closed_loop` of its controller, bit for bit. With the numba backend and networks of one size without
-    sensor inputs, all members tick in one compiled call (`_tick_members`: `cpg.sim.stepper._advance`, the
-    one-network kernel, looped over the members' stacked arrays, so the bits are the instances'), and the
-    evaluator reads no sensors (`reads_sensors` False, unless a drive is given: it is ignored by such networks);
-    otherwise each instance's `tick(sample)` in turn.
+    `run_closed_loop` of its controller, bit for bit. With the numba backend and networks of one size, all members
+    tick in one compiled call (`_tick_members`: `cpg.sim.stepper._advance`, the one-network kernel, looped over the
+    members' stacked arrays, so the bits are the instances'); a member's sensor inputs are heard as
+    `InstanceBase.tick` hears them (its delay line, the model's `input_currents`) into its row of the stacked
+    external currents. A population without inputs reads no sensors (`reads_sensors` False: a drive is ignored by
+    such networks). Otherwise each instance's `tick(sample)` in turn.
     """
 
     def __init__(self, controllers, *, sensors: SensorSettings | Sequence[SensorSettings] = SensorSettings(), drive=None,
@@ -459,13 +462,15 @@ class ControllerPopulation:
 
     def __call__(self, tick: int, observations: dict) -> np.ndarray:
         alive = observations["alive"]
+        levels = observations.get("sensors")
+        level = drive_level(self.drive, self.tick_s * (tick + 1))
         if self.stacked is not None:
+            if self.stacked.has_inputs:
+                self.stacked.hear(levels, level, alive)
             commands = self.stacked.tick(alive)
             for i in np.flatnonzero(alive):
                 self.last[i] = commands[i, self.orders[i]]
             return self.last.copy()
-        levels = observations.get("sensors")
-        level = drive_level(self.drive, self.tick_s * (tick + 1))
         for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
             if not alive[i]:
                 continue
@@ -489,8 +494,8 @@ class _StackedNetworks:
         from cpg.sim.stepper import NumbaInstance
 
         first = instances[0]
-        if not all(isinstance(i, NumbaInstance) and i.dtype == np.float64 and i.input_plan is None and i.n == first.n
-                   and i.J == first.J for i in instances):
+        if not all(isinstance(i, NumbaInstance) and i.dtype == np.float64 and i.n == first.n and i.J == first.J
+                   for i in instances):
             return None
         return cls(instances)
 
@@ -517,6 +522,28 @@ class _StackedNetworks:
         self.angles = np.zeros((len(instances), 1, instances[0].J))
         self.commands = np.zeros_like(self.angles)
         self.diverged = np.full((len(instances), 2), -1, dtype=np.int64)
+        # sensor inputs: each member's delay line and input state taken over from its instance (after its first tick);
+        # per tick its levels go through the model's one input term (`cpg.model.inputs.input_currents`) as
+        # `InstanceBase.tick` does, into the member's row of the stacked i_ext
+        self.inputs = [(i, inst.input_plan, np.array([INPUT_NAMES.index(n) for n in inst.input_plan.names], dtype=np.int64),
+                        list(inst.sensor_delay), inst.input_state) for i, inst in enumerate(instances) if inst.input_plan is not None]
+        self.has_inputs = bool(self.inputs)
+
+    def hear(self, levels: np.ndarray | None, drive: float | None, alive: np.ndarray) -> None:
+        """This tick's samples (members, INPUT_NAMES) plus the drive -> every alive member's i_ext for the tick."""
+        from cpg.model.inputs import input_currents
+
+        drive_col = INPUT_NAMES.index("drive")
+        i_ext = self.arrays["i_ext"]
+        for k, (i, plan, columns, delay, state) in enumerate(self.inputs):
+            if not alive[i]:
+                continue
+            row = np.full(len(INPUT_NAMES), np.nan) if levels is None else levels[i].copy()
+            row[drive_col] = np.nan if drive is None else drive
+            delay.append(row[columns])
+            current, state = input_currents(plan, delay.pop(0), state, np.float64)
+            i_ext[i, :len(current)] = current
+            self.inputs[k] = (i, plan, columns, delay, state)
 
     def tick(self, alive: np.ndarray) -> np.ndarray:
         a = self.arrays

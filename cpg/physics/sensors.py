@@ -31,8 +31,10 @@ from cpg.robot.servos import ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG, NEUTRAL_DEG
 
 #: a foot switch closes above this normal force (N): a touch, not a weight
 SWITCH_THRESHOLD_N = 0.1
-#: the sample's names, `cpg.model.inputs.input_names(JOINTS)` without the tonic drive (the caller's)
+#: the sample's names, `cpg.model.inputs.input_names(JOINTS)` without the tonic drive (the caller's): the switches, then
+#: the angles
 SAMPLE_NAMES = tuple(n for n in input_names(JOINTS) if n != "drive")
+assert SAMPLE_NAMES == SWITCHES + tuple(f"{j}_angle" for j in JOINTS)
 #: switch bits (SWITCHES order: bit k = SWITCHES[k]) as the SAMPLE of protocol v2 packs them
 SWITCH_BITS = SWITCHES
 _KNEE_OFFSET_DEG = 180.0  # cpg.physics.simulate.KNEE_OFFSET_DEG (the thesis' knee = 180 deg + MuJoCo's)
@@ -57,17 +59,19 @@ class SensorSettings:
             raise UserError(f"physics sensors: switch_threshold_n must be >= 0 N, got {self.switch_threshold_n!r}")
 
 
+_NEUTRAL = np.asarray(NEUTRAL_DEG, dtype=np.float64)
+
+
 def adc_counts(angle_deg: np.ndarray, noise_counts: np.ndarray | float = 0.0) -> np.ndarray:
     """10-bit ADC counts of the potentiometers at these angles (JOINTS order, RedBot degrees), noise added
     before the quantiser."""
-    neutral = np.asarray(NEUTRAL_DEG)
-    exact = ADC_CENTRE + (np.asarray(angle_deg) - neutral) * (ADC_MAX / ADC_SPAN_DEG) + noise_counts
+    exact = ADC_CENTRE + (np.asarray(angle_deg) - _NEUTRAL) * (ADC_MAX / ADC_SPAN_DEG) + noise_counts
     return np.clip(np.floor(exact + 0.5), 0, ADC_MAX).astype(np.int64)
 
 
 def decoded_deg(counts: np.ndarray) -> np.ndarray:
     """The joint angles (JOINTS order) the firmware decodes from ADC counts (the nominal mapping, `adc_to_deg`)."""
-    return np.asarray(NEUTRAL_DEG) + (np.asarray(counts, dtype=np.float64) - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
+    return _NEUTRAL + (np.asarray(counts, dtype=np.float64) - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
 
 
 class SensorReader:
@@ -81,6 +85,7 @@ class SensorReader:
         self.foot_normal_n = np.zeros(2)
         self._readings: deque = deque(maxlen=settings.delay_ticks + 1)
         self._force6 = np.zeros(6)
+        self._feet = tuple(int(g) for g in sim.foot_geoms)
 
     def joint_deg(self, d) -> np.ndarray:
         """The true joint angles of state `d` (RedBot degrees, JOINTS order)."""
@@ -90,14 +95,18 @@ class SensorReader:
 
     def foot_normal(self, d) -> np.ndarray:
         """Per foot (left, right) the summed normal force of its contacts in state `d` (N)."""
-        sim = self.sim
+        sim, force6 = self.sim, self._force6
         normal = np.zeros(2)
-        for c in range(d.ncon):
-            g = d.contact.geom[c]
-            for foot, geom in enumerate(sim.foot_geoms):
-                if int(g[0]) == geom or int(g[1]) == geom:
-                    sim.mujoco.mj_contactForce(sim.model, d, c, self._force6)
-                    normal[foot] += self._force6[0]
+        ncon = d.ncon
+        if not ncon:
+            return normal
+        geoms = d.contact.geom
+        for c in range(ncon):
+            g0, g1 = int(geoms[c, 0]), int(geoms[c, 1])
+            for foot, geom in enumerate(self._feet):
+                if g0 == geom or g1 == geom:
+                    sim.mujoco.mj_contactForce(sim.model, d, c, force6)
+                    normal[foot] += force6[0]
         return normal
 
     def _now(self, d) -> tuple[np.ndarray, int]:
@@ -115,16 +124,20 @@ class SensorReader:
         adc, bits = self._readings[0]
         return adc.copy(), bits
 
+    def levels(self, d) -> np.ndarray:
+        """`read` as an array in `SAMPLE_NAMES` order (what the batch hands a population)."""
+        adc, bits = self.read_counts(d)
+        return levels_of(adc, bits)
+
     def read(self, d) -> dict[str, float]:
         """`read_counts` as a controller's sample: the switches 0.0 / 1.0 and `<joint>_angle` as the firmware
         decodes the counts (degrees); no `drive` (the caller adds it)."""
-        adc, bits = self.read_counts(d)
-        return sample_of(adc, bits)
+        return dict(zip(SAMPLE_NAMES, self.levels(d).tolist()))
 
 
-def sample_of(adc: np.ndarray, bits: int) -> dict[str, float]:
-    """ADC counts and switch bits -> a sample in `SAMPLE_NAMES` order."""
-    out = {name: float((bits >> k) & 1) for k, name in enumerate(SWITCHES)}
-    angles = decoded_deg(adc)
-    out.update({f"{j}_angle": float(angles[k]) for k, j in enumerate(JOINTS)})
+def levels_of(adc: np.ndarray, bits: int) -> np.ndarray:
+    """ADC counts and switch bits -> the sample's levels in `SAMPLE_NAMES` order (switches 0/1, decoded angles)."""
+    out = np.empty(len(SAMPLE_NAMES))
+    out[:len(SWITCHES)] = [(bits >> k) & 1 for k in range(len(SWITCHES))]
+    out[len(SWITCHES):] = decoded_deg(adc)
     return out
