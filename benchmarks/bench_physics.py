@@ -22,6 +22,13 @@ steps, 20 ms commands). Measurements in the same process, so their ratios hold o
   speed-up" is the 2-thread wall rate over the 1-thread one (CPU s / wall s says how many
   cores the run actually got on the shared machine).
 
+- the physics GA (cpg.physics.search, issue 24 item 1): the same search (the sine gait's readout
+  genes, population `GA_POPULATION`, `GA_GENERATIONS` generations of 6 s runs) with
+  ``evaluator="driver"`` (member by member through `Simulator.run`, before) and ``"batch"`` (one
+  `BatchEvaluator` batch per generation, after), in the same run; GA evaluations per CPU second
+  and per wall second, and a check that both searches evaluated the same numbers.
+  ``--ga`` runs only this part and updates its entries in physics.json and its section in physics.md.
+
 Best and median of 5 repeats, wall and CPU time (the CPU rate is the one to compare across
 runs on a shared machine). Writes reports/benchmarks/physics.json and physics.md.
 """
@@ -90,6 +97,69 @@ def timed(fn) -> tuple[list[float], list[float]]:
         wall.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
     return wall, cpu
+
+
+GA_POPULATION = 12
+GA_GENERATIONS = 3
+GA_HEADING = "## The physics GA: member by member vs one batch per generation"
+
+
+def ga_benchmark(sim: Simulator, geo, servos) -> dict:
+    """The same physics GA search with the driver and with the batch (cpg.physics.search), timed in one process."""
+    from cpg.physics.search import search_readout
+
+    cfg = {"settle_s": 0.5, "fall_hip_height_m": 0.1, "fall_pitch_deg": 57.0, "verdict": {"speed_fraction": [0.5, 1.2]},
+           "search": {"duration_s": 6.0, "max_slip_per_m": 0.3, "max_saturation_pct": 5.0, "penalty_m_s": 1.0,
+                      "max_generations": GA_GENERATIONS, "bounds": {"hip_amplitude": [0.5, 1.3], "knee_flexion": [0.3, 1.2],
+                                                                    "knee_lag": [0.75, 1.25]},
+                      "ga": {"population": GA_POPULATION, "init_spread": 1.5, "truncation": 0.3, "sigma_initial": 0.1,
+                             "sigma_min": 0.01, "sigma_max": 0.5}}}
+    base = sine_gait(6.0)
+    with BatchEvaluator(sim) as ev:
+        ev.evaluate(base.angles_deg[None, :5])  # compile the native servo law outside the timing
+    out, evaluated = {}, {}
+    for evaluator in ("driver", "batch"):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        result = search_readout(sim, base, 1.0, geo, servos, cfg, 12, evaluator=evaluator, designs=False)
+        wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
+        evaluated[evaluator] = result["evaluated"]
+        out[evaluator] = {"evaluations": result["evaluations"], "wall_s": wall, "cpu_s": cpu,
+                          "evaluations_per_cpu_s": result["evaluations"] / cpu, "evaluations_per_wall_s": result["evaluations"] / wall,
+                          "simulated_s_per_cpu_s": result["evaluations"] * cfg["search"]["duration_s"] / cpu}
+        print(f"physics GA, {evaluator}", out[evaluator], flush=True)
+    out["same_evaluations"] = evaluated["driver"] == evaluated["batch"]
+    out["batch_vs_driver_evaluations_per_cpu_s"] = out["batch"]["evaluations_per_cpu_s"] / out["driver"]["evaluations_per_cpu_s"]
+    return out
+
+
+def ga_lines(ga: dict) -> list[str]:
+    d, b = ga["driver"], ga["batch"]
+    return ["", GA_HEADING, "",
+            f"The same search (the 1 Hz sine gait's readout genes, population {GA_POPULATION}, {GA_GENERATIONS} generations, 6 s runs, "
+            "pitch locked) evaluated member by member through `Simulator.run` (before) and as one `BatchEvaluator` batch "
+            "per generation (after, the pipeline's `physics_search`), in the same process:", "",
+            "| evaluator | GA evaluations | CPU s | GA evaluations per CPU s | per wall s | simulated s per CPU s |",
+            "| --- | --- | --- | --- | --- | --- |",
+            *[f"| {name} | {r['evaluations']} | {r['cpu_s']:.2f} | {r['evaluations_per_cpu_s']:.2f} | {r['evaluations_per_wall_s']:.2f} | "
+              f"{r['simulated_s_per_cpu_s']:.1f} |" for name, r in (("Simulator.run per member", d), ("BatchEvaluator per generation", b))],
+            "", f"Gain: {ga['batch_vs_driver_evaluations_per_cpu_s']:.2f}x GA evaluations per CPU s; both searches evaluated "
+            f"{'the same' if ga['same_evaluations'] else 'DIFFERENT'} numbers for every member (tests/test_physics_search.py)."]
+
+
+def ga_only() -> None:
+    geo = load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv")
+    servos = load_servos(ROOT / "data" / "thesis" / "table01_servos.csv")
+    ga = ga_benchmark(Simulator(geo, servos, PhysicsSettings()), geo, servos)
+    out = ROOT / "reports" / "benchmarks"
+    out.mkdir(parents=True, exist_ok=True)
+    js = out / "physics.json"
+    data = json.loads(js.read_text()) if js.is_file() else {}
+    data["ga"] = ga
+    js.write_text(json.dumps(data, indent=1))
+    md = out / "physics.md"
+    text = md.read_text() if md.is_file() else "# Physics benchmark (benchmarks/bench_physics.py)\n"
+    text = text.split("\n" + GA_HEADING)[0].rstrip("\n") + "\n"
+    md.write_text(text + "\n".join(ga_lines(ga)) + "\n")
 
 
 def main() -> None:
@@ -256,13 +326,14 @@ def main() -> None:
     ratios["batch_2_threads_amdahl_bound"] = 1.0 / (serial + (1.0 - serial) / 2.0)
     ratios["batch_thread_scaling_vs_bare_native"] = ratios["batch_2_threads_wall_speedup"] / ratios["bare_native_2_threads_wall_speedup"]
     print(ratios, flush=True)
+    ga = ga_benchmark(sim, geo, servos)
     base = results[BARE_NATIVE]["sim_s_per_cpu_s_best"]
     meta = {"simulated_s": DURATION_S, "timestep_s": float(sim.model.opt.timestep), "repeats": REPEATS,
             "mujoco": mujoco.__version__, "python": platform.python_version(), "cpus": os.cpu_count(),
             "load_average_1min": os.getloadavg()[0], "members": MEMBERS}
     out = ROOT / "reports" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "physics.json").write_text(json.dumps({"meta": meta, "results": results, "ratios": ratios}, indent=1))
+    (out / "physics.json").write_text(json.dumps({"meta": meta, "results": results, "ratios": ratios, "ga": ga}, indent=1))
     lines = [
         "# Physics benchmark (benchmarks/bench_physics.py)",
         "",
@@ -305,8 +376,9 @@ def main() -> None:
               "", "The driver's overhead over bare `mj_step` and the servo law is the per-step Python loop: the contact "
               "scan, `mj_contactForce` per contact and the slip Jacobian (`mj_jac`) per foot in contact, and copying "
               "the state out. The pipeline's goal: >= 15 simulated s per CPU s for `Simulator.run`."]
+    lines += ga_lines(ga)
     (out / "physics.md").write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
-    main()
+    ga_only() if "--ga" in sys.argv[1:] else main()
