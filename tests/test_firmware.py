@@ -189,9 +189,10 @@ def test_pulses_follow_the_calibration_and_playback_replays_the_table(exported, 
     manifest = json.loads((exported["float64"] / "manifest.json").read_text())
     assert manifest["format"] == "float64"
     for j in human.joints:
-        lo, hi = j.limits_deg
-        mid = (lo + hi) / 2  # default calibration: 1500 us at the middle of the limits, 10 us/deg
-        expected = np.round(1500 + 10 * (angles[f"{j.name}_deg"] - mid))
+        # default calibration, the servos' nominal mapping (docs/protocol.md, "Angles"): 1500 us at the joint's
+        # neutral angle (hips 0 deg, knees 135 deg), 10 us/deg
+        neutral = 135.0 if j.name.endswith("knee") else 0.0
+        expected = np.round(1500 + 10 * (angles[f"{j.name}_deg"] - neutral))
         assert np.abs(angles[f"{j.name}_pulse_us"] - expected).max() <= 1
     table = np.array([[100 * k - 2000, 5000 + 50 * k, -1500, 12000] for k in range(7)], dtype=np.int64)
     path = tmp_path / "table.csv"

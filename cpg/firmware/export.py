@@ -33,7 +33,7 @@ from cpg.errors import UserError
 from cpg.firmware import fixed as fx
 from cpg.firmware.ranges import measure_ranges, term_arrays
 from cpg.model.inputs import input_plan
-from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG
+from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG, nominal_pulse_us
 from cpg.sim.backends import make_instance
 
 FORMATS = ("fixed", "float32", "float64")
@@ -60,8 +60,9 @@ MEASURE_CHUNK_TICKS = 5000
 
 @dataclass(frozen=True)
 class ServoCalibration:
-    """Angle -> pulse: per-joint tables of (angle_deg, pulse_us) points, else a line through
-    centre_us at the middle of the joint's limits with us_per_deg (a placeholder until measured)."""
+    """Angle -> pulse: per-joint tables of (angle_deg, pulse_us) points, else the servos' nominal line
+    (`cpg.robot.servos.nominal_pulse_us`: centre_us at the joint's neutral angle, us_per_deg; the serial link's
+    mapping too) between the joint's limits (a placeholder until measured)."""
 
     centre_us: float = float(PULSE_CENTRE_US)
     us_per_deg: float = float(PULSE_US_PER_DEG)
@@ -73,10 +74,7 @@ class ServoCalibration:
         if joint.name in self.tables:
             pts = sorted((float(a), int(round(p))) for a, p in self.tables[joint.name])
         else:
-            lo, hi = joint.limits_deg
-            mid = 0.5 * (lo + hi)
-            pts = [(lo, int(round(self.centre_us + self.us_per_deg * (lo - mid)))),
-                   (hi, int(round(self.centre_us + self.us_per_deg * (hi - mid))))]
+            pts = [(a, int(round(nominal_pulse_us(a, joint.name, self.centre_us, self.us_per_deg)))) for a in joint.limits_deg]
         if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
             raise UserError(f"servo calibration of {joint.name}: need >= 2 points with increasing angles")
         for a, p in pts:

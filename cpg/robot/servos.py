@@ -31,6 +31,16 @@ ADC_CENTRE, ADC_MAX, ADC_SPAN_DEG = 512, 1023, 270
 NEUTRAL_DEG = (0.0, 135.0, 0.0, 135.0)
 
 
+def nominal_pulse_us(angle_deg, joint: str, centre_us: float = PULSE_CENTRE_US, us_per_deg: float = PULSE_US_PER_DEG):
+    """The nominal angle -> pulse mapping (before calibration), the one both the serial link (`cpg.hardware.protocol`,
+    firmware/link) and the firmware export's placeholder calibration use: `centre_us` at the joint's neutral angle
+    (`NEUTRAL_DEG`), `us_per_deg` per degree. `joint` is a RedBot joint name (`JOINTS`)."""
+    if joint not in JOINTS:
+        raise UserError(f"servo mapping: {joint!r} is not a RedBot joint ({', '.join(JOINTS)}): its neutral angle "
+                        "(the angle of a 1500 us pulse) is unknown")
+    return centre_us + us_per_deg * (angle_deg - NEUTRAL_DEG[JOINTS.index(joint)])
+
+
 def adc_to_deg(adc, joint: int):
     """The joint angle a potentiometer reading stands for (nominal mapping, before calibration)."""
     return NEUTRAL_DEG[joint] + (adc - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)
