@@ -220,3 +220,26 @@ def test_the_recording_has_sensors_input_currents_and_spikes_on_the_runs_timelin
     steps, neurons = run.spikes()
     assert len(rec.spikes.times) == len(steps) > 0
     np.testing.assert_allclose(rec.spikes.times, steps * run.h_s, atol=1e-9)
+
+
+def test_dspic_frames_and_falls_in_the_closed_loop():
+    """40 ms PWM frames (a frame spans two ticks: the setpoint is the earlier tick's command) replay to the same bits;
+    pitch free, a batch member falls where run_closed_loop falls and is the same up to its fall."""
+    dspic = Simulator(GEO, SERVOS, PhysicsSettings(pwm_period_s=0.04))
+    run = run_closed_loop(dspic, with_inputs(REFLEX), duration_s=1.0)
+    assert_same_trajectory(dspic.run(run.commands), run.trajectory)
+    spt = run.trajectory.steps_per_tick
+    np.testing.assert_array_equal(run.trajectory.setpoint_deg[spt:2 * spt], run.trajectory.command_deg[:spt])  # tick 1 holds command 0
+    free = Simulator(GEO, SERVOS, PhysicsSettings(pitch="free"))
+    controllers = [with_inputs(REFLEX), load_controller(HUMAN)]
+    pop = ControllerPopulation(controllers)
+    ticks = 100
+    with BatchEvaluator(free) as batch:
+        res = batch.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=ticks, record_ticks=True, t0_s=0.02)
+    assert res.fell.all()
+    for i, ctl in enumerate(controllers):
+        traj = run_closed_loop(free, ctl, duration_s=ticks * 0.02).trajectory
+        assert res.fell_at_s[i] == traj.fell_at_s
+        done = int(np.isfinite(res.tick_qpos[i, :, 0]).sum())
+        assert done >= 5
+        np.testing.assert_array_equal(res.tick_qpos[i, :done], traj.qpos[spt - 1:done * spt:spt])
