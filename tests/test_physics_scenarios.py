@@ -179,3 +179,17 @@ def test_pushes_on_the_batch_are_the_drivers(pitch):
         assert batch[k]["airborne_s"] is None and batch[k]["lost_footing"] == (True if not batch[k]["survived"] else None)
     assert any(driver[k]["distance_m"] != 0.0 for k in pushes)
     assert batch[0] == driver[0]  # the nominal is the driver's in both
+
+
+def test_validation_row_summarises_every_gaits_ladder():
+    from cpg.physics.validation import ladder_summary
+
+    def lad(fell90, nominal_fell=False):
+        rungs = [{"impulse_n_s": v} for v in (0.02, 0.64)]
+        return [{"fell90_n_s": fell90, "nominal_fell": nominal_fell, "cap_n_s": 0.64, "rungs": rungs}] * 2
+
+    assert "every gait falls undisturbed" in ladder_summary({"a": lad(0.0, True), "b": lad(0.0, True)})
+    text = ladder_summary({"a": lad(None), "b": lad(None)})
+    assert "2 gaits, 0.02-0.64 N s" in text and "fell90 > 0.64 N s" in text
+    assert "a >cap/>cap, b 0.32/0.32" in ladder_summary({"a": lad(None), "b": lad(0.32)})
+    assert ladder_summary({}) == ""

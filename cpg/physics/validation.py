@@ -115,6 +115,27 @@ def _yes(ok: bool) -> str:
     return "yes" if ok else "no"
 
 
+def ladder_summary(ladders: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
+    """'; push ladder ...': the fell90 impulse of every gait's ladder (`cpg.physics.disturbance.push_ladder`), both ways."""
+    if not ladders:
+        return ""
+    caps = sorted({d["cap_n_s"] for lad in ladders.values() for d in lad})
+    rungs = sorted({g["impulse_n_s"] for lad in ladders.values() for d in lad for g in d["rungs"]})
+    if not rungs:
+        return ""
+    head = f"; push ladder ({len(ladders)} gaits, {rungs[0]:g}-{rungs[-1]:g} N s, both ways, 8 phases): "
+    values = [d["fell90_n_s"] for lad in ladders.values() for d in lad]
+    if all(d["nominal_fell"] for lad in ladders.values() for d in lad):
+        return head + "every gait falls undisturbed (fell90 0)"
+    if all(v is None for v in values):
+        return head + f"no rung fells 90 % of the phases of any gait (fell90 > {caps[-1]:g} N s, the cap)"
+    def fell90(d: Mapping[str, Any]) -> str:
+        return ">cap" if d["fell90_n_s"] is None else f"{d['fell90_n_s']:g}"
+
+    return head + "fell90 " + ", ".join(f"{gait} {'/'.join(fell90(d) for d in lad)}" for gait, lad in sorted(ladders.items())) \
+        + " N s (forward/backward)"
+
+
 def validation_rows(summaries: Sequence[Mapping[str, Any]], runs: Mapping[str, Mapping[str, Any]],
                     pushes: Mapping[str, Any], max_excess_pp: float) -> list[dict[str, str]]:
     """The table: per reading, each observation of the thesis against the model's result."""
@@ -168,6 +189,6 @@ def validation_rows(summaries: Sequence[Mapping[str, Any]], runs: Mapping[str, M
                          "observation": "Open loop \"any disturbance to the RedBot will cause it to fall\"",
                          "model": f"{p['gait']}: undisturbed {'falls' if p['nominal_fell'] else 'stands'}; pushes of "
                                   f"{p['smallest_n_s']:g} N s survived {p['smallest_survival_pct']:.0f} % of phases, all "
-                                  f"pushes {p['survival_pct']:.0f} %",
+                                  f"pushes {p['survival_pct']:.0f} %" + ladder_summary(p.get("ladders", {})),
                          "agrees": _yes(ok)})
     return rows

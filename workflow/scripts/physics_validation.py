@@ -71,7 +71,8 @@ for pitch in smk.params.readings:
         pushes[pitch] = {"gait": d["gait"], "nominal_fell": d["rows"][0]["fell_at_s"] is not None,
                          "smallest_n_s": smallest, "smallest_survival_pct": 100 * float(np.mean([r["survived"] for r in small])),
                          "survival_pct": 100 * float(np.mean([r["survived"] for r in push_rows])),
-                         "all_scenarios_survival_pct": overall_survival_pct(d["rows"])}
+                         "all_scenarios_survival_pct": overall_survival_pct(d["rows"]),
+                         "ladders": {g: v["ladder"] for (g, q), v in sorted(disturbances.items()) if q == pitch and "ladder" in v}}
 
 rows = validation_rows(summaries, runs, pushes, cfg["verdict"]["max_flight_excess_pp"])
 pd.DataFrame(rows).to_csv(smk.output.table, index=False)
