@@ -92,17 +92,17 @@ class BatchEvaluator:
     def evaluate(self, commands_deg: np.ndarray | None = None, *, tick_s: float = 0.02, ticks: int | None = None,
                  initial_deg: np.ndarray | None = None, controller: Controller | None = None,
                  fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0, t0_s: float = 0.0,
-                 record_ticks: bool = False, disturbance: Disturbance | None = None,
+                 record_ticks: bool = False, disturbance: Disturbance | Sequence[Disturbance | None] | None = None,
                  sensors: SensorSettings | Sequence[SensorSettings] | None = None) -> BatchResult:
         """Run every member; `commands_deg` (members, ticks, 4) open loop, or `controller` with `initial_deg` (members, 4) and `ticks`.
 
         Command k of a member acts from t0 + k tick (as `Commands`); a member's run ends at its fall
         (hip below `fall_hip_height_m` or |pitch| above `fall_pitch_rad`, as `Simulator.run`).
-        `disturbance`: one `Disturbance` for every member (the push at its time on the run's axis, the slope),
-        as `Simulator.run` applies it. A controller's observations include "sensors" (members, len(INPUT_NAMES)):
-        each member's `SensorReader` sample (drive NaN), with `sensors` (one setting for all or one per member;
-        default the controller's own `sensors`, else `SensorSettings()`); a controller with `reads_sensors`
-        False gets none (no contact forces read).
+        `disturbance`: one `Disturbance` for every member, or one per member (pushes of their own; one slope for
+        all, the model's), as `Simulator.run` applies it (the push at its time on the run's axis, `t0_s`).
+        A controller's observations include "sensors" (members, len(INPUT_NAMES)): each member's `SensorReader`
+        sample (drive NaN), with `sensors` (one setting for all or one per member; default the controller's own
+        `sensors`, else `SensorSettings()`); a controller with `reads_sensors` False gets none (no contact forces read).
         """
         sim, m = self.sim, self.sim.model
         if (commands_deg is None) == (controller is None):
@@ -130,15 +130,17 @@ class BatchEvaluator:
             raise UserError(f"physics batch: the tick {tick_s!r} s is not a whole number of {dt!r} s steps")
         spt = int(round(spt))
         spf = int(round(sim.settings.pwm_period_s / dt))
-        slope = sim._slope_forces(disturbance)  # sets the model's gravity (a slope scenario changes the shared model)
-        push = sim._push_schedule(disturbance, t0_s, dt, n_ticks * spt)
-        external = np.zeros(n_ticks * spt, dtype=bool)  # steps the driver's `_apply_external` acts on (one at a time)
-        if slope is not None:
-            external[:] = True
-        elif push is not None:
-            on = push != 0.0
-            external[:] = on
-            external[1:] |= on[:-1]  # the step after the push: the driver clears the force
+        dists = _disturbances(disturbance, n_members)
+        slope = sim._slope_forces(dists[0])  # sets the model's gravity (a slope scenario changes the shared model)
+        push = [sim._push_schedule(dist, t0_s, dt, n_ticks * spt) for dist in dists]
+        external = np.zeros((n_members, n_ticks * spt), dtype=bool)  # steps the driver's `_apply_external` acts on
+        for i, schedule in enumerate(push):
+            if slope is not None:
+                external[i] = True
+            elif schedule is not None:
+                on = schedule != 0.0
+                external[i] = on
+                external[i, 1:] |= on[:-1]  # the step after the push: the driver clears the force
 
         datas = [sim.initial_state(a) for a in start]
         readers = None
@@ -163,17 +165,18 @@ class BatchEvaluator:
                 first = tick * spt
                 for source_tick, n_steps in segments[tick]:
                     run.setpoint[live] = targets[live, source_tick]
-                    pushed = external[first:first + n_steps]
                     for i in live:
+                        pushed = external[i, first:first + n_steps]
                         if not pushed.any():
                             if not run.state[i, 0]:
                                 step(m, datas[i], n_steps)
                             continue
+                        schedule = push[i]
                         for k in range(n_steps):  # the driver's external forces, step by step (they read the state)
                             if run.state[i, 0]:
                                 break
                             if pushed[k]:
-                                sim._apply_external(datas[i], slope, push[first + k] if push is not None else 0.0)
+                                sim._apply_external(datas[i], slope, schedule[first + k] if schedule is not None else 0.0)
                             step(m, datas[i], 1)
                     first += n_steps
                 run.check_last_step(live)
@@ -236,6 +239,19 @@ class BatchEvaluator:
 
 
 assert INPUT_NAMES[:len(SAMPLE_NAMES)] == SAMPLE_NAMES  # the observations' sensor columns: the sample, then the drive
+
+
+def _disturbances(disturbance, n_members: int) -> list:
+    """One `Disturbance` (or None) per member; the members share the model, so they share its slope."""
+    if disturbance is None or isinstance(disturbance, Disturbance):
+        return [disturbance] * n_members
+    dists = list(disturbance)
+    if len(dists) != n_members or not all(d is None or isinstance(d, Disturbance) for d in dists):
+        raise UserError(f"physics batch: disturbance must be one Disturbance or one per member ({n_members}), got {len(dists)} items")
+    slopes = {0.0 if d is None else float(d.slope_deg) for d in dists}
+    if len(slopes) > 1:
+        raise UserError(f"physics batch: the members share one model, so one slope; got slopes {sorted(slopes)} deg")
+    return dists
 
 
 def _readers(sim: Simulator, sensors, n_members: int) -> list[SensorReader]:
