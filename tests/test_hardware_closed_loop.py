@@ -93,3 +93,27 @@ def test_fixed_point_chip_under_qemu_stays_within_a_degree_of_the_reference(tmp_
     commands, _ = reference(s, DRIVE)
     chip, cols = chip_commands(s, load_controller(CLOSED))
     assert np.max(np.abs(chip - commands[:, cols])) <= 1.0
+
+
+def test_the_chips_adc_decoding_is_the_hosts_for_every_count(tmp_path):
+    """firmware/link/sensors.h against cpg.robot.servos.adc_to_deg: every count of both neutral angles, the double
+    bit for bit, the Q16.16 the nearest value (what the fixed-point core's level would be from the host's float)."""
+    import struct
+    import subprocess
+
+    src = tmp_path / "decode.c"
+    src.write_text('#include <stdio.h>\n#include <string.h>\n#include "sensors.h"\nint main(void) {\n'
+                   '  const int16_t neutral[2] = {0, 13500};\n  for (int n = 0; n < 2; n++)\n'
+                   '    for (int a = 0; a <= LINK_ADC_MAX; a++) {\n      double d = link_adc_deg(neutral[n], (uint16_t)a);\n'
+                   '      unsigned long long bits; memcpy(&bits, &d, 8);\n'
+                   '      printf("%llx %ld\\n", bits, (long)link_adc_q16(neutral[n], (uint16_t)a));\n    }\n  return 0;\n}\n')
+    exe = tmp_path / "decode"
+    subprocess.run(["cc", "-std=c11", "-Wall", "-Werror", "-ffp-contract=off", f"-I{ROOT / 'firmware' / 'link'}",
+                    "-o", str(exe), str(src)], check=True)
+    lines = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
+    rows = list(zip(lines[0::2], lines[1::2]))
+    for k, (bits, q16) in enumerate(rows):
+        joint, count = (0 if k < 1024 else 1), k % 1024
+        host = adc_to_deg(count, joint)
+        assert struct.unpack("<d", int(bits, 16).to_bytes(8, "little"))[0] == host
+        assert abs(int(q16) - host * 65536) <= 0.5 + 1e-6
