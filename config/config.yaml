@@ -400,6 +400,16 @@ hardware:
     # the thesis' robot: the knee went to 140 deg when 120 was commanded
     calibration_error: {left_knee: {gain: 1.0, offset_deg: 20.0}}
   sweep: {hip_deg: [-30.0, 30.0], knee_deg: [110.0, 175.0], levels: 6, hold_s: 0.5, settle_s: 0.3}
+  # on-line re-tuning over the link (issue 23 item 3, protocol v3 LOAD_PARAMS): the Canonical gait at 1 Hz, its
+  # 1.5 Hz parameter set from 8 s, 1 Hz again from 16 s, each switch at a period boundary (the project has no
+  # 0.75 Hz controller: canonical.frequencies_hz steps by 0.5 Hz); on the physics plant with a virtual robot
+  retune:
+    param_sets: [results/canonical/application/1hz.yaml, results/canonical/application/1.5hz.yaml]
+    schedule: "8:params=1,16:params=0"
+    duration_s: 24
+  # faults a robot has (issue 23 item 5): a fault-free run, then each fault from onset_s on (stuck foot switch,
+  # noisy and open potentiometer, stalled knee servo, brown-out), on the virtual robot's physics plant
+  faults: {controller: results/human/combined.yaml, onset_s: 2.0, duration_s: 8.0, seed: 0}
 
 closed_loop:
   # Closed loop (issue 22 items 2-5, docs/closed_loop.md): sensor feedback (foot switches, joint angles) into
@@ -445,6 +455,14 @@ closed_loop:
       # the tonic drive (gain 1: the level is the current into these neurons), not evolved; its levels measured for
       # the drive-to-frequency map (the human half-centre's own drive a is 150: beyond about -120 .. +60 it stops)
       drive: {neurons: [CPG1, CPG2], levels: [-120.0, -100.0, -75.0, -50.0, -25.0, 0.0, 25.0, 40.0, 50.0, 60.0, 75.0]}
+      # the ablation's body-pitch gains (per deg; NOT ON THE REDBOT, closed_loop.ablation): the half-centre and the hip neurons
+      pitch_ablation:
+        - {neuron: CPG1, bound: 3000.0}
+        - {neuron: CPG2, bound: 3000.0}
+        - {neuron: left_hip_CPG3, bound: 3000.0}
+        - {neuron: right_hip_CPG3, bound: 3000.0}
+        - {neuron: left_hip_CPG6, bound: 3000.0}
+        - {neuron: right_hip_CPG6, bound: 3000.0}
     canonical_1hz:
       delay_ticks: 1
       pulses: {left_foot: {edge: rising, ticks: 3}, right_foot: {edge: rising, ticks: 3}}
@@ -459,6 +477,7 @@ closed_loop:
   # open loop vs closed loop on the same scenarios and seeds (item 3): trials differ by the push's stride and the
   # ADC noise seed; a cell survives when >= survive_pct of its trials do
   robustness:
+    bases: [human_combined]  # the bases judged (each in every reading); the preset adds the Canonical gait
     seed: 23
     trials: 20
     survive_pct: 90.0
@@ -475,6 +494,9 @@ closed_loop:
     step_down_m: 0.01
     step_at_m: 0.1
     record: none
+  # the ablation (NOT ON THE REDBOT): the same GA with a body-pitch sensor as one more input (bases.<base>.pitch_ablation),
+  # to ask whether pitch-free walking needs one
+  ablation: {bases: [human_combined], readings: [free]}
   # phase-response curve (item 4): a push at each phase, the shift of the left hip's command crossings
   prc: {phases: 8, push_n_s: 0.5, push_duration_s: 0.02, push_after_s: 1.0, measure_after_periods: 2, measure_periods: 5}
   # speed through the drive (item 5): the network's frequency at each base's drive levels (no physics), then one

@@ -161,7 +161,8 @@ def test_config_errors_are_one_line_user_errors():
     cfg = CONFIG["closed_loop"]
     for broken, word in [({**cfg, "bases": {"canonical_7hz": raw}}, "canonical_7hz"),
                          ({**cfg, "ga": {"populaton": 4}}, "populaton"),
-                         ({**cfg, "sensors": {"adc_noise_counts": -1.0}}, "adc_noise_counts")]:
+                         ({**cfg, "sensors": {"adc_noise_counts": -1.0}}, "adc_noise_counts"),
+                         ({**cfg, "robustness": {**cfg["robustness"], "bases": ["canonical_9hz"]}}, "robustness.bases")]:
         with pytest.raises(UserError) as e:
             cl.check_closed_loop_config(broken, ["human_combined", "canonical_1hz"])
         assert word in str(e.value) and "\n" not in str(e.value)
@@ -210,3 +211,33 @@ def test_the_evolved_controller_is_the_base_network_untouched():
     evolved = genome.controller(ctl, genome.upper)
     assert evolved.network == ctl.network and evolved.joints == ctl.joints and evolved.state == ctl.state
     assert replace(evolved, inputs=None, name=ctl.name) == ctl
+
+
+def test_the_pitch_ablation_puts_the_torso_pitch_in_degrees_on_the_drive_input_and_nothing_else():
+    from cpg.physics.closed_loop import INPUT_NAMES
+
+    seen = []
+
+    class Population:
+        initial_deg, sensors = np.zeros((2, 4)), None
+
+        def __call__(self, tick, observations):
+            seen.append(observations)
+            return np.zeros((2, 4))
+
+    wrapped = cl.PitchSensor(Population())
+    sensors = np.arange(2 * len(INPUT_NAMES), dtype=float).reshape(2, -1)
+    sensors[:, INPUT_NAMES.index("drive")] = np.nan
+    wrapped(3, {"sensors": sensors, "pitch_rad": np.array([0.1, -0.2]), "alive": np.ones(2, bool)})
+    got = seen[0]["sensors"]
+    k = INPUT_NAMES.index("drive")
+    np.testing.assert_allclose(got[:, k], np.degrees([0.1, -0.2]))
+    np.testing.assert_array_equal(np.delete(got, k, axis=1), np.delete(sensors, k, axis=1))
+    assert np.isnan(sensors[:, k]).all()  # the evaluator's array is not changed in place
+    ctl, _ = human_genome()
+    raw = CONFIG["closed_loop"]["bases"]["human_combined"]
+    g = cl.genome_from_config(raw, ctl.network.names, "x", raw.get("drive"), pitch_terms=raw["pitch_ablation"])
+    assert sum(t.input == "drive" for t in g.terms) == len(raw["pitch_ablation"]) and not g.fixed
+    with pytest.raises(UserError, match="not a sensor"):
+        cl.genome_from_config({**raw, "terms": [{"input": "drive", "kind": "gain", "neuron": "CPG1", "bound": 1.0}]},
+                              ctl.network.names, "x")

@@ -551,7 +551,7 @@ properties:
     type: object
     additionalProperties: false
     description: the closed-loop stage (issue 22 items 2-5, docs/closed_loop.md)
-    required: [seed, readings, nthread, sensors, max_generations, sample, ga, scenarios, bases, robustness, prc, drive]
+    required: [seed, readings, nthread, sensors, max_generations, sample, ga, scenarios, bases, robustness, ablation, prc, drive]
     properties:
       seed: {type: integer, minimum: 0}
       readings: {type: array, minItems: 1, uniqueItems: true, items: {enum: [locked, free]}}
@@ -606,15 +606,33 @@ properties:
               properties:
                 neurons: {type: array, minItems: 1, items: {type: string}}
                 levels: {type: array, minItems: 2, items: {type: number}}
+            pitch_ablation:
+              type: array
+              items:
+                type: object
+                additionalProperties: false
+                required: [neuron, bound]
+                properties:
+                  neuron: {type: string}
+                  bound: {type: number, exclusiveMinimum: 0}
       robustness:
         allOf:
           - {$ref: "#/$defs/scenario_set"}
         type: object
-        required: [trials, survive_pct, walk_fraction]
+        required: [bases, trials, survive_pct, walk_fraction]
         properties:
+          bases: {type: array, uniqueItems: true, items: {type: string}, description: "bases of closed_loop.bases judged"}
           trials: {type: integer, minimum: 1}
           survive_pct: {type: number, minimum: 0, maximum: 100}
           walk_fraction: {type: number, minimum: 0, maximum: 1}
+      ablation:
+        type: object
+        additionalProperties: false
+        required: [bases, readings]
+        description: "NOT ON THE REDBOT: the GA with a body-pitch sensor (bases.<base>.pitch_ablation)"
+        properties:
+          bases: {type: array, uniqueItems: true, items: {type: string}}
+          readings: {type: array, uniqueItems: true, items: {enum: [locked, free]}}
       prc:
         type: object
         additionalProperties: false
@@ -674,6 +692,25 @@ properties:
           levels: {type: integer, minimum: 2, maximum: 50}
           hold_s: {type: number, exclusiveMinimum: 0, maximum: 10}
           settle_s: {type: number, minimum: 0, maximum: 10}
+      retune:
+        type: object
+        additionalProperties: false
+        description: on-line re-tuning over the link (protocol v3, docs/hardware.md "Re-tuning"), rule hardware_retune
+        required: [param_sets, schedule, duration_s]
+        properties:
+          param_sets: {type: array, minItems: 1, maxItems: 8, items: {type: string, minLength: 1}, description: "controller files: set 0 (the run's), 1, ..."}
+          schedule: {type: string, minLength: 1, description: "cpg hw run --retune: T:params=K and T:drive=X items"}
+          duration_s: {type: number, exclusiveMinimum: 0, maximum: 3600}
+      faults:
+        type: object
+        additionalProperties: false
+        description: the fault runs on the virtual RedBot's physics plant (docs/hardware.md "Faults"), rule hardware_faults
+        required: [controller, onset_s, duration_s, seed]
+        properties:
+          controller: {type: string, minLength: 1}
+          onset_s: {type: number, minimum: 0, maximum: 60}
+          duration_s: {type: number, exclusiveMinimum: 0, maximum: 600}
+          seed: {type: integer, minimum: 0}
 
 $defs:
   scenario_set:

@@ -37,6 +37,8 @@ CODE_LOW, CODE_CENTRE, CODE_HIGH = 1.0, 2.0, 3.0
 KINDS = ("gain", "pulse")
 #: a joint whose command swings less than this (deg, peak to peak) is not oscillating: no frequency
 MIN_SWING_DEG = 1.0
+#: a PRC or drive run goes on this long after a fall (as the disturbance scenarios), then stops
+STOP_AFTER_FALL_S = 0.2
 
 
 # --- the genome --------------------------------------------------------------------------------------------------
@@ -142,14 +144,20 @@ class Genome:
 
 
 def genome_from_config(raw: Mapping[str, Any], neurons: Sequence[str], where: str, drive: Mapping[str, Any] | None = None,
-                       source: str = "the controller") -> Genome:
-    """A base's genome section (``closed_loop.bases.<base>``) checked against its controller's neurons."""
+                       source: str = "the controller", pitch_terms: Sequence[Mapping[str, Any]] = ()) -> Genome:
+    """A base's genome section (``closed_loop.bases.<base>``) checked against its controller's neurons.
+
+    `pitch_terms` (the ablation, `PitchSensor`): gains {neuron, bound} of the torso pitch, heard on the ``drive`` input."""
     vocabulary = input_names(JOINTS)
     terms, seen = [], set()
-    for k, row in enumerate(raw["terms"]):
+    rows = list(raw["terms"]) + [{"input": "drive", "kind": "gain", "neuron": t.get("neuron"), "bound": t.get("bound"),
+                                  "pitch": True} for t in pitch_terms]
+    if pitch_terms:
+        drive = None  # the drive input carries the pitch
+    for k, row in enumerate(rows):
         at = f"{where}.terms[{k}]"
         name, kind, neuron, bound = row.get("input"), row.get("kind"), row.get("neuron"), row.get("bound")
-        if name not in vocabulary or name == "drive":
+        if name not in vocabulary or (name == "drive" and not row.get("pitch")):
             raise UserError(f"{at}: input {name!r} is not a sensor; sensors are {', '.join(v for v in vocabulary if v != 'drive')}")
         if kind not in KINDS:
             raise UserError(f"{at}: kind must be one of {', '.join(KINDS)}, got {kind!r}")
@@ -192,6 +200,7 @@ class Plant:
     sensors: Any = None  # cpg.physics.sensors.SensorSettings (None: its defaults)
     nthread: int = 1
     tick_s: float = 0.02
+    pitch_sensor: bool = False  # the ablation (NOT ON THE REDBOT): the torso pitch in deg heard on the 'drive' input
 
     def __post_init__(self):
         self._sims: dict = {}
@@ -221,10 +230,30 @@ class Plant:
 
         sim = self.simulator(scenario.settings if scenario is not None else None)
         pop = ControllerPopulation(list(controllers), sensors=self.sensor_settings(sensor_seed))
+        if self.pitch_sensor:
+            pop = PitchSensor(pop)
         with BatchEvaluator(sim, nthread=self.nthread) as ev:
             return ev.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=int(ticks), tick_s=self.tick_s,
                                t0_s=self.tick_s, disturbance=scenario.disturbance if scenario is not None else None,
                                fall_hip_height_m=self.fall_hip_height_m, fall_pitch_rad=self.fall_pitch_rad)
+
+
+class PitchSensor:
+    """The ablation, NOT ON THE REDBOT: a population whose members hear the torso's pitch about the pole (degrees, the
+    model's true value, no noise) on their ``drive`` input, as a body-pitch sensor (an inclinometer or a pot on the
+    pole's pitch hinge) would give it. The RedBot has no such sensor; this asks whether one would make pitch-free
+    walking possible."""
+
+    def __init__(self, population):
+        from cpg.physics.closed_loop import INPUT_NAMES
+
+        self.population, self.column = population, INPUT_NAMES.index("drive")
+        self.initial_deg, self.sensors, self.reads_sensors = population.initial_deg, population.sensors, True
+
+    def __call__(self, tick: int, observations: dict):
+        levels = np.array(observations["sensors"], dtype=np.float64, copy=True)
+        levels[:, self.column] = np.degrees(observations["pitch_rad"])
+        return self.population(tick, {**observations, "sensors": levels})
 
 
 def scenario_ticks(cfg: Mapping[str, Any], frequency_hz: float, tick_s: float = 0.02) -> int:
@@ -420,7 +449,7 @@ def phase_response(sim, controller, frequency_hz: float, cfg: Mapping[str, Any],
 
     period = 1.0 / frequency_hz
     duration = cfg["push_after_s"] + (cfg["measure_periods"] + 2) * period
-    kw = {"duration_s": duration, "disturbance": None}
+    kw = {"duration_s": duration, "disturbance": None, "stop_after_fall_s": STOP_AFTER_FALL_S}
     if sensors is not None:
         kw["sensors"] = sensors
     j = JOINTS.index(joint)
@@ -530,7 +559,7 @@ def speed_change(sim, controller, mapping: Sequence[Mapping[str, float]], target
     def drive(t_s: float) -> float:
         return schedule[min(int(t_s // segment_s), len(schedule) - 1)]
 
-    kw = {"duration_s": segment_s * len(targets_hz), "drive": drive}
+    kw = {"duration_s": segment_s * len(targets_hz), "drive": drive, "stop_after_fall_s": STOP_AFTER_FALL_S}
     if sensors is not None:
         kw["sensors"] = sensors
     run = run_closed_loop(sim, controller, **kw)
@@ -561,8 +590,50 @@ def check_closed_loop_config(cfg: Mapping[str, Any], gaits: Sequence[str]) -> No
         for name in (cfg["bases"][base].get("pulses") or {}):
             if name not in input_names(JOINTS) or name == "drive":
                 raise UserError(f"closed_loop.bases.{base}.pulses.{name}: not a sensor input")
+    for base in cfg["robustness"]["bases"]:
+        if base not in cfg["bases"]:
+            raise UserError(f"closed_loop.robustness.bases: {base!r} is not one of closed_loop.bases ({', '.join(cfg['bases'])})")
+    for base in cfg["ablation"]["bases"]:
+        if not (cfg["bases"].get(base) or {}).get("pitch_ablation"):
+            raise UserError(f"closed_loop.ablation.bases: {base!r} needs closed_loop.bases.{base}.pitch_ablation (its pitch gains)")
     search_from_settings(cfg["ga"], -np.inf, int(cfg["max_generations"]), "closed_loop.ga")
     try:
         SensorSettings(**cfg["sensors"])
     except UserError as exc:
         raise UserError(f"closed_loop.sensors: {exc}") from None
+
+
+# --- what the stage's scripts share -------------------------------------------------------------------------------
+
+def plant_from_config(physics_cfg: Mapping[str, Any], cfg: Mapping[str, Any], pitch: str, geometry_path, servos_path) -> Plant:
+    """The contact model of ``physics`` in reading `pitch`, with the stage's sensors and threads."""
+    from cpg.physics.evaluate import settings_from_config
+    from cpg.physics.sensors import SensorSettings
+    from cpg.robot import load_geometry, load_servos
+
+    return Plant(load_geometry(geometry_path), load_servos(servos_path, physics_cfg["supply_v"]),
+                 settings_from_config(physics_cfg, pitch=pitch), float(physics_cfg["fall_hip_height_m"]),
+                 float(np.radians(physics_cfg["fall_pitch_deg"])), SensorSettings(**cfg["sensors"]), int(cfg["nthread"]))
+
+
+def base_genome(cfg: Mapping[str, Any], base: str, ctl, source: str, ablation: bool = False) -> Genome:
+    """A base's genome; `ablation`: with the body-pitch gains of ``pitch_ablation`` (heard on 'drive', `PitchSensor`)."""
+    raw = cfg["bases"][base]
+    return genome_from_config(raw, ctl.network.names, f"closed_loop.bases.{base}", raw.get("drive"), source,
+                              raw.get("pitch_ablation") or () if ablation else ())
+
+
+def history_rows(result: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The fitness history CSV: per generation the GA's own record (its best includes the elite, judged on the sample
+    it was bred on) beside this stage's (the generation's new members and the open loop on its sample)."""
+    h = result["history"]
+    rows = []
+    for k, g in enumerate(result["generations"]):
+        rows.append({**g, "ga_best_fitness": float(h["best_fitness"][k]), "ga_evaluations": int(h["evaluations"][k]),
+                     "ga_mutation_sigma": float(h["mutation_sigma"][k]), "ga_success_rate": float(h["success_rate"][k])})
+    return rows
+
+
+def drive_input_neurons(cfg: Mapping[str, Any], base: str) -> list[str] | None:
+    d = cfg["bases"][base].get("drive")
+    return list(d["neurons"]) if d else None
