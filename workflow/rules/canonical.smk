@@ -19,10 +19,6 @@ rule canonical_filter_design:
         "results/benchmarks/canonical_filter_design/filter_design.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "half_centre", "canonical", "recording"),  # rerun when these config sections change
     script:
@@ -45,8 +41,7 @@ rule canonical_networks:
     priority: PRIORITY["long"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+    resources:
         mem_mb=2000,
         runtime=30,  # minutes
     params:
@@ -74,8 +69,7 @@ rule canonical_application:
     priority: PRIORITY["canonical_application"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+    resources:
         mem_mb=2000,
         runtime=30,  # minutes
     params:
@@ -103,9 +97,7 @@ rule canonical:
         "results/benchmarks/canonical/section.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=10,  # minutes
     params:
         settings=settings("seed", "canonical", "controller", "recording"),  # rerun when these config sections change

@@ -18,9 +18,7 @@ rule controller_checks:
         "results/benchmarks/controller_checks/checks.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 500 MB
-        mem_mb=1000,
+    resources:
         runtime=30,  # minutes
     params:
         settings=settings("controller", "canonical"),  # rerun when these config sections change

@@ -18,9 +18,7 @@ rule gait_ingest:
     priority: PRIORITY["gait_ingest"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=10,  # minutes
     params:
         settings=settings("seed", "gait"),  # rerun when these config sections change

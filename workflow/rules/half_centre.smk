@@ -23,10 +23,6 @@ rule half_centre_runs:
         "results/benchmarks/half_centre/runs.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     script:
@@ -50,10 +46,6 @@ rule half_centre_nsga2:
         "results/benchmarks/half_centre/nsga2.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change
     script:
@@ -81,9 +73,7 @@ rule half_centre:
         "results/benchmarks/half_centre/section.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=10,  # minutes
     params:
         settings=settings("seed", "half_centre", "recording"),  # rerun when these config sections change

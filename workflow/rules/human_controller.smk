@@ -26,9 +26,7 @@ rule human_controller_evolve:
     priority: PRIORITY["human_controller_evolve"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=60,  # minutes
     params:
         settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
@@ -55,9 +53,7 @@ rule human_controller_seed:
         "human_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     conda:
         "../envs/cpg.yaml"
-    threads: 1  # seeds run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=60,  # minutes
     params:
         settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
@@ -81,9 +77,7 @@ rule human_controller_statistics:
     localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=10,  # minutes
     params:
         settings=settings("seed", "gait", "human", "controller", "recording"),  # rerun when these config sections change
@@ -120,8 +114,7 @@ rule human_controller:
         "results/benchmarks/human_controller/human_controller.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+    resources:
         mem_mb=2000,
         runtime=30,  # minutes
     params:

@@ -11,8 +11,7 @@ rule report_provenance:
         "results/benchmarks/report/provenance.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+    resources:
         mem_mb=500,
         runtime=5,  # minutes
     params:
@@ -35,8 +34,7 @@ rule report:
         "results/benchmarks/report/report.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
+    resources:
         mem_mb=2000,
         runtime=10,  # minutes
     params:

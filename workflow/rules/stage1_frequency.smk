@@ -18,9 +18,7 @@ rule stage1_frequency_sweep:
     priority: PRIORITY["stage1_frequency_sweep"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1  # beside the other jobs: two 1-thread jobs finish sooner than one 2-thread job (kernel: 1.6x on 2 threads)
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=30,  # minutes
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
@@ -41,10 +39,6 @@ rule stage1_frequency_record:
         "results/benchmarks/stage1_frequency/record.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "stage1", "recording"),  # rerun when these config sections change
         stage="stage1_frequency",
@@ -74,10 +68,6 @@ rule stage1_frequency:
         "results/benchmarks/stage1_frequency/section.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:

@@ -25,9 +25,7 @@ rule stage2_phase_sweep:
     priority: PRIORITY["stage2_phase_sweep"]
     conda:
         "../envs/cpg.yaml"
-    threads: 1  # the sweeps run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=30,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
@@ -51,9 +49,7 @@ rule stage2_phase_seed:
         "stage_statistics_seeds"  # on a cluster, seeds are bundled into jobs (profiles/slurm group-components)
     conda:
         "../envs/cpg.yaml"
-    threads: 1  # seeds run side by side
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=30,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
@@ -78,9 +74,7 @@ rule stage2_phase_statistics:
     localrule: True  # a light aggregation: on a cluster it runs beside Snakemake, not as a SLURM job
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
+    resources:
         runtime=10,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
@@ -103,10 +97,6 @@ rule stage2_phase_record:
         "results/benchmarks/stage2_phase/record.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
         stage="stage2_phase",
@@ -136,10 +126,6 @@ rule stage2_phase:
         "results/benchmarks/stage2_phase/section.tsv"
     conda:
         "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm); measured peak memory < 450 MB
-        mem_mb=1000,
-        runtime=15,  # minutes
     params:
         settings=settings("seed", "stage1", "stage2", "recording"),  # rerun when these config sections change
     script:
