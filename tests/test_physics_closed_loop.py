@@ -243,3 +243,38 @@ def test_dspic_frames_and_falls_in_the_closed_loop():
         done = int(np.isfinite(res.tick_qpos[i, :, 0]).sum())
         assert done >= 5
         np.testing.assert_array_equal(res.tick_qpos[i, :done], traj.qpos[spt - 1:done * spt:spt])
+
+
+def test_phase_shift_of_known_crossings():
+    from cpg.physics.closed_loop import phase_shift, upward_crossings
+
+    T = 0.8
+    t = np.arange(0, 8, 0.01)
+    ref = upward_crossings(t, np.sin(2 * np.pi * t / T))
+    np.testing.assert_allclose(np.diff(ref), T, atol=1e-3)
+    assert phase_shift(ref, ref - 0.1 * T, 1.0, T) == pytest.approx(0.1)  # earlier crossings: advanced
+    assert phase_shift(ref, ref + 0.6 * T, 1.0, T) == pytest.approx(0.4)  # a lag of 0.6 periods is an advance of 0.4
+    assert np.isnan(phase_shift(ref, ref, 100.0, T))
+
+
+def test_phase_response_open_loop_is_zero_and_closed_loop_is_its_runs(sim):
+    """An open-loop network cannot hear a push: every shift is exactly 0. The reflex's curve is what run_closed_loop's
+    runs with the same pushes give (one batch, a push per member)."""
+    from cpg.physics.closed_loop import phase_response, phase_shift, upward_crossings
+
+    kw = {"period_s": 1 / 1.5, "push": Disturbance(push_n_s=0.5, push_duration_s=0.06), "push_after_s": 1.0, "phases": 3,
+          "measure_periods": 2}
+    blind = phase_response(sim, load_controller(HUMAN), **kw)
+    assert not blind.fell.any() and (blind.shift_periods == 0.0).all()
+    prc = phase_response(sim, with_inputs(REFLEX), nthread=2, **kw)
+    assert not prc.fell.any() and np.abs(prc.shift_periods).max() > 0.02  # the reflex hears the push
+    duration = 1.0 + (1 + 2.0 + 2) / 1.5
+    ref = run_closed_loop(sim, with_inputs(REFLEX), duration_s=duration)
+    t = ref.sensor_t_s  # when each command starts to act
+    for k, at in enumerate(prc.push_at_s):
+        run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=duration,
+                              disturbance=Disturbance(push_n_s=0.5, push_at_s=at, push_duration_s=0.06))
+        start = at + 2.0 / 1.5
+        cross = upward_crossings(t, run.commands.joint("left_hip"))
+        expected = phase_shift(upward_crossings(t, ref.commands.joint("left_hip")), cross[cross <= start + 2 / 1.5], start, 1 / 1.5)
+        assert prc.shift_periods[k] == expected

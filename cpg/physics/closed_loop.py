@@ -137,3 +137,76 @@ def run_closed_loop(sim: Simulator, controller, *, duration_s: float, sensors: S
     return ClosedLoopRun(traj, ran, loop.levels[:ticks], INPUT_NAMES, loop.currents[:ticks],
                          tuple(controller.network.names), loop.raster[:ticks * loop.S], loop.S,
                          controller.network.h)
+
+
+# the phase-response curve (issue 22 item 4) ---------------------------------------------------------------------------
+
+@dataclass
+class PhaseResponse:
+    """Per push phase: when the push began, the phase shift it left (periods, + = advanced; NaN: fell), whether it fell."""
+
+    phase: np.ndarray  # (P,) fraction of the period after `push_after_s` at which the push began
+    push_at_s: np.ndarray  # (P,) on the run's time axis
+    shift_periods: np.ndarray  # (P,)
+    fell: np.ndarray  # (P,) bool
+    period_s: float
+    reference_fell: bool  # the unperturbed run fell (then every shift is NaN)
+
+
+def upward_crossings(t_s: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Times where x - mean(x) crosses zero upwards (linear interpolation between samples)."""
+    y = np.asarray(x, dtype=np.float64) - float(np.mean(x))
+    k = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
+    return t_s[k] + (t_s[k + 1] - t_s[k]) * (-y[k] / (y[k + 1] - y[k]))
+
+
+def phase_shift(reference_s: np.ndarray, perturbed_s: np.ndarray, after_s: float, period_s: float) -> float:
+    """Mean phase shift (periods, + = advanced) of the perturbed crossings after `after_s` against the reference's:
+    each perturbed crossing against the nearest reference crossing, wrapped to [-0.5, 0.5); NaN without crossings."""
+    later = perturbed_s[perturbed_s > after_s]
+    if not len(later) or not len(reference_s):
+        return float("nan")
+    nearest = reference_s[np.abs(reference_s[None, :] - later[:, None]).argmin(axis=1)]
+    shift = (nearest - later) / period_s
+    return float(np.mean((shift + 0.5) % 1.0 - 0.5))
+
+
+def phase_response(sim: Simulator, controller, *, period_s: float, push: Disturbance, push_after_s: float, phases: int = 8,
+                   measure_after_periods: float = 2.0, measure_periods: int = 3, sensors: SensorSettings = SensorSettings(),
+                   drive=None, joint: str = "left_hip", fall_hip_height_m: float = 0.1, fall_pitch_rad: float = 1.0,
+                   nthread: int = 1, backend: str = "numba") -> PhaseResponse:
+    """The phase-response curve of a controller in the contact model: `push` (its impulse and duration; its own time is
+    ignored) begun at each of `phases` phases of the period after `push_after_s`, and the shift of `joint`'s command
+    upward mean crossings `measure_after_periods` periods after the push, over `measure_periods` periods, against the
+    unperturbed run. All runs in one batch (`BatchEvaluator`, a push per member), each member bit for bit
+    `run_closed_loop` with its push."""
+    from .batch import BatchEvaluator, ControllerPopulation
+
+    if isinstance(phases, bool) or not isinstance(phases, int) or phases < 1:
+        raise UserError(f"phase response: phases must be an integer >= 1, got {phases!r}")
+    if not (math.isfinite(period_s) and period_s > 0):
+        raise UserError(f"phase response: period_s must be > 0, got {period_s!r}")
+    if joint not in JOINTS:
+        raise UserError(f"phase response: joint {joint!r} is not one of {', '.join(JOINTS)}")
+    tick = controller.servo_tick_s
+    phase = np.arange(phases) / phases
+    at = push_after_s + phase * period_s
+    duration = push_after_s + (1.0 + measure_after_periods + measure_periods) * period_s
+    ticks = int(math.ceil(duration / tick - 1e-9))
+    pushes = [None] + [Disturbance(push_n_s=push.push_n_s, push_at_s=float(a), push_duration_s=push.push_duration_s,
+                                   slope_deg=push.slope_deg) for a in at]
+    pop = ControllerPopulation([controller] * len(pushes), sensors=sensors, drive=drive, backend=backend, tick_s=tick)
+    with BatchEvaluator(sim, nthread=nthread) as batch:
+        res = batch.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=ticks, tick_s=tick, t0_s=tick,
+                             disturbance=pushes, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad)
+    t = tick + tick * np.arange(ticks)  # when each command starts to act
+    j = JOINTS.index(joint)
+    crossings = [upward_crossings(t, res.commands_deg[i, :, j]) for i in range(len(pushes))]
+    shifts = np.full(phases, np.nan)
+    fell = res.fell[1:]
+    for k in range(phases):
+        if not fell[k] and not res.fell[0]:
+            start = at[k] + measure_after_periods * period_s
+            window = crossings[k + 1][crossings[k + 1] <= start + measure_periods * period_s]
+            shifts[k] = phase_shift(crossings[0], window, start, period_s)
+    return PhaseResponse(phase, at, shifts, fell, float(period_s), bool(res.fell[0]))
