@@ -20,6 +20,8 @@ HW_ROBOT_OPTIONS = (
 localrules:
     hardware_calibrate,
     hardware_run,
+    hardware_retune,
+    hardware_faults,
 
 
 rule hardware_calibrate:
@@ -82,6 +84,63 @@ rule hardware_run:
         "--mode {wildcards.mode} {input.plan} --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
+# --plant physics needs a virtual robot: a real robot is its own body
+HW_PLANT = "--plant physics" if HWC["port"] in ("virtual", "qemu") else ""
+
+
+rule hardware_retune:
+    """On-line re-tuning (protocol v3): parameter set 0 of hardware.retune, switched by LOAD_PARAMS as scheduled."""
+    input:
+        sets=HWC["retune"]["param_sets"],
+    output:
+        run_mcap=f"{HW_DIR}/retune/run.mcap",
+        run_rrd=f"{HW_DIR}/retune/run.rrd",
+        samples=f"{HW_DIR}/retune/samples.csv",
+    log:
+        "logs/hardware_retune/retune.log",
+    benchmark:
+        "results/benchmarks/hardware_retune/retune.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    threads: workflow.cores  # one robot: one run at a time
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes (each set's export runs its controller for 60 s first)
+    params:
+        settings=settings("hardware", "physics"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=f"{HW_ROBOT_OPTIONS} {HW_PLANT}",
+        param_sets=lambda wc, input: " ".join(f"--param-set {f}" for f in input.sets[1:]),
+        schedule=HWC["retune"]["schedule"],
+        duration=HWC["retune"]["duration_s"],
+        out_dir=lambda wc, output: os.path.dirname(output.samples),
+    shell:
+        "{params.python} -m cpg hw run {params.robot} --mode cpg {input.sets[0]} {params.param_sets} "
+        "--retune '{params.schedule}' --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+
+
+rule hardware_faults:
+    """A fault-free run, then each fault a robot has on the virtual RedBot's physics plant: detected, recorded, stopped."""
+    input:
+        controller=HWC["faults"]["controller"],
+    output:
+        table=f"{HW_DIR}/faults/faults.csv",
+    log:
+        "logs/hardware_faults/faults.log",
+    benchmark:
+        "results/benchmarks/hardware_faults/faults.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    threads: workflow.cores  # one virtual robot at a time, in real time
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("hardware", "physics"),  # rerun when these config sections change
+    script:
+        "../scripts/hardware_faults.py"
+
+
 HW_PHYSICS_RECORDING = (
     ["results/physics/recordings/human_combined_locked.mcap"] if config["physics"]["human"] and "locked" in config["physics"]["readings"] else []
 )
@@ -116,5 +175,5 @@ rule hardware_compare:
         "../scripts/hardware_section.py"
 
 
-STAGE_TARGETS.append(f"{HW_DIR}/summary.json")
+STAGE_TARGETS += [f"{HW_DIR}/summary.json", f"{HW_DIR}/retune/run.mcap", f"{HW_DIR}/faults/faults.csv"]
 REPORT_SECTIONS.append(f"{HW_DIR}/section.html")
