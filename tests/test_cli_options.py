@@ -19,7 +19,8 @@ CONCEPTS = {
     "--number-format": {"--dtype", "--format", "--core-format", "--precision", "--arithmetic", "--numeric-format"},
     "--out": {"--output", "--outdir", "--out-dir", "--output-dir", "--output-directory", "-o"},
     "--duration": {"--seconds", "--time", "--length", "--run-time", "--duration-s", "-t"},
-    "--config": {"--configfile", "--config-file", "--cfg"},
+    "--config": {"--configfile", "--config-file", "--cfg", "--physics-config"},
+    "--sensor-seed": {"--plant-seed", "--noise-seed"},
     "--port": {"--device", "--serial", "--tty"},
     "--pitch": {"--reading", "--pole"},
 }
@@ -109,6 +110,18 @@ def test_old_names_still_work_and_say_the_new_one(argv, old, value, capsys):
     args = build_parser().parse_args(argv)
     assert args.number_format == value
     assert capsys.readouterr().err == f"cpg: {old} is deprecated, use --number-format\n"
+
+
+@pytest.mark.parametrize("old, new, dest, value", [("--plant-seed", "--sensor-seed", "plant_seed", 7),
+                                                   ("--physics-config", "--config", "physics_config", "c.yaml")])
+def test_hw_physics_plant_options_have_cpg_physics_names(old, new, dest, value, capsys):
+    """`cpg hw`'s physics plant and `cpg physics` name the sensor noise seed and the config file alike."""
+    for spelling in (new, old):
+        args = build_parser().parse_args(["hw", "virtual", "--plant", "physics", spelling, str(value)])
+        assert getattr(args, dest) == value
+    assert capsys.readouterr().err == f"cpg: {old} is deprecated, use {new}\n"
+    physics = {a.dest for a in build_parser()._subparsers._group_actions[0].choices["physics"]._actions}
+    assert {"sensor_seed", "config"} <= physics
 
 
 def test_new_name_is_silent_and_help_names_the_alias(capsys):

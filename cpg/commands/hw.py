@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 from ..errors import UsageError, UserError
-from .common import (Progress, add_number_format_argument, add_output_argument, make_output_dir, nonnegative_seconds,
-                     output_dir, positive_seconds)
+from .common import (Progress, add_number_format_argument, add_output_argument, add_renamed_argument, make_output_dir,
+                     nonnegative_seconds, output_dir, positive_seconds)
 
 NAME = "hw"
 HELP = "run controllers on the RedBot or a virtual one over the serial link, record and compare the runs"
@@ -77,11 +77,13 @@ def _virtual_options(p) -> None:
                    help="physics plant: potentiometer noise, ADC counts (standard deviation; default 0.5)")
     p.add_argument("--sensor-delay", type=lambda t: _number(t, 0, 50, "--sensor-delay", integer=True), default=0,
                    metavar="TICKS", help="physics plant: sensor delay in 20 ms ticks (default 0)")
-    p.add_argument("--plant-seed", type=lambda t: _number(t, 0, 2**32 - 1, "--plant-seed", integer=True), default=0,
-                   metavar="N", help="physics plant: seed of the sensor noise (default 0)")
-    p.add_argument("--physics-config", default=None, metavar="FILE",
-                   help="physics plant: config whose physics section (model, tables, supply) builds the plant, as the "
-                        "pipeline's physics runs (default config/config.yaml)")
+    # one name per concept with `cpg physics` (--sensor-seed, --config); the older spellings still work
+    add_renamed_argument(p, "--sensor-seed", "--plant-seed", dest="plant_seed", default=0, metavar="N",
+                         type=lambda t: _number(t, 0, 2**32 - 1, "--sensor-seed", integer=True),
+                         help="physics plant: seed of the sensor noise (default 0)")
+    add_renamed_argument(p, "--config", "--physics-config", dest="physics_config", default=None, metavar="FILE",
+                         help="physics plant: config file whose physics section (model, tables, supply) builds the plant, "
+                              "as the pipeline's physics runs (default config/config.yaml)")
 
 
 def _port_options(p) -> None:
