@@ -81,14 +81,14 @@ rule canonical_application:
 rule canonical:
     """The report section of the spikes-to-angles stage (filter, 1.5 Hz networks, Canonical application)."""
     input:
-        filter_design=f"{CAN}/filter_design.json",
-        filter_figure=f"{CAN}/fig_filter_design.png",
-        networks=f"{CAN}/networks_1p5hz.json",
-        network_dir=f"{CAN}/networks_1p5hz",
-        application=f"{CAN}/application.json",
-        application_figure=f"{CAN}/fig_application.png",
-        comparison_figure=f"{CAN}/fig_application_filters.png",
-        application_dir=f"{CAN}/application",
+        filter_design=rules.canonical_filter_design.output.summary,
+        filter_figure=rules.canonical_filter_design.output.figure,
+        networks=rules.canonical_networks.output.summary,
+        network_dir=rules.canonical_networks.output.directory,
+        application=rules.canonical_application.output.summary,
+        application_figure=rules.canonical_application.output.figure,
+        comparison_figure=rules.canonical_application.output.comparison_figure,
+        application_dir=rules.canonical_application.output.directory,
     output:
         section=f"{CAN}/section.html",
     log:

@@ -55,16 +55,16 @@ rule half_centre_nsga2:
 rule half_centre:
     """The report section of the half-centre stage (thesis chapters 8-10 against this project's runs)."""
     input:
-        runs=f"{HC}/runs.json",
-        search=f"{HC}/nsga2.json",
-        fig_rk4=f"{HC}/fig_rk4.png",
-        fig_single=f"{HC}/fig_single_neuron.png",
-        fig_ifa=f"{HC}/fig_hco_ifa.png",
-        fig_ifa2=f"{HC}/fig_hco_ifa2.png",
-        fig_frequency=f"{HC}/fig_hco_frequency.png",
-        fig_1p5hz=f"{HC}/fig_hco_1p5hz.png",
-        fig_counts=f"{HC}/fig_nsga2_counts.png",
-        fig_convergence=f"{HC}/fig_nsga2_convergence.png",
+        runs=rules.half_centre_runs.output.summary,
+        search=rules.half_centre_nsga2.output.summary,
+        fig_rk4=rules.half_centre_runs.output.fig_rk4,
+        fig_single=rules.half_centre_runs.output.fig_single,
+        fig_ifa=rules.half_centre_runs.output.fig_ifa,
+        fig_ifa2=rules.half_centre_runs.output.fig_ifa2,
+        fig_frequency=rules.half_centre_runs.output.fig_frequency,
+        fig_1p5hz=rules.half_centre_runs.output.fig_1p5hz,
+        fig_counts=rules.half_centre_nsga2.output.fig_counts,
+        fig_convergence=rules.half_centre_nsga2.output.fig_convergence,
     output:
         section=f"{HC}/section.html",
     log:

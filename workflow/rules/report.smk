@@ -23,7 +23,7 @@ rule report_provenance:
 rule report:
     """The self-contained HTML report: the scorecard, then every stage's section (results/report/index.html)."""
     input:
-        provenance="results/report/provenance.json",
+        provenance=rules.report_provenance.output[0],
         sections=sorted(REPORT_SECTIONS, key=section_order),
     output:
         html=report(REPORT_HTML, caption="../report/report.rst", category="Report"),

@@ -29,8 +29,8 @@ rule stage1_frequency_sweep:
 rule stage1_frequency_record:
     """MCAP and .rrd recordings of the stage-1 oscillators."""
     input:
-        table=f"{S1}/frequency_table.csv",
-        extra=f"{S1}/extra_frequencies.csv",
+        table=rules.stage1_frequency_sweep.output.table,
+        extra=rules.stage1_frequency_sweep.output.extra,
     output:
         directory=directory(f"{S1}/recordings"),
     log:
@@ -50,12 +50,12 @@ rule stage1_frequency:
     """Stage-1 figures, the replay of the thesis' table12 and the report section."""
     input:
         unpack(stage1_statistics_input),
-        table=f"{S1}/frequency_table.csv",
-        extra=f"{S1}/extra_frequencies.csv",
-        history=f"{S1}/history.csv",
+        table=rules.stage1_frequency_sweep.output.table,
+        extra=rules.stage1_frequency_sweep.output.extra,
+        history=rules.stage1_frequency_sweep.output.history,
         thesis=config["stage1"]["thesis_table"],
         thesis_table14=config["stage2"]["thesis_tables"]["phase_i23x1000"],  # its reprinted 0.5 Hz ginc
-        recordings=f"{S1}/recordings",
+        recordings=rules.stage1_frequency_record.output.directory,
     output:
         section=f"{S1}/section.html",
         fig_sweep=report(f"{S1}/fig_frequency_sweep.png", caption="../report/stage1.rst", category="Stage 1"),

@@ -88,7 +88,7 @@ rule stage2_phase_record:
     input:
         table=rules.stage1_frequency_sweep.output.table,
         extra=rules.stage1_frequency_sweep.output.extra,
-        sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
+        sweeps=expand(rules.stage2_phase_sweep.output.table, sweep=STAGE2_SWEEPS),
     output:
         directory=directory(f"{S2}/recordings"),
     log:
@@ -108,10 +108,10 @@ rule stage2_phase:
     """Stage-2 figures, the replay of the thesis' tables 13 and 14 and the report section."""
     input:
         unpack(stage2_statistics_input),
-        sweeps=expand(f"{S2}/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
-        histories=expand(f"{S2}/history/{{sweep}}.csv", sweep=STAGE2_SWEEPS),
+        sweeps=expand(rules.stage2_phase_sweep.output.table, sweep=STAGE2_SWEEPS),
+        histories=expand(rules.stage2_phase_sweep.output.history, sweep=STAGE2_SWEEPS),
         thesis=[config["stage1"]["thesis_table"], *config["stage2"]["thesis_tables"].values()],
-        recordings=f"{S2}/recordings",
+        recordings=rules.stage2_phase_record.output.directory,
         # wall time of the search itself, for the report's "whole grid in under 2 minutes" row
         stage1_job_time=STAGE1_SWEEP_BENCHMARK,
         sweep_job_times=expand(STAGE2_SWEEP_BENCHMARK, sweep=STAGE2_SWEEPS),
