@@ -117,3 +117,31 @@ def test_the_chips_adc_decoding_is_the_hosts_for_every_count(tmp_path):
         host = adc_to_deg(count, joint)
         assert struct.unpack("<d", int(bits, 16).to_bytes(8, "little"))[0] == host
         assert abs(int(q16) - host * 65536) <= 0.5 + 1e-6
+
+
+def test_the_dspic_hal_reads_table03s_switch_pins(tmp_path):
+    """hal_switches_read on the dsPIC30F4011 (registers as variables, firmware/hal/dspic30f4011_regs.h): each switch
+    closed alone (its pin low, the rest high) gives its bit; the pins are table03's (feet 27/28 = RF5/RF4, shins 10/9 =
+    RB8/RB7) and the pins are inputs after hal_init."""
+    import csv
+    import subprocess
+
+    with open(ROOT / "data" / "thesis" / "table03_dspic_pins.csv") as f:
+        pins = {r["signal"]: int(r["pin_number"]) for r in csv.DictReader(f) if r["function"] == "switch"}
+    port_bit = {27: ("PORTF", 5), 28: ("PORTF", 4), 10: ("PORTB", 8), 9: ("PORTB", 7)}  # dsPIC30F4011 40-pin PDIP
+    src = tmp_path / "sw.c"
+    src.write_text('#include <stdio.h>\n#include "hal.h"\n#include "dspic30f4011_regs.h"\n'
+                   '#define DEF(name) volatile uint16_t name;\nDSPIC_REGISTERS(DEF)\nvoid dspic_wait_hook(void) {}\n'
+                   'int main(int argc, char **argv) {\n  (void)argc; hal_init();\n  printf("%u %u\\n", (unsigned)TRISF, (unsigned)TRISB);\n'
+                   '  for (int k = 1; k + 1 < argc; k += 2) {\n    PORTF = 0xFFFF; PORTB = 0xFFFF;\n'
+                   '    if (argv[k][4] == \'F\') PORTF &= (uint16_t)~(1u << atoi(argv[k + 1])); else PORTB &= (uint16_t)~(1u << atoi(argv[k + 1]));\n'
+                   '    printf("%u\\n", (unsigned)hal_switches_read());\n  }\n  return 0;\n}\n')
+    src.write_text(src.read_text().replace("#include <stdio.h>", "#include <stdio.h>\n#include <stdlib.h>"))
+    exe = tmp_path / "sw"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'firmware' / 'hal'}", "-o", str(exe),
+                    str(src), str(ROOT / "firmware" / "hal" / "hal_dspic30f4011.c")], check=True)
+    args = [x for name in p.SWITCHES for x in (port_bit[pins[name]][0], str(port_bit[pins[name]][1]))]
+    out = subprocess.run([str(exe), *args], capture_output=True, text=True, check=True).stdout.split()
+    trisf, trisb = int(out[0]), int(out[1])
+    assert trisf & 0x30 == 0x30 and trisb & 0x180 == 0x180
+    assert [int(v) for v in out[2:]] == [1 << k for k in range(len(p.SWITCHES))]

@@ -23,6 +23,9 @@ uint16_t hal_adc_read(uint8_t channel);
 size_t hal_uart_write(const uint8_t *data, size_t n);
 /* Bytes received since the last call (at most `max`); returns how many. */
 size_t hal_uart_read(uint8_t *data, size_t max);
+/* The foot and shin switches: bit 0 left foot, 1 right foot, 2 left shin, 3 right shin (1 = closed).
+ * Optional: the link (firmware/link/link.c) has a weak default for targets without switches (all open). */
+uint8_t hal_switches_read(void);
 /* Block until the next tick boundary (every HAL_TICK_US). */
 void hal_tick_wait(void);
 

@@ -6,6 +6,9 @@
  * flag (T2IF, IFS0<6>), i.e. the PWM period itself. Sensors: AN2..AN5, 10-bit ADC,
  * manual sampling, auto-convert (SSRC = 111, SAMC = 31 TAD), TAD = (ADCS+1) TCY / 2
  * = 169.5 ns >= the datasheet's 154 ns. UART1: 115200 8N1, U1BRG = FCY/(16*115200) - 1 = 15.
+ * Switches (table03): left foot pin 27 (RF5), right foot pin 28 (RF4), left shin pin 10 (RB8), right
+ * shin pin 9 (RB7), digital inputs (ADPCFG keeps RB7/RB8 digital), read closed = low: a switch to ground
+ * with a pull-up (an assumption: the thesis names the pins, not the wiring).
  * Built only by XC16 (docs/firmware.md); on the host its arithmetic is tested against
  * dspic30f4011_regs.h's variables. Channels: servo c -> OC(c+1), sensor c -> AN(c+2).
  */
@@ -52,6 +55,15 @@ void hal_init(void)
     U1BRG = dspic_u1brg_value(HAL_UART_BAUD);
     U1MODE = 0x8000u;                    /* UARTEN, 8N1 */
     U1STA = 0x0400u;                     /* UTXEN */
+    TRISF |= 0x0030u;                    /* RF4, RF5: the foot switches, inputs */
+    TRISB |= 0x0180u;                    /* RB7, RB8: the shin switches, inputs */
+}
+
+uint8_t hal_switches_read(void)
+{
+    uint16_t f = PORTF, b = PORTB;
+    return (uint8_t)((!(f & 0x0020u) ? 1u : 0u) | (!(f & 0x0010u) ? 2u : 0u) |   /* feet: RF5 left, RF4 right */
+                     (!(b & 0x0100u) ? 4u : 0u) | (!(b & 0x0080u) ? 8u : 0u));   /* shins: RB8 left, RB7 right */
 }
 
 void hal_servo_write_us(uint8_t channel, uint16_t pulse_us)
