@@ -169,6 +169,9 @@ def test_bad_sensor_and_contact_arguments_are_one_line_errors_and_write_nothing(
             rec.log_contacts(t, {"right": np.zeros(4)}, {"right": np.zeros(4)})
         with pytest.raises(UserError, match="whole numbers"):  # a bad adc table stops the whole call: no switches either
             rec.log_sensors(t, switches=zeros, adc_counts={j: [0.5] * 4 for j in JOINTS})
+        with pytest.raises(UserError, match=r"/sensors/switches: times start at 0.06 s, not after the 0.06 s already logged"):
+            rec.log_sensors(t + 0.06, switches=zeros)  # the same samples twice (two writers of one run's sensors)
+        rec.log_sensors(t + 0.08, switches=zeros)  # the next batch continues
     rec = read_mcap(tmp_path / "x.mcap")
-    assert list(rec.sensors) == ["/sensors/switches"] and len(rec.sensors["/sensors/switches"].t) == 4  # the failed switches call wrote nothing
+    assert list(rec.sensors) == ["/sensors/switches"] and len(rec.sensors["/sensors/switches"].t) == 8  # the failed calls wrote nothing
     assert list(rec.contacts.values) == ["left_normal", "left_tangential"] and len(rec.contacts.t) == 4

@@ -73,6 +73,7 @@ class Recorder:
         self.metadata = meta
         self.start_ns = start_ns(meta)
         self._fields: dict[str, tuple[str, ...]] = {}
+        self._last_t: dict[str, float] = {}  # standard topic -> the last time logged on it
         self._closed = False
         self._mcap: McapSink | None = None
         self._rrd: RrdSink | None = None
@@ -250,6 +251,7 @@ class Recorder:
             tables[what] = (topic, names, values, value_type)
         for topic, names, _, _ in tables.values():
             self._check_claim(topic, names)
+            self._check_after_last(topic, t)
         for what, (topic, names, values, value_type) in tables.items():
             self._claim(topic, names)
             _, title, kind, units, _ = standard.SENSORS[what]
@@ -276,6 +278,7 @@ class Recorder:
             series[f"{leg}_tangential"] = tangential_n[leg]
         names, values = self._series_table(topic, t, series)
         self._check_claim(topic, names)
+        self._check_after_last(topic, t)
         self._claim(topic, names)
         self._write_standard(topic, kind, title, units, value_type, t, ns, names, values)
 
@@ -284,7 +287,17 @@ class Recorder:
         if known is not None and known != tuple(names):
             raise UserError(f"{topic}: series {list(names)} differ from the ones first logged on this topic {list(known)}")
 
+    def _check_after_last(self, topic: str, t: np.ndarray) -> None:
+        """One message per sample on a standard topic: a later call continues after the last time logged (a second
+        writer of the same samples, e.g. a run's own sensor model and a closed loop's readings, is refused)."""
+        last = self._last_t.get(topic)
+        if last is not None and len(t) and t[0] <= last:
+            raise UserError(f"{topic}: times start at {float(t[0])!r} s, not after the {last!r} s already logged on this topic "
+                            "(one message per sample: log each sample once)")
+
     def _write_standard(self, topic, kind, title, units, value_type, t, ns, names, values) -> None:
+        if len(t):
+            self._last_t[topic] = float(t[-1])
         if self._mcap is not None:
             self._mcap.table(topic, kind, title, units, t, ns, names, values, value_type)
         if self._rrd is not None:
