@@ -175,7 +175,7 @@ def test_joint_state_arguments_are_checked(tmp_path):
 def test_plan_and_robot_run_are_one_rerun_recording_with_joint_overlays(tmp_path):
     """A constructed journal finalised as `cpg hw finalise` does: plan.rrd and run.rrd share app and
     recording id, their entities do not collide, and each joint's view names plan and robot."""
-    from tests.test_hardware_accounting import _journalled_run, sample
+    from test_hardware_accounting import _journalled_run, sample
 
     (tmp_path / "run.json").write_text(json.dumps({"mode": "table", "plan_sha256": "abc",
                                                    "start_time": "2026-05-04T03:02:01.500+00:00"}))
@@ -216,7 +216,7 @@ def test_a_robot_run_is_stamped_with_the_moment_it_started(tmp_path, pinned_time
     from cpg.hardware import protocol as p
     from cpg.hardware.plan import Plan
     from cpg.hardware.session import run_session
-    from tests.test_hardware_accounting import ANGLES, FakeLink, sample
+    from test_hardware_accounting import ANGLES, FakeLink, sample
 
     class Robot(FakeLink):
         started = False
