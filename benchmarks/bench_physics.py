@@ -15,7 +15,7 @@ steps, 20 ms commands). Measurements in the same process, so their ratios hold o
   without the video and the recording);
 - closed loop with sensor inputs: the human controller with 5 zero-gain inputs (its trajectory
   is the open loop's, so bare ``mj_step`` of the human run is its floor) in the batch (each
-  member's sensors read and its instance ticked with its sample) and in `run_closed_loop`;
+  member's sensors read, its input term, all networks in one compiled call) and in `run_closed_loop`;
 - `BatchEvaluator` (cpg.physics.batch, the GA's evaluator): a population of `MEMBERS` members
   (the gait at amplitudes 0.8-1.2x), the servo law in native code, at 1 and 2 threads; its
   rates are per member (member-seconds simulated per CPU or wall second), and its "thread
@@ -70,7 +70,7 @@ HUMAN_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers, mj_step stubbed ou
 HUMAN_BARE = "bare mj_step, native (the human controller's run: the driver's torques)"
 HUMAN_BATCH = f"BatchEvaluator, {MEMBERS} human controllers ticked per tick (closed-loop path), {{n}}"
 HUMAN_INPUTS = (f"BatchEvaluator, {MEMBERS} human controllers with 5 sensor inputs (zero gains: the open loop's trajectory), "
-                "sensors read and ticked one by one, {n}")
+                "sensors read, networks in one compiled call, {n}")
 HUMAN_CLOSED = "run_closed_loop, the human controller with 5 sensor inputs (the driver with its sensors read)"
 #: every kind of input, all doing nothing (tests/test_physics_closed_loop.py ZERO): the run is the open loop's
 ZERO_INPUTS = [{"name": "left_foot", "gain": {"CPG1": 0.0}, "pulse": {"edge": "rising", "ticks": 3, "amplitude": {"CPG1": 0.0}}},
@@ -366,8 +366,8 @@ def main() -> None:
               f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, bounding 2 threads at "
               f"{ratios['closed_loop_2_threads_amdahl_bound']:.2f}x. "
               f"With sensor inputs (5 inputs of every kind, zero gains, so the trajectory is the open loop's): each "
-              f"member's sensors read (`SensorReader`: contact forces, ADC noise) and its instance ticked with its sample "
-              f"one by one: a member costs {ratios['inputs_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` "
+              f"member's sensors read (`SensorReader`: contact forces, ADC noise) and its input term computed, then all "
+              f"members' networks in one compiled call: a member costs {ratios['inputs_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` "
               f"({ratios['inputs_member_cpu_vs_compiled_closed_loop']:.2f}x the compiled open-loop path), 2 threads "
               f"{ratios['inputs_2_threads_wall_speedup']:.2f}x; one `run_closed_loop` (the driver with its recording and "
               f"the sensors) {ratios['run_closed_loop_cpu_vs_bare_native']:.2f}x. "
