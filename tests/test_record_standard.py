@@ -112,6 +112,13 @@ def test_the_files_open_in_rerun_and_carry_the_torque_where_the_source_knows_it(
     for path in (physics, robot):
         assert set(STANDARD) <= rerun_entities(path)
     assert "/contacts" in rerun_entities(physics)
+    # the .rrd files: the same series under each source (so two bodies' files open together without a clash)
+    from rerun.chunk import RrdReader
+
+    for path, source in ((physics, "physics"), (robot, "hardware")):
+        entities = {c.entity_path for c in RrdReader(str(path.with_suffix(".rrd"))).stream().to_chunks()}
+        assert {f"/{source}/sensors/{what}" for what in ("switches", "adc", "angles")} <= entities, entities
+    assert "/physics/foot_contacts" in {c.entity_path for c in RrdReader(str(physics.with_suffix(".rrd"))).stream().to_chunks()}
     measured = efforts(physics)  # physics: the servo torque, N m
     at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
     np.testing.assert_array_equal(measured, traj.torque_nm[at].ravel())
