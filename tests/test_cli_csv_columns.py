@@ -93,3 +93,23 @@ def test_hw_plan_csv_has_the_columns_and_times_of_angles_csv(tmp_path, capsys):
     assert list(cycled.columns) == list(angles.columns)
     assert list(cycled.tick) == [0, 1, 2, 3, 4] and list(cycled.time_s) == [0.02, 0.04, 0.06, 0.08, 0.1]
     assert list(cycled.left_hip_deg) == [10.0, -10.0, 10.0, -10.0, 10.0]
+
+
+def test_finalise_reads_plan_csv_old_and_new(tmp_path):
+    """A journal with a plan.csv of before (run_tick, 6 decimals, no time_s) still finalises to the same plan recording."""
+    from test_hardware_accounting import _journalled_run, sample
+
+    from cpg.hardware.session import finalise
+    from cpg.record import read_mcap
+
+    _journalled_run(tmp_path, [sample(k) for k in range(1, 30)])
+    new = read_mcap(tmp_path / "plan.mcap").joints
+    plan = pd.read_csv(tmp_path / "plan.csv")
+    assert list(plan.columns[:2]) == ["tick", "time_s"]
+    old = plan.drop(columns=["time_s"]).rename(columns={"tick": "run_tick"})
+    old.to_csv(tmp_path / "plan.csv", index=False, float_format="%.6f")
+    finalise(tmp_path)
+    again = read_mcap(tmp_path / "plan.mcap").joints
+    assert list(again.t) == list(new.t) and len(new.t) > 20
+    for joint, values in new.values.items():
+        assert abs(again.values[joint] - values).max() <= 5e-7
