@@ -67,3 +67,18 @@ def test_run_scenarios_hands_every_simulated_run_to_on_run():
         assert same is r
         assert traj.t_s[-1] == pytest.approx(cmd.t0_s + cmd.duration_s)  # no fall: the whole run
         assert (traj.fell_at_s is None) == r["survived"]
+
+
+def test_disturbance_baseline_records_the_sample_and_reruns_a_batched_push_on_the_driver():
+    cfg = {"seed": 21, "push_after_s": 0.3, "push_strides": 1, "push_phases": 2, "push_duration_s": 0.02,
+           "push_n_s": [0.01, 0.04, 0.08], "after_push_s": 0.5, "slopes_deg": [], "frictions": [], "payload_fractions": [],
+           "step_down_m": 0.0, "step_at_m": 0.1, "record": "sample", "batch_pushes": True}
+    cmd = Commands.constant(STRAIGHT, scenario_duration_s(cfg, 1.0))
+    result, recorded = disturbance.disturbance_baseline(GEO, SERVOS, PhysicsSettings(pitch="free"), cmd, cfg, 1.0, settle_s=0.1,
+                                                        fall_hip_height_m=0.1, fall_pitch_rad=1.0)
+    rows = result["rows"]
+    assert [name for name, _, _ in recorded] == disturbance.recording_sample(rows, "sample")
+    assert [name for name, _, _ in recorded] == ["nominal", "push +0.04 N s at phase 0.000"]  # tips at 0.03 N s: fell90 0.04
+    for name, row, traj in recorded:  # the batched push's driver re-run has the batch's outcome
+        assert traj.fell_at_s == row["fell_at_s"]
+    assert result["ladder"][0]["fell90_n_s"] == 0.04 and result["scenarios_cpu_s"] > 0

@@ -27,6 +27,7 @@ trajectory is the same up to the push), so it is not re-simulated.
 from __future__ import annotations
 
 import re
+import time
 
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
@@ -171,6 +172,39 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
     return rows
 
 
+def disturbance_baseline(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsSettings, commands: Commands,
+                         cfg: Mapping[str, Any], frequency_hz: float, *, settle_s: float, fall_hip_height_m: float,
+                         fall_pitch_rad: float, log=None) -> tuple[dict[str, Any], list[tuple[str, dict, Any]]]:
+    """One gait's scenario set of ``physics.disturbance`` (`cfg`) in one reading: (rows, survival table, push ladder and
+    the CPU seconds it took; [(name, row, trajectory)] of the recorded sample, a batched push re-run on the driver)."""
+    short = Commands(commands.angles_deg[: int(round(scenario_duration_s(cfg, frequency_hz) / commands.tick_s))],
+                     commands.tick_s, commands.t0_s)
+    sim = Simulator(geo, servos, settings)
+    scenarios = scenario_set(cfg, frequency_hz, commands.t0_s, robot_mass_kg(sim))
+    fall = {"fall_hip_height_m": fall_hip_height_m, "fall_pitch_rad": fall_pitch_rad}
+
+    def progress(k: int, n: int, row: Mapping[str, Any]) -> None:
+        if log:
+            distance = "-" if row["distance_m"] is None else f"{row['distance_m']:.3f}"
+            log(f"scenario {k}/{n}: {row['name']}: survived {row['survived']}, {distance} m")
+
+    simulated: dict[str, Any] = {}
+    cpu = time.process_time()
+    rows = run_scenarios(geo, servos, settings, short, scenarios, settle_s=settle_s, period_s=1.0 / frequency_hz,
+                         batch_pushes=bool(cfg.get("batch_pushes", False)), progress=progress,
+                         on_run=lambda sc, traj, row: simulated.__setitem__(sc.name, traj), **fall)
+    cpu = time.process_time() - cpu
+    if log:
+        log(f"{len(rows)} scenarios in {cpu:.1f} s of CPU")
+    recorded = []
+    for name in recording_sample(rows, cfg["record"]):
+        sc = next(sc for sc in scenarios if sc.name == name)
+        traj = simulated.get(name) or simulate(sim if not sc.settings else Simulator(geo, servos, replace(settings, **sc.settings)),
+                                               short, sc, **fall)
+        recorded.append((name, next(r for r in rows if r["name"] == name), traj))
+    return {"rows": rows, "table": survival_table(rows), "ladder": push_ladder(rows), "scenarios_cpu_s": cpu}, recorded
+
+
 def simulate(sim: Simulator, commands: Commands, sc: Scenario, *, fall_hip_height_m: float, fall_pitch_rad: float):
     """One scenario's run by the driver (`sim` built with the scenario's settings), 0.2 s past a fall: a trajectory."""
     return sim.run(commands, fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad,
@@ -253,7 +287,7 @@ def push_ladder(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             rungs.append({"impulse_n_s": value, "phases": len(group), "survival_pct": 100.0 * np.mean([r["survived"] for r in group]),
                           "footing_pct": 100.0 * (1.0 - np.mean(known)) if len(known) == len(lost) else None,
                           "simulated": simulated,
-                          "mean_distance_m": float(np.mean(d)) if (d := [r["distance_m"] for r in group if r["distance_m"] is not None]) else None})
+                          "mean_distance_m": float(np.mean(d)) if (d := [r["distance_m"] for r in group if r.get("distance_m") is not None]) else None})
 
         def first(key: str):
             if nominal_fell:

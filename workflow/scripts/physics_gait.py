@@ -5,8 +5,7 @@ import time
 from pathlib import Path
 
 from cpg.physics import Commands, Simulator
-from cpg.physics.disturbance import (push_ladder, recording_name, recording_sample, robot_mass_kg, run_scenarios,
-                                    scenario_duration_s, scenario_set, simulate, survival_table)
+from cpg.physics.disturbance import disturbance_baseline, recording_name, scenario_duration_s
 from cpg.physics.evaluate import (evaluate_commands, gait_label, json_ready, run_duration_s, settings_from_config,
                                   sim_torque_per_tick, summary)
 from cpg.physics.gaits import load_gait
@@ -53,33 +52,14 @@ meta = run_metadata("physics", smk.config, None, {"gait": gait, "frequency_hz": 
 record_physics(run.trajectory, smk.output.mcap, smk.output.rrd, meta)
 log(f"{len(frames)} frames, recording written")
 
-short = Commands(commands.angles_deg[: int(round(scenario_duration_s(dist_cfg, f) / commands.tick_s))], commands.tick_s,
-                 commands.t0_s)
-scenarios = scenario_set(dist_cfg, f, commands.t0_s, robot_mass_kg(sim))
-simulated, cpu = {}, time.process_time()
-rows = run_scenarios(geo, servos, settings, short, scenarios, settle_s=cfg["settle_s"],
-                     fall_hip_height_m=cfg["fall_hip_height_m"], fall_pitch_rad=float(np.radians(cfg["fall_pitch_deg"])), period_s=1 / f,
-                     batch_pushes=dist_cfg.get("batch_pushes", False),
-                     progress=lambda k, n, row: log(f"scenario {k}/{n}: {row['name']}: survived {row['survived']}, "
-                                                    f"{row['distance_m'] if row['distance_m'] is None else round(row['distance_m'], 3)} m"),
-                     on_run=lambda sc, traj, row: simulated.__setitem__(sc.name, traj))
-cpu = time.process_time() - cpu
-log(f"{len(rows)} scenarios in {cpu:.1f} s of CPU")
+result, recorded = disturbance_baseline(geo, servos, settings, commands, dist_cfg, f, settle_s=cfg["settle_s"], log=log,
+                                        fall_hip_height_m=cfg["fall_hip_height_m"], fall_pitch_rad=float(np.radians(cfg["fall_pitch_deg"])))
 folder = Path(smk.output.disturbance_recordings)
 folder.mkdir(parents=True, exist_ok=True)
-for name in recording_sample(rows, dist_cfg["record"]):
-    row = next(r for r in rows if r["name"] == name)
+for name, row, traj in recorded:
     scenario_meta = run_metadata("physics", smk.config, extra={"gait": gait, "frequency_hz": f, "pitch": pitch,
                                                                      "scenario": name, "survived": row["survived"]},
                                  source="physics", seed=dist_cfg["seed"])
-    stem = folder / recording_name(name)
-    traj = simulated.get(name) or simulate(sim, short, next(sc for sc in scenarios if sc.name == name),
-                                           fall_hip_height_m=cfg["fall_hip_height_m"],
-                                           fall_pitch_rad=float(np.radians(cfg["fall_pitch_deg"])))  # a batched push
-    record_physics(traj, f"{stem}.mcap", f"{stem}.rrd", scenario_meta)
-    log(f"recorded scenario {name!r} -> {stem}.mcap/.rrd")
-simulated.clear()
-Path(smk.output.disturbance).write_text(json.dumps(json_ready(
-    {"gait": gait, "pitch": pitch, "frequency_hz": f, "rows": rows, "table": survival_table(rows), "ladder": push_ladder(rows),
-     "scenarios_cpu_s": cpu}),
-    indent=1))
+    record_physics(traj, f"{folder / recording_name(name)}.mcap", f"{folder / recording_name(name)}.rrd", scenario_meta)
+    log(f"recorded scenario {name!r} -> {folder / recording_name(name)}.mcap/.rrd")
+Path(smk.output.disturbance).write_text(json.dumps(json_ready({"gait": gait, "pitch": pitch, "frequency_hz": f, **result}), indent=1))
