@@ -34,6 +34,13 @@ the next member; neurons identical in every member (stage 2's half-centre) are
 simulated once and read by all lanes. The floating-point operations per neuron and
 step are exactly the oracle's (no fast-math, no FMA contraction), so results are
 bit-identical to the plain-Python reference (cpg/sim/reference.py).
+
+Why one module of about 880 lines (issue 25): the compiled lane loop (`_simulate_members` and the
+helpers numba inlines into it) and the Python side that launches it (the population checks, the
+call plan, the shared neurons, `simulate` / `simulate_population`) share one private layout:
+parameters as ``[column, neuron, lane]``, lanes compacted in place as members stop, a `Watch` as
+its sequence and capture tables. Each half assumes the other's layout; split, that contract would
+be spread over two files. The model's arithmetic is not here: it is `cpg.sim.equations`.
 """
 
 from __future__ import annotations
