@@ -278,3 +278,15 @@ def test_phase_response_open_loop_is_zero_and_closed_loop_is_its_runs(sim):
         cross = upward_crossings(t, run.commands.joint("left_hip"))
         expected = phase_shift(upward_crossings(t, ref.commands.joint("left_hip")), cross[cross <= start + 2 / 1.5], start, 1 / 1.5)
         assert prc.shift_periods[k] == expected
+
+
+def test_the_generated_c_runs_the_same_closed_loop(sim):
+    """The firmware's C core (float64) in the loop: the numba closed loop's trajectory and spikes, bit for bit."""
+    import cpg.firmware  # noqa: F401  (registers the "c" backend)
+
+    c = run_closed_loop(sim, with_inputs(REFLEX), duration_s=1.5, backend="c")
+    numba = run_closed_loop(sim, with_inputs(REFLEX), duration_s=1.5)
+    assert_same_trajectory(c.trajectory, numba.trajectory)
+    np.testing.assert_array_equal(c.raster, numba.raster)
+    assert np.isnan(c.input_currents).all()  # the C backend does not expose its input term
+    assert np.abs(numba.commands.angles_deg - controller_commands(HUMAN, 1.5).angles_deg).max() > 1.0
