@@ -193,3 +193,22 @@ def test_validation_row_summarises_every_gaits_ladder():
     assert "2 gaits, 0.02-0.64 N s" in text and "fell90 > 0.64 N s" in text
     assert "a >cap/>cap, b 0.32/0.32" in ladder_summary({"a": lad(None), "b": lad(0.32)})
     assert ladder_summary({}) == ""
+
+
+def test_ladder_rows_of_the_report():
+    from cpg.physics.report import ladder_rows
+
+    def ladder(fell90, nominal_fell=False, footing=True):
+        rungs = [{"impulse_n_s": 0.02, "simulated": 2, "mean_distance_m": 0.5},
+                 {"impulse_n_s": 0.64, "simulated": 2, "mean_distance_m": 0.1}]
+        return [{"direction": "forward", "sign": 1.0, "phases": [0.0, 0.5], "rungs": rungs, "nominal_fell": nominal_fell,
+                 "largest_survived_n_s": [0.64, 0.02], "fell90_n_s": fell90, "lost_footing90_n_s": fell90,
+                 "cap_n_s": 0.64, "footing_measured": footing}]
+
+    rows = ladder_rows([{"gait": "human_combined", "pitch": "locked", "ladder": ladder(None, footing=False)},
+                        {"gait": "human_combined", "pitch": "free", "ladder": ladder(0.0, nominal_fell=True)},
+                        {"gait": "canonical_1hz", "pitch": "locked", "ladder": ladder(0.32)}])
+    assert [r["fell90 (N s)"] for r in rows] == ["> 0.64", "0 (falls undisturbed)", 0.32]
+    assert rows[0]["lost footing 90 (N s)"] == "not measured (batched pushes)" and rows[2]["lost footing 90 (N s)"] == 0.32
+    assert rows[0]["largest survived at phase 0.500 (N s)"] == 0.02 and rows[0]["runs"] == 4
+    assert rows[0]["mean distance at the cap (m)"] == 0.1
