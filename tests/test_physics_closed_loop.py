@@ -15,7 +15,7 @@ from cpg.physics import Commands, PhysicsSettings, Simulator
 from cpg.physics.batch import BatchEvaluator, ControllerPopulation
 from cpg.physics.closed_loop import run_closed_loop
 from cpg.physics.gaits import controller_commands
-from cpg.physics.sensors import SensorReader, SensorSettings
+from cpg.physics.sensors import SensorReader, SensorSettings, adc_counts
 from cpg.physics.simulate import Disturbance
 from cpg.robot import JOINTS, load_geometry, load_servos
 
@@ -205,7 +205,7 @@ def test_the_recording_has_sensors_input_currents_and_spikes_on_the_runs_timelin
     from cpg.physics.recording import record_physics
     from cpg.record import read_mcap, run_metadata
 
-    run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=1.0, drive=0.25)
+    run = run_closed_loop(sim, with_inputs(REFLEX), duration_s=1.0, drive=0.25, sensors=SensorSettings(adc_noise_counts=2.0))
     mcap = tmp_path / "closed.mcap"
     record_physics(run.trajectory, mcap, None, run_metadata("physics", None, None, {}, source="physics"), closed_loop=run)
     rec = read_mcap(mcap)
@@ -217,6 +217,15 @@ def test_the_recording_has_sensors_input_currents_and_spikes_on_the_runs_timelin
     currents = rec.scalars["/physics/input_currents"]
     np.testing.assert_array_equal(currents.t, joints_t)
     assert currents.values["CPG1"].max() == 3000.0
+    # the standard sensor topics: what the controller read (noisy counts), as a robot run records them
+    adc, angles, switches = (rec.sensors[f"/sensors/{k}"] for k in ("adc", "angles", "switches"))
+    np.testing.assert_array_equal(adc.t, sensors.t)
+    np.testing.assert_array_equal(np.stack([adc.values[j] for j in JOINTS], axis=1), run.adc_counts[1:])
+    for j in JOINTS:
+        np.testing.assert_array_equal(angles.values[j], sensors.values[f"{j}_angle"])
+    np.testing.assert_array_equal(switches.values["right_foot"], sensors.values["right_foot"])
+    truth = adc_counts(run.trajectory.joint_deg[run.trajectory.steps_per_tick - 1::run.trajectory.steps_per_tick][:-1])
+    assert 0 < np.abs(run.adc_counts[1:] - truth).max() <= 12  # the noise (2 counts rms) is in the record
     steps, neurons = run.spikes()
     assert len(rec.spikes.times) == len(steps) > 0
     np.testing.assert_allclose(rec.spikes.times, steps * run.h_s, atol=1e-9)

@@ -29,7 +29,7 @@ from cpg.errors import UserError
 from cpg.model.inputs import input_names
 from cpg.robot import JOINTS
 
-from .sensors import SensorReader, SensorSettings
+from .sensors import SAMPLE_NAMES, SensorReader, SensorSettings, levels_of
 from .simulate import Commands, Disturbance, Simulator, Trajectory
 
 #: the sample's columns (`ClosedLoopRun.sensor_levels`): `cpg.model.inputs.input_names(JOINTS)`
@@ -49,6 +49,8 @@ class ClosedLoopRun:
     raster: np.ndarray  # uint8 (ticks * steps_per_tick, neurons): 1 = the neuron fired in that network update
     steps_per_tick: int  # network updates per servo tick
     h_s: float  # the network's update step (s)
+    adc_counts: np.ndarray  # int64 (ticks, 4) the counts tick k's angles were decoded from (after the sensor delay; -1 at tick 0)
+    switch_bits: np.ndarray  # int64 (ticks,) the switch bits of tick k's sample (SWITCHES order; -1 at tick 0)
 
     @property
     def ticks(self) -> int:
@@ -101,9 +103,15 @@ class _Loop:
         self.currents = np.full((n_ticks, n), np.nan)
         self.raster = np.zeros((n_ticks * controller.steps_per_tick, n), dtype=np.uint8)
         self.S = controller.steps_per_tick
+        self.adc = np.full((n_ticks, len(JOINTS)), -1, dtype=np.int64)
+        self.bits = np.full(n_ticks, -1, dtype=np.int64)
 
     def tick(self, k: int, d) -> np.ndarray:
-        sample = {} if d is None else self.reader.read(d)
+        sample = {}
+        if d is not None:  # SensorReader.read, keeping the counts
+            adc, bits = self.reader.read_counts(d)
+            sample = dict(zip(SAMPLE_NAMES, levels_of(adc, bits).tolist()))
+            self.adc[k], self.bits[k] = adc, bits
         level = drive_level(self.drive, self.tick_s * (k + 1))
         if level is not None:
             sample["drive"] = level
@@ -136,7 +144,7 @@ def run_closed_loop(sim: Simulator, controller, *, duration_s: float, sensors: S
     ran = Commands(commands.angles_deg[:ticks].copy(), tick_s, t0_s=tick_s)
     return ClosedLoopRun(traj, ran, loop.levels[:ticks], INPUT_NAMES, loop.currents[:ticks],
                          tuple(controller.network.names), loop.raster[:ticks * loop.S], loop.S,
-                         controller.network.h)
+                         controller.network.h, loop.adc[:ticks], loop.bits[:ticks])
 
 
 # the phase-response curve (issue 22 item 4) ---------------------------------------------------------------------------

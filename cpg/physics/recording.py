@@ -20,6 +20,8 @@ same time axis (issue 22 item 6):
   the tick before; tick 0 has no reading and is not written; the drive only if one was given);
 - input_currents: each neuron's external current during a tick (the input term), stamped at the
   tick's end as the commands (not written when the backend does not expose it: the C backend);
+- the standard /sensors/... topics hold what its controller read (noisy counts, after the sensor
+  delay, stamped when read) instead of the trajectory's noise-free readings;
 - spikes: the controller's spikes, update u at u h from the run's start (as a simulation's
   recording; the physics' time axis is the network's plus nothing: command k acts from (k+1) ticks).
 """
@@ -33,7 +35,7 @@ import numpy as np
 
 from cpg.robot import JOINTS
 
-from .sensors import SWITCH_THRESHOLD_N, adc_counts, decoded_deg  # the one sensor model (the threshold: an assumed microswitch force)
+from .sensors import SWITCH_THRESHOLD_N, SWITCHES, adc_counts, decoded_deg  # the one sensor model (the threshold: an assumed microswitch force)
 from .simulate import LEGS, Trajectory
 
 
@@ -67,20 +69,27 @@ def record_physics(traj: Trajectory, mcap_path: str | Path | None, rrd_path: str
         rec.log_scalars(t, "body", {"hip_x_m": traj.hip_xz[at, 0], "hip_height_m": traj.hip_xz[at, 1],
                                     "pitch_rad": traj.pitch_rad[at], "pitch_deg": np.degrees(traj.pitch_rad[at])},
                         units="m, rad, deg")
-        log_standard_sensors(rec, t, traj, at)
+        log_standard_sensors(rec, t, traj, at, closed_loop)
         if closed_loop is not None:
             log_closed_loop(rec, t, closed_loop)
 
 
-def log_standard_sensors(rec, t, traj: Trajectory, at: slice) -> None:
+def log_standard_sensors(rec, t, traj: Trajectory, at: slice, closed_loop=None) -> None:
     """The standard /sensors and /contacts topics (`cpg.record.standard`), as a robot run has them: the switches by the
-    sensor model's rule (the shins never touch), the potentiometers' counts without noise and the angles they decode to."""
-    feet = {f"{leg}_foot": (traj.normal_force_n[at, k] > SWITCH_THRESHOLD_N).astype(np.int64) for k, leg in enumerate(LEGS)}
-    shins = np.zeros(len(t), dtype=np.int64)
-    counts = adc_counts(traj.joint_deg[at])
-    rec.log_sensors(t, switches={**feet, "left_shin": shins, "right_shin": shins},
-                    adc_counts={j: counts[:, k] for k, j in enumerate(JOINTS)},
-                    angles_deg={j: angle for j, angle in zip(JOINTS, decoded_deg(counts).T)})
+    sensor model's rule (the shins never touch), the potentiometers' counts without noise and the angles they decode to;
+    for a closed-loop run the sensors its controller read (noisy, delayed), stamped when read (ticks 1 ..)."""
+    if closed_loop is None:
+        feet = {f"{leg}_foot": (traj.normal_force_n[at, k] > SWITCH_THRESHOLD_N).astype(np.int64) for k, leg in enumerate(LEGS)}
+        shins = np.zeros(len(t), dtype=np.int64)
+        switches = {**feet, "left_shin": shins, "right_shin": shins}
+        counts, read_t = adc_counts(traj.joint_deg[at]), t
+    else:
+        n = min(len(t), closed_loop.ticks)
+        counts, bits, read_t = closed_loop.adc_counts[1:n], closed_loop.switch_bits[1:n], t[:n - 1]
+        switches = {name: (bits >> k) & 1 for k, name in enumerate(SWITCHES)}
+    if len(read_t):
+        rec.log_sensors(read_t, switches=switches, adc_counts={j: counts[:, k] for k, j in enumerate(JOINTS)},
+                        angles_deg={j: angle for j, angle in zip(JOINTS, decoded_deg(counts).T)})
     rec.log_contacts(t, {leg: traj.normal_force_n[at, k] for k, leg in enumerate(LEGS)},
                      {leg: traj.tangential_force_n[at, k] for k, leg in enumerate(LEGS)})
 
