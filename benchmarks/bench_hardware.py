@@ -11,6 +11,12 @@ Python servo model of the commanded pulses. Then a 20 s table run on the host ro
 injected byte faults (drops, bit flips, garbage) counts faults injected, frames detected bad,
 samples lost and samples lost but not flagged; and a calibration of an injected error.
 
+Physics plant (issue 23): the closed-loop controller (tests/data/firmware/human_closed_loop_controller.yaml,
+its sensor inputs read on the chip) for DURATION_S on the MuJoCo RedBot behind the link, host build and
+QEMU: the plant's real-time factor (simulated time over time spent stepping), the share of the run's 50 Hz
+samples that arrived (target >= 99.9 % without injected faults) and the plant's tick lateness.
+`CPG_BENCH_HW_PARTS=physics` runs only that part and keeps the rest of hardware.json.
+
 Writes reports/benchmarks/hardware.json and hardware.md. The machine may be shared: the load
 average is recorded with each run.
 """
@@ -42,6 +48,8 @@ from cpg.hardware.virtual import ServoSettings, VirtualRobot  # noqa: E402
 DURATION_S = float(os.environ.get("CPG_BENCH_HW_S", 60))
 FAULT_S = 20.0
 OUT = ROOT / "reports" / "benchmarks"
+CLOSED_LOOP = ROOT / "tests" / "data" / "firmware" / "human_closed_loop_controller.yaml"
+PARTS = os.environ.get("CPG_BENCH_HW_PARTS", "link,physics").split(",")
 CONTROLLER = ROOT / "results" / "human" / "combined.yaml"
 if not CONTROLLER.exists():
     CONTROLLER = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
@@ -79,7 +87,40 @@ def servo_agreement(out: Path) -> dict:
             "adc_rms_diff_deg": float(np.sqrt(np.mean((diff * p.ADC_SPAN_DEG / p.ADC_MAX) ** 2)))}
 
 
+def physics_runs(tmp: Path) -> dict:
+    """The closed-loop controller on the physics plant, host build and QEMU: real-time factor and sample share."""
+    from cpg.hardware.plan import load_controller_plan
+    from cpg.hardware.virtual import make_physics_plant
+
+    out = {"duration_s": DURATION_S, "controller": str(CLOSED_LOOP.relative_to(ROOT)), "robots": {}}
+    plan = load_controller_plan(CLOSED_LOOP, DURATION_S)
+    for target in ("host", "m3"):
+        print(f"{target}: {DURATION_S:g} s of the closed loop on the physics plant", flush=True)
+        with VirtualRobot(target, controller=CLOSED_LOOP, plant="physics", physics_plant=make_physics_plant()) as robot:
+            with Link(open_port(robot.port)) as link:
+                outcome = run_session(link, plan, DURATION_S, tmp / f"physics_{target}", record=False)
+            loop = robot.plant_loop
+            loop.close()
+        s = read_journal(tmp / f"physics_{target}").samples
+        run_ticks = s["run_tick"][s["state"] == p.STATE_CPG]
+        expected = int(round(DURATION_S / 0.02))
+        r = {"samples": int(len(run_ticks)), "expected": expected, "share_pct": 100.0 * len(set(run_ticks.tolist())) / expected,
+             "lost": int(outcome.lost), "realtime_factor": loop.realtime_factor, "plant_late_ms_max": 1000 * max(loop.log["late_s"]),
+             "ended": outcome.ended, "load_average": os.getloadavg()[0]}
+        out["robots"][target] = r
+        print(json.dumps(r), flush=True)
+    return out
+
+
 def main() -> int:
+    if PARTS == ["physics"]:
+        results = json.loads((OUT / "hardware.json").read_text()) if (OUT / "hardware.json").exists() else {}
+        with tempfile.TemporaryDirectory() as tmp:
+            results["physics"] = physics_runs(Path(tmp))
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "hardware.json").write_text(json.dumps(results, indent=1))
+        (OUT / "hardware.md").write_text(report(results))
+        return 0
     results = {"duration_s": DURATION_S, "controller": str(CONTROLLER.relative_to(ROOT)), "robots": {}}
     plan = load_plan(CONTROLLER, "cpg", DURATION_S)
     with tempfile.TemporaryDirectory() as tmp:
@@ -116,6 +157,8 @@ def main() -> int:
         with VirtualRobot("host", settings) as robot:
             cal = calibrate(lambda: Link(open_port(robot.port)), tmp / "cal", SweepSettings())
         results["calibration"] = {"injected": injected, **cal}
+        if "physics" in PARTS:
+            results["physics"] = physics_runs(tmp)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "hardware.json").write_text(json.dumps(results, indent=1))
     (OUT / "hardware.md").write_text(report(results))
@@ -124,7 +167,10 @@ def main() -> int:
 
 
 def report(r: dict) -> str:
-    lines = ["# Hardware link benchmark", "",
+    lines = ["# Hardware link benchmark", ""]
+    if "robots" not in r:  # only the physics part has run
+        return "\n".join(lines + physics_report(r.get("physics"))) + "\n"
+    lines += [
              f"`benchmarks/bench_hardware.py`: {r['duration_s']:g} s of the combined controller ({r['controller']}) on "
              "its on-chip CPG at 50 Hz on both virtual robots; a fault run; a calibration. Undetected gaps are ticks "
              "without a sample that the host did not flag, counted against an oracle that decodes the raw stream.", "",
@@ -160,7 +206,22 @@ def report(r: dict) -> str:
         g, o = c["injected"].get(j, (1.0, 0.0))
         lines.append(f"| {j} | {g:g}, {o:+g} | {fit['gain']:.4f} | {fit['offset_deg']:+.2f} | "
                      f"{c['error_before_deg'][j]:.2f} | {c['error_after_deg'][j]:.2f} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + physics_report(r.get("physics"))) + "\n"
+
+
+def physics_report(ph: dict | None) -> list[str]:
+    if not ph:
+        return []
+    lines = ["", f"## Physics plant (`--plant physics`), closed loop on the chip, {ph['duration_s']:g} s", "",
+             f"{ph['controller']}: the firmware reads the plant's switches and ADC counts each tick and feeds them to "
+             "cpg_inputs(); the plant is the clock, paced at one tick per 20 ms of wall time.", "",
+             "| robot | samples / expected | share | lost | plant real-time factor | plant lateness max (ms) | ended | load average |",
+             "|---|---|---|---|---|---|---|---|"]
+    names = {"host": "host build (pty)", "m3": "Cortex-M3 under QEMU"}
+    for target, x in ph["robots"].items():
+        lines.append(f"| {names[target]} | {x['samples']} / {x['expected']} | {x['share_pct']:.2f} % | {x['lost']} | "
+                     f"{x['realtime_factor']:.1f} | {x['plant_late_ms_max']:.0f} | {x['ended']} | {x['load_average']:.1f} |")
+    return lines
 
 
 if __name__ == "__main__":
