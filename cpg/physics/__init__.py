@@ -5,7 +5,9 @@ stated assumptions, `simulate` drives it with joint commands through hobby servo
 turns a run into the verdict, `validation` sets it against the thesis' hardware observations,
 `disturbance` is the reusable scenario set, `sensitivity` varies every assumed number, `gaits`
 reads the pipeline's gaits, `render` makes offscreen GIFs, `recording` writes runs through
-`cpg.record`, `search` makes the physics a GA objective for the readout. docs/physics.md.
+`cpg.record`, `search` makes the physics a GA objective for the readout; `sensors` is the
+RedBot's sensor model and `closed_loop` runs a controller that hears it (`batch` runs many
+members at once, open or closed loop). docs/physics.md.
 """
 
 import os
