@@ -117,7 +117,7 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
     airborne_s (the longest stretch with no foot on the floor after the push, else after settling) and, with the
     gait's `period_s`, lost_footing (fell, or airborne for at least a whole period: a stride without a landing).
 
-    `batch_pushes`: the pushes run on `cpg.physics.batch.BatchEvaluator` (the servo law in native code, ~6x cheaper):
+    `batch_pushes`: the pushes run on `cpg.physics.batch.BatchEvaluator` (the servo law in native code, 3.4x cheaper):
     survived, fell_at_s and distance_m bit-identical to the driver's (tests), but no contacts, so airborne_s is
     None and lost_footing only says a fall (None when it stood); nor does ``on_run`` see them (`simulate` re-runs one).
     ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated by the driver (not the pushes after
