@@ -14,15 +14,15 @@ from pathlib import Path
 
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_application, plot_filter_comparison
-from cpg.protocols.canonical_runs import canonical_application
+from cpg.protocols.canonical_runs import CanonicalSettings, canonical_application
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
-cfg, inp, out = smk.config["canonical"], smk.input, Path(smk.output.directory)
-app = canonical_application(smk.config, inp.stage1, inp.stage2, inp.filters_table, smk.output.csv, out, log)
+settings, inp, out = CanonicalSettings.from_config(smk.config), smk.input, Path(smk.output.directory)
+app = canonical_application(settings, smk.config, inp.stage1, inp.stage2, inp.filters_table, smk.output.csv, out, log)
 for f, (time_s, pose) in app.gifs.items():
-    animate_gait(time_s, pose, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({cfg['filters']} filters)", cfg["gif_fps"])
-plot_application(app.curves[cfg["filters"]], smk.output.figure)
+    animate_gait(time_s, pose, out / f"walk_{f:g}hz.gif", f"Canonical, {f:g} Hz ({settings.filters} filters)", settings.gif_fps)
+plot_application(app.curves[settings.filters], smk.output.figure)
 plot_filter_comparison(app.curves, smk.output.comparison_figure)
 with open(smk.output.summary, "w") as fh:
     json.dump(app.summary, fh, indent=2)

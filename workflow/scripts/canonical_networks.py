@@ -10,17 +10,18 @@ from pathlib import Path
 
 from cpg.pipeline import setup
 from cpg.plots.angles import animate_gait, plot_network_angles, plot_wiring
-from cpg.protocols.canonical_runs import thesis_networks
+from cpg.protocols.canonical_runs import CanonicalSettings, thesis_networks
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
 out = Path(smk.output.directory)
-runs, labels = thesis_networks(smk.config, out, log)
+settings = CanonicalSettings.from_config(smk.config)
+runs, labels = thesis_networks(settings, smk.config, out, log)
 for name, r in runs.items():
     start = r.result["window_start_s"]
     plot_network_angles(r.run, r.top.network.names, (start, start + 2 / r.result["frequency_hz"]),
                         f"{name} at 1.5 Hz (table0{8 if '2' not in name else 9})", out / f"fig_{name}.png")
     plot_wiring(r.top, out / f"wiring_{name}.png", labels)
-    animate_gait(r.played.time_s, r.pose, out / f"walk_{name}.gif", name, smk.config["canonical"]["gif_fps"])
+    animate_gait(r.played.time_s, r.pose, out / f"walk_{name}.gif", name, settings.gif_fps)
 with open(smk.output.summary, "w") as fh:
     json.dump({name: r.result for name, r in runs.items()}, fh, indent=2)
