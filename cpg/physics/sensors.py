@@ -38,7 +38,9 @@ assert SAMPLE_NAMES == SWITCHES + tuple(f"{j}_angle" for j in JOINTS)
 #: switch bits (SWITCHES order: bit k = SWITCHES[k]) as the SAMPLE of protocol v2 packs them
 SWITCH_BITS = SWITCHES
 _KNEE_OFFSET_DEG = 180.0  # cpg.physics.simulate.KNEE_OFFSET_DEG (the thesis' knee = 180 deg + MuJoCo's)
-_KNEES = [k for k, j in enumerate(JOINTS) if j.endswith("knee")]
+_OFFSET_DEG = np.array([_KNEE_OFFSET_DEG if j.endswith("knee") else 0.0 for j in JOINTS])
+#: switch bits -> the four switch levels (0.0 / 1.0, SWITCHES order)
+_SWITCH_LEVELS = np.array([[float((bits >> k) & 1) for k in range(len(SWITCHES))] for bits in range(1 << len(SWITCHES))])
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,7 @@ def adc_counts(angle_deg: np.ndarray, noise_counts: np.ndarray | float = 0.0) ->
     """10-bit ADC counts of the potentiometers at these angles (JOINTS order, RedBot degrees), noise added
     before the quantiser."""
     exact = ADC_CENTRE + (np.asarray(angle_deg) - _NEUTRAL) * (ADC_MAX / ADC_SPAN_DEG) + noise_counts
-    return np.clip(np.floor(exact + 0.5), 0, ADC_MAX).astype(np.int64)
+    return np.minimum(np.maximum(np.floor(exact + 0.5), 0.0), float(ADC_MAX)).astype(np.int64)  # round, clip to the rails
 
 
 def decoded_deg(counts: np.ndarray) -> np.ndarray:
@@ -89,9 +91,7 @@ class SensorReader:
 
     def joint_deg(self, d) -> np.ndarray:
         """The true joint angles of state `d` (RedBot degrees, JOINTS order)."""
-        out = np.degrees(d.qpos[self.sim.joint_qpos_slice])
-        out[_KNEES] += _KNEE_OFFSET_DEG
-        return out
+        return np.degrees(d.qpos[self.sim.joint_qpos_slice]) + _OFFSET_DEG
 
     def foot_normal(self, d) -> np.ndarray:
         """Per foot (left, right) the summed normal force of its contacts in state `d` (N)."""
@@ -114,8 +114,9 @@ class SensorReader:
         noise = self.rng.normal(0.0, s.adc_noise_counts, len(JOINTS)) if s.adc_noise_counts else 0.0
         adc = adc_counts(self.joint_deg(d), noise)
         self.foot_normal_n = self.foot_normal(d)
-        feet = self.foot_normal_n > s.switch_threshold_n
-        return adc, int(feet[0]) | (int(feet[1]) << 1)  # shins (bits 2, 3) never touch in the model
+        left, right = self.foot_normal_n.tolist()
+        threshold = s.switch_threshold_n
+        return adc, int(left > threshold) | (int(right > threshold) << 1)  # shins (bits 2, 3) never touch in the model
 
     def read_counts(self, d) -> tuple[np.ndarray, int]:
         """Read the sensors now (one noise draw); return what the firmware sees after the delay: the ADC counts
@@ -138,6 +139,6 @@ class SensorReader:
 def levels_of(adc: np.ndarray, bits: int) -> np.ndarray:
     """ADC counts and switch bits -> the sample's levels in `SAMPLE_NAMES` order (switches 0/1, decoded angles)."""
     out = np.empty(len(SAMPLE_NAMES))
-    out[:len(SWITCHES)] = [(bits >> k) & 1 for k in range(len(SWITCHES))]
-    out[len(SWITCHES):] = decoded_deg(adc)
+    out[:len(SWITCHES)] = _SWITCH_LEVELS[bits]
+    out[len(SWITCHES):] = _NEUTRAL + (adc - ADC_CENTRE) * (ADC_SPAN_DEG / ADC_MAX)  # decoded_deg
     return out
