@@ -27,6 +27,8 @@ from cpg.robot import Geometry, Pose, load_geometry
 from cpg.sim.backends import make_instance
 
 Log = Callable[[str], None]
+#: the frequency the thesis' tables 08 and 09 give their walking networks (chapter 13, Figures 36, 38, 41)
+THESIS_NETWORKS_HZ = 1.5
 
 
 @dataclass(frozen=True)
@@ -88,12 +90,12 @@ def thesis_networks(settings: CanonicalSettings, config: Mapping, out: Path, log
               t9["motor"]["I180plus"]: "I180+", t9["motor"]["I90"]: "I90"}
     runs = {}
     for name, top in thesis_1p5hz(t8, t9, s.network_filter).items():
-        run, result = analyse(top, 1.5, s.settle_periods, s.check_periods)
+        run, result = analyse(top, THESIS_NETWORKS_HZ, s.settle_periods, s.check_periods)
         result["checks"] = {leg: asdict(c) for leg, c in result["checks"].items()}
         result["coupling"] = coupling_ranges(top.network)
         log(f"{name}: f = {result['frequency_hz']:.3f} Hz, left {result['checks']['left']}")
-        ctl = settled_controller(top, run, result["window_start_s"], 1.5, s.settle_periods, s.limits, s.tick_s, name,
-                                 {"stage": "canonical", "network": name, "frequency_hz": 1.5})
+        ctl = settled_controller(top, run, result["window_start_s"], THESIS_NETWORKS_HZ, s.settle_periods, s.limits, s.tick_s, name,
+                                 {"stage": "canonical", "network": name, "frequency_hz": THESIS_NETWORKS_HZ})
         save_controller(ctl, out / f"{name}.yaml")
         played = make_instance(ctl, "numba").run(ticks_after(1 / result["frequency_hz"], s.tick_s), traces=True)
         record_controller_run(played, ctl, out / f"{name}.mcap", out / f"{name}.rrd",
