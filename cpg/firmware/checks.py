@@ -21,6 +21,7 @@ from cpg.firmware.compare import agreement
 from cpg.firmware.export import MAX_RANGE_RUN_UPDATES, ServoCalibration, check_range_run, export
 from cpg.firmware.fixed import FixedSettings
 from cpg.sim.backends import make_instance
+from cpg.sim.instance import Run
 
 
 def pins_from_table03(path: str | Path) -> dict[str, int]:
@@ -131,6 +132,17 @@ def check_controller(controller, exports: dict[str, Path], cfg: dict) -> tuple[d
             table[f"{j}_c_fixed_deg"] = c_run[1][:n_show, k]
     checks["soft_float_ops_per_tick"] = soft_float_ops(controller)
     return checks, table, c_run
+
+
+def firmware_run(controller, c_run: tuple[np.ndarray, np.ndarray] | None) -> Run:
+    """The fixed-point C run (raster, commands) of `check_controller` as a Run to record; without a fixed-point host build
+    on this machine an empty run (one tick, no spikes), so the recordings say so by being empty."""
+    if c_run is None:
+        c_run = (np.zeros((controller.steps_per_tick, controller.network.n), dtype=np.uint8),
+                 np.zeros((1, len(controller.joints))))
+    raster, commands = c_run
+    return Run(controller.initial_state().step, controller.steps_per_tick, controller.network.h, raster, commands, commands,
+               np.zeros(commands.shape, dtype=bool))
 
 
 def report_rows(checks: list[dict], cfg: dict) -> tuple[list[dict], list[dict], list[dict], list[str]]:

@@ -8,37 +8,14 @@ FW_DIR = "results/firmware"
 FW_CONTROLLERS = firmware_controllers()
 
 
-rule firmware_export:
-    """Generated C, Makefile and manifest of one controller in every format, built for every target whose tools exist."""
-    input:
-        controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
-    output:
-        # one job per controller, not per format: the job's start-up (imports, numba's cache) was most of its time
-        exports=[directory(f"{FW_DIR}/{{controller}}/{fmt}") for fmt in FW["formats"]],
-    log:
-        "logs/firmware_export/{controller}.log",
-    benchmark:
-        "results/benchmarks/firmware_export/{controller}.tsv"
-    conda:
-        "../envs/cpg.yaml"
-    threads: 1
-    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds per format
-        mem_mb=1000,
-        runtime=30,  # minutes
-    params:
-        settings=settings("firmware"),  # rerun when these config sections change
-        controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
-        formats=FW["formats"],
-    script:
-        "../scripts/firmware_export.py"
-
-
 rule firmware_check:
-    """Equivalence with the Python float64 backend (spikes, angles, frequency), budgets, sizes, no-float proof."""
+    """One controller as C in every format, built for every target whose tools exist, then checked: equivalence with the
+    Python float64 backend (spikes, angles, frequency), budgets, sizes, no-float proof."""
     input:
-        exports=lambda wc: expand(f"{FW_DIR}/{wc.controller}/{{fmt}}", fmt=FW["formats"]),
         controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
     output:
+        # one job per controller for export, builds and checks: a job's start-up (imports, numba's cache) was half its time
+        exports=[directory(f"{FW_DIR}/{{controller}}/{fmt}") for fmt in FW["formats"]],
         checks=f"{FW_DIR}/{{controller}}/checks.json",
         angles=f"{FW_DIR}/{{controller}}/angles.csv",
         mcap=f"{FW_DIR}/{{controller}}/recordings/firmware.mcap",
@@ -50,12 +27,13 @@ rule firmware_check:
     conda:
         "../envs/cpg.yaml"
     threads: 1
-    resources:  # requests on a cluster: 60 s runs per format, QEMU and simavr budgets
+    resources:  # requests on a cluster (profiles/slurm): a range run and three cross builds per format, 60 s runs, QEMU and simavr budgets
         mem_mb=2000,
         runtime=30,  # minutes
     params:
         settings=settings("firmware"),  # rerun when these config sections change
         controller_file=lambda wc: FW_CONTROLLERS[wc.controller][0],
+        formats=FW["formats"],
     script:
         "../scripts/firmware_check.py"
 
