@@ -117,7 +117,8 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
     airborne_s (the longest stretch with no foot on the floor after the push, else after settling) and, with the
     gait's `period_s`, lost_footing (fell, or airborne for at least a whole period: a stride without a landing).
 
-    `batch_pushes`: the pushes run on `cpg.physics.batch.BatchEvaluator` (the servo law in native code, 3.4x cheaper):
+    `batch_pushes`: each rung's pushes (every phase) run as one `cpg.physics.batch.BatchEvaluator` batch, a push per
+    member (the servo law in native code, 3.4x cheaper):
     survived, fell_at_s and distance_m bit-identical to the driver's (tests), but no contacts, so airborne_s is
     None and lost_footing only says a fall (None when it stood); nor does ``on_run`` see them (`simulate` re-runs one).
     ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated by the driver (not the pushes after
@@ -126,7 +127,7 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
     base = Simulator(geo, servos, settings)
     rows: list[dict[str, Any]] = []
     nominal_fall = None
-    evaluator = None
+    evaluator, batched = None, {}
     for k, sc in enumerate(scenarios):
         sim = base if not sc.settings else Simulator(geo, servos, replace(settings, **sc.settings))
         reuse = (sc.kind == "push" and nominal_fall is not None and sc.disturbance.push_at_s >= nominal_fall)
@@ -138,9 +139,12 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
                    "simulated": False}
             if period_s is not None:
                 row["lost_footing"] = True
-        elif batch_pushes and sc.kind == "push" and (row := _batch_push(evaluator := evaluator or _evaluator(base),
-                                                                         commands, sc, settle_s, fall_hip_height_m,
-                                                                         fall_pitch_rad)) is not None:
+        elif batch_pushes and sc.kind == "push" and _batch_rung(
+                batched, evaluator := evaluator or _evaluator(base), commands,
+                [s for s in scenarios if s.kind == "push" and s.value == sc.value
+                 and not (nominal_fall is not None and s.disturbance.push_at_s >= nominal_fall)],
+                sc, settle_s, fall_hip_height_m, fall_pitch_rad):
+            row = dict(batched[sc.name])
             if period_s is not None:
                 row["lost_footing"] = True if not row["survived"] else None
         else:
@@ -217,28 +221,45 @@ def _evaluator(sim: Simulator):
     return BatchEvaluator(sim)
 
 
-def _batch_push(evaluator, commands: Commands, sc: Scenario, settle_s: float, fall_hip_height_m: float,
-                fall_pitch_rad: float) -> dict[str, Any] | None:
-    """A push scenario's row from a one-member batch: the driver's survived, fell_at_s and distance (from the state at
-    the end of the tick that ends the settling, at the fall or at the end); None when settling does not end a tick."""
+def _batch_rung(batched: dict, evaluator, commands: Commands, rung: Sequence[Scenario], sc: Scenario, settle_s: float,
+                fall_hip_height_m: float, fall_pitch_rad: float) -> bool:
+    """Fill `batched` (name -> row) with the rows of `sc`'s rung (its pushes at every phase) from one batch, a push per
+    member, unless already there; False when the batch cannot give the driver's numbers (settling does not end a tick)."""
+    if sc.name in batched:
+        return True
+    rows = _batch_pushes(evaluator, commands, rung, settle_s, fall_hip_height_m, fall_pitch_rad)
+    if rows is None:
+        return False
+    batched.update({r["name"]: r for r in rows})
+    return sc.name in batched
+
+
+def _batch_pushes(evaluator, commands: Commands, pushes: Sequence[Scenario], settle_s: float, fall_hip_height_m: float,
+                  fall_pitch_rad: float) -> list[dict[str, Any]] | None:
+    """Push scenarios' rows from one batch (a push per member): the driver's survived, fell_at_s and distance (from the
+    state at the end of the tick that ends the settling, at the fall or at the end); None when settling does not end a
+    tick."""
     sim = evaluator.sim
     dt = float(sim.model.opt.timestep)
     spt = int(round(commands.tick_s / dt))
     n_steps = len(commands.angles_deg) * spt
     t_s = commands.t0_s + dt * np.arange(1, n_steps + 1)  # the driver's time axis
     start = min(int(np.searchsorted(t_s, commands.t0_s + settle_s)), n_steps - 1)
-    if (start + 1) % spt or sim.yaw is None:
+    if (start + 1) % spt or sim.yaw is None or not pushes:
         return None
-    res = evaluator.evaluate(commands.angles_deg[None], tick_s=commands.tick_s, fall_hip_height_m=fall_hip_height_m,
-                             fall_pitch_rad=fall_pitch_rad, t0_s=commands.t0_s, record_ticks=True,
-                             disturbance=sc.disturbance)
-    fell = bool(res.fell[0])
-    fell_at = float(res.fell_at_s[0]) if fell else None
-    end = min(max(int(np.searchsorted(t_s, fell_at)), start), n_steps - 1) if fell else n_steps - 1
+    res = evaluator.evaluate(np.repeat(commands.angles_deg[None], len(pushes), axis=0), tick_s=commands.tick_s,
+                             fall_hip_height_m=fall_hip_height_m, fall_pitch_rad=fall_pitch_rad, t0_s=commands.t0_s,
+                             record_ticks=True, disturbance=[sc.disturbance for sc in pushes])
     L = sim.settings.pole_length_m
-    distance = 0.0 if end == start else float(L * res.final_qpos[0, sim.yaw] - L * res.tick_qpos[0, (start + 1) // spt - 1, sim.yaw])
-    return {"name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase, "survived": not fell,
-            "fell_at_s": fell_at, "distance_m": distance, "airborne_s": None, "pushed": True, "simulated": True}
+    rows = []
+    for i, sc in enumerate(pushes):
+        fell = bool(res.fell[i])
+        fell_at = float(res.fell_at_s[i]) if fell else None
+        end = min(max(int(np.searchsorted(t_s, fell_at)), start), n_steps - 1) if fell else n_steps - 1
+        distance = 0.0 if end == start else float(L * res.final_qpos[i, sim.yaw] - L * res.tick_qpos[i, (start + 1) // spt - 1, sim.yaw])
+        rows.append({"name": sc.name, "kind": sc.kind, "value": sc.value, "phase": sc.phase, "survived": not fell,
+                     "fell_at_s": fell_at, "distance_m": distance, "airborne_s": None, "pushed": True, "simulated": True})
+    return rows
 
 
 def recording_sample(rows: Sequence[Mapping[str, Any]], which: str) -> list[str]:
