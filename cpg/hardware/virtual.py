@@ -300,7 +300,7 @@ class PlantLoop(threading.Thread):
         self.from_fw = os.fdopen(from_firmware, "r")
         self.stop_event = threading.Event()
         self.log: dict[str, list] = {"pulse_us": [], "adc": [], "switches": [], "joint_deg": [], "foot_normal_n": [],
-                                     "late_s": []}
+                                     "late_s": [], "hip": []}
         self.busy_s = 0.0
         self.ticks = 0
         self.error: str | None = None
@@ -340,6 +340,7 @@ class PlantLoop(threading.Thread):
             log["switches"].append(switches)
             log["joint_deg"].append(plant.joint_deg())
             log["foot_normal_n"].append(plant.foot_normal_n.copy())
+            log["hip"].append(plant.sim.hip_state(plant.d))  # (distance along the path m, hip height m)
             deadline += self.tick_s
             left = deadline - time.monotonic()
             if left > 0:
@@ -352,17 +353,19 @@ class PlantLoop(threading.Thread):
 
     def write_csv(self, path: Path) -> None:
         """plant.csv: per plant tick k the sensors handed to the firmware at its start, the pulses it set,
-        and at its end the joint angles (deg) and the feet's normal forces (N): the ground truth of a run."""
+        and at its end the joint angles (deg), the feet's normal forces (N), the hip's distance along the pole's
+        path and its height (m): the ground truth of a run."""
         log = self.log
         n = min(len(log["pulse_us"]), len(log["foot_normal_n"]))
         header = (["plant_tick"] + [f"adc_{j}" for j in JOINTS] + ["switches"] + [f"pulse_us_{j}" for j in JOINTS]
-                  + [f"{j}_deg" for j in JOINTS] + ["left_foot_normal_N", "right_foot_normal_N"])
+                  + [f"{j}_deg" for j in JOINTS] + ["left_foot_normal_N", "right_foot_normal_N", "distance_m", "hip_height_m"])
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(header)
             for k in range(n):
                 w.writerow([k, *log["adc"][k], log["switches"][k], *log["pulse_us"][k],
-                            *(f"{v:.6f}" for v in log["joint_deg"][k]), *(f"{v:.6f}" for v in log["foot_normal_n"][k])])
+                            *(f"{v:.6f}" for v in log["joint_deg"][k]), *(f"{v:.6f}" for v in log["foot_normal_n"][k]),
+                            *(f"{v:.6f}" for v in log["hip"][k])])
 
     def close(self) -> None:
         self.stop_event.set()
