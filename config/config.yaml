@@ -245,8 +245,9 @@ human:
   # combined two-leg controller: simulated periods and the servo tick of its tables
   combined:
     periods: 4
-  # statistics mode: the whole protocol once per seed, one Snakemake job per joint and seed
-  statistics_seeds: [1, 2, 3, 4, 5, 6]
+  # statistics mode: the whole protocol once per seed, one Snakemake job per joint and seed (3 by default: the
+  # distribution over 100 seeds is config/presets/statistics.yaml; seeds 4-6 were a third of this stage's CPU time, 23 of 70 s)
+  statistics_seeds: [1, 2, 3]
 
 physics:
   # Does it walk? (issues 12 and 21, docs/physics.md): every gait through the thesis' glued-foot
