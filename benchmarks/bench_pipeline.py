@@ -220,23 +220,33 @@ def commit_id(commit: str) -> str:
 
 
 def pipeline_numbers(work: Path, log: str) -> dict:
-    """Jobs, per-rule times and the critical path of a finished run in work, from its log and benchmark files."""
+    """Jobs, per-rule times and the critical path of a finished run in work, from its log and benchmark files.
+
+    Two times per job: `s`, its wall time (which includes waiting for a core on a shared machine), and `cpu_s`,
+    Snakemake's sampled CPU time of the job's processes (short-lived children such as the compilers can be missed;
+    the run's total CPU time is measured over the whole process tree instead)."""
     jobs = jobs_from_log(log)
-    seconds = {jid: float(pd.read_csv(work / j["benchmark"], sep="\t")["s"].iloc[-1])
-               for jid, j in jobs.items() if j["benchmark"] and (work / j["benchmark"]).exists()}
+    seconds, cpu = {}, {}
+    for jid, j in jobs.items():
+        if j["benchmark"] and (work / j["benchmark"]).exists():
+            row = pd.read_csv(work / j["benchmark"], sep="\t").iloc[-1]
+            seconds[jid], cpu[jid] = float(row["s"]), float(row["cpu_time"])
     per_rule: dict[str, dict] = {}
     for jid, j in jobs.items():
-        r = per_rule.setdefault(j["rule"], {"jobs": 0, "sum_s": 0.0, "max_s": 0.0})
+        r = per_rule.setdefault(j["rule"], {"jobs": 0, "sum_s": 0.0, "max_s": 0.0, "cpu_s": 0.0})
         r["jobs"] += 1
         r["sum_s"] += seconds.get(jid, 0.0)
         r["max_s"] = max(r["max_s"], seconds.get(jid, 0.0))
-    per_rule = {k: {"jobs": v["jobs"], "sum_s": round(v["sum_s"], 1), "max_s": round(v["max_s"], 1)}
+        r["cpu_s"] += cpu.get(jid, 0.0)
+    per_rule = {k: {key: round(x, 1) if isinstance(x, float) else x for key, x in v.items()}
                 for k, v in sorted(per_rule.items(), key=lambda kv: -kv[1]["sum_s"])}
-    path_s, path = critical_path(jobs, seconds)
-    return {"jobs": len(jobs), "job_seconds_sum": round(sum(seconds.values()), 1), "per_rule": per_rule,
-            "critical_path": {"s": round(path_s, 1), "jobs": [
-                {"rule": jobs[j]["rule"], "wildcards": jobs[j]["wildcards"], "s": round(seconds.get(j, 0.0), 1)}
-                for j in path]}}
+    paths = {}
+    for name, weights in (("critical_path", seconds), ("critical_path_cpu", cpu)):
+        path_s, path = critical_path(jobs, weights)
+        paths[name] = {"s": round(path_s, 1), "jobs": [
+            {"rule": jobs[j]["rule"], "wildcards": jobs[j]["wildcards"], "s": round(weights.get(j, 0.0), 1)} for j in path]}
+    return {"jobs": len(jobs), "job_seconds_sum": round(sum(seconds.values()), 1), "job_cpu_sum": round(sum(cpu.values()), 1),
+            "per_rule": per_rule, **paths}
 
 
 def full_pipeline(tmp: Path, commit: str, label: str) -> dict:
@@ -281,36 +291,45 @@ def preset_seeds(tmp: Path, stage_seeds: int, human_seeds: int) -> dict:
 
 def full_pipeline_lines(full: dict, before: dict | None) -> list[str]:
     runs = [("before", before), ("after", full)] if before else [("after", full)]
-    value = lambda run, key, unit="": f"{run[key]}{unit}" if run.get(key) is not None else "not measured"  # noqa: E731
+    def value(run: dict, key: str, unit: str = "") -> str:
+        found = run.get(key)
+        found = found["s"] if isinstance(found, dict) else found
+        return "not measured" if found is None else f"{found}{unit}"
+
+    rows = (("load average before", "load_before", ""), ("wall time", "wall_s", " s"), ("CPU time (user + sys)", "cpu_s", " s"),
+            ("jobs", "jobs", ""), ("sum of job times", "job_seconds_sum", " s"),
+            ("sum of job CPU times (sampled)", "job_cpu_sum", " s"),
+            ("critical path (longest chain by job times)", "critical_path", " s"),
+            ("critical path by job CPU times", "critical_path_cpu", " s"),
+            ("cores kept busy (sum / wall)", "cores_used", f" of {CORES}"))
     lines = [
         "## Default pipeline from clean", "",
         "| quantity | " + " | ".join(f"{name} ({run.get('commit', run.get('date', ''))})" for name, run in runs) + " |",
         "| --- |" + " --- |" * len(runs),
-        *[f"| {title} | " + " | ".join(value(run, key, unit) for _, run in runs) + " |" for title, key, unit in (
-            ("load average before", "load_before", ""), ("wall time", "wall_s", " s"), ("CPU time (user + sys)", "cpu_s", " s"),
-            ("jobs", "jobs", ""), ("sum of job times", "job_seconds_sum", " s"), ("critical path", None, ""),
-            ("cores kept busy (sum / wall)", "cores_used", f" of {CORES}"))],
+        *[f"| {title} | " + " | ".join(value(run, key, unit) for _, run in runs) + " |" for title, key, unit in rows],
         "",
     ]
-    lines = [ln if not ln.startswith("| critical path |") else
-             "| critical path (longest chain, job times) | " + " | ".join(
-                 f"{run['critical_path']['s']} s" if run.get("critical_path") else "not measured" for _, run in runs) + " |"
-             for ln in lines]
-    if full.get("critical_path"):
-        chain = " -> ".join(f"{j['rule']}{'[' + j['wildcards'] + ']' if j['wildcards'] else ''} {j['s']} s"
-                            for j in full["critical_path"]["jobs"] if j["s"] > 0)
-        lines += [f"Critical path after: {chain}.", ""]
+    for name, run in runs:
+        for key in ("critical_path", "critical_path_cpu"):
+            if run.get(key):
+                chain = " -> ".join(f"{j['rule']}{'[' + j['wildcards'] + ']' if j['wildcards'] else ''} {j['s']} s"
+                                    for j in run[key]["jobs"] if j["s"] > 0)
+                lines += [f"{'Critical path' if key == 'critical_path' else 'By CPU time'} {name}: {chain}.", ""]
     rules = full.get("per_rule") or {r["rule"]: r for r in full.get("slowest_rules", [])}
     old = (before or {}).get("per_rule") or {r["rule"]: r for r in (before or {}).get("slowest_rules", [])}
-    names = sorted(set(rules) | set(old), key=lambda r: -max(rules.get(r, {}).get("sum_s", 0), old.get(r, {}).get("sum_s", 0)))
-    cell = lambda r, k: "" if r is None else f"{r[k]}"  # noqa: E731
-    lines += ["| rule | jobs before | s before | jobs after | s after | longest job after s | after / before |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+    weight = lambda r: max(rules.get(r, {}).get("cpu_s", rules.get(r, {}).get("sum_s", 0)),  # noqa: E731
+                           old.get(r, {}).get("cpu_s", old.get(r, {}).get("sum_s", 0)))
+    names = sorted(set(rules) | set(old), key=lambda r: -weight(r))
+    cell = lambda r, k: "" if r is None or k not in r else f"{r[k]}"  # noqa: E731
+    lines += ["Per rule: jobs, the sum of the jobs' wall times (s, load-dependent) and of their sampled CPU times (CPU s), "
+              "by CPU time.", "",
+              "| rule | jobs before | s before | CPU s before | jobs after | s after | CPU s after | longest job after s | "
+              "after / before (CPU) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name in names:
         a, b = rules.get(name), old.get(name)
-        ratio = f"{a['sum_s'] / b['sum_s']:.2f}" if a and b and b["sum_s"] > 0 else ""
-        lines.append(f"| {name} | {cell(b, 'jobs')} | {cell(b, 'sum_s')} | {cell(a, 'jobs')} | {cell(a, 'sum_s')} | "
-                     f"{cell(a, 'max_s')} | {ratio} |")
+        ratio = f"{a['cpu_s'] / b['cpu_s']:.2f}" if a and b and b.get("cpu_s") and "cpu_s" in a else ""
+        lines.append(f"| {name} | {cell(b, 'jobs')} | {cell(b, 'sum_s')} | {cell(b, 'cpu_s')} | {cell(a, 'jobs')} | "
+                     f"{cell(a, 'sum_s')} | {cell(a, 'cpu_s')} | {cell(a, 'max_s')} | {ratio} |")
     return lines + [""]
 
 
@@ -349,6 +368,8 @@ def main() -> int:
     parser.add_argument("--skip-full", action="store_true", help="not the full pipeline (the last run's numbers stay)")
     parser.add_argument("--after", default="HEAD", help="commit whose default pipeline is measured (default HEAD)")
     parser.add_argument("--before", help="an earlier commit measured in the same run (default: the last run's numbers)")
+    parser.add_argument("--before-json", type=Path, help="the before numbers from this file (a full_pipeline entry of an earlier "
+                        "run, e.g. of the same machine the same day when it is too loaded for two runs)")
     parser.add_argument("--skip-issue", action="store_true", help="not issue 14's comparison (the last run's numbers stay)")
     parser.add_argument("--skip-preset", action="store_true", help="not the preset's seeds (the last run's numbers stay)")
     args = parser.parse_args()
@@ -364,8 +385,12 @@ def main() -> int:
             result["full_pipeline"] = previous.get("full_pipeline")
             result["full_pipeline_before"] = previous.get("full_pipeline_before")
         else:
-            result["full_pipeline_before"] = (full_pipeline(Path(tmp), args.before, "before") if args.before
-                                              else {"date": previous.get("date"), **previous.get("full_pipeline", {})})
+            if args.before:
+                result["full_pipeline_before"] = full_pipeline(Path(tmp), args.before, "before")
+            elif args.before_json:
+                result["full_pipeline_before"] = json.loads(args.before_json.read_text())
+            else:
+                result["full_pipeline_before"] = {"date": previous.get("date"), **previous.get("full_pipeline", {})}
             result["full_pipeline"] = full_pipeline(Path(tmp), args.after, "after")
         result["statistics_preset"] = (previous.get("statistics_preset") if args.skip_preset
                                        else preset_seeds(Path(tmp), args.stage_seeds, args.human_seeds))
