@@ -11,6 +11,7 @@ switch are the numba reference of that controller started from its own boundary 
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from cpg.hardware import protocol as p
@@ -118,3 +119,23 @@ def test_cli_retune_options_are_checked_before_any_output(extra, message, tmp_pa
     assert main(["hw", "run", "--port", "virtual", "--duration", "1", "--out", str(out), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and not out.exists()
+
+
+def test_retune_pieces_cut_a_journal_at_each_switch(tmp_path):
+    """A constructed journal: 1 Hz (50 ticks a period) until run tick 200, then 2 Hz (25 ticks): the pieces say so."""
+    from cpg.hardware.journal import EVENT_COLUMNS, SAMPLE_COLUMNS
+    from cpg.hardware.retune import retune_pieces
+
+    k = np.arange(400)
+    hip = np.where(k < 200, 20 * np.sin(2 * np.pi * k / 50), 20 * np.sin(2 * np.pi * (k - 200) / 25))
+    adc = np.round(512 + hip * p.ADC_MAX / p.ADC_SPAN_DEG).astype(int)
+    rows = [[0.1 * i, 10 + i, i, p.STATE_CPG, p.REASON_RUNNING, 0, 0, a, 512, 512, 512, 1500, 1500, 1500, 1500,
+             int(round(100 * h)), 13500, 0, 13500, 0, 0] for i, (a, h) in enumerate(zip(adc, hip))]
+    pd.DataFrame(rows, columns=SAMPLE_COLUMNS).to_csv(tmp_path / "samples.csv", index=False)
+    pd.DataFrame([[0.0, 9, "start", 0, "cpg"], [4.0, 210, "params_applied", 1, "parameter set 1 from run tick 200"]],
+                 columns=EVENT_COLUMNS).to_csv(tmp_path / "events.csv", index=False)
+    pieces = retune_pieces(tmp_path)
+    assert [x["param_set"] for x in pieces] == [0, 1]
+    assert pieces[0]["to_s"] == pieces[1]["from_s"] == 4.0
+    assert pieces[0]["measured_period_s"] == pieces[0]["commanded_period_s"] == 1.0
+    assert pieces[1]["measured_period_s"] == pieces[1]["commanded_period_s"] == 0.5

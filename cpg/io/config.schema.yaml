@@ -711,6 +711,15 @@ properties:
           onset_s: {type: number, minimum: 0, maximum: 60}
           duration_s: {type: number, exclusiveMinimum: 0, maximum: 600}
           seed: {type: integer, minimum: 0}
+      closed_loop:
+        type: object
+        additionalProperties: false
+        description: a closed-loop controller on the virtual RedBot's physics plant (docs/hardware.md "Closed loop on the chip"), rule hardware_closed_loop
+        required: [controller, duration_s, core_format]
+        properties:
+          controller: {type: string, minLength: 1}
+          duration_s: {type: number, exclusiveMinimum: 0, maximum: 3600}
+          core_format: {enum: [fixed, float32, float64]}
 
 $defs:
   scenario_set:

@@ -22,6 +22,7 @@ localrules:
     hardware_run,
     hardware_retune,
     hardware_faults,
+    hardware_closed_loop,
 
 
 rule hardware_calibrate:
@@ -119,6 +120,34 @@ rule hardware_retune:
         "--retune '{params.schedule}' --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
+rule hardware_closed_loop:
+    """The closed-loop controller on the robot, its sensor inputs read on the chip (the physics plant on a virtual robot)."""
+    input:
+        controller=HWC["closed_loop"]["controller"],
+    output:
+        run_mcap=f"{HW_DIR}/closed_loop/run.mcap",
+        run_rrd=f"{HW_DIR}/closed_loop/run.rrd",
+        samples=f"{HW_DIR}/closed_loop/samples.csv",
+    log:
+        "logs/hardware_closed_loop/closed_loop.log",
+    benchmark:
+        "results/benchmarks/hardware_closed_loop/closed_loop.tsv"
+    conda:
+        "../envs/cpg.yaml"
+    threads: workflow.cores  # one robot: one run at a time
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("hardware", "physics"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=f"{HW_ROBOT_OPTIONS} {HW_PLANT} --number-format {HWC['closed_loop']['core_format']}",  # the last --number-format wins
+        duration=HWC["closed_loop"]["duration_s"],
+        out_dir=lambda wc, output: os.path.dirname(output.samples),
+    shell:
+        "{params.python} -m cpg hw run {params.robot} --mode cpg {input.controller} " "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+
+
 rule hardware_faults:
     """A fault-free run, then each fault a robot has on the virtual RedBot's physics plant: detected, recorded, stopped."""
     input:
@@ -154,6 +183,10 @@ rule hardware_compare:
         calibration=[f"{HW_DIR}/calibration/calibration.yaml"] if HWC["calibrate"] else [],
         # the same controller in the contact model, for the one-period figure of plan, physics and robot
         physics=HW_PHYSICS_RECORDING,
+        # issue 23: the closed loop on the chip, the re-tuning run, the fault table
+        closed_loop=f"{HW_DIR}/closed_loop/samples.csv",
+        retune=f"{HW_DIR}/retune/samples.csv",
+        faults=f"{HW_DIR}/faults/faults.csv",
     output:
         section=f"{HW_DIR}/section.html",
         summary=f"{HW_DIR}/summary.json",
@@ -175,5 +208,5 @@ rule hardware_compare:
         "../scripts/hardware_section.py"
 
 
-STAGE_TARGETS += [f"{HW_DIR}/summary.json", f"{HW_DIR}/retune/run.mcap", f"{HW_DIR}/faults/faults.csv"]
+STAGE_TARGETS += [f"{HW_DIR}/summary.json", f"{HW_DIR}/retune/run.mcap", f"{HW_DIR}/faults/faults.csv", f"{HW_DIR}/closed_loop/run.mcap"]
 REPORT_SECTIONS.append(f"{HW_DIR}/section.html")
