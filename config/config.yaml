@@ -330,7 +330,7 @@ physics:
     step_down_m: 0.01
     step_at_m: 0.1
     record: sample           # recordings (MCAP + .rrd) of the scenarios: all, none, or sample (the nominal, the first fall, the fell90 push)
-    batch_pushes: true       # pushes on the batched evaluator: the driver's falls and distances, ~6x cheaper; false also measures the airborne time
+    batch_pushes: true       # pushes on the batched evaluator: the driver's falls and distances, 3.4x cheaper; false also measures the airborne time
   # every assumed parameter at 0.5x and 2x on one gait, short runs (cpg/physics/sensitivity.py)
   sensitivity:
     gait: human_combined
@@ -490,11 +490,11 @@ closed_loop:
     push_strides: 3
     push_phases: 8
     push_duration_s: 0.02
-    push_n_s: [0.5, 2.0, -0.5, -2.0]
+    push_n_s: [1.0, -1.0]    # the locked robot survives every push up to 4 N s (docs/physics.md); the preset sweeps a ladder
     after_push_s: 1.0
     slopes_deg: [5.0, -5.0]
     frictions: [0.3, 1.0]
-    payload_fractions: [0.5, 1.0, 1.5, 2.0]
+    payload_fractions: [0.5, 1.0, 2.0]
     step_down_m: 0.01
     step_at_m: 0.1
     record: none
