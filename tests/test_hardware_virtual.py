@@ -105,9 +105,9 @@ def test_adc_follows_the_python_servo_model(robot, table, tmp_path):
 
 
 def test_version_handshake_refuses_a_mismatch():
-    with VirtualRobot("host", announce_version=3) as other:
+    with VirtualRobot("host", announce_version=4) as other:
         with Link(open_port(other.port)) as link:
-            with pytest.raises(LinkError, match=r"firmware speaks protocol version 3, this host speaks 1 \.\. 2"):
+            with pytest.raises(LinkError, match=r"firmware speaks protocol version 4, this host speaks 1 \.\. 3"):
                 link.handshake()
             # a robot that never completed the handshake does not move
             with pytest.raises(LinkError, match="no version handshake"):
