@@ -201,6 +201,7 @@ class Plant:
     nthread: int = 1
     tick_s: float = 0.02
     pitch_sensor: bool = False  # the ablation (NOT ON THE REDBOT): the torso pitch in deg heard on the 'drive' input
+    render_size: tuple[int, int] | None = None  # offscreen frame size for videos (no effect on the physics)
 
     def __post_init__(self):
         self._sims: dict = {}
@@ -210,7 +211,8 @@ class Plant:
 
         key = tuple(sorted((overrides or {}).items()))
         if key not in self._sims:
-            self._sims[key] = Simulator(self.geo, self.servos, replace(self.settings, **dict(key)))
+            extra = {"render_size": tuple(self.render_size)} if self.render_size else {}
+            self._sims[key] = Simulator(self.geo, self.servos, replace(self.settings, **dict(key)), **extra)
         return self._sims[key]
 
     def robot_mass_kg(self) -> float:
@@ -637,3 +639,28 @@ def history_rows(result: Mapping[str, Any]) -> list[dict[str, Any]]:
 def drive_input_neurons(cfg: Mapping[str, Any], base: str) -> list[str] | None:
     d = cfg["bases"][base].get("drive")
     return list(d["neurons"]) if d else None
+
+
+def same_push_runs(sim, controllers: Mapping[str, Any], frequency_hz: float, cfg: Mapping[str, Any], sensors=None,
+                   seconds: float = 4.0) -> dict[str, Any]:
+    """The videos' runs: every controller closed loop through the same push (``cfg``: the PRC's impulse, at phase 0
+    after ``push_after_s``), `seconds` long; label -> ClosedLoopRun."""
+    from cpg.physics.closed_loop import run_closed_loop
+    from cpg.physics.simulate import Disturbance
+
+    dist = Disturbance(push_n_s=float(cfg["push_n_s"]), push_at_s=float(cfg["push_after_s"]),
+                       push_duration_s=float(cfg["push_duration_s"]))
+    kw = {"duration_s": float(cfg["push_after_s"]) + seconds, "disturbance": dist, "stop_after_fall_s": STOP_AFTER_FALL_S}
+    if sensors is not None:
+        kw["sensors"] = sensors
+    return {label: run_closed_loop(sim, ctl, **kw) for label, ctl in controllers.items()}
+
+
+def drive_response(sim, controller, levels: Sequence[float] | None, cfg: Mapping[str, Any], sensors=None) -> dict[str, Any]:
+    """Item 5 for a base with drive levels: the drive -> frequency map and the speed-change run; without levels an
+    empty result ({"map": [], "run": {... no strides}})."""
+    if not levels:
+        return {"map": [], "run": {"stride_end_s": [], "stride_hz": [], "segments": [], "segment_s": 1.0, "fell_at_s": None}}
+    mapping = drive_map(controller, levels, cfg["map_ticks"])
+    return {"map": mapping, "run": speed_change(sim, controller, mapping, cfg["targets_hz"], cfg["segment_s"], cfg["tolerance"],
+                                                sensors)}

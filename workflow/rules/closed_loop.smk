@@ -91,6 +91,8 @@ rule closed_loop_response:
         result=f"{CL}/{{base}}_{{pitch}}/response.json",
         prc_figure=f"{CL}/{{base}}_{{pitch}}/fig_prc.png",
         drive_figure=f"{CL}/{{base}}_{{pitch}}/fig_drive.png",
+        video_open=f"{CL}/{{base}}_{{pitch}}/push_open.gif",
+        video_closed=f"{CL}/{{base}}_{{pitch}}/push_closed.gif",
     log:
         "logs/closed_loop/response_{base}_{pitch}.log",
     benchmark:
@@ -149,6 +151,7 @@ rule closed_loop:
         responses=expand(f"{CL}/{{run}}/response.json", run=CL_RUNS),
         prc_figures=expand(f"{CL}/{{run}}/fig_prc.png", run=CL_RUNS),
         drive_figures=expand(f"{CL}/{{run}}/fig_drive.png", run=CL_RUNS),
+        videos=expand(f"{CL}/{{run}}/push_{{loop}}.gif", run=CL_RUNS, loop=["open", "closed"]),
         ablations=expand(f"{CL}/{{run}}/ablation.json", run=CL_ABLATION),
         ablation_figures=expand(f"{CL}/{{run}}/fig_ablation.png", run=CL_ABLATION),
     output:

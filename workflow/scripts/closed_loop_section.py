@@ -28,7 +28,8 @@ parts = [paragraph(smk.params.intro), html_table(pd.DataFrame(history_summary(ev
          *[figure(p, "phase-response curve") for p in smk.input.prc_figures],
          html_table(pd.DataFrame(prc_rows(responses)), caption="Phase-response curve (+ = advanced)"),
          html_table(pd.DataFrame(drive_rows(responses)), caption="Speed through the drive input: one run stepping through the targets"),
-         *[figure(p, "drive -> frequency and the speed change") for p in smk.input.drive_figures]]
+         *[figure(p, "drive -> frequency and the speed change") for p in smk.input.drive_figures],
+         *[figure(p, f"the same push, {p.split('/')[-2]}: {'open' if 'open' in p else 'closed'} loop", width="400px") for p in smk.input.videos]]
 if ablations:
     parts += [html_table(pd.DataFrame(history_summary(ablations)), caption="Ablation, NOT ON THE REDBOT: the GA with a body-pitch sensor"),
               html_table(pd.DataFrame(term_rows(ablations, cfg)), caption="Ablation: the evolved feedback with the pitch sensor"),
