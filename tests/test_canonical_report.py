@@ -1,4 +1,4 @@
-"""cpg.protocols.canonical_report: the Canonical section from the stage's JSON outputs.
+"""cpg.sections.canonical: the Canonical section from the stage's JSON outputs.
 
 The fixtures are a pipeline run's filter_design.json, networks_1p5hz.json and
 application.json (canonical.source: thesis; tests/data/canonical/); the checks change one
@@ -12,7 +12,7 @@ from types import SimpleNamespace
 
 import yaml
 
-from cpg.protocols.canonical_report import section_parts
+from cpg.sections.canonical import section_parts
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "canonical"

@@ -1,9 +1,9 @@
-"""The controller checks' section (cpg.protocols.controller_checks_report) on constructed checks:
+"""The controller checks' section (cpg.sections.controller) on constructed checks:
 its rows carry the checks' numbers, the divergence in seconds and the worst cases across controllers."""
 
 import re
 
-from cpg.protocols import controller_checks_report as report
+from cpg.sections import controller as report
 
 CFG = {"servo_tick_s": 0.02, "precision_check_s": 10.0, "startup_check_s": 10.0, "warm_start_periods": 3,
        "joint_limits_deg": {"hip": [-45, 45], "knee": [100, 180]}}

@@ -1,4 +1,4 @@
-"""cpg.analysis.gait.knee_bumps and cpg.protocols.gait_report on a hand-built cycle."""
+"""cpg.analysis.gait.knee_bumps and cpg.sections.gait on a hand-built cycle."""
 
 import numpy as np
 import pytest

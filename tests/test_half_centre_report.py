@@ -1,4 +1,4 @@
-"""cpg.protocols.half_centre_report: the half-centre section from the stage's outputs (runs.json, nsga2.json).
+"""cpg.sections.half_centre: the half-centre section from the stage's outputs (runs.json, nsga2.json).
 
 The fixtures are a pipeline run's runs.json and nsga2.json (tests/data/half_centre/); the
 checks change one measured number and expect exactly that comparison to flip.
@@ -11,7 +11,7 @@ from types import SimpleNamespace
 
 import yaml
 
-from cpg.protocols.half_centre_report import close, section_parts
+from cpg.sections.half_centre import close, section_parts
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "half_centre"

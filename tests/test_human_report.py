@@ -13,7 +13,7 @@ from cpg.protocols.human import (
     GENE_NAMES, MOTOR_NEURONS, ControllerFitness, combined_controller, controller_from_record, load_initial_genes,
     load_run_records, load_table07, make_target,
 )
-from cpg.protocols.human.report import comparison_rows, gene_rows, prune_rows, statistics_rows, thesis_shares
+from cpg.sections.human import comparison_rows, gene_rows, prune_rows, statistics_rows, thesis_shares
 from cpg.sim.kernel import simulate
 from cpg.protocols.human.results import FINAL, START, THESIS_PROTOCOL, combined_design, joint_result
 

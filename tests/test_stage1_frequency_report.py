@@ -1,4 +1,4 @@
-"""Stage 1's report rows (cpg.protocols.stage1_frequency_report) on constructed tables, and the
+"""Stage 1's report rows (cpg.sections.stage1_frequency) on constructed tables, and the
 one table12 oscillator the thesis' table14 reprints with another ginc."""
 
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import pandas as pd
 
 from cpg.io.tables import read_table
-from cpg.protocols import stage1_frequency_report as s1
+from cpg.sections import stage1_frequency as s1
 from cpg.search.objectives import STAGE1_GENES
 
 THESIS = Path(__file__).resolve().parents[1] / "data" / "thesis"

@@ -1,10 +1,10 @@
-"""Stage 2's report rows (cpg.protocols.stage2_phase_report) on constructed sweeps whose answers are
+"""Stage 2's report rows (cpg.sections.stage2_phase) on constructed sweeps whose answers are
 known: targets met, targets at the best whole-step phase, the thesis-grid tallies and the wall time."""
 
 import pandas as pd
 import pytest
 
-from cpg.protocols import stage2_phase_report as s2
+from cpg.sections import stage2_phase as s2
 
 H = 0.002
 THRESHOLD = 1.0

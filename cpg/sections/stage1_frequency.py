@@ -1,18 +1,69 @@
-"""Stage 1's report section (OSCILLATIONS, thesis 15.1.1): figures, the replay of the thesis' table12 (and the
-table12 rows table14 reprints with another ginc), the tables and, in statistics mode, the over-seeds figures; the
-rows and text are `cpg.protocols.stage1_frequency_report`."""
+"""Stage 1's report section (OSCILLATIONS, thesis 15.1.1 against this project's sweep): the thesis-vs-ours rows, the
+table12 rows table14 reprints with another ginc, the text; `write` (the section rule's body) draws the figures, replays
+the thesis' table12, adds the tables and, in statistics mode, the over-seeds figures.
+"""
 
 from __future__ import annotations
 
 from typing import Any, Callable, Mapping
 
+import pandas as pd
+
 from cpg import reporting as rp
 from cpg.io.tables import read_table
 from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
-from cpg.protocols import stage1_frequency_report as s1
 from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, replay_stage1
 from cpg.search.ga import THESIS_POPULATION
 from cpg.search.objectives import STAGE1_GENES
+
+
+#: the thesis' most generations any stage-1 frequency needed (Figure 58)
+THESIS_MAX_GENERATIONS = 3
+#: the oscillator columns table14 reprints from table12 (same frequency, vthresh, a, b, d, tau)
+SHARED = ["frequency_hz", "vthresh", "a", "b", "d", "tau"]
+
+
+def threshold_text(threshold: float) -> str:
+    """The fitness threshold as printed: 9e-06 -> 9e-6."""
+    return f"{threshold:g}".replace("e-0", "e-").replace("e+0", "e+")
+
+
+def reprinted_rows(table12: pd.DataFrame, table14: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """table12's oscillators that table14 reprints with a different ginc (the thesis: its 0.5 Hz row,
+    0.0224 instead of 0.02), carrying table14's ginc, and the caption of their replay."""
+    both = table12.merge(table14[[*SHARED, "ginc"]].rename(columns={"ginc": "ginc_table14"}), on=SHARED)
+    both = both[both["ginc"] != both["ginc_table14"]].drop_duplicates(SHARED)
+    caption = "Table12's " + "; ".join(
+        f"{r.frequency_hz:g} Hz row with table14's ginc = {r.ginc_table14:g} (table12: {r.ginc:g})" for r in both.itertuples())
+    return both.assign(ginc=both["ginc_table14"])[table12.columns], caption
+
+
+def comparison_rows(table: pd.DataFrame, thesis: pd.DataFrame, replays: Mapping[str, pd.DataFrame],
+                    threshold: float, seed: int) -> list[dict]:
+    """Frequencies met, generations against the thesis' Figure 58, frequency error, table12 replays."""
+    met = int((table["fitness_s2"] < threshold).sum())
+    n = len(thesis)
+    return [
+        dict(quantity=f"frequencies meeting fitness < {threshold_text(threshold)} s^2", thesis=f"{n}/{n}",
+             ours=f"{met}/{len(table)}", match="yes" if met == len(table) else "no"),
+        dict(quantity="max generations per frequency", thesis=THESIS_MAX_GENERATIONS, ours=int(table["generations"].max()),
+             match="yes" if table["generations"].max() <= THESIS_MAX_GENERATIONS else "no", better="lower",
+             note=f"seed {seed}; over seeds see below"),
+        dict(quantity="mean generations per frequency", thesis="–", ours=round(float(table["generations"].mean()), 2)),
+        dict(quantity="worst |measured - desired| frequency", unit="Hz", thesis="–",
+             ours=float((table["measured_frequency_hz"] - table["frequency_hz"]).abs().max())),
+        dict(quantity="table12 rows reproducing in our simulator (split / joint RK4)", thesis=f"{n}/{n}",
+             ours=f"{(replays['split']['reproduces'] == 'yes').sum()} / {(replays['joint']['reproduces'] == 'yes').sum()}",
+             note="printed to 2 decimals: the slow rows cannot reproduce (docs/ga.md)"),
+    ]
+
+
+def introduction(threshold: float, max_generations: int, population: int, seed: int, integrator: str) -> str:
+    return rp.paragraph(
+        "OSCILLATIONS (docs/ga.md): the half-centre CPG1-CPG2 is evolved by the breeder GA (docs/ga.md) for every "
+        f"frequency in turn, each seeded by the previous frequency's best (behavioural memory), from the table10 "
+        f"trial solution; stop at fitness < {threshold_text(threshold)} s^2 or after {max_generations} generations; "
+        f"population {population}, seed {seed}, integrator {integrator}.")
 
 
 def write(inp: Mapping[str, Any], out: Mapping[str, Any], config: Mapping[str, Any], log: Callable[[str], None]) -> None:
@@ -24,16 +75,16 @@ def write(inp: Mapping[str, Any], out: Mapping[str, Any], config: Mapping[str, A
     history = read_table(inp["history"], HISTORY_COLUMNS)
     thesis = read_table(cfg["thesis_table"], ["frequency_hz", *STAGE1_GENES])
     replays = {integ: replay_stage1(thesis, threshold=threshold, h=cfg["h_s"], integrator=integ) for integ in ("split", "joint")}
-    reprint, reprint_caption = s1.reprinted_rows(thesis, read_table(inp["thesis_table14"], [*s1.SHARED, "ginc"]))
+    reprint, reprint_caption = reprinted_rows(thesis, read_table(inp["thesis_table14"], [*SHARED, "ginc"]))
     reprint_replay = replay_stage1(reprint, threshold=threshold, h=cfg["h_s"], integrator=cfg["integrator"]) if len(reprint) else None
     log(f"{inp['thesis_table14']}: {len(reprint)} reprinted table12 oscillator(s) with another ginc")
 
     plot_sweep(table, x="frequency_hz", measured="measured_frequency_hz", desired="frequency_hz", genes=STAGE1_GENES, path=out["fig_sweep"],
-               title="stage 1: frequency", thesis=replays[cfg["integrator"]], thesis_max_generations=s1.THESIS_MAX_GENERATIONS)
+               title="stage 1: frequency", thesis=replays[cfg["integrator"]], thesis_max_generations=THESIS_MAX_GENERATIONS)
     plot_convergence({"stage 1 (every frequency)": history}, out["fig_convergence"], threshold=threshold, unit="s^2")
     parts = [
-        s1.introduction(threshold, cfg["max_generations"], cfg["ga"].get("population", THESIS_POPULATION), seed, cfg["integrator"]),
-        rp.comparison_table(s1.comparison_rows(table, thesis, replays, threshold, seed)),
+        introduction(threshold, cfg["max_generations"], cfg["ga"].get("population", THESIS_POPULATION), seed, cfg["integrator"]),
+        rp.comparison_table(comparison_rows(table, thesis, replays, threshold, seed)),
         rp.figure(out["fig_sweep"], "Figures 56-58 equivalent: measured vs desired frequency (x: the thesis' table12 "
                   "replayed), parameter magnitudes, generations per frequency."),
         rp.figure(out["fig_convergence"], "Best fitness per generation, every frequency."),
@@ -46,7 +97,7 @@ def write(inp: Mapping[str, Any], out: Mapping[str, Any], config: Mapping[str, A
                                            "each seeded by the nearest grid oscillator")] if len(extra) else []
     if inp.get("statistics"):
         stats = read_table(inp["statistics"], ["frequency_hz", "success_rate", "generations_median", "generations_max"])
-        plot_statistics(stats, out["fig_statistics"], label="frequency_hz", thesis_max_generations=s1.THESIS_MAX_GENERATIONS)
+        plot_statistics(stats, out["fig_statistics"], label="frequency_hz", thesis_max_generations=THESIS_MAX_GENERATIONS)
         runs = read_table(inp["runs"], ["seed", "frequency_hz", "generations", "fitness_s2"])  # one row per frequency and seed
         plot_seed_distributions(runs, out["fig_distributions"], label="frequency_hz", threshold=threshold, fitness="fitness_s2", unit="s^2")
         parts += [rp.paragraph(f"Statistics mode: the whole of stage 1 repeated with seeds 0..{int(stats['seeds'].max()) - 1} "

@@ -1,5 +1,5 @@
 """Rule controller_checks: every written controller checked and measured, its report section (cpg.sections.controller;
-the checks: cpg.protocols.controller_checks; rows and text: cpg.protocols.controller_checks_report)."""
+the checks: cpg.protocols.controller_checks)."""
 
 from cpg.pipeline import setup
 from cpg.sections import controller

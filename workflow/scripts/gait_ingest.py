@@ -1,5 +1,5 @@
 """Rule gait_ingest: human gait time series -> results/gait/cycle.csv, figure, summary, report section
-(cpg.sections.gait; the ingest: cpg.gait.ingest_gait; rows and text: cpg.protocols.gait_report)."""
+(cpg.sections.gait; the ingest: cpg.gait.ingest_gait)."""
 
 from cpg.pipeline import setup
 from cpg.sections import gait

@@ -1,6 +1,6 @@
 """Combined two-leg controller, its tables and recording, figures and the report section (rule human_controller):
 cpg.sections.human (the controller and its run: cpg.protocols.human.combined_run; the measurements:
-cpg.protocols.human.results; the rows and text: cpg.protocols.human.report)."""
+cpg.protocols.human.results)."""
 
 from cpg.pipeline import setup
 from cpg.sections import human

@@ -1,5 +1,4 @@
-"""Rule stage1_frequency: figures, thesis-table replay and the report section of stage 1 (cpg.sections.stage1_frequency;
-its rows and text: cpg.protocols.stage1_frequency_report)."""
+"""Rule stage1_frequency: figures, thesis-table replay and the report section of stage 1 (cpg.sections.stage1_frequency)."""
 
 from cpg.pipeline import setup
 from cpg.sections import stage1_frequency

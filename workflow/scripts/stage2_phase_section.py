@@ -1,5 +1,4 @@
-"""Rule stage2_phase: figures, thesis-table replay and the report section of stage 2 (cpg.sections.stage2_phase;
-its rows and text: cpg.protocols.stage2_phase_report)."""
+"""Rule stage2_phase: figures, thesis-table replay and the report section of stage 2 (cpg.sections.stage2_phase)."""
 
 from cpg.pipeline import setup
 from cpg.sections import stage2_phase
