@@ -241,3 +241,44 @@ def test_the_pitch_ablation_puts_the_torso_pitch_in_degrees_on_the_drive_input_a
     with pytest.raises(UserError, match="not a sensor"):
         cl.genome_from_config({**raw, "terms": [{"input": "drive", "kind": "gain", "neuron": "CPG1", "bound": 1.0}]},
                               ctl.network.names, "x")
+
+
+def test_robustness_runs_open_and_closed_loop_in_the_same_batch_and_summarises_by_hand_counted_cells():
+    ctl, genome = human_genome()
+    plant = FakePlant()
+    cfg = {**CONFIG["closed_loop"]["robustness"], "trials": 3, "push_n_s": [1.0, -1.0], "push_phases": 2,
+           "slopes_deg": [5.0], "frictions": [], "payload_fractions": [0.5], "step_down_m": 0.0}
+    controllers = {"open loop": ctl, "closed loop": genome.controller(ctl, genome.upper)}
+    rows = cl.robustness_rows(plant, controllers, cfg, 1.5, "locked")
+    assert len(plant.calls) == 3 * (1 + 4 + 1 + 1) and all(k == 2 for _, k, _ in plant.calls)  # both in every batch
+    assert [s for _, _, s in plant.calls] == [cfg["seed"] + t for t in range(3) for _ in range(7)]  # one noise seed per trial
+    cells = cl.robustness_cells(rows)
+    assert all(c["trials"] == 3 for c in cells)
+    # constructed cells: survival of a push cell and the largest push survived per phase, the payload carried walking
+    made = [{"pitch": "free", "controller": "a", "kind": "nominal", "value": 0.0, "phase": None, "trials": 20,
+             "survival_pct": 100.0, "mean_distance_m": 1.0}]
+    for v, surv in ((0.5, 100.0), (1.0, 95.0), (2.0, 50.0), (-0.5, 85.0)):
+        made.append({"pitch": "free", "controller": "a", "kind": "push", "value": v, "phase": 0.0, "trials": 20,
+                     "survival_pct": surv, "mean_distance_m": 1.0})
+    for v, surv, d in ((0.5, 100.0, 0.9), (1.0, 100.0, 0.4), (2.0, 50.0, 1.0)):
+        made.append({"pitch": "free", "controller": "a", "kind": "payload", "value": v, "phase": None, "trials": 20,
+                     "survival_pct": surv, "mean_distance_m": d})
+    row = cl.robustness_summary(made, 90.0, 0.5)[0]
+    assert row["push + phase 0.000: largest survived (N s)"] == 1.0
+    assert row["push - phase 0.000: largest survived (N s)"] == 0.0
+    assert row["largest payload carried walking (fraction of mass)"] == 0.5  # 1.0 survives but walks 0.4 of nominal
+    felled = made + [{**c, "controller": "b", "survival_pct": 100.0 if c["value"] < 2.0 else 5.0} for c in made]
+    felled = [{**c, "survival_pct": 8.0} if c["controller"] == "a" and c["kind"] == "push" and c["value"] == 2.0 else c
+              for c in felled]
+    target = cl.fell90_push(felled, "free", "a", "b")
+    assert target["+"] == {"push_n_s": 2.0, "open_survival_pct": 8.0, "closed_survival_pct": 5.0} and target["-"] is None
+
+
+def test_an_open_loop_controllers_phase_response_is_zero_at_every_phase(plant):
+    """Its commands do not depend on the body, so a push moves no command crossing: a check of the measurement."""
+    ctl = load_controller(HUMAN)
+    cfg = {"phases": 2, "push_n_s": 0.5, "push_duration_s": 0.02, "push_after_s": 0.6, "measure_after_periods": 1,
+           "measure_periods": 2}
+    rows = cl.phase_response(plant.simulator(), ctl, 1.5, cfg)
+    assert [r["phase"] for r in rows] == [0.0, 0.5] and not any(r["fell"] for r in rows)
+    assert all(r["phase_shift_periods"] == 0.0 for r in rows)
