@@ -89,10 +89,15 @@ rule hardware_run:
 HW_PLANT = "--plant physics" if HWC["port"] in ("virtual", "qemu") else ""
 
 
+APPLICATION_DIR = str(rules.canonical_application.output.directory)
+
+
 rule hardware_retune:
     """On-line re-tuning (protocol v3): parameter set 0 of hardware.retune, switched by LOAD_PARAMS as scheduled."""
     input:
-        sets=HWC["retune"]["param_sets"],
+        # a set inside the Canonical application's directory output is that directory: Snakemake matches no file inside
+        # a directory output, so the files themselves made the DAG fail from clean (MissingInputException)
+        sets=lambda wc: sorted({APPLICATION_DIR if f.startswith(APPLICATION_DIR + "/") else f for f in HWC["retune"]["param_sets"]}),
     output:
         run_mcap=f"{HW_DIR}/retune/run.mcap",
         run_rrd=f"{HW_DIR}/retune/run.rrd",
@@ -111,12 +116,13 @@ rule hardware_retune:
         settings=settings("hardware", "physics"),  # rerun when these config sections change
         python=sys.executable,
         robot=f"{HW_ROBOT_OPTIONS} {HW_PLANT}",
-        param_sets=lambda wc, input: " ".join(f"--param-set {f}" for f in input.sets[1:]),
+        first_set=HWC["retune"]["param_sets"][0],
+        param_sets=" ".join(f"--param-set {f}" for f in HWC["retune"]["param_sets"][1:]),
         schedule=HWC["retune"]["schedule"],
         duration=HWC["retune"]["duration_s"],
         out_dir=lambda wc, output: os.path.dirname(output.samples),
     shell:
-        "{params.python} -m cpg hw run {params.robot} --mode cpg {input.sets[0]} {params.param_sets} "
+        "{params.python} -m cpg hw run {params.robot} --mode cpg {params.first_set} {params.param_sets} "
         "--retune '{params.schedule}' --duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
