@@ -144,12 +144,13 @@ def physics_gaits():
     controller = config["physics"]["commands"] == "controller"
     gaits = {}
     if config["physics"]["canonical"]:
-        for f in config["canonical"]["frequencies_hz"]:
+        csvs = rules.canonical_application.output.csv  # one per canonical.frequencies_hz, in that order
+        for f, csv in zip(config["canonical"]["frequencies_hz"], csvs, strict=True):
             if controller:
                 directory = str(rules.canonical_application.output.directory)
                 gaits[f"canonical_{f:g}hz"] = (directory, f"{directory}/{f:g}hz.yaml", float(f))
             else:
-                gaits[f"canonical_{f:g}hz"] = (f"results/canonical/{f:g}hz.csv",) * 2 + (float(f),)
+                gaits[f"canonical_{f:g}hz"] = (str(csv),) * 2 + (float(f),)
     if config["physics"]["human"]:
         out = rules.human_controller.output
         human = str(out.network if controller else out.combined)
