@@ -509,4 +509,4 @@ closed_loop:
     map_ticks: 500
     targets_hz: [0.75, 1.5, 1.0]
     segment_s: 6.0
-    tolerance: 0.05          # a stride within 5 % of the target counts as settled (two in a row)
+    tolerance: 0.05          # settled: two strides in a row within 5 % of where the segment ends (its last two strides)

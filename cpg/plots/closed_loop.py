@@ -53,13 +53,15 @@ def plot_prc(curves: Mapping[str, Sequence[Mapping[str, Any]]], title: str, path
     _save(fig, path)
 
 
-def plot_drive(mapping: Sequence[Mapping[str, float]], run: Mapping[str, Any], path) -> None:
+def plot_drive(mapping: Sequence[Mapping[str, float]], run: Mapping[str, Any], path, reference: Mapping[str, Any] | None = None) -> None:
     """Left: the network's frequency against the drive (no physics). Right: the stride frequency of the closed-loop run
-    while the drive steps through its targets."""
+    while the drive steps through its targets (and of `reference`, the zero-feedback controller's run, if given)."""
     fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
     ax[0].plot([m["drive"] for m in mapping], [m["frequency_hz"] for m in mapping], "o-")
     ax[0].set(xlabel="drive level (current into the half-centre)", ylabel="network frequency (Hz)", title="drive -> frequency")
-    ax[1].plot(run["stride_end_s"], run["stride_hz"], "o-", ms=3, label="stride frequency")
+    ax[1].plot(run["stride_end_s"], run["stride_hz"], "o-", ms=3, label="closed loop")
+    if reference:
+        ax[1].plot(reference["stride_end_s"], reference["stride_hz"], "s--", ms=3, label="zero feedback (open loop + drive)")
     seg = run["segment_s"]
     for k, s in enumerate(run["segments"]):
         ax[1].hlines(s["target_hz"], k * seg, (k + 1) * seg, colors="k", linestyles=":", label="target" if k == 0 else None)

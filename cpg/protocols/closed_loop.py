@@ -551,8 +551,9 @@ def strides_to_settle(ends_s: np.ndarray, freq_hz: np.ndarray, start_s: float, s
 def speed_change(sim, controller, mapping: Sequence[Mapping[str, float]], targets_hz: Sequence[float], segment_s: float,
                  tolerance: float, sensors=None) -> dict[str, Any]:
     """Item 5: one closed-loop run whose drive steps through the levels that give `targets_hz` (each `segment_s`);
-    per segment the level, whether the map reaches the target, strides to settle within `tolerance`, the last stride's
-    frequency; and whether it fell."""
+    per segment the level, whether the map reaches the target, where it settles (the mean of its last two strides),
+    the strides until two in a row are within `tolerance` of that, the settled frequency against the target; and
+    whether it fell."""
     from cpg.physics.closed_loop import run_closed_loop
 
     levels = [level_for(mapping, f) for f in targets_hz]
@@ -570,9 +571,10 @@ def speed_change(sim, controller, mapping: Sequence[Mapping[str, float]], target
     for k, (f, (lv, ok)) in enumerate(zip(targets_hz, levels)):
         start, stop = k * segment_s, (k + 1) * segment_s
         inside = freq[(ends > start) & (ends <= stop)]
-        segments.append({"target_hz": float(f), "drive": lv, "reachable": ok,
-                         "strides_to_settle": strides_to_settle(ends, freq, start, stop, f, tolerance),
-                         "last_stride_hz": float(inside[-1]) if len(inside) else float("nan")})
+        final = float(np.mean(inside[-2:])) if len(inside) else float("nan")  # where the segment settles: its last 2 strides
+        segments.append({"target_hz": float(f), "drive": lv, "reachable": ok, "settled_hz": final,
+                         "strides_to_settle": strides_to_settle(ends, freq, start, stop, final, tolerance) if len(inside) else None,
+                         "settled_vs_target": final / float(f) - 1.0, "last_stride_hz": float(inside[-1]) if len(inside) else float("nan")})
     fell = run.trajectory.fell_at_s
     return {"segments": segments, "fell_at_s": fell, "stride_end_s": ends.tolist(), "stride_hz": freq.tolist(),
             "segment_s": segment_s}
@@ -656,11 +658,16 @@ def same_push_runs(sim, controllers: Mapping[str, Any], frequency_hz: float, cfg
     return {label: run_closed_loop(sim, ctl, **kw) for label, ctl in controllers.items()}
 
 
-def drive_response(sim, controller, levels: Sequence[float] | None, cfg: Mapping[str, Any], sensors=None) -> dict[str, Any]:
-    """Item 5 for a base with drive levels: the drive -> frequency map and the speed-change run; without levels an
-    empty result ({"map": [], "run": {... no strides}})."""
+def drive_response(sim, controller, levels: Sequence[float] | None, cfg: Mapping[str, Any], sensors=None,
+                   zero_feedback=None) -> dict[str, Any]:
+    """Item 5 for a base with drive levels: the drive -> frequency map and the speed-change run (and, given, the same
+    run of the zero-feedback controller: the open loop with the drive); without levels an empty result."""
     if not levels:
         return {"map": [], "run": {"stride_end_s": [], "stride_hz": [], "segments": [], "segment_s": 1.0, "fell_at_s": None}}
     mapping = drive_map(controller, levels, cfg["map_ticks"])
-    return {"map": mapping, "run": speed_change(sim, controller, mapping, cfg["targets_hz"], cfg["segment_s"], cfg["tolerance"],
-                                                sensors)}
+    out = {"map": mapping, "run": speed_change(sim, controller, mapping, cfg["targets_hz"], cfg["segment_s"],
+                                               cfg["tolerance"], sensors)}
+    if zero_feedback is not None:
+        out["zero_feedback_run"] = speed_change(sim, zero_feedback, mapping, cfg["targets_hz"], cfg["segment_s"],
+                                                cfg["tolerance"], sensors)
+    return out

@@ -89,12 +89,14 @@ def drive_rows(responses: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     for r in responses:
         if not r.get("drive"):
             continue
-        run = r["drive"]["run"]
-        for s in run["segments"]:
-            rows.append({"base": r["base"], "pitch": r["pitch"], "target (Hz)": s["target_hz"], "drive level": s["drive"],
-                         "reachable by the drive map": "yes" if s["reachable"] else "no",
-                         "strides to settle": s["strides_to_settle"], "last stride (Hz)": s["last_stride_hz"],
-                         "fell at (s)": run["fell_at_s"]})
+        for label, key in (("closed loop", "run"), ("zero feedback (open loop + drive)", "zero_feedback_run")):
+            run = r["drive"].get(key)
+            for s in (run or {}).get("segments", []):
+                rows.append({"base": r["base"], "pitch": r["pitch"], "controller": label, "target (Hz)": s["target_hz"],
+                             "drive level": s["drive"], "reachable by the drive map": "yes" if s["reachable"] else "no",
+                             "settled (Hz)": s["settled_hz"], "settled / target - 1": s["settled_vs_target"],
+                             "strides to settle": s["strides_to_settle"], "last stride (Hz)": s["last_stride_hz"],
+                             "fell at (s)": run["fell_at_s"]})
     return rows
 
 

@@ -10,7 +10,7 @@ from cpg.physics.evaluate import json_ready
 from cpg.physics.render import render_frames, write_gif
 from cpg.pipeline import setup
 from cpg.plots.closed_loop import plot_drive, plot_prc
-from cpg.protocols.closed_loop import drive_response, phase_response, plant_from_config, same_push_runs
+from cpg.protocols.closed_loop import base_genome, drive_response, phase_response, plant_from_config, same_push_runs
 
 smk = snakemake  # noqa: F821
 log = setup(smk)
@@ -23,8 +23,10 @@ sim, sensors = plant.simulator(), plant.sensor_settings()
 prc = {"closed loop": phase_response(sim, closed, f, cfg["prc"], sensors),
        "open loop": phase_response(sim, open_, f, cfg["prc"], sensors)}
 plot_prc(prc, f"{base}, pitch {pitch}: phase response", smk.output.prc_figure)
-drive = drive_response(sim, closed, (cfg["bases"][base].get("drive") or {}).get("levels"), cfg["drive"], sensors)
-plot_drive(drive["map"], drive["run"], smk.output.drive_figure)
+genome = base_genome(cfg, base, open_, smk.params.path)
+zero = genome.controller(open_, genome.zero())  # the open loop with the drive input
+drive = drive_response(sim, closed, (cfg["bases"][base].get("drive") or {}).get("levels"), cfg["drive"], sensors, zero)
+plot_drive(drive["map"], drive["run"], smk.output.drive_figure, drive.get("zero_feedback_run"))
 push_at = cfg["prc"]["push_after_s"]
 for label, run in same_push_runs(sim, {"open": open_, "closed": closed}, f, cfg["prc"], sensors, v["seconds"]).items():
     frames = render_frames(sim, run.trajectory, start_s=max(0.0, push_at - 1.0), seconds=v["seconds"], fps=v["fps"],
