@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 import shutil
 import subprocess
 from pathlib import Path
@@ -12,11 +13,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cpg.plots.save import save_figure  # noqa: E402
 
-def _save(fig, path) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+
+_save = partial(save_figure, dpi=110, crop=True)
 
 
 def plot_filter_design(t, signal, freqs, psd, fc1_suggested, angles: dict, window, path) -> None:

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..gait import JOINTS, LEGS, GaitIngest  # noqa: E402
+from .save import save_figure  # noqa: E402
 
 COLOURS = {"left": "tab:blue", "right": "tab:red"}
 
@@ -37,7 +38,4 @@ def plot_cycle(ingest: GaitIngest, path: str | Path, reference_leg: str) -> None
     axes[0].legend(loc="upper left", fontsize=8)
     axes[1].set_xlabel("gait cycle (%)")
     axes[1].annotate("180 deg = straight knee", xy=(0.99, 0.97), xycoords="axes fraction", ha="right", va="top", fontsize=8)
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110, tight_layout=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -13,15 +14,12 @@ import numpy as np  # noqa: E402
 
 from cpg.protocols.half_centre import HCOCycles, RK4Check, SearchRepeat, SteppedRun  # noqa: E402
 from cpg.sim.kernel import SimResult  # noqa: E402
+from cpg.plots.save import save_figure  # noqa: E402
 
 COLOURS = ("tab:blue", "tab:red")
 
 
-def _save(fig, path: str | Path) -> None:
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+_save = partial(save_figure, dpi=100, tight_layout=True)
 
 
 def plot_rk4(check: RK4Check, path: str | Path) -> None:

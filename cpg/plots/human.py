@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -12,15 +13,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cpg.protocols.human import Evaluation, JointController, Target  # noqa: E402
+from cpg.plots.save import save_figure  # noqa: E402
 
 JOINT_COLOURS = {"hip": "tab:blue", "knee": "tab:green"}
 
 
-def _save(fig, path: str | Path) -> None:
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")  # whole titles and labels, never cropped
-    plt.close(fig)
+_save = partial(save_figure, dpi=100, tight_layout=True, crop=True)
 
 
 def plot_survivors(shares: Mapping[str, Mapping[str, float]], signs: Mapping[str, Mapping[str, float]],
