@@ -21,6 +21,11 @@ import numpy as np
 import pandas as pd
 
 
+def yes(ok: Any) -> str:
+    """A check's cell: "yes" or "no" (html_table colours them by `good`)."""
+    return "yes" if ok else "no"
+
+
 def esc(text: Any) -> str:
     return html.escape(str(text))
 

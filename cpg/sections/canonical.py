@@ -9,12 +9,8 @@ import json
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from cpg.reporting import comparison_table, figure, html_table, paragraph
-from cpg.reporting import write_section
+from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section, yes
 
-
-def yes(ok) -> str:
-    return "yes" if ok else "no"
 
 
 def section_parts(filt: Mapping, nets: Mapping, app: Mapping, config: Mapping, inp: Any) -> list[str]:

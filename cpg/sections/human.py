@@ -25,12 +25,8 @@ from cpg.protocols.human.results import joint_result, summary
 from cpg.protocols.human.targets import Target
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
-from cpg.reporting import comparison_table, count_summary, figure, html_table, paragraph, quantile_table, seed_summary
-from cpg.reporting import write_section
+from cpg.reporting import comparison_table, count_summary, figure, html_table, paragraph, quantile_table, seed_summary, write_section, yes
 
-
-def yes(ok) -> str:
-    return "yes" if ok else "no"
 
 
 def thesis_shares(thesis: pd.DataFrame, joints: Sequence[str] = JOINTS) -> dict[str, dict[str, tuple[float, str]]]:
