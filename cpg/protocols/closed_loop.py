@@ -627,6 +627,12 @@ def base_genome(cfg: Mapping[str, Any], base: str, ctl, source: str, ablation: b
                               raw.get("pitch_ablation") or () if ablation else ())
 
 
+def zero_feedback(cfg: Mapping[str, Any], base: str, ctl, source: str):
+    """The base with its genome's inputs at zero (and the drive input): the open loop's bits with a drive to hear."""
+    genome = base_genome(cfg, base, ctl, source)
+    return genome.controller(ctl, genome.zero())
+
+
 def history_rows(result: Mapping[str, Any]) -> list[dict[str, Any]]:
     """The fitness history CSV: per generation the GA's own record (its best includes the elite, judged on the sample
     it was bred on) beside this stage's (the generation's new members and the open loop on its sample)."""

@@ -93,6 +93,7 @@ rule closed_loop_response:
         drive_figure=f"{CL}/{{base}}_{{pitch}}/fig_drive.png",
         video_open=f"{CL}/{{base}}_{{pitch}}/push_open.gif",
         video_closed=f"{CL}/{{base}}_{{pitch}}/push_closed.gif",
+        recordings=directory(f"{CL}/{{base}}_{{pitch}}/recordings"),
     log:
         "logs/closed_loop/response_{base}_{pitch}.log",
     benchmark:
