@@ -16,10 +16,11 @@ from cpg.gait import read_cycle
 from cpg.io.csv import write_csv
 from cpg.model.controller import save_controller
 from cpg.plots import human as plots
-from cpg.protocols.human import JOINTS, hco_from_config, load_initial_genes, make_target
+from cpg.protocols.human import JOINTS
 from cpg.protocols.human.combined_run import combined_run, job_times
 from cpg.protocols.human.network import GENE_NAMES
 from cpg.protocols.human.records import load_run_records
+from cpg.protocols.human.settings import HumanSettings
 from cpg.protocols.human.results import CombinedDesign, JointResult
 from cpg.protocols.human.results import joint_result, summary
 from cpg.protocols.human.targets import Target
@@ -176,10 +177,11 @@ def write(inp: Mapping[str, Any], out: Mapping[str, Any], config: Mapping[str, A
     inputs `inp` (thesis, cycle, runs, histories, evolve/seed job times, statistics) and the pipeline config."""
     cfg, ccfg = config["human"], config["controller"]
     thesis = pd.read_csv(inp["thesis"]).set_index("controller")
-    hco, cycle, records = hco_from_config(cfg), read_cycle(inp["cycle"]), load_run_records(inp["runs"])
+    settings = HumanSettings.from_config(config)
+    hco, cycle, records = settings.hco, read_cycle(inp["cycle"]), load_run_records(inp["runs"])
     histories = {j: pd.read_csv(p).to_dict("records") for j, p in zip(JOINTS, inp["histories"])}
-    targets = {j: make_target(cycle, cfg["leg"], j, float(cfg["frequency_hz"]), float(cfg["sample_spacing_s"])) for j in JOINTS}
-    initial = load_initial_genes(cfg["initial_genes"], cfg["initial_column"])
+    targets = {j: settings.target(cycle, j) for j in JOINTS}
+    initial = settings.initial
 
     results = {j: joint_result(hco, records[j], targets[j], initial) for j in JOINTS}
     for j, r in results.items():

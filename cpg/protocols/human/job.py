@@ -11,25 +11,22 @@ from typing import Any, Callable, Mapping
 
 from cpg.gait import read_cycle
 from cpg.model.controller import save_controller
-from cpg.protocols.controller_design import Limits, warm_start_ticks
 from cpg.protocols.human.combined import joint_controller
 from cpg.protocols.human.evolve import evolve_joint, joint_rng, protocol_from_config
-from cpg.protocols.human.network import hco_from_config, load_initial_genes
 from cpg.protocols.human.records import controller_from_record, run_record
-from cpg.protocols.human.targets import make_target
+from cpg.protocols.human.settings import HumanSettings
 
 
 def evolve_job(config: Mapping[str, Any], joint: str, seed: int, cycle: str, out: Mapping[str, Any], log: Callable[[str], None]) -> None:
     """Evolve `joint` with `seed` against the gait cycle file `cycle`; write `out["run"]` and, when `out` names them,
     `out["network"]`, `out["thesis_network"]` and `out["history"]`."""
-    cfg = config["human"]
-    hco = hco_from_config(cfg)
-    target = make_target(read_cycle(cycle), cfg["leg"], joint, float(cfg["frequency_hz"]), float(cfg["sample_spacing_s"]))
+    cfg, s = config["human"], HumanSettings.from_config(config)
+    hco = s.hco
+    target = s.target(read_cycle(cycle), joint)
     log(f"{joint}: {target.n} target samples over {target.period_s:.4f} s, range {target.range_deg[0]:.2f} .. "
         f"{target.range_deg[1]:.2f} deg; seed {seed}")
-    initial = load_initial_genes(cfg["initial_genes"], cfg["initial_column"])
     start = time.perf_counter()
-    run = evolve_joint(hco, target, initial, protocol_from_config(cfg, joint), joint_rng(seed, joint), log)
+    run = evolve_joint(hco, target, s.initial, protocol_from_config(cfg, joint), joint_rng(seed, joint), log)
     record = run_record(run, target, seed)  # results only (same config, same bytes); the job's time is its benchmark file
     log(f"{joint}: thesis protocol MSE {run.pruned.mse:.3f} deg^2 with {len(run.pruned.survivors)} neurons; "
         f"final MSE {run.final.mse:.3f} deg^2 with {', '.join(run.final.survivors)}; {time.perf_counter() - start:.1f} s")
@@ -38,10 +35,9 @@ def evolve_job(config: Mapping[str, Any], joint: str, seed: int, cycle: str, out
         json.dump(record, fh, indent=1)
     if "network" not in out.keys():
         return
-    ccfg = config["controller"]
     for stage, path in ((None, out["network"]), ("pruned", out["thesis_network"])):
-        ctl = joint_controller(hco, controller_from_record(record, stage), Limits.from_config(ccfg),
-                               float(ccfg["servo_tick_s"]), warm_start_ticks(ccfg, target.period_s), cfg["leg"],
+        ctl = joint_controller(hco, controller_from_record(record, stage), s.limits,
+                               s.servo_tick_s, s.warm_start_ticks(target.period_s), s.leg,
                                provenance={"stage": "human_controller", "joint": joint, "seed": seed,
                                            "protocol": stage or record["final"]})
         save_controller(ctl, path)

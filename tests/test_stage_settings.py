@@ -1,15 +1,17 @@
-"""The Canonical run rules' typed settings (issue 25 item 3): built once from the validated config, every field
-the config's value (types kept: the JSON outputs print what the YAML said)."""
+"""The stages' typed settings (issue 25 item 3): built once from the validated config at the script boundary, every
+field the config's value (types kept: the JSON outputs print what the YAML said)."""
 
 from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from cpg.errors import UserError
 from cpg.model.readout import FilterParams
 from cpg.protocols.canonical_runs import CanonicalSettings
+from cpg.protocols.human.settings import HumanSettings
 from cpg.protocols.config import load_config
 
 
@@ -34,3 +36,16 @@ def test_a_bad_filter_grid_is_a_one_line_error():
     config["canonical"]["filter_tuning"] = {"fc2_hz": {"min": 1.0}, "A": [0], "B": [0]}
     with pytest.raises(UserError, match="filter tuning grid: needs fc2_hz"):
         CanonicalSettings.from_config(config)
+
+
+def test_human_settings_are_the_configs_values():
+    config = load_config("config/config.yaml")
+    hu = config["human"]
+    s = HumanSettings.from_config(config)
+    assert (s.leg, s.frequency_hz, s.sample_spacing_s) == (hu["leg"], hu["frequency_hz"], hu["sample_spacing_s"])
+    assert s.hco.frequency_hz == pytest.approx(hu["frequency_hz"])
+    assert s.initial.shape == (20,) and np.all(np.isfinite(s.initial))  # table16's 20 genes
+    assert s.servo_tick_s == config["controller"]["servo_tick_s"]
+    period = 1.0 / s.frequency_hz  # warm start: warm_start_periods periods, rounded up to a tick
+    expected = int(np.ceil(config["controller"]["warm_start_periods"] * period / s.servo_tick_s - 1e-9))
+    assert s.warm_start_ticks(period) == (None if config["controller"]["startup"] == "cold" else expected)
