@@ -24,7 +24,8 @@ Choices where the thesis is silent (docs/human_controller.md):
 Modules by concern: `network` (gene layout, half-centre, Figure 54 builders), `targets`
 (the human joint as a fitness target), `fitness` (`ControllerFitness`), `evolve` (GA,
 pruning, refinement), `records` (run records, `JointController`), `combined` (joint and
-two-leg controllers, the right leg's shift), `job` (one joint's evolution job, its files).
+two-leg controllers, the right leg's shift), `job` (one joint's evolution job, its files), `settings`
+(the stage's typed settings, `HumanSettings.from_config`).
 """
 
 from cpg.protocols.human.network import (
