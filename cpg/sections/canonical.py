@@ -12,7 +12,6 @@ from typing import Any, Callable, Mapping
 from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section, yes
 
 
-
 def section_parts(filt: Mapping, nets: Mapping, app: Mapping, config: Mapping, inp: Any) -> list[str]:
     """The section's parts from filter_design.json, networks_1p5hz.json, application.json, the whole config and the
     rule's inputs (`inp.network_dir`, `inp.application_dir`, `inp.filter_figure`, ... as the rule names them)."""

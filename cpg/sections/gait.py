@@ -13,7 +13,6 @@ from cpg.analysis.gait import knee_bumps
 from cpg.gait import ingest_gait, write_cycle
 from cpg.plots.gait import plot_cycle
 
-
 #: how the report names the hip column of the default `gait.hip_angle`
 HIP_FLEXION_TEXT = ("hip_flexion_*_deg (pelvis-relative, the analogue of GaitLab HIP FLEXEXT; the RedBot pelvis cannot "
                     "tilt, so it is also the robot hip angle from the vertical)")

@@ -9,13 +9,11 @@ import json
 from typing import Any, Callable, Mapping
 
 from cpg import reporting as rp
-from cpg.reporting import yes
 from cpg.model.network import DEFAULT_H
-
+from cpg.reporting import yes
 
 #: the thesis' best NSGA-II solution (section 9.3: trial 3, solution 17) and its spike counts n1 / n2
 THESIS_BEST_COUNTS = (13, 4)
-
 
 
 def close(ours: float, thesis: float, rel: float = 0.02) -> str:

@@ -7,8 +7,7 @@ report section (the thesis-vs-ours rows, pruning, shares, genes, statistics, pro
 from __future__ import annotations
 
 import json
-from typing import Any, Callable, Mapping
-from typing import Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import pandas as pd
 
@@ -20,14 +19,12 @@ from cpg.protocols.human import JOINTS
 from cpg.protocols.human.combined_run import combined_run, job_times
 from cpg.protocols.human.network import GENE_NAMES
 from cpg.protocols.human.records import load_run_records
+from cpg.protocols.human.results import CombinedDesign, JointResult, joint_result, summary
 from cpg.protocols.human.settings import HumanSettings
-from cpg.protocols.human.results import CombinedDesign, JointResult
-from cpg.protocols.human.results import joint_result, summary
 from cpg.protocols.human.targets import Target
 from cpg.readout.angles import record_controller_run
 from cpg.record import run_metadata
 from cpg.reporting import comparison_table, count_summary, figure, html_table, paragraph, quantile_table, seed_summary, write_section, yes
-
 
 
 def thesis_shares(thesis: pd.DataFrame, joints: Sequence[str] = JOINTS) -> dict[str, dict[str, tuple[float, str]]]:

@@ -16,7 +16,6 @@ from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE1_COLUMNS, replay_stage1
 from cpg.search.ga import THESIS_POPULATION
 from cpg.search.objectives import STAGE1_GENES
 
-
 #: the thesis' most generations any stage-1 frequency needed (Figure 58)
 THESIS_MAX_GENERATIONS = 3
 #: the oscillator columns table14 reprints from table12 (same frequency, vthresh, a, b, d, tau)

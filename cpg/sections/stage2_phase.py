@@ -15,10 +15,8 @@ from cpg import reporting as rp
 from cpg.io.tables import read_table
 from cpg.pipeline import job_seconds
 from cpg.plots.ga import plot_convergence, plot_seed_distributions, plot_statistics, plot_sweep
-from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE2_COLUMNS, oscillators_from_table, replay_stage2
-from cpg.protocols.sweeps import best_phase_fitness
+from cpg.protocols.sweeps import HISTORY_COLUMNS, STAGE2_COLUMNS, best_phase_fitness, oscillators_from_table, replay_stage2
 from cpg.search.objectives import STAGE2_GENES
-
 
 #: the thesis' generations per stage-2 target (15.1.2, Figures 63, 64, 69, 70): at most 4, about 2 on average
 THESIS_MAX_GENERATIONS, THESIS_MEAN_GENERATIONS = 4, 2
