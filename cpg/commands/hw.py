@@ -111,6 +111,9 @@ def add_arguments(parser) -> None:
     r.add_argument("--retune", metavar="SCHEDULE", default="",
                    help="on-line re-tuning (cpg mode, protocol v3): T:drive=X and T:params=K items, comma-separated, "
                         "T in s since START (0: before it); set 0 is the plan's controller, 1.. the --param-set files")
+    r.add_argument("--fault-monitor", action="store_true",
+                   help="check every sample for a robot fault (stuck foot switch, noisy or open potentiometer, stalled servo: "
+                        "cpg.hardware.faults.FaultMonitor) and stop the robot at the first")
     add_output_argument(r)
     c = sub.add_parser("calibrate", help="sweep each joint, fit gain and offset from the ADC, write calibration.yaml")
     _port_options(c)
@@ -184,6 +187,7 @@ def _run(args) -> int:
     from ..hardware.calibrate import load_calibration
     from ..hardware.link import Link, open_port
     from ..hardware.plan import load_plan
+    from ..hardware.faults import FaultMonitor
     from ..hardware.session import parse_retune, run_session
     from ..hardware.virtual import set_id
 
@@ -204,7 +208,8 @@ def _run(args) -> int:
     with _robot_port(args, args.plan if args.mode == "cpg" else None) as (port, robot):
         with Link(open_port(port, args.baud)) as link:
             outcome = run_session(link, plan, args.duration, args.out, port_name=args.port, calibration=calibration,
-                                  heartbeat_s=args.heartbeat, progress=Progress.text(), retune=retune, set_ids=set_ids)
+                                  heartbeat_s=args.heartbeat, progress=Progress.text(), retune=retune, set_ids=set_ids,
+                                  monitor=FaultMonitor() if args.fault_monitor else None)
         if robot is not None and robot.plant_loop is not None:  # the physics plant's ground truth beside the journal
             robot.plant_loop.close()
             robot.plant_loop.write_csv(out / "plant.csv")
