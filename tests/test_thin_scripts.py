@@ -26,7 +26,7 @@ def test_every_workflow_script_is_thin():
 
 def test_every_section_module_has_write_with_the_scripts_signature():
     names = [m.name for m in pkgutil.iter_modules(cpg.sections.__path__)]
-    assert {"stage1_frequency", "stage2_phase", "half_centre", "canonical", "human", "gait", "controller"} <= set(names)
+    assert {"stage1_frequency", "stage2_phase", "half_centre", "canonical", "human", "gait", "controller", "firmware"} <= set(names)
     for name in names:
         write = import_module(f"cpg.sections.{name}").write
         assert list(inspect.signature(write).parameters) == ["inp", "out", "config", "log"], name

@@ -1,35 +1,8 @@
-"""Rule firmware: the report section (budgets, sizes, equivalence, C vs Python angles, the thesis' 21 ms)."""
+"""Rule firmware: the report section (budgets, sizes, equivalence, C vs Python angles, the thesis' 21 ms;
+cpg.sections.firmware, its rows: cpg.firmware.checks.report_rows)."""
 
-import json
-from pathlib import Path
-
-import pandas as pd
-
-from cpg.firmware.checks import report_rows
 from cpg.pipeline import setup
-from cpg.plots.firmware import c_vs_python
-from cpg.reporting import comparison_table, figure, html_table, paragraph, write_section
+from cpg.sections import firmware
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)
-log = setup(smk)
-cfg = smk.config["firmware"]
-budget = cfg["budget"]
-checks = [json.loads(Path(p).read_text()) for p in smk.input.checks]
-eq_rows, cost_rows, thesis_rows, notes = report_rows(checks, cfg)
-c_vs_python(pd.read_csv(smk.input.angles[0]), smk.output.figure)
-Path(smk.output.summary).write_text(json.dumps({c["controller"]: c for c in checks}, indent=1, default=float) + "\n")
-log(f"{len(eq_rows)} equivalence rows, {len(cost_rows)} budget rows, {len(notes)} notes")
-write_section(
-    smk.output.section, "firmware", "Firmware: the controller on the microcontroller",
-    paragraph(f"Every controller the pipeline writes, exported as C (docs/firmware.md) and run for {cfg['equivalence_s']} s "
-              "against the Python float64 backend; budgets from QEMU instruction counts (Cortex-M3) and simavr cycles (AVR)."),
-    # bit identity is expected of float64 only: a float32 or fixed-point build that differs is no failure
-    html_table(eq_rows, caption="Equivalence with the Python float64 backend (spike agreement: fraction of its spikes)",
-               good={"bit-identical": None}),
-    html_table(cost_rows, caption=f"Budgets per tick (Cortex-M3: instructions, goal {budget['cortex_m3_instructions']}; "
-               f"AVR: cycles, goal {budget['avr_fraction']:.0%} of {budget['avr_cycles']}) and sizes"),
-    comparison_table(thesis_rows, caption="Thesis (21 ms per 20 ms tick) and the soft-float model of why it missed"),
-    figure(smk.output.figure, f"C core (fixed point) vs Python float64 joint commands of {checks[0]['controller']}, "
-           "difference on the right axis"),
-    *(paragraph(n) for n in notes or ["Every format was built for every target."]),
-)
+firmware.write(smk.input, smk.output, smk.config, setup(smk))
