@@ -247,7 +247,8 @@ def build_virtual(target: str, settings: ServoSettings, build_root: Path | None 
         raise UserError(f"{tool} not found: install the packages in tools/system-packages.txt (make install)")
     header = config_header(settings)
     digest = hashlib.sha256(header.encode() + core_format.encode() + (b" accept-error" if accept_error else b""))
-    for src in sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "cpg" / "firmware").rglob("*.py")):
+    for src in sorted((REPO / "firmware").rglob("*.[ch]")) + sorted((REPO / "cpg" / "firmware").rglob("*.py")) + \
+            [REPO / "firmware" / "virtual" / "Makefile", Path(__file__)]:  # this module writes the slot headers
         digest.update(src.read_bytes())
     if param_sets and controller is None:
         raise UserError("parameter sets need a controller (parameter set 0)")
