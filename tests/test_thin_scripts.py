@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 45
 #: the scripts that still compute in the workflow (docs/architecture.md, "Where the code does not yet follow
 #: these rules"): the physics and hardware rules', changed by their own stages' work when issue 25 thinned the rest
-NOT_YET_THIN = {"physics_gait.py", "physics_validation.py", "physics_section.py", "hardware_section.py"}
+NOT_YET_THIN = {"physics_gait.py", "physics_validation.py", "hardware_section.py"}
 
 
 def test_every_workflow_script_is_thin():
@@ -26,7 +26,7 @@ def test_every_workflow_script_is_thin():
 
 def test_every_section_module_has_write_with_the_scripts_signature():
     names = [m.name for m in pkgutil.iter_modules(cpg.sections.__path__)]
-    assert {"stage1_frequency", "stage2_phase", "half_centre", "canonical", "human", "gait", "controller", "firmware"} <= set(names)
+    assert {"stage1_frequency", "stage2_phase", "half_centre", "canonical", "human", "gait", "controller", "firmware", "physics"} <= set(names)
     for name in names:
         write = import_module(f"cpg.sections.{name}").write
         assert list(inspect.signature(write).parameters) == ["inp", "out", "config", "log"], name
