@@ -330,7 +330,7 @@ physics:
     step_down_m: 0.01
     step_at_m: 0.1
     record: sample           # recordings (MCAP + .rrd) of the scenarios: all, none, or sample (the nominal, the first fall, the fell90 push)
-    batch_pushes: true       # pushes on the batched evaluator: the driver's falls and distances, 3.4x cheaper; false also measures the airborne time
+    batch_pushes: true       # pushes on the batched evaluator: the driver's falls and distances, ~4x cheaper; false also measures the airborne time
   # every assumed parameter at 0.5x and 2x on one gait, short runs (cpg/physics/sensitivity.py)
   sensitivity:
     gait: human_combined

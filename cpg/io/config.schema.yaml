@@ -513,7 +513,7 @@ properties:
           step_down_m: {type: number, minimum: 0, maximum: 0.05}
           step_at_m: {type: number, exclusiveMinimum: 0}
           record: {enum: [all, none, sample], description: "which scenarios are recorded (a recording costs more CPU than its run)"}
-          batch_pushes: {type: boolean, description: "pushes on the batched evaluator (same falls and distances, 3.4x cheaper measured, no contacts: airborne time not measured); default false"}
+          batch_pushes: {type: boolean, description: "pushes on the batched evaluator (same falls and distances, ~4x cheaper measured, no contacts: airborne time not measured); default false"}
       sensitivity:
         type: object
         additionalProperties: false

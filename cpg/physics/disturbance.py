@@ -118,7 +118,7 @@ def run_scenarios(geo: Geometry, servos: Mapping[str, Servo], settings: PhysicsS
     gait's `period_s`, lost_footing (fell, or airborne for at least a whole period: a stride without a landing).
 
     `batch_pushes`: each rung's pushes (every phase) run as one `cpg.physics.batch.BatchEvaluator` batch, a push per
-    member (the servo law in native code, 3.4x cheaper):
+    member (the servo law in native code, ~4x cheaper: 30 s vs 125 s of CPU for the 7 locked ladders):
     survived, fell_at_s and distance_m bit-identical to the driver's (tests), but no contacts, so airborne_s is
     None and lost_footing only says a fall (None when it stood); nor does ``on_run`` see them (`simulate` re-runs one).
     ``on_run(scenario, trajectory, row)`` sees every scenario that was simulated by the driver (not the pushes after
