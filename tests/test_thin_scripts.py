@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 45
 #: the scripts that still compute in the workflow (docs/architecture.md, "Where the code does not yet follow
 #: these rules"): the physics and hardware rules', changed by their own stages' work when issue 25 thinned the rest
-NOT_YET_THIN = {"physics_gait.py", "hardware_section.py"}
+NOT_YET_THIN = {"hardware_section.py"}
 
 
 def test_every_workflow_script_is_thin():
