@@ -45,7 +45,9 @@ def test_hw_options_read_the_physics_config(tmp_path):
     (tmp_path / "config").mkdir()
     file = tmp_path / "config" / "config.yaml"
     file.write_text(yaml.safe_dump(config))
-    args = argparse.Namespace(plant="physics", adc_noise=0.0, sensor_delay=0, plant_seed=3, physics_config=str(file))
+    parser = argparse.ArgumentParser()
+    hw.add_arguments(parser)  # the real options (defaults of any others included)
+    args = parser.parse_args(["virtual", "--plant", "physics", "--adc-noise", "0", "--sensor-seed", "3", "--config", str(file)])
     plant = hw._plant(args)
     assert plant.sim.settings.friction == 0.35 and plant.sensors.seed == 3
 
