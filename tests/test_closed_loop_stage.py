@@ -107,7 +107,16 @@ def test_every_member_of_a_generation_sees_the_same_sample_and_each_generation_a
     assert len({tuple(n) for n in per_gen}) > 1  # a new sample per generation
     # one batch per scenario, every member in it (population + the open loop for reference)
     expected = [(name, 4 + 1 if g == 0 else 3 + 1) for g, names in enumerate(per_gen) for name in names]
-    assert [(n, k) for n, k, _ in calls] == expected
+    assert [(n, k) for n, k, _ in calls[:len(expected)]] == expected
+    # then the final choice: the zero genome, each generation's best and the GA's best on the whole set, one batch each
+    final = calls[len(expected):]
+    nominal, disturbed = cl.candidate_scenarios(plant, cfg["scenarios"], 1.5)
+    assert [n for n, _, _ in final] == [s.name for s in [nominal] + disturbed] and {k for _, k, _ in final} == {1 + 3 + 1}
+    sel = result["selection"]
+    assert sel[0]["candidate"].startswith("zero") and sum(c["chosen"] for c in sel) == 1
+    chosen = next(c for c in sel if c["chosen"])
+    assert chosen["score"] == max(c["score"] for c in sel)  # the fake scores bigger pulses higher: never the zero genome here
+    assert not np.array_equal(result["best_genes"], genome.zero())
     assert cl.generation_sample(list(range(20)), 3, 5, 2) == cl.generation_sample(list(range(20)), 3, 5, 2)
     # the score is survival x distance of the fake: member 0 of generation 1 is the zero genome = the open loop
     assert gens[0]["open_loop_score"] == pytest.approx(np.mean([1.0 if "slope" not in n else 0.5 for n in per_gen[0]]))

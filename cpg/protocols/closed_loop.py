@@ -300,7 +300,8 @@ def population_scores(plant: Plant, controllers: Sequence[Any], scenarios: Seque
 
 def evolve(plant: Plant, base, genome: Genome, frequency_hz: float, cfg: Mapping[str, Any], seed: int,
            progress: Callable[[dict], None] | None = None) -> dict[str, Any]:
-    """The breeder GA over the genome; fitness = -score on each generation's scenario sample (plus the nominal run)."""
+    """The breeder GA over the genome; fitness = -score on each generation's scenario sample (plus the nominal run);
+    then the generations' best members, the GA's best and the zero genome judged on the whole set, the best chosen."""
     from cpg.search.ga import Problem, search_from_settings
 
     nominal, disturbed = candidate_scenarios(plant, cfg["scenarios"], frequency_hz)
@@ -321,15 +322,30 @@ def evolve(plant: Plant, base, genome: Genome, frequency_hz: float, cfg: Mapping
                "best_distance_m": float(s["distance_m"][:, best].mean()),
                "open_loop_distance_m": float(s["distance_m"][:, -1].mean())}
         generations.append(row)
+        bests.append(np.array(population[best], dtype=np.float64))
         if progress:
             progress(row)
         return -scores
 
+    bests: list[np.ndarray] = []
     problem = Problem(objective, genome.gene_names, lower=genome.lower, upper=genome.upper)
     search = search_from_settings(cfg["ga"], -np.inf, int(cfg["max_generations"]), "closed_loop.ga")
     result = search.minimise(problem, genome.zero(), seed)
-    return {"best_genes": result.best_genes, "best_fitness": result.best_fitness, "generations": generations,
-            "history": result.history, "evaluations": result.evaluations, "terms": genome.describe(result.best_genes)}
+    # the final choice: the GA keeps its elite with the score of the sample it was bred on, so every generation's best
+    # member, the GA's best and the zero genome (the open loop; first, so it wins a tie) are judged again on the
+    # whole scenario set, with the same seeds, and the best of them is the evolved controller
+    labels = ["zero feedback (open loop)"] + [f"generation {g + 1} best" for g in range(len(bests))] + ["GA best"]
+    candidates = [genome.zero()] + bests + [np.asarray(result.best_genes, dtype=np.float64)]
+    final = population_scores(plant, [genome.controller(base, c) for c in candidates], [nominal] + list(disturbed), ticks,
+                              sensor_seed=seed)
+    chosen = int(np.argmax(final["score"]))
+    selection = [{"candidate": lab, "score": float(final["score"][k]), "standing_fraction": float(final["alive_fraction"][:, k].mean()),
+                  "distance_m": float(final["distance_m"][:, k].mean()), "chosen": k == chosen}
+                 for k, lab in enumerate(labels)]
+    genes = candidates[chosen]
+    return {"best_genes": genes, "best_fitness": result.best_fitness, "generations": generations, "selection": selection,
+            "scenarios": len(disturbed) + 1, "history": result.history, "evaluations": result.evaluations,
+            "terms": genome.describe(genes)}
 
 
 # --- the robustness table -------------------------------------------------------------------------------------------

@@ -50,6 +50,11 @@ def history_summary(evolved: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]
     return rows
 
 
+def selection_rows(evolved: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The final choice: each candidate's score on the whole scenario set."""
+    return [{"base": e["base"], "pitch": e["pitch"], **c} for e in evolved for c in e.get("selection", [])]
+
+
 def robustness_tables(results: Sequence[Mapping[str, Any]], survive_pct: float, walk_fraction: float):
     """(cells with base, summary rows with base, the issue's fell90 target per base and reading)."""
     cells, summary, targets = [], [], []

@@ -22,7 +22,7 @@ result = evolve(plant, ctl, genome, f, cfg, seed, progress=lambda row: log(f"gen
 rows = history_rows(result)
 terms = [{**t, "input": "torso pitch (ablation)"} if t["input"] == "drive" else t for t in result["terms"]]
 Path(smk.output.result).write_text(json.dumps(json_ready({"base": base, "pitch": pitch, "seed": seed, "ablation": "body pitch sensor",
-                                                          "terms": terms, "generations": rows,
+                                                          "terms": terms, "generations": rows, "selection": result["selection"],
                                                           "evaluations": result["evaluations"]}), indent=1))
 plot_history(rows, f"{base}, pitch {pitch}, + pitch sensor (not on the RedBot)", smk.output.figure)
 log(f"evolved terms: {terms}")

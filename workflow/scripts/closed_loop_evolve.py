@@ -28,7 +28,7 @@ save_controller(evolved, smk.output.controller)
 rows = history_rows(result)
 pd.DataFrame(rows).to_csv(smk.output.history, index=False)
 Path(smk.output.result).write_text(json.dumps(json_ready({"base": base, "pitch": pitch, "seed": seed, "frequency_hz": f,
-                                                          "terms": result["terms"], "generations": rows,
+                                                          "terms": result["terms"], "generations": rows, "selection": result["selection"],
                                                           "evaluations": result["evaluations"]}), indent=1))
 plot_history(rows, f"{base}, pitch {pitch}", smk.output.figure)
 log(f"evolved terms: {result['terms']}")

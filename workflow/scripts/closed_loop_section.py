@@ -6,7 +6,7 @@ from pathlib import Path
 import pandas as pd
 
 from cpg.pipeline import setup
-from cpg.protocols.closed_loop_report import (drive_rows, history_summary, prc_rows, prc_span, robustness_tables,
+from cpg.protocols.closed_loop_report import (drive_rows, history_summary, prc_rows, prc_span, robustness_tables, selection_rows,
                                               term_rows)
 from cpg.reporting import figure, html_table, paragraph, write_section
 
@@ -20,6 +20,7 @@ cells, summary, targets = robustness_tables(robustness, rb["survive_pct"], rb["w
 pd.DataFrame(cells).to_csv(smk.output.robustness, index=False)
 parts = [paragraph(smk.params.intro), html_table(pd.DataFrame(history_summary(evolved)), caption="Fitness (standing fraction x distance, m)"),
          *[figure(p, "fitness history") for p in smk.input.history_figures],
+         html_table(pd.DataFrame(selection_rows(evolved)), caption="The final choice: candidates judged on the whole scenario set"),
          html_table(pd.DataFrame(term_rows(evolved, cfg)), caption="The evolved feedback and what each input does"),
          html_table(pd.DataFrame(targets), caption="The issue's targets: a push that fells >= 90 % of the open loop; +50 % mass"),
          html_table(pd.DataFrame(summary), caption=f"Robustness, open vs closed loop ({rb['trials']} trials per cell; a cell "
