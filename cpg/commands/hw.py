@@ -84,6 +84,9 @@ def _virtual_options(p) -> None:
     add_renamed_argument(p, "--config", "--physics-config", dest="physics_config", default=None, metavar="FILE",
                          help="physics plant: config file whose physics section (model, tables, supply) builds the plant, "
                               "as the pipeline's physics runs (default config/config.yaml)")
+    p.add_argument("--miscale", metavar="JOINT:COMMANDED:REACHED", default=None,
+                   help="physics plant: the servo of JOINT reaches REACHED deg when commanded COMMANDED (flexion scaled "
+                        "about straight; Figure 45's knee: right_knee:120:140; cpg.hardware.faults.MiscaledJoint)")
 
 
 def _port_options(p) -> None:
@@ -133,6 +136,8 @@ def add_arguments(parser) -> None:
     m.add_argument("sim", help="plan or simulation recording (.mcap with joint angles)")
     m.add_argument("hw", help="hardware run directory (or its run.mcap)")
     m.add_argument("--out", metavar="DIR", help="output directory for compare.json and fig_compare.png (else printed only)")
+    m.add_argument("--physics", metavar="MCAP", help="a physics-only run of the same controller (`cpg physics`): also compare "
+                   "plan, physics and robot by the standard topics (compare_three.csv/.md, fig_three.png in --out)")
     f = sub.add_parser("finalise", help="write the recordings of a run from its journal (after an abrupt end)")
     f.add_argument("run_dir", help="run directory of `cpg hw run` (holds the journal)")
 
@@ -164,8 +169,22 @@ def _plant(args):
     from .physics import _config
 
     physics, project = _config(args.physics_config)
-    return make_physics_plant(SensorSettings(adc_noise_counts=args.adc_noise, delay_ticks=args.sensor_delay,
-                                             seed=args.plant_seed), physics=physics, project=project)
+    plant = make_physics_plant(SensorSettings(adc_noise_counts=args.adc_noise, delay_ticks=args.sensor_delay,
+                                              seed=args.plant_seed), physics=physics, project=project)
+    if args.miscale:
+        from ..hardware.faults import MiscaledJoint
+
+        joint, commanded, reached = _miscale(args.miscale)
+        plant = MiscaledJoint(plant, joint, commanded, reached)
+    return plant
+
+
+def _miscale(spec: str) -> tuple[str, float, float]:
+    parts = spec.split(":")
+    try:
+        return parts[0], float(parts[1]), float(parts[2])
+    except (IndexError, ValueError):
+        raise UsageError(f"--miscale {spec!r}: expected JOINT:COMMANDED_DEG:REACHED_DEG, e.g. right_knee:120:140") from None
 
 
 @contextlib.contextmanager
@@ -262,7 +281,25 @@ def _compare(args) -> int:
         with Progress.status(f"plotting {out / 'fig_compare.png'}"):
             plot_comparison(args.sim, args.hw, out / "fig_compare.png")
         print(f"wrote {out / 'compare.json'}, {out / 'fig_compare.png'}")
+    if args.physics:
+        _compare_three(args, out)
     return 0
+
+
+def _compare_three(args, out) -> None:
+    from ..hardware.compare import hip_heights, plot_three_way, three_way, three_way_markdown, write_three_way
+    from .physics import _config
+
+    physics, _ = _config(None)
+    robot = Path(args.hw) / "run.mcap" if Path(args.hw).is_dir() else Path(args.hw)
+    with Progress.status(f"comparing {args.sim}, {args.physics} and {robot}"):
+        rows = three_way(args.sim, args.physics, robot, debounce_s=physics["verdict"]["debounce_s"], settle_s=physics["settle_s"],
+                         hip_heights=hip_heights(args.physics, robot), fall_hip_height_m=physics["fall_hip_height_m"])
+    print(three_way_markdown(rows))
+    if out is not None:
+        write_three_way(rows, out / "compare_three.csv", out / "compare_three.md")
+        plot_three_way(args.sim, args.physics, robot, out / "fig_three.png")
+        print(f"wrote {out / 'compare_three.csv'}, {out / 'compare_three.md'}, {out / 'fig_three.png'}")
 
 
 def _virtual(args) -> int:
@@ -301,6 +338,8 @@ def run(args) -> int:
             files = finalise(Path(args.run_dir))
         print("wrote " + ", ".join(files))
         return 0
+    if args.hw_command in ("run", "calibrate", "virtual") and args.miscale and args.plant != "physics":
+        raise UsageError("--miscale mis-scales a servo of the physics plant: it needs --plant physics")
     if args.hw_command in ("run", "calibrate") and args.plant == "physics" and args.port not in ("virtual", "qemu"):
         raise UsageError(f"--plant physics is the virtual robot's body: it needs --port virtual or qemu, not {args.port!r}")
     return {"run": _run, "calibrate": _calibrate, "compare": _compare, "virtual": _virtual}[args.hw_command](args)

@@ -239,3 +239,316 @@ def format_comparison(c: Comparison) -> str:
         planned = f" of the {c.planned} planned" if c.planned is not None else ""
         lines.append(f"INCOMPLETE run: {c.expected} ticks{planned}; it ended: {c.ended}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- plan, physics, robot (issue 23 item 4)
+#
+# The three recordings of one controller are read by the standard topics only (docs/recordings.md): the
+# angles on /joints/commanded and /joints/measured (foxglove.JointStates, rad), the foot switches on
+# /sensors/switches; so a plan, a physics-only run and a robot run (the virtual RedBot or the RedBot) are
+# compared by the same code in the same units. Samples are matched by tick (t / 20 ms), as above.
+
+#: the standard topics each kind of recording must carry
+NEEDS = {"plan": ("/joints/commanded",), "physics": ("/joints/commanded", "/joints/measured", "/sensors/switches"),
+         "robot": ("/joints/commanded", "/joints/measured", "/sensors/switches")}
+FEET = ("left_foot", "right_foot")
+
+
+def _varint(buf: bytes, i: int) -> tuple[int, int]:
+    shift = value = 0
+    while True:
+        b = buf[i]
+        i += 1
+        value |= (b & 0x7F) << shift
+        shift += 7
+        if not b & 0x80:
+            return value, i
+
+
+def _fields(buf: bytes):
+    """(field number, wire type, value) of a protobuf message: varints as int, 64-bit as bytes, length-delimited as bytes."""
+    i = 0
+    while i < len(buf):
+        key, i = _varint(buf, i)
+        number, wire = key >> 3, key & 7
+        if wire == 0:
+            value, i = _varint(buf, i)
+        elif wire == 1:
+            value, i = buf[i:i + 8], i + 8
+        elif wire == 2:
+            n, i = _varint(buf, i)
+            value, i = buf[i:i + n], i + n
+        elif wire == 5:
+            value, i = buf[i:i + 4], i + 4
+        else:
+            raise ValueError(f"protobuf wire type {wire} not expected in foxglove.JointStates")
+        yield number, wire, value
+
+
+def decode_joint_states(data: bytes) -> dict[str, float]:
+    """One foxglove.JointStates message -> {joint name: position (rad)} (JointStates.joints = 2; JointState.name = 1,
+    position = 2, a double); written by foxglove-sdk, which has no decoder, so it is read here by the wire format."""
+    out = {}
+    for number, _, value in _fields(data):
+        if number == 2:
+            name, position = None, float("nan")
+            for n, wire, v in _fields(value):
+                if n == 1:
+                    name = v.decode()
+                elif n == 2 and wire == 1:
+                    position = float(np.frombuffer(v, "<f8")[0])
+            out[name] = position
+    return out
+
+
+@dataclass
+class Body:
+    """A recording read by its standard topics: angles in deg (RedBot conventions), time in s since the start."""
+
+    path: str
+    metadata: dict
+    joints: dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]  # role -> (t, {joint: deg})
+    switches: tuple[np.ndarray, dict[str, np.ndarray]] | None  # (t, {switch: 0/1})
+
+
+def read_standard(path: str | Path, needs: tuple[str, ...]) -> Body:
+    """The standard topics of a recording; a one-line UserError names the first topic in `needs` it lacks."""
+    from mcap.reader import make_reader
+
+    from cpg.record import read_mcap
+
+    rec = read_mcap(path)  # the metadata, the sensors, and the readable-file check
+    found: dict[str, list] = {}
+    with open(path, "rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages(topics=["/joints/commanded", "/joints/measured"]):
+            found.setdefault(channel.topic, []).append((message.log_time, decode_joint_states(message.data)))
+    for topic in needs:
+        if topic not in found and topic not in rec.sensors:
+            raise UserError(f"{path}: no {topic} recorded (a {rec.source} recording; the standard topics are in docs/recordings.md)")
+    joints = {}
+    for topic, rows in found.items():
+        t = (np.array([ns for ns, _ in rows], dtype=np.int64) - rec.start_ns) / 1e9
+        joints[topic.rsplit("/", 1)[1]] = (t, {j: np.degrees([r[j] for _, r in rows]) for j in p.JOINTS})
+    s = rec.sensors.get("/sensors/switches")
+    return Body(str(path), rec.metadata, joints, None if s is None else (s.t, s.values))
+
+
+def _controller_sha(meta: dict) -> str | None:
+    for key in ("plan_sha256", "controller_sha256"):
+        if meta.get(key, "none") not in ("none", "", None):
+            return meta[key]
+    return None
+
+
+def same_controller(*bodies: Body) -> None:
+    """Refuse recordings of different controllers: the sha256 of the controller in their metadata differ (where recorded)."""
+    known = [(b.path, _controller_sha(b.metadata)) for b in bodies if _controller_sha(b.metadata)]
+    for path, sha in known[1:]:
+        if sha != known[0][1]:
+            raise UserError(f"{known[0][0]} and {path}: recordings of different controllers (sha256 {known[0][1][:12]} vs "
+                            f"{sha[:12]}); compare three runs of one controller file")
+
+
+def _grid(t: np.ndarray, values: dict[str, np.ndarray], n: int) -> np.ndarray:
+    """(n, joints) on the tick grid, NaN where no sample."""
+    g = np.full((n, len(p.JOINTS)), np.nan)
+    k = _by_tick(t)
+    ok = (k >= 0) & (k < n)
+    for i, j in enumerate(p.JOINTS):
+        g[k[ok], i] = np.asarray(values[j])[ok]
+    return g
+
+
+def _rms(d: np.ndarray) -> float:
+    ok = np.isfinite(d)
+    return float(np.sqrt(np.mean(d[ok] ** 2))) if ok.any() else float("nan")
+
+
+def touchdowns(t: np.ndarray, closed: np.ndarray, debounce_s: float, settle_s: float) -> int:
+    """Touch-downs of one foot switch after `settle_s`: openings shorter than `debounce_s` are chatter, not steps."""
+    from cpg.physics.metrics import debounced
+
+    c = debounced(np.asarray(closed, bool)[:, None], TICK_S, debounce_s)[:, 0]
+    on = np.flatnonzero(c[1:] & ~c[:-1]) + 1
+    return int(np.count_nonzero(np.asarray(t)[on] >= settle_s))
+
+
+def period_s(t: np.ndarray, hip: np.ndarray) -> float:
+    """The gait's period: the mean spacing of the left hip's upward crossings of its mean."""
+    x = np.asarray(hip, float) - np.nanmean(hip)
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    if len(up) < 2:
+        raise UserError("three-way comparison: the plan's left hip crosses its mean fewer than twice (no gait period)")
+    return float(np.mean(np.diff(np.asarray(t)[up])))
+
+
+def three_way(plan: str | Path, physics: str | Path, robot: str | Path, *, debounce_s: float = 0.03, settle_s: float = 1.0,
+              hip_heights: dict[str, np.ndarray] | None = None, fall_hip_height_m: float = 0.1) -> list[dict]:
+    """Plan, physics-only run and robot run of one controller, as rows (quantity, item, plan, physics, robot).
+
+    Tracking: RMS of measured - commanded of each body; body vs body: RMS of the robot's measured angle
+    minus the physics run's; timing: the lag of each body's commands behind the plan's over the first and
+    the last third of the common run (the drift is their difference); steps: foot-switch touch-downs per
+    period after `settle_s`; falls: the lowest hip height (`hip_heights`: source -> heights over the run,
+    the plant's record) below `fall_hip_height_m` (config physics.fall_hip_height_m)."""
+    bodies = {"plan": read_standard(plan, NEEDS["plan"]), "physics": read_standard(physics, NEEDS["physics"]),
+              "robot": read_standard(robot, NEEDS["robot"])}
+    same_controller(*bodies.values())
+    n = int(min(_by_tick(b.joints["commanded"][0]).max() for b in bodies.values())) + 1
+    if n < 9:
+        raise UserError(f"{robot}: fewer than 9 common ticks with the plan and the physics run")
+    cmd = {k: _grid(*b.joints["commanded"], n) for k, b in bodies.items()}
+    meas = {k: _grid(*b.joints["measured"], n) for k, b in bodies.items() if "measured" in b.joints}
+    rows = []
+
+    def row(quantity, item, unit, **values):
+        rows.append({"quantity": quantity, "item": item, "unit": unit,
+                     **{k: values.get(k, "") for k in ("plan", "physics", "robot", "robot_vs_physics")}})
+
+    for i, j in enumerate(p.JOINTS):
+        row("tracking rms (measured - commanded)", j, "deg", physics=_rms(meas["physics"][:, i] - cmd["physics"][:, i]),
+            robot=_rms(meas["robot"][:, i] - cmd["robot"][:, i]), robot_vs_physics=_rms(meas["robot"][:, i] - meas["physics"][:, i]))
+    for i, j in enumerate(p.JOINTS):
+        row("servo lag (measured behind commanded)", j, "ms",
+            **{k: lag_ticks(cmd[k][:, i], meas[k][:, i]) * TICK_S * 1e3 for k in ("physics", "robot")})
+    third = n // 3
+    for part, sl in (("start", slice(0, third)), ("end", slice(n - third, n))):
+        for i, j in enumerate(p.JOINTS):
+            row(f"commands' lag behind the plan ({part} third)", j, "ms",
+                **{k: lag_ticks(cmd["plan"][sl, i], cmd[k][sl, i]) * TICK_S * 1e3 for k in ("physics", "robot")})
+    for i, j in enumerate(p.JOINTS):
+        row("commands - plan rms", j, "deg", **{k: _rms(cmd[k][:, i] - cmd["plan"][:, i]) for k in ("physics", "robot")})
+    t_plan, v_plan = bodies["plan"].joints["commanded"]
+    period = period_s(t_plan, v_plan["left_hip"])
+    for foot in FEET:
+        steps = {}
+        for k in ("physics", "robot"):
+            t, s = bodies[k].switches
+            inside = t < n * TICK_S
+            steps[k] = touchdowns(t[inside], s[foot][inside] > 0, debounce_s, settle_s) / ((n * TICK_S - settle_s) / period)
+        row("touch-downs per period", foot, "1", plan=1.0, **steps)
+    heights = hip_heights or {}
+    lows = {k: float(np.min(h)) for k, h in heights.items() if len(h)}
+    row("lowest hip height", "hips", "m", **lows)
+    row("fell (hips below the fall height)", "hips", "", **{k: "yes" if v < fall_hip_height_m else "no" for k, v in lows.items()})
+    row("gait period (plan's left hip)", "", "s", plan=period)
+    row("common run", "", "ticks", plan=n, physics=n, robot=n)
+    return rows
+
+
+def three_way_markdown(rows: list[dict]) -> str:
+    def cell(v):
+        return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+    head = ["quantity", "item", "unit", "plan", "physics", "robot", "robot_vs_physics"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(cell(r[h]) for h in head) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_three_way(rows: list[dict], csv_path: str | Path, md_path: str | Path) -> None:
+    import csv
+
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()} for r in rows)
+    Path(md_path).write_text(three_way_markdown(rows))
+
+
+def plot_three_way(plan, physics, robot, png: str | Path, start_s: float = 2.0) -> dict[str, float]:
+    """One period overlaid: the plan's commands, the physics run's and the robot's measured angles (cpg.plots.one_period)."""
+    from cpg.plots.one_period import plot_one_period
+
+    runs = {"plan": read_standard(plan, NEEDS["plan"]).joints["commanded"],
+            "physics": read_standard(physics, NEEDS["physics"]).joints["measured"],
+            "robot": read_standard(robot, NEEDS["robot"]).joints["measured"]}
+    return plot_one_period(runs, png, start_s=start_s, title="one period: plan (commands), physics and robot (measured)")
+
+
+def hip_heights(physics: str | Path, robot: str | Path) -> dict[str, np.ndarray]:
+    """The plants' record of the hip height (m): the physics run's /physics/body, the virtual RedBot's plant.csv
+    beside its run.mcap (a real RedBot has neither: its falls are not measured here)."""
+    from cpg.record import read_mcap
+
+    out = {}
+    body = read_mcap(physics).scalars.get("/physics/body")
+    if body is not None and "hip_height_m" in body.values:
+        out["physics"] = body.values["hip_height_m"]
+    plant = Path(robot).parent / "plant.csv" if Path(robot).suffix == ".mcap" else Path(robot) / "plant.csv"
+    if plant.exists():
+        table = np.genfromtxt(plant, delimiter=",", names=True)
+        out["robot"] = np.atleast_1d(table["hip_height_m"])
+    return out
+
+
+def knee_fault_link_effect(faulty: str | Path, correct: str | Path, *, clearance_m: float = 0.005, debounce_s: float = 0.03,
+                           settle_s: float = 0.5, after_s: float = 0.1, swing_leg: str = "right", geo=None) -> dict[str, float]:
+    """Figure 45 through the link: a run with a mis-scaled knee against the correct run of the same controller,
+    both robot recordings on one tick axis (ticks since START), read by the standard topics.
+
+    The definitions of `cpg.physics.validation.knee_fault_effect`, at the link's 20 ms instead of the physics'
+    1 ms: a scuff is a touch-down of the swing leg's foot switch (/sensors/switches, openings shorter than
+    `debounce_s` filled in) while the correct run's commands hold that foot `clearance_m` above the other
+    (`cpg.physics.metrics.commanded_swing`); the other hip's bump is the rise of its measured angle (faulty -
+    correct) within `after_s` after each scuff, averaged over the scuffs, against the same statistic half a
+    period later (the control)."""
+    from cpg.physics.metrics import commanded_swing, debounced
+    from cpg.physics.simulate import Commands
+    from cpg.robot import Geometry
+
+    runs = {k: read_standard(v, NEEDS["robot"]) for k, v in (("faulty", faulty), ("correct", correct))}
+    same_controller(*runs.values())
+    n = int(min(_by_tick(b.joints["measured"][0]).max() for b in runs.values())) + 1
+    cmd = _grid(*runs["correct"].joints["commanded"], n)
+    if np.isnan(cmd).any():  # a tick the link lost: hold the command before it
+        cmd = np.array([np.interp(np.arange(n), np.flatnonzero(~np.isnan(c)), c[~np.isnan(c)]) for c in cmd.T]).T
+    leg = ("left", "right").index(swing_leg)
+    swing = commanded_swing(Commands(cmd, TICK_S), geo or Geometry(), clearance_m)[:, leg]
+    start = int(round(settle_s / TICK_S))
+
+    def closed(body):
+        t, s = body.switches
+        out = np.zeros(n, bool)
+        k = _by_tick(t)
+        ok = (k >= 0) & (k < n)
+        out[k[ok]] = s[f"{swing_leg}_foot"][ok] > 0
+        return debounced(out[:, None], TICK_S, debounce_s)[:, 0]
+
+    def dragged(body):  # share of the commanded swing (after settle_s) with the swing foot's switch closed
+        in_swing = swing.copy()
+        in_swing[:start] = False
+        return float(np.mean(closed(body)[in_swing])) if in_swing.any() else float("nan")
+
+    def onsets(body):
+        c = closed(body)
+        on = np.zeros(n, bool)
+        on[1:] = c[1:] & ~c[:-1]
+        on[:start] = False
+        return np.flatnonzero(on & swing)
+
+    def skims(body):  # the swing foot on the floor while commanded in swing: a late lift-off or a touch-down
+        c = closed(body) & swing
+        on = np.zeros(n, bool)
+        on[1:] = c[1:] & ~c[:-1]
+        on[:start] = False
+        return np.flatnonzero(on)
+
+    events = skims(runs["faulty"])
+    other = p.JOINTS.index(f"{'left' if leg else 'right'}_hip")
+    deviation = _grid(*runs["faulty"].joints["measured"], n)[:, other] - _grid(*runs["correct"].joints["measured"], n)[:, other]
+    t_plan, v_plan = runs["correct"].joints["commanded"]
+    half = int(round(0.5 * period_s(t_plan, v_plan["left_hip"]) / TICK_S))
+    width = max(1, int(round(after_s / TICK_S)))
+
+    def rise(at):
+        at = at[at + width < n]
+        vals = [np.nanmax(deviation[e:e + width + 1]) - deviation[e] for e in at if np.isfinite(deviation[e])]
+        return float(np.mean(vals)) if vals else 0.0
+
+    seconds = max((n - start) * TICK_S, 1e-9)
+    return {"scuffs_per_s_faulty": len(onsets(runs["faulty"])) / seconds, "scuffs_per_s_correct": len(onsets(runs["correct"])) / seconds,
+            "skims_per_s_faulty": len(events) / seconds, "skims_per_s_correct": len(skims(runs["correct"])) / seconds,
+            "other_hip_bump_deg": rise(events), "other_hip_bump_control_deg": rise(events + half),
+            "swing_contact_share_faulty": dragged(runs["faulty"]), "swing_contact_share_correct": dragged(runs["correct"]),
+            "seconds": seconds}

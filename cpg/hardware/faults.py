@@ -257,3 +257,32 @@ class FaultMonitor:
                     found = found or ("stuck_switch", f"{name} switch {state} for {self.since_change[b] * self.tick_s:.1f} s "
                                                       f"while the other foot stepped {len(other)} times")
         return found
+
+
+class MiscaledJoint:
+    """A `PhysicsPlant` whose servo on `joint` has the wrong angle-to-pulse transfer function the thesis found on the
+    RedBot (Figure 45: a knee commanded to 120 deg reached 140): the pulse the firmware sets commands angle a, the
+    servo goes to 180 - (180 - a) (180 - reached) / (180 - commanded), as `cpg.physics.validation.miscaled` maps it
+    in physics only. Applied to the pulse (10 us per degree, rounded to the microsecond the servo resolves); the
+    firmware, the link and the plant's log (the pulses the firmware set) are untouched."""
+
+    def __init__(self, plant, joint: str, commanded_deg: float, reached_deg: float) -> None:
+        from cpg.errors import UserError
+
+        if joint not in p.JOINTS:
+            raise UserError(f"mis-scaled joint {joint!r}: joints are {', '.join(p.JOINTS)}")
+        if not (commanded_deg < 180.0 and reached_deg <= 180.0):
+            raise UserError(f"mis-scaled {joint}: the commanded angle must be below 180 deg and the reached one at most 180, "
+                            f"got {commanded_deg:g} -> {reached_deg:g}")
+        self.plant, self.j = plant, p.JOINTS.index(joint)
+        self.scale = (180.0 - reached_deg) / (180.0 - commanded_deg)
+
+    def set_pulse(self, joint: int, pulse_us: int) -> None:
+        if joint == self.j:
+            a = p.pulse_to_deg(pulse_us, joint)
+            reached = 180.0 - (180.0 - a) * self.scale
+            pulse_us = p.PULSE_CENTRE_US + round((reached - p.NEUTRAL_DEG[joint]) * p.PULSE_US_PER_DEG)
+        self.plant.set_pulse(joint, pulse_us)
+
+    def __getattr__(self, name):  # advance_tick, adc, switches, joint_deg, foot_normal_n, sim, d, ...
+        return getattr(self.plant, name)
