@@ -19,6 +19,7 @@ HW_ROBOT_OPTIONS = (
 # The robot hangs on this machine's serial port (or is emulated here): its rules never go to a cluster.
 localrules:
     hardware_calibrate,
+    hardware_plant_run,
     hardware_run,
     hardware_retune,
     hardware_faults,
@@ -176,6 +177,99 @@ rule hardware_faults:
         "../scripts/hardware_faults.py"
 
 
+# Plan vs physics vs robot (issue 23 item 4): Figure 45's controller (physics.validation.dspic.controller, the network
+# the thesis ran on the dsPIC) on the virtual RedBot's physics plant, with the right knee mis-scaled as
+# physics.validation.knee_fault maps it and without, and the same controller in the contact model alone.
+HW3_DIR = f"{HW_DIR}/three"
+HW3_CONTROLLER = config["physics"]["validation"]["dspic"]["controller"]
+HW3_NETWORKS = str(rules.canonical_networks.output.directory)
+# a file inside a directory output is matched by no rule: depend on the directory (as hardware_retune)
+HW3_INPUT = HW3_NETWORKS if HW3_CONTROLLER.startswith(HW3_NETWORKS + "/") else HW3_CONTROLLER
+HW3_KNEE = config["physics"]["validation"]["knee_fault"]
+HW3_VARIANTS = {"correct": "", "knee_fault": f"--miscale {HW3_KNEE['joint']}:{HW3_KNEE['commanded_deg']}:{HW3_KNEE['reached_deg']}"}
+
+
+rule hardware_plant_run:
+    """Figure 45's controller on the virtual RedBot's physics plant: correct, or with the mis-scaled knee."""
+    input:
+        controller=HW3_INPUT,
+    output:
+        run_mcap=f"{HW3_DIR}/{{variant}}/run.mcap",
+        plan_mcap=f"{HW3_DIR}/{{variant}}/plan.mcap",
+        samples=f"{HW3_DIR}/{{variant}}/samples.csv",
+    log:
+        "logs/hardware_plant_run/{variant}.log",
+    wildcard_constraints:
+        variant="correct|knee_fault",
+    conda:
+        "../envs/cpg.yaml"
+    threads: workflow.cores  # one virtual robot at a time, in real time
+    resources:
+        mem_mb=2000,
+        runtime=30,  # minutes
+    params:
+        settings=settings("hardware", "physics"),  # rerun when these config sections change
+        python=sys.executable,
+        robot=f"{HW_ROBOT_OPTIONS} --plant physics",
+        fault=lambda wc: HW3_VARIANTS[wc.variant],
+        controller=HW3_CONTROLLER,
+        duration=HWC["duration_s"],
+        out_dir=lambda wc, output: os.path.dirname(output.samples),
+    shell:
+        "{params.python} -m cpg hw run {params.robot} {params.fault} --mode cpg {params.controller} "
+        "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+
+
+rule hardware_physics_only:
+    """Figure 45's controller in the contact model alone (`cpg physics`), for the three-way comparison."""
+    input:
+        controller=HW3_INPUT,
+    output:
+        mcap=f"{HW3_DIR}/physics/physics.mcap",
+    log:
+        "logs/hardware_physics_only/physics.log",
+    conda:
+        "../envs/cpg.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("physics"),  # rerun when these config sections change
+        python=sys.executable,
+        controller=HW3_CONTROLLER,
+        duration=HWC["duration_s"],
+        out_dir=lambda wc, output: os.path.dirname(output.mcap),
+    shell:
+        "{params.python} -m cpg physics {params.controller} --duration {params.duration} --no-video " "--out {params.out_dir} > {log} 2>&1"
+
+
+rule hardware_compare_three:
+    """Plan, physics and robot of one controller by the standard topics; Figure 45's knee fault through the link."""
+    input:
+        plan=f"{HW3_DIR}/correct/plan.mcap",
+        physics=f"{HW3_DIR}/physics/physics.mcap",
+        robot=f"{HW3_DIR}/correct/run.mcap",
+        faulty=f"{HW3_DIR}/knee_fault/run.mcap",
+    output:
+        csv=f"{HW_DIR}/compare_three.csv",
+        md=f"{HW_DIR}/compare_three.md",
+        figure=f"{HW_DIR}/fig_three.png",
+        knee_fault=f"{HW_DIR}/knee_fault_link.json",
+    log:
+        "logs/hardware_compare_three/compare_three.log",
+    conda:
+        "../envs/cpg.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,  # minutes
+    params:
+        settings=settings("hardware", "physics"),  # rerun when these config sections change
+    script:
+        "../scripts/hardware_compare_three.py"
+
+
 HW_PHYSICS_RECORDING = (
     ["results/physics/recordings/human_combined_locked.mcap"] if config["physics"]["human"] and "locked" in config["physics"]["readings"] else []
 )
@@ -214,5 +308,11 @@ rule hardware_compare:
         "../scripts/hardware_section.py"
 
 
-STAGE_TARGETS += [f"{HW_DIR}/summary.json", f"{HW_DIR}/retune/run.mcap", f"{HW_DIR}/faults/faults.csv", f"{HW_DIR}/closed_loop/run.mcap"]
+STAGE_TARGETS += [
+    f"{HW_DIR}/compare_three.csv",
+    f"{HW_DIR}/summary.json",
+    f"{HW_DIR}/retune/run.mcap",
+    f"{HW_DIR}/faults/faults.csv",
+    f"{HW_DIR}/closed_loop/run.mcap",
+]
 REPORT_SECTIONS.append(f"{HW_DIR}/section.html")
