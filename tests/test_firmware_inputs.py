@@ -177,3 +177,61 @@ def test_an_input_current_beyond_the_v_format_saturates_and_is_counted(human):
     assert inst.saturations() == 0  # heard one tick late
     inst.tick({"drive": 30000.0})
     assert inst.saturations() > 0
+
+
+# --- the range run fed a sensor trace (issue 22 item 1, issue 23 item 2) ---------------------------------------------
+
+REFLEX = HUMAN.with_name("human_closed_loop_controller.yaml")
+#: v resolution of the trade (docs/firmware.md, "Range run with inputs"): a foot pulse bursts CPG2, whose weight of
+#: -2.3e7 drives left_hip_CPG8's v to -3e5 in physics; at headroom 4 that leaves 10 fraction bits, a v step of
+#: 1/400 of vthresh - c (the open-loop default asks 1/1000, 12 bits)
+TRADE = dict(min_v_resolution=2.5e-3)
+
+
+@pytest.fixture(scope="module")
+def physics_trace():
+    """60 s of the reflex controller walking in the contact model (pitch locked, no sensor noise):
+    the samples its network was given, as `inst.tick` takes them."""
+    from cpg.physics import Simulator
+    from cpg.physics.closed_loop import run_closed_loop
+    from cpg.robot import load_geometry, load_servos
+
+    sim = Simulator(load_geometry(ROOT / "data" / "thesis" / "redbot_geometry.csv"),
+                    load_servos(ROOT / "data" / "thesis" / "table01_servos.csv"))
+    run = run_closed_loop(sim, load_controller(REFLEX), duration_s=MINUTE_TICKS * 0.02)
+    assert run.ticks == MINUTE_TICKS and run.trajectory.fell_at_s is None
+    return [{n: float(v) for n, v in zip(run.input_names, row) if np.isfinite(v)} or None for row in run.sensor_levels]
+
+
+def fixed_build(ctl, out, **kw):
+    from cpg.firmware.fixed import FixedSettings
+
+    e = export(ctl, "fixed", out, tolerance_deg=None, measure=False, fixed_settings=FixedSettings(**TRADE), **kw)
+    build.make(out, "host-lib")
+    return e, CInstance(ctl, "fixed", library=Path(out) / "build" / "host" / "libcpg.so")
+
+
+def test_fixed_point_sized_on_a_physics_trace_stays_within_1_deg_of_float64_over_60_s(physics_trace, tmp_path):
+    ctl = load_controller(REFLEX)
+    exact, _ = commands_and_spikes(make_instance(ctl, "numba"), physics_trace)
+    e, inst = fixed_build(ctl, tmp_path / "trace", sensor_trace=physics_trace)
+    fixed, _ = commands_and_spikes(inst, physics_trace)
+    assert np.abs(fixed - exact).max() <= 1.0
+    assert inst.saturations() == 0
+    rec = e.manifest["range_inputs"]
+    assert rec["trace_ticks"] == MINUTE_TICKS and "sensor trace" in rec["method"]
+    # sized on the open-loop range run alone (as before), the same trace saturates the same formats' core
+    e0, open_sized = fixed_build(ctl, tmp_path / "open")
+    commands_and_spikes(open_sized, physics_trace)
+    assert open_sized.saturations() > 0
+    assert e0.manifest["range_inputs"]["method"].startswith("open-loop range run only")
+    assert min(e.manifest["scales"]["v_frac"]) < min(e0.manifest["scales"]["v_frac"])  # the trace's v is wider
+
+
+def test_an_open_loop_export_ignores_a_sensor_trace(human, physics_trace, tmp_path):
+    """No inputs: nothing to feed, so the export (manifest and C files) is the one without a trace."""
+    a = export(human, "fixed", tmp_path / "a", range_duration_s=10.0, measure=False)
+    export(human, "fixed", tmp_path / "b", range_duration_s=10.0, measure=False, sensor_trace=physics_trace)
+    assert "range_inputs" not in a.manifest
+    for name in ("manifest.json", "generated/cpg_params.h", "generated/cpg_params.c"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name

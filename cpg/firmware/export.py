@@ -32,7 +32,7 @@ import numpy as np
 from cpg.errors import UserError
 from cpg.firmware import fixed as fx
 from cpg.firmware.emit import Emitter, fixed_constants, float_constants, input_constants, reset_steps
-from cpg.firmware.ranges import measure_ranges, term_arrays
+from cpg.firmware.ranges import combined, measure_ranges, term_arrays, trace_currents
 from cpg.robot.servos import PULSE_CENTRE_US, PULSE_MAX_US, PULSE_MIN_US, PULSE_US_PER_DEG, nominal_pulse_us
 from cpg.sim.backends import make_instance
 
@@ -324,26 +324,49 @@ def generate(controller, fmt: str, *, calibration: ServoCalibration | None = Non
     return header, source
 
 
+def _with_inputs(controller, ranges, trace):
+    """(ranges, manifest record, per-neuron largest |external current|) of a controller with sensor inputs:
+    the open-loop range run combined with a range run fed `trace` (samples as ``inst.tick`` takes them,
+    e.g. a physics closed-loop run's sensor levels). Open loop: (ranges, None, None)."""
+    if controller.inputs is None or not controller.inputs.sensors:
+        return ranges, None, None
+    if trace is None:
+        return ranges, {"method": "open-loop range run only (no sensor trace given): inputs beyond it saturate, counted"}, None
+    if len(trace) < 1:
+        raise UserError("firmware export: the sensor trace for the range run has no samples")
+    currents = trace_currents(controller, trace)
+    fed = measure_ranges(controller, len(trace) * controller.servo_tick_s, currents)
+    digest = hashlib.sha256(np.ascontiguousarray(currents).tobytes()).hexdigest()
+    record = {"method": "open-loop range run and a range run fed a sensor trace", "trace_ticks": len(trace),
+              "trace_currents_sha256": digest, "current_min": currents.min(axis=0).tolist(),
+              "current_max": currents.max(axis=0).tolist(), "trace_ranges": fed.to_dict()}
+    return combined(ranges, fed), record, np.abs(currents).max(axis=0)
+
+
 def export(controller, fmt: str, out_dir: str | Path, *, source: str | Path | None = None,
            range_duration_s: float = 60.0, fixed_settings: fx.FixedSettings | None = None,
            calibration: ServoCalibration | None = None, servo_channels: Mapping[str, int] | None = None,
-           tolerance_deg: float | None = DEFAULT_TOLERANCE_DEG, measure: bool = True) -> Export:
+           tolerance_deg: float | None = DEFAULT_TOLERANCE_DEG, measure: bool = True,
+           sensor_trace: Sequence[Mapping[str, Any] | None] | None = None) -> Export:
     """Write the generated header, sources, Makefile and manifest for `controller` into `out_dir`.
 
     Checks first (`check_exportable`), then the range run; a fixed-point export needs a range run
     that covers a period of every joint. With `measure`, the generated code is built for the host
     and run against float64 over the range run's ticks (manifest ``float64_agreement``); a worst
     angle error above `tolerance_deg` is refused (None: recorded, not refused). Nothing is written
-    to `out_dir` before every check passed."""
+    to `out_dir` before every check passed. A controller with sensor inputs has its ranges measured
+    fed `sensor_trace` too (`_with_inputs`; the manifest's ``range_inputs`` says on what)."""
     settings = fixed_settings or fx.FixedSettings()
     check_exportable(controller, fmt)
     check_range_run(controller, fmt, range_duration_s, measure)
     ranges = measure_ranges(controller, range_duration_s)
+    ranges, range_inputs, i_ext_max = _with_inputs(controller, ranges, sensor_trace)
     n_ticks = int(range_duration_s / controller.servo_tick_s + 1e-9)
     reference = _float64_commands(controller, n_ticks) if (measure or fmt == "fixed") else None
     if fmt == "fixed":
         check_range_run_covers_a_period(controller, reference, range_duration_s)
-    scales = fx.choose_scales(controller, ranges, settings) if fmt == "fixed" else None
+    extra = () if i_ext_max is None else (i_ext_max,)  # an open-loop controller's call is the one it always was
+    scales = fx.choose_scales(controller, ranges, settings, *extra) if fmt == "fixed" else None
     header, csrc = generate(controller, fmt, calibration=calibration, servo_channels=servo_channels, scales=scales)
     measured = measure_against_float64(controller, fmt, header, csrc, reference) if measure else None
     if measured is not None and tolerance_deg is not None and not measured.max_angle_error_deg <= tolerance_deg:
@@ -364,6 +387,7 @@ def export(controller, fmt: str, out_dir: str | Path, *, source: str | Path | No
         "startup": controller.startup,
         "range_run_s": range_duration_s,
         "measured_ranges": ranges.to_dict(),
+        **({"range_inputs": range_inputs} if range_inputs is not None else {}),
         "scales": scales.to_dict() if scales else None,
         "headroom": settings.headroom if scales else None,
     }

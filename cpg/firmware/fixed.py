@@ -181,8 +181,11 @@ class Scales:
                 "neurons": self.neuron_bound, "joints": self.joint_bound}
 
 
-def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales:
-    """Per-neuron and per-joint formats, or a one-line UserError for what cannot fit."""
+def choose_scales(controller, ranges: Ranges, settings: FixedSettings, i_ext_max: np.ndarray | None = None) -> Scales:
+    """Per-neuron and per-joint formats, or a one-line UserError for what cannot fit.
+
+    `i_ext_max`: per neuron the largest |external current| its sensor inputs can give (None: open loop);
+    h times it joins the bound of the input term h*(a + I)."""
     net = controller.network
     if net.integrator != "split":
         raise UserError(f"controller {controller.name!r}: fixed point implements the split integrator only; "
@@ -199,6 +202,8 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings) -> Scales
             raise UserError(f"fixed point: neuron {name}: tau = {tau:.6g} s makes g's decay per step "
                             f"({g_decay(h, tau):.3g}) leave [0, 0.5) (Q{FD})")
         worst_input = abs(h * a) + float(np.abs(h * w[:, i]).sum())
+        if i_ext_max is not None:
+            worst_input += h * float(i_ext_max[i])
         candidates = {
             "v": float(ranges.v[i]), "h*(a+I)": float(ranges.h_input[i]), "h*g*d": float(ranges.gd[i]),
             "z*v": float(ranges.zv[i]), "e": float(ranges.e[i]), "vthresh": abs(vth), "c": abs(c), "d": abs(d),

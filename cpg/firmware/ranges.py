@@ -13,6 +13,7 @@ Scales are then chosen from these with headroom (`cpg.firmware.fixed`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
 
 import numba as nb
 import numpy as np
@@ -44,7 +45,7 @@ class Ranges:
 
 @nb.njit(cache=True, error_model="numpy")
 def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_neuron, term_gain,
-             fc1, fc2, A, B, x0, y0, lt0, ts0):  # pragma: no cover - compiled
+             fc1, fc2, A, B, x0, y0, lt0, ts0, i_ext, steps_per_tick):  # pragma: no cover - compiled
     n = params.shape[0]
     J = term_first.shape[0] - 1
     v, g, tf = v0.copy(), g0.copy(), tf0.copy()
@@ -65,7 +66,8 @@ def _measure(params, w, jacobi, h, n_steps, v0, g0, tf0, out0, term_first, term_
             for j in range(n):
                 if w[j, i] != 0.0 and (prev[j] if jacobi else out[j]):
                     inp += w[j, i]
-            current = input_current(inp, 0.0)  # no external current in the range run (open loop)
+            # the external current of the update's tick (0.0 in the open-loop run: inp + 0.0 == inp)
+            current = input_current(inp, i_ext[k // steps_per_tick, i])
             vv, gg = v[i], g[i]
             hin = h * (a + current)
             gd = h * gg * d
@@ -110,11 +112,20 @@ def term_arrays(controller) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array(first, dtype=np.int64), np.array(neuron, dtype=np.int64), np.array(gain, dtype=np.float64)
 
 
-def measure_ranges(controller, duration_s: float) -> Ranges:
-    """Run `controller` from its start-up state for `duration_s` and record the extremes."""
+def measure_ranges(controller, duration_s: float, i_ext: np.ndarray | None = None) -> Ranges:
+    """Run `controller` from its start-up state for `duration_s` and record the extremes.
+
+    `i_ext`: (ticks, neurons) external current of each servo tick (its last row repeats past its
+    end); None: no external current (the open-loop run)."""
     net = controller.network
     st = controller.initial_state()
     n_steps = int(round(duration_s / net.h))
+    S = controller.steps_per_tick
+    ticks = -(-n_steps // S) + 1
+    if i_ext is None:
+        i_ext = np.zeros((ticks, net.n))
+    elif i_ext.shape[0] < ticks:
+        i_ext = np.concatenate([i_ext, np.repeat(i_ext[-1:], ticks - i_ext.shape[0], axis=0)])
     first, neuron, gain = term_arrays(controller)
     flt = [j.filter for j in controller.joints]
     res = _measure(
@@ -124,6 +135,30 @@ def measure_ranges(controller, duration_s: float) -> Ranges:
         np.array([f.fc1 for f in flt]), np.array([f.fc2 for f in flt]), np.array([f.A for f in flt]),
         np.array([f.B for f in flt]), st.x.astype(np.float64), st.y.astype(np.float64),
         st.lasttime.astype(np.float64), st.tspike.astype(np.float64),
+        np.ascontiguousarray(i_ext, dtype=np.float64), S,
     )
     rv, rin, rgd, rzv, re, rz, rG, rs, rx, ry, rlt, count = res
     return Ranges(n_steps, rv, rin, rgd, rzv, re, rz, rG, rs, rx, ry, np.ceil(rlt).astype(np.int64), count)
+
+
+# --- controllers with sensor inputs: the range run fed a sensor trace ----------------------------------------------
+
+def trace_currents(controller, trace: Sequence[Mapping[str, Any] | None]) -> np.ndarray:
+    """(ticks, neurons) external current of each tick when `controller` is ticked with the samples of
+    `trace` (as ``inst.tick(sample)`` takes them, its sensor delay included): the float64 backend's
+    own input term (`cpg.model.inputs.input_currents`), so the range run hears what the core hears."""
+    from cpg.sim.backends import make_instance
+
+    inst = make_instance(controller, backend="numba")
+    out = np.zeros((len(trace), controller.network.n))
+    for k, sample in enumerate(trace):
+        inst.tick(sample)
+        out[k] = inst.i_ext
+    return out
+
+
+def combined(a: Ranges, b: Ranges) -> Ranges:
+    """The extremes of two runs (steps and spike counts: the first's)."""
+    fields = {k: (np.maximum(getattr(a, k), getattr(b, k)) if k not in ("steps", "spikes") else getattr(a, k))
+              for k in a.__dict__}
+    return Ranges(**fields)
