@@ -189,13 +189,15 @@ def test_the_schema_refuses_a_bad_closed_loop_section(tmp_path):
 
 
 def test_phase_shift_and_crossings_on_a_sine():
+    from cpg.physics.closed_loop import phase_shift, upward_crossings
+
     t = np.arange(0, 10, 0.02)
     f = 1.25
-    ref = cl.upward_crossings(t, np.sin(2 * np.pi * f * t))
+    ref = upward_crossings(t, np.sin(2 * np.pi * f * t))
     np.testing.assert_allclose(np.diff(ref), 1 / f, atol=1e-3)
     for shift in (0.1, -0.2, 0.3):  # a signal advanced by `shift` periods after t = 4 s
         x = np.where(t < 4, np.sin(2 * np.pi * f * t), np.sin(2 * np.pi * (f * t + shift)))
-        got = cl.phase_shift(ref, cl.upward_crossings(t, x), 5.0, 1 / f)
+        got = phase_shift(ref, upward_crossings(t, x), 5.0, 1 / f)
         assert got == pytest.approx(shift, abs=0.01)
 
 
@@ -288,6 +290,6 @@ def test_an_open_loop_controllers_phase_response_is_zero_at_every_phase(plant):
     ctl = load_controller(HUMAN)
     cfg = {"phases": 2, "push_n_s": 0.5, "push_duration_s": 0.02, "push_after_s": 0.6, "measure_after_periods": 1,
            "measure_periods": 2}
-    rows = cl.phase_response(plant.simulator(), ctl, 1.5, cfg)
+    rows = cl.phase_response(plant, ctl, 1.5, cfg)
     assert [r["phase"] for r in rows] == [0.0, 0.5] and not any(r["fell"] for r in rows)
     assert all(r["phase_shift_periods"] == 0.0 for r in rows)

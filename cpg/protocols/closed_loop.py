@@ -441,50 +441,20 @@ def fell90_push(cells: Sequence[Mapping[str, Any]], pitch: str, open_name: str, 
 
 # --- phase response and drive ------------------------------------------------------------------------------------
 
-def upward_crossings(t_s: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Times where x - mean(x) crosses zero upwards (linear interpolation between samples)."""
-    y = np.asarray(x, dtype=np.float64) - float(np.mean(x))
-    k = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
-    return t_s[k] + (t_s[k + 1] - t_s[k]) * (-y[k] / (y[k + 1] - y[k]))
-
-
-def phase_shift(reference_s: np.ndarray, perturbed_s: np.ndarray, after_s: float, period_s: float) -> float:
-    """Mean phase shift (periods, + = advanced) of the perturbed crossings after `after_s` against the reference's:
-    each perturbed crossing against the nearest reference crossing, wrapped to [-0.5, 0.5)."""
-    later = perturbed_s[perturbed_s > after_s]
-    if not len(later) or not len(reference_s):
-        return float("nan")
-    nearest = reference_s[np.abs(reference_s[None, :] - later[:, None]).argmin(axis=1)]
-    shift = (nearest - later) / period_s
-    return float(np.mean((shift + 0.5) % 1.0 - 0.5))
-
-
-def phase_response(sim, controller, frequency_hz: float, cfg: Mapping[str, Any], sensors=None, joint: str = "left_hip"):
-    """The phase-response curve: a push of ``cfg['push_n_s']`` at each of ``cfg['phases']`` phases of a period after
-    ``cfg['push_after_s']``; the shift of `joint`'s command zero crossings ``cfg['measure_periods']`` periods on."""
-    from cpg.physics.closed_loop import run_closed_loop
+def phase_response(plant: Plant, controller, frequency_hz: float, cfg: Mapping[str, Any], joint: str = "left_hip"):
+    """The phase-response curve (`cpg.physics.closed_loop.phase_response`, all runs in one batch): a push of
+    ``cfg['push_n_s']`` begun at each of ``cfg['phases']`` phases of a period after ``cfg['push_after_s']``; the shift
+    of `joint`'s command upward crossings ``cfg['measure_after_periods']`` periods after it, over ``cfg['measure_periods']``."""
+    from cpg.physics.closed_loop import phase_response as physics_prc
     from cpg.physics.simulate import Disturbance
 
-    period = 1.0 / frequency_hz
-    duration = cfg["push_after_s"] + (cfg["measure_periods"] + 2) * period
-    kw = {"duration_s": duration, "disturbance": None, "stop_after_fall_s": STOP_AFTER_FALL_S}
-    if sensors is not None:
-        kw["sensors"] = sensors
-    j = JOINTS.index(joint)
-    ref = run_closed_loop(sim, controller, **kw)
-    t_ref = _command_times(ref.commands)
-    ref_cross = upward_crossings(t_ref, ref.commands.angles_deg[:, j])
-    rows = []
-    for k in range(int(cfg["phases"])):
-        phase = k / int(cfg["phases"])
-        at = cfg["push_after_s"] + phase * period
-        dist = Disturbance(push_n_s=float(cfg["push_n_s"]), push_at_s=at, push_duration_s=float(cfg["push_duration_s"]))
-        run = run_closed_loop(sim, controller, **{**kw, "disturbance": dist})
-        fell = run.trajectory.fell_at_s is not None
-        cross = upward_crossings(_command_times(run.commands), run.commands.angles_deg[:, j])
-        shift = float("nan") if fell else phase_shift(ref_cross, cross, at + cfg["measure_after_periods"] * period, period)
-        rows.append({"phase": phase, "push_at_s": at, "fell": fell, "phase_shift_periods": shift})
-    return rows
+    push = Disturbance(push_n_s=float(cfg["push_n_s"]), push_at_s=0.0, push_duration_s=float(cfg["push_duration_s"]))
+    r = physics_prc(plant.simulator(), controller, period_s=1.0 / frequency_hz, push=push, push_after_s=float(cfg["push_after_s"]),
+                    phases=int(cfg["phases"]), measure_after_periods=float(cfg["measure_after_periods"]),
+                    measure_periods=int(cfg["measure_periods"]), sensors=plant.sensor_settings(), joint=joint,
+                    fall_hip_height_m=plant.fall_hip_height_m, fall_pitch_rad=plant.fall_pitch_rad, nthread=plant.nthread)
+    return [{"phase": float(p), "push_at_s": float(a), "fell": bool(f), "phase_shift_periods": float(x)}
+            for p, a, x, f in zip(r.phase, r.push_at_s, r.shift_periods, r.fell)]
 
 
 def _command_times(commands) -> np.ndarray:
@@ -500,6 +470,8 @@ def network_frequency(controller, level: float, ticks: int, joint: str = "left_h
     j = controller.joint_names.index(joint)
     x = np.array([inst.tick({"drive": float(level)}).commands_deg[j] for _ in range(int(ticks))])
     t = controller.servo_tick_s * np.arange(1, len(x) + 1)
+    from cpg.physics.closed_loop import upward_crossings
+
     half = x[len(x) // 2:]
     if np.ptp(half) < MIN_SWING_DEG:
         return float("nan")
@@ -547,6 +519,8 @@ def level_for(mapping: Sequence[Mapping[str, float]], frequency_hz: float) -> tu
 
 def stride_frequencies(commands, joint: str = "left_hip") -> tuple[np.ndarray, np.ndarray]:
     """(time of each stride's end, its frequency) from `joint`'s command upward crossings."""
+    from cpg.physics.closed_loop import upward_crossings
+
     c = upward_crossings(_command_times(commands), commands.angles_deg[:, JOINTS.index(joint)])
     return c[1:], 1.0 / np.diff(c)
 
@@ -564,8 +538,8 @@ def strides_to_settle(ends_s: np.ndarray, freq_hz: np.ndarray, start_s: float, s
     return None
 
 
-def speed_change(sim, controller, mapping: Sequence[Mapping[str, float]], targets_hz: Sequence[float], segment_s: float,
-                 tolerance: float, sensors=None) -> dict[str, Any]:
+def speed_change(plant: Plant, controller, mapping: Sequence[Mapping[str, float]], targets_hz: Sequence[float],
+                 segment_s: float, tolerance: float) -> dict[str, Any]:
     """Item 5: one closed-loop run whose drive steps through the levels that give `targets_hz` (each `segment_s`);
     per segment the level, whether the map reaches the target, where it settles (the mean of its last two strides),
     the strides until two in a row are within `tolerance` of that, the settled frequency against the target; and
@@ -578,10 +552,8 @@ def speed_change(sim, controller, mapping: Sequence[Mapping[str, float]], target
     def drive(t_s: float) -> float:
         return schedule[min(int(t_s // segment_s), len(schedule) - 1)]
 
-    kw = {"duration_s": segment_s * len(targets_hz), "drive": drive, "stop_after_fall_s": STOP_AFTER_FALL_S}
-    if sensors is not None:
-        kw["sensors"] = sensors
-    run = run_closed_loop(sim, controller, **kw)
+    run = run_closed_loop(plant.simulator(), controller, duration_s=segment_s * len(targets_hz), drive=drive,
+                          **_closed_loop_kw(plant))
     ends, freq = stride_frequencies(run.commands)
     segments = []
     for k, (f, (lv, ok)) in enumerate(zip(targets_hz, levels)):
@@ -665,8 +637,7 @@ def drive_input_neurons(cfg: Mapping[str, Any], base: str) -> list[str] | None:
     return list(d["neurons"]) if d else None
 
 
-def same_push_runs(sim, controllers: Mapping[str, Any], frequency_hz: float, cfg: Mapping[str, Any], sensors=None,
-                   seconds: float = 4.0) -> dict[str, Any]:
+def same_push_runs(plant: Plant, controllers: Mapping[str, Any], cfg: Mapping[str, Any], seconds: float) -> dict[str, Any]:
     """The videos' runs: every controller closed loop through the same push (``cfg``: the PRC's impulse, at phase 0
     after ``push_after_s``), `seconds` long; label -> ClosedLoopRun."""
     from cpg.physics.closed_loop import run_closed_loop
@@ -674,22 +645,25 @@ def same_push_runs(sim, controllers: Mapping[str, Any], frequency_hz: float, cfg
 
     dist = Disturbance(push_n_s=float(cfg["push_n_s"]), push_at_s=float(cfg["push_after_s"]),
                        push_duration_s=float(cfg["push_duration_s"]))
-    kw = {"duration_s": float(cfg["push_after_s"]) + seconds, "disturbance": dist, "stop_after_fall_s": STOP_AFTER_FALL_S}
-    if sensors is not None:
-        kw["sensors"] = sensors
-    return {label: run_closed_loop(sim, ctl, **kw) for label, ctl in controllers.items()}
+    return {label: run_closed_loop(plant.simulator(), ctl, duration_s=float(cfg["push_after_s"]) + seconds, disturbance=dist,
+                                   **_closed_loop_kw(plant)) for label, ctl in controllers.items()}
 
 
-def drive_response(sim, controller, levels: Sequence[float] | None, cfg: Mapping[str, Any], sensors=None,
+def _closed_loop_kw(plant: Plant) -> dict[str, Any]:
+    """run_closed_loop's sensors and fall rule from the plant (the config's), and the stop after a fall."""
+    return {"sensors": plant.sensor_settings(), "fall_hip_height_m": plant.fall_hip_height_m,
+            "fall_pitch_rad": plant.fall_pitch_rad, "stop_after_fall_s": STOP_AFTER_FALL_S}
+
+
+def drive_response(plant: Plant, controller, levels: Sequence[float] | None, cfg: Mapping[str, Any],
                    zero_feedback=None) -> dict[str, Any]:
     """Item 5 for a base with drive levels: the drive -> frequency map and the speed-change run (and, given, the same
     run of the zero-feedback controller: the open loop with the drive); without levels an empty result."""
     if not levels:
         return {"map": [], "run": {"stride_end_s": [], "stride_hz": [], "segments": [], "segment_s": 1.0, "fell_at_s": None}}
     mapping = drive_map(controller, levels, cfg["map_ticks"])
-    out = {"map": mapping, "run": speed_change(sim, controller, mapping, cfg["targets_hz"], cfg["segment_s"],
-                                               cfg["tolerance"], sensors)}
+    out = {"map": mapping, "run": speed_change(plant, controller, mapping, cfg["targets_hz"], cfg["segment_s"], cfg["tolerance"])}
     if zero_feedback is not None:
-        out["zero_feedback_run"] = speed_change(sim, zero_feedback, mapping, cfg["targets_hz"], cfg["segment_s"],
-                                                cfg["tolerance"], sensors)
+        out["zero_feedback_run"] = speed_change(plant, zero_feedback, mapping, cfg["targets_hz"], cfg["segment_s"],
+                                                cfg["tolerance"])
     return out

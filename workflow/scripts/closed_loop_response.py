@@ -21,16 +21,15 @@ f = float(smk.params.frequency_hz)
 closed, open_ = load_controller(smk.input.controller), load_controller(smk.params.path)
 plant = replace(plant_from_config(smk.config["physics"], cfg, pitch, smk.input.geometry, smk.input.servos),
                 render_size=(v["width"], v["height"]))
-sim, sensors = plant.simulator(), plant.sensor_settings()
+sim = plant.simulator()
 Path(smk.output.recordings).mkdir(parents=True, exist_ok=True)
-prc = {"closed loop": phase_response(sim, closed, f, cfg["prc"], sensors),
-       "open loop": phase_response(sim, open_, f, cfg["prc"], sensors)}
+prc = {"closed loop": phase_response(plant, closed, f, cfg["prc"]), "open loop": phase_response(plant, open_, f, cfg["prc"])}
 plot_prc(prc, f"{base}, pitch {pitch}: phase response", smk.output.prc_figure)
 zero = zero_feedback(cfg, base, open_, smk.params.path)  # the open loop with the drive input
-drive = drive_response(sim, closed, (cfg["bases"][base].get("drive") or {}).get("levels"), cfg["drive"], sensors, zero)
+drive = drive_response(plant, closed, (cfg["bases"][base].get("drive") or {}).get("levels"), cfg["drive"], zero)
 plot_drive(drive["map"], drive["run"], smk.output.drive_figure, drive.get("zero_feedback_run"))
 push_at = cfg["prc"]["push_after_s"]
-for label, run in same_push_runs(sim, {"open": open_, "closed": closed}, f, cfg["prc"], sensors, v["seconds"]).items():
+for label, run in same_push_runs(plant, {"open": open_, "closed": closed}, cfg["prc"], v["seconds"]).items():
     frames = render_frames(sim, run.trajectory, start_s=max(0.0, push_at - 1.0), seconds=v["seconds"], fps=v["fps"],
                            playback=v["playback"], width=v["width"], height=v["height"],
                            title=f"{label} loop, {cfg['prc']['push_n_s']:g} N s at {push_at:g} s")
