@@ -86,12 +86,13 @@ def _controller(args):
 
 def _check_size(args, n_steps: int, neurons: int, source: str, what: str) -> None:
     """`cpg simulate`'s work limits: at most MAX_RUN_STEPS updates, and what is held in memory must fit."""
-    from cpg.commands.simulate import MAX_RUN_STEPS, MEMORY_FRACTION, available_memory_bytes
+    from cpg.commands.simulate import MAX_RUN_STEPS, MEMORY_FRACTION, RECORDED_COPIES, available_memory_bytes
+    from cpg.model.network import TRACE_BYTES_PER_NEURON_STEP
 
     if n_steps > MAX_RUN_STEPS:
         raise UsageError(f"--duration {args.duration!r} s is {n_steps} updates of {source}: more than "
                          f"{MAX_RUN_STEPS:.0e} would run for days; check --duration")
-    need = n_steps * neurons * 17 * 2  # raster, traces and the recorder's copies, as `cpg simulate` counts
+    need = n_steps * neurons * TRACE_BYTES_PER_NEURON_STEP * RECORDED_COPIES  # raster, traces and the recorder's copies, as `cpg simulate` counts
     budget = MEMORY_FRACTION * available_memory_bytes()
     if need > budget:
         raise UsageError(f"--duration {args.duration!r} s is {n_steps} updates of {neurons} neurons: {what} needs "

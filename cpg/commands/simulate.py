@@ -27,7 +27,7 @@ from cpg.commands.common import (SPIKE_COLUMNS, Progress, add_output_argument, a
 from cpg.errors import UsageError, UserError
 from cpg.io.csv import CsvWriter
 from cpg.sim.stream import chunk_bytes, stream_simulation
-from cpg.model.network import load_network
+from cpg.model.network import TRACE_BYTES_PER_NEURON_STEP, load_network
 from cpg.sim.kernel import SimResult, steps_for
 
 NAME = "simulate"
@@ -38,6 +38,8 @@ MIN_RUN_STEPS = 10
 MAX_RUN_STEPS = 10**10
 #: Fraction of the currently available memory a command may plan to use.
 MEMORY_FRACTION = 0.5
+#: What a recorded run holds per neuron-step, counted twice: the run's arrays and the recorder's copies.
+RECORDED_COPIES = 2
 #: Characters per neuron and trace row, for the disk estimate (repr of a float is at most 24).
 _TRACE_CHARS_PER_NEURON = 2 * 23
 
@@ -82,7 +84,7 @@ def run(args) -> int:
         raise UsageError(f"--duration {args.duration!r} s is {n_steps} steps of h = {net.h!r} s ({args.network}): "
                          f"more than {MAX_RUN_STEPS:.0e} steps would run for days; check h and --duration")
     # raster (1 byte) and, with --traces, v and g (16 bytes) per neuron-step, and the recorder's copies
-    record_bytes = n_steps * net.n * (17 if args.traces else 1) * 2 if rec.any else 0
+    record_bytes = n_steps * net.n * (TRACE_BYTES_PER_NEURON_STEP if args.traces else 1) * RECORDED_COPIES if rec.any else 0
     need = chunk_bytes(net.n, args.traces) * 4 + record_bytes
     budget = MEMORY_FRACTION * available_memory_bytes()
     if need > budget:

@@ -42,6 +42,9 @@ SPLIT, JOINT = INTEGRATOR_CODES["split"], INTEGRATOR_CODES["joint"]
 #: function, network file and report that does not name its own step uses this.
 DEFAULT_H = 0.002
 DEFAULT_ORDER = "gauss-seidel"
+#: Bytes per neuron and step of a run that keeps its traces (the raster's uint8, v and g in float64): the unit
+#: of every memory estimate (the pipeline config's size checks, `cpg simulate`, `cpg angles`); 1 without traces.
+TRACE_BYTES_PER_NEURON_STEP = 1 + 8 + 8
 #: "split" (v with g frozen, then g) is the thesis' flow chart (Figure 11). It is the
 #: default because it is what produced the thesis' tables; see docs/simulator.md.
 DEFAULT_INTEGRATOR = "split"

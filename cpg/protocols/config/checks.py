@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 
 from cpg.errors import UserError
 from cpg.io.config import DEFAULT_CONFIG, Sources, config_error, memory_bytes
-from cpg.model.network import DEFAULT_H, t_reset_for
+from cpg.model.network import DEFAULT_H, TRACE_BYTES_PER_NEURON_STEP, t_reset_for  # noqa: F401 (the size unit, re-exported for the stages)
 
 #: A frequency needs at least this many simulation steps per period (a half-centre burst
 #: of each neuron needs several steps; below this the measured frequency is the step's).
@@ -20,8 +20,6 @@ MIN_FREQUENCY_HZ = 0.01
 #: Largest number of cells (members x steps x neurons) one simulation call may allocate,
 #: as a fraction of the machine's memory (raster 1 byte per cell, traces 16).
 MEMORY_FRACTION = 0.5
-#: Bytes per neuron and step of a run that keeps its traces: the raster's uint8 and v, g in float64.
-TRACE_BYTES_PER_NEURON_STEP = 1 + 8 + 8
 #: Neurons the size checks count for the largest networks (estimates from above): a Canonical
 #: application network and the combined human controller.
 CANONICAL_NEURONS = 14
