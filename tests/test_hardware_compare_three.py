@@ -71,7 +71,7 @@ def test_identical_recordings_compare_to_zero(tmp_path):
             assert t[("tracking rms (measured - commanded)", j)][k] == pytest.approx(0.0, abs=1e-9)
         for part in ("start", "end"):
             assert t[(f"commands' lag behind the plan ({part} third)", j)]["robot"] == pytest.approx(0.0, abs=1e-6)
-        assert t[("commands - plan rms", j)]["robot"] == pytest.approx(0.0, abs=1e-9)
+        assert t[("commands - plan rms (time bases aligned)", j)]["robot"] == pytest.approx(0.0, abs=1e-9)
     # one touch-down per 35-tick period per foot, by construction
     for foot in ("left_foot", "right_foot"):
         assert t[("touch-downs per period", foot)]["robot"] == pytest.approx(1.0, abs=0.1)
@@ -90,6 +90,12 @@ def test_robot_two_ticks_late_lags_40_ms_start_and_end(tmp_path):
             assert t[(f"commands' lag behind the plan ({part} third)", j)]["robot"] == pytest.approx(40.0, abs=1.0)
             assert t[(f"commands' lag behind the plan ({part} third)", j)]["physics"] == pytest.approx(0.0, abs=1.0)
         assert t[("servo lag (measured behind commanded)", j)]["robot"] == pytest.approx(20.0, abs=1.0)
+        # aligned by its time base (2 ticks), the robot's commands are the plan's, its angles the physics' one tick later
+        assert t[("commands - plan rms (time bases aligned)", j)]["robot"] == pytest.approx(0.0, abs=1e-9)
+        lagged = _gait(np.arange(N) - 1)[j] - _gait(np.arange(N))[j]
+        assert t[("tracking rms (measured - commanded)", j)]["robot_vs_physics"] == pytest.approx(
+            np.sqrt(np.mean(lagged[: N - 2] ** 2)), rel=1e-6)
+    assert t[("time base: commands' lag behind the plan (whole run)", "")]["robot"] == 2.0
 
 
 def test_missing_topics_and_other_controllers_are_one_line_errors(tmp_path):

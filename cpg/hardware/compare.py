@@ -387,10 +387,12 @@ def three_way(plan: str | Path, physics: str | Path, robot: str | Path, *, debou
     """Plan, physics-only run and robot run of one controller, as rows (quantity, item, plan, physics, robot).
 
     Tracking: RMS of measured - commanded of each body; body vs body: RMS of the robot's measured angle
-    minus the physics run's; timing: the lag of each body's commands behind the plan's over the first and
-    the last third of the common run (the drift is their difference); steps: foot-switch touch-downs per
-    period after `settle_s`; falls: the lowest hip height (`hip_heights`: source -> heights over the run,
-    the plant's record) below `fall_hip_height_m` (config physics.fall_hip_height_m)."""
+    minus the physics run's, each shifted by its time base (the whole-run lag of its commands behind the
+    plan, whole ticks: a physics recording's commands start at `Commands.t0_s`, a robot's at START);
+    timing: the lag of each body's commands behind the plan's over the first and the last third of the
+    common run (the drift is their difference); steps: foot-switch touch-downs per period after
+    `settle_s`; falls: the lowest hip height (`hip_heights`: source -> heights over the run, the plant's
+    record) below `fall_hip_height_m` (config physics.fall_hip_height_m)."""
     bodies = {"plan": read_standard(plan, NEEDS["plan"]), "physics": read_standard(physics, NEEDS["physics"]),
               "robot": read_standard(robot, NEEDS["robot"])}
     same_controller(*bodies.values())
@@ -405,9 +407,21 @@ def three_way(plan: str | Path, physics: str | Path, robot: str | Path, *, debou
         rows.append({"quantity": quantity, "item": item, "unit": unit,
                      **{k: values.get(k, "") for k in ("plan", "physics", "robot", "robot_vs_physics")}})
 
+    # each body's time base against the plan's: the whole-run lag of its commands (ticks), by which the bodies are
+    # aligned before they are compared with the plan and with each other (the drift rows below are not aligned)
+    offset = {k: int(round(float(np.median([lag_ticks(cmd["plan"][:, i], cmd[k][:, i]) for i in range(len(p.JOINTS))]))))
+              for k in ("physics", "robot")}
+
+    def aligned(grid, k):
+        out = np.full_like(grid, np.nan)
+        out[: n - offset[k]] = grid[offset[k]:]
+        return out
+
+    row("time base: commands' lag behind the plan (whole run)", "", "ticks", physics=float(offset["physics"]), robot=float(offset["robot"]))
     for i, j in enumerate(p.JOINTS):
         row("tracking rms (measured - commanded)", j, "deg", physics=_rms(meas["physics"][:, i] - cmd["physics"][:, i]),
-            robot=_rms(meas["robot"][:, i] - cmd["robot"][:, i]), robot_vs_physics=_rms(meas["robot"][:, i] - meas["physics"][:, i]))
+            robot=_rms(meas["robot"][:, i] - cmd["robot"][:, i]),
+            robot_vs_physics=_rms(aligned(meas["robot"], "robot")[:, i] - aligned(meas["physics"], "physics")[:, i]))
     for i, j in enumerate(p.JOINTS):
         row("servo lag (measured behind commanded)", j, "ms",
             **{k: lag_ticks(cmd[k][:, i], meas[k][:, i]) * TICK_S * 1e3 for k in ("physics", "robot")})
@@ -417,7 +431,8 @@ def three_way(plan: str | Path, physics: str | Path, robot: str | Path, *, debou
             row(f"commands' lag behind the plan ({part} third)", j, "ms",
                 **{k: lag_ticks(cmd["plan"][sl, i], cmd[k][sl, i]) * TICK_S * 1e3 for k in ("physics", "robot")})
     for i, j in enumerate(p.JOINTS):
-        row("commands - plan rms", j, "deg", **{k: _rms(cmd[k][:, i] - cmd["plan"][:, i]) for k in ("physics", "robot")})
+        row("commands - plan rms (time bases aligned)", j, "deg",
+            **{k: _rms(aligned(cmd[k], k)[:, i] - cmd["plan"][:, i]) for k in ("physics", "robot")})
     t_plan, v_plan = bodies["plan"].joints["commanded"]
     period = period_s(t_plan, v_plan["left_hip"])
     for foot in FEET:
