@@ -25,6 +25,7 @@ import numpy as np
 from cpg.commands.common import (SPIKE_COLUMNS, Progress, add_output_argument, add_recording_arguments,
                                  make_output_dir, output_dir, positive_seconds, recordings, spike_rows)
 from cpg.errors import UsageError, UserError
+from cpg.io.config import MEMORY_FRACTION
 from cpg.io.csv import CsvWriter
 from cpg.sim.stream import chunk_bytes, stream_simulation
 from cpg.model.network import TRACE_BYTES_PER_NEURON_STEP, load_network
@@ -36,8 +37,6 @@ HELP = "simulate a network file (YAML/JSON) and write its spikes (and traces) as
 MIN_RUN_STEPS = 10
 #: More steps than this would run for days (about 1e7 neuron-steps/s on one core): a unit slip in h or --duration.
 MAX_RUN_STEPS = 10**10
-#: Fraction of the currently available memory a command may plan to use.
-MEMORY_FRACTION = 0.5
 #: What a recorded run holds per neuron-step, counted twice: the run's arrays and the recorder's copies.
 RECORDED_COPIES = 2
 #: Characters per neuron and trace row, for the disk estimate (repr of a float is at most 24).

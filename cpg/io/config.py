@@ -169,6 +169,11 @@ def read_layers(default_path: str | Path = DEFAULT_CONFIG, configfiles: Iterable
     return merged, Sources(layers)
 
 
+#: The fraction of memory one planned run may need: of the machine's (`memory_bytes`, the pipeline config's size
+#: checks) or of what is available now (`cpg simulate`, `cpg angles`).
+MEMORY_FRACTION = 0.5
+
+
 def memory_bytes() -> int:
     """The machine's physical memory (bytes); a conservative 4 GiB when it cannot be read."""
     try:

@@ -8,7 +8,7 @@ import math
 from typing import Any, Mapping, Sequence
 
 from cpg.errors import UserError
-from cpg.io.config import DEFAULT_CONFIG, Sources, config_error, memory_bytes
+from cpg.io.config import DEFAULT_CONFIG, MEMORY_FRACTION, Sources, config_error, memory_bytes
 from cpg.model.network import DEFAULT_H, TRACE_BYTES_PER_NEURON_STEP, t_reset_for  # noqa: F401 (the size unit, re-exported for the stages)
 
 #: A frequency needs at least this many simulation steps per period (a half-centre burst
@@ -17,9 +17,6 @@ MIN_STEPS_PER_PERIOD = 20
 #: The thesis' stage GAs and the half-centre (IFA2, t_reset = 11/(24 f)) are meant for the
 #: walking range; below this a stage window (2 periods) is longer than any run needs.
 MIN_FREQUENCY_HZ = 0.01
-#: Largest number of cells (members x steps x neurons) one simulation call may allocate,
-#: as a fraction of the machine's memory (raster 1 byte per cell, traces 16).
-MEMORY_FRACTION = 0.5
 #: Neurons the size checks count for the largest networks (estimates from above): a Canonical
 #: application network and the combined human controller.
 CANONICAL_NEURONS = 14
