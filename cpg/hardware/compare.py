@@ -567,3 +567,25 @@ def knee_fault_link_effect(faulty: str | Path, correct: str | Path, *, clearance
             "other_hip_bump_deg": rise(events), "other_hip_bump_control_deg": rise(events + half),
             "swing_contact_share_faulty": dragged(runs["faulty"]), "swing_contact_share_correct": dragged(runs["correct"]),
             "seconds": seconds}
+
+
+def three_way_parts(csv_path: str | Path, knee_json: str | Path) -> list[tuple[list[dict], str]]:
+    """The hardware report's (rows, caption) pairs of rule hardware_compare_three: the three-way table and
+    Figure 45 through the link (for `cpg.reporting.html_table`)."""
+    import csv
+    import json
+
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    k = json.loads(Path(knee_json).read_text())
+    e, fault = k["effect"], k["knee_fault"]
+    pairs = (("swing-foot scuffs (touch-downs in commanded swing) per s", "scuffs_per_s_faulty", "scuffs_per_s_correct"),
+             ("swing foot on the floor, share of commanded swing", "swing_contact_share_faulty", "swing_contact_share_correct"),
+             ("skims (foot down in commanded swing: late lift-off or touch-down) per s", "skims_per_s_faulty", "skims_per_s_correct"),
+             ("other hip's rise within 0.1 s of a skim, deg (correct column: half a period later, the control)",
+              "other_hip_bump_deg", "other_hip_bump_control_deg"))
+    knee = [{"measure": name, "mis-scaled knee": e[a], "correct knee": e[b]} for name, a, b in pairs]
+    return [(rows, "Plan, physics-only run and virtual-RedBot run of one controller (physics.validation.dspic.controller), "
+                   "read by the standard topics /joints/commanded, /joints/measured and /sensors/switches"),
+            (knee, f"Figure 45 through the link: the {fault['joint'].replace('_', ' ')} commanded {fault['commanded_deg']:g} deg "
+                   f"reaching {fault['reached_deg']:g} (cpg.hardware.faults.MiscaledJoint) against the correct run")]

@@ -287,6 +287,10 @@ rule hardware_compare:
         closed_loop=f"{HW_DIR}/closed_loop/samples.csv",
         retune=f"{HW_DIR}/retune/samples.csv",
         faults=f"{HW_DIR}/faults/faults.csv",
+        # issue 23 item 4: plan, physics and robot of one controller; Figure 45 through the link
+        three_csv=rules.hardware_compare_three.output.csv,
+        three_knee=rules.hardware_compare_three.output.knee_fault,
+        three_figure=rules.hardware_compare_three.output.figure,
     output:
         section=f"{HW_DIR}/section.html",
         summary=f"{HW_DIR}/summary.json",

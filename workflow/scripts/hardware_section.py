@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from cpg.hardware.compare import compare_runs, plot_comparison
+from cpg.hardware.compare import compare_runs, plot_comparison, three_way_parts
 from cpg.hardware.robot_report import parts as robot_parts
 from cpg.pipeline import setup
 from cpg.plots.one_period import plot_one_period
@@ -42,5 +42,7 @@ if smk.output.one_period:  # plan, physics and robot of the CPG mode's controlle
     parts.append(figure(smk.output.one_period[0], hw.one_period_caption(summary["one_period_s"])))
 parts += [html_table(rows, caption=cap) for rows, cap in robot_parts(Path(smk.input.retune).parent, smk.input.faults,
                                                                      Path(smk.input.closed_loop).parent, cfg["closed_loop"]["controller"])]
+parts += [html_table(rows, caption=cap) for rows, cap in three_way_parts(smk.input.three_csv, smk.input.three_knee)]
+parts.append(figure(smk.input.three_figure, "One period of Figure 45's controller: plan (commands), physics and virtual RedBot (measured)"))
 write_section(smk.output.section, "hardware", "Hardware runs: plan against the robot's potentiometers", *parts)
 Path(smk.output.summary).write_text(json.dumps(summary, indent=1, default=float))
