@@ -66,13 +66,15 @@ class FakePlant(cl.Plant):
 
     def __init__(self):
         super().__init__(None, {}, None, 0.1, 1.0)
-        self.calls = []
+        self.calls, self.seeds, self.dists = [], [], []
 
     def robot_mass_kg(self):
         return 1.0
 
-    def batch(self, controllers, scenario, ticks, *, sensor_seed=None):
+    def batch(self, controllers, scenario, ticks, *, sensor_seed=None, disturbances=None, sensor_seeds=None):
         self.calls.append((scenario.name, len(controllers), sensor_seed))
+        self.seeds.append(sensor_seeds)
+        self.dists.append(disturbances)
         gains = np.array([sum(abs(a) for s in (c.inputs.sensors if c.inputs else ()) if s.pulse
                               for _, a in s.pulse.amplitude) for c in controllers])
         n = len(controllers)
@@ -261,8 +263,11 @@ def test_robustness_runs_open_and_closed_loop_in_the_same_batch_and_summarises_b
            "slopes_deg": [5.0], "frictions": [], "payload_fractions": [0.5], "step_down_m": 0.0}
     controllers = {"open loop": ctl, "closed loop": genome.controller(ctl, genome.upper)}
     rows = cl.robustness_rows(plant, controllers, cfg, 1.5, "locked")
-    assert len(plant.calls) == 3 * (1 + 4 + 1 + 1) and all(k == 2 for _, k, _ in plant.calls)  # both in every batch
-    assert [s for _, _, s in plant.calls] == [cfg["seed"] + t for t in range(3) for _ in range(7)]  # one noise seed per trial
+    # one batch per scenario: every trial with both controllers, trial t's push and noise seed for both alike
+    assert len(plant.calls) == 1 + 4 + 1 + 1 and all(k == 3 * 2 for _, k, _ in plant.calls)
+    assert all(seeds == [cfg["seed"] + t for t in range(3) for _ in range(2)] for seeds in plant.seeds)
+    for dists in plant.dists:
+        assert dists[0::2] == dists[1::2]  # open and closed loop get the same disturbance in a trial
     cells = cl.robustness_cells(rows)
     assert all(c["trials"] == 3 for c in cells)
     # constructed cells: survival of a push cell and the largest push survived per phase, the payload carried walking

@@ -226,17 +226,23 @@ class Plant:
         s = self.sensors if self.sensors is not None else SensorSettings()
         return s if seed is None else replace(s, seed=int(seed))
 
-    def batch(self, controllers: Sequence[Any], scenario, ticks: int, *, sensor_seed: int | None = None):
-        """Every controller as a member of one batch run through `scenario` (its settings and disturbance)."""
+    def batch(self, controllers: Sequence[Any], scenario, ticks: int, *, sensor_seed: int | None = None,
+              disturbances: Sequence[Any] | None = None, sensor_seeds: Sequence[int] | None = None):
+        """Every controller as a member of one batch run through `scenario` (its settings and disturbance); or, given,
+        one disturbance per member (`disturbances`: pushes of their own, the scenario's settings) and one ADC noise
+        seed per member (`sensor_seeds`)."""
         from cpg.physics.batch import BatchEvaluator, ControllerPopulation
 
         sim = self.simulator(scenario.settings if scenario is not None else None)
-        pop = ControllerPopulation(list(controllers), sensors=self.sensor_settings(sensor_seed))
+        sensors = ([self.sensor_settings(k) for k in sensor_seeds] if sensor_seeds is not None
+                   else self.sensor_settings(sensor_seed))
+        pop = ControllerPopulation(list(controllers), sensors=sensors)
         if self.pitch_sensor:
             pop = PitchSensor(pop)
+        dist = list(disturbances) if disturbances is not None else (scenario.disturbance if scenario is not None else None)
         with BatchEvaluator(sim, nthread=self.nthread) as ev:
             return ev.evaluate(controller=pop, initial_deg=pop.initial_deg, ticks=int(ticks), tick_s=self.tick_s,
-                               t0_s=self.tick_s, disturbance=scenario.disturbance if scenario is not None else None,
+                               t0_s=self.tick_s, disturbance=dist,
                                fall_hip_height_m=self.fall_hip_height_m, fall_pitch_rad=self.fall_pitch_rad)
 
 
@@ -360,21 +366,24 @@ def robustness_scenarios(plant: Plant, cfg: Mapping[str, Any], frequency_hz: flo
 
 def robustness_rows(plant: Plant, controllers: Mapping[str, Any], cfg: Mapping[str, Any], frequency_hz: float,
                     reading: str, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """One row per (controller, scenario, trial): every controller a member of the same batch (same scenario, seeds)."""
+    """One row per (controller, scenario, trial). A scenario's every trial and controller are members of one batch:
+    trial k's push (its stride drawn from (seed, k)) and ADC noise seed (seed + k) for both controllers alike."""
     names = list(controllers)
     ticks = scenario_ticks(cfg, frequency_hz, plant.tick_s)
+    trials = range(int(cfg["trials"]))
+    per_trial = [robustness_scenarios(plant, cfg, frequency_hz, t) for t in trials]
     rows = []
-    for trial in range(int(cfg["trials"])):
-        scenarios = robustness_scenarios(plant, cfg, frequency_hz, trial)
-        for sc in scenarios:
-            r = plant.batch([controllers[n] for n in names], sc, ticks, sensor_seed=int(cfg["seed"]) + trial)
-            for i, n in enumerate(names):
-                rows.append({"pitch": reading, "controller": n, "kind": sc.kind, "value": sc.value,
-                             "phase": sc.phase, "trial": trial, "survived": bool(not r.fell[i]),
-                             "fell_at_s": None if not r.fell[i] else float(r.fell_at_s[i]),
-                             "distance_m": float(r.distance_m[i])})
+    for k, sc in enumerate(per_trial[0]):
+        members = [(t, n) for t in trials for n in names]
+        r = plant.batch([controllers[n] for _, n in members], sc, ticks,
+                        disturbances=[per_trial[t][k].disturbance for t, _ in members],
+                        sensor_seeds=[int(cfg["seed"]) + t for t, _ in members])
+        for i, (t, n) in enumerate(members):
+            rows.append({"pitch": reading, "controller": n, "kind": sc.kind, "value": sc.value, "phase": sc.phase,
+                         "trial": t, "survived": bool(not r.fell[i]), "fell_at_s": None if not r.fell[i] else float(r.fell_at_s[i]),
+                         "distance_m": float(r.distance_m[i])})
         if progress:
-            progress(trial + 1, int(cfg["trials"]))
+            progress(k + 1, len(per_trial[0]))
     return rows
 
 
