@@ -9,6 +9,7 @@ float64 over 60 s of one sensor trace.
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 
 import numpy as np
@@ -182,10 +183,6 @@ def test_an_input_current_beyond_the_v_format_saturates_and_is_counted(human):
 # --- the range run fed a sensor trace (issue 22 item 1, issue 23 item 2) ---------------------------------------------
 
 REFLEX = HUMAN.with_name("human_closed_loop_controller.yaml")
-#: v resolution of the trade (docs/firmware.md, "Range run with inputs"): a foot pulse bursts CPG2, whose weight of
-#: -2.3e7 drives left_hip_CPG8's v to -3e5 in physics; at headroom 4 that leaves 10 fraction bits, a v step of
-#: 1/400 of vthresh - c (the open-loop default asks 1/1000, 12 bits)
-TRADE = dict(min_v_resolution=2.5e-3)
 
 
 @pytest.fixture(scope="module")
@@ -204,9 +201,7 @@ def physics_trace():
 
 
 def fixed_build(ctl, out, **kw):
-    from cpg.firmware.fixed import FixedSettings
-
-    e = export(ctl, "fixed", out, tolerance_deg=None, measure=False, fixed_settings=FixedSettings(**TRADE), **kw)
+    e = export(ctl, "fixed", out, tolerance_deg=None, measure=False, **kw)
     build.make(out, "host-lib")
     return e, CInstance(ctl, "fixed", library=Path(out) / "build" / "host" / "libcpg.so")
 
@@ -225,7 +220,13 @@ def test_fixed_point_sized_on_a_physics_trace_stays_within_1_deg_of_float64_over
     commands_and_spikes(open_sized, physics_trace)
     assert open_sized.saturations() > 0
     assert e0.manifest["range_inputs"]["method"].startswith("open-loop range run only")
-    assert min(e.manifest["scales"]["v_frac"]) < min(e0.manifest["scales"]["v_frac"])  # the trace's v is wider
+    wide, narrow = np.array(e.manifest["scales"]["v_frac"]), np.array(e0.manifest["scales"]["v_frac"])
+    assert (wide <= narrow).all() and (wide < narrow).any()  # the trace's v reaches further: coarser formats
+    # a foot pulse bursts CPG2, whose weight of -2.3e7 drives left_hip_CPG8's v to about -3e5: the 12 fraction bits
+    # of v's resolution (1e-3 of vthresh - c = 0.4) leave it less than the headroom of 4 (docs/firmware.md)
+    squeezed = {b["neuron"]: b["v_headroom"] for b in e.manifest["scales"]["neurons"] if "v_headroom" in b}
+    assert set(squeezed) >= {"left_hip_CPG8", "right_hip_CPG8"} and all(1.0 <= h < 4.0 for h in squeezed.values())
+    assert not any("v_headroom" in b for b in e0.manifest["scales"]["neurons"])
 
 
 def test_an_open_loop_export_ignores_a_sensor_trace(human, physics_trace, tmp_path):
@@ -235,3 +236,15 @@ def test_an_open_loop_export_ignores_a_sensor_trace(human, physics_trace, tmp_pa
     assert "range_inputs" not in a.manifest
     for name in ("manifest.json", "generated/cpg_params.h", "generated/cpg_params.c"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_the_v_headroom_gives_way_to_resolution_only_down_to_min_headroom(physics_trace, tmp_path):
+    from cpg.firmware.fixed import FixedSettings
+
+    with pytest.raises(UserError, match="cannot hold neuron left_hip_CPG8.*least headroom 4"):
+        export(load_controller(REFLEX), "fixed", tmp_path, measure=False, sensor_trace=physics_trace,
+               fixed_settings=FixedSettings(min_headroom=4.0))
+    assert not (tmp_path / "manifest.json").exists()
+    for bad in ({"min_headroom": 0.5}, {"headroom": 2.0, "min_headroom": 3.0}, {"min_headroom": math.nan}):
+        with pytest.raises(UserError, match="min_headroom"):
+            FixedSettings(**bad)

@@ -44,15 +44,20 @@ LASTTIME_MAX_STEPS = 65535  # the core's spike-interval counters are uint16_t, s
 class FixedSettings:
     """headroom: factor between the largest simulated magnitude and the int32 limit;
     min_v_resolution: the smallest v step (2^-frac) allowed, as a fraction of vthresh - c;
-    min_filter_bits: fewest fraction bits of a joint's filter format."""
+    min_filter_bits: fewest fraction bits of a joint's filter format;
+    min_headroom: where `headroom` leaves v fewer fraction bits than `min_v_resolution` needs, the
+    neuron's v headroom shrinks to what leaves them, refused below this (manifest: ``v_headroom``)."""
 
     headroom: float = 4.0
     min_v_resolution: float = 1e-3
     min_filter_bits: int = 12
+    min_headroom: float = 1.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.headroom, (int, float)) and math.isfinite(self.headroom) and self.headroom >= 1):
             raise UserError(f"fixed point: headroom must be a finite number >= 1, got {self.headroom!r}")
+        if not (isinstance(self.min_headroom, (int, float)) and 1 <= self.min_headroom <= self.headroom):
+            raise UserError(f"fixed point: min_headroom must lie in [1, headroom = {self.headroom:g}], got {self.min_headroom!r}")
         if not (isinstance(self.min_v_resolution, (int, float)) and 0 < self.min_v_resolution < 1):
             raise UserError(f"fixed point: min_v_resolution must lie in (0, 1), got {self.min_v_resolution!r}")
         if isinstance(self.min_filter_bits, bool) or not isinstance(self.min_filter_bits, int) \
@@ -212,13 +217,19 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings, i_ext_max
         culprit = max(candidates, key=candidates.get)
         bits = _frac_bits(candidates[culprit], settings.headroom)
         needed = math.ceil(math.log2(1.0 / (settings.min_v_resolution * max(abs(vth - c), 1e-300))))
+        headroom = settings.headroom
         if bits < needed:
-            raise UserError(
-                f"fixed point cannot hold neuron {name}: {_describe(culprit, i, net, w)} reaches "
-                f"{candidates[culprit]:.3g} ({_driver(i, net, w, float(ranges.G[i]))}), which leaves {bits} "
-                f"fraction bits of int32 (headroom "
-                f"{settings.headroom:g}); resolving vthresh - c = {vth - c:.3g} to {settings.min_v_resolution:g} "
-                f"needs {needed}")
+            # resolution before headroom: a v beyond its format saturates and is counted, a coarse v is silently off
+            # (docs/firmware.md, "Range run with inputs": 10 bits for 12 was 24 deg off float64 with 0 saturations)
+            headroom = INT32_MAX / (candidates[culprit] * 2.0**needed)
+            if headroom < settings.min_headroom:
+                raise UserError(
+                    f"fixed point cannot hold neuron {name}: {_describe(culprit, i, net, w)} reaches "
+                    f"{candidates[culprit]:.3g} ({_driver(i, net, w, float(ranges.G[i]))}), which leaves {bits} "
+                    f"fraction bits of int32 (headroom {settings.headroom:g}, {_frac_bits(candidates[culprit], settings.min_headroom)} "
+                    f"at the least headroom {settings.min_headroom:g}); resolving vthresh - c = {vth - c:.3g} to "
+                    f"{settings.min_v_resolution:g} needs {needed}")
+            bits = needed
         v_frac.append(bits)
         # G = h g gets its own format (Q25 .. Q55): its increments h*ginc can be ~1e-5
         g_max = max(float(ranges.G[i]), abs(h * ginc))
@@ -226,7 +237,7 @@ def choose_scales(controller, ranges: Ranges, settings: FixedSettings, i_ext_max
         g_frac.append(gbits)
         bounds.append({"neuron": name, "frac": bits, "g_frac": gbits, "limited_by": culprit,
                        "magnitude": candidates[culprit], "v_max": float(ranges.v[i]), "G_max": g_max,
-                       "z_max": float(ranges.z[i])})
+                       "z_max": float(ranges.z[i]), **({"v_headroom": headroom} if headroom != settings.headroom else {})})
     filter_frac, jbounds = [], []
     for k, jt in enumerate(controller.joints):
         lt_max = float(ranges.lasttime_steps[k]) * h
