@@ -1,9 +1,10 @@
 """`cpg hw ...`: runs on the RedBot or a virtual one over the serial link (docs/hardware.md).
 
-  cpg hw virtual [--qemu] [--plant servo|physics]  start a virtual robot, print its port, serve until Ctrl-C
+  cpg hw virtual [--qemu] [--plant servo|physics] [--miscale JOINT:CMD:REACHED]  start a virtual robot, print its port
   cpg hw run --port PORT|virtual|qemu --mode table|cpg PLAN --duration S --out DIR
   cpg hw calibrate --port ... --out DIR            sweep the joints, fit gain/offset, write calibration.yaml
   cpg hw compare SIM.mcap RUN_DIR [--out DIR]      plan vs measured: deviation, lag, jitter, lost samples
+  cpg hw compare SIM.mcap RUN_DIR --physics PHYS.mcap  ... and plan vs physics vs robot by the standard topics
   cpg hw finalise RUN_DIR                          rebuild the recordings from the journal after an abrupt end
 """
 
