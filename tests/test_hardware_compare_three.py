@@ -180,3 +180,38 @@ def test_knee_fault_link_effect_of_a_run_with_itself_is_nil(tmp_path):
     assert e["scuffs_per_s_faulty"] == e["scuffs_per_s_correct"]
     np.testing.assert_equal(e["swing_contact_share_faulty"], e["swing_contact_share_correct"])
     assert e["other_hip_bump_deg"] == 0.0
+
+
+def test_cli_compare_with_physics_writes_table_and_figure(tmp_path, capsys):
+    from cpg.cli import main
+
+    plan = _write(tmp_path / "plan.mcap", "sim")
+    body = _write(tmp_path / "physics.mcap", "physics")
+    robot = _write(tmp_path / "run.mcap", "hardware", shift=2)
+    out = tmp_path / "cmp"
+    assert main(["hw", "compare", str(plan), str(robot), "--physics", str(body), "--out", str(out)]) == 0
+    rows = (out / "compare_three.csv").read_text().splitlines()
+    assert rows[0] == "quantity,item,unit,plan,physics,robot,robot_vs_physics" and len(rows) > 25
+    assert "time base: commands' lag behind the plan (whole run),,ticks,,0,2," in rows
+    assert (out / "fig_three.png").stat().st_size > 10_000 and (out / "compare_three.md").exists()
+    capsys.readouterr()
+    bare = _write(tmp_path / "bare.mcap", "physics", switches=False)
+    assert main(["hw", "compare", str(plan), str(robot), "--physics", str(bare)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "no /sensors/switches recorded" in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "--miscale mis-scales a servo of the physics plant: it needs --plant physics"),
+    (["--plant", "physics"], "expected JOINT:COMMANDED_DEG:REACHED_DEG"),
+])
+def test_cli_miscale_errors_are_one_line(extra, message, tmp_path, capsys):
+    from cpg.cli import main
+
+    table = tmp_path / "table.csv"
+    table.write_text("left_hip_deg,left_knee_deg,right_hip_deg,right_knee_deg\n0,180,0,180\n")
+    miscale = "right_knee:120:140" if not extra else "right_knee:x"
+    assert main(["hw", "run", "--port", "virtual", "--miscale", miscale, *extra, "--mode", "table", str(table),
+                 "--duration", "1", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
