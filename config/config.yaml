@@ -370,7 +370,7 @@ firmware:
   plot_s: 4                  # seconds of the C vs Python angle plot
   bench_ticks: {cortex-m3: 250, avr: 25}   # ticks timed per emulated run (simavr is slow on soft float)
   pins: data/thesis/table03_dspic_pins.csv # OC1..OC4 servo channels per joint
-  servo: {centre_us: 1500, us_per_deg: 10.0}  # placeholder calibration until measured (pulse limits: the servos', cpg.robot.servos)
+  # servo pulses: the servos' nominal mapping (cpg.robot.servos.nominal_pulse_us, the serial link's too) until measured
   budget:
     cortex_m3_instructions: 60000   # 10 % of the 600,000 cycles a 30 MIPS dsPIC30F4011 has per 20 ms
     avr_cycles: 320000              # 16 MHz x 20 ms

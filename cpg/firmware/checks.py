@@ -34,8 +34,7 @@ def pins_from_table03(path: str | Path) -> dict[str, int]:
 def export_and_build(controller, fmt: str, out_dir: str | Path, cfg: dict, source: str | Path) -> dict:
     """Export, then make every configured target whose tools exist; returns (and writes) the status."""
     fixed = FixedSettings(cfg["headroom"], cfg["min_v_resolution"], cfg["min_filter_bits"])
-    servo = cfg["servo"]
-    cal = ServoCalibration(servo["centre_us"], servo["us_per_deg"])
+    cal = ServoCalibration()  # the servos' nominal mapping (cpg.robot.servos), the link's, until measured
     status = {"format": fmt, "built": [], "not_built": {}, "refused": None}
     out = Path(out_dir)
     check_range_run(controller, fmt, cfg["range_run_s"], measure=False)  # a bad config fails the job

@@ -318,7 +318,7 @@ properties:
     additionalProperties: false
     description: the firmware export, its equivalence checks and emulated budgets (docs/firmware.md)
     required: [controllers, formats, targets, range_run_s, headroom, min_v_resolution, min_filter_bits, equivalence_s,
-               plot_s, bench_ticks, pins, servo, budget, error_targets, thesis, soft_float_model]
+               plot_s, bench_ticks, pins, budget, error_targets, thesis, soft_float_model]
     properties:
       controllers:
         type: object
@@ -343,13 +343,6 @@ properties:
           cortex-m3: {type: integer, minimum: 1, maximum: 65535}
           avr: {type: integer, minimum: 1, maximum: 65535}
       pins: {type: string, description: table03 (dsPIC pins per joint)}
-      servo:
-        type: object
-        additionalProperties: false
-        required: [centre_us, us_per_deg]
-        properties:
-          centre_us: {type: number, minimum: 0}
-          us_per_deg: {type: number}
       budget:
         type: object
         additionalProperties: false
