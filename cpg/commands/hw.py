@@ -287,8 +287,11 @@ def _compare(args) -> int:
     return 0
 
 
+THREE_TITLE = "one period: plan (commands), physics and robot (measured)"
+
+
 def _compare_three(args, out) -> None:
-    from ..hardware.compare import hip_heights, plot_three_way, three_way, three_way_markdown, write_three_way
+    from ..hardware.compare import hip_heights, one_period_runs, three_way, three_way_markdown, write_three_way
     from .physics import _config
 
     physics, _ = _config(None)
@@ -299,7 +302,9 @@ def _compare_three(args, out) -> None:
     print(three_way_markdown(rows))
     if out is not None:
         write_three_way(rows, out / "compare_three.csv", out / "compare_three.md")
-        plot_three_way(args.sim, args.physics, robot, out / "fig_three.png")
+        from ..plots.one_period import plot_one_period
+
+        plot_one_period(one_period_runs(args.sim, args.physics, robot), out / "fig_three.png", title=THREE_TITLE)
         print(f"wrote {out / 'compare_three.csv'}, {out / 'compare_three.md'}, {out / 'fig_three.png'}")
 
 

@@ -471,14 +471,12 @@ def write_three_way(rows: list[dict], csv_path: str | Path, md_path: str | Path)
     Path(md_path).write_text(three_way_markdown(rows))
 
 
-def plot_three_way(plan, physics, robot, png: str | Path, start_s: float = 2.0) -> dict[str, float]:
-    """One period overlaid: the plan's commands, the physics run's and the robot's measured angles (cpg.plots.one_period)."""
-    from cpg.plots.one_period import plot_one_period
-
-    runs = {"plan": read_standard(plan, NEEDS["plan"]).joints["commanded"],
+def one_period_runs(plan, physics, robot) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]:
+    """The series `cpg.plots.one_period.plot_one_period` overlays: the plan's commands, the physics run's and the
+    robot's measured angles, each read by the standard topics (the plotting is the caller's: cpg.plots is above)."""
+    return {"plan": read_standard(plan, NEEDS["plan"]).joints["commanded"],
             "physics": read_standard(physics, NEEDS["physics"]).joints["measured"],
             "robot": read_standard(robot, NEEDS["robot"]).joints["measured"]}
-    return plot_one_period(runs, png, start_s=start_s, title="one period: plan (commands), physics and robot (measured)")
 
 
 def hip_heights(physics: str | Path, robot: str | Path) -> dict[str, np.ndarray]:
