@@ -35,6 +35,9 @@ from cpg.model.network import Connection, Network, Neuron, t_reset_for
 
 HIP_RANGE_DEG = (-10.0, 35.0)
 KNEE_RANGE_DEG = (120.0, 180.0)
+#: The frequency of the thesis' printed walking networks and half-centre: tables 08 and 09 (chapter 13, Figures 36,
+#: 38, 41) and table07's half-centre (10.2), the one the human controller's `hco: table07` uses.
+THESIS_TABLES_HZ = 1.5
 #: Thesis' Double Bump filter (chapter 13), used for every 1.5 Hz reproduction.
 DEFAULT_FILTER = FilterParams(fc1=15.0, fc2=2.0, A=140.0, B=15.0)
 

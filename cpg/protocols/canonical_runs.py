@@ -17,7 +17,7 @@ from cpg.analysis.coupling import coupling_ranges
 from cpg.io.csv import write_csv
 from cpg.model.controller import save_controller
 from cpg.model.readout import FilterParams
-from cpg.model.topologies import Topology, read_thesis_tables, thesis_1p5hz
+from cpg.model.topologies import THESIS_TABLES_HZ, Topology, read_thesis_tables, thesis_1p5hz
 from cpg.protocols.canonical import analyse, application_at, filter_at, played_pose, row_at, rows_with_phase, settled_controller
 from cpg.protocols.controller_design import Limits, ticks_after
 from cpg.protocols.filter_tuning import FilterGrid
@@ -28,7 +28,7 @@ from cpg.sim.backends import make_instance
 
 Log = Callable[[str], None]
 #: the frequency the thesis' tables 08 and 09 give their walking networks (chapter 13, Figures 36, 38, 41)
-THESIS_NETWORKS_HZ = 1.5
+THESIS_NETWORKS_HZ = THESIS_TABLES_HZ
 
 
 @dataclass(frozen=True)

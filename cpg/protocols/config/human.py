@@ -10,10 +10,11 @@ from typing import Any, Mapping
 from cpg.errors import UserError
 from cpg.io.config import DEFAULT_CONFIG, Sources
 from cpg.model.network import DEFAULT_H
+from cpg.model.topologies import THESIS_TABLES_HZ
 from cpg.protocols.config.checks import HUMAN_COMBINED_NEURONS, TRACE_BYTES_PER_NEURON_STEP, Checks, stage1_grid, steps
 
 #: The thesis' table07 half-centre oscillates at 1.5 Hz (human.hco: table07).
-TABLE07_FREQUENCY_HZ = 1.5
+TABLE07_FREQUENCY_HZ = THESIS_TABLES_HZ
 #: Fewest human samples per period the fitness compares (human.sample_spacing_s).
 MIN_SAMPLES_PER_PERIOD = 4
 

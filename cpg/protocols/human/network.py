@@ -17,6 +17,7 @@ from cpg.errors import UserError
 from cpg.io.tables import read_records, record_number
 from cpg.model.builders import half_centre
 from cpg.model.network import COL_A, PARAM_FIELDS, Connection, Network, Neuron, t_reset_for
+from cpg.model.topologies import THESIS_TABLES_HZ
 from cpg.search.objectives import gene_array
 
 
@@ -70,7 +71,7 @@ class HalfCentre:
         return (self.vthresh, self.a if a is None else a, self.b, self.ginc, self.d, self.tau, self.c, self.t_reset)
 
 
-def load_table07(path: str | Path, t_reset: float, frequency_hz: float = 1.5) -> HalfCentre:
+def load_table07(path: str | Path, t_reset: float, frequency_hz: float = THESIS_TABLES_HZ) -> HalfCentre:
     """The thesis' 1.5 Hz half-centre (table07) with the IFA2 reset time of docs/model.md#human-like-controller (0.3 s)."""
     line, rec = read_records(path)[0]
     v = {c: record_number(path, line, rec, c) for c in ("vthresh", "c", "b", "a", "ginc", "d", "tau", "I12")}
@@ -143,7 +144,7 @@ def hco_from_config(section: Mapping) -> HalfCentre:
     """The half-centre the config names: table07 (1.5 Hz only) or the stage-1 row for frequency_hz."""
     f = float(section["frequency_hz"])
     if section["hco"] == "table07":
-        if abs(f - 1.5) > 1e-9:
+        if abs(f - THESIS_TABLES_HZ) > 1e-9:
             raise UserError(f"human.hco: table07 is a 1.5 Hz oscillator but human.frequency_hz is {f:g}; "
                             f"use hco: stage1 for other frequencies")
         return load_table07(section["hco_table07"], float(section["t_reset_s"]), f)
