@@ -105,5 +105,5 @@ rule canonical:
         "../scripts/canonical_section.py"
 
 
-STAGE_TARGETS.extend(CANONICAL_CSVS + [f"{CAN}/section.html"])
-REPORT_SECTIONS.append(f"{CAN}/section.html")
+STAGE_TARGETS.extend([*map(str, rules.canonical_application.output.csv), str(rules.canonical.output.section)])
+REPORT_SECTIONS.append(str(rules.canonical.output.section))

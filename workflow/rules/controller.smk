@@ -8,7 +8,7 @@ rule controller_checks:
         human=rules.human_controller.output.network,
         human_tables=[rules.human_controller.output.combined, rules.human_controller.output.playback],
         canonical_dir=rules.canonical_application.output.directory,
-        canonical_tables=CANONICAL_CSVS,
+        canonical_tables=rules.canonical_application.output.csv,
     output:
         summary="results/controller/checks.json",
         section="results/controller/section.html",
@@ -26,5 +26,5 @@ rule controller_checks:
         "../scripts/controller_checks.py"
 
 
-STAGE_TARGETS.append("results/controller/section.html")
-REPORT_SECTIONS.append("results/controller/section.html")
+STAGE_TARGETS.append(str(rules.controller_checks.output.section))
+REPORT_SECTIONS.append(str(rules.controller_checks.output.section))

@@ -26,5 +26,5 @@ rule gait_ingest:
         "../scripts/gait_ingest.py"
 
 
-STAGE_TARGETS.append("results/gait/cycle.csv")
-REPORT_SECTIONS.append("results/gait/section.html")
+STAGE_TARGETS.append(str(rules.gait_ingest.output.cycle))
+REPORT_SECTIONS.append(str(rules.gait_ingest.output.section))

@@ -81,5 +81,5 @@ rule half_centre:
         "../scripts/half_centre_section.py"
 
 
-STAGE_TARGETS.append(f"{HC}/section.html")
-REPORT_SECTIONS.append(f"{HC}/section.html")
+STAGE_TARGETS.append(str(rules.half_centre.output.section))
+REPORT_SECTIONS.append(str(rules.half_centre.output.section))

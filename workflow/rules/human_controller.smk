@@ -123,5 +123,5 @@ rule human_controller:
         "../scripts/human_controller.py"
 
 
-STAGE_TARGETS.extend(["results/human/combined.csv", "results/human/playback_table.csv"])
-REPORT_SECTIONS.append("results/human/section.html")
+STAGE_TARGETS.extend([str(rules.human_controller.output.combined), str(rules.human_controller.output.playback)])
+REPORT_SECTIONS.append(str(rules.human_controller.output.section))

@@ -74,5 +74,5 @@ rule stage1_frequency:
         "../scripts/stage1_frequency_section.py"
 
 
-STAGE_TARGETS.append(f"{S1}/section.html")
-REPORT_SECTIONS.append(f"{S1}/section.html")
+STAGE_TARGETS.append(str(rules.stage1_frequency.output.section))
+REPORT_SECTIONS.append(str(rules.stage1_frequency.output.section))

@@ -132,5 +132,5 @@ rule stage2_phase:
         "../scripts/stage2_phase_section.py"
 
 
-STAGE_TARGETS.append(f"{S2}/section.html")
-REPORT_SECTIONS.append(f"{S2}/section.html")
+STAGE_TARGETS.append(str(rules.stage2_phase.output.section))
+REPORT_SECTIONS.append(str(rules.stage2_phase.output.section))
