@@ -319,7 +319,7 @@ def full_pipeline_lines(full: dict, before: dict | None) -> list[str]:
     old = (before or {}).get("per_rule") or {r["rule"]: r for r in (before or {}).get("slowest_rules", [])}
     weight = lambda r: max(rules.get(r, {}).get("cpu_s", rules.get(r, {}).get("sum_s", 0)),  # noqa: E731
                            old.get(r, {}).get("cpu_s", old.get(r, {}).get("sum_s", 0)))
-    names = sorted(set(rules) | set(old), key=lambda r: -weight(r))
+    names = sorted(set(rules) | set(old), key=lambda r: (-weight(r), r))
     cell = lambda r, k: "" if r is None or k not in r else f"{r[k]}"  # noqa: E731
     lines += ["Per rule: jobs, the sum of the jobs' wall times (s, load-dependent) and of their sampled CPU times (CPU s), "
               "by CPU time.", "",
@@ -340,6 +340,8 @@ def write_markdown(result: dict, path: Path) -> None:
         f"`python benchmarks/bench_pipeline.py` on {result['machine']}, {CORES} cores, {result['date']}.",
         "The machine is shared: the load average before each part is recorded; job times include waiting for a core.", "",
     ]
+    if result.get("kept_from_previous"):
+        lines += [f"Not measured in this run, kept from the previous one: {', '.join(result['kept_from_previous'])}.", ""]
     if result.get("issue_comparison"):
         lines += issue_comparison_lines(result["issue_comparison"])
     if full:
@@ -379,6 +381,9 @@ def main() -> int:
     previous = json.loads((OUT / "pipeline.json").read_text()) if (OUT / "pipeline.json").exists() else {}
     result = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs)",
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    result["kept_from_previous"] = [name for name, skip in (("issue 14's comparison", args.skip_issue),
+                                                            ("the full pipeline", args.skip_full),
+                                                            ("the statistics preset", args.skip_preset)) if skip]
     with tempfile.TemporaryDirectory(prefix="bench-pipeline-") as tmp:
         result["issue_comparison"] = previous.get("issue_comparison") if args.skip_issue else issue_comparison(Path(tmp))
         if args.skip_full:
