@@ -22,7 +22,7 @@ from cpg.hardware.link import Link, open_port
 from cpg.hardware.physics_plant import PhysicsPlant, SensorSettings
 from cpg.hardware.plan import load_controller_plan
 from cpg.hardware.session import RetuneStep, run_session
-from cpg.hardware.virtual import VirtualRobot, make_physics_plant
+from cpg.hardware.virtual import VirtualRobot, make_physics_plant, range_trace
 from cpg.model.controller import load_controller
 from cpg.robot.servos import adc_to_deg
 from cpg.sim.backends import make_instance
@@ -91,21 +91,21 @@ def test_float64_chip_hears_its_sensors_as_the_reference_does(tmp_path):
 def test_fixed_point_chip_under_qemu_is_the_fixed_point_core_fed_its_trace(tmp_path):
     """The Cortex-M3's commands are the generated fixed-point core's own (the "c" backend built for the host, fed the
     same trace through its cpg_inputs) to the link's centidegree: the chip hears what the host's model hears. Against
-    float64 the fixed-point format is within 1 deg while it does not saturate; on a physics trace the reflex's
-    currents can drive v beyond the formats the exporter chose from the open-loop run (docs/hardware.md): counted."""
+    float64 the fixed-point format is within 1 deg while it does not saturate (the virtual build sizes the formats on
+    the controller's 60 s physics walk, `range_trace`; the host core here is sized on the same: docs/firmware.md)."""
     import cpg.firmware  # noqa: F401  (registers the "c" backend)
     from cpg.firmware.ctypes_backend import CInstance
 
     s = run_closed_loop("m3", "fixed", tmp_path / "run", 4.0)
     ctl = load_controller(CLOSED)
     trace = sensor_trace(s, DRIVE)
-    fixed = CInstance(ctl, "fixed")
+    fixed = CInstance(ctl, "fixed", sensor_trace=range_trace(ctl))
     own = np.array([fixed.tick(x).commands_deg for x in trace])
     chip, cols = chip_commands(s, ctl)
     assert np.max(np.abs(chip - own[:, cols])) <= 0.005 + 1e-9
     commands, _ = reference(s, DRIVE)
-    if fixed.saturations() == 0:
-        assert np.max(np.abs(chip - commands[:, cols])) <= 1.0
+    assert fixed.saturations() == 0
+    assert np.max(np.abs(chip - commands[:, cols])) <= 1.0
 
 
 def test_the_chips_adc_decoding_is_the_hosts_for_every_count(tmp_path):

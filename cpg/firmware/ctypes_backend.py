@@ -31,18 +31,19 @@ def cache_dir() -> Path:
     return Path(os.environ.get("CPG_FIRMWARE_CACHE", Path.home() / ".cache" / "cpg" / "firmware"))
 
 
-def build_library(controller, fmt: str) -> Path:
-    """Export and build `controller` as a host shared library (cached); returns its path."""
+def build_library(controller, fmt: str, sensor_trace=None) -> Path:
+    """Export and build `controller` as a host shared library (cached); returns its path.
+    `sensor_trace`: the samples a controller with inputs has its fixed-point formats sized on (`export`)."""
     if fmt not in FORMATS:
         raise UserError(f"unknown firmware format {fmt!r}; choose one of {', '.join(FORMATS)}")
-    key = hashlib.sha256(json.dumps([controller.to_dict(), fmt, firmware_sources_sha256()], sort_keys=True,
-                                    default=str).encode()).hexdigest()[:20]
+    keyed = [controller.to_dict(), fmt, firmware_sources_sha256()] + ([sensor_trace] if sensor_trace is not None else [])
+    key = hashlib.sha256(json.dumps(keyed, sort_keys=True, default=str).encode()).hexdigest()[:20]
     out = cache_dir() / f"{controller.name}-{fmt}-{key}"
     lib = out / "build" / "host" / "libcpg.so"
     if not lib.exists():
         # the backend is itself the measurement of a format against float64: it runs what the
         # format computes, however far off that is (`cpg firmware export` measures and refuses)
-        export(controller, fmt, out, tolerance_deg=None, measure=False)
+        export(controller, fmt, out, tolerance_deg=None, measure=False, sensor_trace=sensor_trace)
         make(out, "host-lib")
     return lib
 
@@ -54,10 +55,11 @@ def _p(arr: np.ndarray, ptype):
 class CInstance(InstanceBase):
     """A controller instance whose ticks run in the generated C core."""
 
-    def __init__(self, controller, dtype: str = "float64", library: str | Path | None = None):
-        """`library`: an already built ``libcpg.so`` of this controller (else built and cached)."""
+    def __init__(self, controller, dtype: str = "float64", library: str | Path | None = None, sensor_trace=None):
+        """`library`: an already built ``libcpg.so`` of this controller (else built and cached, with the
+        fixed-point formats sized on `sensor_trace` if given: `cpg.firmware.export.export`)."""
         self.fmt = dtype if dtype in FORMATS else "float64"
-        self.lib = ctypes.CDLL(str(library or build_library(controller, self.fmt)))
+        self.lib = ctypes.CDLL(str(library or build_library(controller, self.fmt, sensor_trace)))
         self.lib.cpg_lib_state_size.restype = ctypes.c_size_t
         self.lib.cpg_lib_saturations.restype = ctypes.c_uint32
         self.lib.cpg_lib_saturations.argtypes = [ctypes.c_void_p]

@@ -162,6 +162,19 @@ def _input_sources(ctl) -> str:
     return "{" + ", ".join(codes) + "}"
 
 
+#: the physics walk a closed-loop controller's fixed-point formats are sized on (docs/firmware.md, "Range run with inputs")
+RANGE_TRACE_S = 60.0
+
+
+def range_trace(controller, duration_s: float = RANGE_TRACE_S) -> list:
+    """The samples `controller` hears walking `duration_s` in the checkout's physics model (`make_physics_plant`,
+    `cpg.physics.closed_loop.run_closed_loop`, default sensors): the trace its fixed-point export is sized on."""
+    from cpg.physics.closed_loop import run_closed_loop
+
+    run = run_closed_loop(make_physics_plant().sim, controller, duration_s=duration_s)
+    return [{n: float(v) for n, v in zip(run.input_names, row) if np.isfinite(v)} or None for row in run.sensor_levels]
+
+
 def _export_core(target: str, controllers: list[Path], fmt: str, out: Path, accept_error: bool = False) -> tuple[str, str]:
     """Export each controller (a parameter set, slot k) into `out`/slotk with cpg.firmware.export and compile it
     into one object with its symbols renamed (core_slot.c); write core_slots.h for core_link.c. Returns
@@ -189,7 +202,8 @@ def _export_core(target: str, controllers: list[Path], fmt: str, out: Path, acce
             ctl = at_period_boundary(ctl)
         slot = out / f"slot{k}"
         core = slot / "core"
-        export(ctl, fmt, core, source=path, tolerance_deg=None if accept_error else DEFAULT_TOLERANCE_DEG)
+        trace = range_trace(ctl) if ctl.inputs is not None and fmt == "fixed" else None
+        export(ctl, fmt, core, source=path, tolerance_deg=None if accept_error else DEFAULT_TOLERANCE_DEG, sensor_trace=trace)
         index = ", ".join(str(ctl.joint_names.index(j)) for j in JOINTS)
         sources = f"#define LINK_CORE_INPUT_SOURCE {_input_sources(ctl)}\n" if ctl.inputs is not None else ""
         (slot / "slot_map.h").write_text(f"/* generated: the controller's joint index for {', '.join(JOINTS)}, its inputs' sources */\n"
