@@ -1,7 +1,8 @@
 """The runs of rule physics_gait (docs/physics.md): one gait in one reading of the pole. `gait_run` loads the gait's
 commands and runs the verdict run (torque analysis included); `video_and_recording` renders its GIF and records it;
 `disturbances` runs the disturbance baseline and records its sample. The workflow script writes the summary and
-draws the figures (`cpg.plots.physics`, a layer above)."""
+draws the figures (`cpg.plots.physics`, a layer above). `record_sensitivity_sample` records rule
+physics_sensitivity's sample of its short runs."""
 
 from __future__ import annotations
 
@@ -18,6 +19,8 @@ from cpg.physics.gaits import load_gait
 from cpg.physics.model import PhysicsSettings
 from cpg.physics.recording import record_physics
 from cpg.physics.render import render_frames, write_gif
+from cpg.physics.sensitivity import recording_name as sensitivity_recording_name
+from cpg.physics.sensitivity import recording_sample
 from cpg.physics.simulate import Commands, Simulator
 from cpg.record import run_metadata
 
@@ -88,3 +91,17 @@ def disturbances(g: GaitRun, geo, servos, config: Mapping, folder: Path, log: Lo
         record_physics(traj, f"{folder / recording_name(name)}.mcap", f"{folder / recording_name(name)}.rrd", scenario_meta)
         log(f"recorded scenario {name!r} -> {folder / recording_name(name)}.mcap/.rrd")
     return json_ready({"gait": g.gait, "pitch": g.pitch, "frequency_hz": g.frequency_hz, **result})
+
+
+def record_sensitivity_sample(rows, runs, config: Mapping, frequency_hz: float, folder: Path, log: Log) -> None:
+    """Record (MCAP + .rrd in `folder`) the runs `physics.sensitivity.record` picks of the sensitivity's rows."""
+    sens = config["physics"]["sensitivity"]
+    folder.mkdir(parents=True, exist_ok=True)
+    for k in recording_sample(rows, sens["record"]):
+        row = rows[k]
+        meta = run_metadata("physics", config, extra={"gait": sens["gait"], "frequency_hz": frequency_hz, "pitch": sens["pitch"],
+                                                      "parameter": row["parameter"], "factor": row["factor"],
+                                                      **({} if k == 0 else {"value": row["value"]})}, source="physics")
+        stem = folder / sensitivity_recording_name(row)
+        record_physics(runs[k], f"{stem}.mcap", f"{stem}.rrd", meta)
+        log(f"recorded {sensitivity_recording_name(row)} -> {stem}.mcap/.rrd")
