@@ -51,10 +51,19 @@ def test_table_run_through_the_link_is_simulator_run_of_its_pulses(sim, tmp_path
     pulses = log["pulse_us"]
     assert len(np.unique(pulses, axis=0)) > 20  # the table moved the legs
     angles = np.array([[p.pulse_to_deg(float(v), j) for j, v in enumerate(row)] for row in pulses])
-    np.testing.assert_array_equal(angles[0], p.HOME_DEG)  # idle before START: straight legs, the plant's start
-    traj = sim.run(Commands(angles, 0.02))
+    state = log["state"]
+    s0 = int(np.argmax(state != p.STATE_IDLE))  # the first running tick: run tick 0
+    assert s0 > 0 and np.all(state[:s0] == p.STATE_IDLE) and state[s0] == p.STATE_TABLE
+    assert state[-1] == p.STATE_IDLE  # logged on after STOP
+    # idle before START: straight legs (the plant's start), never stepped: every row the same state
+    np.testing.assert_array_equal(angles[:s0], np.tile(p.HOME_DEG, (s0, 1)))
+    np.testing.assert_allclose(log["joint_deg"][:s0], np.tile(p.HOME_DEG, (s0, 1)), atol=1e-9)
+    assert np.all(log["joint_deg"][:s0] == log["joint_deg"][0]) and np.all(log["hip"][:s0] == log["hip"][0])
+    # from START on (the run and the straightening after STOP): Simulator.run of those pulses, from its start
+    np.testing.assert_array_equal(angles[s0], load_table(table).table_cdeg()[0] / 100.0)
+    traj = sim.run(Commands(angles[s0:], 0.02))
     at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
-    np.testing.assert_array_equal(log["joint_deg"], traj.joint_deg[at])
+    np.testing.assert_array_equal(log["joint_deg"][s0:], traj.joint_deg[at])
     # every SAMPLE's ADC is what the plant handed the firmware at the start of that tick
     s = read_journal(tmp_path / "run").samples
     adc = np.stack([s[f"adc_{j}"] for j in p.JOINTS], axis=1)

@@ -76,8 +76,11 @@ def run_one(controller: Path, fault: RobotFault | None, duration_s: float, out: 
 
 
 def _plant_ticks(out: Path) -> tuple[pd.DataFrame, int]:
-    """plant.csv and the plant tick of run tick 0 (the firmware's tick counter counts plant ticks from its first line)."""
+    """plant.csv and the plant tick of run tick 0: its first running row (firmware_state); in a plant.csv without that
+    column, from the firmware's tick counter (it counts plant ticks from its first line)."""
     plant = pd.read_csv(out / "plant.csv")
+    if "firmware_state" in plant.columns and (plant.firmware_state > 0).any():
+        return plant, int(np.argmax(plant.firmware_state.to_numpy() > 0))
     events = pd.read_csv(out / "events.csv")
     start = int(events[events.kind == "start"].tick.iloc[0])
     samples = pd.read_csv(out / "samples.csv")

@@ -61,15 +61,24 @@ class PhysicsPlant:
             raise UserError(f"physics plant: the {tick_us} us tick is not a whole number of {dt!r} s steps")
         self.steps_per_tick = int(round(spt))
         self.steps_per_frame = int(round(sim.settings.pwm_period_s / dt))
-        self.d = sim.initial_state(np.asarray(start_deg, dtype=np.float64))
         home = [p.PULSE_CENTRE_US + round((start_deg[j] - p.NEUTRAL_DEG[j]) * p.PULSE_US_PER_DEG) for j in range(4)]
         self.pulse_us = np.array(home, dtype=np.int64)
-        self.setpoint_rad = to_mujoco_rad(pulse_setpoint_deg(self.pulse_us))
-        self.step = 0
         #: per joint, the share of its servo's torque that reaches the joint (1; 0: a stalled servo, cpg.hardware.faults)
         self.torque_scale = np.ones(len(p.JOINTS))
-        self.reader = SensorReader(sim, sensors)
+        self._place(np.asarray(start_deg, dtype=np.float64))
+
+    def _place(self, angles_deg: np.ndarray) -> None:
+        self.d = self.sim.initial_state(angles_deg)
+        self.setpoint_rad = to_mujoco_rad(pulse_setpoint_deg(self.pulse_us))
+        self.step = 0
+        self.reader = SensorReader(self.sim, self.sensors)  # a fresh noise stream and delay line
         self._read_now()
+
+    def start_at_pulses(self) -> None:
+        """Set the robot down at rest in the pose the pulses now set command, as `Simulator.run` starts (its
+        `initial_state` of command 0), with a fresh sensor reader: the state of a new plant whose start pose is
+        that command. `PlantLoop` calls it at the firmware's first running tick (docs/hardware.md)."""
+        self._place(pulse_setpoint_deg(self.pulse_us))
 
     def set_pulse(self, joint: int, pulse_us: int) -> None:
         self.pulse_us[joint] = int(pulse_us)

@@ -302,10 +302,16 @@ class PlantLoop(threading.Thread):
     """Runs a `PhysicsPlant` as the firmware's body and clock, paced in real time (one tick per 20 ms).
 
     Per tick: send the sensors ("S a0 a1 a2 a3 switches") -- the firmware ticks on it --, read back
-    the pulses it set ("P p0 p1 p2 p3"), step the physics one tick under them. Real time, not
-    faster: the host's heartbeats and the firmware's watchdog are wall-clock contracts of the link,
-    and a real RedBot cannot run faster either. ``log`` keeps every tick's pulses, ADC, switches and
-    joint angles; ``busy_s`` the time spent stepping (real-time factor = ticks x 20 ms / busy_s).
+    the pulses it set and its state ("P p0 p1 p2 p3 state", 0 idle), step the physics one tick under them.
+    Real time, not faster: the host's heartbeats and the firmware's watchdog are wall-clock contracts of the
+    link, and a real RedBot cannot run faster either. Before the firmware's first running tick (START) no
+    physics is stepped and the sensors are not read again: the robot stands in the plant's start pose however
+    long the host takes to connect; at that tick the plant sets the robot down in the pose of the run's first
+    pulses (`PhysicsPlant.start_at_pulses`, `Simulator.run`'s start), and from then on it steps every tick, after
+    STOP and a fault's safe state too (the legs straighten). So the trajectory from START does not depend on
+    the wall clock before it (docs/hardware.md, "The physics plant"). A "P" line without the state (an older
+    firmware) steps from the first tick. ``log`` keeps every tick's pulses, state, ADC, switches and joint
+    angles; ``busy_s`` the time spent stepping (real-time factor = ticks x 20 ms / busy_s).
     """
 
     def __init__(self, plant, to_firmware: int, from_firmware: int, tick_s: float = 0.02) -> None:
@@ -314,10 +320,11 @@ class PlantLoop(threading.Thread):
         self.to_fw = os.fdopen(to_firmware, "w", buffering=1)
         self.from_fw = os.fdopen(from_firmware, "r")
         self.stop_event = threading.Event()
-        self.log: dict[str, list] = {"pulse_us": [], "adc": [], "switches": [], "joint_deg": [], "foot_normal_n": [],
-                                     "late_s": [], "hip": []}
+        self.log: dict[str, list] = {"pulse_us": [], "state": [], "adc": [], "switches": [], "joint_deg": [],
+                                     "foot_normal_n": [], "late_s": [], "hip": []}
         self.busy_s = 0.0
-        self.ticks = 0
+        self.ticks = 0  # ticks stepped (from START)
+        self.started = False  # the firmware has run: the physics steps from then on
         self.error: str | None = None
 
     def run(self) -> None:
@@ -340,17 +347,24 @@ class PlantLoop(threading.Thread):
             if not line:
                 return
             fields = line.split()
-            if len(fields) != 5 or fields[0] != "P":
+            if len(fields) not in (5, 6) or fields[0] != "P":
                 self.error = f"unexpected line from the firmware: {line.strip()!r}"
                 return
-            pulses = [int(v) for v in fields[1:]]
+            pulses = [int(v) for v in fields[1:5]]
+            state = int(fields[5]) if len(fields) == 6 else -1  # -1: not reported
             for j, us in enumerate(pulses):
                 plant.set_pulse(j, us)
-            t0 = time.perf_counter()
-            plant.advance_tick()
-            self.busy_s += time.perf_counter() - t0
-            self.ticks += 1
+            if not self.started and state != 0:
+                self.started = True
+                if state > 0:
+                    plant.start_at_pulses()
+            if self.started:
+                t0 = time.perf_counter()
+                plant.advance_tick()
+                self.busy_s += time.perf_counter() - t0
+                self.ticks += 1
             log["pulse_us"].append(pulses)
+            log["state"].append(state)
             log["adc"].append(adc)
             log["switches"].append(switches)
             log["joint_deg"].append(plant.joint_deg())
@@ -367,18 +381,20 @@ class PlantLoop(threading.Thread):
         return self.ticks * self.tick_s / self.busy_s if self.busy_s else float("nan")
 
     def write_csv(self, path: Path) -> None:
-        """plant.csv: per plant tick k the sensors handed to the firmware at its start, the pulses it set,
-        and at its end the joint angles (deg), the feet's normal forces (N), the hip's distance along the pole's
-        path and its height (m): the ground truth of a run."""
+        """plant.csv: per plant tick k the sensors handed to the firmware at its start, the pulses it set and
+        its state after it (firmware_state: 0 idle, 1 table, 2 CPG; -1 not reported), and at its end the joint
+        angles (deg), the feet's normal forces (N), the hip's distance along the pole's path and its height (m):
+        the ground truth of a run. The rows before the first running one are the standing robot, unstepped."""
         log = self.log
         n = min(len(log["pulse_us"]), len(log["foot_normal_n"]))
         header = (["plant_tick"] + [f"adc_{j}" for j in JOINTS] + ["switches"] + [f"pulse_us_{j}" for j in JOINTS]
-                  + [f"{j}_deg" for j in JOINTS] + ["left_foot_normal_N", "right_foot_normal_N", "distance_m", "hip_height_m"])
+                  + ["firmware_state"] + [f"{j}_deg" for j in JOINTS]
+                  + ["left_foot_normal_N", "right_foot_normal_N", "distance_m", "hip_height_m"])
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(header)
             for k in range(n):
-                w.writerow([k, *log["adc"][k], log["switches"][k], *log["pulse_us"][k],
+                w.writerow([k, *log["adc"][k], log["switches"][k], *log["pulse_us"][k], log["state"][k],
                             *(f"{v:.6f}" for v in log["joint_deg"][k]), *(f"{v:.6f}" for v in log["foot_normal_n"][k]),
                             *(f"{v:.6f}" for v in log["hip"][k])])
 

@@ -392,6 +392,8 @@ static void send_applied(uint32_t first)
     send(MSG_PARAMS_APPLIED, b, sizeof b);
 }
 
+uint8_t link_state(void) { return r.state; }
+
 void link_tick(uint16_t late_us, uint16_t skipped)
 {
     r.tick += 1u + skipped;

@@ -32,6 +32,9 @@ void link_rx_byte(uint8_t byte);
 /* One servo tick. late_us: how late this tick started; skipped: ticks missed since the last
    call (firmware overruns; counted, and the tick counter jumps by them). */
 void link_tick(uint16_t late_us, uint16_t skipped);
+/* The state now (enum link_state: STATE_IDLE before START and after a stop, STATE_TABLE, STATE_CPG): what a
+   virtual robot's external plant hears beside the pulses (firmware/virtual/host_main.c, "P" line). */
+uint8_t link_state(void);
 
 /* For tests and targets: the newest and oldest protocol versions spoken (host builds may override them). */
 extern uint16_t link_announced_version, link_min_version;

@@ -5,7 +5,9 @@
    Option --plant-fds R W: an external plant (cpg.hardware.physics_plant) is the robot's body and
    its clock: each line "S a0 a1 a2 a3 switches" read from fd R is the start of a tick (the ADC
    counts and switch bits the firmware reads in it); after the tick the firmware answers
-   "P p0 p1 p2 p3" (the pulse widths, us) on fd W. The servo model is not used then. */
+   "P p0 p1 p2 p3 state" (the pulse widths, us, and link_state(): 0 idle, 1 table, 2 CPG) on fd W; the plant
+   steps no physics before the first running tick (docs/hardware.md, "The physics plant"). The servo model
+   is not used then. */
 
 #include <errno.h>
 #include <fcntl.h>
@@ -89,7 +91,8 @@ static int plant_poll(void)
 static void plant_send_pulses(void)
 {
     char out[64];
-    int n = snprintf(out, sizeof out, "P %u %u %u %u\n", plant_pulse[0], plant_pulse[1], plant_pulse[2], plant_pulse[3]);
+    int n = snprintf(out, sizeof out, "P %u %u %u %u %u\n", plant_pulse[0], plant_pulse[1], plant_pulse[2], plant_pulse[3],
+                     (unsigned)link_state());
     if (write(plant_out, out, (size_t)n) < 0)
         quit_requested = 1;
 }

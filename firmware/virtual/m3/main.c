@@ -4,7 +4,7 @@
    keeps the emulation in real time.
    External plant (cpg.hardware.physics_plant, `--plant physics`): UART1 carries the lines of
    host_main.c's --plant-fds; the first "S ..." line there turns the timer off and the plant becomes
-   the clock (a tick per line, the pulses answered on UART1). Without a plant UART1 stays silent
+   the clock (a tick per line, the pulses and link_state() answered on UART1). Without a plant UART1 stays silent
    and the servo model and timer0 run as before: one firmware image for both plants. */
 #include <stdint.h>
 #include "../../link/link.h"
@@ -96,6 +96,8 @@ static void plant_send_pulses(void)
         while (k)
             out[n++] = digits[--k];
     }
+    out[n++] = ' ';
+    out[n++] = (char)('0' + link_state());  /* 0 idle, 1 table, 2 CPG */
     out[n++] = '\n';
     plant_put(out, n);
 }
