@@ -79,7 +79,8 @@ def test_float64_chip_hears_its_sensors_as_the_reference_does(tmp_path):
     commands, bits = reference(s, DRIVE)
     chip, cols = chip_commands(s, ctl)
     np.testing.assert_array_equal(s["spikes"].astype(np.uint64)[:-1], bits)
-    assert np.max(np.abs(chip - commands[:, cols])) <= 0.005 + 1e-9  # the link's centidegree
+    # the core hands the link Q16.16 degrees (one step 2^-16 deg), the link rounds them to its centidegree
+    assert np.max(np.abs(chip - commands[:, cols])) <= 0.005 + 2.0 ** -16
     assert len(np.unique(s["switches"])) > 1  # the feet touched the floor and left it: the reflex had edges
     open_loop = make_instance(load_controller(ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"),
                               "numba").run(len(s["tick"]) - 1).raster
