@@ -16,14 +16,6 @@ except UserError as exc:
     raise WorkflowError(str(exc)) from None
 
 
-def closed_loop_base(wildcards):
-    return {
-        "base": PHYSICS_GAITS[wildcards.base][0],
-        "geometry": PHYS_CFG["geometry"],
-        "servos": PHYS_CFG["servos"],
-    }
-
-
 rule closed_loop_evolve:
     """The breeder GA evolves one base controller's sensor feedback in one reading of the pole."""
     input:

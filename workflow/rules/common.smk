@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from cpg.errors import UserError
 from cpg.protocols.config import check_pipeline_config
@@ -69,6 +70,20 @@ STAGE_TARGETS = []
 # Report fragments in report order; each stage file appends its section.html.
 REPORT_SECTIONS = []
 REPORT_HTML = "results/report/index.html"
+
+
+def depend_on(path, directory):
+    """What a job needs for `path`: a file inside a directory output is matched by no rule, so the directory."""
+    return str(directory) if Path(path).is_relative_to(directory) else path
+
+
+def closed_loop_base(wildcards):
+    """The closed-loop jobs' inputs: the base gait's controller (physics.smk's PHYSICS_GAITS) and the robot's tables."""
+    return {
+        "base": PHYSICS_GAITS[wildcards.base][0],
+        "geometry": PHYS_CFG["geometry"],
+        "servos": PHYS_CFG["servos"],
+    }
 
 
 def settings(*sections):

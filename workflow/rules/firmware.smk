@@ -9,8 +9,7 @@ FW_CONTROLLERS = firmware_controllers()
 
 
 rule firmware_check:
-    """One controller as C in every format, built for every target whose tools exist, then checked: equivalence with the
-    Python float64 backend (spikes, angles, frequency), budgets, sizes, no-float proof."""
+    """One controller as C in every format, built for each target with tools, checked (equivalence, budgets, sizes, no float)."""
     input:
         controller=lambda wc: FW_CONTROLLERS[wc.controller][1],
     output:

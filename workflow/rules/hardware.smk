@@ -96,9 +96,8 @@ APPLICATION_DIR = str(rules.canonical_application.output.directory)
 rule hardware_retune:
     """On-line re-tuning (protocol v3): parameter set 0 of hardware.retune, switched by LOAD_PARAMS as scheduled."""
     input:
-        # a set inside the Canonical application's directory output is that directory: Snakemake matches no file inside
-        # a directory output, so the files themselves made the DAG fail from clean (MissingInputException)
-        sets=lambda wc: sorted({APPLICATION_DIR if f.startswith(APPLICATION_DIR + "/") else f for f in HWC["retune"]["param_sets"]}),
+        # the sets inside the Canonical application's directory output: the files themselves failed the DAG from clean
+        sets=lambda wc: sorted({depend_on(f, APPLICATION_DIR) for f in HWC["retune"]["param_sets"]}),
     output:
         run_mcap=f"{HW_DIR}/retune/run.mcap",
         run_rrd=f"{HW_DIR}/retune/run.rrd",
@@ -183,8 +182,7 @@ rule hardware_faults:
 HW3_DIR = f"{HW_DIR}/three"
 HW3_CONTROLLER = config["physics"]["validation"]["dspic"]["controller"]
 HW3_NETWORKS = str(rules.canonical_networks.output.directory)
-# a file inside a directory output is matched by no rule: depend on the directory (as hardware_retune)
-HW3_INPUT = HW3_NETWORKS if HW3_CONTROLLER.startswith(HW3_NETWORKS + "/") else HW3_CONTROLLER
+HW3_INPUT = depend_on(HW3_CONTROLLER, HW3_NETWORKS)
 HW3_KNEE = config["physics"]["validation"]["knee_fault"]
 HW3_VARIANTS = {"correct": "", "knee_fault": f"--miscale {HW3_KNEE['joint']}:{HW3_KNEE['commanded_deg']}:{HW3_KNEE['reached_deg']}"}
 
