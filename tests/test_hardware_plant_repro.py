@@ -3,11 +3,13 @@
 Two runs of the same closed-loop controller (its commands depend on what the sensors read, seeded ADC noise
 included) through `--plant physics`, the host connecting at once in one and 0.6 s later in the other: the
 firmware idles a different number of ticks before START, yet the plant's rows from START (plant.csv) and the
-recording's joint data (run.mcap) agree bit for bit over the ticks both runs ran (the host's STOP comes on
-its wall clock, so the runs' lengths may differ by a tick or two). Oracle: the other run, and Simulator.run
-of the pulses the firmware set, from START.
+recording (run.mcap: every topic, every sample, the AFTER_STOP_TICKS idle ones after STOP included) agree bit for
+bit and in full: the run is SECONDS / 20 ms ticks long in both (the host sends STOP on the sample of the last
+tick, not on its wall clock). Oracle: the other run, the planned tick count, and Simulator.run of the pulses
+the firmware set, from START.
 """
 
+import queue
 import time
 from pathlib import Path
 
@@ -17,8 +19,9 @@ import pandas as pd
 from cpg.hardware import protocol as p
 from cpg.hardware.link import Link, open_port
 from cpg.hardware.physics_plant import PhysicsPlant, SensorSettings
-from cpg.hardware.plan import load_controller_plan
-from cpg.hardware.session import RetuneStep, run_session
+from cpg.hardware.journal import read_journal
+from cpg.hardware.plan import Plan, load_controller_plan
+from cpg.hardware.session import AFTER_STOP_TICKS, RetuneStep, run_session, run_status
 from cpg.hardware.virtual import VirtualRobot, make_physics_plant
 from cpg.physics import Commands
 from cpg.record import read_mcap
@@ -26,6 +29,7 @@ from cpg.record import read_mcap
 ROOT = Path(__file__).resolve().parents[1]
 CLOSED = ROOT / "tests" / "data" / "firmware" / "human_closed_loop_controller.yaml"
 SECONDS = 2.0
+N_TICKS = 100  # SECONDS / 20 ms
 
 
 def one_run(out: Path, connect_after_s: float) -> pd.DataFrame:
@@ -48,6 +52,16 @@ def from_start(plant: pd.DataFrame) -> pd.DataFrame:
     first, last = int(np.argmax(running)), len(running) - 1 - int(np.argmax(running[::-1]))
     assert running[first:last + 1].all()
     return plant.iloc[first:last + 1].drop(columns="plant_tick").reset_index(drop=True)
+
+
+def recording(mcap: Path) -> dict[str, np.ndarray]:
+    """Every series of run.mcap (times and values), by topic."""
+    rec = read_mcap(mcap)
+    out = {"joints/t": rec.joints.t, **{f"joints/{k}": v for k, v in rec.joints.values.items()}}
+    for topic, series in rec.scalars.items():
+        out[f"{topic}/t"] = series.t
+        out.update({f"{topic}/{k}": v for k, v in series.values.items()})
+    return out
 
 
 def running_joints(mcap: Path) -> dict[str, np.ndarray]:
@@ -73,16 +87,22 @@ def test_two_runs_agree_from_start_whenever_the_host_connects(tmp_path):
         joints = x[[f"{j}_deg" for j in p.JOINTS]].to_numpy()
         assert (joints[:idle[1] if x is b else idle[0]] == joints[0]).all()
     ra, rb = from_start(a), from_start(b)
-    n = min(len(ra), len(rb))
-    assert n >= 0.5 * SECONDS / 0.02  # most of the run
-    pd.testing.assert_frame_equal(ra.iloc[:n], rb.iloc[:n], check_exact=True)
-    assert ra.iloc[:n][[f"{j}_deg" for j in p.JOINTS]].std().min() > 1.0  # the legs moved: the equality means something
+    assert len(ra) == len(rb) == N_TICKS  # the run's length is its ticks: the same in both, the planned number
+    pd.testing.assert_frame_equal(ra, rb, check_exact=True)
+    assert ra[[f"{j}_deg" for j in p.JOINTS]].std().min() > 1.0  # the legs moved: the equality means something
+    # after STOP the plant steps on (the legs straighten) until the test closes it: the same rows in both, as far as both ran
+    ta, tb = (x.iloc[i:].drop(columns="plant_tick").reset_index(drop=True) for x, i in ((a, idle[0]), (b, idle[1])))
+    k = min(len(ta), len(tb))
+    assert k >= N_TICKS + AFTER_STOP_TICKS
+    pd.testing.assert_frame_equal(ta.iloc[:k], tb.iloc[:k], check_exact=True)
 
     ja, jb = running_joints(tmp_path / "a" / "run.mcap"), running_joints(tmp_path / "b" / "run.mcap")
-    m = min(len(ja["t"]), len(jb["t"]))
-    assert m >= n - 2 and np.array_equal(ja["run_tick"][:m], np.arange(m))
-    for key in ja:
-        np.testing.assert_array_equal(ja[key][:m], jb[key][:m], err_msg=key)
+    assert np.array_equal(ja["run_tick"], np.arange(N_TICKS)) and np.array_equal(jb["run_tick"], np.arange(N_TICKS))
+    fa, fb = recording(tmp_path / "a" / "run.mcap"), recording(tmp_path / "b" / "run.mcap")
+    assert sorted(fa) == sorted(fb)
+    for key in fa:  # in full: the run's samples and the idle ones after STOP
+        np.testing.assert_array_equal(fa[key], fb[key], err_msg=key)
+    assert len(fa["/hardware/link/t"]) == N_TICKS + AFTER_STOP_TICKS
 
     # the oracle: the plant's trajectory from START is Simulator.run of the pulses the firmware set (to plant.csv's 6 decimals)
     s0 = idle[0]
@@ -91,3 +111,64 @@ def test_two_runs_agree_from_start_whenever_the_host_connects(tmp_path):
     traj = make_physics_plant().sim.run(Commands(angles, 0.02))
     at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
     np.testing.assert_allclose(a[[f"{j}_deg" for j in p.JOINTS]].to_numpy()[s0:], traj.joint_deg[at], rtol=0, atol=5e-7)
+
+
+class ScriptedLink:
+    """What `run_session` uses of a `Link`: a robot that answers at once and streams the given ticks' samples (one
+    per wait, none once they are spent), so the run's end is told by the samples alone; the ACKs carry the last tick."""
+
+    disconnected = False
+
+    class stats:
+        bad_frames = retries = 0
+
+    def __init__(self, ticks: list[int], running_until: int) -> None:
+        self.script = [p.Sample(k, k - 1, p.STATE_TABLE if k <= running_until else p.STATE_IDLE,
+                                p.REASON_RUNNING if k <= running_until else p.REASON_HOST_STOP, 0, 0,
+                                (512,) * 4, (1500,) * 4, (0, 13500, 0, 13500), 0) for k in ticks]
+        self.tick, self.samples = 0, self
+        self.sent: list[tuple[int, int]] = []  # (message type, the last tick streamed when it was sent)
+
+    def handshake(self):
+        return p.HelloReply(3, 4, 64, 20000, 0, 0, "scripted")
+
+    def command(self, kind, body=b""):
+        self.sent.append((kind, self.tick))
+        state = p.STATE_IDLE if kind == p.STOP else p.STATE_TABLE  # running on, its samples lost on the link
+        return p.Ack(kind, 0, state, p.REASON_RUNNING, self.tick, 0, 0)
+
+    def get(self, timeout):
+        if not self.script or not any(kind == p.START for kind, _ in self.sent):
+            time.sleep(timeout)
+            raise queue.Empty
+        s = self.script.pop(0)
+        self.tick = s.tick
+        return (0.02 * s.tick, s)
+
+    def drain_samples(self):
+        return []
+
+    def drain_events(self):
+        return []
+
+
+def scripted_run(tmp_path, ticks, running_until, seconds=0.2):
+    link = ScriptedLink(ticks, running_until)
+    plan = Plan("table", "constructed", np.tile((0.0, 135.0, 0.0, 135.0), (3, 1)), cyclic=True)
+    return link, run_session(link, plan, seconds, tmp_path, record=False)
+
+
+def test_the_run_ends_on_the_sample_of_its_last_tick_even_if_that_one_is_lost(tmp_path):
+    n = 10  # 0.2 s of 20 ms ticks; tick n's sample (the run's last) is lost: STOP goes at the next one's
+    link, outcome = scripted_run(tmp_path, [k for k in range(1, n + 8) if k != n], running_until=n + 1)
+    assert outcome.ended == "duration" and outcome.lost == 1
+    assert [tick for kind, tick in link.sent if kind == p.STOP][-1] == n + 1
+    kept = read_journal(tmp_path).samples["tick"]  # the run and AFTER_STOP_TICKS after STOP's tick, no more
+    assert np.array_equal(kept, [k for k in range(1, n + 2 + AFTER_STOP_TICKS) if k != n])
+    assert run_status(read_journal(tmp_path).events)[0]
+
+
+def test_samples_that_stop_coming_end_the_run_at_the_wall_clock_cap_as_a_defect(tmp_path):
+    link, outcome = scripted_run(tmp_path, list(range(1, 8)), running_until=7)  # 7 of 10 ticks, then silence
+    assert outcome.ended.startswith("wall-clock cap: 7 of 10 ticks") and outcome.robot_stopped
+    assert not run_status(read_journal(tmp_path).events)[0]

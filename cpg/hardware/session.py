@@ -10,6 +10,7 @@ disk, the robot's own watchdog), the robot is told to stop before anything else 
 from __future__ import annotations
 
 import json
+import queue
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -33,6 +34,11 @@ PLAN_CSV = "plan.csv"
 CAUSE_LINK, CAUSE_OVERRUN = "link", "firmware overrun"
 #: table rows per TABLE_CHUNK (the protocol allows up to p.CHUNK_ROWS): short frames survive a noisy line
 UPLOAD_ROWS = 8
+#: the run lasts round(duration / TICK_S) ticks, counted by the samples' own tick numbers; the wall clock only caps
+#: it (a safety net for lost samples, reported as a defect): duration + max(CAP_MIN_S, CAP_FRACTION x duration)
+CAP_MIN_S, CAP_FRACTION = 1.0, 0.1
+#: after STOP the recording keeps the samples of this many ticks (the robot's own word that it stopped) and no more
+AFTER_STOP_TICKS = 3
 
 
 @dataclass
@@ -235,7 +241,13 @@ def run_session(
     set_ids: list[int] | None = None,
     monitor=None,
 ) -> RunOutcome:
-    """Run `plan` for `duration_s` and record it in `out_dir`; returns how it went.
+    """Run `plan` for `duration_s` (round(duration_s / TICK_S) ticks) and record it in `out_dir`; returns how it went.
+
+    The run's length is a number of ticks, not of wall-clock seconds: the host sends STOP as soon as it has
+    received the SAMPLE of the run's last tick (its tick number, START's tick + n_ticks, or a later one if
+    that sample was lost), and the recording keeps the AFTER_STOP_TICKS samples after STOP's tick. The wall
+    clock only caps the run (duration + max(CAP_MIN_S, CAP_FRACTION x duration)) should the samples stop
+    coming; a run ended by the cap is incomplete (``ended`` says so).
 
     ``stall=(at_s, for_s)`` makes the host stop sending heartbeats for a while (fault
     injection: the robot's watchdog must stop it). ``on_tick(t)`` is called each heartbeat
@@ -280,10 +292,14 @@ def run_session(
         journal.event(t0, ack.tick, "start", 0, plan.mode)
         (out / RUN_JSON).write_text(json.dumps(info, indent=1))
         next_beat = t0
+        cap_s = duration_s + max(CAP_MIN_S, CAP_FRACTION * duration_s)
         while True:
             now = time.monotonic()
-            if now - t0 >= duration_s:
+            if now - t0 >= cap_s:
+                ended = (f"wall-clock cap: {ran_ticks(tracker, start_tick)} of {n_ticks} ticks' samples after {cap_s:g} s "
+                         "(the samples stopped coming)")
                 break
+            first: list = []
             if pending and now - t0 >= pending[0].at_s:
                 send_retune(link, journal, pending.pop(0), set_ids or [], now)
             if stall and stall[0] <= now - t0 < stall[0] + stall[1]:
@@ -294,8 +310,8 @@ def run_session(
                 if beat.state == p.STATE_IDLE:
                     ended = f"robot stopped itself ({p.REASON_NAMES.get(beat.reason, beat.reason)})"
             else:
-                time.sleep(min(0.02, next_beat - now))
-            stop_now = _collect(link, journal, tracker, start_tick, monitor)
+                first = _wait_sample(link, min(0.02, next_beat - now))  # woken by a sample: STOP follows the last at once
+            stop_now = _collect(link, journal, tracker, start_tick, monitor, first=first)
             journal.flush()
             if on_tick:
                 on_tick(time.monotonic() - t0)
@@ -305,6 +321,8 @@ def run_session(
             if stop_now or ended != "duration":
                 ended = stop_now or ended
                 break
+            if ran_ticks(tracker, start_tick) >= n_ticks:  # the sample of the run's last tick (or a later one) is in
+                break
     except KeyboardInterrupt:
         ended = "interrupted (Ctrl-C)"
     except LinkError as exc:
@@ -312,13 +330,18 @@ def run_session(
     except UserError as exc:
         ended, error = "host error", str(exc)
     finally:
-        robot_stopped = _stop_robot(link)
+        stop_ack = _stop_robot(link)
+        robot_stopped = stop_ack is not None
     if progress:
         progress("\n")
-    if robot_stopped:
-        time.sleep(3 * TICK_S)  # so that the recording ends with the robot's own word that it stopped
     try:
-        _collect(link, journal, tracker, start_tick)
+        until = None
+        if robot_stopped and start_tick is not None:  # so that the recording ends with the robot's own word that it stopped
+            until = (stop_ack.tick + AFTER_STOP_TICKS) % TICK_MODULUS
+            give_up = time.monotonic() + (AFTER_STOP_TICKS + 25) * TICK_S
+            while time.monotonic() < give_up and not _reached(tracker, until):
+                _collect(link, journal, tracker, start_tick, first=_wait_sample(link, TICK_S), until=until)
+        _collect(link, journal, tracker, start_tick, until=until)
         now = time.monotonic()
         journal.event(now, tracker.last.tick if tracker.last else 0,
                       "stop" if robot_stopped else "stop_unconfirmed", 0, ended)
@@ -339,8 +362,30 @@ def run_session(
     return outcome
 
 
-def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: int | None, monitor=None) -> str | None:
-    """Journal the samples and events that arrived; returns why the run must end, if it must."""
+def ran_ticks(tracker: SampleTracker, start_tick: int | None) -> int:
+    """Ticks of the run the samples received so far reach: the last sample's tick minus START's (0 before any)."""
+    if start_tick is None or tracker.last is None:
+        return 0
+    return (tracker.last.tick - start_tick) % TICK_MODULUS
+
+
+def _reached(tracker: SampleTracker, tick: int) -> bool:
+    """A sample of `tick` or a later one has been kept (modulo the counter)."""
+    return tracker.last is not None and (tracker.last.tick - tick) % TICK_MODULUS < TICK_MODULUS // 2
+
+
+def _wait_sample(link: Link, timeout_s: float) -> list:
+    """Up to `timeout_s` for the next sample; returns it (as [(time, sample)]) or [] if none came."""
+    try:
+        return [link.samples.get(timeout=max(0.0, timeout_s))]
+    except queue.Empty:
+        return []
+
+
+def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: int | None, monitor=None, *,
+             first: list | None = None, until: int | None = None) -> str | None:
+    """Journal the samples (`first`, then those queued) and events that arrived; returns why the run must end, if it
+    must. ``until``: a tick after which samples are no part of the run's recording (dropped, the robot stopped)."""
     from .faults import FAULT_CODES
 
     reason = None
@@ -360,9 +405,11 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
             reason = "robot stopped itself (watchdog: no heartbeat for 0.5 s)"
         elif isinstance(ev, p.Error):
             journal.event(now, 0, "robot_error", ev.code, ev.describe())
-    for now, s in link.drain_samples():
+    for now, s in (first or []) + link.drain_samples():
         if start_tick is None:
             continue  # the run never started: samples streamed from an earlier run belong to none
+        if until is not None and 0 < (s.tick - until) % TICK_MODULUS < TICK_MODULUS // 2:
+            continue  # after the recording's end (AFTER_STOP_TICKS after STOP)
         if tracker.last is None and (tracker.step(s) == 0 or tracker.goes_back(s)):
             continue  # sent before START was executed
         if tracker.goes_back(s):
@@ -388,18 +435,17 @@ def _collect(link: Link, journal: Journal, tracker: SampleTracker, start_tick: i
     return reason
 
 
-def _stop_robot(link: Link) -> bool:
-    """STOP until acknowledged (a few tries); False if the robot cannot be reached."""
+def _stop_robot(link: Link) -> p.Ack | None:
+    """STOP until acknowledged (a few tries): its ACK (the tick it took effect after); None if the robot cannot be reached."""
     for _ in range(3):
         try:
-            link.command(p.STOP)
-            return True
+            return link.command(p.STOP)
         except KeyboardInterrupt:
             continue
         except LinkError:
             if link.disconnected:
-                return False
-    return False
+                return None
+    return None
 
 
 # --------------------------------------------------------------------------- recordings
