@@ -38,7 +38,7 @@ def one_run(out: Path, connect_after_s: float) -> pd.DataFrame:
         time.sleep(connect_after_s)  # the robot idles (and its plant stands) until the host starts the run
         with Link(open_port(robot.port)) as link:
             outcome = run_session(link, load_controller_plan(CLOSED, SECONDS), SECONDS, out,
-                                  retune=[RetuneStep(0.0, "drive", 1.5)])
+                                  retune=[RetuneStep(0.0, "drive", 1.5), RetuneStep(1.0, "drive", 0.5)])  # the second on tick 50's sample
         robot.plant_loop.close()
         assert robot.plant_loop.error is None
         robot.plant_loop.write_csv(out / "plant.csv")
@@ -103,6 +103,8 @@ def test_two_runs_agree_from_start_whenever_the_host_connects(tmp_path):
     for key in fa:  # in full: the run's samples and the idle ones after STOP
         np.testing.assert_array_equal(fa[key], fb[key], err_msg=key)
     assert len(fa["/hardware/link/t"]) == N_TICKS + AFTER_STOP_TICKS
+    for key in ("/hardware/drive/t", "/hardware/drive/drive"):  # the re-tuning too, on a tick, not a wall-clock time
+        assert len(fa[key]) == 2, key
 
     # the oracle: the plant's trajectory from START is Simulator.run of the pulses the firmware set (to plant.csv's 6 decimals)
     s0 = idle[0]

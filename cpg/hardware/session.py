@@ -252,7 +252,7 @@ def run_session(
     ``stall=(at_s, for_s)`` makes the host stop sending heartbeats for a while (fault
     injection: the robot's watchdog must stop it). ``on_tick(t)`` is called each heartbeat
     (tests use it to inject faults at a given time). ``retune``: SET_DRIVE / LOAD_PARAMS commands at given
-    times (`parse_retune`; LOAD_PARAMS of set k sends ``set_ids[k]``); they need a protocol v3 robot.
+    times, sent on the sample of the tick round(at_s / TICK_S) (`parse_retune`; LOAD_PARAMS of set k sends ``set_ids[k]``); they need a protocol v3 robot.
     ``monitor`` (`cpg.hardware.faults.FaultMonitor`): checks every running sample; a fault it finds is
     journalled (kind fault) and ends the run with STOP, the robot's safe state (legs straightened).
     """
@@ -300,8 +300,6 @@ def run_session(
                          "(the samples stopped coming)")
                 break
             first: list = []
-            if pending and now - t0 >= pending[0].at_s:
-                send_retune(link, journal, pending.pop(0), set_ids or [], now)
             if stall and stall[0] <= now - t0 < stall[0] + stall[1]:
                 time.sleep(min(0.05, stall[0] + stall[1] - (now - t0)))
             elif now >= next_beat:
@@ -312,6 +310,8 @@ def run_session(
             else:
                 first = _wait_sample(link, min(0.02, next_beat - now))  # woken by a sample: STOP follows the last at once
             stop_now = _collect(link, journal, tracker, start_tick, monitor, first=first)
+            while pending and not stop_now and ran_ticks(tracker, start_tick) >= round(pending[0].at_s / TICK_S):
+                send_retune(link, journal, pending.pop(0), set_ids or [], time.monotonic())  # on its tick's sample, as STOP
             journal.flush()
             if on_tick:
                 on_tick(time.monotonic() - t0)
