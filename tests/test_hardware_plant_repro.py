@@ -6,7 +6,8 @@ firmware idles a different number of ticks before START, yet the plant's rows fr
 recording (run.mcap: every topic, every sample, the AFTER_STOP_TICKS idle ones after STOP included) agree bit for
 bit and in full: the run is SECONDS / 20 ms ticks long in both (the host sends STOP on the sample of the last
 tick, not on its wall clock). Oracle: the other run, the planned tick count, and Simulator.run of the pulses
-the firmware set, from START.
+the firmware set, from START. On a scripted link: a lost last-tick sample still ends the run (on the next
+one), and samples that stop coming end it at the wall-clock cap, reported incomplete.
 """
 
 import queue
