@@ -413,7 +413,7 @@ hardware:
   faults: {controller: results/human/combined.yaml, onset_s: 2.0, duration_s: 8.0, seed: 0}
   # the evolved closed loop (issue 22) on the virtual RedBot's physics plant, its sensors read on the chip (issue 23
   # item 2); fixed core: its formats are sized on the controller's 60 s physics walk (docs/firmware.md, docs/hardware.md)
-  closed_loop: {controller: results/closed_loop/human_combined_locked/controller.yaml, duration_s: 10, core_format: fixed}
+  closed_loop: {controller: results/closed_loop/human_combined_locked/controller.yaml, duration_s: 10, core_format: fixed, ports: [virtual, qemu]}
 
 closed_loop:
   # Closed loop (issue 22 items 2-5, docs/closed_loop.md): sensor feedback (foot switches, joint angles) into

@@ -708,11 +708,17 @@ properties:
         type: object
         additionalProperties: false
         description: a closed-loop controller on the virtual RedBot's physics plant (docs/hardware.md "Closed loop on the chip"), rule hardware_closed_loop
-        required: [controller, duration_s, core_format]
+        required: [controller, duration_s, core_format, ports]
         properties:
           controller: {type: string, minLength: 1}
           duration_s: {type: number, exclusiveMinimum: 0, maximum: 3600}
           core_format: {enum: [fixed, float32, float64]}
+          ports:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [virtual, qemu]}
+            description: the emulated chips the closed loop runs on (virtual = the host build, qemu = the Cortex-M3)
 
 $defs:
   scenario_set:

@@ -131,13 +131,13 @@ rule hardware_closed_loop:
     input:
         controller=HWC["closed_loop"]["controller"],
     output:
-        run_mcap=f"{HW_DIR}/closed_loop/run.mcap",
-        run_rrd=f"{HW_DIR}/closed_loop/run.rrd",
-        samples=f"{HW_DIR}/closed_loop/samples.csv",
+        run_mcap=f"{HW_DIR}/closed_loop/{{port}}/run.mcap",
+        run_rrd=f"{HW_DIR}/closed_loop/{{port}}/run.rrd",
+        samples=f"{HW_DIR}/closed_loop/{{port}}/samples.csv",
     log:
-        "logs/hardware_closed_loop/closed_loop.log",
+        "logs/hardware_closed_loop/{port}.log",
     benchmark:
-        "results/benchmarks/hardware_closed_loop/closed_loop.tsv"
+        "results/benchmarks/hardware_closed_loop/{port}.tsv"
     conda:
         "../envs/cpg.yaml"
     threads: workflow.cores  # one robot: one run at a time
@@ -148,10 +148,12 @@ rule hardware_closed_loop:
         settings=settings("hardware", "physics"),  # rerun when these config sections change
         python=sys.executable,
         robot=f"{HW_ROBOT_OPTIONS} {HW_PLANT} --number-format {HWC['closed_loop']['core_format']}",  # the last --number-format wins
+        port="--port {port}",  # the last --port wins
         duration=HWC["closed_loop"]["duration_s"],
         out_dir=lambda wc, output: os.path.dirname(output.samples),
     shell:
-        "{params.python} -m cpg hw run {params.robot} --mode cpg {input.controller} " "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+        "{params.python} -m cpg hw run {params.robot} {params.port} --mode cpg {input.controller} "
+        "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
 rule hardware_faults:
@@ -282,7 +284,7 @@ rule hardware_compare:
         # the same controller in the contact model, for the one-period figure of plan, physics and robot
         physics=HW_PHYSICS_RECORDING,
         # issue 23: the closed loop on the chip, the re-tuning run, the fault table
-        closed_loop=f"{HW_DIR}/closed_loop/samples.csv",
+        closed_loop=expand(f"{HW_DIR}/closed_loop/{{port}}/samples.csv", port=HWC["closed_loop"]["ports"]),
         retune=f"{HW_DIR}/retune/samples.csv",
         faults=f"{HW_DIR}/faults/faults.csv",
         # issue 23 item 4: plan, physics and robot of one controller; Figure 45 through the link
@@ -315,6 +317,6 @@ STAGE_TARGETS += [
     f"{HW_DIR}/summary.json",
     f"{HW_DIR}/retune/run.mcap",
     f"{HW_DIR}/faults/faults.csv",
-    f"{HW_DIR}/closed_loop/run.mcap",
+    *expand(f"{HW_DIR}/closed_loop/{{port}}/run.mcap", port=HWC["closed_loop"]["ports"]),
 ]
 REPORT_SECTIONS.append(f"{HW_DIR}/section.html")

@@ -40,8 +40,9 @@ if smk.output.one_period:  # plan, physics and robot of the CPG mode's controlle
     summary["one_period_s"] = plot_one_period({k: (r.joints.t, r.joints.values) for k, r in
                                                ((k, read_mcap(p)) for k, p in runs.items())}, smk.output.one_period[0])
     parts.append(figure(smk.output.one_period[0], hw.one_period_caption(summary["one_period_s"])))
-parts += [html_table(rows, caption=cap) for rows, cap in robot_parts(Path(smk.input.retune).parent, smk.input.faults,
-                                                                     Path(smk.input.closed_loop).parent, cfg["closed_loop"]["controller"])]
+closed_loop_runs = {port: Path(s).parent for port, s in zip(cfg["closed_loop"]["ports"], smk.input.closed_loop)}
+parts += [html_table(rows, caption=cap) for rows, cap in robot_parts(Path(smk.input.retune).parent, smk.input.faults, closed_loop_runs,
+                                                                     cfg["closed_loop"]["controller"])]
 parts += [html_table(rows, caption=cap) for rows, cap in three_way_parts(smk.input.three_csv, smk.input.three_knee)]
 parts.append(figure(smk.input.three_figure, "One period of Figure 45's controller: plan (commands), physics and virtual RedBot (measured)"))
 write_section(smk.output.section, "hardware", "Hardware runs: plan against the robot's potentiometers", *parts)
