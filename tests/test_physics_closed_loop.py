@@ -168,6 +168,40 @@ def test_a_batch_member_is_run_closed_loop(nthread, backend):
     assert np.abs(res.commands_deg[0] - res.commands_deg[2]).max() > 1.0  # the reflex acted
 
 
+
+
+@pytest.mark.parametrize("pitch", ["locked", "free"])
+def test_threads_tick_their_own_members_to_the_same_bits(pitch):
+    """A population with sensor inputs, noise and a push per member: each thread ticking its own chunk's controllers
+    (no barrier per tick) gives the bits of one thread, of three, and of the barrier path (the same population behind
+    a plain callable, ticked for all members by the main thread at every tick); pitch free, each member falls at its own tick."""
+    sim = Simulator(GEO, SERVOS, PhysicsSettings(pitch=pitch))
+    controllers = [with_inputs(REFLEX), with_inputs(ZERO), load_controller(HUMAN), with_inputs(REFLEX, delay_ticks=2),
+                   with_inputs(ZERO)]
+    sensors = [SensorSettings(adc_noise_counts=1.5, seed=s) for s in range(len(controllers))]
+    pushes = [Disturbance(push_n_s=0.4 * (i - 2), push_at_s=0.1 + 0.02 * i, push_duration_s=0.1) for i in range(len(controllers))]
+    ticks = 80
+
+    def evaluate(nthread, plain=False):
+        pop = ControllerPopulation(controllers, sensors=sensors, drive=lambda t: 0.5 + t)
+        assert pop.compiled and pop.reads_sensors
+        ctl = (lambda tick, obs: pop(tick, obs)) if plain else pop
+        with BatchEvaluator(sim, nthread=nthread) as batch:
+            return batch.evaluate(controller=ctl, initial_deg=pop.initial_deg, ticks=ticks, record_ticks=True, t0_s=0.02,
+                                  disturbance=pushes, sensors=sensors)
+
+    one = evaluate(1)
+    for other in (evaluate(2), evaluate(3), evaluate(2, plain=True)):
+        for field in ("distance_m", "fell_at_s", "simulated_s", "saturation_pct", "final_qpos", "tick_qpos"):
+            np.testing.assert_array_equal(getattr(other, field), getattr(one, field))
+        live = np.isfinite(one.tick_qpos[:, :, 0])  # a command is the run's while its member stands
+        np.testing.assert_array_equal(other.commands_deg[live], one.commands_deg[live])
+    if pitch == "free":
+        assert one.fell.all() and len(set(one.fell_at_s)) == len(controllers)  # chunks end at different ticks
+    else:
+        assert np.abs(one.commands_deg[0] - one.commands_deg[1]).max() > 1.0  # the reflex acted
+
+
 def test_a_batch_slope_is_the_drivers_slope():
     sim = Simulator(GEO, SERVOS)
     commands = controller_commands(HUMAN, 0.6)

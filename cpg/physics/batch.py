@@ -5,9 +5,11 @@ same hobby-servo law as `Simulator.run` (`servo_torques`, every 1 ms step, setpo
 each PWM frame), but in native code: the law is a numba cfunc installed as MuJoCo's control
 callback (`mjcb_control`, called inside every `mj_step` where the driver sets `ctrl` before
 it), so `mj_step(m, d, nstep)` runs a whole PWM segment of a tick in C with the GIL released;
-threads over members (each thread its chunk of members; an open-loop population runs each
-chunk through the whole run, a controller is called once per 20 ms tick for all members at
-once: `controller(tick, observations) -> (members, 4)` degrees); a member stops at its fall.
+threads over members (each thread its chunk of members through the whole run: open loop, and a
+controller with `tick_members(tick, observations, members)` such as `ControllerPopulation`, whose
+chunk's controllers the thread ticks itself, its networks in a compiled call without the GIL;
+a plain `controller(tick, observations) -> (members, 4)` degrees is called once per 20 ms tick
+for all members at once, the threads meeting at every tick); a member stops at its fall.
 Nothing but the servo law and `mj_step` runs: no contact scan, no contact forces, no slip
 Jacobians, nothing recorded per step (the GA needs distance, survival and saturation; the
 verdict of the best member comes from `Simulator.run`).
@@ -44,7 +46,10 @@ from .closed_loop import INPUT_NAMES, checked_controller, drive_level
 from .sensors import SAMPLE_NAMES, SensorReader, SensorSettings
 from .simulate import Disturbance, Simulator, _mujoco_angles, _redbot_angles
 
-#: a controller for all members at once: (tick index, observations) -> (members, 4) commands in degrees
+#: a controller for all members at once: (tick index, observations) -> (members, 4) commands in degrees. One that also has
+#: `tick_members(tick, observations, members) -> (len(members), 4)` (observations of those members only, rows in their
+#: order) and whose members are independent (disjoint members may be ticked from two threads at once) is ticked by each
+#: thread for its own chunk: no barrier per tick
 Controller = Callable[[int, dict], np.ndarray]
 
 
@@ -184,17 +189,36 @@ class BatchEvaluator:
                     for i in live[run.alive[live]]:
                         tick_qpos[i, tick] = datas[i].qpos
 
-        def run_all(ticks: range) -> None:
+        def run_all(fn, ticks: range) -> None:
             if self._pool is None:
-                run_chunk(np.arange(n_members), ticks)
+                fn(np.arange(n_members), ticks)
             else:
-                list(self._pool.map(run_chunk, chunks, [ticks] * len(chunks)))
+                list(self._pool.map(fn, chunks, [ticks] * len(chunks)))
+
+        def run_chunk_closed(members: np.ndarray, ticks: range) -> None:
+            """The chunk's members with their own controllers, tick by tick in this thread (no barrier between chunks)."""
+            done = 0
+            for tick in ticks:
+                if not run.alive[members].any():
+                    break
+                if tick == 0:
+                    cmd[members, 0] = start[members]
+                else:
+                    obs = self._observations(datas, run.alive, readers, members)
+                    cmd[members, tick] = _checked(controller.tick_members(tick, obs, members), len(members))
+                targets[members, tick] = _mujoco_angles(cmd[members, tick])
+                run_chunk(members, range(tick, tick + 1))
+                done = tick + 1
+            if 0 < done < n_ticks:  # after the chunk's end its members hold their last command (as a fallen member does)
+                cmd[members, done:] = cmd[members, done - 1:done]
 
         with _LOCK:
             run.install()
             try:
                 if controller is None:
-                    run_all(range(n_ticks))
+                    run_all(run_chunk, range(n_ticks))
+                elif callable(getattr(controller, "tick_members", None)):
+                    run_all(run_chunk_closed, range(n_ticks))
                 else:
                     for tick in range(n_ticks):
                         if tick == 0:
@@ -202,7 +226,7 @@ class BatchEvaluator:
                         else:
                             cmd[:, tick] = _checked(controller(tick, self._observations(datas, run.alive, readers)), n_members)
                         targets[:, tick] = _mujoco_angles(cmd[:, tick])
-                        run_all(range(tick, tick + 1))
+                        run_all(run_chunk, range(tick, tick + 1))
                         if not run.alive.any():
                             break
             finally:
@@ -217,12 +241,16 @@ class BatchEvaluator:
                            saturation_pct=100.0 * run.state[:, 2] / np.maximum(1, steps * len(JOINTS)),
                            final_qpos=final, commands_deg=cmd, tick_qpos=tick_qpos)
 
-    def _observations(self, datas, alive: np.ndarray, readers=None) -> dict:
-        """What a controller may read at a tick, for every member: joint angles (RedBot degrees) and speeds, hip
-        height (as the driver reads it after a step: the kinematics that step started from), pitch, alive (a fallen
-        member's state is stale), and with `readers` the sensors (INPUT_NAMES columns, NaN for a fallen member and
-        for the drive; a fallen member's reader is not read, as its run has ended)."""
+    def _observations(self, datas, alive: np.ndarray, readers=None, members: np.ndarray | None = None) -> dict:
+        """What a controller may read at a tick, for every member (or for `members`, rows in their order): joint angles
+        (RedBot degrees) and speeds, hip height (as the driver reads it after a step: the kinematics that step started
+        from), pitch, alive (a fallen member's state is stale), and with `readers` the sensors (INPUT_NAMES columns, NaN
+        for a fallen member and for the drive; a fallen member's reader is not read, as its run has ended)."""
         sim = self.sim
+        if members is not None:
+            alive = alive[members]
+            readers = None if readers is None else [readers[i] for i in members]
+            datas = [datas[i] for i in members]
         q = np.array([d.qpos[sim.joint_qpos_slice] for d in datas])
         extra = {}
         if readers is not None:
@@ -477,8 +505,26 @@ class ControllerPopulation:
         return self.stacked is not None
 
     def __call__(self, tick: int, observations: dict) -> np.ndarray:
-        alive = observations["alive"]
+        self._tick(tick, observations["alive"], observations.get("sensors"))
+        return self.last.copy()
+
+    def tick_members(self, tick: int, observations: dict, members: np.ndarray) -> np.ndarray:
+        """The next tick of `members` only (observations' rows in their order): what a thread of `BatchEvaluator` calls
+        for its chunk. Members are independent: two threads may tick disjoint members at once (the compiled tick runs
+        without the GIL, each member's rows are its own)."""
+        members = np.asarray(members, dtype=np.int64)
+        alive = np.zeros(len(self.instances), dtype=bool)
+        alive[members] = observations["alive"]
         levels = observations.get("sensors")
+        if levels is not None:
+            full = np.full((len(self.instances), levels.shape[1]), np.nan)
+            full[members] = levels
+            levels = full
+        self._tick(tick, alive, levels)
+        return self.last[members].copy()
+
+    def _tick(self, tick: int, alive: np.ndarray, levels: np.ndarray | None) -> None:
+        """Tick every member marked `alive` (the others keep their last command in `last`)."""
         level = drive_level(self.drive, self.tick_s * (tick + 1))
         if self.stacked is not None:
             if self.stacked.has_inputs:
@@ -486,15 +532,13 @@ class ControllerPopulation:
             commands = self.stacked.tick(alive)
             for i in np.flatnonzero(alive):
                 self.last[i] = commands[i, self.orders[i]]
-            return self.last.copy()
-        for i, (inst, order) in enumerate(zip(self.instances, self.orders)):
-            if not alive[i]:
-                continue
+            return
+        for i in np.flatnonzero(alive):
+            inst, order = self.instances[i], self.orders[i]
             sample = {} if levels is None else {n: float(x) for n, x in zip(INPUT_NAMES, levels[i]) if not np.isnan(x)}
             if level is not None:
                 sample["drive"] = level
             self.last[i] = inst.tick(sample or None).commands_deg[order]
-        return self.last.copy()
 
 
 class _StackedNetworks:
@@ -587,7 +631,7 @@ def _tick_members(*args):
 
         from cpg.sim.stepper import _advance
 
-        @nb.njit(cache=True, error_model="numpy")
+        @nb.njit(cache=True, error_model="numpy", nogil=True)  # no GIL: two threads' chunks tick at once
         def tick_members(alive, S, h, order, integrator, par, sources, n_sources, w_in, i_ext, term_idx, term_gain,
                          n_terms, filt, scale, v, g, t_fire, out, fx, fy, flast, fspike, raster, angles, commands,
                          diverged, consts):  # pragma: no cover
