@@ -499,6 +499,7 @@ class ControllerPopulation:
         self.last = np.array([inst.tick(first).commands_deg[order] for inst, order in zip(self.instances, self.orders)])
         self.initial_deg = self.last.copy()
         self.stacked = _StackedNetworks.of(self.instances)
+        self._order_rows = np.array(self.orders, dtype=np.int64) if self.stacked is not None else None  # one size: one array
 
     @property
     def compiled(self) -> bool:
@@ -530,8 +531,8 @@ class ControllerPopulation:
             if self.stacked.has_inputs:
                 self.stacked.hear(levels, level, alive)
             commands = self.stacked.tick(alive)
-            for i in np.flatnonzero(alive):
-                self.last[i] = commands[i, self.orders[i]]
+            idx = np.flatnonzero(alive)
+            self.last[idx] = np.take_along_axis(commands[idx], self._order_rows[idx], axis=1)  # each member's JOINTS order
             return
         for i in np.flatnonzero(alive):
             inst, order = self.instances[i], self.orders[i]
