@@ -66,7 +66,8 @@ BARE_PYTHON = "bare mj_step, Python loop (the driver's torques replayed)"
 BARE_NATIVE = "bare mj_step, native (rollout of the driver's torques)"
 SCALING_1 = "2 bare native runs, one thread"
 HUMAN = ROOT / "tests" / "data" / "firmware" / "human_combined_controller.yaml"
-HUMAN_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers, mj_step stubbed out (the main thread's share)"
+HUMAN_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers, mj_step stubbed out (the share besides the physics)"
+INPUTS_SERIAL = f"BatchEvaluator, {MEMBERS} human controllers with 5 sensor inputs, mj_step stubbed out (the share besides the physics)"
 HUMAN_BARE = "bare mj_step, native (the human controller's run: the driver's torques)"
 HUMAN_BATCH = f"BatchEvaluator, {MEMBERS} human controllers ticked per tick (closed-loop path), {{n}}"
 HUMAN_INPUTS = (f"BatchEvaluator, {MEMBERS} human controllers with 5 sensor inputs (zero gains: the open loop's trajectory), "
@@ -223,13 +224,16 @@ def main() -> None:
     data = human.to_dict()
     data.update(format_version=2, inputs={"sensors": ZERO_INPUTS})
     human_inputs = controller_from_dict(data, "bench.yaml")
-    with_inputs = {n: [ControllerPopulation([human_inputs] * MEMBERS, drive=1.0) for _ in range(REPEATS)] for n in (1, 2)}
+    with_inputs = {n: [ControllerPopulation([human_inputs] * MEMBERS, drive=1.0) for _ in range(REPEATS * (2 if n == 1 else 1))]
+                   for n in (1, 2)}
+
+    real_step = batch_module._mj_step
 
     def inputs_loop(n):
         def fn():
             members = with_inputs[n].pop()
             res = batches[n].evaluate(controller=members, initial_deg=members.initial_deg, ticks=human_ticks)
-            assert res.final_qpos[0].tolist() == human_final  # zero inputs: the open loop's run
+            assert batch_module._mj_step is not real_step or res.final_qpos[0].tolist() == human_final  # zero inputs: the open loop's run
         return fn
 
     def closed_single():
@@ -247,21 +251,20 @@ def main() -> None:
             batches[n].evaluate(controller=members, initial_deg=members.initial_deg, ticks=human_ticks)
         return fn
 
-    def batch_python_share():  # the batch with mj_step stubbed out: the Python it runs under the GIL (serial across threads)
-        real = batch_module._mj_step
+    def stubbed(fn):  # mj_step stubbed out and the fall check with it (unstepped, a member's hip reads 0 m: it would fall at tick 0)
+        real, check = batch_module._mj_step, batch_module._Run.check_last_step
         batch_module._mj_step = lambda: (lambda m, d, n: None)
+        batch_module._Run.check_last_step = lambda self, members: None
         try:
-            batches[1].evaluate(population)
+            fn()
         finally:
-            batch_module._mj_step = real
+            batch_module._mj_step, batch_module._Run.check_last_step = real, check
 
-    def closed_loop_serial_share():  # the closed loop with mj_step stubbed out: its Python and controller ticks (main thread)
-        real = batch_module._mj_step
-        batch_module._mj_step = lambda: (lambda m, d, n: None)
-        try:
-            closed_loop(1)()
-        finally:
-            batch_module._mj_step = real
+    def batch_python_share():  # the batch with mj_step stubbed out: the Python it runs under the GIL (serial across threads)
+        stubbed(lambda: batches[1].evaluate(population))
+
+    def closed_loop_serial_share():  # the closed loop with mj_step stubbed out: its Python and controller ticks (every tick)
+        stubbed(closed_loop(1))
 
     def bare_native_sequential():  # the scaling baseline: two bare native runs one after the other ...
         bare_native()
@@ -286,6 +289,7 @@ def main() -> None:
                               (HUMAN_BATCH.format(n="1 thread"), closed_loop(1), MEMBERS),
                               (HUMAN_BATCH.format(n="2 threads"), closed_loop(2), MEMBERS),
                               (HUMAN_SERIAL, closed_loop_serial_share, MEMBERS),
+                              (INPUTS_SERIAL, lambda: stubbed(inputs_loop(1)), MEMBERS),
                               (HUMAN_INPUTS.format(n="1 thread"), inputs_loop(1), MEMBERS),
                               (HUMAN_INPUTS.format(n="2 threads"), inputs_loop(2), MEMBERS),
                               (HUMAN_CLOSED, closed_single, 1),
@@ -320,6 +324,8 @@ def main() -> None:
     ratios["inputs_member_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / in1["sim_s_per_cpu_s_best"]
     ratios["inputs_member_cpu_vs_compiled_closed_loop"] = cl1["sim_s_per_cpu_s_best"] / in1["sim_s_per_cpu_s_best"]
     ratios["inputs_2_threads_wall_speedup"] = in2["sim_s_per_wall_s_best"] / in1["sim_s_per_wall_s_best"]
+    ratios["inputs_serial_fraction"] = in1["sim_s_per_cpu_s_best"] / results[INPUTS_SERIAL]["sim_s_per_cpu_s_best"]
+    ratios["inputs_2_threads_amdahl_bound"] = 1.0 / (ratios["inputs_serial_fraction"] + (1.0 - ratios["inputs_serial_fraction"]) / 2.0)
     ratios["run_closed_loop_cpu_vs_bare_native"] = results[HUMAN_BARE]["sim_s_per_cpu_s_best"] / results[HUMAN_CLOSED]["sim_s_per_cpu_s_best"]
     serial = one["sim_s_per_cpu_s_best"] / results[PYTHON_SHARE]["sim_s_per_cpu_s_best"]  # CPU share of the GIL-held Python
     ratios["batch_serial_fraction"] = serial
@@ -358,18 +364,21 @@ def main() -> None:
               f"The batch's Python (mj_step stubbed out) is {100 * ratios['batch_serial_fraction']:.1f} % of its 1-thread CPU: "
               f"the only part the GIL serialises, so on 2 free cores Amdahl's law bounds the 2-thread speed-up at "
               f"{ratios['batch_2_threads_amdahl_bound']:.2f}x (a prediction from a measured fraction, not a measured speed-up). "
-              f"Closed-loop path (each tick the {MEMBERS} members' controller files ticked in one compiled call, "
-              f"`ControllerPopulation`, no sensor inputs): a member costs "
+              f"Closed-loop path (the {MEMBERS} members' controller files, `ControllerPopulation`, no sensor inputs; each "
+              f"thread ticks its own chunk's networks every tick in one compiled call without the GIL, no barrier between "
+              f"threads): a member costs "
               f"{ratios['closed_loop_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` of its "
-              f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate; its main-thread "
-              f"share (the controllers' compiled tick for all members and the Python, `mj_step` stubbed out) is "
-              f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, bounding 2 threads at "
+              f"trajectory; 2 threads {ratios['closed_loop_2_threads_wall_speedup']:.2f}x the 1-thread wall rate; all but the physics "
+              f"(the Python and the networks' compiled tick, `mj_step` and the fall check stubbed out) is "
+              f"{100 * ratios['closed_loop_serial_fraction']:.1f} % of its CPU, were it all serial bounding 2 threads at "
               f"{ratios['closed_loop_2_threads_amdahl_bound']:.2f}x. "
               f"With sensor inputs (5 inputs of every kind, zero gains, so the trajectory is the open loop's): each "
               f"member's sensors read (`SensorReader`: contact forces, ADC noise) and its input term computed, then all "
               f"members' networks in one compiled call: a member costs {ratios['inputs_member_cpu_vs_bare_native']:.2f}x bare native `mj_step` "
               f"({ratios['inputs_member_cpu_vs_compiled_closed_loop']:.2f}x the compiled open-loop path), 2 threads "
-              f"{ratios['inputs_2_threads_wall_speedup']:.2f}x; one `run_closed_loop` (the driver with its recording and "
+              f"{ratios['inputs_2_threads_wall_speedup']:.2f}x (all but the physics {100 * ratios['inputs_serial_fraction']:.1f} % "
+              f"of its CPU, mostly the sensor read and input term in Python under the GIL: bound "
+              f"{ratios['inputs_2_threads_amdahl_bound']:.2f}x); one `run_closed_loop` (the driver with its recording and "
               f"the sensors) {ratios['run_closed_loop_cpu_vs_bare_native']:.2f}x. "
               "Results are bit-identical to `Simulator.run` (tests/test_physics_batch.py) and a member to `run_closed_loop` "
               "(tests/test_physics_closed_loop.py).",
