@@ -10,8 +10,7 @@ MAX_LINES = 420  # "about 400"
 #: the phrase a long module's docstring states its reason under
 REASON = "Why one module"
 #: long modules whose reason is not written yet (docs/architecture.md, "Where the code does not yet follow these rules")
-NOT_YET = {"cpg/record/writer.py", "cpg/hardware/virtual.py", "cpg/protocols/closed_loop.py",
-           "cpg/physics/batch.py", "cpg/physics/simulate.py", "cpg/hardware/session.py", "cpg/hardware/compare.py"}
+NOT_YET = {"cpg/record/writer.py", "cpg/hardware/virtual.py", "cpg/protocols/closed_loop.py", "cpg/hardware/compare.py"}
 
 
 def test_every_long_module_says_why_it_is_one_module():

@@ -5,6 +5,11 @@ arrives (flushed at each heartbeat), and `finalise` writes the MCAP and .rrd rec
 from the journal, so a run that ends abruptly is recovered with the same code
 (`cpg hw finalise DIR`). Whatever ends the run (its duration, Ctrl-C, a lost port, a full
 disk, the robot's own watchdog), the robot is told to stop before anything else happens.
+
+Why one module of about 580 lines (issue 25): a run's life (upload, start, heartbeats, samples, re-tuning,
+stop, finalise from the journal) is one state machine whose every exit must stop the robot first, and
+`finalise` reads the journal `run_session` writes; split, the stop-first rule and the journal format would
+be spread over files. The re-tuning helpers (`RetuneStep`, `parse_retune`, `send_retune`) could move out.
 """
 
 from __future__ import annotations

@@ -28,6 +28,12 @@ hip height it reads after a step is the kinematics the next step starts from), t
 `mj_step` on a fresh `initial_state`, so positions and the fall time are bit-identical to
 `Simulator.run` (tests/test_physics_batch.py); the evaluator has no randomness and its results
 do not depend on the number of threads.
+
+Why one module of about 650 lines (issue 25): the evaluator, the native servo-law callback it installs
+and the controller population it ticks between PWM segments share the members' per-run arrays (setpoints,
+segment bookkeeping, fall flags, the stacked networks' state) that the cfunc reads by address; the bit
+identity with `Simulator.run` rests on that one loop, so it is kept in one file. The population
+(`ControllerPopulation`, `_StackedNetworks`) is the part that could move out once the closed-loop work settles.
 """
 
 from __future__ import annotations

@@ -17,6 +17,10 @@ not count as slip.
 Coordinates of a run: ``hip_xz`` is (distance along the path, hip height); the path is the
 circle of the pole's length, so distance = L x yaw. Pushes and slopes (`Disturbance`) act as
 forces along the path's tangent.
+
+Why one module of about 430 lines (issue 25): the servo law, the PWM setpoints and the `Simulator`'s step
+loop with its per-step records are one model (docs/physics.md); `cpg.physics.batch` reproduces this loop
+bit for bit, and keeping it whole keeps the reference it is compared with in one place.
 """
 
 from __future__ import annotations
