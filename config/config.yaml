@@ -441,7 +441,6 @@ closed_loop:
     payload_fractions: [0.5, 1.0]
     step_down_m: 0.01
     step_at_m: 0.1
-    record: none
   # which inputs enter which neurons (genes: each current within [-bound, bound]; the GA starts from all 0, the
   # open loop). Currents are in the network's units: the human controller's half-centre inhibits with 127181,
   # the Canonical network's with 14656 (their files); pulse bounds are about 1.5x that, angle gains that over ~30 deg.
@@ -497,7 +496,6 @@ closed_loop:
     payload_fractions: [0.5, 1.0, 2.0]
     step_down_m: 0.01
     step_at_m: 0.1
-    record: none
   # the ablation (NOT ON THE REDBOT): the same GA with a body-pitch sensor as one more input (bases.<base>.pitch_ablation),
   # to ask whether pitch-free walking needs one
   ablation: {bases: [human_combined], readings: [free]}

@@ -190,6 +190,19 @@ def test_the_schema_refuses_a_bad_closed_loop_section(tmp_path):
     assert "closed_loop" in str(e.value)
 
 
+@pytest.mark.parametrize("section", ["scenarios", "robustness"])
+def test_the_schema_refuses_a_record_key_the_stage_would_ignore(section):
+    from cpg.io.config import validate_schema
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    cfg["closed_loop"][section]["record"] = "all"
+    with pytest.raises(UserError) as e:
+        validate_schema(cfg)
+    why = "the stage records none of these runs" if section == "scenarios" else "the stage records its video push runs only"
+    assert str(e.value).endswith(f"closed_loop.{section}: key(s) 'record' not allowed here: {why}")
+    assert "\n" not in str(e.value)
+
+
 def test_phase_shift_and_crossings_on_a_sine():
     from cpg.physics.closed_loop import phase_shift, upward_crossings
 

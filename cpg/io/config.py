@@ -37,6 +37,9 @@ def _describe(error: jsonschema.ValidationError) -> str:
         return f"unknown key(s) {', '.join(map(repr, extra))}; allowed: {', '.join(allowed)}"
     if error.validator == "required":
         return error.message
+    if error.validator == "not" and set(error.validator_value) == {"required", "description"}:
+        keys = ", ".join(map(repr, error.validator_value["required"]))
+        return f"key(s) {keys} not allowed here: {error.validator_value['description']}"
     return f"{error.instance!r} is not valid: {error.message.split(' is ', 1)[-1] if ' is ' in error.message else error.message}"
 
 

@@ -559,7 +559,10 @@ properties:
       max_generations: {type: integer, minimum: 1}
       sample: {type: integer, minimum: 0, description: disturbed scenarios per generation (plus the nominal run)}
       ga: {$ref: "#/$defs/breeder"}
-      scenarios: {$ref: "#/$defs/scenario_set"}
+      scenarios:
+        allOf:
+          - {$ref: "#/$defs/scenario_set"}
+        not: {required: [record], description: "the stage records none of these runs"}
       bases:
         type: object
         minProperties: 1
@@ -611,6 +614,7 @@ properties:
       robustness:
         allOf:
           - {$ref: "#/$defs/scenario_set"}
+        not: {required: [record], description: "the stage records its video push runs only"}
         type: object
         required: [bases, trials, survive_pct, walk_fraction]
         properties:
