@@ -51,23 +51,24 @@ def run_plant(sim, pulses, sensors=SensorSettings(adc_noise_counts=0.0)):
     return np.array(adc), np.array(switches), np.array(joints), plant
 
 
-def test_plant_reproduces_simulator_run_bit_for_bit(sim):
+@pytest.fixture(scope="module")
+def stepping(sim):
+    """The stepping pattern through `Simulator.run` (the oracle, and its tick ends) and through the plant, once."""
     pulses = stepping_pulses()
     angles = np.array([[p.pulse_to_deg(float(v), j) for j, v in enumerate(row)] for row in pulses])
     traj = sim.run(Commands(angles, 0.02))
-    _, _, joints, plant = run_plant(sim, pulses)
-    at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
+    return traj, slice(traj.steps_per_tick - 1, None, traj.steps_per_tick), run_plant(sim, pulses)
+
+
+def test_plant_reproduces_simulator_run_bit_for_bit(stepping):
+    traj, at, (_, _, joints, plant) = stepping
     np.testing.assert_array_equal(joints, traj.joint_deg[at])
     np.testing.assert_array_equal(plant.d.qpos, traj.qpos[-1])
     assert traj.contact.any(), "the pattern must put the feet on the floor, or the switch test below means nothing"
 
 
-def test_sensors_are_the_trajectory_through_adc_and_switch_rules(sim):
-    pulses = stepping_pulses()
-    angles = np.array([[p.pulse_to_deg(float(v), j) for j, v in enumerate(row)] for row in pulses])
-    traj = sim.run(Commands(angles, 0.02))
-    adc, switches, _, _ = run_plant(sim, pulses)
-    at = slice(traj.steps_per_tick - 1, None, traj.steps_per_tick)
+def test_sensors_are_the_trajectory_through_adc_and_switch_rules(stepping):
+    traj, at, (adc, switches, _, _) = stepping
     # the reading at the start of tick i + 1 is the state at the end of tick i; counts by hand: 1023 / 270 per degree
     expected = np.clip(np.floor(512 + (traj.joint_deg[at] - np.array([0, 135, 0, 135])) * 1023 / 270 + 0.5), 0, 1023)
     np.testing.assert_array_equal(adc[1:], expected[:-1])
