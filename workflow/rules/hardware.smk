@@ -7,13 +7,15 @@ HW_DIR = "results/hardware"
 HW_PLANS = {"table": rules.human_controller.output.playback, "cpg": rules.human_controller.output.network}
 
 
-# The `cpg hw` options that pick and shape the robot (the virtual robots' servos and injected error).
-HW_ROBOT_OPTIONS = (
-    f"--port {HWC['port']} --baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} "
+# The `cpg hw` options that shape the link and the virtual robots (servos, injected error), and with the port and the
+# on-chip number format those that pick the robot.
+HW_LINK_OPTIONS = (
+    f"--baud {HWC['baud']} --heartbeat {HWC['heartbeat_s']} "
     f"--servo-lag {HWC['virtual']['servo_lag_s']} --supply {HWC['virtual']['supply_v']} "
-    f"--number-format {HWC['core_format']} --qemu-icount {HWC['qemu_icount']} "
+    f"--qemu-icount {HWC['qemu_icount']} "
     + " ".join(f"--cal-error {j}:{e.get('gain', 1.0)}:{e.get('offset_deg', 0.0)}" for j, e in HWC["virtual"]["calibration_error"].items())
 )
+HW_ROBOT_OPTIONS = f"--port {HWC['port']} --number-format {HWC['core_format']} {HW_LINK_OPTIONS}"
 
 
 # The robot hangs on this machine's serial port (or is emulated here): its rules never go to a cluster.
@@ -147,13 +149,11 @@ rule hardware_closed_loop:
     params:
         settings=settings("hardware", "physics"),  # rerun when these config sections change
         python=sys.executable,
-        robot=f"{HW_ROBOT_OPTIONS} {HW_PLANT} --number-format {HWC['closed_loop']['core_format']}",  # the last --number-format wins
-        port="--port {port}",  # the last --port wins
+        robot=f"--port {{port}} --number-format {HWC['closed_loop']['core_format']} {HW_LINK_OPTIONS} --plant physics",
         duration=HWC["closed_loop"]["duration_s"],
         out_dir=lambda wc, output: os.path.dirname(output.samples),
     shell:
-        "{params.python} -m cpg hw run {params.robot} {params.port} --mode cpg {input.controller} "
-        "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
+        "{params.python} -m cpg hw run {params.robot} --mode cpg {input.controller} " "--duration {params.duration} --out {params.out_dir} > {log} 2>&1"
 
 
 rule hardware_faults:
